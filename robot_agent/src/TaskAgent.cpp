@@ -1,0 +1,250 @@
+#include <punctual/agent/TaskAgent.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <utility>
+
+#include <punctual/core/Matching.hpp>
+
+namespace punctual {
+
+namespace {
+
+bool finite_nonnegative(double v) { return std::isfinite(v) && v >= 0.0; }
+
+void require_finite_time(double now_s) {
+  if (!std::isfinite(now_s) || now_s < 0.0) {
+    throw std::invalid_argument("now_s: must be finite and >= 0, got " + std::to_string(now_s));
+  }
+}
+
+void validate_assignment(const TaskAssignment& a) {
+  if (a.task_id.empty()) throw std::invalid_argument("task_id: must not be empty");
+  if (a.route.environment.empty()) {
+    throw std::invalid_argument("route.environment: must not be empty");
+  }
+  validate_station(a.route.home, "route.home");
+  validate_station(a.route.goal, "route.goal");
+  if (!std::isfinite(a.deadline_s) || a.deadline_s <= 0.0) {
+    throw std::invalid_argument("deadline_s: must be finite and > 0, got " +
+                                std::to_string(a.deadline_s));
+  }
+  for (const Point& p : a.known_obstacles) {
+    if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m)) {
+      throw std::invalid_argument("known_obstacles: coordinates must be finite");
+    }
+  }
+}
+
+}  // namespace
+
+const char* to_string(TaskAgent::State state) {
+  switch (state) {
+    case TaskAgent::State::Idle: return "idle";
+    case TaskAgent::State::Outbound: return "outbound";
+    case TaskAgent::State::AtGoal: return "at_goal";
+    case TaskAgent::State::Return: return "return";
+    case TaskAgent::State::Done: return "done";
+  }
+  return "unknown";
+}
+
+TaskAgent::TaskAgent(std::string robot_id, AgentEventSink& sink)
+    : robot_id_(std::move(robot_id)), sink_(sink) {
+  if (robot_id_.empty()) throw std::invalid_argument("robot_id: must not be empty");
+}
+
+void TaskAgent::require(bool allowed, const char* action) const {
+  if (!allowed) {
+    throw InvalidTransition(std::string(action) + " is not allowed in state " +
+                            to_string(state_));
+  }
+}
+
+void TaskAgent::advance_clock(double now_s) {
+  require_finite_time(now_s);
+  if (now_s < last_now_s_) {
+    throw std::invalid_argument("now_s: time went backwards (" + std::to_string(now_s) +
+                                " < " + std::to_string(last_now_s_) + ")");
+  }
+  last_now_s_ = now_s;
+  account_.elapsed_s = now_s - account_.started_at_s;
+}
+
+Leg TaskAgent::leg() const {
+  switch (state_) {
+    case State::Outbound: return Leg::Outbound;
+    case State::AtGoal: return Leg::AtGoal;
+    case State::Return: return Leg::Return;
+    case State::Idle:
+    case State::Done: break;
+  }
+  return Leg::Done;
+}
+
+void TaskAgent::start(const TaskAssignment& assignment, double now_s) {
+  require(state_ == State::Idle || state_ == State::Done, "start");
+  validate_assignment(assignment);
+  require_finite_time(now_s);
+
+  TaskAssignment a = assignment;
+  if (a.route.obstacle_signature.empty()) {
+    a.route.obstacle_signature = obstacle_signature(a.known_obstacles);
+  }
+  assignment_ = a;
+  account_ = TaskAccount{};
+  account_.task_id = a.task_id;
+  account_.started_at_s = now_s;
+  last_now_s_ = now_s;
+  last_pose_.reset();
+  state_ = State::Outbound;
+
+  TaskStarted event;
+  event.task_id = a.task_id;
+  event.robot_id = robot_id_;
+  event.route = a.route;
+  event.known_obstacles = a.known_obstacles;
+  event.deadline_s = a.deadline_s;
+  event.started_at_s = now_s;
+  sink_.on_task_started(event);
+}
+
+void TaskAgent::pose(const Point& pose, double heading_rad, double velocity_mps, double now_s) {
+  require(state_ == State::Outbound || state_ == State::AtGoal || state_ == State::Return,
+          "pose");
+  if (!std::isfinite(pose.x_m) || !std::isfinite(pose.y_m)) {
+    throw std::invalid_argument("pose: coordinates must be finite");
+  }
+  if (!std::isfinite(heading_rad)) throw std::invalid_argument("heading_rad: must be finite");
+  if (!finite_nonnegative(velocity_mps)) {
+    throw std::invalid_argument("velocity_mps: must be finite and >= 0");
+  }
+  advance_clock(now_s);
+
+  if (last_pose_) {
+    const double step = std::hypot(pose.x_m - last_pose_->x_m, pose.y_m - last_pose_->y_m);
+    account_.total_distance_m += step;
+    if (state_ == State::Outbound) account_.outbound_distance_m += step;
+  }
+  last_pose_ = pose;
+
+  TaskProgress event;
+  event.task_id = account_.task_id;
+  event.robot_id = robot_id_;
+  event.pose = pose;
+  event.heading_rad = heading_rad;
+  event.velocity_mps = velocity_mps;
+  event.leg = leg();
+  event.elapsed_s = account_.elapsed_s;
+  event.obstacles = account_.obstacles;
+  sink_.on_progress(event);
+}
+
+void TaskAgent::obstacle(const UnknownObstacle& obstacle, double now_s) {
+  require(state_ == State::Outbound || state_ == State::AtGoal || state_ == State::Return,
+          "obstacle");
+  if (!finite_nonnegative(obstacle.avoidance_time_s)) {
+    throw std::invalid_argument("avoidance_time_s: must be finite and >= 0");
+  }
+  if (!std::isfinite(obstacle.position.x_m) || !std::isfinite(obstacle.position.y_m)) {
+    throw std::invalid_argument("obstacle position: coordinates must be finite");
+  }
+  advance_clock(now_s);
+
+  auto it = std::find_if(account_.obstacles.begin(), account_.obstacles.end(),
+                         [&](const UnknownObstacle& o) { return o.id == obstacle.id; });
+  if (it == account_.obstacles.end()) {
+    UnknownObstacle o = obstacle;
+    o.leg = leg();
+    account_.obstacles.push_back(o);
+  } else {
+    // The leg of first sight stays; classification and avoidance time are the tracker's
+    // latest word on the obstacle.
+    it->moving = obstacle.moving;
+    it->avoidance_time_s = obstacle.avoidance_time_s;
+  }
+
+  account_.fixed_outbound = account_.moving_outbound = 0;
+  account_.fixed_return = account_.moving_return = 0;
+  account_.fixed_avoidance_outbound_s = account_.moving_avoidance_outbound_s = 0.0;
+  account_.fixed_avoidance_return_s = account_.moving_avoidance_return_s = 0.0;
+  for (const UnknownObstacle& o : account_.obstacles) {
+    const bool outbound = o.leg == Leg::Outbound;
+    if (o.moving) {
+      (outbound ? account_.moving_outbound : account_.moving_return) += 1;
+      (outbound ? account_.moving_avoidance_outbound_s : account_.moving_avoidance_return_s) +=
+          o.avoidance_time_s;
+    } else {
+      (outbound ? account_.fixed_outbound : account_.fixed_return) += 1;
+      (outbound ? account_.fixed_avoidance_outbound_s : account_.fixed_avoidance_return_s) +=
+          o.avoidance_time_s;
+    }
+  }
+}
+
+void TaskAgent::goal_reached(double now_s) {
+  require(state_ == State::Outbound, "goal_reached");
+  advance_clock(now_s);
+  account_.partial_time_s = account_.elapsed_s;
+  state_ = State::AtGoal;
+
+  GoalReached event;
+  event.task_id = account_.task_id;
+  event.robot_id = robot_id_;
+  event.cet_s = account_.partial_time_s;
+  event.fixed_unknown_outbound = account_.fixed_outbound;
+  event.moving_unknown_outbound = account_.moving_outbound;
+  event.fixed_avoidance_outbound_s = account_.fixed_avoidance_outbound_s;
+  event.moving_avoidance_outbound_s = account_.moving_avoidance_outbound_s;
+  event.mean_velocity_outbound_mps =
+      account_.partial_time_s > 0.0 ? account_.outbound_distance_m / account_.partial_time_s
+                                    : 0.0;
+  sink_.on_goal_reached(event);
+}
+
+void TaskAgent::leave_goal(double now_s) {
+  require(state_ == State::AtGoal, "leave_goal");
+  advance_clock(now_s);
+  state_ = State::Return;
+}
+
+void TaskAgent::home_reached(double now_s) {
+  require(state_ == State::AtGoal || state_ == State::Return, "home_reached");
+  finish(EndReason::Completed, now_s);
+}
+
+void TaskAgent::cancel(double now_s) {
+  require(state_ == State::Outbound || state_ == State::AtGoal || state_ == State::Return,
+          "cancel");
+  finish(EndReason::Cancelled, now_s);
+}
+
+void TaskAgent::abort(double now_s) {
+  require(state_ == State::Outbound || state_ == State::AtGoal || state_ == State::Return,
+          "abort");
+  finish(EndReason::Aborted, now_s);
+}
+
+void TaskAgent::finish(EndReason end, double now_s) {
+  advance_clock(now_s);
+  // A task that never reached its goal spent all its time on the way out.
+  if (state_ == State::Outbound) account_.partial_time_s = account_.elapsed_s;
+  state_ = State::Done;
+
+  TaskFinished event;
+  event.task_id = account_.task_id;
+  event.robot_id = robot_id_;
+  event.partial_time_s = account_.partial_time_s;
+  event.total_time_s = account_.elapsed_s;
+  event.fixed_unknown_outbound = account_.fixed_outbound;
+  event.fixed_unknown_return = account_.fixed_return;
+  event.moving_unknown_outbound = account_.moving_outbound;
+  event.moving_unknown_return = account_.moving_return;
+  event.mean_velocity_mps =
+      account_.elapsed_s > 0.0 ? account_.total_distance_m / account_.elapsed_s : 0.0;
+  event.end = end;
+  sink_.on_task_finished(event);
+}
+
+}  // namespace punctual

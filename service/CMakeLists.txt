@@ -1,0 +1,7 @@
+# The central prediction service: a pure core, the PostgreSQL store, the DDS adapters,
+# the engine that ties them together, and the punctual-service executable.
+add_subdirectory(core)
+add_subdirectory(store)
+add_subdirectory(dds)
+add_subdirectory(engine)
+add_subdirectory(app)

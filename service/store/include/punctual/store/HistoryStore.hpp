@@ -1,0 +1,104 @@
+#pragma once
+/// The boundary between the service and its persistent state: the fleet's main and
+/// auxiliary histories and the tasks table. Two implementations honour one contract
+/// (tests/store/StoreContractTest.cpp): PgHistoryStore (PostgreSQL, libpq) and
+/// MemoryHistoryStore (in memory, for fast experiments and tests).
+
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <punctual/core/Auxiliary.hpp>
+#include <punctual/core/Matching.hpp>
+#include <punctual/core/Messages.hpp>
+#include <punctual/core/Outcome.hpp>
+#include <punctual/core/Statistics.hpp>
+#include <punctual/core/Types.hpp>
+
+namespace punctual {
+
+/// A store failure: server unreachable, statement failed, schema newer than this binary.
+class StoreError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Where a task is in its life, as the tasks table keeps it.
+enum class TaskState : std::uint8_t { Started = 0, AtGoal = 1, Finished = 2, Abandoned = 3 };
+
+/// "started" / "at_goal" / "finished" / "abandoned".
+const char* to_string(TaskState state);
+/// Parses a name produced by to_string(); throws std::invalid_argument otherwise.
+TaskState parse_task_state(const std::string& name);
+
+/// A task from start to outcome.
+struct TaskRow {
+  TaskStarted started;                     ///< as the agent announced it
+  TaskState state = TaskState::Started;
+  std::optional<GoalReached> goal;         ///< once at goal
+  std::optional<Prediction> prediction;    ///< the prediction made at goal
+  std::optional<TaskResult> result;        ///< once finished
+  std::optional<bool> prediction_correct;  ///< once finished and judged
+};
+
+/// Persistent histories and tasks. Unknown environments are created on first use with
+/// default settings (UTC, capacity 1000). Every write that belongs together is atomic.
+/// Methods throw StoreError on failure and std::invalid_argument on malformed input.
+class HistoryStore {
+ public:
+  virtual ~HistoryStore() = default;
+
+  /// Creates or updates an environment (time zone, main-history capacity).
+  virtual void put_environment(const Environment& environment) = 0;
+  /// The environment's settings; nullopt when unknown.
+  virtual std::optional<Environment> environment(const std::string& id) = 0;
+  /// Sets the capacity of one route (records kept for it), or removes it with nullopt.
+  virtual void set_route_capacity(const RouteKey& route, const MatchingRule& rule,
+                                  std::optional<std::int64_t> capacity) = 0;
+
+  /// Statistics over the route's main-history records; nullopt when there are none.
+  virtual std::optional<RouteStatistics> route_statistics(const RouteKey& route,
+                                                          const MatchingRule& rule) = 0;
+  /// The route's main-history records, oldest first.
+  virtual std::vector<HistoryRecord> route_records(const RouteKey& route,
+                                                   const MatchingRule& rule) = 0;
+  /// Main-history records of an environment, all routes.
+  virtual std::int64_t history_size(const std::string& environment) = 0;
+  /// Auxiliary records of the route's home and goal (signature ignored) selected by
+  /// `criterion`, newest first; the time window is evaluated in the environment's zone.
+  /// CriterionKind::None returns nothing.
+  virtual std::vector<AuxiliaryRecord> auxiliary_records(const RouteKey& route,
+                                                         const MatchingRule& rule,
+                                                         const AuxiliaryCriterion& criterion) = 0;
+
+  /// Adds a main-history record; when the route's or the environment's capacity is
+  /// reached the oldest record (route's, then environment's) is replaced.
+  /// Returns false (and changes nothing) when the task id is already recorded.
+  virtual bool add_history(const HistoryRecord& record, const MatchingRule& rule) = 0;
+  /// Adds an auxiliary record; false when the task id is already recorded.
+  virtual bool add_auxiliary(const AuxiliaryRecord& record, const MatchingRule& rule) = 0;
+
+  /// Records a started task; false when the task id is known already.
+  virtual bool start_task(const TaskStarted& started) = 0;
+  /// Records the goal and the prediction made there; false when the task is unknown or
+  /// already past the goal.
+  virtual bool record_goal(const GoalReached& goal, const Prediction& prediction) = 0;
+  /// Ends a task in one transaction: its result and state, the main or auxiliary record
+  /// that `booking` carries, and the prediction's correctness. False (nothing written)
+  /// when the task is already finished; an unknown task is recorded as it ends.
+  virtual bool finish_task(const TaskResult& result, const Bookkeeping& booking,
+                           const MatchingRule& rule) = 0;
+  /// Marks a task whose agent died as abandoned; false when unknown or already ended.
+  virtual bool abandon_task(const std::string& task_id) = 0;
+  /// One task; nullopt when unknown.
+  virtual std::optional<TaskRow> task(const std::string& task_id) = 0;
+  /// Tasks started but not ended (for a restarted service), oldest first.
+  virtual std::vector<TaskRow> open_tasks() = 0;
+  /// Running figures of an environment from the tasks table (rejected_messages is 0: the
+  /// service counts those).
+  virtual EnvironmentSummary summary(const std::string& environment) = 0;
+};
+
+}  // namespace punctual

@@ -1,0 +1,25 @@
+# Test suites, mirroring the source tree. One GoogleTest executable per area.
+include(GoogleTest)
+
+# punctual_add_test(NAME SOURCES a.cpp b.cpp LIBS punctual::core ... [LABELS l1 l2])
+# Builds a GoogleTest executable and registers each of its tests with ctest.
+function(punctual_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main punctual::warnings)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  set(labels unit)
+  if(ARG_LABELS)
+    set(labels ${ARG_LABELS})
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${labels}")
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(store)
+add_subdirectory(dds)
+add_subdirectory(engine)
+add_subdirectory(app)
+add_subdirectory(robot_agent)
+add_subdirectory(sim_fleet)
+add_subdirectory(perf)

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Installs what is missing, builds, starts a throwaway PostgreSQL and runs every test.
+# Exits non-zero on any failure. Never touches the machine's own PostgreSQL cluster:
+# pg_virtualenv creates a private cluster on a free port and drops it afterwards.
+# Note: pg_virtualenv runs its cluster with fsync=off, which is fine for tests (durability
+# across a machine crash is not what they check; a service kill -9 is, and that survives
+# without fsync because the server itself keeps running).
+#
+# Environment: BUILD_DIR (default build), JOBS (default nproc), CTEST_ARGS (extra ctest flags).
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$here"
+
+deploy/install-deps.sh
+
+build_dir="${BUILD_DIR:-build}"
+jobs="${JOBS:-$(nproc)}"
+werror=OFF
+if [ "${CI:-}" = "true" ] || [ "${PUNCTUAL_WERROR:-}" = "ON" ]; then werror=ON; fi
+
+cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DPUNCTUAL_WERROR="$werror"
+cmake --build "$build_dir" -j "$jobs"
+
+# Tests that need PostgreSQL fail (not skip) when it is missing.
+export PUNCTUAL_REQUIRE_PG=1
+# Keep DDS traffic of the tests on this machine and off any other test run's domain.
+export PUNCTUAL_TEST_DOMAIN="${PUNCTUAL_TEST_DOMAIN:-$(( (RANDOM % 100) + 100 ))}"
+
+# shellcheck disable=SC2086
+pg_virtualenv -v 15 -- ctest --test-dir "$build_dir" --output-on-failure -j "$jobs" ${CTEST_ARGS:-}
