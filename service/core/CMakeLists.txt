@@ -2,10 +2,12 @@
 # Pure: no DDS, no SQL, no clock.
 add_library(punctual_core
   src/Auxiliary.cpp
+  src/Evaluation.cpp
   src/Formula.cpp
   src/Matching.cpp
   src/Messages.cpp
   src/Outcome.cpp
+  src/Predictors.cpp
   src/Statistics.cpp
 )
 add_library(punctual::core ALIAS punctual_core)

@@ -1,9 +1,11 @@
 punctual_add_test(punctual_core_tests
   SOURCES
     AuxiliaryTest.cpp
+    EvaluationTest.cpp
     FormulaTest.cpp
     MatchingTest.cpp
     OutcomeTest.cpp
+    PredictorsTest.cpp
     StatisticsTest.cpp
   LIBS punctual::core
 )

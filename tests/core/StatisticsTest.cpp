@@ -20,6 +20,10 @@ TEST(Statistics, MeansSpreadAndRange) {
   EXPECT_DOUBLE_EQ(s->tat_s, 103.0);
   EXPECT_DOUBLE_EQ(s->pt_stddev_s, 2.0);  // sample standard deviation
   EXPECT_NEAR(s->tt_stddev_s, std::sqrt((9.0 + 1.0 + 16.0) / 2.0), 1e-12);
+  // return legs 60, 60, 63
+  EXPECT_NEAR(s->rt_stddev_s, std::sqrt((1.0 + 1.0 + 4.0) / 2.0), 1e-12);
+  // PT deviations -2, 0, 2 against return deviations -1, -1, 2
+  EXPECT_NEAR(s->pt_rt_covariance_s2, (2.0 + 0.0 + 4.0) / 2.0, 1e-12);
   EXPECT_DOUBLE_EQ(s->pt_min_s, 40.0);
   EXPECT_DOUBLE_EQ(s->pt_max_s, 44.0);
   EXPECT_DOUBLE_EQ(s->tt_min_s, 100.0);

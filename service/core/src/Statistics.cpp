@@ -55,12 +55,24 @@ std::optional<RouteStatistics> compute_statistics(const std::vector<double>& par
   const Moments pt = moments(partial_s);
   const Moments tt = moments(total_s);
   const Moments vel = moments(velocity_mps);
+  std::vector<double> return_s(partial_s.size());
+  for (std::size_t i = 0; i < partial_s.size(); ++i) return_s[i] = total_s[i] - partial_s[i];
+  const Moments rt = moments(return_s);
+  double cov = 0.0;
+  if (partial_s.size() > 1) {
+    for (std::size_t i = 0; i < partial_s.size(); ++i) {
+      cov += (partial_s[i] - pt.mean) * (return_s[i] - rt.mean);
+    }
+    cov /= static_cast<double>(partial_s.size() - 1);
+  }
   RouteStatistics s;
   s.count = partial_s.size();
   s.pat_s = pt.mean;
   s.tat_s = tt.mean;
   s.pt_stddev_s = pt.stddev;
   s.tt_stddev_s = tt.stddev;
+  s.rt_stddev_s = rt.stddev;
+  s.pt_rt_covariance_s2 = cov;
   s.pt_min_s = pt.min;
   s.pt_max_s = pt.max;
   s.tt_min_s = tt.min;

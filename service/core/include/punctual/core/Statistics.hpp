@@ -16,6 +16,8 @@ struct RouteStatistics {
   double tat_s = 0.0;             ///< TAT: mean total time, seconds
   double pt_stddev_s = 0.0;       ///< sample standard deviation of PT (0 for one record), s
   double tt_stddev_s = 0.0;       ///< sample standard deviation of TT (0 for one record), s
+  double rt_stddev_s = 0.0;       ///< sample standard deviation of the return leg TT - PT, s
+  double pt_rt_covariance_s2 = 0.0;  ///< sample covariance of PT and TT - PT (0 for one), s^2
   double pt_min_s = 0.0;          ///< s
   double pt_max_s = 0.0;          ///< s
   double tt_min_s = 0.0;          ///< s

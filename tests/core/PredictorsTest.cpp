@@ -1,0 +1,207 @@
+#include <punctual/core/Predictors.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <stdexcept>
+#include <vector>
+
+namespace punctual {
+namespace {
+
+RouteStatistics clean_stats() {
+  RouteStatistics s;
+  s.count = 100;
+  s.pat_s = 42.0;
+  s.tat_s = 102.0;
+  s.pt_stddev_s = 1.0;
+  s.tt_stddev_s = 2.0;
+  s.rt_stddev_s = 1.5;
+  s.pt_rt_covariance_s2 = 0.0;
+  return s;
+}
+
+PredictionConfig formula_config() {
+  PredictionConfig c;
+  c.min_history = 10;
+  return c;
+}
+
+TEST(MissProbability, HalfAtTheExpectedTotal) {
+  const RouteStatistics s = clean_stats();
+  GoalState g;
+  g.current_execution_time_s = 42.0;
+  g.deadline_s = 102.0;  // exactly CET + expected return
+  const Prediction paper = predict(g, s, formula_config());
+  const MissRisk r = miss_probability_at_goal(g, &s, paper, ProbabilityConfig{});
+  ASSERT_TRUE(r.valid);
+  EXPECT_NEAR(r.probability, 0.5, 1e-9);
+  EXPECT_NEAR(r.expected_total_s, 102.0, 1e-9);
+  EXPECT_NEAR(r.sigma_s, 1.5 * std::sqrt(1.01), 1e-9);
+}
+
+TEST(MissProbability, MonotoneInTheDeadline) {
+  const RouteStatistics s = clean_stats();
+  GoalState g;
+  g.current_execution_time_s = 42.0;
+  double last = 1.0;
+  for (double dl = 95.0; dl <= 110.0; dl += 1.0) {
+    g.deadline_s = dl;
+    const MissRisk r =
+        miss_probability_at_goal(g, &s, predict(g, s, formula_config()), ProbabilityConfig{});
+    EXPECT_LE(r.probability, last);
+    last = r.probability;
+  }
+  EXPECT_LT(last, 0.001);
+}
+
+TEST(MissProbability, ConditionsOnASlowOutboundLeg) {
+  RouteStatistics s = clean_stats();
+  s.pt_rt_covariance_s2 = 1.2;  // slow out, slow back (beta = 1.2)
+  GoalState g;
+  g.current_execution_time_s = 44.0;  // 2 s slower than PAT
+  g.deadline_s = 104.5;
+  const Prediction paper = predict(g, s, formula_config());
+  EXPECT_EQ(paper.verdict, Verdict::Meet);  // 60.5 >= 60
+  ProbabilityConfig cond;
+  const MissRisk r = miss_probability_at_goal(g, &s, paper, cond);
+  EXPECT_NEAR(r.expected_total_s, 44.0 + 60.0 + 1.2 * 2.0, 1e-9);
+  EXPECT_GT(r.probability, 0.5);  // the regression expects 106.4 > 104.5
+  ProbabilityConfig plain;
+  plain.condition_on_outbound = false;
+  EXPECT_LT(miss_probability_at_goal(g, &s, paper, plain).probability, 0.5);
+}
+
+TEST(MissProbability, InvalidWithoutHistory) {
+  GoalState g;
+  g.current_execution_time_s = 42.0;
+  g.deadline_s = 100.0;
+  const Prediction paper = predict(g, std::nullopt, formula_config());
+  EXPECT_FALSE(miss_probability_at_goal(g, nullptr, paper, ProbabilityConfig{}).valid);
+}
+
+// Calibration on synthetic data drawn from the model's own assumptions: the predicted
+// probabilities must match observed frequencies.
+TEST(MissProbability, CalibratedOnGaussianRuns) {
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> pt(42.0, 1.0), rt(60.0, 1.5);
+  std::vector<double> p_hist, t_hist, v_hist;
+  for (int i = 0; i < 500; ++i) {
+    const double a = pt(rng);
+    p_hist.push_back(a);
+    t_hist.push_back(a + rt(rng));
+    v_hist.push_back(0.5);
+  }
+  const RouteStatistics s = *compute_statistics(p_hist, t_hist, v_hist);
+  std::uniform_real_distribution<double> dl(98.0, 106.0);
+  double predicted = 0.0;
+  int missed = 0;
+  const int n = 4000;
+  for (int i = 0; i < n; ++i) {
+    GoalState g;
+    g.current_execution_time_s = pt(rng);
+    g.deadline_s = dl(rng);
+    const double total = g.current_execution_time_s + rt(rng);
+    const MissRisk r =
+        miss_probability_at_goal(g, &s, predict(g, s, formula_config()), ProbabilityConfig{});
+    predicted += r.probability;
+    missed += total > g.deadline_s ? 1 : 0;
+  }
+  EXPECT_NEAR(predicted / n, static_cast<double>(missed) / n, 0.03);
+}
+
+TEST(EarlyWarning, RiskFallsAsAFastRobotProgresses) {
+  const RouteStatistics s = clean_stats();
+  ProgressState p;
+  p.deadline_s = 101.0;
+  p.elapsed_s = 0.0;
+  const MissRisk at_start = early_miss_probability(p, s, ProbabilityConfig{});
+  EXPECT_NEAR(at_start.expected_total_s, 102.0, 1e-9);
+  EXPECT_GT(at_start.probability, 0.5);
+  // Half the way out after only 19 s: this robot is fast.
+  p.elapsed_s = 19.0;
+  p.leg_elapsed_s = 19.0;
+  p.leg_fraction = 0.5;
+  const MissRisk half = early_miss_probability(p, s, ProbabilityConfig{});
+  EXPECT_LT(half.expected_total_s, 102.0);
+  EXPECT_LT(half.probability, at_start.probability);
+}
+
+TEST(EarlyWarning, ReturningLegOnly) {
+  const RouteStatistics s = clean_stats();
+  ProgressState p;
+  p.deadline_s = 110.0;
+  p.elapsed_s = 72.0;  // 30 s into the return leg, halfway
+  p.returning = true;
+  p.leg_elapsed_s = 30.0;
+  p.leg_fraction = 0.5;
+  const MissRisk r = early_miss_probability(p, s, ProbabilityConfig{});
+  EXPECT_NEAR(r.expected_total_s, 72.0 + 30.0, 1e-9);
+  EXPECT_LT(r.probability, 0.01);
+}
+
+TEST(EarlyWarning, BadProgressIsRejected) {
+  const RouteStatistics s = clean_stats();
+  ProgressState p;
+  p.deadline_s = 100.0;
+  p.leg_fraction = 1.5;
+  EXPECT_THROW(early_miss_probability(p, s, ProbabilityConfig{}), std::invalid_argument);
+  p.leg_fraction = 0.5;
+  p.elapsed_s = 1.0;
+  p.leg_elapsed_s = 2.0;
+  EXPECT_THROW(early_miss_probability(p, s, ProbabilityConfig{}), std::invalid_argument);
+  p.leg_elapsed_s = 1.0;
+  p.deadline_s = 0.0;
+  EXPECT_THROW(early_miss_probability(p, s, ProbabilityConfig{}), std::invalid_argument);
+}
+
+std::vector<CandidateVerdict> verdicts(const AutoAuxiliary& a, bool off, bool latest, bool all) {
+  std::vector<CandidateVerdict> v;
+  const auto& o = a.options();
+  v.push_back({o[0], off});
+  v.push_back({o[1], latest});
+  v.push_back({o[2], all});
+  return v;
+}
+
+TEST(AutoAuxiliary, TurnsOnPicksTheBestAndTurnsOff) {
+  AutoAuxiliaryConfig c;
+  c.window = 10;
+  c.enable_after_wrong = 3;
+  AutoAuxiliary a(c);
+  ASSERT_EQ(a.options().size(), 3U);
+  for (int i = 0; i < 10; ++i) a.observe(verdicts(a, true, true, true));
+  EXPECT_FALSE(a.enabled());
+  // The environment changes: the formula alone goes wrong, latest-5 would be right.
+  a.observe(verdicts(a, false, true, false));
+  a.observe(verdicts(a, false, true, false));
+  EXPECT_FALSE(a.enabled());  // two wrong: not yet
+  a.observe(verdicts(a, false, true, false));
+  ASSERT_TRUE(a.enabled());
+  EXPECT_EQ(a.current().kind, CriterionKind::LatestN);
+  // Back to normal, and the correction now hurts: it turns itself off.
+  for (int i = 0; i < 10; ++i) a.observe(verdicts(a, true, false, false));
+  EXPECT_FALSE(a.enabled());
+}
+
+TEST(AutoAuxiliary, DoesNotTurnOnWhenNoCriterionHelps) {
+  AutoAuxiliary a(AutoAuxiliaryConfig{});
+  for (int i = 0; i < 30; ++i) a.observe(verdicts(a, i % 2 == 0, i % 2 == 0, i % 2 == 0));
+  EXPECT_FALSE(a.enabled());
+}
+
+TEST(AutoAuxiliary, RejectsMissingVerdictsAndBadConfig) {
+  AutoAuxiliary a(AutoAuxiliaryConfig{});
+  std::vector<CandidateVerdict> partial = {{a.options()[0], true}};
+  EXPECT_THROW(a.observe(partial), std::invalid_argument);
+  AutoAuxiliaryConfig bad;
+  bad.window = 0;
+  EXPECT_THROW(AutoAuxiliary{bad}, std::invalid_argument);
+  bad = AutoAuxiliaryConfig{};
+  bad.candidates = {AuxiliaryCriterion{}};
+  EXPECT_THROW(AutoAuxiliary{bad}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace punctual
