@@ -27,4 +27,4 @@ export PUNCTUAL_REQUIRE_PG=1
 export PUNCTUAL_TEST_DOMAIN="${PUNCTUAL_TEST_DOMAIN:-$(( (RANDOM % 100) + 100 ))}"
 
 # shellcheck disable=SC2086
-pg_virtualenv -v 15 -- ctest --test-dir "$build_dir" --output-on-failure -j "$jobs" ${CTEST_ARGS:-}
+pg_virtualenv -t -v 15 -- ctest --test-dir "$build_dir" --output-on-failure -j "$jobs" ${CTEST_ARGS:-}

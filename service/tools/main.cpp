@@ -1,0 +1,34 @@
+// punctual-history: seeds and inspects the fleet's histories in PostgreSQL.
+#include <iostream>
+#include <stdexcept>
+
+#include <CLI/CLI.hpp>
+
+#include <punctual/store/PgHistoryStore.hpp>
+
+#include "HistoryTool.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"punctual-history: seed and inspect Punctual's histories in PostgreSQL"};
+  punctual::PgStoreConfig db;
+  app.add_option("--db", db.conninfo, "libpq connection string (default: PG* variables)");
+  app.require_subcommand(1);
+  punctual::HistoryDemoOptions demo;
+  CLI::App* demo_cmd = app.add_subcommand(
+      "demo", "load a generated history of three routes and print predictions with every term");
+  demo_cmd->add_option("--environment", demo.environment, "environment id");
+  demo_cmd->add_option("--time-zone", demo.time_zone, "the environment's IANA time zone");
+  demo_cmd->add_option("--records", demo.records_per_route, "records per route")->check(CLI::PositiveNumber);
+  demo_cmd->add_option("--min-history", demo.min_history, "records needed to predict")->check(CLI::PositiveNumber);
+  demo_cmd->add_option("--seed", demo.seed, "random seed");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    punctual::validate_config(db);
+    punctual::PgHistoryStore store(db);
+    if (*demo_cmd) punctual::run_history_demo(store, demo, std::cout);
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "punctual-history: " << e.what() << '\n';
+    return 1;
+  }
+}
