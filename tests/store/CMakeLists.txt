@@ -1,1 +1,19 @@
-# (being written)
+# The HistoryStore contract (StoreContractTest.cpp) runs against both implementations:
+# in memory as a unit test, and on PostgreSQL, with the PostgreSQL-only tests, as an
+# integration test. The PostgreSQL tests reach the server through libpq's PG* variables,
+# skip when it is unreachable, and fail instead when PUNCTUAL_REQUIRE_PG=1.
+punctual_add_test(punctual_store_tests
+  SOURCES
+    StoreContractTest.cpp
+  LIBS punctual::store
+)
+
+punctual_add_test(punctual_store_pg_tests
+  SOURCES
+    StoreContractTest.cpp
+    PgStoreTest.cpp
+    PgTestSupport.cpp
+  LIBS punctual::store PostgreSQL::PostgreSQL Threads::Threads
+  LABELS integration
+)
+target_compile_definitions(punctual_store_pg_tests PRIVATE PUNCTUAL_STORE_CONTRACT_PG)

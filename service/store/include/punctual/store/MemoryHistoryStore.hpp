@@ -1,0 +1,91 @@
+#pragma once
+/// The in-memory implementation of HistoryStore: the same contract as PgHistoryStore,
+/// nothing persisted. For tests and fast experiments.
+
+#include <cstdint>
+#include <map>
+#include <mutex>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <punctual/store/HistoryStore.hpp>
+
+namespace punctual {
+
+/// HistoryStore in memory, built on the core's matching, statistics and auxiliary
+/// selection. Thread-safe (one mutex). Times are kept to the microsecond, as in PostgreSQL.
+class MemoryHistoryStore final : public HistoryStore {
+ public:
+  MemoryHistoryStore() = default;
+
+  // HistoryStore, documented in HistoryStore.hpp.
+  void put_environment(const Environment& environment) override;
+  std::optional<Environment> environment(const std::string& id) override;
+  void set_route_capacity(const RouteKey& route, const MatchingRule& rule,
+                          std::optional<std::int64_t> capacity) override;
+  std::optional<RouteStatistics> route_statistics(const RouteKey& route,
+                                                  const MatchingRule& rule) override;
+  std::vector<HistoryRecord> route_records(const RouteKey& route,
+                                           const MatchingRule& rule) override;
+  std::int64_t history_size(const std::string& environment) override;
+  std::vector<AuxiliaryRecord> auxiliary_records(const RouteKey& route, const MatchingRule& rule,
+                                                 const AuxiliaryCriterion& criterion) override;
+  bool add_history(const HistoryRecord& record, const MatchingRule& rule) override;
+  bool add_auxiliary(const AuxiliaryRecord& record, const MatchingRule& rule) override;
+  bool start_task(const TaskStarted& started) override;
+  bool record_goal(const GoalReached& goal, const Prediction& prediction) override;
+  bool finish_task(const TaskResult& result, const Bookkeeping& booking,
+                   const MatchingRule& rule) override;
+  bool abandon_task(const std::string& task_id) override;
+  std::optional<TaskRow> task(const std::string& task_id) override;
+  std::vector<TaskRow> open_tasks() override;
+  EnvironmentSummary summary(const std::string& environment) override;
+
+ private:
+  struct Route {
+    RouteKey key;                         ///< stations of the route's first record
+    std::optional<std::int64_t> capacity;
+    std::set<std::int64_t> records;       ///< seq of its records
+  };
+  struct Trip {
+    std::string environment;
+    Station home;
+    Station goal;
+    std::vector<std::string> records;     ///< task ids of its auxiliary records
+  };
+  struct Stored {
+    std::size_t route;                    ///< index into routes_
+    HistoryRecord record;
+  };
+  struct EnvState {
+    Environment settings;
+    std::set<std::int64_t> records;       ///< seq of its main-history records
+  };
+  struct TaskEntry {
+    std::int64_t seq = 0;
+    TaskRow row;
+  };
+
+  EnvState& ensure_environment(const std::string& id);
+  std::size_t find_or_add_route(const RouteKey& key, const MatchingRule& rule);
+  std::vector<std::size_t> matching_routes(const RouteKey& key, const MatchingRule& rule) const;
+  bool add_history_locked(const HistoryRecord& record, const MatchingRule& rule);
+  bool add_auxiliary_locked(const AuxiliaryRecord& record, const MatchingRule& rule);
+  void erase_record(std::int64_t seq);
+  void trim_route(std::size_t route);
+  void trim_environment(EnvState& env);
+  HistoryRecord as_stored(const Stored& stored) const;
+
+  std::mutex mutex_;
+  std::map<std::string, EnvState> environments_;
+  std::vector<Route> routes_;
+  std::vector<Trip> trips_;
+  std::map<std::int64_t, Stored> history_;        ///< by seq (insertion order)
+  std::map<std::string, std::int64_t> history_ids_;  ///< task id -> seq
+  std::map<std::string, std::pair<std::size_t, AuxiliaryRecord>> auxiliary_;  ///< by task id
+  std::map<std::string, TaskEntry> tasks_;
+  std::int64_t next_seq_ = 1;
+};
+
+}  // namespace punctual

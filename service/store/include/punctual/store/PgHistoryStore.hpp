@@ -1,0 +1,71 @@
+#pragma once
+/// The PostgreSQL implementation of HistoryStore (libpq, one connection).
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include <punctual/store/HistoryStore.hpp>
+
+namespace punctual {
+
+/// How PgHistoryStore reaches its database.
+struct PgStoreConfig {
+  /// libpq connection string ("host=... dbname=..." or a postgresql:// URI); empty means
+  /// libpq's defaults and PG* environment variables (PGHOST, PGPORT, PGDATABASE, ...).
+  std::string conninfo;
+  int connect_timeout_s = 5;                ///< seconds to wait for the server; >= 1
+  std::string application_name = "punctual";  ///< shown in pg_stat_activity
+};
+
+/// Throws std::invalid_argument naming the field when the config is malformed.
+void validate_config(const PgStoreConfig& config);
+
+/// HistoryStore on PostgreSQL. Connects and applies the embedded migrations (schema/) in
+/// the constructor; every statement is prepared once per connection and takes its values
+/// as parameters. Thread-safe: calls are serialised on the one connection. When the
+/// connection breaks, a call resets it, prepares its statements again and retries once.
+/// Times are kept to the microsecond.
+class PgHistoryStore final : public HistoryStore {
+ public:
+  /// Connects and migrates; throws StoreError when the server is unreachable, a migration
+  /// fails, or the database's schema is newer than this binary's.
+  explicit PgHistoryStore(const PgStoreConfig& config);
+  ~PgHistoryStore() override;
+  PgHistoryStore(const PgHistoryStore&) = delete;
+  PgHistoryStore& operator=(const PgHistoryStore&) = delete;
+
+  /// The highest schema version this binary knows (its last embedded migration).
+  static int known_schema_version();
+  /// Times the connection was found broken and re-established since construction.
+  std::uint64_t reconnect_count() const;
+
+  // HistoryStore, documented in HistoryStore.hpp.
+  void put_environment(const Environment& environment) override;
+  std::optional<Environment> environment(const std::string& id) override;
+  void set_route_capacity(const RouteKey& route, const MatchingRule& rule,
+                          std::optional<std::int64_t> capacity) override;
+  std::optional<RouteStatistics> route_statistics(const RouteKey& route,
+                                                  const MatchingRule& rule) override;
+  std::vector<HistoryRecord> route_records(const RouteKey& route,
+                                           const MatchingRule& rule) override;
+  std::int64_t history_size(const std::string& environment) override;
+  std::vector<AuxiliaryRecord> auxiliary_records(const RouteKey& route, const MatchingRule& rule,
+                                                 const AuxiliaryCriterion& criterion) override;
+  bool add_history(const HistoryRecord& record, const MatchingRule& rule) override;
+  bool add_auxiliary(const AuxiliaryRecord& record, const MatchingRule& rule) override;
+  bool start_task(const TaskStarted& started) override;
+  bool record_goal(const GoalReached& goal, const Prediction& prediction) override;
+  bool finish_task(const TaskResult& result, const Bookkeeping& booking,
+                   const MatchingRule& rule) override;
+  bool abandon_task(const std::string& task_id) override;
+  std::optional<TaskRow> task(const std::string& task_id) override;
+  std::vector<TaskRow> open_tasks() override;
+  EnvironmentSummary summary(const std::string& environment) override;
+
+ private:
+  class Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace punctual

@@ -1,0 +1,344 @@
+#include <punctual/store/MemoryHistoryStore.hpp>
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "StoreText.hpp"
+#include "StoreValidation.hpp"
+
+namespace punctual {
+
+using namespace store_detail;
+
+namespace {
+
+bool is_open(TaskState state) { return state == TaskState::Started || state == TaskState::AtGoal; }
+
+// The auxiliary history's notion of a route: environment, home and goal.
+AuxiliaryRecord trip_probe(const std::string& environment, const Station& home,
+                           const Station& goal) {
+  AuxiliaryRecord probe;
+  probe.environment = environment;
+  probe.home = home;
+  probe.goal = goal;
+  return probe;
+}
+
+}  // namespace
+
+MemoryHistoryStore::EnvState& MemoryHistoryStore::ensure_environment(const std::string& id) {
+  auto it = environments_.find(id);
+  if (it == environments_.end()) {
+    EnvState state;
+    state.settings.id = id;
+    it = environments_.emplace(id, std::move(state)).first;
+  }
+  return it->second;
+}
+
+std::size_t MemoryHistoryStore::find_or_add_route(const RouteKey& key, const MatchingRule& rule) {
+  for (std::size_t i = 0; i < routes_.size(); ++i) {
+    if (route_matches(key, routes_[i].key, rule)) return i;
+  }
+  Route route;
+  route.key = key;
+  routes_.push_back(std::move(route));
+  return routes_.size() - 1;
+}
+
+std::vector<std::size_t> MemoryHistoryStore::matching_routes(const RouteKey& key,
+                                                             const MatchingRule& rule) const {
+  std::vector<std::size_t> found;
+  for (std::size_t i = 0; i < routes_.size(); ++i) {
+    if (route_matches(key, routes_[i].key, rule)) found.push_back(i);
+  }
+  return found;
+}
+
+HistoryRecord MemoryHistoryStore::as_stored(const Stored& stored) const {
+  HistoryRecord record = stored.record;
+  record.route = routes_[stored.route].key;
+  return record;
+}
+
+void MemoryHistoryStore::erase_record(std::int64_t seq) {
+  const auto it = history_.find(seq);
+  if (it == history_.end()) return;
+  routes_[it->second.route].records.erase(seq);
+  environments_.at(it->second.record.route.environment).records.erase(seq);
+  history_ids_.erase(it->second.record.task_id);
+  history_.erase(it);
+}
+
+void MemoryHistoryStore::trim_route(std::size_t route) {
+  const std::optional<std::int64_t> capacity = routes_[route].capacity;
+  if (!capacity) return;
+  while (static_cast<std::int64_t>(routes_[route].records.size()) > *capacity) {
+    erase_record(*routes_[route].records.begin());
+  }
+}
+
+void MemoryHistoryStore::trim_environment(EnvState& env) {
+  while (static_cast<std::int64_t>(env.records.size()) > env.settings.history_capacity) {
+    erase_record(*env.records.begin());
+  }
+}
+
+void MemoryHistoryStore::put_environment(const Environment& environment) {
+  validate_environment(environment);
+  std::lock_guard<std::mutex> lock(mutex_);
+  EnvState& env = ensure_environment(environment.id);
+  env.settings = environment;
+  trim_environment(env);
+}
+
+std::optional<Environment> MemoryHistoryStore::environment(const std::string& id) {
+  require_id(id, "environment");
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = environments_.find(id);
+  if (it == environments_.end()) return std::nullopt;
+  return it->second.settings;
+}
+
+void MemoryHistoryStore::set_route_capacity(const RouteKey& route, const MatchingRule& rule,
+                                            std::optional<std::int64_t> capacity) {
+  validate_rule(rule);
+  validate_route_key(route);
+  validate_capacity(capacity);
+  std::lock_guard<std::mutex> lock(mutex_);
+  ensure_environment(route.environment);
+  const std::size_t index = find_or_add_route(route, rule);
+  routes_[index].capacity = capacity;
+  trim_route(index);
+}
+
+std::optional<RouteStatistics> MemoryHistoryStore::route_statistics(const RouteKey& route,
+                                                                    const MatchingRule& rule) {
+  validate_rule(rule);
+  validate_route_key(route);
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<HistoryRecord> records;
+  for (std::size_t index : matching_routes(route, rule)) {
+    for (std::int64_t seq : routes_[index].records) records.push_back(history_.at(seq).record);
+  }
+  return compute_statistics(records);
+}
+
+std::vector<HistoryRecord> MemoryHistoryStore::route_records(const RouteKey& route,
+                                                             const MatchingRule& rule) {
+  validate_rule(rule);
+  validate_route_key(route);
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::set<std::int64_t> seqs;
+  for (std::size_t index : matching_routes(route, rule)) {
+    seqs.insert(routes_[index].records.begin(), routes_[index].records.end());
+  }
+  std::vector<HistoryRecord> records;
+  records.reserve(seqs.size());
+  for (std::int64_t seq : seqs) records.push_back(as_stored(history_.at(seq)));
+  return records;
+}
+
+std::int64_t MemoryHistoryStore::history_size(const std::string& environment) {
+  require_id(environment, "environment");
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = environments_.find(environment);
+  return it == environments_.end() ? 0 : static_cast<std::int64_t>(it->second.records.size());
+}
+
+std::vector<AuxiliaryRecord> MemoryHistoryStore::auxiliary_records(
+    const RouteKey& route, const MatchingRule& rule, const AuxiliaryCriterion& criterion) {
+  validate_rule(rule);
+  validate_route_key(route);
+  validate_criterion(criterion);
+  if (criterion.kind == CriterionKind::None) return {};
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<AuxiliaryRecord> records;
+  for (const Trip& trip : trips_) {
+    if (!auxiliary_matches(route, trip_probe(trip.environment, trip.home, trip.goal), rule)) {
+      continue;
+    }
+    for (const std::string& task_id : trip.records) {
+      AuxiliaryRecord record = auxiliary_.at(task_id).second;
+      record.home = trip.home;
+      record.goal = trip.goal;
+      records.push_back(std::move(record));
+    }
+  }
+  const auto env = environments_.find(route.environment);
+  const std::string zone = env == environments_.end() ? "UTC" : env->second.settings.time_zone;
+  return select_auxiliary(std::move(records), criterion, zone);
+}
+
+bool MemoryHistoryStore::add_history_locked(const HistoryRecord& record,
+                                            const MatchingRule& rule) {
+  if (history_ids_.count(record.task_id) != 0) return false;
+  EnvState& env = ensure_environment(record.route.environment);
+  const std::size_t route = find_or_add_route(record.route, rule);
+  const std::int64_t seq = next_seq_++;
+  Stored stored{route, record};
+  stored.record.started_at_s = round_to_micros(record.started_at_s);
+  history_.emplace(seq, std::move(stored));
+  history_ids_.emplace(record.task_id, seq);
+  routes_[route].records.insert(seq);
+  env.records.insert(seq);
+  // The route's own capacity first: replacing its oldest record leaves the environment's
+  // count unchanged. Then the environment's capacity, over all its routes.
+  trim_route(route);
+  trim_environment(env);
+  return true;
+}
+
+bool MemoryHistoryStore::add_history(const HistoryRecord& record, const MatchingRule& rule) {
+  validate_rule(rule);
+  validate_history_record(record);
+  std::lock_guard<std::mutex> lock(mutex_);
+  return add_history_locked(record, rule);
+}
+
+bool MemoryHistoryStore::add_auxiliary_locked(const AuxiliaryRecord& record,
+                                              const MatchingRule& rule) {
+  if (auxiliary_.count(record.task_id) != 0) return false;
+  ensure_environment(record.environment);
+  const RouteKey query{record.environment, record.home, record.goal, ""};
+  std::size_t trip = trips_.size();
+  for (std::size_t i = 0; i < trips_.size(); ++i) {
+    if (auxiliary_matches(query, trip_probe(trips_[i].environment, trips_[i].home,
+                                            trips_[i].goal), rule)) {
+      trip = i;
+      break;
+    }
+  }
+  if (trip == trips_.size()) trips_.push_back(Trip{record.environment, record.home, record.goal, {}});
+  AuxiliaryRecord stored = record;
+  stored.started_at_s = round_to_micros(record.started_at_s);
+  auxiliary_.emplace(record.task_id, std::make_pair(trip, std::move(stored)));
+  trips_[trip].records.push_back(record.task_id);
+  return true;
+}
+
+bool MemoryHistoryStore::add_auxiliary(const AuxiliaryRecord& record, const MatchingRule& rule) {
+  validate_rule(rule);
+  validate_auxiliary_record(record);
+  std::lock_guard<std::mutex> lock(mutex_);
+  return add_auxiliary_locked(record, rule);
+}
+
+bool MemoryHistoryStore::start_task(const TaskStarted& started) {
+  validate_started(started);
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (tasks_.count(started.task_id) != 0) return false;
+  ensure_environment(started.route.environment);
+  TaskEntry entry;
+  entry.seq = next_seq_++;
+  entry.row.started = started;
+  entry.row.started.started_at_s = round_to_micros(started.started_at_s);
+  tasks_.emplace(started.task_id, std::move(entry));
+  return true;
+}
+
+bool MemoryHistoryStore::record_goal(const GoalReached& goal, const Prediction& prediction) {
+  validate_goal(goal);
+  validate_prediction(prediction);
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = tasks_.find(goal.task_id);
+  if (it == tasks_.end() || it->second.row.state != TaskState::Started) return false;
+  it->second.row.state = TaskState::AtGoal;
+  it->second.row.goal = goal;
+  it->second.row.prediction = prediction;
+  return true;
+}
+
+bool MemoryHistoryStore::finish_task(const TaskResult& result, const Bookkeeping& booking,
+                                     const MatchingRule& rule) {
+  validate_rule(rule);
+  validate_booking(result, booking);
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = tasks_.find(result.task_id);
+  if (it != tasks_.end() && it->second.row.state == TaskState::Finished) return false;
+  if (it == tasks_.end()) {
+    ensure_environment(result.route.environment);
+    TaskEntry entry;
+    entry.seq = next_seq_++;
+    entry.row.started.task_id = result.task_id;
+    entry.row.started.route = result.route;
+    entry.row.started.known_obstacles = result.known_obstacles;
+    entry.row.started.deadline_s = result.deadline_s;
+    entry.row.started.started_at_s = round_to_micros(result.started_at_s);
+    it = tasks_.emplace(result.task_id, std::move(entry)).first;
+  }
+  TaskRow& row = it->second.row;
+  row.state = TaskState::Finished;
+  // The task keeps one route, start and deadline: those it started with.
+  TaskResult kept = result;
+  kept.route = row.started.route;
+  kept.started_at_s = row.started.started_at_s;
+  kept.deadline_s = row.started.deadline_s;
+  kept.known_obstacles = row.started.known_obstacles;
+  row.result = std::move(kept);
+  row.prediction_correct = booking.prediction_correct;
+  // Inputs were validated above, so nothing below can fail half-way.
+  if (booking.main_record) add_history_locked(*booking.main_record, rule);
+  if (booking.auxiliary_record) add_auxiliary_locked(*booking.auxiliary_record, rule);
+  return true;
+}
+
+bool MemoryHistoryStore::abandon_task(const std::string& task_id) {
+  require_id(task_id, "task_id");
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = tasks_.find(task_id);
+  if (it == tasks_.end() || !is_open(it->second.row.state)) return false;
+  it->second.row.state = TaskState::Abandoned;
+  return true;
+}
+
+std::optional<TaskRow> MemoryHistoryStore::task(const std::string& task_id) {
+  require_id(task_id, "task_id");
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = tasks_.find(task_id);
+  if (it == tasks_.end()) return std::nullopt;
+  return it->second.row;
+}
+
+std::vector<TaskRow> MemoryHistoryStore::open_tasks() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<const TaskEntry*> open;
+  for (const auto& [id, entry] : tasks_) {
+    if (is_open(entry.row.state)) open.push_back(&entry);
+  }
+  std::sort(open.begin(), open.end(), [](const TaskEntry* a, const TaskEntry* b) {
+    if (a->row.started.started_at_s != b->row.started.started_at_s) {
+      return a->row.started.started_at_s < b->row.started.started_at_s;
+    }
+    return a->seq < b->seq;
+  });
+  std::vector<TaskRow> rows;
+  rows.reserve(open.size());
+  for (const TaskEntry* entry : open) rows.push_back(entry->row);
+  return rows;
+}
+
+EnvironmentSummary MemoryHistoryStore::summary(const std::string& environment) {
+  require_id(environment, "environment");
+  std::lock_guard<std::mutex> lock(mutex_);
+  EnvironmentSummary s;
+  s.environment = environment;
+  for (const auto& [id, entry] : tasks_) {
+    const TaskRow& row = entry.row;
+    if (row.started.route.environment != environment) continue;
+    ++s.tasks_started;
+    if (row.state == TaskState::Finished) ++s.tasks_finished;
+    if (row.state == TaskState::Abandoned) ++s.abandoned;
+    if (row.prediction && row.prediction->mode == Mode::Prediction) ++s.predictions;
+    if (row.prediction && row.prediction->mode == Mode::Learning) ++s.learning;
+    if (row.prediction_correct) {
+      ++s.judged;
+      if (*row.prediction_correct) ++s.correct;
+    }
+  }
+  s.correct_rate = s.judged == 0 ? 0.0 : static_cast<double>(s.correct) /
+                                             static_cast<double>(s.judged);
+  return s;
+}
+
+}  // namespace punctual

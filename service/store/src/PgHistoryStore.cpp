@@ -1,0 +1,842 @@
+#include <punctual/store/PgHistoryStore.hpp>
+
+#include <atomic>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include "Migrations.hpp"
+#include "PgConnection.hpp"
+#include "StoreText.hpp"
+#include "StoreValidation.hpp"
+
+namespace punctual {
+
+using namespace store_detail;
+
+namespace {
+
+// pg_advisory_xact_lock key that serialises migrations of one database ("punct" + 1).
+constexpr std::int64_t kMigrationLockKey = 0x70756e637401;
+
+// Route matching (Matching.hpp) over the routes table `r`.
+// $1 environment, $2 signature, $3..$5 home name/x/y, $6..$8 goal name/x/y, $9 tolerance.
+const std::string kRouteMatch = R"(r.environment_id = $1::text AND r.obstacle_signature = $2::text
+  AND CASE WHEN $3::text <> '' THEN r.home_name = $3::text
+           ELSE sqrt((r.home_x - $4::float8) * (r.home_x - $4::float8)
+                   + (r.home_y - $5::float8) * (r.home_y - $5::float8)) <= $9::float8 END
+  AND CASE WHEN $6::text <> '' THEN r.goal_name = $6::text
+           ELSE sqrt((r.goal_x - $7::float8) * (r.goal_x - $7::float8)
+                   + (r.goal_y - $8::float8) * (r.goal_y - $8::float8)) <= $9::float8 END)";
+
+// Auxiliary matching over the trips table `t`: environment, home and goal, no signature.
+// $1 environment, $2..$4 home name/x/y, $5..$7 goal name/x/y, $8 tolerance.
+const std::string kTripMatch = R"(t.environment_id = $1::text
+  AND CASE WHEN $2::text <> '' THEN t.home_name = $2::text
+           ELSE sqrt((t.home_x - $3::float8) * (t.home_x - $3::float8)
+                   + (t.home_y - $4::float8) * (t.home_y - $4::float8)) <= $8::float8 END
+  AND CASE WHEN $5::text <> '' THEN t.goal_name = $5::text
+           ELSE sqrt((t.goal_x - $6::float8) * (t.goal_x - $6::float8)
+                   + (t.goal_y - $7::float8) * (t.goal_y - $7::float8)) <= $8::float8 END)";
+
+const std::string kHistoryColumns = R"(h.task_id, r.environment_id, r.obstacle_signature,
+  r.home_name, r.home_x, r.home_y, r.goal_name, r.goal_x, r.goal_y,
+  h.partial_time_s, h.total_time_s, h.known_obstacle_count, h.mean_velocity_mps,
+  h.known_obstacles, (extract(epoch FROM h.started_at) * 1000000)::int8)";
+
+const std::string kAuxiliaryColumns = R"(a.task_id, t.environment_id,
+  t.home_name, t.home_x, t.home_y, t.goal_name, t.goal_x, t.goal_y,
+  (extract(epoch FROM a.started_at) * 1000000)::int8, a.dif_obstacles, a.dif_time_s)";
+
+const std::string kTaskColumns = R"(task_id, robot_id, environment_id,
+  home_name, home_x, home_y, goal_name, goal_x, goal_y, obstacle_signature, known_obstacles,
+  deadline_s, (extract(epoch FROM started_at) * 1000000)::int8, state,
+  goal_robot_id, cet_s, goal_fixed_unknown, goal_moving_unknown, goal_fixed_avoidance_s,
+  goal_moving_avoidance_s, goal_mean_velocity_mps, prediction::text,
+  partial_time_s, total_time_s, fixed_unknown_outbound, fixed_unknown_return,
+  moving_unknown_outbound, moving_unknown_return, mean_velocity_mps, end_reason,
+  prediction_correct)";
+
+std::vector<Statement> make_statements() {
+  return {
+      {"env_ensure", "INSERT INTO environments (id) VALUES ($1) ON CONFLICT (id) DO NOTHING"},
+      {"env_lock",
+       "SELECT history_capacity, record_count FROM environments WHERE id = $1 FOR UPDATE"},
+      {"env_put", R"(INSERT INTO environments (id, time_zone, history_capacity)
+         VALUES ($1, $2, $3)
+         ON CONFLICT (id) DO UPDATE
+           SET time_zone = EXCLUDED.time_zone, history_capacity = EXCLUDED.history_capacity
+         RETURNING history_capacity, record_count)"},
+      {"env_get", "SELECT time_zone, history_capacity FROM environments WHERE id = $1"},
+      {"env_size", "SELECT record_count FROM environments WHERE id = $1"},
+      {"env_count_add", R"(UPDATE environments SET record_count = record_count + $2
+         WHERE id = $1 RETURNING history_capacity, record_count)"},
+      {"env_summary", R"(SELECT tasks_started, tasks_finished, predictions, learning, judged,
+         correct, abandoned FROM environments WHERE id = $1)"},
+
+      {"route_find", "SELECT r.id FROM routes r WHERE " + kRouteMatch + " ORDER BY r.id LIMIT 1"},
+      {"route_insert", R"(INSERT INTO routes (environment_id, obstacle_signature,
+           home_name, home_x, home_y, goal_name, goal_x, goal_y)
+         VALUES ($1, $2, $3, $4, $5, $6, $7, $8) RETURNING id)"},
+      {"route_count_add", R"(UPDATE routes SET record_count = record_count + $2
+         WHERE id = $1 RETURNING capacity, record_count)"},
+      {"route_set_capacity",
+       "UPDATE routes SET capacity = $2 WHERE id = $1 RETURNING record_count"},
+      // Lookups run in two steps: the matching route (or trip) ids first, then the rows by
+      // `= ANY(ids)`. The planner cannot estimate the distance test, but it estimates an id
+      // array exactly, so the second step always walks the index (see schema/README.md).
+      {"route_ids", "SELECT coalesce(array_agg(r.id ORDER BY r.id), '{}') FROM routes r WHERE " +
+                        kRouteMatch},
+      {"route_stats", R"(SELECT count(*), avg(partial_time_s), avg(total_time_s),
+           coalesce(stddev_samp(partial_time_s), 0), coalesce(stddev_samp(total_time_s), 0),
+           min(partial_time_s), max(partial_time_s), min(total_time_s), max(total_time_s),
+           avg(mean_velocity_mps)
+         FROM history h WHERE h.route_id = ANY($1::int8[]))"},
+      {"route_records", "SELECT " + kHistoryColumns +
+                            " FROM history h JOIN routes r ON r.id = h.route_id"
+                            " WHERE h.route_id = ANY($1::int8[]) ORDER BY h.seq"},
+
+      // Capacity: delete the oldest $2 records and keep the route counts in step.
+      {"route_trim", R"(WITH gone AS (
+           DELETE FROM history WHERE seq IN (
+             SELECT seq FROM history WHERE route_id = $1 ORDER BY seq LIMIT $2)
+           RETURNING 1),
+         n AS (SELECT count(*) AS n FROM gone),
+         fixed AS (UPDATE routes SET record_count = record_count - n.n FROM n
+                   WHERE id = $1 RETURNING n.n)
+         SELECT coalesce((SELECT n FROM fixed), 0)::int8)"},
+      {"env_trim", R"(WITH gone AS (
+           DELETE FROM history WHERE seq IN (
+             SELECT seq FROM history WHERE environment_id = $1 ORDER BY seq LIMIT $2)
+           RETURNING route_id),
+         per_route AS (SELECT route_id, count(*) AS n FROM gone GROUP BY route_id),
+         fixed AS (UPDATE routes r SET record_count = r.record_count - p.n FROM per_route p
+                   WHERE r.id = p.route_id RETURNING p.n)
+         SELECT coalesce(sum(n), 0)::int8 FROM fixed)"},
+
+      {"history_has", "SELECT 1 FROM history WHERE task_id = $1"},
+      {"history_insert", R"(INSERT INTO history (task_id, environment_id, route_id,
+           partial_time_s, total_time_s, known_obstacle_count, mean_velocity_mps,
+           known_obstacles, started_at)
+         VALUES ($1, $2, $3, $4, $5, $6, $7, $8::float8[],
+                 timestamptz 'epoch' + $9::int8 * interval '1 microsecond')
+         ON CONFLICT (task_id) DO NOTHING RETURNING seq)"},
+
+      {"trip_find", "SELECT t.id FROM trips t WHERE " + kTripMatch + " ORDER BY t.id LIMIT 1"},
+      {"trip_insert", R"(INSERT INTO trips (environment_id, home_name, home_x, home_y,
+           goal_name, goal_x, goal_y) VALUES ($1, $2, $3, $4, $5, $6, $7) RETURNING id)"},
+      {"aux_has", "SELECT 1 FROM auxiliary WHERE task_id = $1"},
+      {"aux_insert", R"(INSERT INTO auxiliary (task_id, environment_id, trip_id, started_at,
+           dif_obstacles, dif_time_s)
+         VALUES ($1, $2, $3, timestamptz 'epoch' + $4::int8 * interval '1 microsecond', $5, $6)
+         ON CONFLICT (task_id) DO NOTHING RETURNING task_id)"},
+      {"trip_ids", "SELECT coalesce(array_agg(t.id ORDER BY t.id), '{}') FROM trips t WHERE " +
+                       kTripMatch},
+      // Latest N: per trip a backward walk of auxiliary_trip that stops after N rows.
+      {"aux_latest", "SELECT " + kAuxiliaryColumns + R"(
+         FROM unnest($1::int8[]) AS m(id)
+         CROSS JOIN LATERAL (
+           SELECT a.task_id, a.trip_id, a.started_at, a.dif_obstacles, a.dif_time_s
+           FROM auxiliary a WHERE a.trip_id = m.id
+           ORDER BY a.started_at DESC, a.task_id LIMIT $2) a
+         JOIN trips t ON t.id = a.trip_id
+         ORDER BY a.started_at DESC, a.task_id LIMIT $2)"},
+      {"aux_all", "SELECT " + kAuxiliaryColumns +
+                      " FROM auxiliary a JOIN trips t ON t.id = a.trip_id"
+                      " WHERE a.trip_id = ANY($1::int8[]) ORDER BY a.started_at DESC, a.task_id"},
+      // Time window in the environment's zone. $2/$3 start/end minute (start == end: the
+      // whole day; start > end wraps midnight), $4 weekday mask (bit 0 = Monday), $5 month
+      // mask (bit 0 = January); a mask of 0 accepts any.
+      {"aux_window", "SELECT " + kAuxiliaryColumns + R"(
+         FROM auxiliary a
+         JOIN trips t ON t.id = a.trip_id
+         JOIN environments e ON e.id = t.environment_id
+         CROSS JOIN LATERAL (SELECT a.started_at AT TIME ZONE e.time_zone AS at) l
+         CROSS JOIN LATERAL (
+           SELECT (extract(hour FROM l.at) * 60 + extract(minute FROM l.at))::int AS minute,
+                  extract(isodow FROM l.at)::int AS dow,
+                  extract(month FROM l.at)::int AS month) f
+         WHERE a.trip_id = ANY($1::int8[])
+           AND ($2::int = $3::int
+                OR ($2::int < $3::int AND f.minute >= $2::int AND f.minute < $3::int)
+                OR ($2::int > $3::int AND (f.minute >= $2::int OR f.minute < $3::int)))
+           AND ($4::int = 0 OR ($4::int & (1 << (f.dow - 1))) <> 0)
+           AND ($5::int = 0 OR ($5::int & (1 << (f.month - 1))) <> 0)
+         ORDER BY a.started_at DESC, a.task_id)"},
+
+      {"task_insert", R"(INSERT INTO tasks (task_id, robot_id, environment_id,
+           home_name, home_x, home_y, goal_name, goal_x, goal_y, obstacle_signature,
+           known_obstacles, deadline_s, started_at, state)
+         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11::float8[], $12,
+                 timestamptz 'epoch' + $13::int8 * interval '1 microsecond', 'started')
+         ON CONFLICT (task_id) DO NOTHING RETURNING task_id)"},
+      {"task_goal", R"(UPDATE tasks SET state = 'at_goal', goal_robot_id = $2, cet_s = $3,
+           goal_fixed_unknown = $4, goal_moving_unknown = $5, goal_fixed_avoidance_s = $6,
+           goal_moving_avoidance_s = $7, goal_mean_velocity_mps = $8, prediction_mode = $9,
+           prediction = $10::jsonb
+         WHERE task_id = $1 AND state = 'started' RETURNING task_id)"},
+      {"task_lock", "SELECT state FROM tasks WHERE task_id = $1 FOR UPDATE"},
+      {"task_finish", R"(UPDATE tasks SET state = 'finished', partial_time_s = $2,
+           total_time_s = $3, fixed_unknown_outbound = $4, fixed_unknown_return = $5,
+           moving_unknown_outbound = $6, moving_unknown_return = $7, mean_velocity_mps = $8,
+           end_reason = $9, prediction_correct = $10
+         WHERE task_id = $1)"},
+      {"task_abandon", R"(UPDATE tasks SET state = 'abandoned'
+         WHERE task_id = $1 AND state IN ('started', 'at_goal') RETURNING task_id)"},
+      {"task_get", "SELECT " + kTaskColumns + " FROM tasks WHERE task_id = $1"},
+      {"task_open", "SELECT " + kTaskColumns +
+                        " FROM tasks WHERE state IN ('started', 'at_goal')"
+                        " ORDER BY started_at, seq"},
+  };
+}
+
+PgParams route_params(const RouteKey& route, const MatchingRule& rule) {
+  PgParams p;
+  p.text(route.environment)
+      .text(route.obstacle_signature)
+      .text(route.home.name)
+      .real(route.home.position.x_m)
+      .real(route.home.position.y_m)
+      .text(route.goal.name)
+      .real(route.goal.position.x_m)
+      .real(route.goal.position.y_m)
+      .real(rule.tolerance_m);
+  return p;
+}
+
+PgParams trip_params(const std::string& environment, const Station& home, const Station& goal,
+                     const MatchingRule& rule) {
+  PgParams p;
+  p.text(environment)
+      .text(home.name)
+      .real(home.position.x_m)
+      .real(home.position.y_m)
+      .text(goal.name)
+      .real(goal.position.x_m)
+      .real(goal.position.y_m)
+      .real(rule.tolerance_m);
+  return p;
+}
+
+Station read_station(const PgResult& r, int row, int column) {
+  Station s;
+  s.name = r.text(row, column);
+  s.position.x_m = r.real(row, column + 1);
+  s.position.y_m = r.real(row, column + 2);
+  return s;
+}
+
+int read_int(const PgResult& r, int row, int column) {
+  return static_cast<int>(r.integer(row, column));
+}
+
+HistoryRecord read_history(const PgResult& r, int row) {
+  HistoryRecord h;
+  h.task_id = r.text(row, 0);
+  h.route.environment = r.text(row, 1);
+  h.route.obstacle_signature = r.text(row, 2);
+  h.route.home = read_station(r, row, 3);
+  h.route.goal = read_station(r, row, 6);
+  h.partial_time_s = r.real(row, 9);
+  h.total_time_s = r.real(row, 10);
+  h.known_obstacle_count = read_int(r, row, 11);
+  h.mean_velocity_mps = r.real(row, 12);
+  h.known_obstacles = parse_points(r.text(row, 13));
+  h.started_at_s = from_micros(r.integer(row, 14));
+  return h;
+}
+
+AuxiliaryRecord read_auxiliary(const PgResult& r, int row) {
+  AuxiliaryRecord a;
+  a.task_id = r.text(row, 0);
+  a.environment = r.text(row, 1);
+  a.home = read_station(r, row, 2);
+  a.goal = read_station(r, row, 5);
+  a.started_at_s = from_micros(r.integer(row, 8));
+  a.dif_obstacles = read_int(r, row, 9);
+  a.dif_time_s = r.real(row, 10);
+  return a;
+}
+
+TaskRow read_task(const PgResult& r, int row) {
+  TaskRow t;
+  TaskStarted& s = t.started;
+  s.task_id = r.text(row, 0);
+  s.robot_id = r.text(row, 1);
+  s.route.environment = r.text(row, 2);
+  s.route.home = read_station(r, row, 3);
+  s.route.goal = read_station(r, row, 6);
+  s.route.obstacle_signature = r.text(row, 9);
+  s.known_obstacles = parse_points(r.text(row, 10));
+  s.deadline_s = r.real(row, 11);
+  s.started_at_s = from_micros(r.integer(row, 12));
+  t.state = parse_task_state(r.text(row, 13));
+  if (!r.is_null(row, 15)) {
+    GoalReached g;
+    g.task_id = s.task_id;
+    g.robot_id = r.text(row, 14);
+    g.cet_s = r.real(row, 15);
+    g.fixed_unknown_outbound = read_int(r, row, 16);
+    g.moving_unknown_outbound = read_int(r, row, 17);
+    g.fixed_avoidance_outbound_s = r.real(row, 18);
+    g.moving_avoidance_outbound_s = r.real(row, 19);
+    g.mean_velocity_outbound_mps = r.real(row, 20);
+    t.goal = std::move(g);
+  }
+  if (!r.is_null(row, 21)) t.prediction = prediction_from_json(r.text(row, 21));
+  if (!r.is_null(row, 29)) {
+    TaskResult res;
+    res.task_id = s.task_id;
+    res.route = s.route;
+    res.started_at_s = s.started_at_s;
+    res.deadline_s = s.deadline_s;
+    res.known_obstacles = s.known_obstacles;
+    res.partial_time_s = r.real(row, 22);
+    res.total_time_s = r.real(row, 23);
+    res.fixed_unknown_outbound = read_int(r, row, 24);
+    res.fixed_unknown_return = read_int(r, row, 25);
+    res.moving_unknown_outbound = read_int(r, row, 26);
+    res.moving_unknown_return = read_int(r, row, 27);
+    res.mean_velocity_mps = r.real(row, 28);
+    res.end = parse_end_reason(r.text(row, 29));
+    t.result = std::move(res);
+  }
+  if (!r.is_null(row, 30)) t.prediction_correct = r.boolean(row, 30);
+  return t;
+}
+
+// BEGIN on construction; ROLLBACK on destruction unless committed.
+class Transaction {
+ public:
+  explicit Transaction(PgConnection& connection) : connection_(connection) {
+    connection_.exec_sql("BEGIN", "BEGIN");
+  }
+  ~Transaction() {
+    if (done_ || !connection_.ok()) return;
+    try {
+      connection_.exec_sql("ROLLBACK", "ROLLBACK");
+    } catch (const StoreError&) {
+      // The connection is going away; the server rolls back on its own.
+    }
+  }
+  Transaction(const Transaction&) = delete;
+  Transaction& operator=(const Transaction&) = delete;
+
+  void commit() {
+    done_ = true;
+    connection_.exec_sql("COMMIT", "COMMIT");
+  }
+  void rollback() {
+    done_ = true;
+    connection_.exec_sql("ROLLBACK", "ROLLBACK");
+  }
+
+ private:
+  PgConnection& connection_;
+  bool done_ = false;
+};
+
+}  // namespace
+
+void validate_config(const PgStoreConfig& config) {
+  if (config.connect_timeout_s < 1) {
+    throw std::invalid_argument("store.connect_timeout_s must be >= 1");
+  }
+  if (config.application_name.empty()) {
+    throw std::invalid_argument("store.application_name must not be empty");
+  }
+}
+
+class PgHistoryStore::Impl {
+ public:
+  explicit Impl(const PgStoreConfig& config)
+      : connection_(config), statements_(make_statements()) {
+    migrate();
+    connection_.prepare(statements_);
+  }
+
+  // Runs `body` under the mutex. A broken connection is reset and its statements prepared
+  // again, then `body` runs once more. A transaction cut by the break was rolled back by
+  // the server; one whose COMMIT was sent but not answered may have committed, which the
+  // retry meets as an existing task id (idempotent, reported as "already recorded").
+  template <typename Body>
+  decltype(auto) call(Body&& body) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    try {
+      if (!connection_.ok()) reconnect();
+      try {
+        return body();
+      } catch (const ConnectionLost&) {
+        reconnect();
+      }
+      return body();
+    } catch (const StoreError&) {
+      throw;
+    } catch (const std::runtime_error& e) {
+      throw StoreError(std::string("PostgreSQL: unexpected data: ") + e.what());
+    }
+  }
+
+  std::uint64_t reconnects() const { return reconnects_.load(); }
+
+  PgConnection& db() { return connection_; }
+
+  // ---- pieces run inside a caller's transaction ----
+
+  std::int64_t find_or_insert_route(const RouteKey& route, const MatchingRule& rule) {
+    PgResult found = connection_.exec("route_find", route_params(route, rule));
+    if (found.rows() > 0) return found.integer(0, 0);
+    PgParams p;
+    p.text(route.environment)
+        .text(route.obstacle_signature)
+        .text(route.home.name)
+        .real(route.home.position.x_m)
+        .real(route.home.position.y_m)
+        .text(route.goal.name)
+        .real(route.goal.position.x_m)
+        .real(route.goal.position.y_m);
+    return connection_.exec("route_insert", p).integer(0, 0);
+  }
+
+  std::int64_t find_or_insert_trip(const AuxiliaryRecord& record, const MatchingRule& rule) {
+    PgResult found = connection_.exec(
+        "trip_find", trip_params(record.environment, record.home, record.goal, rule));
+    if (found.rows() > 0) return found.integer(0, 0);
+    PgParams p;
+    p.text(record.environment)
+        .text(record.home.name)
+        .real(record.home.position.x_m)
+        .real(record.home.position.y_m)
+        .text(record.goal.name)
+        .real(record.goal.position.x_m)
+        .real(record.goal.position.y_m);
+    return connection_.exec("trip_insert", p).integer(0, 0);
+  }
+
+  // The ids (an int8[] literal) that a route_ids/trip_ids statement finds; nullopt for none.
+  std::optional<std::string> ids(const char* statement, const PgParams& params) {
+    PgResult r = connection_.exec(statement, params);
+    const std::string found = r.text(0, 0);
+    if (found == "{}") return std::nullopt;
+    return found;
+  }
+
+  void ensure_and_lock_environment(const std::string& id) {
+    connection_.exec("env_ensure", PgParams().text(id));
+    connection_.exec("env_lock", PgParams().text(id));
+  }
+
+  // Deletes the environment's oldest records beyond its capacity; `count` and `capacity`
+  // are its current figures.
+  void trim_environment(const std::string& id, std::int64_t capacity, std::int64_t count) {
+    if (count <= capacity) return;
+    const std::int64_t removed =
+        connection_.exec("env_trim", PgParams().text(id).integer(count - capacity))
+            .integer(0, 0);
+    connection_.exec("env_count_add", PgParams().text(id).integer(-removed));
+  }
+
+  bool add_history_in(const HistoryRecord& record, const MatchingRule& rule) {
+    const std::string& env = record.route.environment;
+    ensure_and_lock_environment(env);
+    const std::int64_t route = find_or_insert_route(record.route, rule);
+    PgParams insert;
+    insert.text(record.task_id)
+        .text(env)
+        .integer(route)
+        .real(record.partial_time_s)
+        .real(record.total_time_s)
+        .integer(record.known_obstacle_count)
+        .real(record.mean_velocity_mps)
+        .text(format_points(record.known_obstacles))
+        .integer(to_micros(record.started_at_s));
+    if (connection_.exec("history_insert", insert).rows() == 0) return false;
+
+    // The route's capacity first (replacing its own oldest record), then the environment's.
+    PgResult counted = connection_.exec("route_count_add", PgParams().integer(route).integer(1));
+    std::int64_t removed = 0;
+    if (!counted.is_null(0, 0)) {
+      const std::int64_t capacity = counted.integer(0, 0);
+      const std::int64_t count = counted.integer(0, 1);
+      if (count > capacity) {
+        removed = connection_.exec("route_trim", PgParams().integer(route).integer(count - capacity))
+                      .integer(0, 0);
+      }
+    }
+    PgResult env_counted =
+        connection_.exec("env_count_add", PgParams().text(env).integer(1 - removed));
+    trim_environment(env, env_counted.integer(0, 0), env_counted.integer(0, 1));
+    return true;
+  }
+
+  bool add_auxiliary_in(const AuxiliaryRecord& record, const MatchingRule& rule) {
+    // The environment lock also keeps two writers from making the same trip twice.
+    ensure_and_lock_environment(record.environment);
+    const std::int64_t trip = find_or_insert_trip(record, rule);
+    PgParams insert;
+    insert.text(record.task_id)
+        .text(record.environment)
+        .integer(trip)
+        .integer(to_micros(record.started_at_s))
+        .integer(record.dif_obstacles)
+        .real(record.dif_time_s);
+    return connection_.exec("aux_insert", insert).rows() == 1;
+  }
+
+  bool insert_task(const TaskStarted& s) {
+    PgParams p;
+    p.text(s.task_id)
+        .text(s.robot_id)
+        .text(s.route.environment)
+        .text(s.route.home.name)
+        .real(s.route.home.position.x_m)
+        .real(s.route.home.position.y_m)
+        .text(s.route.goal.name)
+        .real(s.route.goal.position.x_m)
+        .real(s.route.goal.position.y_m)
+        .text(s.route.obstacle_signature)
+        .text(format_points(s.known_obstacles))
+        .real(s.deadline_s)
+        .integer(to_micros(s.started_at_s));
+    return connection_.exec("task_insert", p).rows() == 1;
+  }
+
+ private:
+  void reconnect() {
+    connection_.reset();
+    connection_.prepare(statements_);
+    ++reconnects_;
+  }
+
+  void migrate() {
+    const std::vector<Migration>& migrations = embedded_migrations();
+    const int known = migrations.empty() ? 0 : migrations.back().version;
+    Transaction tx(connection_);
+    connection_.exec_params("SELECT pg_advisory_xact_lock($1)",
+                            PgParams().integer(kMigrationLockKey));
+    int current = 0;
+    if (connection_.exec_sql("SELECT to_regclass('schema_version') IS NOT NULL",
+                             "reading the schema version")
+            .boolean(0, 0)) {
+      current = static_cast<int>(
+          connection_.exec_sql("SELECT coalesce(max(version), 0) FROM schema_version",
+                               "reading the schema version")
+              .integer(0, 0));
+    }
+    if (current > known) {
+      throw StoreError("PostgreSQL: the database schema is at version " +
+                       std::to_string(current) + ", newer than version " +
+                       std::to_string(known) +
+                       " known to this binary; refusing to use it (upgrade punctual)");
+    }
+    for (const Migration& m : migrations) {
+      if (m.version <= current) continue;
+      connection_.exec_sql(m.sql, (std::string("migration ") + m.name).c_str());
+      connection_.exec_params("INSERT INTO schema_version (version, name) VALUES ($1, $2)",
+                              PgParams().integer(m.version).text(m.name));
+    }
+    tx.commit();
+  }
+
+  PgConnection connection_;
+  std::vector<Statement> statements_;
+  std::mutex mutex_;
+  std::atomic<std::uint64_t> reconnects_{0};
+};
+
+PgHistoryStore::PgHistoryStore(const PgStoreConfig& config) {
+  validate_config(config);
+  impl_ = std::make_unique<Impl>(config);
+}
+
+PgHistoryStore::~PgHistoryStore() = default;
+
+int PgHistoryStore::known_schema_version() {
+  const std::vector<Migration>& migrations = embedded_migrations();
+  return migrations.empty() ? 0 : migrations.back().version;
+}
+
+std::uint64_t PgHistoryStore::reconnect_count() const { return impl_->reconnects(); }
+
+void PgHistoryStore::put_environment(const Environment& environment) {
+  validate_environment(environment);
+  impl_->call([&] {
+    Transaction tx(impl_->db());
+    PgResult r = impl_->db().exec("env_put", PgParams()
+                                                 .text(environment.id)
+                                                 .text(environment.time_zone)
+                                                 .integer(environment.history_capacity));
+    impl_->trim_environment(environment.id, r.integer(0, 0), r.integer(0, 1));
+    tx.commit();
+  });
+}
+
+std::optional<Environment> PgHistoryStore::environment(const std::string& id) {
+  require_id(id, "environment");
+  return impl_->call([&]() -> std::optional<Environment> {
+    PgResult r = impl_->db().exec("env_get", PgParams().text(id));
+    if (r.rows() == 0) return std::nullopt;
+    Environment e;
+    e.id = id;
+    e.time_zone = r.text(0, 0);
+    e.history_capacity = r.integer(0, 1);
+    return e;
+  });
+}
+
+void PgHistoryStore::set_route_capacity(const RouteKey& route, const MatchingRule& rule,
+                                        std::optional<std::int64_t> capacity) {
+  validate_rule(rule);
+  validate_route_key(route);
+  validate_capacity(capacity);
+  impl_->call([&] {
+    PgConnection& db = impl_->db();
+    Transaction tx(db);
+    impl_->ensure_and_lock_environment(route.environment);
+    const std::int64_t id = impl_->find_or_insert_route(route, rule);
+    const std::int64_t count =
+        db.exec("route_set_capacity", PgParams().integer(id).optional_integer(capacity))
+            .integer(0, 0);
+    if (capacity && count > *capacity) {
+      const std::int64_t removed =
+          db.exec("route_trim", PgParams().integer(id).integer(count - *capacity)).integer(0, 0);
+      db.exec("env_count_add", PgParams().text(route.environment).integer(-removed));
+    }
+    tx.commit();
+  });
+}
+
+std::optional<RouteStatistics> PgHistoryStore::route_statistics(const RouteKey& route,
+                                                                const MatchingRule& rule) {
+  validate_rule(rule);
+  validate_route_key(route);
+  return impl_->call([&]() -> std::optional<RouteStatistics> {
+    const std::optional<std::string> routes = impl_->ids("route_ids", route_params(route, rule));
+    if (!routes) return std::nullopt;
+    PgResult r = impl_->db().exec("route_stats", PgParams().text(*routes));
+    const std::int64_t count = r.integer(0, 0);
+    if (count == 0) return std::nullopt;
+    RouteStatistics s;
+    s.count = static_cast<std::size_t>(count);
+    s.pat_s = r.real(0, 1);
+    s.tat_s = r.real(0, 2);
+    s.pt_stddev_s = r.real(0, 3);
+    s.tt_stddev_s = r.real(0, 4);
+    s.pt_min_s = r.real(0, 5);
+    s.pt_max_s = r.real(0, 6);
+    s.tt_min_s = r.real(0, 7);
+    s.tt_max_s = r.real(0, 8);
+    s.mean_velocity_mps = r.real(0, 9);
+    return s;
+  });
+}
+
+std::vector<HistoryRecord> PgHistoryStore::route_records(const RouteKey& route,
+                                                         const MatchingRule& rule) {
+  validate_rule(rule);
+  validate_route_key(route);
+  return impl_->call([&] {
+    std::vector<HistoryRecord> records;
+    const std::optional<std::string> routes = impl_->ids("route_ids", route_params(route, rule));
+    if (!routes) return records;
+    PgResult r = impl_->db().exec("route_records", PgParams().text(*routes));
+    records.reserve(static_cast<std::size_t>(r.rows()));
+    for (int i = 0; i < r.rows(); ++i) records.push_back(read_history(r, i));
+    return records;
+  });
+}
+
+std::int64_t PgHistoryStore::history_size(const std::string& environment) {
+  require_id(environment, "environment");
+  return impl_->call([&]() -> std::int64_t {
+    PgResult r = impl_->db().exec("env_size", PgParams().text(environment));
+    return r.rows() == 0 ? 0 : r.integer(0, 0);
+  });
+}
+
+std::vector<AuxiliaryRecord> PgHistoryStore::auxiliary_records(
+    const RouteKey& route, const MatchingRule& rule, const AuxiliaryCriterion& criterion) {
+  validate_rule(rule);
+  validate_route_key(route);
+  validate_criterion(criterion);
+  if (criterion.kind == CriterionKind::None) return {};
+  return impl_->call([&] {
+    std::vector<AuxiliaryRecord> records;
+    const std::optional<std::string> trips =
+        impl_->ids("trip_ids", trip_params(route.environment, route.home, route.goal, rule));
+    if (!trips) return records;
+    PgParams p;
+    p.text(*trips);
+    const char* statement = "aux_all";
+    if (criterion.kind == CriterionKind::LatestN) {
+      statement = "aux_latest";
+      p.integer(criterion.latest_n);
+    } else if (criterion.kind == CriterionKind::TimeWindow) {
+      statement = "aux_window";
+      p.integer(criterion.window.start_minute)
+          .integer(criterion.window.end_minute)
+          .integer(criterion.window.weekday_mask)
+          .integer(criterion.window.month_mask);
+    }
+    PgResult r = impl_->db().exec(statement, p);
+    records.reserve(static_cast<std::size_t>(r.rows()));
+    for (int i = 0; i < r.rows(); ++i) records.push_back(read_auxiliary(r, i));
+    return records;
+  });
+}
+
+bool PgHistoryStore::add_history(const HistoryRecord& record, const MatchingRule& rule) {
+  validate_rule(rule);
+  validate_history_record(record);
+  return impl_->call([&] {
+    Transaction tx(impl_->db());
+    if (!impl_->add_history_in(record, rule)) {
+      tx.rollback();
+      return false;
+    }
+    tx.commit();
+    return true;
+  });
+}
+
+bool PgHistoryStore::add_auxiliary(const AuxiliaryRecord& record, const MatchingRule& rule) {
+  validate_rule(rule);
+  validate_auxiliary_record(record);
+  return impl_->call([&] {
+    Transaction tx(impl_->db());
+    if (!impl_->add_auxiliary_in(record, rule)) {
+      tx.rollback();
+      return false;
+    }
+    tx.commit();
+    return true;
+  });
+}
+
+bool PgHistoryStore::start_task(const TaskStarted& started) {
+  validate_started(started);
+  return impl_->call([&] {
+    Transaction tx(impl_->db());
+    impl_->db().exec("env_ensure", PgParams().text(started.route.environment));
+    const bool inserted = impl_->insert_task(started);
+    tx.commit();
+    return inserted;
+  });
+}
+
+bool PgHistoryStore::record_goal(const GoalReached& goal, const Prediction& prediction) {
+  validate_goal(goal);
+  validate_prediction(prediction);
+  return impl_->call([&] {
+    PgParams p;
+    p.text(goal.task_id)
+        .text(goal.robot_id)
+        .real(goal.cet_s)
+        .integer(goal.fixed_unknown_outbound)
+        .integer(goal.moving_unknown_outbound)
+        .real(goal.fixed_avoidance_outbound_s)
+        .real(goal.moving_avoidance_outbound_s)
+        .real(goal.mean_velocity_outbound_mps)
+        .text(to_string(prediction.mode))
+        .text(prediction_to_json(prediction));
+    return impl_->db().exec("task_goal", p).rows() == 1;
+  });
+}
+
+bool PgHistoryStore::finish_task(const TaskResult& result, const Bookkeeping& booking,
+                                 const MatchingRule& rule) {
+  validate_rule(rule);
+  validate_booking(result, booking);
+  return impl_->call([&] {
+    PgConnection& db = impl_->db();
+    Transaction tx(db);
+    PgResult state = db.exec("task_lock", PgParams().text(result.task_id));
+    if (state.rows() == 0) {
+      // Unknown task (its start was lost): recorded as it ends, with what the result knows.
+      TaskStarted started;
+      started.task_id = result.task_id;
+      started.route = result.route;
+      started.known_obstacles = result.known_obstacles;
+      started.deadline_s = result.deadline_s;
+      started.started_at_s = result.started_at_s;
+      db.exec("env_ensure", PgParams().text(result.route.environment));
+      impl_->insert_task(started);
+      state = db.exec("task_lock", PgParams().text(result.task_id));
+    }
+    if (parse_task_state(state.text(0, 0)) == TaskState::Finished) {
+      tx.rollback();
+      return false;
+    }
+    PgParams p;
+    p.text(result.task_id)
+        .real(result.partial_time_s)
+        .real(result.total_time_s)
+        .integer(result.fixed_unknown_outbound)
+        .integer(result.fixed_unknown_return)
+        .integer(result.moving_unknown_outbound)
+        .integer(result.moving_unknown_return)
+        .real(result.mean_velocity_mps)
+        .text(to_string(result.end))
+        .optional_boolean(booking.prediction_correct);
+    db.exec("task_finish", p);
+    // A record already kept under this task id stays as it is (idempotent).
+    if (booking.main_record &&
+        db.exec("history_has", PgParams().text(booking.main_record->task_id)).rows() == 0) {
+      impl_->add_history_in(*booking.main_record, rule);
+    }
+    if (booking.auxiliary_record &&
+        db.exec("aux_has", PgParams().text(booking.auxiliary_record->task_id)).rows() == 0) {
+      impl_->add_auxiliary_in(*booking.auxiliary_record, rule);
+    }
+    tx.commit();
+    return true;
+  });
+}
+
+bool PgHistoryStore::abandon_task(const std::string& task_id) {
+  require_id(task_id, "task_id");
+  return impl_->call(
+      [&] { return impl_->db().exec("task_abandon", PgParams().text(task_id)).rows() == 1; });
+}
+
+std::optional<TaskRow> PgHistoryStore::task(const std::string& task_id) {
+  require_id(task_id, "task_id");
+  return impl_->call([&]() -> std::optional<TaskRow> {
+    PgResult r = impl_->db().exec("task_get", PgParams().text(task_id));
+    if (r.rows() == 0) return std::nullopt;
+    return read_task(r, 0);
+  });
+}
+
+std::vector<TaskRow> PgHistoryStore::open_tasks() {
+  return impl_->call([&] {
+    PgResult r = impl_->db().exec("task_open", PgParams());
+    std::vector<TaskRow> rows;
+    rows.reserve(static_cast<std::size_t>(r.rows()));
+    for (int i = 0; i < r.rows(); ++i) rows.push_back(read_task(r, i));
+    return rows;
+  });
+}
+
+EnvironmentSummary PgHistoryStore::summary(const std::string& environment) {
+  require_id(environment, "environment");
+  return impl_->call([&] {
+    EnvironmentSummary s;
+    s.environment = environment;
+    PgResult r = impl_->db().exec("env_summary", PgParams().text(environment));
+    if (r.rows() == 0) return s;
+    s.tasks_started = static_cast<std::uint64_t>(r.integer(0, 0));
+    s.tasks_finished = static_cast<std::uint64_t>(r.integer(0, 1));
+    s.predictions = static_cast<std::uint64_t>(r.integer(0, 2));
+    s.learning = static_cast<std::uint64_t>(r.integer(0, 3));
+    s.judged = static_cast<std::uint64_t>(r.integer(0, 4));
+    s.correct = static_cast<std::uint64_t>(r.integer(0, 5));
+    s.abandoned = static_cast<std::uint64_t>(r.integer(0, 6));
+    s.correct_rate = s.judged == 0 ? 0.0 : static_cast<double>(s.correct) /
+                                               static_cast<double>(s.judged);
+    return s;
+  });
+}
+
+}  // namespace punctual

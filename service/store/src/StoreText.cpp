@@ -1,0 +1,164 @@
+#include "StoreText.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+#include <system_error>
+
+#include <nlohmann/json.hpp>
+
+namespace punctual::store_detail {
+
+std::string format_double(double value) {
+  char buffer[64];
+  const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, value);
+  if (ec != std::errc()) throw std::runtime_error("cannot format a double");
+  return std::string(buffer, end);
+}
+
+std::string format_int(std::int64_t value) { return std::to_string(value); }
+
+double parse_double(const char* text) {
+  double value = 0.0;
+  const char* end = text + std::strlen(text);
+  const auto [ptr, ec] = std::from_chars(text, end, value);
+  if (ec != std::errc() || ptr != end) {
+    throw std::runtime_error(std::string("not a number: '") + text + "'");
+  }
+  return value;
+}
+
+std::int64_t parse_int(const char* text) {
+  std::int64_t value = 0;
+  const char* end = text + std::strlen(text);
+  const auto [ptr, ec] = std::from_chars(text, end, value);
+  if (ec != std::errc() || ptr != end) {
+    throw std::runtime_error(std::string("not an integer: '") + text + "'");
+  }
+  return value;
+}
+
+std::string format_points(const std::vector<Point>& points) {
+  std::string text = "{";
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (i > 0) text += ',';
+    text += format_double(points[i].x_m);
+    text += ',';
+    text += format_double(points[i].y_m);
+  }
+  text += '}';
+  return text;
+}
+
+std::vector<Point> parse_points(const char* text) {
+  const std::size_t length = std::strlen(text);
+  if (length < 2 || text[0] != '{' || text[length - 1] != '}') {
+    throw std::runtime_error(std::string("not a float8[] literal: '") + text + "'");
+  }
+  std::vector<double> values;
+  std::string item;
+  for (std::size_t i = 1; i + 1 < length; ++i) {
+    if (text[i] == ',') {
+      values.push_back(parse_double(item.c_str()));
+      item.clear();
+    } else {
+      item += text[i];
+    }
+  }
+  if (!item.empty()) values.push_back(parse_double(item.c_str()));
+  if (values.size() % 2 != 0) {
+    throw std::runtime_error(std::string("odd number of coordinates: '") + text + "'");
+  }
+  std::vector<Point> points(values.size() / 2);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    points[i].x_m = values[2 * i];
+    points[i].y_m = values[2 * i + 1];
+  }
+  return points;
+}
+
+std::int64_t to_micros(double epoch_s) {
+  return static_cast<std::int64_t>(std::llround(epoch_s * 1e6));
+}
+
+double from_micros(std::int64_t micros) { return static_cast<double>(micros) / 1e6; }
+
+double round_to_micros(double epoch_s) { return from_micros(to_micros(epoch_s)); }
+
+namespace {
+
+template <typename Enum, std::size_t N>
+Enum parse_enum(const std::string& name, const Enum (&values)[N], const char* field) {
+  for (Enum v : values) {
+    if (name == to_string(v)) return v;
+  }
+  throw std::runtime_error(std::string("prediction.") + field + ": unknown value '" + name + "'");
+}
+
+}  // namespace
+
+std::string prediction_to_json(const Prediction& p) {
+  nlohmann::json j;
+  j["mode"] = to_string(p.mode);
+  j["verdict"] = to_string(p.verdict);
+  j["history_count"] = p.history_count;
+  j["min_history"] = p.min_history;
+  j["deadline_s"] = p.deadline_s;
+  j["cet_s"] = p.cet_s;
+  j["pat_s"] = p.pat_s;
+  j["tat_s"] = p.tat_s;
+  j["tafo_s"] = p.tafo_s;
+  j["tafo_formula_s"] = p.tafo_formula_s;
+  j["tmo_s"] = p.tmo_s;
+  j["auxiliary_correction_s"] = p.auxiliary_correction_s;
+  j["criterion"] = to_string(p.criterion);
+  j["auxiliary_class"] = to_string(p.auxiliary_class);
+  j["auxiliary_count"] = p.auxiliary_count;
+  j["reduced"] = p.reduced;
+  j["remaining_s"] = p.remaining_s;
+  j["estimated_return_s"] = p.estimated_return_s;
+  j["estimated_return_base_s"] = p.estimated_return_base_s;
+  j["slack_s"] = p.slack_s;
+  return j.dump();
+}
+
+Prediction prediction_from_json(const std::string& json) {
+  static const Mode modes[] = {Mode::Learning, Mode::Prediction};
+  static const Verdict verdicts[] = {Verdict::Unknown, Verdict::Meet, Verdict::Miss};
+  static const CriterionKind kinds[] = {CriterionKind::None, CriterionKind::LatestN,
+                                        CriterionKind::All, CriterionKind::TimeWindow};
+  static const MajorityClass classes[] = {MajorityClass::Empty, MajorityClass::Same,
+                                          MajorityClass::More, MajorityClass::Fewer,
+                                          MajorityClass::Tie};
+  try {
+    const nlohmann::json j = nlohmann::json::parse(json);
+    Prediction p;
+    p.mode = parse_enum(j.at("mode").get<std::string>(), modes, "mode");
+    p.verdict = parse_enum(j.at("verdict").get<std::string>(), verdicts, "verdict");
+    p.history_count = j.at("history_count").get<std::size_t>();
+    p.min_history = j.at("min_history").get<std::size_t>();
+    p.deadline_s = j.at("deadline_s").get<double>();
+    p.cet_s = j.at("cet_s").get<double>();
+    p.pat_s = j.at("pat_s").get<double>();
+    p.tat_s = j.at("tat_s").get<double>();
+    p.tafo_s = j.at("tafo_s").get<double>();
+    p.tafo_formula_s = j.at("tafo_formula_s").get<double>();
+    p.tmo_s = j.at("tmo_s").get<double>();
+    p.auxiliary_correction_s = j.at("auxiliary_correction_s").get<double>();
+    p.criterion = parse_enum(j.at("criterion").get<std::string>(), kinds, "criterion");
+    p.auxiliary_class =
+        parse_enum(j.at("auxiliary_class").get<std::string>(), classes, "auxiliary_class");
+    p.auxiliary_count = j.at("auxiliary_count").get<std::size_t>();
+    p.reduced = j.at("reduced").get<bool>();
+    p.remaining_s = j.at("remaining_s").get<double>();
+    p.estimated_return_s = j.at("estimated_return_s").get<double>();
+    p.estimated_return_base_s = j.at("estimated_return_base_s").get<double>();
+    p.slack_s = j.at("slack_s").get<double>();
+    return p;
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(std::string("stored prediction is malformed: ") + e.what());
+  }
+}
+
+}  // namespace punctual::store_detail

@@ -1,0 +1,150 @@
+#include "StoreValidation.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace punctual::store_detail {
+
+namespace {
+
+// Start times beyond this (about the year 5138) cannot be kept to the microsecond in 64 bits
+// comfortably and are surely a unit mistake (milliseconds given as seconds).
+constexpr double kMaxEpochS = 1e11;
+
+[[noreturn]] void fail(const std::string& field, const char* what) {
+  throw std::invalid_argument(field + " " + what);
+}
+
+void require_finite(double v, const std::string& field) {
+  if (!std::isfinite(v)) fail(field, "must be finite");
+}
+
+void require_non_negative(double v, const std::string& field) {
+  if (!std::isfinite(v) || v < 0.0) fail(field, "must be finite and >= 0");
+}
+
+void require_count(int v, const std::string& field) {
+  if (v < 0) fail(field, "must be >= 0");
+}
+
+void require_epoch(double v, const std::string& field) {
+  if (!std::isfinite(v) || std::fabs(v) > kMaxEpochS) {
+    fail(field, "must be finite seconds since the Unix epoch");
+  }
+}
+
+void require_points(const std::vector<Point>& points, const std::string& field) {
+  for (const Point& p : points) {
+    if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m)) fail(field, "must hold finite positions");
+  }
+}
+
+void require_route(const RouteKey& route, const std::string& prefix) {
+  require_id(route.environment, (prefix + "environment").c_str());
+  validate_station(route.home, (prefix + "home").c_str());
+  validate_station(route.goal, (prefix + "goal").c_str());
+}
+
+}  // namespace
+
+void require_id(const std::string& id, const char* field) {
+  if (id.empty()) fail(field, "must not be empty");
+}
+
+void validate_environment(const Environment& environment) {
+  require_id(environment.id, "environment.id");
+  if (environment.history_capacity < 1) fail("environment.history_capacity", "must be >= 1");
+  try {
+    (void)to_local_time(0.0, environment.time_zone);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("environment.time_zone: ") + e.what());
+  }
+}
+
+void validate_route_key(const RouteKey& route) { require_route(route, "route."); }
+
+void validate_capacity(const std::optional<std::int64_t>& capacity) {
+  if (capacity && *capacity < 1) fail("route capacity", "must be >= 1");
+}
+
+void validate_history_record(const HistoryRecord& record) {
+  require_id(record.task_id, "history.task_id");
+  require_route(record.route, "history.route.");
+  require_non_negative(record.partial_time_s, "history.partial_time_s");
+  require_non_negative(record.total_time_s, "history.total_time_s");
+  if (record.partial_time_s > record.total_time_s) {
+    fail("history.partial_time_s", "must not exceed total_time_s");
+  }
+  require_count(record.known_obstacle_count, "history.known_obstacle_count");
+  require_non_negative(record.mean_velocity_mps, "history.mean_velocity_mps");
+  require_points(record.known_obstacles, "history.known_obstacles");
+  require_epoch(record.started_at_s, "history.started_at_s");
+}
+
+void validate_auxiliary_record(const AuxiliaryRecord& record) {
+  require_id(record.task_id, "auxiliary.task_id");
+  require_id(record.environment, "auxiliary.environment");
+  validate_station(record.home, "auxiliary.home");
+  validate_station(record.goal, "auxiliary.goal");
+  require_epoch(record.started_at_s, "auxiliary.started_at_s");
+  require_finite(record.dif_time_s, "auxiliary.dif_time_s");
+}
+
+void validate_started(const TaskStarted& started) {
+  require_id(started.task_id, "task.task_id");
+  require_id(started.robot_id, "task.robot_id");
+  require_route(started.route, "task.route.");
+  require_points(started.known_obstacles, "task.known_obstacles");
+  if (!std::isfinite(started.deadline_s) || !(started.deadline_s > 0.0)) {
+    fail("task.deadline_s", "must be finite and > 0");
+  }
+  require_epoch(started.started_at_s, "task.started_at_s");
+}
+
+void validate_goal(const GoalReached& goal) {
+  require_id(goal.task_id, "goal.task_id");
+  require_non_negative(goal.cet_s, "goal.cet_s");
+  require_count(goal.fixed_unknown_outbound, "goal.fixed_unknown_outbound");
+  require_count(goal.moving_unknown_outbound, "goal.moving_unknown_outbound");
+  require_non_negative(goal.fixed_avoidance_outbound_s, "goal.fixed_avoidance_outbound_s");
+  require_non_negative(goal.moving_avoidance_outbound_s, "goal.moving_avoidance_outbound_s");
+  require_non_negative(goal.mean_velocity_outbound_mps, "goal.mean_velocity_outbound_mps");
+}
+
+void validate_prediction(const Prediction& p) {
+  const std::pair<double, const char*> terms[] = {
+      {p.deadline_s, "deadline_s"},
+      {p.cet_s, "cet_s"},
+      {p.pat_s, "pat_s"},
+      {p.tat_s, "tat_s"},
+      {p.tafo_s, "tafo_s"},
+      {p.tafo_formula_s, "tafo_formula_s"},
+      {p.tmo_s, "tmo_s"},
+      {p.auxiliary_correction_s, "auxiliary_correction_s"},
+      {p.remaining_s, "remaining_s"},
+      {p.estimated_return_s, "estimated_return_s"},
+      {p.estimated_return_base_s, "estimated_return_base_s"},
+      {p.slack_s, "slack_s"},
+  };
+  for (const auto& [value, name] : terms) require_finite(value, std::string("prediction.") + name);
+}
+
+void validate_booking(const TaskResult& result, const Bookkeeping& booking) {
+  validate_result(result);
+  require_epoch(result.started_at_s, "result.started_at_s");
+  if (booking.main_record) {
+    validate_history_record(*booking.main_record);
+    if (booking.main_record->task_id != result.task_id) {
+      fail("booking.main_record.task_id", "must be the result's task id");
+    }
+  }
+  if (booking.auxiliary_record) {
+    validate_auxiliary_record(*booking.auxiliary_record);
+    if (booking.auxiliary_record->task_id != result.task_id) {
+      fail("booking.auxiliary_record.task_id", "must be the result's task id");
+    }
+  }
+}
+
+}  // namespace punctual::store_detail
