@@ -16,4 +16,4 @@ cmake --build "$build_dir" -j "${JOBS:-$(nproc)}"
 export PUNCTUAL_BIN="$here/$build_dir/bin"
 export PUNCTUAL_HERE="$here"
 # pg_virtualenv: a private cluster on a free port, dropped when the command ends.
-pg_virtualenv -t -v 15 -- bash "$here/deploy/demo-inner.sh"
+PGPORT="$(deploy/free-pg-port.sh)" pg_virtualenv -t -v 15 -- bash "$here/deploy/demo-inner.sh"

@@ -27,4 +27,4 @@ export PUNCTUAL_REQUIRE_PG=1
 export PUNCTUAL_TEST_DOMAIN="${PUNCTUAL_TEST_DOMAIN:-$(( (RANDOM % 100) + 100 ))}"
 
 # shellcheck disable=SC2086
-pg_virtualenv -t -v 15 -- ctest --test-dir "$build_dir" --output-on-failure -j "$jobs" ${CTEST_ARGS:-}
+PGPORT="$(deploy/free-pg-port.sh)" pg_virtualenv -t -v 15 -- ctest --test-dir "$build_dir" --output-on-failure -j "$jobs" ${CTEST_ARGS:-}
