@@ -13,6 +13,14 @@
   lease: the service learns that an agent died about 2 s after its last assertion.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <!-- Participants of one process talk through the transport like separate processes do.
+       Fast DDS 2.9's intra-process shortcut deadlocked here between the discovery and
+       liveliness endpoints of several participants in one process (seen in the latency
+       bench while deleting a reader); tests and benches then also measure the real path. -->
+  <library_settings>
+    <intraprocess_delivery>OFF</intraprocess_delivery>
+  </library_settings>
+
   <profiles>
     <transport_descriptors>
       <!-- One host only: UDPv4 bound to the loopback interface. -->

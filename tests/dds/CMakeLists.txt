@@ -1,1 +1,46 @@
-# (being written)
+# DDS tests: converter round trips (unit), loopback tests with real Fast DDS participants
+# and the Cyclone DDS interop proof (integration). Every ctest name starts with "dds." so
+# `ctest -R dds` selects them. Environment: PUNCTUAL_TEST_DOMAIN (default 142).
+find_package(CycloneDDS REQUIRED)
+
+# Like punctual_add_test, plus a "dds." prefix on each discovered test name.
+function(punctual_add_dds_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS;DEFINITIONS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main punctual::warnings)
+  target_compile_definitions(${name} PRIVATE ${ARG_DEFINITIONS})
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  gtest_discover_tests(${name} TEST_PREFIX "dds." DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT 60)
+endfunction()
+
+# A robot agent in its own process, so that the tests can kill it (liveliness loss).
+add_executable(punctual_dds_test_agent DdsTestAgent.cpp)
+target_link_libraries(punctual_dds_test_agent PRIVATE punctual::dds punctual::warnings)
+set_target_properties(punctual_dds_test_agent PROPERTIES
+  OUTPUT_NAME punctual-dds-test-agent RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+
+# Cyclone DDS reader of the prediction topic, in C, from the same IDL through idlc.
+idlc_generate(TARGET punctual_cyclone_types FILES ${PUNCTUAL_IDL_FILE})
+add_executable(punctual_dds_cyclone_reader CycloneReader.c)
+target_link_libraries(punctual_dds_cyclone_reader PRIVATE punctual_cyclone_types CycloneDDS::ddsc)
+set_target_properties(punctual_dds_cyclone_reader PROPERTIES
+  OUTPUT_NAME punctual-dds-cyclone-reader RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+target_compile_options(punctual_dds_cyclone_reader PRIVATE -Wall -Wextra)
+
+punctual_add_dds_test(punctual_dds_unit_tests
+  SOURCES ConvertersTest.cpp DispatcherTest.cpp
+  LIBS punctual::dds
+  LABELS unit
+)
+
+punctual_add_dds_test(punctual_dds_integration_tests
+  SOURCES LoopbackTest.cpp ProfilesTest.cpp InteropTest.cpp TestSupport.cpp
+  LIBS punctual::dds
+  LABELS integration
+  DEFINITIONS
+    PUNCTUAL_TEST_AGENT="$<TARGET_FILE:punctual_dds_test_agent>"
+    PUNCTUAL_CYCLONE_READER="$<TARGET_FILE:punctual_dds_cyclone_reader>"
+    PUNCTUAL_QOS_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/punctual_profiles.xml"
+)
+add_dependencies(punctual_dds_integration_tests punctual_dds_test_agent punctual_dds_cyclone_reader)

@@ -1,0 +1,96 @@
+#pragma once
+/// Topic names, type names, QoS profile names and wire bounds of the Punctual DDS data
+/// space, in one place. The IDL is idl/Punctual.idl; the profiles are
+/// deploy/qos/punctual_profiles.xml. Changing a name here changes the wire contract.
+
+#include <cstddef>
+
+namespace punctual::dds {
+
+// ---- topic names ----------------------------------------------------------------------
+/// Robot agent -> service: a task started (keyed by robot id).
+inline constexpr const char* kTopicTaskStarted = "punctual_task_started";
+/// Robot agent -> service: periodic progress (keyed by robot id, best effort).
+inline constexpr const char* kTopicTaskProgress = "punctual_task_progress";
+/// Robot agent -> service: the robot reached its goal (keyed by robot id).
+inline constexpr const char* kTopicGoalReached = "punctual_goal_reached";
+/// Robot agent -> service: the task ended (keyed by robot id).
+inline constexpr const char* kTopicTaskFinished = "punctual_task_finished";
+/// Service -> clients: the prediction at goal (keyed by robot id, transient local).
+inline constexpr const char* kTopicPrediction = "punctual_prediction";
+/// Service -> clients: the judged outcome of a task (keyed by robot id).
+inline constexpr const char* kTopicOutcome = "punctual_outcome";
+/// Service -> clients: running figures per environment (keyed by environment).
+inline constexpr const char* kTopicEnvironmentSummary = "punctual_environment_summary";
+/// Fleet manager -> service: auxiliary mechanism on/off (keyed by environment).
+inline constexpr const char* kTopicAuxiliaryCommand = "punctual_auxiliary_command";
+/// Client -> service: estimate request for a route (not keyed).
+inline constexpr const char* kTopicEstimateRequest = "punctual_estimate_request";
+/// Service -> client: estimate reply (not keyed; match on request id).
+inline constexpr const char* kTopicEstimateReply = "punctual_estimate_reply";
+
+// ---- type names (as registered by fastddsgen and Cyclone idlc) -------------------------
+/// Type of kTopicTaskStarted.
+inline constexpr const char* kTypeTaskStarted = "punctual::msg::TaskStarted";
+/// Type of kTopicTaskProgress.
+inline constexpr const char* kTypeTaskProgress = "punctual::msg::TaskProgress";
+/// Type of kTopicGoalReached.
+inline constexpr const char* kTypeGoalReached = "punctual::msg::GoalReached";
+/// Type of kTopicTaskFinished.
+inline constexpr const char* kTypeTaskFinished = "punctual::msg::TaskFinished";
+/// Type of kTopicPrediction.
+inline constexpr const char* kTypePrediction = "punctual::msg::Prediction";
+/// Type of kTopicOutcome.
+inline constexpr const char* kTypeOutcome = "punctual::msg::Outcome";
+/// Type of kTopicEnvironmentSummary.
+inline constexpr const char* kTypeEnvironmentSummary = "punctual::msg::EnvironmentSummary";
+/// Type of kTopicAuxiliaryCommand.
+inline constexpr const char* kTypeAuxiliaryCommand = "punctual::msg::AuxiliaryCommand";
+/// Type of kTopicEstimateRequest.
+inline constexpr const char* kTypeEstimateRequest = "punctual::msg::EstimateRequest";
+/// Type of kTopicEstimateReply.
+inline constexpr const char* kTypeEstimateReply = "punctual::msg::EstimateReply";
+
+// ---- QoS profile names (deploy/qos/punctual_profiles.xml) ------------------------------
+/// Participant for deployment: Fast DDS default transports (UDPv4 + shared memory).
+inline constexpr const char* kProfileParticipant = "punctual_participant";
+/// Participant for one host: UDPv4 on 127.0.0.1 only, no multicast interface (tests, demo).
+inline constexpr const char* kProfileParticipantLocal = "punctual_participant_local";
+/// Lifecycle events and outcomes: RELIABLE, VOLATILE, KEEP_LAST per key, liveliness.
+inline constexpr const char* kProfileLifecycleWriter = "punctual_lifecycle_writer";
+/// Reader side of kProfileLifecycleWriter.
+inline constexpr const char* kProfileLifecycleReader = "punctual_lifecycle_reader";
+/// Progress: BEST_EFFORT, KEEP_LAST 1 per key, liveliness.
+inline constexpr const char* kProfileProgressWriter = "punctual_progress_writer";
+/// Reader side of kProfileProgressWriter.
+inline constexpr const char* kProfileProgressReader = "punctual_progress_reader";
+/// Current state (predictions, summaries, auxiliary commands): RELIABLE, TRANSIENT_LOCAL,
+/// KEEP_LAST 1 per key, so a late joiner gets the latest value of every key.
+inline constexpr const char* kProfileStateWriter = "punctual_state_writer";
+/// Reader side of kProfileStateWriter (must also ask for TRANSIENT_LOCAL).
+inline constexpr const char* kProfileStateReader = "punctual_state_reader";
+/// Requests and replies: RELIABLE, VOLATILE, KEEP_LAST 64, not keyed.
+inline constexpr const char* kProfileRequestWriter = "punctual_request_writer";
+/// Reader side of kProfileRequestWriter.
+inline constexpr const char* kProfileRequestReader = "punctual_request_reader";
+
+/// Every writer and reader profile name, checked at participant creation.
+inline constexpr const char* kEndpointProfiles[] = {
+    kProfileLifecycleWriter, kProfileLifecycleReader, kProfileProgressWriter,
+    kProfileProgressReader,  kProfileStateWriter,     kProfileStateReader,
+    kProfileRequestWriter,   kProfileRequestReader,
+};
+
+// ---- wire bounds (idl/Punctual.idl) ----------------------------------------------------
+/// Longest task, robot or request id, characters.
+inline constexpr std::size_t kMaxIdLength = 64;
+/// Longest environment id or station name, characters.
+inline constexpr std::size_t kMaxNameLength = 64;
+/// Longest known-obstacle signature, characters.
+inline constexpr std::size_t kMaxSignatureLength = 32;
+/// Most known obstacles in a TaskStarted.
+inline constexpr std::size_t kMaxKnownObstacles = 256;
+/// Most unknown obstacles in a TaskProgress.
+inline constexpr std::size_t kMaxUnknownObstacles = 128;
+
+}  // namespace punctual::dds

@@ -1,0 +1,122 @@
+#include <punctual/dds/DdsServiceOutput.hpp>
+
+#include <punctual/dds/Converters.hpp>
+#include <punctual/dds/Names.hpp>
+#include <punctual/idl/PunctualPubSubTypes.h>
+
+#include "Endpoints.hpp"
+#include "ReaderSupport.hpp"
+
+namespace punctual {
+
+using detail::TypedReader;
+using detail::TypedWriter;
+
+class DdsServiceOutputWriter::Impl {
+ public:
+  explicit Impl(DdsParticipant::Impl& p)
+      : prediction(p, dds::kTopicPrediction, dds::kProfileStateWriter),
+        outcome(p, dds::kTopicOutcome, dds::kProfileLifecycleWriter),
+        summary(p, dds::kTopicEnvironmentSummary, dds::kProfileStateWriter),
+        estimate(p, dds::kTopicEstimateReply, dds::kProfileRequestWriter) {}
+
+  TypedWriter<msg::Prediction, msg::PredictionPubSubType> prediction;
+  TypedWriter<msg::Outcome, msg::OutcomePubSubType> outcome;
+  TypedWriter<msg::EnvironmentSummary, msg::EnvironmentSummaryPubSubType> summary;
+  TypedWriter<msg::EstimateReply, msg::EstimateReplyPubSubType> estimate;
+};
+
+DdsServiceOutputWriter::DdsServiceOutputWriter(DdsParticipant& participant)
+    : impl_(std::make_unique<Impl>(participant.impl())) {}
+
+DdsServiceOutputWriter::~DdsServiceOutputWriter() = default;
+
+void DdsServiceOutputWriter::publish_prediction(const PredictionMessage& message) {
+  msg::Prediction wire = dds::to_idl(message);
+  impl_->prediction.write(wire);
+}
+
+void DdsServiceOutputWriter::publish_outcome(const OutcomeMessage& message) {
+  msg::Outcome wire = dds::to_idl(message);
+  impl_->outcome.write(wire);
+}
+
+void DdsServiceOutputWriter::publish_summary(const EnvironmentSummary& summary) {
+  msg::EnvironmentSummary wire = dds::to_idl(summary);
+  impl_->summary.write(wire);
+}
+
+void DdsServiceOutputWriter::publish_estimate(const EstimateReply& reply) {
+  msg::EstimateReply wire = dds::to_idl(reply);
+  impl_->estimate.write(wire);
+}
+
+bool DdsServiceOutputWriter::wait_for_readers(std::size_t readers,
+                                              std::chrono::milliseconds timeout) const {
+  return detail::poll_until(
+      [&] {
+        return impl_->prediction.matched() >= readers && impl_->outcome.matched() >= readers &&
+               impl_->summary.matched() >= readers && impl_->estimate.matched() >= readers;
+      },
+      timeout);
+}
+
+bool DdsServiceOutputWriter::wait_for_prediction_readers(std::size_t readers,
+                                                         std::chrono::milliseconds timeout) const {
+  return detail::poll_until([&] { return impl_->prediction.matched() >= readers; }, timeout);
+}
+
+bool DdsServiceOutputWriter::wait_for_acknowledgments(std::chrono::milliseconds timeout) const {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  auto left = [&] {
+    return std::max(std::chrono::milliseconds(0),
+                    std::chrono::duration_cast<std::chrono::milliseconds>(
+                        deadline - std::chrono::steady_clock::now()));
+  };
+  return impl_->prediction.wait_acked(left()) && impl_->outcome.wait_acked(left()) &&
+         impl_->summary.wait_acked(left()) && impl_->estimate.wait_acked(left());
+}
+
+class DdsServiceOutputReader::Impl {
+ public:
+  Impl(DdsParticipant::Impl& p, const ServiceOutputCallbacks& cb, DdsDispatcher& d,
+       const RejectedCallback& rejected)
+      : prediction(detail::make_reader<msg::Prediction, msg::PredictionPubSubType>(
+            p, dds::kTopicPrediction, dds::kProfileStateReader, d, cb.on_prediction, rejected)),
+        outcome(detail::make_reader<msg::Outcome, msg::OutcomePubSubType>(
+            p, dds::kTopicOutcome, dds::kProfileLifecycleReader, d, cb.on_outcome, rejected)),
+        summary(detail::make_reader<msg::EnvironmentSummary, msg::EnvironmentSummaryPubSubType>(
+            p, dds::kTopicEnvironmentSummary, dds::kProfileStateReader, d, cb.on_summary,
+            rejected)),
+        estimate(detail::make_reader<msg::EstimateReply, msg::EstimateReplyPubSubType>(
+            p, dds::kTopicEstimateReply, dds::kProfileRequestReader, d, cb.on_estimate,
+            rejected)) {}
+
+  std::unique_ptr<TypedReader<msg::Prediction, msg::PredictionPubSubType>> prediction;
+  std::unique_ptr<TypedReader<msg::Outcome, msg::OutcomePubSubType>> outcome;
+  std::unique_ptr<TypedReader<msg::EnvironmentSummary, msg::EnvironmentSummaryPubSubType>>
+      summary;
+  std::unique_ptr<TypedReader<msg::EstimateReply, msg::EstimateReplyPubSubType>> estimate;
+};
+
+DdsServiceOutputReader::DdsServiceOutputReader(DdsParticipant& participant,
+                                               ServiceOutputCallbacks callbacks,
+                                               DdsDispatcher& dispatcher,
+                                               RejectedCallback on_rejected)
+    : impl_(std::make_unique<Impl>(participant.impl(), callbacks, dispatcher, on_rejected)) {}
+
+DdsServiceOutputReader::~DdsServiceOutputReader() = default;
+
+bool DdsServiceOutputReader::wait_for_writers(std::size_t writers,
+                                              std::chrono::milliseconds timeout) const {
+  return detail::poll_until(
+      [&] {
+        return detail::has_writers(impl_->prediction, writers) &&
+               detail::has_writers(impl_->outcome, writers) &&
+               detail::has_writers(impl_->summary, writers) &&
+               detail::has_writers(impl_->estimate, writers);
+      },
+      timeout);
+}
+
+}  // namespace punctual

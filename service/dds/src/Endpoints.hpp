@@ -1,0 +1,150 @@
+#pragma once
+// Typed DataWriter / DataReader wrappers shared by the adapters of this library.
+
+#include <algorithm>
+#include <chrono>
+#include <functional>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#include <fastdds/dds/core/status/LivelinessChangedStatus.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+
+#include "ParticipantImpl.hpp"
+
+namespace punctual::detail {
+
+namespace fdds = eprosima::fastdds::dds;
+
+/// Polls `done` every millisecond until true or `timeout`; matching status has no waitset
+/// hook that covers every case we need, and these waits happen only at start.
+inline bool poll_until(const std::function<bool()>& done, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  for (;;) {
+    if (done()) return true;
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+}
+
+/// A DataWriter of IDL type `Wire` (PubSubType `Support`) on one topic.
+template <typename Wire, typename Support>
+class TypedWriter {
+ public:
+  TypedWriter(DdsParticipant::Impl& participant, const char* topic, const char* profile)
+      : participant_(participant), topic_name_(topic) {
+    fdds::Topic& t = participant.topic(topic, fdds::TypeSupport(new Support()));
+    writer_ = participant.publisher->create_datawriter(&t, participant.writer_qos(profile));
+    if (writer_ == nullptr) {
+      throw std::runtime_error(std::string("dds: could not create a writer on '") + topic +
+                               "' with profile '" + profile + "'");
+    }
+  }
+  ~TypedWriter() {
+    if (participant_.publisher != nullptr) participant_.publisher->delete_datawriter(writer_);
+  }
+  TypedWriter(const TypedWriter&) = delete;
+  TypedWriter& operator=(const TypedWriter&) = delete;
+
+  /// Writes `sample`; throws std::runtime_error when DDS refuses it.
+  void write(Wire& sample) {
+    if (!writer_->write(&sample)) {
+      throw std::runtime_error("dds: write on '" + topic_name_ + "' refused (resource limits "
+                               "or a blocked reliable writer)");
+    }
+  }
+
+  /// Readers currently matched.
+  std::size_t matched() const {
+    fdds::PublicationMatchedStatus status;
+    writer_->get_publication_matched_status(status);
+    return static_cast<std::size_t>(std::max(0, status.current_count));
+  }
+
+  /// True when everything written is acknowledged within `timeout`.
+  bool wait_acked(std::chrono::milliseconds timeout) const {
+    const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count();
+    eprosima::fastrtps::Duration_t d(static_cast<int32_t>(ns / 1000000000),
+                                     static_cast<uint32_t>(ns % 1000000000));
+    return writer_->wait_for_acknowledgments(d) == ReturnCode_t::RETCODE_OK;
+  }
+
+ private:
+  DdsParticipant::Impl& participant_;
+  std::string topic_name_;
+  fdds::DataWriter* writer_ = nullptr;
+};
+
+/// A DataReader of IDL type `Wire` whose listener hands each valid sample (with its info)
+/// to `on_sample` and each liveliness change to `on_liveliness`, on the DDS thread.
+template <typename Wire, typename Support>
+class TypedReader : public fdds::DataReaderListener {
+ public:
+  using SampleHandler = std::function<void(const Wire&, const fdds::SampleInfo&)>;
+  using LivelinessHandler = std::function<void(const fdds::LivelinessChangedStatus&)>;
+
+  TypedReader(DdsParticipant::Impl& participant, const char* topic, const char* profile,
+              SampleHandler on_sample, LivelinessHandler on_liveliness = {})
+      : participant_(participant),
+        on_sample_(std::move(on_sample)),
+        on_liveliness_(std::move(on_liveliness)) {
+    fdds::Topic& t = participant.topic(topic, fdds::TypeSupport(new Support()));
+    reader_ = participant.subscriber->create_datareader(&t, participant.reader_qos(profile), this,
+                                                        fdds::StatusMask::all());
+    if (reader_ == nullptr) {
+      throw std::runtime_error(std::string("dds: could not create a reader on '") + topic +
+                               "' with profile '" + profile + "'");
+    }
+  }
+  ~TypedReader() override {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      detached_ = true;
+    }
+    if (participant_.subscriber != nullptr) {
+      reader_->set_listener(nullptr);
+      participant_.subscriber->delete_datareader(reader_);
+    }
+  }
+  TypedReader(const TypedReader&) = delete;
+  TypedReader& operator=(const TypedReader&) = delete;
+
+  /// Writers currently matched.
+  std::size_t matched() const {
+    fdds::SubscriptionMatchedStatus status;
+    reader_->get_subscription_matched_status(status);
+    return static_cast<std::size_t>(std::max(0, status.current_count));
+  }
+
+  void on_data_available(fdds::DataReader* reader) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (detached_) return;
+    Wire sample;
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data) on_sample_(sample, info);
+    }
+  }
+
+  void on_liveliness_changed(fdds::DataReader* /*reader*/,
+                             const fdds::LivelinessChangedStatus& status) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (detached_ || !on_liveliness_) return;
+    on_liveliness_(status);
+  }
+
+ private:
+  DdsParticipant::Impl& participant_;
+  SampleHandler on_sample_;
+  LivelinessHandler on_liveliness_;
+  std::mutex mutex_;
+  bool detached_ = false;
+  fdds::DataReader* reader_ = nullptr;
+};
+
+}  // namespace punctual::detail

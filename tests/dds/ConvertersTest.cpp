@@ -1,0 +1,224 @@
+// Round trips plain -> IDL -> CDR bytes -> IDL -> plain for every message, and the bound
+// checks of the converters.
+#include <gtest/gtest.h>
+
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include <fastdds/rtps/common/SerializedPayload.h>
+
+#include <punctual/dds/Converters.hpp>
+#include <punctual/dds/Names.hpp>
+#include <punctual/idl/PunctualPubSubTypes.h>
+
+#include "Equality.hpp"
+#include "Samples.hpp"
+
+namespace punctual {
+namespace {
+
+using namespace punctual::test;
+
+// Serialises with the generated type support, as the DataWriter does, and back.
+template <typename Support, typename Wire>
+Wire through_cdr(Wire& wire) {
+  Support support;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(support.m_typeSize);
+  EXPECT_TRUE(support.serialize(&wire, &payload));
+  Wire out;
+  EXPECT_TRUE(support.deserialize(&payload, &out));
+  return out;
+}
+
+template <typename Support, typename Plain>
+Plain round_trip(const Plain& plain) {
+  auto wire = dds::to_idl(plain);
+  auto back = through_cdr<Support>(wire);
+  return dds::from_idl(back);
+}
+
+TEST(Converters, TaskStartedRoundTrip) {
+  const TaskStarted in = sample_task_started();
+  expect_eq(in, round_trip<msg::TaskStartedPubSubType>(in));
+}
+
+TEST(Converters, TaskProgressRoundTrip) {
+  const TaskProgress in = sample_progress();
+  expect_eq(in, round_trip<msg::TaskProgressPubSubType>(in));
+}
+
+TEST(Converters, GoalReachedRoundTrip) {
+  const GoalReached in = sample_goal();
+  expect_eq(in, round_trip<msg::GoalReachedPubSubType>(in));
+}
+
+TEST(Converters, TaskFinishedRoundTrip) {
+  const TaskFinished in = sample_finished();
+  expect_eq(in, round_trip<msg::TaskFinishedPubSubType>(in));
+}
+
+TEST(Converters, PredictionRoundTrip) {
+  const PredictionMessage in = sample_prediction();
+  expect_eq(in, round_trip<msg::PredictionPubSubType>(in));
+}
+
+TEST(Converters, OutcomeRoundTrip) {
+  const OutcomeMessage in = sample_outcome();
+  expect_eq(in, round_trip<msg::OutcomePubSubType>(in));
+}
+
+TEST(Converters, EnvironmentSummaryRoundTrip) {
+  const EnvironmentSummary in = sample_summary();
+  expect_eq(in, round_trip<msg::EnvironmentSummaryPubSubType>(in));
+}
+
+TEST(Converters, AuxiliaryCommandRoundTrip) {
+  const AuxiliaryCommand in = sample_auxiliary();
+  expect_eq(in, round_trip<msg::AuxiliaryCommandPubSubType>(in));
+}
+
+TEST(Converters, EstimateRequestRoundTrip) {
+  const EstimateRequest in = sample_request();
+  expect_eq(in, round_trip<msg::EstimateRequestPubSubType>(in));
+}
+
+TEST(Converters, EstimateReplyRoundTrip) {
+  const EstimateReply in = sample_reply();
+  expect_eq(in, round_trip<msg::EstimateReplyPubSubType>(in));
+}
+
+TEST(Converters, EveryEnumeratorRoundTrips) {
+  for (Leg leg : {Leg::Outbound, Leg::AtGoal, Leg::Return, Leg::Done}) {
+    TaskProgress in = sample_progress();
+    in.leg = leg;
+    in.obstacles[0].leg = leg;
+    expect_eq(in, round_trip<msg::TaskProgressPubSubType>(in));
+  }
+  for (EndReason end :
+       {EndReason::Completed, EndReason::Cancelled, EndReason::Aborted, EndReason::Abandoned}) {
+    TaskFinished in = sample_finished();
+    in.end = end;
+    expect_eq(in, round_trip<msg::TaskFinishedPubSubType>(in));
+  }
+  for (Mode mode : {Mode::Learning, Mode::Prediction}) {
+    for (Verdict verdict : {Verdict::Unknown, Verdict::Meet, Verdict::Miss}) {
+      for (CriterionKind kind : {CriterionKind::None, CriterionKind::LatestN, CriterionKind::All,
+                                 CriterionKind::TimeWindow}) {
+        for (MajorityClass c : {MajorityClass::Empty, MajorityClass::Same, MajorityClass::More,
+                                MajorityClass::Fewer, MajorityClass::Tie}) {
+          PredictionMessage in = sample_prediction();
+          in.prediction.mode = mode;
+          in.prediction.verdict = verdict;
+          in.prediction.criterion = kind;
+          in.prediction.auxiliary_class = c;
+          expect_eq(in, round_trip<msg::PredictionPubSubType>(in));
+        }
+      }
+    }
+  }
+}
+
+TEST(Converters, LargestSampleFitsTheTypeSize) {
+  TaskStarted in = sample_task_started(std::string(dds::kMaxIdLength, 'r'),
+                                       std::string(dds::kMaxIdLength, 't'));
+  in.route.environment = std::string(dds::kMaxNameLength, 'e');
+  in.route.home.name = std::string(dds::kMaxNameLength, 'h');
+  in.route.goal.name = std::string(dds::kMaxNameLength, 'g');
+  in.route.obstacle_signature = std::string(dds::kMaxSignatureLength, 's');
+  in.known_obstacles.assign(dds::kMaxKnownObstacles, Point{1.5, 2.5});
+  expect_eq(in, round_trip<msg::TaskStartedPubSubType>(in));
+
+  TaskProgress progress = sample_progress(std::string(dds::kMaxIdLength, 'r'));
+  progress.obstacles.assign(dds::kMaxUnknownObstacles, progress.obstacles[0]);
+  expect_eq(progress, round_trip<msg::TaskProgressPubSubType>(progress));
+}
+
+// Expects to_idl(value) to throw std::invalid_argument whose message names `field`.
+template <typename Plain>
+void expect_rejected(const Plain& value, const std::string& field) {
+  try {
+    (void)dds::to_idl(value);
+    ADD_FAILURE() << "no exception for " << field;
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+  }
+}
+
+TEST(Converters, StringsOverTheBoundAreRejectedWithTheFieldName) {
+  const std::string too_long(dds::kMaxIdLength + 1, 'x');
+  TaskStarted started = sample_task_started();
+  started.task_id = too_long;
+  expect_rejected(started, "TaskStarted.task_id");
+  started = sample_task_started(too_long);
+  expect_rejected(started, "TaskStarted.robot_id");
+  started = sample_task_started();
+  started.route.home.name = std::string(dds::kMaxNameLength + 1, 'h');
+  expect_rejected(started, "TaskStarted.route.home.name");
+  started = sample_task_started();
+  started.route.obstacle_signature = std::string(dds::kMaxSignatureLength + 1, 's');
+  expect_rejected(started, "TaskStarted.route.obstacle_signature");
+
+  PredictionMessage prediction = sample_prediction();
+  prediction.environment = std::string(dds::kMaxNameLength + 1, 'e');
+  expect_rejected(prediction, "Prediction.environment");
+  EnvironmentSummary summary = sample_summary(std::string(dds::kMaxNameLength + 1, 'e'));
+  expect_rejected(summary, "EnvironmentSummary.environment");
+  EstimateRequest request = sample_request(too_long);
+  expect_rejected(request, "EstimateRequest.request_id");
+  AuxiliaryCommand command = sample_auxiliary(std::string(dds::kMaxNameLength + 1, 'e'));
+  expect_rejected(command, "AuxiliaryCommand.environment");
+  OutcomeMessage outcome = sample_outcome(too_long);
+  expect_rejected(outcome, "Outcome.robot_id");
+}
+
+TEST(Converters, StringAtTheBoundIsAccepted) {
+  GoalReached goal = sample_goal(std::string(dds::kMaxIdLength, 'r'));
+  expect_eq(goal, round_trip<msg::GoalReachedPubSubType>(goal));
+}
+
+TEST(Converters, EmbeddedNulIsRejected) {
+  TaskFinished finished = sample_finished(std::string("robot\0-7", 8));
+  expect_rejected(finished, "TaskFinished.robot_id");
+}
+
+TEST(Converters, SequencesOverTheBoundAreRejected) {
+  TaskStarted started = sample_task_started();
+  started.known_obstacles.assign(dds::kMaxKnownObstacles + 1, Point{});
+  expect_rejected(started, "TaskStarted.known_obstacles");
+  TaskProgress progress = sample_progress();
+  progress.obstacles.assign(dds::kMaxUnknownObstacles + 1, UnknownObstacle{});
+  expect_rejected(progress, "TaskProgress.obstacles");
+}
+
+TEST(Converters, CountsOutsideTheWireTypeAreRejected) {
+  PredictionMessage prediction = sample_prediction();
+  prediction.prediction.history_count =
+      static_cast<std::size_t>(std::numeric_limits<std::uint32_t>::max()) + 1;
+  expect_rejected(prediction, "Prediction.history_count");
+}
+
+TEST(Converters, UnknownEnumeratorFromTheWireIsRejected) {
+  msg::Prediction wire = dds::to_idl(sample_prediction());
+  wire.verdict(static_cast<msg::Verdict>(7));
+  EXPECT_THROW((void)dds::from_idl(wire), std::invalid_argument);
+  msg::TaskFinished finished = dds::to_idl(sample_finished());
+  finished.end(static_cast<msg::EndReason>(9));
+  EXPECT_THROW((void)dds::from_idl(finished), std::invalid_argument);
+}
+
+TEST(Converters, TypeNamesMatchNames) {
+  EXPECT_STREQ(msg::PredictionPubSubType().getName(), dds::kTypePrediction);
+  EXPECT_STREQ(msg::TaskStartedPubSubType().getName(), dds::kTypeTaskStarted);
+  EXPECT_STREQ(msg::TaskProgressPubSubType().getName(), dds::kTypeTaskProgress);
+  EXPECT_STREQ(msg::GoalReachedPubSubType().getName(), dds::kTypeGoalReached);
+  EXPECT_STREQ(msg::TaskFinishedPubSubType().getName(), dds::kTypeTaskFinished);
+  EXPECT_STREQ(msg::OutcomePubSubType().getName(), dds::kTypeOutcome);
+  EXPECT_STREQ(msg::EnvironmentSummaryPubSubType().getName(), dds::kTypeEnvironmentSummary);
+  EXPECT_STREQ(msg::AuxiliaryCommandPubSubType().getName(), dds::kTypeAuxiliaryCommand);
+  EXPECT_STREQ(msg::EstimateRequestPubSubType().getName(), dds::kTypeEstimateRequest);
+  EXPECT_STREQ(msg::EstimateReplyPubSubType().getName(), dds::kTypeEstimateReply);
+}
+
+}  // namespace
+}  // namespace punctual

@@ -1,0 +1,375 @@
+// Writer -> reader over real Fast DDS participants on the loopback interface.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/publisher/qos/PublisherQos.hpp>
+
+#include <punctual/dds/Converters.hpp>
+#include <punctual/dds/DdsAgentEvents.hpp>
+#include <punctual/dds/DdsCommands.hpp>
+#include <punctual/dds/DdsServiceOutput.hpp>
+#include <punctual/dds/Names.hpp>
+#include <punctual/idl/PunctualPubSubTypes.h>
+
+#include "Equality.hpp"
+#include "Samples.hpp"
+#include "TestSupport.hpp"
+
+namespace punctual {
+namespace {
+
+using namespace punctual::test;
+using std::chrono::milliseconds;
+using std::chrono::seconds;
+
+constexpr milliseconds kMatch{10000};
+constexpr milliseconds kDeliver{10000};
+
+class RecordingSink : public AgentEventSink {
+ public:
+  void on_task_started(const TaskStarted& e) override { started.add(e); }
+  void on_progress(const TaskProgress& e) override { progress.add(e); }
+  void on_goal_reached(const GoalReached& e) override { goal.add(e); }
+  void on_task_finished(const TaskFinished& e) override { finished.add(e); }
+
+  Collector<TaskStarted> started;
+  Collector<TaskProgress> progress;
+  Collector<GoalReached> goal;
+  Collector<TaskFinished> finished;
+};
+
+// Two participants (as two processes would have) in a partition of their own.
+class Loopback : public ::testing::Test {
+ protected:
+  Loopback()
+      : partition_(unique_partition()),
+        a_(local_config(partition_, "punctual_test_a")),
+        b_(local_config(partition_, "punctual_test_b")) {}
+
+  std::string partition_;
+  DdsParticipant a_;
+  DdsParticipant b_;
+};
+
+TEST_F(Loopback, AgentEventsReachTheSink) {
+  RecordingSink sink;
+  DdsDispatcher dispatcher;
+  DdsAgentEventReader reader(b_, sink, dispatcher);
+  DdsAgentEventWriter writer(a_);
+  ASSERT_TRUE(writer.wait_for_readers(1, kMatch));
+  ASSERT_TRUE(reader.wait_for_writers(1, kMatch));
+
+  writer.on_task_started(sample_task_started());
+  writer.on_goal_reached(sample_goal());
+  writer.on_task_finished(sample_finished());
+  ASSERT_TRUE(sink.started.wait_count(1, kDeliver));
+  ASSERT_TRUE(sink.goal.wait_count(1, kDeliver));
+  ASSERT_TRUE(sink.finished.wait_count(1, kDeliver));
+  expect_eq(sample_task_started(), sink.started.values().at(0));
+  expect_eq(sample_goal(), sink.goal.values().at(0));
+  expect_eq(sample_finished(), sink.finished.values().at(0));
+
+  // Progress is best effort: keep publishing until one arrives (bounded).
+  const auto deadline = std::chrono::steady_clock::now() + kDeliver;
+  while (!sink.progress.wait_count(1, milliseconds(50)) &&
+         std::chrono::steady_clock::now() < deadline) {
+    writer.on_progress(sample_progress());
+  }
+  ASSERT_FALSE(sink.progress.values().empty());
+  expect_eq(sample_progress(), sink.progress.values().at(0));
+  dispatcher.stop();
+}
+
+TEST_F(Loopback, ServiceOutputReachesTheReader) {
+  Collector<PredictionMessage> predictions;
+  Collector<OutcomeMessage> outcomes;
+  Collector<EnvironmentSummary> summaries;
+  Collector<EstimateReply> replies;
+  DdsDispatcher dispatcher;
+  ServiceOutputCallbacks callbacks;
+  callbacks.on_prediction = predictions.sink();
+  callbacks.on_outcome = outcomes.sink();
+  callbacks.on_summary = summaries.sink();
+  callbacks.on_estimate = replies.sink();
+  DdsServiceOutputReader reader(b_, callbacks, dispatcher);
+  DdsServiceOutputWriter writer(a_);
+  ASSERT_TRUE(reader.wait_for_writers(1, kMatch));
+  ASSERT_TRUE(writer.wait_for_readers(1, kMatch));  // outcomes and replies are volatile
+
+  writer.publish_prediction(sample_prediction());
+  writer.publish_outcome(sample_outcome());
+  writer.publish_summary(sample_summary());
+  writer.publish_estimate(sample_reply());
+  ASSERT_TRUE(predictions.wait_count(1, kDeliver));
+  ASSERT_TRUE(outcomes.wait_count(1, kDeliver));
+  ASSERT_TRUE(summaries.wait_count(1, kDeliver));
+  ASSERT_TRUE(replies.wait_count(1, kDeliver));
+  expect_eq(sample_prediction(), predictions.values().at(0));
+  expect_eq(sample_outcome(), outcomes.values().at(0));
+  expect_eq(sample_summary(), summaries.values().at(0));
+  expect_eq(sample_reply(), replies.values().at(0));
+  EXPECT_TRUE(writer.wait_for_acknowledgments(kDeliver));
+  dispatcher.stop();
+}
+
+TEST_F(Loopback, CommandsReachTheReader) {
+  Collector<AuxiliaryCommand> commands;
+  Collector<EstimateRequest> requests;
+  DdsDispatcher dispatcher;
+  CommandCallbacks callbacks;
+  callbacks.on_auxiliary = commands.sink();
+  callbacks.on_estimate_request = requests.sink();
+  DdsCommandReader reader(b_, callbacks, dispatcher);
+  DdsCommandWriter writer(a_);
+  ASSERT_TRUE(writer.wait_for_readers(1, kMatch));
+
+  writer.send_auxiliary(sample_auxiliary());
+  writer.request_estimate(sample_request());
+  ASSERT_TRUE(commands.wait_count(1, kDeliver));
+  ASSERT_TRUE(requests.wait_count(1, kDeliver));
+  expect_eq(sample_auxiliary(), commands.values().at(0));
+  expect_eq(sample_request(), requests.values().at(0));
+  dispatcher.stop();
+}
+
+TEST_F(Loopback, OnlyTheCallbacksSetGetAReader) {
+  Collector<EnvironmentSummary> summaries;
+  DdsDispatcher dispatcher;
+  ServiceOutputCallbacks callbacks;
+  callbacks.on_summary = summaries.sink();
+  DdsServiceOutputReader reader(b_, callbacks, dispatcher);
+  DdsServiceOutputWriter writer(a_);
+  ASSERT_TRUE(reader.wait_for_writers(1, kMatch));
+  // The summary reader matched; no prediction reader exists to match.
+  writer.publish_summary(sample_summary());
+  ASSERT_TRUE(summaries.wait_count(1, kDeliver));
+  EXPECT_FALSE(writer.wait_for_prediction_readers(1, milliseconds(300)));
+  dispatcher.stop();
+}
+
+TEST_F(Loopback, LateJoinerGetsTheCurrentPredictionAndSummaryOfEveryKey) {
+  DdsServiceOutputWriter writer(a_);
+  writer.publish_prediction(sample_prediction("robot-a", -1.0));
+  writer.publish_prediction(sample_prediction("robot-a", 2.0));  // replaces the first
+  writer.publish_prediction(sample_prediction("robot-b", 3.0));
+  writer.publish_prediction(sample_prediction("robot-c", 4.0));
+  writer.publish_summary(sample_summary("warehouse-a"));
+  EnvironmentSummary second = sample_summary("warehouse-b");
+  second.correct = 26;
+  writer.publish_summary(second);
+
+  // Joins after everything was written.
+  Collector<PredictionMessage> predictions;
+  Collector<EnvironmentSummary> summaries;
+  DdsDispatcher dispatcher;
+  ServiceOutputCallbacks callbacks;
+  callbacks.on_prediction = predictions.sink();
+  callbacks.on_summary = summaries.sink();
+  DdsServiceOutputReader reader(b_, callbacks, dispatcher);
+
+  auto latest_a_and_others = [](const std::vector<PredictionMessage>& v) {
+    std::set<std::string> robots;
+    bool latest_a = false;
+    for (const PredictionMessage& m : v) {
+      robots.insert(m.robot_id);
+      if (m.robot_id == "robot-a" && m.prediction.slack_s == 2.0) latest_a = true;
+    }
+    return latest_a && robots.count("robot-b") == 1 && robots.count("robot-c") == 1;
+  };
+  ASSERT_TRUE(predictions.wait(latest_a_and_others, kDeliver));
+  ASSERT_TRUE(summaries.wait_count(2, kDeliver));
+  ASSERT_TRUE(dispatcher.wait_idle(kDeliver));
+
+  std::map<std::string, std::vector<double>> slack_by_robot;
+  for (const PredictionMessage& m : predictions.values()) {
+    slack_by_robot[m.robot_id].push_back(m.prediction.slack_s);
+  }
+  // KEEP_LAST 1 per key: the replaced prediction of robot-a is not replayed.
+  EXPECT_EQ(slack_by_robot["robot-a"], std::vector<double>{2.0});
+  EXPECT_EQ(slack_by_robot["robot-b"], std::vector<double>{3.0});
+  EXPECT_EQ(slack_by_robot["robot-c"], std::vector<double>{4.0});
+  std::map<std::string, EnvironmentSummary> by_env;
+  for (const EnvironmentSummary& s : summaries.values()) by_env[s.environment] = s;
+  expect_eq(sample_summary("warehouse-a"), by_env["warehouse-a"]);
+  expect_eq(second, by_env["warehouse-b"]);
+  dispatcher.stop();
+}
+
+TEST_F(Loopback, ThreeHundredRobotsAreAllDelivered) {
+  constexpr int kRobots = 300;
+  RecordingSink sink;
+  Collector<PredictionMessage> predictions;
+  DdsDispatcher dispatcher;
+  DdsAgentEventReader events(b_, sink, dispatcher);
+  ServiceOutputCallbacks callbacks;
+  callbacks.on_prediction = predictions.sink();
+  DdsServiceOutputReader outputs(b_, callbacks, dispatcher);
+  DdsAgentEventWriter agent(a_);
+  DdsServiceOutputWriter service(a_);
+  ASSERT_TRUE(agent.wait_for_readers(1, kMatch));
+  ASSERT_TRUE(service.wait_for_prediction_readers(1, kMatch));
+
+  for (int i = 0; i < kRobots; ++i) {
+    const std::string robot = "robot-" + std::to_string(i);
+    agent.on_task_started(sample_task_started(robot, "task-" + std::to_string(i)));
+    service.publish_prediction(sample_prediction(robot, static_cast<double>(i)));
+  }
+  ASSERT_TRUE(sink.started.wait_count(kRobots, seconds(20)))
+      << sink.started.values().size() << " TaskStarted delivered";
+  ASSERT_TRUE(predictions.wait_count(kRobots, seconds(20)))
+      << predictions.values().size() << " predictions delivered";
+  std::set<std::string> robots;
+  for (const TaskStarted& e : sink.started.values()) robots.insert(e.robot_id);
+  EXPECT_EQ(robots.size(), static_cast<std::size_t>(kRobots));
+  robots.clear();
+  for (const PredictionMessage& m : predictions.values()) robots.insert(m.robot_id);
+  EXPECT_EQ(robots.size(), static_cast<std::size_t>(kRobots));
+  dispatcher.stop();
+}
+
+TEST_F(Loopback, AllCallbacksOfOneDispatcherAreSerialised) {
+  // Agent events and commands arrive on different DDS threads; with one shared
+  // dispatcher the consumer never runs two callbacks at once.
+  std::atomic<int> inside{0};
+  std::atomic<int> overlap{0};
+  Collector<std::string> seen;
+  auto guarded = [&](const std::string& what) {
+    if (++inside > 1) ++overlap;
+    seen.add(what);
+    --inside;
+  };
+  class GuardSink : public AgentEventSink {
+   public:
+    explicit GuardSink(std::function<void(const std::string&)> f) : f_(std::move(f)) {}
+    void on_task_started(const TaskStarted&) override { f_("started"); }
+    void on_progress(const TaskProgress&) override { f_("progress"); }
+    void on_goal_reached(const GoalReached&) override { f_("goal"); }
+    void on_task_finished(const TaskFinished&) override { f_("finished"); }
+
+   private:
+    std::function<void(const std::string&)> f_;
+  } sink(guarded);
+  DdsDispatcher dispatcher;
+  DdsAgentEventReader events(b_, sink, dispatcher);
+  CommandCallbacks callbacks;
+  callbacks.on_auxiliary = [&](const AuxiliaryCommand&) { guarded("aux"); };
+  callbacks.on_estimate_request = [&](const EstimateRequest&) { guarded("request"); };
+  DdsCommandReader commands(b_, callbacks, dispatcher);
+  DdsAgentEventWriter agent(a_);
+  DdsCommandWriter fleet(a_);
+  ASSERT_TRUE(agent.wait_for_readers(1, kMatch));
+  ASSERT_TRUE(fleet.wait_for_readers(1, kMatch));
+  constexpr int kEach = 100;
+  for (int i = 0; i < kEach; ++i) {
+    agent.on_task_started(sample_task_started("robot-" + std::to_string(i)));
+    fleet.send_auxiliary(sample_auxiliary("env-" + std::to_string(i)));
+  }
+  ASSERT_TRUE(seen.wait_count(2 * kEach, kDeliver));
+  EXPECT_EQ(overlap.load(), 0);
+  dispatcher.stop();
+}
+
+TEST_F(Loopback, ForeignSampleWithUnknownEnumeratorIsRejected) {
+  Collector<PredictionMessage> predictions;
+  Collector<std::string> rejected;
+  DdsDispatcher dispatcher;
+  ServiceOutputCallbacks callbacks;
+  callbacks.on_prediction = predictions.sink();
+  DdsServiceOutputReader reader(b_, callbacks, dispatcher, rejected.sink());
+
+  // A bare Fast DDS writer, as another vendor's or a newer service would be.
+  namespace fdds = eprosima::fastdds::dds;
+  fdds::DomainParticipant& native = a_.native();
+  fdds::TypeSupport type(new msg::PredictionPubSubType());
+  ASSERT_EQ(type.register_type(&native), ReturnCode_t::RETCODE_OK);
+  fdds::Topic* topic = native.create_topic(dds::kTopicPrediction, type.get_type_name(),
+                                           fdds::TOPIC_QOS_DEFAULT);
+  ASSERT_NE(topic, nullptr);
+  fdds::PublisherQos pub_qos;
+  pub_qos.partition().push_back(partition_.c_str());
+  fdds::Publisher* publisher = native.create_publisher(pub_qos);
+  ASSERT_NE(publisher, nullptr);
+  fdds::DataWriterQos wqos;
+  ASSERT_EQ(publisher->get_datawriter_qos_from_profile(dds::kProfileStateWriter, wqos),
+            ReturnCode_t::RETCODE_OK);
+  fdds::DataWriter* writer = publisher->create_datawriter(topic, wqos);
+  ASSERT_NE(writer, nullptr);
+  ASSERT_TRUE(reader.wait_for_writers(1, kMatch));
+
+  msg::Prediction bad = dds::to_idl(sample_prediction("robot-x"));
+  bad.mode(static_cast<msg::Mode>(5));
+  ASSERT_TRUE(writer->write(&bad));
+  msg::Prediction good = dds::to_idl(sample_prediction("robot-y"));
+  ASSERT_TRUE(writer->write(&good));
+  ASSERT_TRUE(rejected.wait_count(1, kDeliver));
+  ASSERT_TRUE(predictions.wait_count(1, kDeliver));
+  EXPECT_NE(rejected.values().at(0).find("Prediction.mode"), std::string::npos);
+  EXPECT_EQ(predictions.values().at(0).robot_id, "robot-y");
+  dispatcher.stop();
+  publisher->delete_datawriter(writer);
+  native.delete_publisher(publisher);
+}
+
+TEST(LoopbackAgentLoss, KilledAgentIsReportedLost) {
+  const std::string partition = unique_partition();
+  DdsParticipant service(local_config(partition, "punctual_test_service"));
+  RecordingSink sink;
+  Collector<std::string> lost;
+  DdsDispatcher dispatcher;
+  DdsAgentEventReader reader(service, sink, dispatcher, lost.sink());
+
+  ChildProcess agent({PUNCTUAL_TEST_AGENT, std::to_string(test_domain()), partition,
+                      "robot-doomed", PUNCTUAL_QOS_FILE});
+  std::string line;
+  ASSERT_TRUE(agent.read_line(line, seconds(15)));
+  ASSERT_EQ(line, "started");
+  ASSERT_TRUE(sink.started.wait_count(1, kDeliver));
+  EXPECT_EQ(sink.started.values().at(0).robot_id, "robot-doomed");
+  EXPECT_TRUE(lost.values().empty());
+
+  const auto killed_at = std::chrono::steady_clock::now();
+  agent.kill_now();
+  // Lease 2 s in the profiles (about 2 s here when idle): allow slack for a loaded machine.
+  ASSERT_TRUE(lost.wait_count(1, seconds(10)));
+  const auto after = std::chrono::duration_cast<milliseconds>(std::chrono::steady_clock::now() -
+                                                              killed_at);
+  EXPECT_EQ(lost.values().at(0), "robot-doomed");
+  EXPECT_LT(after.count(), 8000) << "liveliness loss took " << after.count() << " ms";
+  ASSERT_TRUE(dispatcher.wait_idle(kDeliver));
+  EXPECT_EQ(lost.values().size(), 1u) << "one report per robot, not one per topic";
+  dispatcher.stop();
+}
+
+TEST(LoopbackAgentLoss, CleanShutdownIsNotALoss) {
+  const std::string partition = unique_partition();
+  DdsParticipant service(local_config(partition, "punctual_test_service"));
+  RecordingSink sink;
+  Collector<std::string> lost;
+  DdsDispatcher dispatcher;
+  DdsAgentEventReader reader(service, sink, dispatcher, lost.sink());
+
+  ChildProcess agent({PUNCTUAL_TEST_AGENT, std::to_string(test_domain()), partition,
+                      "robot-retiring", PUNCTUAL_QOS_FILE});
+  std::string line;
+  ASSERT_TRUE(agent.read_line(line, seconds(15)));
+  ASSERT_EQ(line, "started");
+  ASSERT_TRUE(sink.started.wait_count(1, kDeliver));
+  agent.signal(SIGTERM);
+  ASSERT_EQ(agent.wait_exit(seconds(10)), 0);
+  // Its writers are gone; a report would come within the 2 s lease: wait past it.
+  EXPECT_FALSE(lost.wait_count(1, milliseconds(3500)));
+  dispatcher.stop();
+}
+
+}  // namespace
+}  // namespace punctual

@@ -1,0 +1,200 @@
+// The QoS profiles file: loaded explicitly, fails loudly when missing or incomplete, and
+// the values the design relies on are really in effect.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
+#include <stdexcept>
+#include <string>
+
+#include <unistd.h>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
+
+#include <punctual/dds/DdsParticipant.hpp>
+#include <punctual/dds/Names.hpp>
+
+#include "TestSupport.hpp"
+
+namespace punctual {
+namespace {
+
+using namespace punctual::test;
+namespace fdds = eprosima::fastdds::dds;
+
+// Expects constructing a participant with `config` to throw std::runtime_error whose
+// message contains `needle`.
+void expect_fails(const DdsConfig& config, const std::string& needle) {
+  try {
+    DdsParticipant participant(config);
+    ADD_FAILURE() << "participant created; expected an error mentioning " << needle;
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
+}
+
+std::string temp_file(const std::string& stem, const std::string& content) {
+  const std::string path = "/tmp/" + stem + "_" + std::to_string(::getpid()) + ".xml";
+  std::ofstream(path) << content;
+  return path;
+}
+
+TEST(Profiles, MissingFileFailsLoudly) {
+  DdsConfig config = local_config(unique_partition());
+  config.profiles_file = "/nonexistent/punctual_profiles.xml";
+  expect_fails(config, "/nonexistent/punctual_profiles.xml");
+}
+
+TEST(Profiles, MalformedFileFailsLoudly) {
+  DdsConfig config = local_config(unique_partition());
+  config.profiles_file = temp_file("punctual_malformed", "<dds><profiles><participant");
+  expect_fails(config, config.profiles_file);
+  std::remove(config.profiles_file.c_str());
+}
+
+TEST(Profiles, FileWithoutAnEndpointProfileFailsLoudly) {
+  const std::string xml = R"(<?xml version="1.0" encoding="UTF-8" ?>
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <participant profile_name="punctual_incomplete_participant">
+      <rtps><name>incomplete</name></rtps>
+    </participant>
+  </profiles>
+</dds>
+)";
+  DdsConfig config = local_config(unique_partition());
+  config.profiles_file = temp_file("punctual_incomplete", xml);
+  config.participant_profile = "punctual_incomplete_participant";
+  expect_fails(config, dds::kEndpointProfiles[0]);
+  std::remove(config.profiles_file.c_str());
+}
+
+TEST(Profiles, UnknownParticipantProfileFailsLoudly) {
+  DdsConfig config = local_config(unique_partition());
+  config.participant_profile = "no_such_participant_profile";
+  expect_fails(config, "no_such_participant_profile");
+}
+
+TEST(Profiles, BadDomainIsRejectedWithTheFieldName) {
+  DdsConfig config = local_config(unique_partition());
+  config.domain_id = 300;
+  EXPECT_THROW(validate_config(config), std::invalid_argument);
+  try {
+    DdsParticipant participant(config);
+    ADD_FAILURE() << "participant created on domain 300";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("dds.domain_id"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Profiles, DefaultFileIsTheSourceTreeOneOrTheEnvironmentOne) {
+  const std::string path = default_profiles_file();
+  EXPECT_NE(path.find("punctual_profiles.xml"), std::string::npos);
+  std::ifstream in(path);
+  EXPECT_TRUE(in.good()) << path;
+}
+
+TEST(Profiles, EnvironmentVariableNamesTheDefaultFile) {
+  ::setenv("FASTRTPS_DEFAULT_PROFILES_FILE", PUNCTUAL_QOS_FILE, 1);
+  EXPECT_EQ(default_profiles_file(), PUNCTUAL_QOS_FILE);
+  DdsConfig config = local_config(unique_partition());
+  config.profiles_file.clear();
+  {
+    DdsParticipant participant(config);
+    EXPECT_EQ(participant.config().profiles_file, PUNCTUAL_QOS_FILE);
+  }
+  ::unsetenv("FASTRTPS_DEFAULT_PROFILES_FILE");
+}
+
+TEST(Profiles, SecondFileRedefiningAProfileFailsLoudly) {
+  // The process already holds the project's profiles; a copy under another name would be
+  // ignored by Fast DDS, profile by profile, without a word.
+  DdsParticipant first(local_config(unique_partition()));
+  const std::string copy = temp_file("punctual_copy_profiles", [] {
+    std::ifstream in(PUNCTUAL_QOS_FILE);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }());
+  DdsConfig config = local_config(unique_partition());
+  config.profiles_file = copy;
+  expect_fails(config, "already defined");
+  std::remove(copy.c_str());
+}
+
+class ProfileValues : public ::testing::Test {
+ protected:
+  ProfileValues() : participant_(local_config(unique_partition())) {}
+
+  fdds::DataWriterQos writer(const char* name) {
+    fdds::DataWriterQos qos;
+    fdds::Publisher* publisher = participant_.native().create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+    EXPECT_EQ(publisher->get_datawriter_qos_from_profile(name, qos), ReturnCode_t::RETCODE_OK);
+    participant_.native().delete_publisher(publisher);
+    return qos;
+  }
+  fdds::DataReaderQos reader(const char* name) {
+    fdds::DataReaderQos qos;
+    fdds::Subscriber* subscriber =
+        participant_.native().create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    EXPECT_EQ(subscriber->get_datareader_qos_from_profile(name, qos), ReturnCode_t::RETCODE_OK);
+    participant_.native().delete_subscriber(subscriber);
+    return qos;
+  }
+
+  DdsParticipant participant_;
+};
+
+TEST_F(ProfileValues, LifecycleIsReliableWithFastHeartbeatsLivelinessAndRoom) {
+  const fdds::DataWriterQos w = writer(dds::kProfileLifecycleWriter);
+  EXPECT_EQ(w.reliability().kind, fdds::RELIABLE_RELIABILITY_QOS);
+  EXPECT_EQ(w.durability().kind, fdds::VOLATILE_DURABILITY_QOS);
+  EXPECT_EQ(w.liveliness().kind, fdds::AUTOMATIC_LIVELINESS_QOS);
+  EXPECT_EQ(w.liveliness().lease_duration.seconds, 2);
+  EXPECT_GE(w.resource_limits().max_instances, 1000);
+  EXPECT_EQ(w.reliable_writer_qos().times.heartbeatPeriod.seconds, 0);
+  EXPECT_EQ(w.reliable_writer_qos().times.heartbeatPeriod.nanosec, 100000000u);
+  const fdds::DataReaderQos r = reader(dds::kProfileLifecycleReader);
+  EXPECT_EQ(r.reliability().kind, fdds::RELIABLE_RELIABILITY_QOS);
+  EXPECT_GE(r.resource_limits().max_instances, 1000);
+}
+
+TEST_F(ProfileValues, StateIsTransientLocalKeepLastOnBothSides) {
+  const fdds::DataWriterQos w = writer(dds::kProfileStateWriter);
+  EXPECT_EQ(w.durability().kind, fdds::TRANSIENT_LOCAL_DURABILITY_QOS);
+  EXPECT_EQ(w.history().kind, fdds::KEEP_LAST_HISTORY_QOS);
+  EXPECT_EQ(w.history().depth, 1);
+  EXPECT_GE(w.resource_limits().max_instances, 1000);
+  EXPECT_EQ(w.reliable_writer_qos().times.heartbeatPeriod.nanosec, 100000000u);
+  const fdds::DataReaderQos r = reader(dds::kProfileStateReader);
+  EXPECT_EQ(r.durability().kind, fdds::TRANSIENT_LOCAL_DURABILITY_QOS);
+  EXPECT_EQ(r.reliability().kind, fdds::RELIABLE_RELIABILITY_QOS);
+  EXPECT_EQ(r.history().kind, fdds::KEEP_LAST_HISTORY_QOS);
+  EXPECT_EQ(r.history().depth, 1);
+  EXPECT_GE(r.resource_limits().max_instances, 1000);
+}
+
+TEST_F(ProfileValues, IntraProcessShortcutIsOff) {
+  // Participants of one process (tests, benches) use the transport like separate ones.
+  EXPECT_EQ(eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings()
+                .intraprocess_delivery,
+            eprosima::fastrtps::INTRAPROCESS_OFF);
+}
+
+TEST_F(ProfileValues, ProgressIsBestEffortKeepLastOne) {
+  const fdds::DataWriterQos w = writer(dds::kProfileProgressWriter);
+  EXPECT_EQ(w.reliability().kind, fdds::BEST_EFFORT_RELIABILITY_QOS);
+  EXPECT_EQ(w.history().kind, fdds::KEEP_LAST_HISTORY_QOS);
+  EXPECT_EQ(w.history().depth, 1);
+  EXPECT_GE(w.resource_limits().max_instances, 1000);
+  const fdds::DataReaderQos r = reader(dds::kProfileProgressReader);
+  EXPECT_EQ(r.reliability().kind, fdds::BEST_EFFORT_RELIABILITY_QOS);
+}
+
+}  // namespace
+}  // namespace punctual
