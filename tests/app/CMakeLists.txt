@@ -1,1 +1,31 @@
-# (being written)
+# punctual-service tests: configuration (unit) and end to end with real DDS on loopback and
+# a real PostgreSQL (integration; skipped without a server unless PUNCTUAL_REQUIRE_PG=1).
+# Test names start with "app." so that `ctest -R app` selects them.
+function(punctual_app_add_test name prefix)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main punctual::warnings)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  target_compile_definitions(${name} PRIVATE
+    PUNCTUAL_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/deploy/service.yaml"
+    PUNCTUAL_QOS_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/punctual_profiles.xml"
+    PUNCTUAL_AGENT_EXAMPLE="${PROJECT_SOURCE_DIR}/robot_agent/examples/task.jsonl"
+    PUNCTUAL_SERVICE_BIN="$<TARGET_FILE:punctual_service>"
+    PUNCTUAL_AGENT_BIN="$<TARGET_FILE:punctual_agent_app>")
+  gtest_discover_tests(${name} TEST_PREFIX "${prefix}" DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT 120)
+endfunction()
+
+punctual_app_add_test(punctual_app_unit_tests "app."
+  SOURCES ConfigTest.cpp
+  LIBS punctual::service_app
+  LABELS unit
+)
+
+punctual_app_add_test(punctual_app_integration_tests "app."
+  SOURCES AppTest.cpp AppTestSupport.cpp
+  LIBS punctual::service_app punctual::agent punctual::dds PostgreSQL::PostgreSQL
+  LABELS integration
+)
+# The end-to-end tests start these as child processes.
+add_dependencies(punctual_app_integration_tests punctual_service punctual_agent_app)

@@ -1,0 +1,155 @@
+#include "AgentRunner.hpp"
+
+#include <cerrno>
+#include <csignal>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+
+#include <poll.h>
+#include <pthread.h>
+#include <sys/signalfd.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+namespace punctual {
+
+namespace {
+
+std::string error_text(const char* what) { return std::string(what) + ": " + std::strerror(errno); }
+
+class Fd {
+ public:
+  explicit Fd(int fd = -1) : fd_(fd) {}
+  ~Fd() { reset(); }
+  Fd(const Fd&) = delete;
+  Fd& operator=(const Fd&) = delete;
+  int get() const { return fd_; }
+  void reset(int fd = -1) {
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = fd;
+  }
+
+ private:
+  int fd_;
+};
+
+sigset_t stop_set() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  return set;
+}
+
+enum class Waited { Readable, Stop, Error };
+
+// Waits until `fd` is readable or a stop signal is pending.
+Waited wait_readable(int fd, int signal_fd) {
+  for (;;) {
+    pollfd fds[2] = {{fd, POLLIN, 0}, {signal_fd, POLLIN, 0}};
+    const int n = ::poll(fds, 2, -1);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return Waited::Error;
+    }
+    if ((fds[1].revents & POLLIN) != 0) return Waited::Stop;
+    if (fds[0].revents != 0) return Waited::Readable;
+  }
+}
+
+// Reads `fd` to its end, line by line. Returns false when a stop signal came first.
+bool pump(int fd, int signal_fd, StreamAgent& stream) {
+  LineSplitter splitter;
+  auto apply = [&](const std::string& line) { stream.apply_line(line, stream.stats().lines + 1); };
+  char buffer[4096];
+  for (;;) {
+    const Waited w = wait_readable(fd, signal_fd);
+    if (w == Waited::Stop) return false;
+    if (w == Waited::Error) throw std::runtime_error(error_text("poll"));
+    const ssize_t n = ::read(fd, buffer, sizeof buffer);
+    if (n < 0) {
+      if (errno == EINTR || errno == EAGAIN) continue;
+      throw std::runtime_error(error_text("read"));
+    }
+    if (n == 0) {
+      splitter.finish(apply);
+      return true;
+    }
+    splitter.feed(buffer, static_cast<std::size_t>(n), apply);
+  }
+}
+
+}  // namespace
+
+void LineSplitter::feed(const char* data, std::size_t size,
+                        const std::function<void(const std::string&)>& on_line) {
+  pending_.append(data, size);
+  std::size_t start = 0;
+  for (std::size_t nl = pending_.find('\n'); nl != std::string::npos;
+       nl = pending_.find('\n', start)) {
+    std::string line = pending_.substr(start, nl - start);
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    on_line(line);
+    start = nl + 1;
+  }
+  pending_.erase(0, start);
+}
+
+void LineSplitter::finish(const std::function<void(const std::string&)>& on_line) {
+  if (!pending_.empty()) {
+    std::string line;
+    line.swap(pending_);
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    on_line(line);
+  }
+}
+
+void block_stop_signals() {
+  const sigset_t set = stop_set();
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+}
+
+void run_agent_input(const AgentInput& input, StreamAgent& stream) {
+  block_stop_signals();
+  const sigset_t set = stop_set();
+  Fd signal_fd(::signalfd(-1, &set, SFD_CLOEXEC));
+  if (signal_fd.get() < 0) throw std::runtime_error(error_text("signalfd"));
+
+  if (input.socket_path.empty()) {
+    pump(STDIN_FILENO, signal_fd.get(), stream);
+    return;
+  }
+
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  if (input.socket_path.size() >= sizeof address.sun_path) {
+    throw std::runtime_error("--socket: path longer than " +
+                             std::to_string(sizeof address.sun_path - 1) + " characters");
+  }
+  std::strncpy(address.sun_path, input.socket_path.c_str(), sizeof address.sun_path - 1);
+  Fd listener(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
+  if (listener.get() < 0) throw std::runtime_error(error_text("socket"));
+  ::unlink(input.socket_path.c_str());  // a stale socket of an earlier run
+  if (::bind(listener.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
+    throw std::runtime_error(error_text(("bind " + input.socket_path).c_str()));
+  }
+  if (::listen(listener.get(), 4) != 0) throw std::runtime_error(error_text("listen"));
+
+  // One robot stack at a time; a new connection continues the same task state.
+  for (;;) {
+    const Waited w = wait_readable(listener.get(), signal_fd.get());
+    if (w == Waited::Stop) break;
+    if (w == Waited::Error) throw std::runtime_error(error_text("poll"));
+    Fd connection(::accept4(listener.get(), nullptr, nullptr, SOCK_CLOEXEC));
+    if (connection.get() < 0) {
+      if (errno == EINTR || errno == ECONNABORTED) continue;
+      throw std::runtime_error(error_text("accept"));
+    }
+    if (!pump(connection.get(), signal_fd.get(), stream)) break;
+  }
+  ::unlink(input.socket_path.c_str());
+}
+
+}  // namespace punctual

@@ -1,0 +1,65 @@
+// punctual-agent: connects a robot stack to the prediction service. Reads the agent
+// stream (JSON Lines, robot_agent/README.md) from stdin or a UNIX socket and publishes the
+// task events over DDS.
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+
+#include <punctual/agent/StreamProtocol.hpp>
+#include <punctual/agent/TaskAgent.hpp>
+#include <punctual/dds/DdsAgentEvents.hpp>
+#include <punctual/dds/DdsParticipant.hpp>
+
+#include "app/AgentRunner.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App cli{"punctual-agent: turns a robot's task stream (JSON Lines) into Punctual events"};
+  std::string robot_id;
+  punctual::AgentInput input;
+  punctual::DdsConfig dds;
+  dds.name = "punctual-agent";
+  double wait_s = 10.0;
+  double linger_s = 1.0;
+  cli.add_option("--robot-id", robot_id, "this robot's id")->required();
+  cli.add_option("--socket", input.socket_path, "listen on this UNIX socket instead of stdin");
+  cli.add_option("--domain", dds.domain_id, "DDS domain id (0..232)");
+  cli.add_option("--qos-profiles", dds.profiles_file, "Fast DDS QoS profiles XML file");
+  cli.add_option("--participant-profile", dds.participant_profile, "participant profile");
+  cli.add_option("--partition", dds.partition, "DDS partition");
+  cli.add_option("--wait-for-service", wait_s,
+                 "seconds to wait for the service's readers before reading input");
+  cli.add_option("--linger", linger_s,
+                 "seconds to stay after the end of stdin, so reliable samples are delivered");
+  CLI11_PARSE(cli, argc, argv);
+
+  try {
+    // Before any DDS thread exists, so that they inherit the blocked stop signals.
+    punctual::block_stop_signals();
+    punctual::DdsParticipant participant(dds);
+    punctual::DdsAgentEventWriter writer(participant);
+    if (!writer.wait_for_readers(1, std::chrono::milliseconds(static_cast<long>(wait_s * 1000)))) {
+      std::fprintf(stderr, "punctual-agent: no service matched within %.1f s; going on\n", wait_s);
+    }
+    std::fprintf(stderr, "punctual-agent: ready robot=%s input=%s\n", robot_id.c_str(),
+                 input.socket_path.empty() ? "stdin" : input.socket_path.c_str());
+    punctual::TaskAgent agent(robot_id, writer);
+    punctual::StreamAgent stream(agent, [](const std::string& message) {
+      std::fprintf(stderr, "punctual-agent: %s\n", message.c_str());
+    });
+    punctual::run_agent_input(input, stream);
+    const punctual::StreamStats s = stream.stats();
+    std::fprintf(stderr, "punctual-agent: done lines=%zu applied=%zu errors=%zu state=%s\n",
+                 s.lines, s.applied, s.errors, punctual::to_string(agent.state()));
+    if (input.socket_path.empty() && linger_s > 0.0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(static_cast<long>(linger_s * 1000)));
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "punctual-agent: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,74 @@
+#pragma once
+/// Configuration of punctual-service: a YAML file (deploy/service.yaml is the annotated
+/// example) with command-line overrides, validated once at start.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <punctual/core/Types.hpp>
+#include <punctual/dds/DdsDispatcher.hpp>
+#include <punctual/dds/DdsParticipant.hpp>
+#include <punctual/engine/EngineConfig.hpp>
+#include <punctual/store/PgHistoryStore.hpp>
+
+namespace punctual {
+
+/// Everything punctual-service is configured with.
+struct ServiceConfig {
+  PgStoreConfig database;   ///< YAML "database"
+  DdsConfig dds;            ///< YAML "dds"
+  /// YAML "prediction", "matching" and each environment's "auxiliary" setting.
+  EngineConfig engine;
+  /// YAML "environments": created or updated in the store at start.
+  std::vector<Environment> environments;
+  std::string log_level = "info";  ///< trace, debug, info, warn, error
+  DeliveryMode delivery = DeliveryMode::DispatchThread;  ///< YAML "dds.delivery"
+};
+
+/// Values given on the command line; each set one replaces the file's.
+struct ConfigOverrides {
+  std::optional<std::string> database;      ///< --database: libpq conninfo
+  std::optional<int> domain_id;             ///< --domain
+  std::optional<std::string> qos_profiles;  ///< --qos-profiles: XML file
+  std::optional<std::string> participant_profile;  ///< --participant-profile
+  std::optional<std::string> partition;     ///< --partition
+  std::optional<long long> min_history;     ///< --min-history: records
+  std::optional<double> tolerance_m;        ///< --tolerance: metres
+  std::optional<std::string> tmo_policy;    ///< --tmo-policy: fixed | observed
+  std::optional<double> tmo_per_moving_obstacle_s;  ///< --tmo-per-moving: seconds
+  std::optional<std::string> log_level;     ///< --log-level
+};
+
+/// Parses YAML text. Relative file paths in it are taken relative to `base_dir`.
+/// Throws std::invalid_argument naming the field ("prediction.min_history: ...") for an
+/// unknown key, a value of the wrong type or a malformed value.
+ServiceConfig parse_service_config(const std::string& yaml_text,
+                                   const std::string& base_dir = ".");
+
+/// Reads and parses a YAML file; relative paths in it are relative to the file's folder.
+/// Throws std::invalid_argument (naming the file) when it cannot be read or parsed.
+ServiceConfig load_service_config(const std::string& path);
+
+/// Applies command-line overrides. Throws std::invalid_argument naming the flag for a
+/// malformed value (e.g. --tmo-policy sometimes).
+void apply_overrides(ServiceConfig& config, const ConfigOverrides& overrides);
+
+/// Throws std::invalid_argument naming the field when the config cannot run.
+void validate_config(const ServiceConfig& config);
+
+/// "fixed" / "observed"; throws std::invalid_argument for anything else.
+TmoPolicy parse_tmo_policy(const std::string& name);
+
+/// What the command line asks for.
+struct CommandLine {
+  std::optional<ServiceConfig> config;  ///< validated; nullopt: exit with exit_code
+  int exit_code = 0;                    ///< for --help (0) or an error (non-zero)
+  bool check_only = false;              ///< --check-config: validate and exit
+};
+
+/// Parses punctual-service's command line (CLI11): --config FILE plus the overrides.
+/// Prints help or a clear error (naming the field) to stderr itself.
+CommandLine parse_command_line(int argc, const char* const* argv);
+
+}  // namespace punctual

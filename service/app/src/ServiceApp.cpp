@@ -1,0 +1,150 @@
+#include <punctual/app/ServiceApp.hpp>
+
+#include <csignal>
+#include <exception>
+#include <stdexcept>
+#include <utility>
+
+#include <pthread.h>
+
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <punctual/dds/DdsAgentEvents.hpp>
+#include <punctual/dds/DdsCommands.hpp>
+#include <punctual/dds/DdsDispatcher.hpp>
+#include <punctual/dds/DdsParticipant.hpp>
+#include <punctual/dds/DdsServiceOutput.hpp>
+#include <punctual/engine/PredictionEngine.hpp>
+#include <punctual/store/PgHistoryStore.hpp>
+
+namespace punctual {
+
+std::shared_ptr<spdlog::logger> make_service_logger(const std::string& level) {
+  spdlog::level::level_enum lvl = spdlog::level::info;
+  if (level == "trace") {
+    lvl = spdlog::level::trace;
+  } else if (level == "debug") {
+    lvl = spdlog::level::debug;
+  } else if (level == "info") {
+    lvl = spdlog::level::info;
+  } else if (level == "warn") {
+    lvl = spdlog::level::warn;
+  } else if (level == "error") {
+    lvl = spdlog::level::err;
+  } else {
+    throw std::invalid_argument("logging.level: unknown level '" + level + "'");
+  }
+  auto sink = std::make_shared<spdlog::sinks::stderr_sink_mt>();
+  auto logger = std::make_shared<spdlog::logger>("punctual", sink);
+  // logfmt: one event per line, key=value pairs, machine-readable and greppable.
+  logger->set_pattern("ts=%Y-%m-%dT%H:%M:%S.%e%z level=%l logger=%n %v");
+  logger->set_level(lvl);
+  logger->flush_on(spdlog::level::info);
+  return logger;
+}
+
+class ServiceApp::Impl {
+ public:
+  Impl(const ServiceConfig& config, std::shared_ptr<spdlog::logger> logger) : log(std::move(logger)) {
+    log->info("event=starting domain={} partition=\"{}\" min_history={} tolerance_m={} "
+              "tmo_policy={}",
+              config.dds.domain_id, config.dds.partition, config.engine.prediction.min_history,
+              config.engine.matching.tolerance_m,
+              config.engine.prediction.tmo_policy == TmoPolicy::Fixed ? "fixed" : "observed");
+    store = std::make_unique<PgHistoryStore>(config.database);
+    for (const Environment& env : config.environments) store->put_environment(env);
+    participant = std::make_unique<DdsParticipant>(config.dds);
+    output = std::make_unique<DdsServiceOutputWriter>(*participant);
+    engine = std::make_unique<PredictionEngine>(*store, *output, config.engine, log);
+    dispatcher = std::make_unique<DdsDispatcher>(config.delivery, [this](const std::string& what) {
+      log->error("event=callback_failed error=\"{}\"", what);
+    });
+    auto rejected = [this](const std::string& reason) { engine->on_undecodable(reason); };
+    events = std::make_unique<DdsAgentEventReader>(
+        *participant, *engine, *dispatcher,
+        [this](const std::string& robot_id) {
+          log->warn("event=agent_lost robot={}", robot_id);
+          engine->on_agent_lost(robot_id);
+        },
+        rejected);
+    CommandCallbacks callbacks;
+    callbacks.on_auxiliary = [this](const AuxiliaryCommand& c) { engine->on_auxiliary_command(c); };
+    callbacks.on_estimate_request = [this](const EstimateRequest& r) {
+      engine->on_estimate_request(r);
+    };
+    commands = std::make_unique<DdsCommandReader>(*participant, callbacks, *dispatcher, rejected);
+    // Dashboards that join later get these from the TRANSIENT_LOCAL summary topic.
+    for (const Environment& env : config.environments) engine->add_environment(env.id);
+    engine->publish_summaries();
+    log->info("event=ready tasks_in_flight={}", engine->tasks_in_flight());
+  }
+
+  ~Impl() {
+    // Readers first (no new deliveries), then the dispatcher (no queued ones), then the
+    // engine and the writer, and the participant last: every DDS entity is deleted
+    // explicitly before the participant.
+    commands.reset();
+    events.reset();
+    if (dispatcher) dispatcher->stop();
+    dispatcher.reset();
+    if (engine) {
+      const EngineStats s = engine->stats();
+      log->info("event=stopped events={} predictions={} finished={} rejected={} "
+                "duplicates={} store_errors={} tasks_in_flight={}",
+                s.events, s.predictions, s.finished, s.rejected, s.duplicates, s.store_errors,
+                engine->tasks_in_flight());
+    }
+    engine.reset();
+    output.reset();
+    participant.reset();
+    store.reset();
+  }
+
+  std::shared_ptr<spdlog::logger> log;
+  std::unique_ptr<PgHistoryStore> store;
+  std::unique_ptr<DdsParticipant> participant;
+  std::unique_ptr<DdsServiceOutputWriter> output;
+  std::unique_ptr<PredictionEngine> engine;
+  std::unique_ptr<DdsDispatcher> dispatcher;
+  std::unique_ptr<DdsAgentEventReader> events;
+  std::unique_ptr<DdsCommandReader> commands;
+};
+
+ServiceApp::ServiceApp(const ServiceConfig& config, std::shared_ptr<spdlog::logger> logger) {
+  validate_config(config);
+  if (!logger) logger = make_service_logger(config.log_level);
+  impl_ = std::make_unique<Impl>(config, std::move(logger));
+}
+
+ServiceApp::~ServiceApp() = default;
+
+PredictionEngine& ServiceApp::engine() { return *impl_->engine; }
+
+bool ServiceApp::wait_for_output_readers(std::size_t readers,
+                                         std::chrono::milliseconds timeout) const {
+  return impl_->output->wait_for_readers(readers, timeout);
+}
+
+int run_service(const ServiceConfig& config) {
+  std::shared_ptr<spdlog::logger> log = make_service_logger(config.log_level);
+  // Block the stop signals before any thread exists, so that every DDS and dispatcher
+  // thread inherits the mask and only sigwait() below ever sees them.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  try {
+    ServiceApp app(config, log);
+    int signal = 0;
+    sigwait(&stop_signals, &signal);
+    log->info("event=stopping signal={}", signal == SIGINT ? "SIGINT" : "SIGTERM");
+  } catch (const std::exception& e) {
+    log->critical("event=start_failed error=\"{}\"", e.what());
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace punctual

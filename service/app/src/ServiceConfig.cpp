@@ -1,0 +1,382 @@
+#include <punctual/app/ServiceConfig.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include <punctual/core/Auxiliary.hpp>
+#include <punctual/core/Formula.hpp>
+#include <punctual/core/Matching.hpp>
+
+namespace punctual {
+
+namespace {
+
+[[noreturn]] void fail(const std::string& field, const std::string& why) {
+  throw std::invalid_argument(field + ": " + why);
+}
+
+std::string join(const std::string& path, const std::string& key) {
+  return path.empty() ? key : path + "." + key;
+}
+
+// Unknown keys are errors: a misspelt setting must not silently fall back to its default.
+void check_keys(const YAML::Node& node, const std::string& path,
+                const std::set<std::string>& allowed) {
+  if (!node.IsMap()) fail(path.empty() ? "config" : path, "must be a mapping");
+  for (const auto& kv : node) {
+    const std::string key = kv.first.as<std::string>();
+    if (allowed.count(key) == 0) {
+      std::string list;
+      for (const std::string& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      fail(join(path, key), "unknown key (known here: " + list + ")");
+    }
+  }
+}
+
+template <typename T>
+bool read(const YAML::Node& node, const char* key, const std::string& path, T& out,
+          const char* type) {
+  const YAML::Node v = node[key];
+  if (!v) return false;
+  if (!v.IsScalar()) fail(join(path, key), std::string("must be ") + type);
+  try {
+    out = v.as<T>();
+  } catch (const YAML::Exception&) {
+    fail(join(path, key), std::string("must be ") + type + ", got '" + v.Scalar() + "'");
+  }
+  return true;
+}
+
+std::string resolve(const std::string& path, const std::string& base_dir) {
+  if (path.empty() || path.front() == '/' || base_dir.empty() || base_dir == ".") return path;
+  return base_dir + "/" + path;
+}
+
+int parse_clock(const std::string& text, const std::string& field) {
+  int h = -1;
+  int m = -1;
+  char colon = 0;
+  std::istringstream in(text);
+  in >> h >> colon >> m;
+  if (!in || colon != ':' || h < 0 || h > 23 || m < 0 || m > 59 || !in.eof()) {
+    fail(field, "must be a time of day HH:MM, got '" + text + "'");
+  }
+  return h * 60 + m;
+}
+
+template <typename Mask>
+Mask parse_names(const YAML::Node& node, const std::string& field,
+                 const std::vector<std::string>& names) {
+  if (!node.IsSequence()) fail(field, "must be a list");
+  Mask mask = 0;
+  for (const auto& item : node) {
+    const std::string name = item.as<std::string>();
+    bool found = false;
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      if (names[i] == name) {
+        mask = static_cast<Mask>(mask | (1u << i));
+        found = true;
+      }
+    }
+    if (!found) {
+      std::string list;
+      for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
+      fail(field, "unknown name '" + name + "' (" + list + ")");
+    }
+  }
+  return mask;
+}
+
+AuxiliarySetting parse_auxiliary(const YAML::Node& node, const std::string& path) {
+  check_keys(node, path, {"enabled", "criterion", "latest_n", "window"});
+  AuxiliarySetting s;
+  read(node, "enabled", path, s.enabled, "true or false");
+  std::string kind = "none";
+  if (read(node, "criterion", path, kind, "a criterion name")) {
+    try {
+      s.criterion.kind = parse_criterion_kind(kind);
+    } catch (const std::invalid_argument&) {
+      fail(join(path, "criterion"),
+           "must be none, latest_n, all or time_window, got '" + kind + "'");
+    }
+  }
+  read(node, "latest_n", path, s.criterion.latest_n, "an integer");
+  if (const YAML::Node w = node["window"]) {
+    const std::string wpath = join(path, "window");
+    check_keys(w, wpath, {"start", "end", "weekdays", "months"});
+    std::string text;
+    if (read(w, "start", wpath, text, "HH:MM")) {
+      s.criterion.window.start_minute = parse_clock(text, join(wpath, "start"));
+    }
+    if (read(w, "end", wpath, text, "HH:MM")) {
+      s.criterion.window.end_minute = parse_clock(text, join(wpath, "end"));
+    }
+    if (w["weekdays"]) {
+      s.criterion.window.weekday_mask = parse_names<std::uint8_t>(
+          w["weekdays"], join(wpath, "weekdays"), {"mon", "tue", "wed", "thu", "fri", "sat", "sun"});
+    }
+    if (w["months"]) {
+      s.criterion.window.month_mask = parse_names<std::uint16_t>(
+          w["months"], join(wpath, "months"),
+          {"jan", "feb", "mar", "apr", "may", "jun", "jul", "aug", "sep", "oct", "nov", "dec"});
+    }
+  }
+  return s;
+}
+
+std::size_t read_count(const YAML::Node& node, const char* key, const std::string& path,
+                       std::size_t fallback, long long minimum) {
+  long long v = static_cast<long long>(fallback);
+  read(node, key, path, v, "an integer");
+  if (v < minimum) fail(join(path, key), "must be >= " + std::to_string(minimum));
+  return static_cast<std::size_t>(v);
+}
+
+bool valid_log_level(const std::string& level) {
+  return level == "trace" || level == "debug" || level == "info" || level == "warn" ||
+         level == "error";
+}
+
+}  // namespace
+
+TmoPolicy parse_tmo_policy(const std::string& name) {
+  if (name == "fixed") return TmoPolicy::Fixed;
+  if (name == "observed") return TmoPolicy::Observed;
+  throw std::invalid_argument("must be fixed or observed, got '" + name + "'");
+}
+
+ServiceConfig parse_service_config(const std::string& yaml_text, const std::string& base_dir) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    fail("config", std::string("not valid YAML: ") + e.what());
+  }
+  ServiceConfig c;
+  c.database.application_name = "punctual-service";
+  c.dds.name = "punctual-service";
+  if (!root || root.IsNull()) return c;
+  check_keys(root, "",
+             {"database", "dds", "prediction", "matching", "environments", "logging", "engine"});
+
+  if (const YAML::Node db = root["database"]) {
+    check_keys(db, "database", {"conninfo", "connect_timeout_s", "application_name"});
+    read(db, "conninfo", "database", c.database.conninfo, "a string");
+    read(db, "connect_timeout_s", "database", c.database.connect_timeout_s, "an integer");
+    read(db, "application_name", "database", c.database.application_name, "a string");
+  }
+  if (const YAML::Node d = root["dds"]) {
+    check_keys(d, "dds",
+               {"domain_id", "profiles_file", "participant_profile", "partition", "name",
+                "delivery"});
+    read(d, "domain_id", "dds", c.dds.domain_id, "an integer");
+    if (read(d, "profiles_file", "dds", c.dds.profiles_file, "a path")) {
+      c.dds.profiles_file = resolve(c.dds.profiles_file, base_dir);
+    }
+    read(d, "participant_profile", "dds", c.dds.participant_profile, "a profile name");
+    read(d, "partition", "dds", c.dds.partition, "a string");
+    read(d, "name", "dds", c.dds.name, "a string");
+    std::string delivery;
+    if (read(d, "delivery", "dds", delivery, "dispatch_thread or inline")) {
+      if (delivery == "dispatch_thread") {
+        c.delivery = DeliveryMode::DispatchThread;
+      } else if (delivery == "inline") {
+        c.delivery = DeliveryMode::Inline;
+      } else {
+        fail("dds.delivery", "must be dispatch_thread or inline, got '" + delivery + "'");
+      }
+    }
+  }
+  if (const YAML::Node p = root["prediction"]) {
+    check_keys(p, "prediction", {"min_history", "tmo_policy", "tmo_per_moving_obstacle_s"});
+    c.engine.prediction.min_history =
+        read_count(p, "min_history", "prediction", c.engine.prediction.min_history, 1);
+    std::string policy;
+    if (read(p, "tmo_policy", "prediction", policy, "fixed or observed")) {
+      try {
+        c.engine.prediction.tmo_policy = parse_tmo_policy(policy);
+      } catch (const std::invalid_argument& e) {
+        fail("prediction.tmo_policy", e.what());
+      }
+    }
+    read(p, "tmo_per_moving_obstacle_s", "prediction",
+         c.engine.prediction.tmo_per_moving_obstacle_s, "a number of seconds");
+  }
+  if (const YAML::Node m = root["matching"]) {
+    check_keys(m, "matching", {"tolerance_m"});
+    read(m, "tolerance_m", "matching", c.engine.matching.tolerance_m, "a number of metres");
+  }
+  if (const YAML::Node l = root["logging"]) {
+    check_keys(l, "logging", {"level"});
+    read(l, "level", "logging", c.log_level, "a level name");
+  }
+  if (const YAML::Node e = root["engine"]) {
+    check_keys(e, "engine", {"max_string_length", "remembered_tasks", "held_events"});
+    c.engine.max_string_length =
+        read_count(e, "max_string_length", "engine", c.engine.max_string_length, 1);
+    c.engine.remembered_tasks =
+        read_count(e, "remembered_tasks", "engine", c.engine.remembered_tasks, 1);
+    c.engine.held_events = read_count(e, "held_events", "engine", c.engine.held_events, 0);
+  }
+  if (const YAML::Node envs = root["environments"]) {
+    if (!envs.IsSequence()) fail("environments", "must be a list");
+    for (std::size_t i = 0; i < envs.size(); ++i) {
+      const std::string path = "environments[" + std::to_string(i) + "]";
+      const YAML::Node n = envs[i];
+      check_keys(n, path, {"id", "time_zone", "history_capacity", "auxiliary"});
+      Environment env;
+      if (!read(n, "id", path, env.id, "a string")) fail(join(path, "id"), "missing");
+      read(n, "time_zone", path, env.time_zone, "an IANA time zone name");
+      read(n, "history_capacity", path, env.history_capacity, "an integer");
+      if (const YAML::Node a = n["auxiliary"]) {
+        c.engine.auxiliary[env.id] = parse_auxiliary(a, join(path, "auxiliary"));
+      }
+      c.environments.push_back(env);
+    }
+  }
+  return c;
+}
+
+ServiceConfig load_service_config(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) fail("--config", "cannot read '" + path + "'");
+  std::stringstream text;
+  text << in.rdbuf();
+  const auto slash = path.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "." : path.substr(0, slash);
+  try {
+    return parse_service_config(text.str(), dir);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(path + ": " + e.what());
+  }
+}
+
+void apply_overrides(ServiceConfig& c, const ConfigOverrides& o) {
+  if (o.database) c.database.conninfo = *o.database;
+  if (o.domain_id) c.dds.domain_id = *o.domain_id;
+  if (o.qos_profiles) c.dds.profiles_file = *o.qos_profiles;
+  if (o.participant_profile) c.dds.participant_profile = *o.participant_profile;
+  if (o.partition) c.dds.partition = *o.partition;
+  if (o.min_history) {
+    if (*o.min_history < 1) fail("--min-history", "must be >= 1");
+    c.engine.prediction.min_history = static_cast<std::size_t>(*o.min_history);
+  }
+  if (o.tolerance_m) c.engine.matching.tolerance_m = *o.tolerance_m;
+  if (o.tmo_policy) {
+    try {
+      c.engine.prediction.tmo_policy = parse_tmo_policy(*o.tmo_policy);
+    } catch (const std::invalid_argument& e) {
+      fail("--tmo-policy", e.what());
+    }
+  }
+  if (o.tmo_per_moving_obstacle_s) {
+    c.engine.prediction.tmo_per_moving_obstacle_s = *o.tmo_per_moving_obstacle_s;
+  }
+  if (o.log_level) c.log_level = *o.log_level;
+}
+
+void validate_config(const ServiceConfig& c) {
+  if (c.database.connect_timeout_s < 1) fail("database.connect_timeout_s", "must be >= 1");
+  if (c.database.application_name.empty()) {
+    fail("database.application_name", "must not be empty");
+  }
+  validate_config(c.database);
+  validate_config(c.dds);
+  if (!c.dds.profiles_file.empty() && !std::ifstream(c.dds.profiles_file)) {
+    fail("dds.profiles_file", "cannot read '" + c.dds.profiles_file + "'");
+  }
+  validate_config(c.engine.prediction);  // names its fields "prediction.*"
+  validate_rule(c.engine.matching);      // names its field "matching.tolerance_m"
+  std::set<std::string> ids;
+  for (std::size_t i = 0; i < c.environments.size(); ++i) {
+    const Environment& env = c.environments[i];
+    const std::string path = "environments[" + std::to_string(i) + "]";
+    if (env.id.empty()) fail(path + ".id", "must not be empty");
+    if (env.id.size() > c.engine.max_string_length) {
+      fail(path + ".id", "is longer than " + std::to_string(c.engine.max_string_length));
+    }
+    if (!ids.insert(env.id).second) fail(path + ".id", "'" + env.id + "' is listed twice");
+    try {
+      to_local_time(0.0, env.time_zone);
+    } catch (const std::invalid_argument& e) {
+      fail(path + ".time_zone", e.what());
+    }
+    if (env.history_capacity < 1) fail(path + ".history_capacity", "must be >= 1");
+  }
+  for (const auto& [id, setting] : c.engine.auxiliary) {
+    validate_setting(setting, "environments." + id + ".auxiliary");
+  }
+  validate_config(c.engine);
+  if (!valid_log_level(c.log_level)) {
+    fail("logging.level", "must be trace, debug, info, warn or error, got '" + c.log_level + "'");
+  }
+}
+
+CommandLine parse_command_line(int argc, const char* const* argv) {
+  CLI::App app{"punctual-service: predicts whether warehouse robots will miss their task "
+               "deadlines, from the history of earlier runs of the same route."};
+  std::string config_file;
+  std::string database, qos, profile, partition, policy, level;
+  int domain = 0;
+  long long min_history = 0;
+  double tolerance = 0.0, tmo_each = 0.0;
+  bool check = false;
+  app.add_option("-c,--config", config_file, "YAML configuration (see deploy/service.yaml)");
+  auto* o_db = app.add_option("--database", database,
+                              "libpq connection string; empty: PG* environment variables");
+  auto* o_domain = app.add_option("--domain", domain, "DDS domain id (0..232)");
+  auto* o_qos = app.add_option("--qos-profiles", qos, "Fast DDS QoS profiles XML file");
+  auto* o_profile = app.add_option("--participant-profile", profile,
+                                   "participant profile in that file");
+  auto* o_partition = app.add_option("--partition", partition, "DDS partition of all topics");
+  auto* o_min = app.add_option("--min-history", min_history,
+                               "matching records needed for PREDICTION mode");
+  auto* o_tol = app.add_option("--tolerance", tolerance,
+                               "station matching tolerance for unnamed stations, metres");
+  auto* o_policy = app.add_option("--tmo-policy", policy, "TMO reserve: fixed or observed");
+  auto* o_each = app.add_option("--tmo-per-moving", tmo_each,
+                                "fixed TMO reserve per moving obstacle, seconds");
+  auto* o_level = app.add_option("--log-level", level, "trace, debug, info, warn or error");
+  app.add_flag("--check-config", check, "validate the configuration and exit");
+
+  CommandLine result;
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    result.exit_code = app.exit(e);
+    return result;
+  }
+  try {
+    ServiceConfig config = config_file.empty() ? parse_service_config("")
+                                               : load_service_config(config_file);
+    ConfigOverrides o;
+    if (o_db->count() > 0) o.database = database;
+    if (o_domain->count() > 0) o.domain_id = domain;
+    if (o_qos->count() > 0) o.qos_profiles = qos;
+    if (o_profile->count() > 0) o.participant_profile = profile;
+    if (o_partition->count() > 0) o.partition = partition;
+    if (o_min->count() > 0) o.min_history = min_history;
+    if (o_tol->count() > 0) o.tolerance_m = tolerance;
+    if (o_policy->count() > 0) o.tmo_policy = policy;
+    if (o_each->count() > 0) o.tmo_per_moving_obstacle_s = tmo_each;
+    if (o_level->count() > 0) o.log_level = level;
+    apply_overrides(config, o);
+    validate_config(config);
+    result.config = std::move(config);
+    result.check_only = check;
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "punctual-service: configuration error: %s\n", e.what());
+    result.exit_code = 2;
+  }
+  return result;
+}
+
+}  // namespace punctual

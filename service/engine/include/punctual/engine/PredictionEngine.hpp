@@ -1,0 +1,190 @@
+#pragma once
+/// The prediction service's logic: agent events in, predictions, outcomes and summaries
+/// out, the histories in a HistoryStore.
+///
+/// - TaskStarted: validated, stored, and the route's statistics and auxiliary records
+///   (for the environment's current criterion) are loaded into a per-route cache.
+/// - GoalReached: the prediction is computed from the cache alone (core predict() and
+///   apply_majority_rule(); no store call), published, then stored with the goal.
+/// - TaskFinished: booked (core book_outcome()), stored in one transaction, the cache of
+///   the routes whose history changed is refreshed, the outcome and the environment's
+///   summary are published.
+///
+/// Replays are harmless: an event already applied (same task, same content) is ignored,
+/// a task is stored once, and a task gets at most one prediction. A new engine over the
+/// same store resumes the tasks in flight (HistoryStore::open_tasks()) and publishes
+/// their predictions again, unchanged, for late-joining readers. A resumed task that had
+/// not reached its goal may have reached it while no engine was listening: its completed
+/// TaskFinished is then booked without a prediction rather than rejected, so that its
+/// history record is not lost.
+///
+/// Bad input (empty or over-long ids, NaN, infinite or negative numbers, deadline <= 0,
+/// an event for an unknown task, a completed task finishing before its goal, a second
+/// goal with other values) is rejected: one warning naming the task and the field, one
+/// more in the environment's rejected_messages (environment kUnattributed when the
+/// message names none that is known, see add_environment()), and the engine goes on. An event rejected only
+/// for its order (its task not started yet, or finished before its goal) is also held;
+/// should the missing event arrive after all, the held one is applied then.
+///
+/// Thread-safe: every entry point takes one mutex, so events may come from several
+/// middleware threads. Store failures (StoreError) are logged and counted; the engine
+/// keeps running and a redelivered event is applied again.
+
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <string>
+#include <unordered_map>
+#include <variant>
+#include <vector>
+
+#include <punctual/core/Messages.hpp>
+#include <punctual/engine/EngineConfig.hpp>
+#include <punctual/store/HistoryStore.hpp>
+
+namespace spdlog {
+class logger;
+}
+
+namespace punctual {
+
+/// Environment id under which rejections that name no known environment are counted.
+inline constexpr const char* kUnattributed = "*";
+
+/// Running counts of the engine, for tests and logs.
+struct EngineStats {
+  std::uint64_t events = 0;        ///< every event and command received
+  std::uint64_t started = 0;       ///< tasks accepted as new
+  std::uint64_t predictions = 0;   ///< predictions published (resumed ones excluded)
+  std::uint64_t finished = 0;      ///< tasks booked as ended
+  std::uint64_t abandoned = 0;     ///< tasks abandoned (agent lost or replaced)
+  std::uint64_t duplicates = 0;    ///< replayed events ignored
+  std::uint64_t rejected = 0;      ///< bad or out-of-order input, all environments
+  std::uint64_t recovered = 0;     ///< held events applied after their predecessor came
+  std::uint64_t store_errors = 0;  ///< store calls that failed
+  std::uint64_t cache_misses = 0;  ///< goals whose route was not cached (store was read)
+  std::uint64_t resumed = 0;       ///< tasks taken over from the store at construction
+};
+
+/// The engine. See the file comment.
+class PredictionEngine : public AgentEventSink {
+ public:
+  /// Validates `config` (std::invalid_argument naming the field), then resumes the tasks
+  /// in flight from `store` and republishes their predictions.
+  /// @param store the histories and tasks; must outlive the engine
+  /// @param output where predictions, outcomes, summaries and replies go; must outlive it
+  /// @param logger where to log; nullptr: spdlog's default logger
+  PredictionEngine(HistoryStore& store, ServiceOutputSink& output, EngineConfig config,
+                   std::shared_ptr<spdlog::logger> logger = nullptr);
+  ~PredictionEngine() override;
+  PredictionEngine(const PredictionEngine&) = delete;
+  PredictionEngine& operator=(const PredictionEngine&) = delete;
+
+  /// A task started.
+  void on_task_started(const TaskStarted& event) override;
+  /// Progress of a running task (validated; progress of an unknown task is dropped, as it
+  /// is best effort and may overtake its TaskStarted).
+  void on_progress(const TaskProgress& event) override;
+  /// The robot reached its goal: predicts and publishes, without a store call.
+  void on_goal_reached(const GoalReached& event) override;
+  /// The task ended: books, stores, publishes the outcome and the summary.
+  void on_task_finished(const TaskFinished& event) override;
+  /// The robot's agent is gone (liveliness lost): its tasks in flight are abandoned.
+  void on_agent_lost(const std::string& robot_id);
+  /// Turns the auxiliary mechanism on or off for an environment (cache refreshed).
+  void on_auxiliary_command(const AuxiliaryCommand& command);
+  /// Replies with the route's statistics (count 0 when the route has no history). An empty
+  /// route.obstacle_signature means a route without known obstacles.
+  void on_estimate_request(const EstimateRequest& request);
+  /// A received sample that the middleware could not turn into a message (e.g. an unknown
+  /// enumerator): rejected and counted under kUnattributed.
+  void on_undecodable(const std::string& reason);
+
+  /// Publishes the summary of every environment seen so far (e.g. at start, for
+  /// late-joining dashboards).
+  void publish_summaries();
+  /// Makes an environment known (e.g. one configured but not used yet): its rejections
+  /// are counted under its id and publish_summaries() includes it. Until then, rejections
+  /// naming an environment that no accepted task or command has used count under
+  /// kUnattributed, so that malformed input cannot create environments.
+  void add_environment(const std::string& environment);
+
+  /// Running counts.
+  EngineStats stats() const;
+  /// Rejections counted for an environment (kUnattributed included).
+  std::uint64_t rejected(const std::string& environment) const;
+  /// The auxiliary setting in force for an environment.
+  AuxiliarySetting auxiliary_setting(const std::string& environment) const;
+  /// Tasks in flight (started, not ended).
+  std::size_t tasks_in_flight() const;
+  /// Routes in the cache.
+  std::size_t cached_routes() const;
+
+ private:
+  struct CacheEntry {
+    RouteKey route;
+    std::optional<RouteStatistics> statistics;
+    std::vector<AuxiliaryRecord> auxiliary;
+    AuxiliarySetting setting;  ///< what `auxiliary` was selected with
+    std::size_t users = 0;     ///< tasks in flight on this route
+    bool loaded = false;       ///< false after a failed store read: read again at goal
+  };
+  struct InFlight {
+    TaskStarted started;
+    TaskState state = TaskState::Started;
+    std::optional<GoalReached> goal;
+    std::optional<Prediction> prediction;
+    std::string cache_key;
+    bool resumed_before_goal = false;  ///< taken over from the store before its goal
+  };
+  struct Ended {
+    std::string environment;
+    bool had_goal = false;
+  };
+  using HeldEvent = std::variant<GoalReached, TaskFinished>;
+
+  void resume();
+  void start_locked(const TaskStarted& event);
+  void goal_locked(const GoalReached& event);
+  void finish_locked(const TaskFinished& event);
+  void abandon_locked(const std::string& task_id, const char* why);
+
+  std::string acquire_route(const RouteKey& route);
+  void release_route(const std::string& key);
+  void fill_entry(CacheEntry& entry);
+  void refresh_after_booking(const std::string& environment, const Bookkeeping& booking,
+                             bool history_grew);
+
+  std::optional<Ended> ended_task(const std::string& task_id);
+  void remember_ended(const std::string& task_id, const std::string& environment,
+                      bool had_goal);
+  void hold(const std::string& task_id, HeldEvent event);
+  void replay_held(const std::string& task_id);
+
+  void reject(const std::string& environment, const char* kind, const std::string& task_id,
+              const std::string& field, const std::string& reason);
+  void publish_summary_locked(const std::string& environment);
+  AuxiliarySetting setting_locked(const std::string& environment) const;
+
+  HistoryStore& store_;
+  ServiceOutputSink& output_;
+  EngineConfig config_;
+  std::shared_ptr<spdlog::logger> log_;
+
+  mutable std::mutex mutex_;
+  std::unordered_map<std::string, InFlight> tasks_;
+  std::map<std::string, CacheEntry> cache_;
+  std::unordered_map<std::string, Ended> ended_;
+  std::deque<std::string> ended_order_;
+  std::deque<std::pair<std::string, HeldEvent>> held_;
+  std::map<std::string, std::uint64_t> rejected_;
+  std::set<std::string> environments_;
+  EngineStats stats_;
+};
+
+}  // namespace punctual

@@ -1,0 +1,853 @@
+#include <punctual/engine/PredictionEngine.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <stdexcept>
+#include <utility>
+
+#include <spdlog/spdlog.h>
+
+#include <punctual/core/Matching.hpp>
+
+#include "InputChecks.hpp"
+
+namespace punctual {
+
+using engine_detail::check;
+using engine_detail::route_key;
+using engine_detail::usable_id;
+
+namespace {
+
+// The store keeps times to the microsecond: a replayed event is "the same" within that.
+bool same_time(double a, double b) { return std::fabs(a - b) <= 1e-5; }
+
+bool same_goal(const GoalReached& a, const GoalReached& b) {
+  return same_time(a.cet_s, b.cet_s) && a.fixed_unknown_outbound == b.fixed_unknown_outbound &&
+         a.moving_unknown_outbound == b.moving_unknown_outbound &&
+         same_time(a.moving_avoidance_outbound_s, b.moving_avoidance_outbound_s);
+}
+
+// The first differing field of two goals, for the rejection message.
+const char* differing_goal_field(const GoalReached& a, const GoalReached& b) {
+  if (!same_time(a.cet_s, b.cet_s)) return "cet_s";
+  if (a.fixed_unknown_outbound != b.fixed_unknown_outbound) return "fixed_unknown_outbound";
+  if (a.moving_unknown_outbound != b.moving_unknown_outbound) return "moving_unknown_outbound";
+  return "moving_avoidance_outbound_s";
+}
+
+bool is_goal(const std::variant<GoalReached, TaskFinished>& e) {
+  return std::holds_alternative<GoalReached>(e);
+}
+
+}  // namespace
+
+void validate_setting(const AuxiliarySetting& setting, const std::string& field) {
+  if (!setting.enabled) return;
+  if (setting.criterion.kind == CriterionKind::None) {
+    throw std::invalid_argument(field + ".criterion.kind: must not be none when enabled");
+  }
+  try {
+    validate_criterion(setting.criterion);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(field + ".criterion: " + e.what());
+  }
+}
+
+void validate_config(const EngineConfig& config) {
+  try {
+    validate_config(config.prediction);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("engine.prediction: ") + e.what());
+  }
+  try {
+    validate_rule(config.matching);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("engine.matching: ") + e.what());
+  }
+  for (const auto& [environment, setting] : config.auxiliary) {
+    if (environment.empty()) {
+      throw std::invalid_argument("engine.auxiliary: environment id must not be empty");
+    }
+    validate_setting(setting, "engine.auxiliary." + environment);
+  }
+  if (config.max_string_length == 0) {
+    throw std::invalid_argument("engine.max_string_length: must be >= 1");
+  }
+  if (config.remembered_tasks == 0) {
+    throw std::invalid_argument("engine.remembered_tasks: must be >= 1");
+  }
+}
+
+PredictionEngine::PredictionEngine(HistoryStore& store, ServiceOutputSink& output,
+                                   EngineConfig config, std::shared_ptr<spdlog::logger> logger)
+    : store_(store),
+      output_(output),
+      config_(std::move(config)),
+      log_(logger ? std::move(logger) : spdlog::default_logger()) {
+  validate_config(config_);
+  std::lock_guard<std::mutex> lock(mutex_);
+  resume();
+}
+
+PredictionEngine::~PredictionEngine() = default;
+
+// ---- resume -----------------------------------------------------------------------------
+
+void PredictionEngine::resume() {
+  // A store that cannot list its open tasks cannot be resumed from: let it throw.
+  const std::vector<TaskRow> rows = store_.open_tasks();
+  for (const TaskRow& row : rows) {
+    InFlight t;
+    t.started = row.started;
+    t.state = row.state;
+    t.goal = row.goal;
+    t.prediction = row.prediction;
+    t.cache_key = acquire_route(row.started.route);
+    t.resumed_before_goal = !row.prediction;
+    environments_.insert(row.started.route.environment);
+    const std::string id = row.started.task_id;
+    tasks_[id] = std::move(t);
+    ++stats_.resumed;
+    const InFlight& in = tasks_[id];
+    if (in.prediction && in.goal) {
+      PredictionMessage m;
+      m.task_id = id;
+      m.robot_id = in.started.robot_id;
+      m.environment = in.started.route.environment;
+      m.prediction = *in.prediction;
+      m.made_at_s = in.started.started_at_s + in.goal->cet_s;
+      try {
+        output_.publish_prediction(m);
+      } catch (const std::exception& e) {
+        log_->error("event=publish_failed what=prediction task={} error=\"{}\"", id, e.what());
+      }
+    }
+  }
+  log_->info("event=resumed tasks_in_flight={} routes_cached={}", tasks_.size(), cache_.size());
+}
+
+// ---- route cache -----------------------------------------------------------------------
+
+AuxiliarySetting PredictionEngine::setting_locked(const std::string& environment) const {
+  auto it = config_.auxiliary.find(environment);
+  return it == config_.auxiliary.end() ? AuxiliarySetting{} : it->second;
+}
+
+void PredictionEngine::fill_entry(CacheEntry& entry) {
+  entry.loaded = false;
+  entry.statistics = store_.route_statistics(entry.route, config_.matching);
+  entry.setting = setting_locked(entry.route.environment);
+  entry.auxiliary.clear();
+  if (entry.setting.enabled) {
+    entry.auxiliary =
+        store_.auxiliary_records(entry.route, config_.matching, entry.setting.criterion);
+  }
+  entry.loaded = true;
+}
+
+std::string PredictionEngine::acquire_route(const RouteKey& route) {
+  std::string key = route_key(route);
+  auto [it, inserted] = cache_.try_emplace(key);
+  CacheEntry& entry = it->second;
+  ++entry.users;
+  if (inserted || !entry.loaded) {
+    entry.route = route;
+    try {
+      fill_entry(entry);
+    } catch (const std::exception& e) {
+      ++stats_.store_errors;
+      log_->error("event=store_failed op=load_route environment={} error=\"{}\"",
+                  route.environment, e.what());
+    }
+  }
+  return key;
+}
+
+void PredictionEngine::release_route(const std::string& key) {
+  auto it = cache_.find(key);
+  if (it == cache_.end()) return;
+  if (it->second.users <= 1) {
+    cache_.erase(it);
+  } else {
+    --it->second.users;
+  }
+}
+
+void PredictionEngine::refresh_after_booking(const std::string& environment,
+                                             const Bookkeeping& booking, bool history_grew) {
+  for (auto& [key, entry] : cache_) {
+    if (entry.route.environment != environment) continue;
+    try {
+      if (booking.main_record) {
+        // When the history did not grow by one, a capacity limit replaced an old record,
+        // which may have belonged to any route of the environment.
+        if (!history_grew ||
+            route_matches(entry.route, booking.main_record->route, config_.matching)) {
+          entry.statistics = store_.route_statistics(entry.route, config_.matching);
+        }
+      }
+      if (booking.auxiliary_record && entry.setting.enabled &&
+          auxiliary_matches(entry.route, *booking.auxiliary_record, config_.matching)) {
+        entry.auxiliary =
+            store_.auxiliary_records(entry.route, config_.matching, entry.setting.criterion);
+      }
+    } catch (const std::exception& e) {
+      ++stats_.store_errors;
+      entry.loaded = false;
+      log_->error("event=store_failed op=refresh_route environment={} error=\"{}\"",
+                  environment, e.what());
+    }
+  }
+}
+
+// ---- ended tasks and held events -------------------------------------------------------
+
+std::optional<PredictionEngine::Ended> PredictionEngine::ended_task(const std::string& task_id) {
+  if (auto it = ended_.find(task_id); it != ended_.end()) return it->second;
+  std::optional<TaskRow> row;
+  try {
+    row = store_.task(task_id);
+  } catch (const std::exception& e) {
+    ++stats_.store_errors;
+    log_->error("event=store_failed op=task task={} error=\"{}\"", task_id, e.what());
+    return std::nullopt;
+  }
+  if (!row || (row->state != TaskState::Finished && row->state != TaskState::Abandoned)) {
+    return std::nullopt;
+  }
+  remember_ended(task_id, row->started.route.environment, row->goal.has_value());
+  return ended_[task_id];
+}
+
+void PredictionEngine::remember_ended(const std::string& task_id,
+                                      const std::string& environment, bool had_goal) {
+  if (ended_.count(task_id) == 0) ended_order_.push_back(task_id);
+  ended_[task_id] = Ended{environment, had_goal};
+  while (ended_order_.size() > config_.remembered_tasks) {
+    ended_.erase(ended_order_.front());
+    ended_order_.pop_front();
+  }
+}
+
+void PredictionEngine::hold(const std::string& task_id, HeldEvent event) {
+  if (config_.held_events == 0) return;
+  held_.emplace_back(task_id, std::move(event));
+  while (held_.size() > config_.held_events) held_.pop_front();
+}
+
+void PredictionEngine::replay_held(const std::string& task_id) {
+  std::vector<HeldEvent> mine;
+  for (auto it = held_.begin(); it != held_.end();) {
+    if (it->first == task_id) {
+      mine.push_back(std::move(it->second));
+      it = held_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  if (mine.empty()) return;
+  // Goals before finishes: that is the order the held ones missed.
+  std::stable_sort(mine.begin(), mine.end(), [](const HeldEvent& a, const HeldEvent& b) {
+    return is_goal(a) && !is_goal(b);
+  });
+  for (HeldEvent& e : mine) {
+    ++stats_.recovered;
+    log_->info("event=recovered task={} kind={}", task_id,
+               is_goal(e) ? "goal_reached" : "task_finished");
+    if (is_goal(e)) {
+      goal_locked(std::get<GoalReached>(e));
+    } else {
+      finish_locked(std::get<TaskFinished>(e));
+    }
+  }
+}
+
+// ---- rejection and summaries -----------------------------------------------------------
+
+void PredictionEngine::reject(const std::string& environment, const char* kind,
+                              const std::string& task_id, const std::string& field,
+                              const std::string& reason) {
+  const std::string env = environment.empty() || environments_.count(environment) == 0
+                              ? std::string(kUnattributed)
+                              : environment;
+  ++stats_.rejected;
+  ++rejected_[env];
+  // The task id may itself be the bad field: print it bounded.
+  const std::string shown =
+      task_id.size() > config_.max_string_length
+          ? task_id.substr(0, config_.max_string_length) + "..."
+          : task_id;
+  log_->warn("event=rejected kind={} task=\"{}\" field={} environment={} reason=\"{}\"", kind,
+             shown, field, env, reason);
+  publish_summary_locked(env);
+}
+
+void PredictionEngine::publish_summary_locked(const std::string& environment) {
+  EnvironmentSummary s;
+  if (environment == kUnattributed) {
+    s.environment = environment;
+  } else {
+    try {
+      s = store_.summary(environment);
+    } catch (const std::exception& e) {
+      ++stats_.store_errors;
+      log_->error("event=store_failed op=summary environment={} error=\"{}\"", environment,
+                  e.what());
+      return;
+    }
+    s.environment = environment;
+  }
+  auto it = rejected_.find(environment);
+  s.rejected_messages = it == rejected_.end() ? 0 : it->second;
+  try {
+    output_.publish_summary(s);
+  } catch (const std::exception& e) {
+    log_->error("event=publish_failed what=summary environment={} error=\"{}\"", environment,
+                e.what());
+  }
+}
+
+void PredictionEngine::publish_summaries() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (const std::string& env : environments_) publish_summary_locked(env);
+  if (rejected_.count(kUnattributed) != 0) publish_summary_locked(kUnattributed);
+}
+
+void PredictionEngine::add_environment(const std::string& environment) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  environments_.insert(environment);
+}
+
+// ---- task started ----------------------------------------------------------------------
+
+void PredictionEngine::on_task_started(const TaskStarted& event) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++stats_.events;
+  const std::string env =
+      usable_id(event.route.environment, config_.max_string_length) ? event.route.environment
+                                                                    : std::string();
+  if (auto problem = check(event, config_.max_string_length)) {
+    reject(env, "task_started", event.task_id, problem->field, problem->reason);
+    return;
+  }
+  start_locked(event);
+}
+
+void PredictionEngine::start_locked(const TaskStarted& given) {
+  TaskStarted event = given;
+  if (event.route.obstacle_signature.empty()) {
+    event.route.obstacle_signature = obstacle_signature(event.known_obstacles);
+  }
+  const std::string& id = event.task_id;
+  const std::string& env = event.route.environment;
+
+  if (auto it = tasks_.find(id); it != tasks_.end()) {
+    if (it->second.started.robot_id != event.robot_id) {
+      reject(env, "task_started", id, "robot_id",
+             "task id already in use by robot " + it->second.started.robot_id);
+    } else {
+      ++stats_.duplicates;
+      log_->debug("event=duplicate kind=task_started task={}", id);
+    }
+    return;
+  }
+  if (ended_.count(id) != 0) {
+    ++stats_.duplicates;
+    log_->debug("event=duplicate kind=task_started task={} (ended)", id);
+    return;
+  }
+
+  bool fresh = false;
+  std::optional<TaskRow> existing;
+  try {
+    fresh = store_.start_task(event);
+    if (!fresh) existing = store_.task(id);
+  } catch (const std::exception& e) {
+    ++stats_.store_errors;
+    log_->error("event=store_failed op=start_task task={} error=\"{}\"", id, e.what());
+    return;  // not tracked: a redelivered TaskStarted tries again
+  }
+  if (existing) {
+    if (existing->state == TaskState::Finished || existing->state == TaskState::Abandoned) {
+      remember_ended(id, existing->started.route.environment, existing->goal.has_value());
+      ++stats_.duplicates;
+      log_->debug("event=duplicate kind=task_started task={} (ended in store)", id);
+      return;
+    }
+    if (existing->started.robot_id != event.robot_id) {
+      reject(env, "task_started", id, "robot_id",
+             "task id already in use by robot " + existing->started.robot_id);
+      return;
+    }
+    // Open in the store but not here (started by an earlier engine that this one did not
+    // resume): take it over as the store has it.
+    ++stats_.duplicates;
+    event = existing->started;
+  } else if (fresh) {
+    ++stats_.started;
+  } else {
+    log_->error("event=store_inconsistent op=start_task task={} reason=\"refused, but no row\"",
+                id);
+    return;
+  }
+
+  // A robot runs one task at a time: an older task of this robot still in flight lost
+  // its end somewhere and will never finish.
+  std::vector<std::string> replaced;
+  for (const auto& [other_id, other] : tasks_) {
+    if (other.started.robot_id == event.robot_id) replaced.push_back(other_id);
+  }
+  for (const std::string& other_id : replaced) abandon_locked(other_id, "replaced");
+
+  InFlight t;
+  t.started = event;
+  t.cache_key = acquire_route(event.route);
+  if (existing) {
+    t.state = existing->state;
+    t.goal = existing->goal;
+    t.prediction = existing->prediction;
+  }
+  const CacheEntry& entry = cache_[t.cache_key];
+  log_->info("event=task_started task={} robot={} environment={} deadline_s={} history={} "
+             "auxiliary={}",
+             id, event.robot_id, env, event.deadline_s,
+             entry.statistics ? entry.statistics->count : std::size_t{0},
+             entry.setting.enabled ? to_string(entry.setting.criterion.kind) : "off");
+  tasks_[id] = std::move(t);
+  environments_.insert(env);
+  replay_held(id);
+}
+
+// ---- progress --------------------------------------------------------------------------
+
+void PredictionEngine::on_progress(const TaskProgress& event) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++stats_.events;
+  auto it = tasks_.find(event.task_id);
+  if (auto problem = check(event, config_.max_string_length)) {
+    const std::string env =
+        it == tasks_.end() ? std::string() : it->second.started.route.environment;
+    reject(env, "task_progress", event.task_id, problem->field, problem->reason);
+    return;
+  }
+  if (it == tasks_.end()) {
+    log_->debug("event=dropped kind=task_progress task={} reason=\"not in flight\"",
+                event.task_id);
+    return;
+  }
+  if (it->second.started.robot_id != event.robot_id) {
+    reject(it->second.started.route.environment, "task_progress", event.task_id, "robot_id",
+           "task belongs to robot " + it->second.started.robot_id);
+  }
+}
+
+// ---- goal reached ----------------------------------------------------------------------
+
+void PredictionEngine::on_goal_reached(const GoalReached& event) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++stats_.events;
+  goal_locked(event);
+}
+
+void PredictionEngine::goal_locked(const GoalReached& event) {
+  const std::string& id = event.task_id;
+  auto it = tasks_.find(id);
+  if (auto problem = check(event, config_.max_string_length)) {
+    const std::string env =
+        it == tasks_.end() ? std::string() : it->second.started.route.environment;
+    reject(env, "goal_reached", id, problem->field, problem->reason);
+    return;
+  }
+  if (it == tasks_.end()) {
+    if (auto ended = ended_task(id)) {
+      if (ended->had_goal) {
+        ++stats_.duplicates;
+        log_->debug("event=duplicate kind=goal_reached task={} (ended)", id);
+      } else {
+        reject(ended->environment, "goal_reached", id, "order",
+               "goal_reached after the task ended without reaching its goal");
+      }
+      return;
+    }
+    reject("", "goal_reached", id, "task_id", "unknown task (no task_started seen)");
+    hold(id, event);
+    return;
+  }
+
+  InFlight& task = it->second;
+  const std::string& env = task.started.route.environment;
+  if (task.started.robot_id != event.robot_id) {
+    reject(env, "goal_reached", id, "robot_id", "task belongs to robot " + task.started.robot_id);
+    return;
+  }
+  if (task.prediction) {
+    if (task.goal && !same_goal(*task.goal, event)) {
+      reject(env, "goal_reached", id, differing_goal_field(*task.goal, event),
+             "differs from the goal_reached already applied");
+    } else {
+      ++stats_.duplicates;
+      log_->debug("event=duplicate kind=goal_reached task={}", id);
+    }
+    return;
+  }
+
+  // The prediction path: everything comes from the cache, nothing from the store.
+  CacheEntry* entry = nullptr;
+  if (auto c = cache_.find(task.cache_key); c != cache_.end()) entry = &c->second;
+  if (entry == nullptr || !entry->loaded) {
+    ++stats_.cache_misses;
+    log_->warn("event=cache_miss task={} environment={}", id, env);
+    if (entry == nullptr) {
+      task.cache_key = acquire_route(task.started.route);
+      entry = &cache_[task.cache_key];
+    } else {
+      try {
+        fill_entry(*entry);
+      } catch (const std::exception& e) {
+        ++stats_.store_errors;
+        log_->error("event=store_failed op=load_route task={} error=\"{}\"", id, e.what());
+      }
+    }
+  }
+
+  GoalState state;
+  state.deadline_s = task.started.deadline_s;
+  state.current_execution_time_s = event.cet_s;
+  state.fixed_unknown_outbound = event.fixed_unknown_outbound;
+  state.moving_unknown_outbound = event.moving_unknown_outbound;
+  state.moving_avoidance_outbound_s = event.moving_avoidance_outbound_s;
+
+  std::optional<AuxiliaryCorrection> correction;
+  CriterionKind criterion = CriterionKind::None;
+  if (entry->setting.enabled) {
+    correction = apply_majority_rule(entry->auxiliary);
+    criterion = entry->setting.criterion.kind;
+  }
+  Prediction prediction;
+  try {
+    prediction = predict(state, entry->statistics, config_.prediction, correction, criterion);
+  } catch (const std::invalid_argument& e) {
+    reject(env, "goal_reached", id, "goal_state", e.what());
+    return;
+  }
+
+  PredictionMessage message;
+  message.task_id = id;
+  message.robot_id = event.robot_id;
+  message.environment = env;
+  message.prediction = prediction;
+  message.made_at_s = task.started.started_at_s + event.cet_s;
+  task.state = TaskState::AtGoal;
+  task.goal = event;
+  task.prediction = prediction;
+  ++stats_.predictions;
+  try {
+    output_.publish_prediction(message);
+  } catch (const std::exception& e) {
+    log_->error("event=publish_failed what=prediction task={} error=\"{}\"", id, e.what());
+  }
+  log_->info(
+      "event=prediction task={} robot={} environment={} mode={} verdict={} history={} "
+      "cet_s={} deadline_s={} slack_s={:.3f} aux={} aux_class={} correction_s={:.3f}",
+      id, event.robot_id, env, to_string(prediction.mode), to_string(prediction.verdict),
+      prediction.history_count, event.cet_s, task.started.deadline_s, prediction.slack_s,
+      to_string(prediction.criterion), to_string(prediction.auxiliary_class),
+      prediction.auxiliary_correction_s);
+
+  try {
+    if (!store_.record_goal(event, prediction)) {
+      log_->warn("event=store_refused op=record_goal task={}", id);
+    }
+  } catch (const std::exception& e) {
+    ++stats_.store_errors;
+    log_->error("event=store_failed op=record_goal task={} error=\"{}\"", id, e.what());
+  }
+  replay_held(id);
+}
+
+// ---- task finished ---------------------------------------------------------------------
+
+void PredictionEngine::on_task_finished(const TaskFinished& event) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++stats_.events;
+  finish_locked(event);
+}
+
+void PredictionEngine::finish_locked(const TaskFinished& event) {
+  const std::string& id = event.task_id;
+  auto it = tasks_.find(id);
+  if (auto problem = check(event, config_.max_string_length)) {
+    const std::string env =
+        it == tasks_.end() ? std::string() : it->second.started.route.environment;
+    reject(env, "task_finished", id, problem->field, problem->reason);
+    return;
+  }
+  if (it == tasks_.end()) {
+    if (ended_task(id)) {
+      ++stats_.duplicates;
+      log_->debug("event=duplicate kind=task_finished task={}", id);
+      return;
+    }
+    reject("", "task_finished", id, "task_id", "unknown task (no task_started seen)");
+    hold(id, event);
+    return;
+  }
+
+  InFlight& task = it->second;
+  const std::string env = task.started.route.environment;
+  if (task.started.robot_id != event.robot_id) {
+    reject(env, "task_finished", id, "robot_id",
+           "task belongs to robot " + task.started.robot_id);
+    return;
+  }
+  if (event.end == EndReason::Completed && !task.prediction) {
+    if (!task.resumed_before_goal) {
+      reject(env, "task_finished", id, "order", "completed before goal_reached");
+      hold(id, event);
+      return;
+    }
+    log_->warn("event=goal_missed task={} reason=\"reached while the service was down; "
+               "booked without a prediction\"",
+               id);
+  }
+
+  TaskResult result;
+  result.task_id = id;
+  result.route = task.started.route;
+  result.started_at_s = task.started.started_at_s;
+  result.deadline_s = task.started.deadline_s;
+  result.partial_time_s = event.partial_time_s;
+  result.total_time_s = event.total_time_s;
+  result.fixed_unknown_outbound = event.fixed_unknown_outbound;
+  result.fixed_unknown_return = event.fixed_unknown_return;
+  result.moving_unknown_outbound = event.moving_unknown_outbound;
+  result.moving_unknown_return = event.moving_unknown_return;
+  result.mean_velocity_mps = event.mean_velocity_mps;
+  result.known_obstacles = task.started.known_obstacles;
+  result.end = event.end;
+
+  Bookkeeping booking;
+  try {
+    validate_result(result);
+    booking = book_outcome(result, task.prediction);
+  } catch (const std::invalid_argument& e) {
+    reject(env, "task_finished", id, "result", e.what());
+    return;
+  }
+
+  bool written = false;
+  bool history_grew = false;
+  try {
+    const std::int64_t before = booking.main_record ? store_.history_size(env) : 0;
+    written = store_.finish_task(result, booking, config_.matching);
+    history_grew = booking.main_record && store_.history_size(env) == before + 1;
+  } catch (const std::exception& e) {
+    ++stats_.store_errors;
+    log_->error("event=store_failed op=finish_task task={} error=\"{}\"", id, e.what());
+    return;  // still in flight: a redelivered TaskFinished tries again
+  }
+
+  const std::optional<Prediction> prediction = task.prediction;
+  const std::string robot = task.started.robot_id;
+  const std::string cache_key = task.cache_key;
+  const bool had_goal = task.goal.has_value();
+  tasks_.erase(it);
+  release_route(cache_key);
+  remember_ended(id, env, had_goal);
+
+  if (!written) {
+    ++stats_.duplicates;
+    log_->info("event=duplicate kind=task_finished task={} (finished in store)", id);
+    return;
+  }
+  ++stats_.finished;
+  refresh_after_booking(env, booking, history_grew);
+
+  OutcomeMessage outcome;
+  outcome.task_id = id;
+  outcome.robot_id = robot;
+  outcome.environment = env;
+  outcome.mode = prediction ? prediction->mode : Mode::Learning;
+  outcome.verdict = prediction ? prediction->verdict : Verdict::Unknown;
+  outcome.deadline_met = booking.deadline_met;
+  outcome.has_correctness = booking.prediction_correct.has_value();
+  outcome.prediction_correct = booking.prediction_correct.value_or(false);
+  outcome.deadline_s = result.deadline_s;
+  outcome.total_time_s = result.total_time_s;
+  outcome.end = result.end;
+  outcome.entered_main_history = booking.main_record.has_value();
+  outcome.entered_auxiliary_history = booking.auxiliary_record.has_value();
+  try {
+    output_.publish_outcome(outcome);
+  } catch (const std::exception& e) {
+    log_->error("event=publish_failed what=outcome task={} error=\"{}\"", id, e.what());
+  }
+  log_->info(
+      "event=task_finished task={} robot={} environment={} end={} total_time_s={} "
+      "deadline_met={} correct={} main_history={} auxiliary_history={}",
+      id, robot, env, to_string(result.end), result.total_time_s, booking.deadline_met,
+      booking.prediction_correct ? (*booking.prediction_correct ? "yes" : "no") : "n/a",
+      outcome.entered_main_history, outcome.entered_auxiliary_history);
+  publish_summary_locked(env);
+}
+
+// ---- agent lost ------------------------------------------------------------------------
+
+void PredictionEngine::on_agent_lost(const std::string& robot_id) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++stats_.events;
+  std::vector<std::string> ids;
+  for (const auto& [id, task] : tasks_) {
+    if (task.started.robot_id == robot_id) ids.push_back(id);
+  }
+  if (ids.empty()) {
+    log_->info("event=agent_lost robot={} tasks_in_flight=0", robot_id);
+    return;
+  }
+  for (const std::string& id : ids) abandon_locked(id, "agent_lost");
+}
+
+void PredictionEngine::abandon_locked(const std::string& task_id, const char* why) {
+  auto it = tasks_.find(task_id);
+  if (it == tasks_.end()) return;
+  InFlight& task = it->second;
+  const std::string env = task.started.route.environment;
+  try {
+    if (!store_.abandon_task(task_id)) {
+      log_->warn("event=store_refused op=abandon_task task={}", task_id);
+    }
+  } catch (const std::exception& e) {
+    ++stats_.store_errors;
+    log_->error("event=store_failed op=abandon_task task={} error=\"{}\"", task_id, e.what());
+    return;
+  }
+  OutcomeMessage outcome;
+  outcome.task_id = task_id;
+  outcome.robot_id = task.started.robot_id;
+  outcome.environment = env;
+  outcome.mode = task.prediction ? task.prediction->mode : Mode::Learning;
+  outcome.verdict = task.prediction ? task.prediction->verdict : Verdict::Unknown;
+  outcome.deadline_s = task.started.deadline_s;
+  outcome.end = EndReason::Abandoned;
+  const std::string cache_key = task.cache_key;
+  const bool had_goal = task.goal.has_value();
+  log_->warn("event=task_abandoned task={} robot={} environment={} reason={}", task_id,
+             task.started.robot_id, env, why);
+  tasks_.erase(it);
+  release_route(cache_key);
+  remember_ended(task_id, env, had_goal);
+  ++stats_.abandoned;
+  try {
+    output_.publish_outcome(outcome);
+  } catch (const std::exception& e) {
+    log_->error("event=publish_failed what=outcome task={} error=\"{}\"", task_id, e.what());
+  }
+  publish_summary_locked(env);
+}
+
+// ---- commands --------------------------------------------------------------------------
+
+void PredictionEngine::on_auxiliary_command(const AuxiliaryCommand& command) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++stats_.events;
+  const std::string env = usable_id(command.environment, config_.max_string_length)
+                              ? command.environment
+                              : std::string();
+  if (auto problem = check(command, config_.max_string_length)) {
+    reject(env, "auxiliary_command", "", problem->field, problem->reason);
+    return;
+  }
+  AuxiliarySetting setting;
+  setting.enabled = command.enabled;
+  setting.criterion = command.enabled ? command.criterion : AuxiliaryCriterion{};
+  config_.auxiliary[env] = setting;
+  environments_.insert(env);
+  std::size_t refreshed = 0;
+  for (auto& [key, entry] : cache_) {
+    if (entry.route.environment != env) continue;
+    try {
+      fill_entry(entry);
+      ++refreshed;
+    } catch (const std::exception& e) {
+      ++stats_.store_errors;
+      log_->error("event=store_failed op=load_route environment={} error=\"{}\"", env,
+                  e.what());
+    }
+  }
+  log_->info("event=auxiliary_command environment={} enabled={} criterion={} latest_n={} "
+             "routes_refreshed={}",
+             env, setting.enabled, to_string(setting.criterion.kind), setting.criterion.latest_n,
+             refreshed);
+}
+
+void PredictionEngine::on_estimate_request(const EstimateRequest& request) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++stats_.events;
+  const std::string env = usable_id(request.route.environment, config_.max_string_length)
+                              ? request.route.environment
+                              : std::string();
+  if (auto problem = check(request, config_.max_string_length)) {
+    reject(env, "estimate_request", request.request_id, problem->field, problem->reason);
+    return;
+  }
+  EstimateReply reply;
+  reply.request_id = request.request_id;
+  reply.route = request.route;
+  if (reply.route.obstacle_signature.empty()) {
+    reply.route.obstacle_signature = obstacle_signature({});
+  }
+  try {
+    if (auto stats = store_.route_statistics(reply.route, config_.matching)) {
+      reply.statistics = *stats;
+    }
+  } catch (const std::exception& e) {
+    ++stats_.store_errors;
+    log_->error("event=store_failed op=route_statistics request={} error=\"{}\"",
+                request.request_id, e.what());
+    return;
+  }
+  try {
+    output_.publish_estimate(reply);
+  } catch (const std::exception& e) {
+    log_->error("event=publish_failed what=estimate request={} error=\"{}\"",
+                request.request_id, e.what());
+  }
+}
+
+void PredictionEngine::on_undecodable(const std::string& reason) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++stats_.events;
+  reject("", "sample", "", "sample", reason);
+}
+
+// ---- queries ---------------------------------------------------------------------------
+
+EngineStats PredictionEngine::stats() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return stats_;
+}
+
+std::uint64_t PredictionEngine::rejected(const std::string& environment) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = rejected_.find(environment);
+  return it == rejected_.end() ? 0 : it->second;
+}
+
+AuxiliarySetting PredictionEngine::auxiliary_setting(const std::string& environment) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return setting_locked(environment);
+}
+
+std::size_t PredictionEngine::tasks_in_flight() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return tasks_.size();
+}
+
+std::size_t PredictionEngine::cached_routes() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return cache_.size();
+}
+
+}  // namespace punctual

@@ -1,0 +1,609 @@
+// End to end: punctual-service (in-process, or as a child process) with real DDS on
+// loopback and a real PostgreSQL database per test; scripted robot agents built on
+// punctual::agent; the expected predictions computed with the core on the same inputs.
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include <punctual/agent/TaskAgent.hpp>
+#include <punctual/app/ServiceApp.hpp>
+#include <punctual/app/ServiceConfig.hpp>
+#include <punctual/core/Auxiliary.hpp>
+#include <punctual/core/Formula.hpp>
+#include <punctual/core/Outcome.hpp>
+#include <punctual/core/Statistics.hpp>
+#include <punctual/dds/DdsAgentEvents.hpp>
+#include <punctual/dds/DdsCommands.hpp>
+#include <punctual/dds/DdsServiceOutput.hpp>
+#include <punctual/engine/PredictionEngine.hpp>
+
+#include "../engine/EngineTestSupport.hpp"
+#include "AppTestSupport.hpp"
+
+namespace punctual {
+namespace {
+
+using namespace std::chrono_literals;
+using test::Child;
+using test::eventually;
+using test::FreshDatabase;
+using test::RecordingOutputSink;
+
+constexpr const char* kEnv = "wh-e2e";
+
+RouteKey e2e_route() {
+  RouteKey r;
+  r.environment = kEnv;
+  r.home = Station{"dock-1", Point{0.0, 0.0}};
+  r.goal = Station{"shelf-12", Point{30.0, 12.0}};
+  return r;  // signature filled by the agent from the known obstacles
+}
+
+const std::vector<Point> kKnown = {Point{10.0, 4.0}, Point{20.0, 8.0}};
+
+// Reads the service's output over DDS into a recording sink.
+struct Observer {
+  explicit Observer(const std::string& partition, const std::string& name = "observer",
+                    int domain = test::test_domain())
+      : participant(test::local_dds(partition, name, domain)),
+        reader(participant, callbacks(), dispatcher) {}
+
+  ServiceOutputCallbacks callbacks() {
+    ServiceOutputCallbacks c;
+    c.on_prediction = [this](const PredictionMessage& m) { out.publish_prediction(m); };
+    c.on_outcome = [this](const OutcomeMessage& m) { out.publish_outcome(m); };
+    c.on_summary = [this](const EnvironmentSummary& s) { out.publish_summary(s); };
+    c.on_estimate = [this](const EstimateReply& r) { out.publish_estimate(r); };
+    return c;
+  }
+
+  std::optional<PredictionMessage> prediction(const std::string& task, std::size_t nth = 1) {
+    std::optional<PredictionMessage> found;
+    out.wait_for([&] {
+      std::size_t seen = 0;
+      for (const auto& p : out.predictions) {
+        if (p.task_id == task && ++seen == nth) {
+          found = p;
+          return true;
+        }
+      }
+      return false;
+    });
+    return found;
+  }
+
+  std::optional<OutcomeMessage> outcome(const std::string& task) {
+    std::optional<OutcomeMessage> found;
+    out.wait_for([&] {
+      for (const auto& o : out.outcomes) {
+        if (o.task_id == task) {
+          found = o;
+          return true;
+        }
+      }
+      return false;
+    });
+    return found;
+  }
+
+  bool summary_where(const std::string& env,
+                     const std::function<bool(const EnvironmentSummary&)>& done) {
+    return out.wait_for([&] {
+      for (auto it = out.summaries.rbegin(); it != out.summaries.rend(); ++it) {
+        if (it->environment == env) return done(*it);
+      }
+      return false;
+    });
+  }
+
+  RecordingOutputSink out;
+  DdsParticipant participant;
+  DdsDispatcher dispatcher;
+  DdsServiceOutputReader reader;
+};
+
+// Robots on one participant, plus a command writer for the fleet manager's part.
+struct Fleet {
+  explicit Fleet(const std::string& partition)
+      : participant(test::local_dds(partition, "fleet")), writer(participant),
+        commands(participant) {}
+
+  TaskAgent& robot(const std::string& id) {
+    auto& a = robots[id];
+    if (!a) a = std::make_unique<TaskAgent>(id, writer);
+    return *a;
+  }
+
+  DdsParticipant participant;
+  DdsAgentEventWriter writer;
+  DdsCommandWriter commands;
+  std::map<std::string, std::unique_ptr<TaskAgent>> robots;
+};
+
+// What the histories hold, kept by the test with the core's own functions.
+struct Model {
+  PredictionConfig config;
+  bool auxiliary = false;
+  AuxiliaryCriterion criterion;
+  std::vector<HistoryRecord> history;
+  std::vector<AuxiliaryRecord> records;
+
+  Prediction expect(const GoalState& state) const {
+    std::optional<AuxiliaryCorrection> correction;
+    CriterionKind kind = CriterionKind::None;
+    if (auxiliary) {
+      correction = apply_majority_rule(select_auxiliary(records, criterion, "UTC"));
+      kind = criterion.kind;
+    }
+    return predict(state, compute_statistics(history), config, correction, kind);
+  }
+
+  void book(const TaskResult& result, const std::optional<Prediction>& prediction) {
+    const Bookkeeping b = book_outcome(result, prediction);
+    if (b.main_record) history.push_back(*b.main_record);
+    if (b.auxiliary_record) records.push_back(*b.auxiliary_record);
+  }
+};
+
+void expect_near(const Prediction& got, const Prediction& want) {
+  // PostgreSQL averages in SQL: equal to the last few bits.
+  const double eps = 1e-9;
+  EXPECT_EQ(got.mode, want.mode);
+  EXPECT_EQ(got.verdict, want.verdict);
+  EXPECT_EQ(got.history_count, want.history_count);
+  EXPECT_EQ(got.min_history, want.min_history);
+  EXPECT_NEAR(got.deadline_s, want.deadline_s, eps);
+  EXPECT_NEAR(got.cet_s, want.cet_s, eps);
+  EXPECT_NEAR(got.pat_s, want.pat_s, eps);
+  EXPECT_NEAR(got.tat_s, want.tat_s, eps);
+  EXPECT_NEAR(got.tafo_s, want.tafo_s, eps);
+  EXPECT_NEAR(got.tafo_formula_s, want.tafo_formula_s, eps);
+  EXPECT_NEAR(got.tmo_s, want.tmo_s, eps);
+  EXPECT_NEAR(got.auxiliary_correction_s, want.auxiliary_correction_s, eps);
+  EXPECT_EQ(got.criterion, want.criterion);
+  EXPECT_EQ(got.auxiliary_class, want.auxiliary_class);
+  EXPECT_EQ(got.auxiliary_count, want.auxiliary_count);
+  EXPECT_EQ(got.reduced, want.reduced);
+  EXPECT_NEAR(got.remaining_s, want.remaining_s, eps);
+  EXPECT_NEAR(got.estimated_return_s, want.estimated_return_s, eps);
+  EXPECT_NEAR(got.slack_s, want.slack_s, eps);
+}
+
+// One task of a script.
+struct Trip {
+  std::string robot;
+  double cet_s = 40.0;         // start to goal
+  double return_s = 60.0;      // goal to home
+  int fixed_out = 0;
+  int moving_out = 0;
+  int fixed_back = 0;
+  double deadline_s = 110.0;
+};
+
+class EndToEnd : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    PUNCTUAL_NEED_PG();
+    db = std::make_unique<FreshDatabase>();
+    partition = test::unique_partition();
+  }
+
+  void start_service(std::size_t min_history, int domain = test::test_domain()) {
+    config = test::service_config(db->conninfo(), partition, min_history, domain);
+    config.environments.push_back(Environment{kEnv, "UTC", 1000});
+    model.config = config.engine.prediction;
+    app = std::make_unique<ServiceApp>(config);
+  }
+
+  void connect() {
+    observer = std::make_unique<Observer>(partition);
+    fleet = std::make_unique<Fleet>(partition);
+    ASSERT_TRUE(fleet->writer.wait_for_readers(1, 10s));
+    ASSERT_TRUE(fleet->commands.wait_for_readers(1, 10s));
+    ASSERT_TRUE(observer->reader.wait_for_writers(1, 10s));
+    // Both sides must have matched: outcomes are not kept for readers that match later.
+    if (app) {
+      ASSERT_TRUE(app->wait_for_output_readers(1, 10s));
+    }
+  }
+
+  GoalState goal_state(const Trip& l) const {
+    GoalState s;
+    s.deadline_s = l.deadline_s;
+    s.current_execution_time_s = l.cet_s;
+    s.fixed_unknown_outbound = l.fixed_out;
+    s.moving_unknown_outbound = l.moving_out;
+    s.moving_avoidance_outbound_s = 1.5 * l.moving_out;
+    return s;
+  }
+
+  // Starts the task and drives it to its goal; returns the start time.
+  double to_goal(const Trip& l, const std::string& id) {
+    TaskAgent& a = fleet->robot(l.robot);
+    clock_s += 1000.0;
+    const double t0 = clock_s;
+    TaskAssignment task;
+    task.task_id = id;
+    task.route = e2e_route();
+    task.known_obstacles = kKnown;
+    task.deadline_s = l.deadline_s;
+    a.start(task, t0);
+    std::uint32_t next = 1;
+    for (int i = 0; i < l.fixed_out; ++i) {
+      a.obstacle(UnknownObstacle{next++, false, Leg::Outbound, Point{9.0, 3.6}, 4.0},
+                 t0 + 1.0 + i);
+    }
+    for (int i = 0; i < l.moving_out; ++i) {
+      a.obstacle(UnknownObstacle{next++, true, Leg::Outbound, Point{15.0, 6.0}, 1.5},
+                 t0 + 5.0 + i);
+    }
+    a.goal_reached(t0 + l.cet_s);
+    starts[id] = t0;
+    return t0;
+  }
+
+  // Drives the task home and books it in the model with `prediction`.
+  void to_home(const Trip& l, const std::string& id, const std::optional<Prediction>& prediction,
+               EndReason end = EndReason::Completed) {
+    TaskAgent& a = fleet->robot(l.robot);
+    const double t0 = starts[id];
+    if (end == EndReason::Cancelled) {
+      a.cancel(t0 + l.cet_s + l.return_s);
+    } else {
+      a.leave_goal(t0 + l.cet_s + 0.5);
+      for (int i = 0; i < l.fixed_back; ++i) {
+        a.obstacle(UnknownObstacle{static_cast<std::uint32_t>(100 + i), false,
+                                   Leg::Return, Point{9.2, 3.7}, 4.0},
+                   t0 + l.cet_s + 1.0 + i);
+      }
+      a.home_reached(t0 + l.cet_s + l.return_s);
+    }
+    TaskResult r;
+    r.task_id = id;
+    r.route = fleet->robot(l.robot).assignment()->route;
+    r.started_at_s = t0;
+    r.deadline_s = l.deadline_s;
+    r.partial_time_s = a.account().partial_time_s;
+    r.total_time_s = a.account().elapsed_s;
+    r.fixed_unknown_outbound = l.fixed_out;
+    r.fixed_unknown_return = l.fixed_back;
+    r.moving_unknown_outbound = l.moving_out;
+    r.known_obstacles = kKnown;
+    r.end = end;
+    model.book(r, prediction);
+  }
+
+  // A whole task, checked: the prediction received over DDS is the core's on the model.
+  Prediction run(const Trip& l, const std::string& id) {
+    to_goal(l, id);
+    const Prediction expected = model.expect(goal_state(l));
+    const auto got = observer->prediction(id);
+    EXPECT_TRUE(got) << "no prediction for " << id;
+    if (got) {
+      SCOPED_TRACE(id);
+      expect_near(got->prediction, expected);
+      EXPECT_EQ(got->robot_id, l.robot);
+      EXPECT_EQ(got->environment, kEnv);
+    }
+    to_home(l, id, expected);
+    EXPECT_TRUE(observer->outcome(id)) << "no outcome for " << id;
+    return got ? got->prediction : expected;
+  }
+
+  std::unique_ptr<FreshDatabase> db;
+  std::string partition;
+  ServiceConfig config;
+  Model model;
+  std::unique_ptr<ServiceApp> app;
+  std::unique_ptr<Observer> observer;
+  std::unique_ptr<Fleet> fleet;
+  std::map<std::string, double> starts;
+  double clock_s = 1.75e9;
+};
+
+TEST_F(EndToEnd, ScriptedAgentsLearnThenPredictAsTheCoreComputes) {
+  start_service(3);
+  connect();
+  // Learning: three clean runs of the route.
+  EXPECT_EQ(run({"r1", 40.0, 60.0}, "t01").mode, Mode::Learning);
+  EXPECT_EQ(run({"r2", 42.0, 62.0}, "t02").mode, Mode::Learning);
+  EXPECT_EQ(run({"r3", 41.0, 61.0}, "t03").mode, Mode::Learning);
+  // Prediction: formula (3), then (1) with fixed obstacles met again on the way back.
+  EXPECT_EQ(run({"r1", 40.0, 60.0}, "t04").mode, Mode::Prediction);
+  run({"r2", 45.0, 60.0, 0, 2, 0}, "t05");  // moving obstacles: TMO
+  run({"r3", 50.0, 78.0, 1, 0, 2}, "t06");  // one more fixed obstacle on the way back
+  run({"r1", 50.0, 79.0, 1, 0, 2}, "t07");
+  run({"r2", 50.0, 70.5, 1, 0, 1}, "t08");  // the same obstacle again
+
+  // The fleet manager turns the auxiliary mechanism on: of the latest 3 runs, two met one
+  // more obstacle on the way back.
+  AuxiliaryCommand on;
+  on.environment = kEnv;
+  on.enabled = true;
+  on.criterion.kind = CriterionKind::LatestN;
+  on.criterion.latest_n = 3;
+  fleet->commands.send_auxiliary(on);
+  ASSERT_TRUE(eventually([&] { return app->engine().auxiliary_setting(kEnv).enabled; }));
+  model.auxiliary = true;
+  model.criterion = on.criterion;
+  const Prediction corrected = run({"r3", 50.0, 70.0, 1, 0, 1}, "t09");
+  EXPECT_EQ(corrected.criterion, CriterionKind::LatestN);
+  EXPECT_EQ(corrected.auxiliary_class, MajorityClass::More);
+  EXPECT_GT(corrected.auxiliary_correction_s, 5.0);
+
+  // An estimate for the route: the statistics of the model's history.
+  EstimateRequest request;
+  request.request_id = "q-1";
+  request.route = fleet->robot("r1").assignment()->route;
+  fleet->commands.request_estimate(request);
+  ASSERT_TRUE(observer->out.wait_for([&] { return !observer->out.estimates.empty(); }));
+  const auto stats = compute_statistics(model.history);
+  ASSERT_TRUE(stats);
+  EXPECT_EQ(observer->out.estimates[0].statistics.count, stats->count);
+  EXPECT_NEAR(observer->out.estimates[0].statistics.tat_s, stats->tat_s, 1e-9);
+
+  ASSERT_TRUE(observer->summary_where(kEnv, [](const EnvironmentSummary& s) {
+    return s.tasks_finished == 9;
+  }));
+  const EnvironmentSummary s = observer->out.last_summary(kEnv);
+  EXPECT_EQ(s.learning, 3u);
+  EXPECT_EQ(s.predictions, 6u);
+  EXPECT_EQ(s.rejected_messages, 0u);
+  EXPECT_EQ(db->scalar("SELECT count(*) FROM history"),
+            static_cast<long long>(model.history.size()));
+  EXPECT_EQ(db->scalar("SELECT count(*) FROM auxiliary"),
+            static_cast<long long>(model.records.size()));
+  EXPECT_EQ(app->engine().stats().rejected, 0u);
+}
+
+TEST_F(EndToEnd, ALateJoiningReaderGetsTheCurrentPredictions) {
+  start_service(1);
+  connect();
+  run({"r1", 40.0, 60.0}, "a1");
+  to_goal({"r1", 41.0}, "a2");
+  to_goal({"r2", 43.0}, "b1");
+  to_goal({"r3", 39.0}, "c1");
+  std::map<std::string, PredictionMessage> latest;  // per robot, as the first reader saw it
+  for (const char* id : {"a2", "b1", "c1"}) {
+    const auto p = observer->prediction(id);
+    ASSERT_TRUE(p) << id;
+    latest[p->robot_id] = *p;
+  }
+
+  Observer late(partition, "late-observer");
+  ASSERT_TRUE(late.out.wait_for([&] {
+    std::map<std::string, std::string> seen;
+    for (const auto& p : late.out.predictions) seen[p.robot_id] = p.task_id;
+    return seen.size() == 3 && seen["r1"] == "a2" && seen["r2"] == "b1" && seen["r3"] == "c1";
+  }));
+  for (const auto& p : late.out.predictions) {
+    if (latest[p.robot_id].task_id != p.task_id) continue;
+    SCOPED_TRACE(p.task_id);
+    expect_near(p.prediction, latest[p.robot_id].prediction);
+  }
+  EXPECT_TRUE(late.summary_where(kEnv, [](const EnvironmentSummary& s) {
+    return s.tasks_finished == 1;
+  }));
+}
+
+TEST_F(EndToEnd, BadInputOverDdsIsRejectedCountedAndTheServiceGoesOn) {
+  start_service(3);
+  connect();
+  AgentEventSink& wire = fleet->writer;
+  auto started = [&](const std::string& id, double deadline) {
+    TaskStarted e;
+    e.task_id = id;
+    e.robot_id = "r1";
+    e.route = e2e_route();
+    e.known_obstacles = kKnown;
+    e.deadline_s = deadline;
+    e.started_at_s = 1.75e9;
+    return e;
+  };
+  auto goal = [](const std::string& id, double cet, int fixed) {
+    GoalReached g;
+    g.task_id = id;
+    g.robot_id = "r1";
+    g.cet_s = cet;
+    g.fixed_unknown_outbound = fixed;
+    return g;
+  };
+  auto finished = [](const std::string& id, double pt, double tt) {
+    TaskFinished f;
+    f.task_id = id;
+    f.robot_id = "r1";
+    f.partial_time_s = pt;
+    f.total_time_s = tt;
+    return f;
+  };
+
+  wire.on_goal_reached(goal("ghost", 40.0, 0));                    // unknown task
+  wire.on_task_started(started("bad-deadline", 0.0));              // deadline <= 0
+  wire.on_task_started(started("t1", 110.0));                      // fine
+  ASSERT_TRUE(eventually([&] { return app->engine().tasks_in_flight() == 1; }));
+  wire.on_goal_reached(goal("t1", std::numeric_limits<double>::quiet_NaN(), 0));  // NaN
+  wire.on_goal_reached(goal("t1", 40.0, -2));                      // negative count
+  wire.on_task_finished(finished("t1", 50.0, 40.0));               // PT > TT
+  wire.on_task_finished(finished("t1", 40.0, 100.0));              // completed before goal
+  // Over-long ids never reach the wire: the IDL bound is enforced at the writer.
+  EXPECT_THROW(wire.on_task_started(started(std::string(65, 'x'), 100.0)), std::invalid_argument);
+
+  EXPECT_TRUE(observer->summary_where(
+      "*", [](const EnvironmentSummary& s) { return s.rejected_messages == 1; }));
+  EXPECT_TRUE(observer->summary_where(
+      kEnv, [](const EnvironmentSummary& s) { return s.rejected_messages == 5; }));
+  EXPECT_TRUE(observer->out.predictions_copy().empty());
+
+  // The goal comes after all: predicted, and the held finish is applied.
+  wire.on_goal_reached(goal("t1", 40.0, 0));
+  const auto p = observer->prediction("t1");
+  ASSERT_TRUE(p);
+  EXPECT_EQ(p->prediction.mode, Mode::Learning);
+  ASSERT_TRUE(observer->outcome("t1"));
+  EXPECT_EQ(db->scalar("SELECT count(*) FROM history"), 1);
+  EXPECT_EQ(app->engine().stats().rejected, 6u);
+  EXPECT_EQ(app->engine().stats().recovered, 1u);
+}
+
+TEST_F(EndToEnd, TheExampleStreamRunsThroughPunctualAgent) {
+  start_service(10);
+  observer = std::make_unique<Observer>(partition);
+  ASSERT_TRUE(observer->reader.wait_for_writers(1, 10s));
+  ASSERT_TRUE(app->wait_for_output_readers(1, 10s));  // outcomes are not kept for later
+  Child agent({PUNCTUAL_AGENT_BIN, "--robot-id", "robot-1", "--domain",
+               std::to_string(test::test_domain()), "--partition", partition, "--qos-profiles",
+               test::profiles_file(), "--participant-profile", "punctual_participant_local"},
+              PUNCTUAL_AGENT_EXAMPLE);
+  const auto o = observer->outcome("wa-0001");
+  ASSERT_TRUE(o);
+  EXPECT_EQ(o->end, EndReason::Completed);
+  EXPECT_DOUBLE_EQ(o->total_time_s, 93.0);
+  const auto p = observer->prediction("wa-0001");
+  ASSERT_TRUE(p);
+  EXPECT_DOUBLE_EQ(p->prediction.cet_s, 46.0);
+  EXPECT_EQ(p->prediction.mode, Mode::Learning);
+  EXPECT_EQ(agent.wait_exit(20s), 0);
+  EXPECT_TRUE(agent.wait_for_line("errors=0", 1s));
+  EXPECT_EQ(db->rows("SELECT state FROM tasks WHERE task_id = 'wa-0001'").at(0).at(0),
+            "finished");
+}
+
+TEST_F(EndToEnd, AKilledAgentsTaskIsAbandonedAndBadLinesAreReported) {
+  // On a domain of its own: with other processes' participants starting and stopping on
+  // the same domain (other tests), Fast DDS 2.9 was seen to miss the killed agent's
+  // liveliness loss now and then (suspected: the dead participant's ports taken over).
+  const int domain = test::isolated_domain();
+  start_service(10, domain);
+  observer = std::make_unique<Observer>(partition, "observer", domain);
+  ASSERT_TRUE(observer->reader.wait_for_writers(1, 10s));
+  ASSERT_TRUE(app->wait_for_output_readers(1, 10s));  // outcomes are not kept for later
+  Child agent({PUNCTUAL_AGENT_BIN, "--robot-id", "robot-9", "--domain",
+               std::to_string(domain), "--partition", partition, "--qos-profiles",
+               test::profiles_file(), "--participant-profile", "punctual_participant_local"});
+  ASSERT_TRUE(agent.wait_for_line("ready"));
+  agent.write_stdin(
+      R"({"type":"task","time":1750000000,"task_id":"k-1","environment":"wh-e2e",)"
+      R"("home":{"name":"dock-1"},"goal":{"name":"shelf-12"},"deadline_s":100})"
+      "\n");
+  agent.write_stdin("this is not json\n");
+  agent.write_stdin(R"({"type":"status","time":1750000001,"status":"home_reached"})" "\n");
+  agent.write_stdin(R"({"type":"pose","time":1750000002,"x":1,"y":0})" "\n");
+  EXPECT_TRUE(agent.wait_for_line("line 2: not valid JSON"));
+  EXPECT_TRUE(agent.wait_for_line("line 3: home_reached is not allowed in state outbound"));
+  ASSERT_TRUE(eventually([&] { return app->engine().tasks_in_flight() == 1; }));
+
+  agent.kill_now();  // no clean shutdown: liveliness runs out
+  const auto o = observer->outcome("k-1");
+  ASSERT_TRUE(o);
+  EXPECT_EQ(o->end, EndReason::Abandoned);
+  EXPECT_EQ(db->rows("SELECT state FROM tasks WHERE task_id = 'k-1'").at(0).at(0), "abandoned");
+  EXPECT_EQ(app->engine().tasks_in_flight(), 0u);
+}
+
+// punctual-service as a child process, killed with SIGKILL while tasks are in flight and
+// started again over the same database.
+TEST_F(EndToEnd, AKilledServiceResumesAndLosesOrDuplicatesNoHistoryRow) {
+  const std::vector<std::string> argv = {
+      PUNCTUAL_SERVICE_BIN, "--database", db->conninfo(), "--domain",
+      std::to_string(test::test_domain()), "--partition", partition, "--qos-profiles",
+      test::profiles_file(), "--participant-profile", "punctual_participant_local",
+      "--min-history", "2", "--log-level", "info"};
+  model.config.min_history = 2;
+  auto service = std::make_unique<Child>(argv);
+  ASSERT_TRUE(service->wait_for_line("event=ready"));
+  connect();
+
+  run({"r0", 40.0, 60.0}, "h1");
+  run({"r0", 42.0, 61.0}, "h2");
+  run({"r0", 41.0, 62.0}, "h3");
+  // In flight when the service dies: two at their goal, two on the way out.
+  const Trip l1{"r1", 41.0, 60.0}, l2{"r2", 44.0, 63.0}, l3{"r3", 43.0, 61.0}, l4{"r4", 20.0, 5.0};
+  to_goal(l1, "f1");
+  to_goal(l2, "f2");
+  const Prediction p1 = model.expect(goal_state(l1));
+  const Prediction p2 = model.expect(goal_state(l2));
+  ASSERT_TRUE(observer->prediction("f1"));
+  ASSERT_TRUE(observer->prediction("f2"));
+  TaskAssignment a3{"f3", e2e_route(), kKnown, 110.0};
+  TaskAssignment a4{"f4", e2e_route(), kKnown, 110.0};
+  TaskAssignment a5{"f5", e2e_route(), kKnown, 110.0};
+  const Trip l5{"r5", 42.0, 61.0};
+  for (const auto& [robot, task] : {std::pair{"r3", &a3}, {"r4", &a4}, {"r5", &a5}}) {
+    clock_s += 1000.0;
+    starts[task->task_id] = clock_s;
+    fleet->robot(robot).start(*task, clock_s);
+  }
+  // Wait until the store has them all, as a crash after that must lose nothing.
+  ASSERT_TRUE(eventually([&] {
+    return db->scalar("SELECT count(*) FROM tasks WHERE state = 'at_goal'") == 2 &&
+           db->scalar("SELECT count(*) FROM tasks WHERE state = 'started'") == 3;
+  }));
+
+  service->kill_now();
+  // The robots go on while no service runs: f5 reaches its goal now, unheard.
+  fleet->robot("r5").goal_reached(starts["f5"] + l5.cet_s);
+  service = std::make_unique<Child>(argv);
+  ASSERT_TRUE(service->wait_for_line("event=ready tasks_in_flight=5"));
+  // The dead service's reader stays matched until its lease ends: the new one is the 2nd.
+  ASSERT_TRUE(fleet->writer.wait_for_readers(2, 15s));
+  // Its predictions come again, unchanged, for late joiners.
+  ASSERT_TRUE(observer->prediction("f1", 2));
+  ASSERT_TRUE(observer->prediction("f2", 2));
+
+  to_home(l1, "f1", p1);
+  to_home(l2, "f2", p2);
+  // (Waited for in the store: the new service's outcome writer may match the observer a
+  // moment after its prediction writer did, and outcomes are not kept for late readers.)
+  ASSERT_TRUE(eventually([&] {
+    return db->scalar("SELECT count(*) FROM tasks WHERE state = 'finished' AND task_id IN "
+                      "('f1', 'f2')") == 2;
+  }));
+  // f3 reaches its goal after the restart: predicted from the resumed cache.
+  TaskAgent& r3 = fleet->robot("r3");
+  r3.goal_reached(starts["f3"] + l3.cet_s);
+  const Prediction p3 = model.expect(goal_state(l3));
+  const auto got3 = observer->prediction("f3");
+  ASSERT_TRUE(got3);
+  expect_near(got3->prediction, p3);
+  to_home(l3, "f3", p3);
+  ASSERT_TRUE(observer->outcome("f3"));
+  to_home(l4, "f4", std::nullopt, EndReason::Cancelled);
+  ASSERT_TRUE(observer->outcome("f4"));
+  // f5 comes home: booked without the prediction its unheard goal would have had.
+  to_home(l5, "f5", std::nullopt);
+  ASSERT_TRUE(observer->outcome("f5"));
+  run({"r0", 40.5, 60.5}, "n1");
+  run({"r1", 41.5, 60.0}, "n2");
+
+  // Every history row once: h1-h3, f1-f3, f5, n1-n2 (f4 was cancelled).
+  EXPECT_EQ(model.history.size(), 9u);
+  EXPECT_EQ(db->scalar("SELECT count(*) FROM history"), 9);
+  EXPECT_EQ(db->scalar("SELECT count(DISTINCT task_id) FROM history"), 9);
+  EXPECT_EQ(db->scalar("SELECT count(*) FROM tasks"), 10);
+  EXPECT_EQ(db->scalar("SELECT count(*) FROM tasks WHERE state = 'finished'"), 10);
+  // Never a second, different prediction for a task.
+  std::map<std::string, PredictionMessage> first;
+  for (const auto& p : observer->out.predictions_copy()) {
+    auto [it, inserted] = first.emplace(p.task_id, p);
+    if (!inserted) {
+      SCOPED_TRACE(p.task_id);
+      expect_near(p.prediction, it->second.prediction);
+    }
+  }
+  first.erase("f5");            // its goal was sent while no service ran
+  EXPECT_EQ(first.size(), 8u);  // f4 was cancelled before its goal
+  EXPECT_EQ(service->terminate(), 0);
+  EXPECT_TRUE(service->wait_for_line("event=stopped", 1s));
+}
+
+}  // namespace
+}  // namespace punctual

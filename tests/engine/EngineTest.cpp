@@ -1,0 +1,753 @@
+#include <punctual/engine/PredictionEngine.hpp>
+
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <spdlog/sinks/ringbuffer_sink.h>
+#include <spdlog/spdlog.h>
+
+#include <punctual/core/Matching.hpp>
+#include <punctual/store/MemoryHistoryStore.hpp>
+
+#include "EngineTestSupport.hpp"
+
+namespace punctual {
+namespace {
+
+using test::CountingStore;
+using test::RecordingOutputSink;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+RouteKey route(const std::string& goal = "shelf-3", const std::string& env = "wh-a") {
+  RouteKey r;
+  r.environment = env;
+  r.home = Station{"dock-1", Point{0.0, 0.0}};
+  r.goal = Station{goal, Point{30.0, 12.0}};
+  r.obstacle_signature = obstacle_signature({Point{10.0, 4.0}});
+  return r;
+}
+
+TaskStarted started(const std::string& id, const std::string& robot, double deadline_s = 110.0,
+                    const RouteKey& r = route(), double at_s = 1.7e9) {
+  TaskStarted e;
+  e.task_id = id;
+  e.robot_id = robot;
+  e.route = r;
+  e.known_obstacles = {Point{10.0, 4.0}};
+  e.deadline_s = deadline_s;
+  e.started_at_s = at_s;
+  return e;
+}
+
+GoalReached goal(const std::string& id, const std::string& robot, double cet_s, int fixed = 0,
+                 int moving = 0, double moving_avoidance_s = 0.0) {
+  GoalReached e;
+  e.task_id = id;
+  e.robot_id = robot;
+  e.cet_s = cet_s;
+  e.fixed_unknown_outbound = fixed;
+  e.moving_unknown_outbound = moving;
+  e.moving_avoidance_outbound_s = moving_avoidance_s;
+  e.mean_velocity_outbound_mps = 0.8;
+  return e;
+}
+
+TaskFinished finished(const std::string& id, const std::string& robot, double pt_s, double tt_s,
+                      int fixed_out = 0, int fixed_ret = 0, EndReason end = EndReason::Completed) {
+  TaskFinished e;
+  e.task_id = id;
+  e.robot_id = robot;
+  e.partial_time_s = pt_s;
+  e.total_time_s = tt_s;
+  e.fixed_unknown_outbound = fixed_out;
+  e.fixed_unknown_return = fixed_ret;
+  e.mean_velocity_mps = 0.8;
+  e.end = end;
+  return e;
+}
+
+void expect_same(const Prediction& a, const Prediction& b) {
+  EXPECT_EQ(a.mode, b.mode);
+  EXPECT_EQ(a.verdict, b.verdict);
+  EXPECT_EQ(a.history_count, b.history_count);
+  EXPECT_EQ(a.min_history, b.min_history);
+  EXPECT_DOUBLE_EQ(a.deadline_s, b.deadline_s);
+  EXPECT_DOUBLE_EQ(a.cet_s, b.cet_s);
+  EXPECT_DOUBLE_EQ(a.pat_s, b.pat_s);
+  EXPECT_DOUBLE_EQ(a.tat_s, b.tat_s);
+  EXPECT_DOUBLE_EQ(a.tafo_s, b.tafo_s);
+  EXPECT_DOUBLE_EQ(a.tafo_formula_s, b.tafo_formula_s);
+  EXPECT_DOUBLE_EQ(a.tmo_s, b.tmo_s);
+  EXPECT_DOUBLE_EQ(a.auxiliary_correction_s, b.auxiliary_correction_s);
+  EXPECT_EQ(a.criterion, b.criterion);
+  EXPECT_EQ(a.auxiliary_class, b.auxiliary_class);
+  EXPECT_EQ(a.auxiliary_count, b.auxiliary_count);
+  EXPECT_EQ(a.reduced, b.reduced);
+  EXPECT_DOUBLE_EQ(a.remaining_s, b.remaining_s);
+  EXPECT_DOUBLE_EQ(a.estimated_return_s, b.estimated_return_s);
+  EXPECT_DOUBLE_EQ(a.estimated_return_base_s, b.estimated_return_base_s);
+  EXPECT_DOUBLE_EQ(a.slack_s, b.slack_s);
+}
+
+class EngineTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ring = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(64);
+    ring->set_pattern("%v");
+    logger = std::make_shared<spdlog::logger>("engine-test", ring);
+    logger->set_level(spdlog::level::debug);
+    config.prediction.min_history = 3;
+    config.prediction.tmo_per_moving_obstacle_s = 2.0;
+    make_engine();
+  }
+
+  void make_engine() {
+    engine.reset();
+    engine = std::make_unique<PredictionEngine>(store, out, config, logger);
+  }
+
+  // One whole task; `started_at_s` keeps tasks in order for the auxiliary criteria.
+  void run_task(const std::string& id, double pt_s, double tt_s, int fixed_out = 0,
+                int fixed_ret = 0, const RouteKey& r = route()) {
+    at_s += 1000.0;
+    engine->on_task_started(started(id, "robot-1", 110.0, r, at_s));
+    engine->on_goal_reached(goal(id, "robot-1", pt_s, fixed_out));
+    engine->on_task_finished(finished(id, "robot-1", pt_s, tt_s, fixed_out, fixed_ret));
+  }
+
+  std::string last_log() {
+    auto lines = ring->last_formatted(1);
+    return lines.empty() ? std::string() : lines.back();
+  }
+
+  MemoryHistoryStore memory;
+  CountingStore store{memory};
+  RecordingOutputSink out;
+  EngineConfig config;
+  std::shared_ptr<spdlog::sinks::ringbuffer_sink_mt> ring;
+  std::shared_ptr<spdlog::logger> logger;
+  std::unique_ptr<PredictionEngine> engine;
+  double at_s = 1.7e9;
+};
+
+TEST_F(EngineTest, RejectsAMalformedConfig) {
+  EngineConfig bad = config;
+  bad.prediction.min_history = 0;
+  EXPECT_THROW(PredictionEngine(store, out, bad, logger), std::invalid_argument);
+  bad = config;
+  bad.matching.tolerance_m = -1.0;
+  EXPECT_THROW(PredictionEngine(store, out, bad, logger), std::invalid_argument);
+  bad = config;
+  bad.auxiliary["wh-a"] = AuxiliarySetting{true, AuxiliaryCriterion{}};  // enabled, kind none
+  try {
+    PredictionEngine e(store, out, bad, logger);
+    FAIL() << "accepted an enabled setting without a criterion";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("engine.auxiliary.wh-a"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(EngineTest, LearnsThenPredicts) {
+  run_task("t1", 40.0, 100.0);
+  run_task("t2", 42.0, 104.0);
+  run_task("t3", 41.0, 102.0);
+  ASSERT_EQ(out.predictions.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(out.predictions[i].prediction.mode, Mode::Learning);
+    EXPECT_EQ(out.predictions[i].prediction.verdict, Verdict::Unknown);
+    EXPECT_EQ(out.predictions[i].prediction.history_count, i);
+  }
+  EXPECT_EQ(memory.history_size("wh-a"), 3);
+
+  engine->on_task_started(started("t4", "robot-1", 110.0));
+  engine->on_goal_reached(goal("t4", "robot-1", 41.0));
+  ASSERT_EQ(out.predictions.size(), 4u);
+  const Prediction& p = out.predictions.back().prediction;
+  EXPECT_EQ(p.mode, Mode::Prediction);
+  EXPECT_EQ(p.history_count, 3u);
+  EXPECT_DOUBLE_EQ(p.pat_s, 41.0);
+  EXPECT_DOUBLE_EQ(p.tat_s, 102.0);
+  EXPECT_EQ(p.verdict, Verdict::Meet);  // 110 - 41 = 69 >= 102 - 41 = 61
+  EXPECT_EQ(out.predictions.back().robot_id, "robot-1");
+  EXPECT_EQ(out.predictions.back().environment, "wh-a");
+  EXPECT_DOUBLE_EQ(out.predictions.back().made_at_s, 1.7e9 + 41.0);  // start + CET
+
+  engine->on_task_finished(finished("t4", "robot-1", 41.0, 115.0));  // missed it after all
+  ASSERT_EQ(out.outcomes.size(), 4u);
+  const OutcomeMessage& o = out.outcomes.back();
+  EXPECT_EQ(o.mode, Mode::Prediction);
+  EXPECT_FALSE(o.deadline_met);
+  EXPECT_TRUE(o.has_correctness);
+  EXPECT_FALSE(o.prediction_correct);
+  EXPECT_TRUE(o.entered_main_history);
+  const EnvironmentSummary s = out.last_summary("wh-a");
+  EXPECT_EQ(s.tasks_finished, 4u);
+  EXPECT_EQ(s.predictions, 1u);
+  EXPECT_EQ(s.learning, 3u);
+  EXPECT_EQ(s.judged, 1u);
+  EXPECT_EQ(s.correct, 0u);
+  EXPECT_EQ(s.rejected_messages, 0u);
+  EXPECT_EQ(engine->stats().rejected, 0u);
+  EXPECT_EQ(engine->tasks_in_flight(), 0u);
+  EXPECT_EQ(engine->cached_routes(), 0u);
+}
+
+TEST_F(EngineTest, PredictionsEqualTheCoreOnTheSameInputs) {
+  run_task("t1", 40.0, 100.0);
+  run_task("t2", 44.0, 108.0);
+  run_task("t3", 41.5, 101.0);
+  struct Case {
+    double cet;
+    int fixed;
+    int moving;
+    double moving_avoid;
+    double deadline;
+  };
+  const std::vector<Case> cases = {{41.0, 0, 0, 0.0, 110.0},  {52.0, 1, 0, 0.0, 110.0},
+                                   {47.0, 1, 2, 3.5, 110.0},  {45.0, 0, 1, 1.0, 100.0},
+                                   {95.0, 2, 0, 0.0, 120.0},  {20.0, 0, 0, 0.0, 30.0}};
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const Case& c = cases[i];
+    SCOPED_TRACE(i);
+    const std::string id = "p" + std::to_string(i);
+    engine->on_task_started(started(id, "robot-" + std::to_string(i), c.deadline));
+    engine->on_goal_reached(goal(id, "robot-" + std::to_string(i), c.cet, c.fixed, c.moving,
+                                 c.moving_avoid));
+    GoalState gs;
+    gs.deadline_s = c.deadline;
+    gs.current_execution_time_s = c.cet;
+    gs.fixed_unknown_outbound = c.fixed;
+    gs.moving_unknown_outbound = c.moving;
+    gs.moving_avoidance_outbound_s = c.moving_avoid;
+    const Prediction expected =
+        predict(gs, memory.route_statistics(route(), config.matching), config.prediction);
+    expect_same(out.predictions.back().prediction, expected);
+  }
+}
+
+TEST_F(EngineTest, TheObservedTmoPolicyIsUsed) {
+  config.prediction.tmo_policy = TmoPolicy::Observed;
+  make_engine();
+  run_task("t1", 40.0, 100.0);
+  run_task("t2", 40.0, 100.0);
+  run_task("t3", 40.0, 100.0);
+  engine->on_task_started(started("t4", "robot-1"));
+  engine->on_goal_reached(goal("t4", "robot-1", 45.0, 0, 2, 7.5));
+  EXPECT_DOUBLE_EQ(out.predictions.back().prediction.tmo_s, 7.5);
+}
+
+// Seeds the auxiliary history: three tasks that met one more fixed obstacle on the way
+// back than on the way out, one that met the same ones.
+class AuxiliaryEngineTest : public EngineTest {
+ protected:
+  void SetUp() override {
+    EngineTest::SetUp();
+    run_task("m1", 40.0, 100.0);
+    run_task("m2", 40.0, 100.0);
+    run_task("m3", 40.0, 100.0);
+    // cet 50 with one fixed obstacle: TAFO 10, estimated return 60 + 10 = 70.
+    run_task("a1", 50.0, 50.0 + 77.2, 1, 2);  // +1 obstacle, DifTime +7.2
+    run_task("a2", 50.0, 50.0 + 70.3, 1, 1);  // same,        DifTime +0.3
+    run_task("a3", 50.0, 50.0 + 78.6, 1, 2);  // +1,          DifTime +8.6
+    run_task("a4", 50.0, 50.0 + 78.4, 1, 2);  // +1,          DifTime +8.4
+    ASSERT_EQ(memory.history_size("wh-a"), 3);
+  }
+
+  AuxiliaryCommand command(bool enabled, int latest_n = 4) {
+    AuxiliaryCommand c;
+    c.environment = "wh-a";
+    c.enabled = enabled;
+    c.criterion.kind = CriterionKind::LatestN;
+    c.criterion.latest_n = latest_n;
+    return c;
+  }
+};
+
+TEST_F(AuxiliaryEngineTest, TheCommandChangesPredictions) {
+  engine->on_task_started(started("off", "robot-2", 120.0));
+  engine->on_goal_reached(goal("off", "robot-2", 50.0, 1));
+  const Prediction off = out.predictions.back().prediction;
+  EXPECT_EQ(off.criterion, CriterionKind::None);
+  EXPECT_DOUBLE_EQ(off.auxiliary_correction_s, 0.0);
+  EXPECT_DOUBLE_EQ(off.estimated_return_s, 70.0);
+
+  engine->on_auxiliary_command(command(true, 4));
+  EXPECT_TRUE(engine->auxiliary_setting("wh-a").enabled);
+  engine->on_task_started(started("on", "robot-3", 120.0));
+  engine->on_goal_reached(goal("on", "robot-3", 50.0, 1));
+  const Prediction on = out.predictions.back().prediction;
+  EXPECT_EQ(on.criterion, CriterionKind::LatestN);
+  EXPECT_EQ(on.auxiliary_class, MajorityClass::More);
+  EXPECT_EQ(on.auxiliary_count, 4u);
+  EXPECT_NEAR(on.auxiliary_correction_s, (7.2 + 8.6 + 8.4) / 3.0, 1e-9);
+  EXPECT_NEAR(on.estimated_return_s, 70.0 + (7.2 + 8.6 + 8.4) / 3.0, 1e-9);
+
+  // The same as the core computes from the store's records.
+  AuxiliaryCriterion crit = command(true, 4).criterion;
+  GoalState gs;
+  gs.deadline_s = 120.0;
+  gs.current_execution_time_s = 50.0;
+  gs.fixed_unknown_outbound = 1;
+  const Prediction expected =
+      predict(gs, memory.route_statistics(route(), config.matching), config.prediction,
+              apply_majority_rule(memory.auxiliary_records(route(), config.matching, crit)),
+              CriterionKind::LatestN);
+  expect_same(on, expected);
+
+  engine->on_auxiliary_command(command(false));
+  engine->on_task_started(started("off2", "robot-4", 120.0));
+  engine->on_goal_reached(goal("off2", "robot-4", 50.0, 1));
+  EXPECT_DOUBLE_EQ(out.predictions.back().prediction.auxiliary_correction_s, 0.0);
+  EXPECT_EQ(out.predictions.back().prediction.criterion, CriterionKind::None);
+}
+
+TEST_F(AuxiliaryEngineTest, ACommandReachesTasksAlreadyInFlightWithoutAStoreCallAtGoal) {
+  engine->on_task_started(started("x", "robot-2", 120.0));
+  engine->on_auxiliary_command(command(true, 1));  // latest only: +8.4
+  const std::uint64_t before = store.calls();
+  engine->on_goal_reached(goal("x", "robot-2", 50.0, 1));
+  EXPECT_EQ(store.calls(), before + 1);  // record_goal, after publishing
+  EXPECT_NEAR(out.predictions.back().prediction.auxiliary_correction_s, 8.4, 1e-9);
+}
+
+TEST_F(AuxiliaryEngineTest, ANewAuxiliaryRecordRefreshesTheCache) {
+  engine->on_auxiliary_command(command(true, 1));
+  engine->on_task_started(started("late", "robot-9", 120.0));  // cached: latest is a4
+  at_s += 10.0;
+  run_task("a5", 50.0, 50.0 + 69.0, 1, 0);  // -1 obstacle, newest record now
+  engine->on_goal_reached(goal("late", "robot-9", 50.0, 1));
+  const Prediction& p = out.predictions.back().prediction;
+  EXPECT_EQ(p.auxiliary_class, MajorityClass::Fewer);
+  const auto records =
+      memory.auxiliary_records(route(), config.matching, command(true, 1).criterion);
+  ASSERT_EQ(records.size(), 1u);
+  EXPECT_EQ(records[0].task_id, "a5");
+  EXPECT_DOUBLE_EQ(p.auxiliary_correction_s, records[0].dif_time_s);
+}
+
+TEST_F(EngineTest, NoStoreCallOnTheGoalPath) {
+  run_task("t1", 40.0, 100.0);
+  run_task("t2", 40.0, 100.0);
+  run_task("t3", 40.0, 100.0, 1, 1);  // an auxiliary record too
+  AuxiliaryCommand c;
+  c.environment = "wh-a";
+  c.enabled = true;
+  c.criterion.kind = CriterionKind::All;
+  engine->on_auxiliary_command(c);
+
+  std::uint64_t at_publish = 0;
+  out.on_prediction = [&](const PredictionMessage&) { at_publish = store.calls(); };
+  for (int fixed : {0, 1}) {
+    const std::string id = "g" + std::to_string(fixed);
+    engine->on_task_started(started(id, "robot-" + id));
+    const std::uint64_t before = store.calls();
+    const std::size_t log_before = store.log().size();
+    engine->on_goal_reached(goal(id, "robot-" + id, 41.0, fixed));
+    EXPECT_EQ(at_publish, before) << "the store was called before the prediction went out";
+    const auto log = store.log();
+    ASSERT_EQ(log.size(), log_before + 1);
+    EXPECT_EQ(log.back(), "record_goal");
+  }
+  EXPECT_EQ(engine->stats().cache_misses, 0u);
+}
+
+TEST_F(EngineTest, AFinishedTaskRefreshesTheCacheOfItsRoute) {
+  config.prediction.min_history = 1;
+  make_engine();
+  engine->on_task_started(started("a", "robot-a"));
+  engine->on_task_started(started("b", "robot-b"));
+  engine->on_goal_reached(goal("a", "robot-a", 40.0));
+  EXPECT_EQ(out.predictions.back().prediction.mode, Mode::Learning);
+  engine->on_task_finished(finished("a", "robot-a", 40.0, 100.0));
+  const std::uint64_t before = store.calls();
+  engine->on_goal_reached(goal("b", "robot-b", 40.0));
+  EXPECT_EQ(store.calls(), before + 1);
+  EXPECT_EQ(out.predictions.back().prediction.mode, Mode::Prediction);
+  EXPECT_EQ(out.predictions.back().prediction.history_count, 1u);
+  EXPECT_DOUBLE_EQ(out.predictions.back().prediction.tat_s, 100.0);
+}
+
+TEST_F(EngineTest, AnEvictionByCapacityRefreshesOtherRoutes) {
+  Environment env;
+  env.id = "wh-a";
+  env.history_capacity = 2;
+  memory.put_environment(env);
+  config.prediction.min_history = 1;
+  make_engine();
+  run_task("a1", 40.0, 100.0, 0, 0, route("shelf-A"));
+  run_task("a2", 42.0, 104.0, 0, 0, route("shelf-A"));
+  engine->on_task_started(started("a3", "robot-a", 110.0, route("shelf-A")));  // cached: 2
+  run_task("b1", 30.0, 60.0, 0, 0, route("shelf-B"));  // evicts a1
+  engine->on_goal_reached(goal("a3", "robot-a", 41.0));
+  const auto truth = memory.route_statistics(route("shelf-A"), config.matching);
+  ASSERT_TRUE(truth);
+  EXPECT_EQ(truth->count, 1u);
+  EXPECT_EQ(out.predictions.back().prediction.history_count, truth->count);
+  EXPECT_DOUBLE_EQ(out.predictions.back().prediction.tat_s, truth->tat_s);
+}
+
+TEST_F(EngineTest, ReplayedEventsAreAppliedOnce) {
+  const TaskStarted s = started("t1", "robot-1");
+  const GoalReached g = goal("t1", "robot-1", 40.0);
+  const TaskFinished f = finished("t1", "robot-1", 40.0, 100.0);
+  engine->on_task_started(s);
+  engine->on_task_started(s);
+  engine->on_goal_reached(g);
+  engine->on_goal_reached(g);
+  engine->on_task_started(s);
+  engine->on_task_finished(f);
+  engine->on_task_finished(f);
+  engine->on_goal_reached(g);
+  engine->on_task_started(s);
+  EXPECT_EQ(out.predictions.size(), 1u);
+  EXPECT_EQ(out.outcomes.size(), 1u);
+  EXPECT_EQ(memory.history_size("wh-a"), 1);
+  EXPECT_EQ(engine->stats().duplicates, 6u);
+  EXPECT_EQ(engine->stats().rejected, 0u);
+  EXPECT_EQ(memory.summary("wh-a").tasks_started, 1u);
+
+  // After a restart the ended task is only in the store: still recognised.
+  make_engine();
+  engine->on_task_started(s);
+  engine->on_goal_reached(g);
+  engine->on_task_finished(f);
+  EXPECT_EQ(out.predictions.size(), 1u);
+  EXPECT_EQ(memory.history_size("wh-a"), 1);
+  EXPECT_EQ(engine->stats().duplicates, 3u);
+  EXPECT_EQ(engine->stats().rejected, 0u);
+}
+
+TEST_F(EngineTest, ASecondDifferentGoalIsRejectedAndNotPublished) {
+  engine->on_task_started(started("t1", "robot-1"));
+  engine->on_goal_reached(goal("t1", "robot-1", 40.0));
+  engine->on_goal_reached(goal("t1", "robot-1", 47.0));
+  EXPECT_EQ(out.predictions.size(), 1u);
+  EXPECT_DOUBLE_EQ(out.predictions[0].prediction.cet_s, 40.0);
+  EXPECT_EQ(engine->stats().rejected, 1u);
+  EXPECT_NE(last_log().find("field=cet_s"), std::string::npos) << last_log();
+}
+
+TEST_F(EngineTest, ARestartedEngineResumesTasksInFlight) {
+  run_task("h1", 40.0, 100.0);
+  run_task("h2", 40.0, 100.0);
+  run_task("h3", 40.0, 100.0);
+  engine->on_task_started(started("a", "robot-a"));
+  engine->on_goal_reached(goal("a", "robot-a", 41.0));
+  engine->on_task_started(started("b", "robot-b"));
+  const PredictionMessage before = out.predictions.back();
+  const std::size_t published = out.predictions.size();
+
+  make_engine();  // the old engine is gone; the store remains
+  EXPECT_EQ(engine->tasks_in_flight(), 2u);
+  EXPECT_EQ(engine->stats().resumed, 2u);
+  ASSERT_EQ(out.predictions.size(), published + 1);  // "a" republished, unchanged
+  EXPECT_EQ(out.predictions.back().task_id, "a");
+  expect_same(out.predictions.back().prediction, before.prediction);
+
+  engine->on_goal_reached(goal("a", "robot-a", 41.0));  // replay: ignored
+  EXPECT_EQ(out.predictions.size(), published + 1);
+  const std::uint64_t calls = store.calls();
+  engine->on_goal_reached(goal("b", "robot-b", 43.0));
+  EXPECT_EQ(store.calls(), calls + 1);  // the resumed route is cached too
+  EXPECT_EQ(out.predictions.back().prediction.mode, Mode::Prediction);
+  engine->on_task_finished(finished("a", "robot-a", 41.0, 101.0));
+  engine->on_task_finished(finished("b", "robot-b", 43.0, 104.0));
+  EXPECT_EQ(memory.history_size("wh-a"), 5);
+  EXPECT_EQ(engine->tasks_in_flight(), 0u);
+  EXPECT_EQ(engine->stats().rejected, 0u);
+  const OutcomeMessage& oa = out.outcomes[out.outcomes.size() - 2];
+  EXPECT_EQ(oa.task_id, "a");
+  EXPECT_EQ(oa.mode, Mode::Prediction);
+  EXPECT_TRUE(oa.has_correctness);
+
+  make_engine();
+  EXPECT_EQ(engine->tasks_in_flight(), 0u);
+}
+
+TEST_F(EngineTest, AGoalMissedWhileNoEngineRanDoesNotLoseTheHistoryRecord) {
+  engine->on_task_started(started("t1", "robot-1"));
+  make_engine();  // the goal_reached is sent while no engine listens
+  engine->on_task_finished(finished("t1", "robot-1", 40.0, 100.0));
+  EXPECT_EQ(engine->stats().rejected, 0u);
+  EXPECT_EQ(memory.task("t1")->state, TaskState::Finished);
+  EXPECT_EQ(memory.history_size("wh-a"), 1);
+  ASSERT_EQ(out.outcomes.size(), 1u);
+  EXPECT_FALSE(out.outcomes[0].has_correctness);
+  EXPECT_TRUE(out.predictions.empty());
+  // Without a restart the same order is still an error.
+  engine->on_task_started(started("t2", "robot-1"));
+  engine->on_task_finished(finished("t2", "robot-1", 40.0, 100.0));
+  EXPECT_EQ(engine->stats().rejected, 1u);
+}
+
+TEST_F(EngineTest, AnAgentLostAbandonsItsTasks) {
+  engine->on_task_started(started("t1", "robot-1"));
+  engine->on_goal_reached(goal("t1", "robot-1", 40.0));
+  engine->on_task_started(started("t2", "robot-2"));
+  engine->on_agent_lost("robot-1");
+  ASSERT_TRUE(memory.task("t1"));
+  EXPECT_EQ(memory.task("t1")->state, TaskState::Abandoned);
+  EXPECT_EQ(memory.task("t2")->state, TaskState::Started);
+  ASSERT_EQ(out.outcomes.size(), 1u);
+  EXPECT_EQ(out.outcomes[0].task_id, "t1");
+  EXPECT_EQ(out.outcomes[0].end, EndReason::Abandoned);
+  EXPECT_FALSE(out.outcomes[0].entered_main_history);
+  EXPECT_EQ(out.last_summary("wh-a").abandoned, 1u);
+  EXPECT_EQ(engine->tasks_in_flight(), 1u);
+  // A late end of the abandoned task changes nothing.
+  engine->on_task_finished(finished("t1", "robot-1", 40.0, 100.0));
+  EXPECT_EQ(memory.history_size("wh-a"), 0);
+  EXPECT_EQ(engine->stats().rejected, 0u);
+  engine->on_agent_lost("robot-unknown");
+  EXPECT_EQ(engine->tasks_in_flight(), 1u);
+}
+
+TEST_F(EngineTest, ANewTaskOfTheSameRobotAbandonsTheOldOne) {
+  engine->on_task_started(started("t1", "robot-1"));
+  engine->on_task_started(started("t2", "robot-1"));
+  EXPECT_EQ(memory.task("t1")->state, TaskState::Abandoned);
+  EXPECT_EQ(engine->tasks_in_flight(), 1u);
+}
+
+TEST_F(EngineTest, CancelledAndAbortedTasksEndWithoutAGoal) {
+  engine->on_task_started(started("c", "robot-1"));
+  engine->on_task_finished(finished("c", "robot-1", 12.0, 12.0, 0, 0, EndReason::Cancelled));
+  engine->on_task_started(started("d", "robot-2"));
+  engine->on_goal_reached(goal("d", "robot-2", 40.0));
+  engine->on_task_finished(finished("d", "robot-2", 40.0, 70.0, 0, 0, EndReason::Aborted));
+  EXPECT_EQ(engine->stats().rejected, 0u);
+  EXPECT_EQ(memory.history_size("wh-a"), 0);
+  ASSERT_EQ(out.outcomes.size(), 2u);
+  EXPECT_EQ(out.outcomes[0].end, EndReason::Cancelled);
+  EXPECT_EQ(out.outcomes[1].end, EndReason::Aborted);
+  EXPECT_FALSE(out.outcomes[1].has_correctness);
+}
+
+TEST_F(EngineTest, AnEstimateRequestGetsTheRouteStatistics) {
+  run_task("t1", 40.0, 100.0);
+  run_task("t2", 44.0, 104.0);
+  EstimateRequest r;
+  r.request_id = "q1";
+  r.route = route();
+  engine->on_estimate_request(r);
+  r.request_id = "q2";
+  r.route = route("nowhere");
+  engine->on_estimate_request(r);
+  ASSERT_EQ(out.estimates.size(), 2u);
+  EXPECT_EQ(out.estimates[0].request_id, "q1");
+  EXPECT_EQ(out.estimates[0].statistics.count, 2u);
+  EXPECT_DOUBLE_EQ(out.estimates[0].statistics.pat_s, 42.0);
+  EXPECT_DOUBLE_EQ(out.estimates[0].statistics.tat_s, 102.0);
+  EXPECT_EQ(out.estimates[1].statistics.count, 0u);
+}
+
+TEST_F(EngineTest, AFinishBeforeItsGoalIsRejectedAndHeld) {
+  engine->on_task_started(started("t1", "robot-1"));
+  engine->on_task_finished(finished("t1", "robot-1", 40.0, 100.0));
+  EXPECT_EQ(engine->stats().rejected, 1u);
+  EXPECT_NE(last_log().find("field=order"), std::string::npos) << last_log();
+  EXPECT_EQ(memory.task("t1")->state, TaskState::Started);
+  EXPECT_EQ(out.last_summary("wh-a").rejected_messages, 1u);
+  // The goal arrives after all: predicted, then the held finish is applied.
+  engine->on_goal_reached(goal("t1", "robot-1", 40.0));
+  EXPECT_EQ(memory.task("t1")->state, TaskState::Finished);
+  EXPECT_EQ(memory.history_size("wh-a"), 1);
+  EXPECT_EQ(engine->stats().recovered, 1u);
+  EXPECT_EQ(out.predictions.size(), 1u);
+}
+
+TEST_F(EngineTest, EventsThatOvertookTheirStartAreRecovered) {
+  engine->on_goal_reached(goal("t1", "robot-1", 40.0));
+  engine->on_task_finished(finished("t1", "robot-1", 40.0, 100.0));
+  EXPECT_EQ(engine->rejected(kUnattributed), 2u);
+  engine->on_task_started(started("t1", "robot-1"));
+  EXPECT_EQ(engine->stats().recovered, 2u);
+  EXPECT_EQ(out.predictions.size(), 1u);
+  EXPECT_EQ(memory.task("t1")->state, TaskState::Finished);
+}
+
+// ---- bad input -------------------------------------------------------------------------
+
+struct BadCase {
+  const char* name;
+  std::function<void(PredictionEngine&)> send;
+  const char* task;         // as the log line must name it
+  const char* field;        // as the log line must name it
+  const char* environment;  // where it is counted
+};
+
+TEST_F(EngineTest, EachBadInputIsRejectedLoggedAndCounted) {
+  engine->on_task_started(started("open", "robot-1"));
+  engine->on_task_started(started("at-goal", "robot-2"));
+  engine->on_goal_reached(goal("at-goal", "robot-2", 40.0));
+  const std::string long_id(65, 'x');
+
+  const std::vector<BadCase> cases = {
+      {"goal of an unknown task", [](PredictionEngine& e) { e.on_goal_reached(goal("ghost", "robot-9", 40.0)); },
+       "ghost", "task_id", kUnattributed},
+      {"finish of an unknown task",
+       [](PredictionEngine& e) { e.on_task_finished(finished("ghost2", "robot-9", 40.0, 90.0)); },
+       "ghost2", "task_id", kUnattributed},
+      {"completed before its goal",
+       [](PredictionEngine& e) { e.on_task_finished(finished("open", "robot-1", 40.0, 90.0)); },
+       "open", "order", "wh-a"},
+      {"NaN cet", [](PredictionEngine& e) { e.on_goal_reached(goal("open", "robot-1", kNaN)); },
+       "open", "cet_s", "wh-a"},
+      {"negative cet", [](PredictionEngine& e) { e.on_goal_reached(goal("open", "robot-1", -1.0)); },
+       "open", "cet_s", "wh-a"},
+      {"infinite cet", [](PredictionEngine& e) { e.on_goal_reached(goal("open", "robot-1", kInf)); },
+       "open", "cet_s", "wh-a"},
+      {"negative obstacle count",
+       [](PredictionEngine& e) { e.on_goal_reached(goal("open", "robot-1", 40.0, -1)); }, "open",
+       "fixed_unknown_outbound", "wh-a"},
+      {"NaN avoidance time",
+       [](PredictionEngine& e) { e.on_goal_reached(goal("open", "robot-1", 40.0, 0, 1, kNaN)); },
+       "open", "moving_avoidance_outbound_s", "wh-a"},
+      {"goal from another robot",
+       [](PredictionEngine& e) { e.on_goal_reached(goal("open", "robot-7", 40.0)); }, "open",
+       "robot_id", "wh-a"},
+      {"second goal with other values",
+       [](PredictionEngine& e) { e.on_goal_reached(goal("at-goal", "robot-2", 41.0)); }, "at-goal",
+       "cet_s", "wh-a"},
+      {"deadline 0", [](PredictionEngine& e) { e.on_task_started(started("d0", "robot-3", 0.0)); },
+       "d0", "deadline_s", "wh-a"},
+      {"negative deadline",
+       [](PredictionEngine& e) { e.on_task_started(started("dn", "robot-3", -5.0)); }, "dn",
+       "deadline_s", "wh-a"},
+      {"infinite deadline",
+       [](PredictionEngine& e) { e.on_task_started(started("di", "robot-3", kInf)); }, "di",
+       "deadline_s", "wh-a"},
+      {"NaN deadline", [](PredictionEngine& e) { e.on_task_started(started("dnan", "robot-3", kNaN)); },
+       "dnan", "deadline_s", "wh-a"},
+      {"NaN start time",
+       [](PredictionEngine& e) { e.on_task_started(started("sn", "robot-3", 100.0, route(), kNaN)); },
+       "sn", "started_at_s", "wh-a"},
+      {"empty task id", [](PredictionEngine& e) { e.on_task_started(started("", "robot-3")); }, "",
+       "task_id", "wh-a"},
+      {"empty robot id", [](PredictionEngine& e) { e.on_task_started(started("er", "")); }, "er",
+       "robot_id", "wh-a"},
+      {"over-long task id",
+       [long_id](PredictionEngine& e) { e.on_task_started(started(long_id, "robot-3")); },
+       "xxxxxxxx", "task_id", "wh-a"},
+      {"over-long environment",
+       [long_id](PredictionEngine& e) {
+         e.on_task_started(started("le", "robot-3", 100.0, route("shelf-3", long_id)));
+       },
+       "le", "route.environment", kUnattributed},
+      {"deadline 0 in an environment never used",
+       [](PredictionEngine& e) {
+         e.on_task_started(started("nw", "robot-3", 0.0, route("shelf-3", "brand-new")));
+       },
+       "nw", "deadline_s", kUnattributed},
+      {"empty environment",
+       [](PredictionEngine& e) { e.on_task_started(started("ee", "robot-3", 100.0, route("shelf-3", ""))); },
+       "ee", "route.environment", kUnattributed},
+      {"over-long station name",
+       [long_id](PredictionEngine& e) { e.on_task_started(started("ls", "robot-3", 100.0, route(long_id))); },
+       "ls", "route.goal.name", "wh-a"},
+      {"station without name or finite position",
+       [](PredictionEngine& e) {
+         RouteKey r = route();
+         r.home = Station{"", Point{kNaN, 0.0}};
+         e.on_task_started(started("sp", "robot-3", 100.0, r));
+       },
+       "sp", "route.home", "wh-a"},
+      {"NaN known obstacle",
+       [](PredictionEngine& e) {
+         TaskStarted s = started("ko", "robot-3");
+         s.known_obstacles.push_back(Point{kNaN, 1.0});
+         e.on_task_started(s);
+       },
+       "ko", "known_obstacles", "wh-a"},
+      {"partial time above total",
+       [](PredictionEngine& e) { e.on_task_finished(finished("at-goal", "robot-2", 50.0, 40.0)); },
+       "at-goal", "partial_time_s", "wh-a"},
+      {"negative total time",
+       [](PredictionEngine& e) { e.on_task_finished(finished("at-goal", "robot-2", 0.0, -3.0)); },
+       "at-goal", "total_time_s", "wh-a"},
+      {"NaN velocity",
+       [](PredictionEngine& e) {
+         TaskFinished f = finished("at-goal", "robot-2", 40.0, 100.0);
+         f.mean_velocity_mps = kNaN;
+         e.on_task_finished(f);
+       },
+       "at-goal", "mean_velocity_mps", "wh-a"},
+      {"negative return count",
+       [](PredictionEngine& e) { e.on_task_finished(finished("at-goal", "robot-2", 40.0, 100.0, 0, -2)); },
+       "at-goal", "fixed_unknown_return", "wh-a"},
+      {"NaN pose",
+       [](PredictionEngine& e) {
+         TaskProgress p;
+         p.task_id = "open";
+         p.robot_id = "robot-1";
+         p.pose = Point{kNaN, 0.0};
+         e.on_progress(p);
+       },
+       "open", "pose", "wh-a"},
+      {"auxiliary on without a criterion",
+       [](PredictionEngine& e) {
+         AuxiliaryCommand c;
+         c.environment = "wh-a";
+         c.enabled = true;
+         e.on_auxiliary_command(c);
+       },
+       "", "criterion.kind", "wh-a"},
+      {"auxiliary latest 0",
+       [](PredictionEngine& e) {
+         AuxiliaryCommand c;
+         c.environment = "wh-a";
+         c.enabled = true;
+         c.criterion.kind = CriterionKind::LatestN;
+         c.criterion.latest_n = 0;
+         e.on_auxiliary_command(c);
+       },
+       "", "criterion", "wh-a"},
+      {"estimate without request id",
+       [](PredictionEngine& e) {
+         EstimateRequest r;
+         r.route = route();
+         e.on_estimate_request(r);
+       },
+       "", "request_id", "wh-a"},
+  };
+
+  for (const BadCase& c : cases) {
+    SCOPED_TRACE(c.name);
+    const std::uint64_t total = engine->stats().rejected;
+    const std::uint64_t here = engine->rejected(c.environment);
+    const std::size_t predictions = out.predictions.size();
+    const std::size_t summaries = out.summaries.size();
+    c.send(*engine);
+    EXPECT_EQ(engine->stats().rejected, total + 1);
+    EXPECT_EQ(engine->rejected(c.environment), here + 1);
+    EXPECT_EQ(out.predictions.size(), predictions);
+    ASSERT_EQ(out.summaries.size(), summaries + 1);
+    EXPECT_EQ(out.summaries.back().environment, c.environment);
+    EXPECT_EQ(out.summaries.back().rejected_messages, here + 1);
+    const std::string line = last_log();
+    EXPECT_NE(line.find("event=rejected"), std::string::npos) << line;
+    EXPECT_NE(line.find(std::string("task=\"") + c.task), std::string::npos) << line;
+    EXPECT_NE(line.find(std::string("field=") + c.field + " "), std::string::npos) << line;
+  }
+  EXPECT_FALSE(engine->auxiliary_setting("wh-a").enabled);
+  EXPECT_EQ(memory.history_size("wh-a"), 0);
+  EXPECT_FALSE(memory.environment("brand-new")) << "bad input created an environment";
+
+  // And it keeps going.
+  engine->on_task_finished(finished("at-goal", "robot-2", 40.0, 100.0));
+  EXPECT_EQ(memory.task("at-goal")->state, TaskState::Finished);
+  EXPECT_EQ(memory.history_size("wh-a"), 1);
+  const EnvironmentSummary s = out.last_summary("wh-a");
+  EXPECT_EQ(s.rejected_messages, engine->rejected("wh-a"));
+  EXPECT_EQ(s.tasks_finished, 1u);
+}
+
+}  // namespace
+}  // namespace punctual
