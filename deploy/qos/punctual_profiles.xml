@@ -51,7 +51,10 @@
       </rtps>
     </participant>
 
-    <!-- Lifecycle events (TaskStarted, GoalReached, TaskFinished) and outcomes. -->
+    <!-- Lifecycle events (TaskStarted, GoalReached, TaskFinished) and outcomes.
+         TRANSIENT_LOCAL on both sides: a service restarted mid-run receives each robot's
+         latest events again (the engine ignores replays), and a client that joins late
+         still receives the latest outcomes. -->
     <data_writer profile_name="punctual_lifecycle_writer">
       <topic>
         <historyQos>
@@ -74,7 +77,7 @@
           </max_blocking_time>
         </reliability>
         <durability>
-          <kind>VOLATILE</kind>
+          <kind>TRANSIENT_LOCAL</kind>
         </durability>
         <liveliness>
           <kind>AUTOMATIC</kind>
@@ -117,7 +120,7 @@
           <kind>RELIABLE</kind>
         </reliability>
         <durability>
-          <kind>VOLATILE</kind>
+          <kind>TRANSIENT_LOCAL</kind>
         </durability>
         <liveliness>
           <kind>AUTOMATIC</kind>

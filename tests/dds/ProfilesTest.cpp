@@ -153,7 +153,7 @@ class ProfileValues : public ::testing::Test {
 TEST_F(ProfileValues, LifecycleIsReliableWithFastHeartbeatsLivelinessAndRoom) {
   const fdds::DataWriterQos w = writer(dds::kProfileLifecycleWriter);
   EXPECT_EQ(w.reliability().kind, fdds::RELIABLE_RELIABILITY_QOS);
-  EXPECT_EQ(w.durability().kind, fdds::VOLATILE_DURABILITY_QOS);
+  EXPECT_EQ(w.durability().kind, fdds::TRANSIENT_LOCAL_DURABILITY_QOS);
   EXPECT_EQ(w.liveliness().kind, fdds::AUTOMATIC_LIVELINESS_QOS);
   EXPECT_EQ(w.liveliness().lease_duration.seconds, 2);
   EXPECT_GE(w.resource_limits().max_instances, 1000);
