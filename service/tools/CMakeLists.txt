@@ -1,4 +1,15 @@
-# punctual-history: inspect and seed the histories in PostgreSQL from the command line.
-add_executable(punctual_history HistoryTool.cpp main.cpp)
+# Command-line tools around the service:
+# - punctual-history: seed and inspect the histories in PostgreSQL;
+# - punctual-monitor: a terminal dashboard of predictions, outcomes and summaries over DDS.
+add_library(punctual_tools STATIC HistoryTool.cpp Monitor.cpp)
+add_library(punctual::tools ALIAS punctual_tools)
+target_include_directories(punctual_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(punctual_tools PUBLIC punctual::core punctual::store PRIVATE punctual::warnings)
+
+add_executable(punctual_history main.cpp)
 set_target_properties(punctual_history PROPERTIES OUTPUT_NAME punctual-history)
-target_link_libraries(punctual_history PRIVATE punctual::core punctual::store CLI11::CLI11 punctual::warnings)
+target_link_libraries(punctual_history PRIVATE punctual::tools CLI11::CLI11 punctual::warnings)
+
+add_executable(punctual_monitor monitor_main.cpp)
+set_target_properties(punctual_monitor PROPERTIES OUTPUT_NAME punctual-monitor)
+target_link_libraries(punctual_monitor PRIVATE punctual::tools punctual::dds CLI11::CLI11 punctual::warnings)

@@ -1,0 +1,62 @@
+#include "Monitor.hpp"
+
+#include <cstdio>
+#include <ostream>
+
+namespace punctual {
+
+MonitorPrinter::MonitorPrinter(std::ostream& out) : out_(out) {}
+
+void MonitorPrinter::on_prediction(const PredictionMessage& m) {
+  const Prediction& p = m.prediction;
+  char line[512];
+  if (p.mode == Mode::Learning) {
+    std::snprintf(line, sizeof line,
+                  "predict %-10s %-14s LEARNING   %zu of %zu records  DL %.1f  CET %.1f\n",
+                  m.robot_id.c_str(), m.task_id.c_str(), p.history_count, p.min_history,
+                  p.deadline_s, p.cet_s);
+  } else {
+    std::snprintf(line, sizeof line,
+                  "predict %-10s %-14s %-10s slack %+7.2f s = (DL %.1f - CET %.1f) - (TAT %.1f - "
+                  "PAT %.1f + TAFO %.1f + TMO %.1f)%s  n=%zu\n",
+                  m.robot_id.c_str(), m.task_id.c_str(), p.verdict == Verdict::Miss ? "MISS" : "MEET",
+                  p.slack_s, p.deadline_s, p.cet_s, p.tat_s, p.pat_s, p.tafo_s, p.tmo_s,
+                  p.criterion == CriterionKind::None ? "" : " [aux]", p.history_count);
+  }
+  out_ << line << std::flush;
+}
+
+void MonitorPrinter::on_outcome(const OutcomeMessage& m) {
+  ++outcomes_;
+  if (m.has_correctness) {
+    ++judged_;
+    correct_ += m.prediction_correct ? 1 : 0;
+  }
+  char line[512];
+  const double rate = judged_ == 0 ? 0.0 : 100.0 * static_cast<double>(correct_) / static_cast<double>(judged_);
+  std::snprintf(line, sizeof line,
+                "outcome %-10s %-14s %-9s TT %6.1f s vs DL %6.1f s: %-6s %s   running %zu/%zu = %.1f %%\n",
+                m.robot_id.c_str(), m.task_id.c_str(), to_string(m.end), m.total_time_s, m.deadline_s,
+                m.deadline_met ? "met" : "missed",
+                !m.has_correctness ? "(not judged)" : (m.prediction_correct ? "right" : "WRONG"),
+                correct_, judged_, rate);
+  out_ << line << std::flush;
+}
+
+void MonitorPrinter::on_summary(const EnvironmentSummary& s) {
+  char line[512];
+  std::snprintf(line, sizeof line,
+                "summary %-12s started %llu finished %llu predictions %llu learning %llu correct "
+                "%llu/%llu (%.1f %%) rejected %llu abandoned %llu\n",
+                s.environment.c_str(), static_cast<unsigned long long>(s.tasks_started),
+                static_cast<unsigned long long>(s.tasks_finished),
+                static_cast<unsigned long long>(s.predictions),
+                static_cast<unsigned long long>(s.learning),
+                static_cast<unsigned long long>(s.correct),
+                static_cast<unsigned long long>(s.judged), 100.0 * s.correct_rate,
+                static_cast<unsigned long long>(s.rejected_messages),
+                static_cast<unsigned long long>(s.abandoned));
+  out_ << line << std::flush;
+}
+
+}  // namespace punctual

@@ -1,0 +1,73 @@
+// punctual-monitor: prints the service's predictions, outcomes and summaries over DDS.
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <iostream>
+#include <mutex>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+
+#include <punctual/dds/DdsDispatcher.hpp>
+#include <punctual/dds/DdsParticipant.hpp>
+#include <punctual/dds/DdsServiceOutput.hpp>
+
+#include "Monitor.hpp"
+
+namespace {
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop = true; }
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"punctual-monitor: the service's predictions, outcomes and summaries as they arrive"};
+  punctual::DdsConfig dds;
+  dds.name = "punctual-monitor";
+  double duration_s = 0.0;
+  std::size_t until_outcomes = 0;
+  bool quiet_summaries = false;
+  app.add_option("--domain", dds.domain_id, "DDS domain id")->check(CLI::Range(0, 232));
+  app.add_option("--qos-profiles", dds.profiles_file, "Fast DDS QoS profiles XML file");
+  app.add_option("--participant-profile", dds.participant_profile, "participant profile");
+  app.add_option("--partition", dds.partition, "DDS partition");
+  app.add_option("--duration", duration_s, "stop after this many seconds (0: until SIGINT)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--until-outcomes", until_outcomes, "stop after this many outcomes (0: never)");
+  app.add_flag("--no-summaries", quiet_summaries, "do not print summaries");
+  CLI11_PARSE(app, argc, argv);
+
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  try {
+    punctual::validate_config(dds);
+    punctual::MonitorPrinter printer(std::cout);
+    punctual::DdsParticipant participant(dds);
+    punctual::DdsDispatcher dispatcher;
+    punctual::ServiceOutputCallbacks callbacks;
+    callbacks.on_prediction = [&](const punctual::PredictionMessage& m) { printer.on_prediction(m); };
+    callbacks.on_outcome = [&](const punctual::OutcomeMessage& m) {
+      printer.on_outcome(m);
+      if (until_outcomes > 0 && printer.outcomes() >= until_outcomes) g_stop = true;
+    };
+    if (!quiet_summaries) {
+      callbacks.on_summary = [&](const punctual::EnvironmentSummary& s) { printer.on_summary(s); };
+    }
+    punctual::DdsServiceOutputReader reader(participant, callbacks, dispatcher,
+                                            [](const std::string& why) {
+                                              std::cerr << "punctual-monitor: rejected sample: "
+                                                        << why << '\n';
+                                            });
+    const auto start = std::chrono::steady_clock::now();
+    while (!g_stop) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      if (duration_s > 0.0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() >= duration_s) break;
+    }
+    dispatcher.stop();
+    std::cout << "monitor: " << printer.correct() << " of " << printer.judged()
+              << " judged predictions right, " << printer.outcomes() << " outcomes\n";
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "punctual-monitor: " << e.what() << '\n';
+    return 1;
+  }
+}

@@ -1,0 +1,84 @@
+#include <gtest/gtest.h>
+
+#include <sstream>
+#include <string>
+
+#include <punctual/store/MemoryHistoryStore.hpp>
+
+#include "HistoryTool.hpp"
+#include "Monitor.hpp"
+
+namespace punctual {
+namespace {
+
+TEST(HistoryDemo, LoadsTheHistoryAndPrintsEveryTerm) {
+  MemoryHistoryStore store;
+  HistoryDemoOptions options;
+  options.records_per_route = 60;
+  options.min_history = 50;
+  std::ostringstream out;
+  run_history_demo(store, options, out);
+  const std::string text = out.str();
+  EXPECT_EQ(store.history_size("demo-lab"), 180);
+  EXPECT_NE(text.find("180 new main-history records"), std::string::npos) << text;
+  EXPECT_NE(text.find("home -> goal-c1: n=60"), std::string::npos) << text;
+  for (const char* column : {"DL", "CET", "PAT", "TAT", "TAFO", "TMO", "slack"}) {
+    EXPECT_NE(text.find(column), std::string::npos) << column;
+  }
+  EXPECT_NE(text.find("prediction  meet"), std::string::npos) << text;
+  EXPECT_NE(text.find("prediction  miss"), std::string::npos) << text;
+  EXPECT_NE(text.find("mode learning, 0 of 50 records"), std::string::npos) << text;
+  // Loading again inserts nothing new: the task ids are already recorded.
+  std::ostringstream again;
+  run_history_demo(store, options, again);
+  EXPECT_NE(again.str().find("0 new main-history records"), std::string::npos) << again.str();
+}
+
+TEST(HistoryDemo, RejectsBadOptions) {
+  MemoryHistoryStore store;
+  HistoryDemoOptions options;
+  options.records_per_route = 0;
+  std::ostringstream out;
+  EXPECT_THROW(run_history_demo(store, options, out), std::invalid_argument);
+}
+
+TEST(Monitor, CountsOnlyJudgedOutcomes) {
+  std::ostringstream out;
+  MonitorPrinter printer(out);
+  OutcomeMessage o;
+  o.robot_id = "r1";
+  o.task_id = "t1";
+  o.has_correctness = true;
+  o.prediction_correct = true;
+  printer.on_outcome(o);
+  o.task_id = "t2";
+  o.prediction_correct = false;
+  printer.on_outcome(o);
+  o.task_id = "t3";
+  o.has_correctness = false;
+  printer.on_outcome(o);
+  EXPECT_EQ(printer.outcomes(), 3U);
+  EXPECT_EQ(printer.judged(), 2U);
+  EXPECT_EQ(printer.correct(), 1U);
+  EXPECT_NE(out.str().find("running 1/2 = 50.0 %"), std::string::npos) << out.str();
+  EXPECT_NE(out.str().find("WRONG"), std::string::npos);
+}
+
+TEST(Monitor, PrintsPredictionTerms) {
+  std::ostringstream out;
+  MonitorPrinter printer(out);
+  PredictionMessage m;
+  m.robot_id = "r7";
+  m.task_id = "t9";
+  m.prediction.mode = Mode::Prediction;
+  m.prediction.verdict = Verdict::Miss;
+  m.prediction.slack_s = -2.5;
+  m.prediction.tat_s = 102.0;
+  printer.on_prediction(m);
+  EXPECT_NE(out.str().find("MISS"), std::string::npos) << out.str();
+  EXPECT_NE(out.str().find("slack   -2.50 s"), std::string::npos) << out.str();
+  EXPECT_NE(out.str().find("TAT 102.0"), std::string::npos) << out.str();
+}
+
+}  // namespace
+}  // namespace punctual
