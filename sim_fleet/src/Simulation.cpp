@@ -1,0 +1,208 @@
+#include <punctual/sim/Simulation.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include <punctual/core/Statistics.hpp>
+
+namespace punctual::sim {
+namespace {
+
+/// Drops every event (a run without a service).
+class NullSink : public AgentEventSink {
+ public:
+  void on_task_started(const TaskStarted& /*event*/) override {}
+  void on_progress(const TaskProgress& /*event*/) override {}
+  void on_goal_reached(const GoalReached& /*event*/) override {}
+  void on_task_finished(const TaskFinished& /*event*/) override {}
+};
+
+std::string route_name(const std::string& home, const std::string& goal) { return home + "->" + goal; }
+
+}  // namespace
+
+Simulation::Simulation(Scenario scenario, SimulationOptions options)
+    : scenario_(std::move(scenario)),
+      options_(options),
+      null_sink_(std::make_unique<NullSink>()),
+      task_rng_(mix_seed(options.seed, hash_name("tasks"))) {
+  if (!(scenario_.time_step_s > 0.0)) {
+    throw std::invalid_argument("time_step_s must be > 0");
+  }
+  {
+    std::map<std::string, int> homes;
+    for (const RobotDef& r : scenario_.robots) {
+      if (++homes[r.home] > 1) {
+        throw std::invalid_argument("robots: two robots share the home station '" + r.home + "'");
+      }
+    }
+  }
+  world_ = std::make_unique<World>(scenario_);
+  AgentEventSink& sink = options_.sink != nullptr ? *options_.sink : *null_sink_;
+  std::vector<double> radii;
+  for (std::size_t i = 0; i < scenario_.robots.size(); ++i) {
+    const RobotDef& def = scenario_.robots[i];
+    // Robots of one size share a planner (the grid is the expensive part).
+    std::size_t k = 0;
+    while (k < radii.size() && radii[k] != def.radius_m) {
+      ++k;
+    }
+    if (k == radii.size()) {
+      PlannerConfig pc;
+      pc.resolution_m = scenario_.navigation.planner_resolution_m;
+      pc.radius_m = def.radius_m + scenario_.navigation.inflation_margin_m;
+      pc.cost_distance_m = scenario_.navigation.cost_distance_m;
+      pc.cost_weight = scenario_.navigation.cost_weight;
+      planners_.push_back(std::make_unique<GridPlanner>(world_->known_map(), scenario_.bounds_min,
+                                                        scenario_.bounds_max, pc));
+      radii.push_back(def.radius_m);
+    }
+    robots_.push_back(std::make_unique<SimRobot>(scenario_, i, *world_, *planners_[k], sink,
+                                                 mix_seed(options_.seed, hash_name(def.name))));
+  }
+  obstacles_ = std::make_unique<ObstacleField>(scenario_, *world_, mix_seed(options_.seed, hash_name("obstacles")));
+}
+
+Simulation::~Simulation() = default;
+
+std::vector<Pose> Simulation::robot_poses() const {
+  std::vector<Pose> out;
+  out.reserve(robots_.size());
+  for (const auto& r : robots_) {
+    out.push_back(r->pose());
+  }
+  return out;
+}
+
+void Simulation::step() {
+  const double dt = scenario_.time_step_s;
+  const double t = time_s_;
+  poses_ = robot_poses();
+  obstacles_->update(t, dt, poses_, tasks_started_);
+  for (auto& r : robots_) {
+    r->sense(t);
+  }
+  for (auto& r : robots_) {
+    r->think(t, dt, *this);
+  }
+  for (auto& r : robots_) {
+    r->act(dt);
+  }
+  world_->step(dt);
+  ++steps_;
+  time_s_ = static_cast<double>(steps_) * dt;  // no accumulated rounding
+  for (auto& r : robots_) {
+    for (TaskRecord& rec : r->take_finished()) {
+      if (rec.end == EndReason::Completed && rec.fixed_unknown_outbound + rec.fixed_unknown_return +
+                                                     rec.moving_unknown_outbound + rec.moving_unknown_return ==
+                                                 0) {
+        auto& h = clean_tt_[route_name(rec.home, rec.goal)];
+        h.push_back(rec.total_time_s);
+        if (h.size() > 1000) {
+          h.pop_front();
+        }
+      }
+      results_.push_back(std::move(rec));
+    }
+  }
+}
+
+void Simulation::run_for(double seconds) {
+  const auto n = static_cast<std::uint64_t>(std::llround(seconds / scenario_.time_step_s));
+  for (std::uint64_t i = 0; i < n; ++i) {
+    step();
+  }
+}
+
+void Simulation::run_tasks(double max_sim_s, const std::function<void(const Simulation&)>& progress,
+                           std::uint64_t progress_every_steps) {
+  while (!done() && time_s_ < max_sim_s) {
+    step();
+    if (progress && steps_ % progress_every_steps == 0) {
+      progress(*this);
+    }
+  }
+  if (progress) {
+    progress(*this);
+  }
+}
+
+ClassifierStats Simulation::classifier() const {
+  ClassifierStats s;
+  for (const auto& r : robots_) {
+    s.add(r->classifier());
+  }
+  return s;
+}
+
+double Simulation::deadline_for(const std::string& route, double t_s) {
+  (void)t_s;
+  const DeadlinePolicy& p = scenario_.tasks.deadline;
+  switch (p.kind) {
+    case DeadlinePolicy::Kind::Fixed:
+      return p.value_s;
+    case DeadlinePolicy::Kind::Uniform:
+      return task_rng_.uniform(p.min_s, p.max_s);
+    case DeadlinePolicy::Kind::RelativeToTat: {
+      const auto it = clean_tt_.find(route);
+      if (it == clean_tt_.end() || it->second.size() < p.min_history) {
+        return p.fallback_s;
+      }
+      const std::vector<double> tt(it->second.begin(), it->second.end());
+      const auto stats = compute_statistics(tt, tt, std::vector<double>(tt.size(), 0.0));
+      return std::max(1.0, stats->tat_s + task_rng_.uniform(p.offset_min_s, p.offset_max_s));
+    }
+  }
+  return p.value_s;
+}
+
+std::optional<TaskOrder> Simulation::next_task(const std::string& robot, double t_s) {
+  if (options_.max_tasks > 0 && tasks_started_ >= options_.max_tasks) {
+    return std::nullopt;
+  }
+  const RobotDef* def = nullptr;
+  for (const RobotDef& r : scenario_.robots) {
+    if (r.name == robot) {
+      def = &r;
+    }
+  }
+  if (def == nullptr) {
+    return std::nullopt;
+  }
+  double total = 0.0;
+  for (const RouteDef& r : scenario_.tasks.routes) {
+    total += r.home == def->home ? r.weight : 0.0;
+  }
+  if (!(total > 0.0)) {
+    return std::nullopt;
+  }
+  double pick = task_rng_.uniform(0.0, total);
+  const RouteDef* chosen = nullptr;
+  for (const RouteDef& r : scenario_.tasks.routes) {
+    if (r.home != def->home) {
+      continue;
+    }
+    chosen = &r;
+    pick -= r.weight;
+    if (pick < 0.0) {
+      break;
+    }
+  }
+  TaskOrder order;
+  const std::size_t seq = ++task_seq_[robot];
+  char id[32];
+  std::snprintf(id, sizeof id, "%06zu", seq);
+  order.task_id = scenario_.name + "-" + robot + "-" + id;
+  order.home = chosen->home;
+  order.goal = chosen->goal;
+  order.deadline_s = deadline_for(route_name(order.home, order.goal), t_s);
+  ++tasks_started_;
+  return order;
+}
+
+void Simulation::on_event(Redraw event, double t_s) {
+  obstacles_->on_event(event, t_s, poses_, tasks_started_);
+}
+
+}  // namespace punctual::sim
