@@ -29,3 +29,6 @@ target_link_libraries(punctual_sim_app PRIVATE punctual::sim CLI11::CLI11 punctu
 # Scenario files are looked up here by name (e.g. "paper_c1") when not given as a path.
 target_compile_definitions(punctual_sim PRIVATE
   PUNCTUAL_SIM_SCENARIO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenarios")
+
+# The paper's evaluation and the predictors beyond it (punctual-experiments).
+add_subdirectory(experiments)

@@ -12,3 +12,5 @@ punctual_add_test(punctual_sim_tests
 )
 target_compile_definitions(punctual_sim_tests PRIVATE
   PUNCTUAL_SIM_TEST_SCENARIOS="${PROJECT_SOURCE_DIR}/sim_fleet/scenarios")
+
+add_subdirectory(experiments)
