@@ -39,6 +39,9 @@ TEST(Formula, ReducedFormWhenNoUnknownObstacle) {
   EXPECT_NEAR(p.estimated_return_s, 59.7, 1e-12);
   EXPECT_NEAR(p.slack_s, 1.3, 1e-12);
   EXPECT_EQ(p.verdict, Verdict::Meet);
+  EXPECT_EQ(p.formula_verdict, Verdict::Meet);
+  EXPECT_EQ(p.predictor, 0);
+  EXPECT_LT(p.miss_probability, 0.0);  // no probabilistic predictor ran
 }
 
 TEST(Formula, ReducedFormPredictsMissWhenReturnDoesNotFit) {

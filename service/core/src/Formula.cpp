@@ -104,6 +104,7 @@ Prediction predict(const GoalState& state, const std::optional<RouteStatistics>&
   p.mode = Mode::Prediction;
   // (1), or (3) when TAFO = TMO = 0: DL - CET >= TAT - PAT + TAFO + TMO.
   p.verdict = p.remaining_s >= p.estimated_return_s ? Verdict::Meet : Verdict::Miss;
+  p.formula_verdict = p.verdict;
   return p;
 }
 

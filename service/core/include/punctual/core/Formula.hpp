@@ -78,6 +78,11 @@ struct Prediction {
   double estimated_return_s = 0.0;   ///< TAT - PAT + TAFO + TMO, s
   double estimated_return_base_s = 0.0;  ///< the same without the auxiliary correction, s
   double slack_s = 0.0;              ///< remaining - estimated return; < 0 means MISS, s
+  /// The verdict of (1) itself; equal to `verdict` unless another predictor decided it.
+  Verdict formula_verdict = Verdict::Unknown;
+  /// Which predictor decided `verdict` (PredictorKind in Predictors.hpp; 0 = the formula).
+  std::uint8_t predictor = 0;
+  double miss_probability = -1.0;    ///< P(miss) when a probabilistic predictor ran, else -1
 };
 
 /// Computes the prediction at goal. `stats` is nullopt when the route has no history.

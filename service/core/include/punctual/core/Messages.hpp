@@ -4,6 +4,7 @@
 /// IDL types in idl/; in-process runs pass them directly.
 /// All times are the robot's (or the simulation's) clock; the service never reads its own.
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -88,6 +89,21 @@ struct PredictionMessage {
   double made_at_s = 0.0;  ///< robot-clock epoch seconds at which the goal was reached
 };
 
+/// An early warning: the miss risk of a running task, before (or after) its goal.
+struct EarlyWarningMessage {
+  std::string task_id;
+  std::string robot_id;
+  std::string environment;
+  Leg leg = Leg::Outbound;         ///< where the robot is
+  double elapsed_s = 0.0;          ///< seconds since the start
+  double deadline_s = 0.0;         ///< DL, seconds
+  double miss_probability = 0.0;   ///< P(TT > DL), 0..1
+  double expected_total_s = 0.0;   ///< expected TT, seconds
+  double sigma_s = 0.0;            ///< predictive spread of TT, seconds
+  bool warning = false;            ///< miss_probability >= the configured risk level
+  std::size_t history_count = 0;   ///< records behind the estimate
+};
+
 /// What happened, against what was predicted.
 struct OutcomeMessage {
   std::string task_id;
@@ -165,6 +181,8 @@ class ServiceOutputSink {
   virtual void publish_summary(const EnvironmentSummary& summary) = 0;
   /// Reply to an estimate request.
   virtual void publish_estimate(const EstimateReply& reply) = 0;
+  /// A running task's miss risk (early warning); sinks that do not carry it ignore it.
+  virtual void publish_early_warning(const EarlyWarningMessage& message) { (void)message; }
 };
 
 }  // namespace punctual
