@@ -1,7 +1,8 @@
 # punctual-service configuration (example). Run from the repository root:
 #   build/bin/punctual-service --config deploy/service.yaml
 # Every flag of `punctual-service --help` overrides the matching value here (database,
-# domain, QoS profiles, min history, tolerance, TMO policy, log level). Unknown keys are
+# domain, QoS profiles, min history, tolerance, TMO policy, predictor, risk thresholds,
+# early warnings, log level). Unknown keys are
 # errors, so a misspelt setting never falls back to its default silently. Relative paths
 # are relative to this file's folder.
 
@@ -32,6 +33,28 @@ prediction:
   #   observed: the avoidance time the robot reported for them.
   tmo_policy: fixed
   tmo_per_moving_obstacle_s: 2.0
+  # Who decides the published verdict:
+  #   paper:       formula (1) of the paper, exactly as published (the default);
+  #   probability: MISS when P(miss) >= probability.risk_threshold (needs min_history >= 2).
+  # Either way every prediction carries the formula's terms and its own verdict
+  # (formula_verdict), and P(miss) once the route has 2 records.
+  predictor: paper
+
+# P(miss): the return leg as a Normal around the formula's estimate, spread from the
+# route's history (used by the probability predictor and the early warning).
+probability:
+  risk_threshold: 0.5          # probability predictor: MISS when P(miss) >= this, (0, 1)
+  min_sigma_s: 0.25            # floor of the predictive spread, seconds
+  obstacle_sigma_s: 4.0        # extra spread per unknown obstacle met, seconds
+  condition_on_outbound: true  # a slow way out predicts a slow way back (no obstacle met)
+
+# Early warnings: the running task's P(miss) on the punctual_early_warning topic, from
+# TaskProgress (the share of the leg done is taken from the pose, straight line between
+# the stations), before the goal and on the way back.
+early_warning:
+  enabled: false
+  risk_threshold: 0.5   # `warning` is true when P(miss) >= this, (0, 1)
+  min_interval_s: 1.0   # at most one per task per this much robot time, seconds
 
 matching:
   # Stations given by coordinates only match history records within this distance, metres.
@@ -46,6 +69,7 @@ environments:
     time_zone: Europe/Lisbon     # peak-hour windows are local times
     history_capacity: 1000       # main-history records kept (paper V: 1000 is enough)
     auxiliary:
+      mode: manual               # manual (the default: this file and commands) or auto
       enabled: false             # a fleet manager can switch it at run time over DDS
       criterion: latest_n        # none, latest_n, all, time_window
       latest_n: 5
@@ -59,6 +83,23 @@ environments:
         start: "07:00"
         end: "09:30"
         weekdays: [mon, tue, wed, thu, fri]
+  - id: warehouse-c
+    time_zone: UTC
+    history_capacity: 1000
+    auxiliary:
+      # auto: the service turns the mechanism on when the formula alone has been wrong
+      # enable_after_wrong times in the latest `window` judged tasks and a candidate would
+      # have done better on them; it picks the candidate that would have been right most
+      # often, and turns the mechanism off again when none beats the formula alone.
+      # A fleet manager's command switches the environment back to manual mode.
+      mode: auto
+      auto:
+        window: 20
+        enable_after_wrong: 3
+        candidates:              # none listed: latest_n 5 and all
+          - criterion: latest_n
+            latest_n: 5
+          - criterion: all
 
 engine:
   max_string_length: 64   # longest id or name accepted (the IDL bound)

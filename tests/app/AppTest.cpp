@@ -7,7 +7,9 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <functional>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -20,6 +22,7 @@
 #include <punctual/core/Auxiliary.hpp>
 #include <punctual/core/Formula.hpp>
 #include <punctual/core/Outcome.hpp>
+#include <punctual/core/Predictors.hpp>
 #include <punctual/core/Statistics.hpp>
 #include <punctual/dds/DdsAgentEvents.hpp>
 #include <punctual/dds/DdsCommands.hpp>
@@ -52,18 +55,32 @@ const std::vector<Point> kKnown = {Point{10.0, 4.0}, Point{20.0, 8.0}};
 
 // Reads the service's output over DDS into a recording sink.
 struct Observer {
+  /// @param early_warnings also read kTopicEarlyWarning (the service must publish it, or
+  /// reader.wait_for_writers() cannot succeed)
   explicit Observer(const std::string& partition, const std::string& name = "observer",
-                    int domain = test::test_domain())
+                    int domain = test::test_domain(), bool early_warnings = false)
       : participant(test::local_dds(partition, name, domain)),
-        reader(participant, callbacks(), dispatcher) {}
+        reader(participant, callbacks(early_warnings), dispatcher) {}
 
-  ServiceOutputCallbacks callbacks() {
+  ServiceOutputCallbacks callbacks(bool early_warnings) {
     ServiceOutputCallbacks c;
     c.on_prediction = [this](const PredictionMessage& m) { out.publish_prediction(m); };
     c.on_outcome = [this](const OutcomeMessage& m) { out.publish_outcome(m); };
     c.on_summary = [this](const EnvironmentSummary& s) { out.publish_summary(s); };
     c.on_estimate = [this](const EstimateReply& r) { out.publish_estimate(r); };
+    if (early_warnings) {
+      c.on_early_warning = [this](const EarlyWarningMessage& m) { out.publish_early_warning(m); };
+    }
     return c;
+  }
+
+  std::vector<EarlyWarningMessage> early_warnings(const std::string& task) {
+    std::lock_guard<std::mutex> lock(out.mutex);
+    std::vector<EarlyWarningMessage> mine;
+    for (const auto& w : out.early_warnings) {
+      if (w.task_id == task) mine.push_back(w);
+    }
+    return mine;
   }
 
   std::optional<PredictionMessage> prediction(const std::string& task, std::size_t nth = 1) {
@@ -197,15 +214,18 @@ class EndToEnd : public ::testing::Test {
     partition = test::unique_partition();
   }
 
-  void start_service(std::size_t min_history, int domain = test::test_domain()) {
+  void start_service(std::size_t min_history, int domain = test::test_domain(),
+                     const std::function<void(ServiceConfig&)>& adjust = {}) {
     config = test::service_config(db->conninfo(), partition, min_history, domain);
     config.environments.push_back(Environment{kEnv, "UTC", 1000});
+    if (adjust) adjust(config);
     model.config = config.engine.prediction;
     app = std::make_unique<ServiceApp>(config);
   }
 
-  void connect() {
-    observer = std::make_unique<Observer>(partition);
+  void connect(bool early_warnings = false) {
+    observer = std::make_unique<Observer>(partition, "observer", test::test_domain(),
+                                          early_warnings);
     fleet = std::make_unique<Fleet>(partition);
     ASSERT_TRUE(fleet->writer.wait_for_readers(1, 10s));
     ASSERT_TRUE(fleet->commands.wait_for_readers(1, 10s));
@@ -213,6 +233,9 @@ class EndToEnd : public ::testing::Test {
     // Both sides must have matched: outcomes are not kept for readers that match later.
     if (app) {
       ASSERT_TRUE(app->wait_for_output_readers(1, 10s));
+      if (early_warnings) {
+        ASSERT_TRUE(app->wait_for_early_warning_readers(1, 10s));
+      }
     }
   }
 
@@ -507,6 +530,158 @@ TEST_F(EndToEnd, AKilledAgentsTaskIsAbandonedAndBadLinesAreReported) {
   EXPECT_EQ(o->end, EndReason::Abandoned);
   EXPECT_EQ(db->rows("SELECT state FROM tasks WHERE task_id = 'k-1'").at(0).at(0), "abandoned");
   EXPECT_EQ(app->engine().tasks_in_flight(), 0u);
+}
+
+// The probability predictor and the early warning, configured in the service, over DDS.
+class PredictorsEndToEnd : public EndToEnd {
+ protected:
+  void start_probability_service() {
+    start_service(3, test::test_domain(), [](ServiceConfig& c) {
+      c.engine.predictor = PredictorKind::MissProbability;
+      c.engine.probability.risk_threshold = 0.2;
+      c.engine.early_warning.enabled = true;
+      c.engine.early_warning.risk_threshold = 0.5;
+      c.engine.early_warning.min_interval_s = 2.0;
+    });
+  }
+
+  // A task to its goal; the prediction received over DDS is checked against the core: the
+  // formula's terms and verdict as published, P(miss) from the same history, and the
+  // verdict of the probability predictor.
+  PredictionMessage predicted(const Trip& l, const std::string& id) {
+    to_goal(l, id);
+    const GoalState g = goal_state(l);
+    const Prediction paper = model.expect(g);
+    const auto got = observer->prediction(id);
+    EXPECT_TRUE(got) << "no prediction for " << id;
+    if (!got) return PredictionMessage{};
+    SCOPED_TRACE(id);
+    const Prediction& p = got->prediction;
+    EXPECT_EQ(p.formula_verdict, paper.verdict);
+    EXPECT_NEAR(p.slack_s, paper.slack_s, 1e-9);
+    EXPECT_NEAR(p.estimated_return_s, paper.estimated_return_s, 1e-9);
+    const auto stats = compute_statistics(model.history);
+    if (stats && stats->count >= 2) {
+      const MissRisk risk = miss_probability_at_goal(g, &*stats, paper, config.engine.probability);
+      EXPECT_NEAR(p.miss_probability, risk.probability, 1e-9);
+    } else {
+      EXPECT_EQ(p.miss_probability, -1.0);
+    }
+    if (p.mode == Mode::Prediction) {
+      EXPECT_EQ(p.predictor, static_cast<std::uint8_t>(PredictorKind::MissProbability));
+      EXPECT_EQ(p.verdict, p.miss_probability >= 0.2 ? Verdict::Miss : Verdict::Meet);
+    } else {
+      EXPECT_EQ(p.predictor, 0);
+      EXPECT_EQ(p.verdict, Verdict::Unknown);
+    }
+    return *got;
+  }
+
+  void learn() {
+    // A spread, and return legs not simply proportional to the way out.
+    for (const auto& [trip, id] : {std::pair{Trip{"r1", 40.0, 62.0}, "l1"},
+                                   {Trip{"r2", 43.0, 60.0}, "l2"},
+                                   {Trip{"r3", 41.0, 64.0}, "l3"}}) {
+      const PredictionMessage m = predicted(trip, id);
+      to_home(trip, id, m.prediction);
+      ASSERT_TRUE(observer->outcome(id));
+    }
+  }
+};
+
+TEST_F(PredictorsEndToEnd, VerdictsFollowPMissAndTheNewFieldsTravelOverDds) {
+  start_probability_service();
+  connect(true);
+  learn();
+  // Slack 1.5 s by the formula (MEET), yet P(miss) is about 0.25 >= 0.2: MISS.
+  const Trip close{"r1", 41.0, 62.0, 0, 0, 0, 104.5};
+  const PredictionMessage a = predicted(close, "p1");
+  EXPECT_EQ(a.prediction.formula_verdict, Verdict::Meet);
+  EXPECT_EQ(a.prediction.verdict, Verdict::Miss);
+  EXPECT_GT(a.prediction.miss_probability, 0.2);
+  EXPECT_LT(a.prediction.miss_probability, 0.5);
+  to_home(close, "p1", a.prediction);
+  ASSERT_TRUE(observer->outcome("p1"));
+  const Trip easy{"r2", 41.0, 62.0, 0, 0, 0, 112.0};
+  const PredictionMessage b = predicted(easy, "p2");
+  EXPECT_EQ(b.prediction.verdict, Verdict::Meet);
+  EXPECT_LT(b.prediction.miss_probability, 0.01);
+  to_home(easy, "p2", b.prediction);
+  ASSERT_TRUE(observer->outcome("p2"));
+  EXPECT_EQ(app->engine().stats().rejected, 0u);
+}
+
+TEST_F(PredictorsEndToEnd, ASlowRobotsEarlyWarningsRiseOverDds) {
+  start_probability_service();
+  connect(true);
+  learn();
+  TaskAgent& robot = fleet->robot("r9");
+  clock_s += 1000.0;
+  const double t0 = clock_s;
+  TaskAssignment task{"slow", e2e_route(), kKnown, 110.0};
+  robot.start(task, t0);
+  ASSERT_TRUE(eventually([&] { return app->engine().tasks_in_flight() == 1; }));
+  // Half the usual pace to the goal (30, 12): 82 s instead of about 41. Progress is best
+  // effort: a sample whose warning does not come back is sent again.
+  const Point goal = e2e_route().goal.position;
+  for (int t = 2; t <= 80; t += 6) {
+    const double share = t / 82.0;
+    bool seen = false;
+    for (int attempt = 0; attempt < 5 && !seen; ++attempt) {
+      robot.pose(Point{share * goal.x_m, share * goal.y_m}, 0.38, 0.4, t0 + t);
+      seen = observer->out.wait_for(
+          [&] {
+            for (const auto& w : observer->out.early_warnings) {
+              if (w.task_id == "slow" && std::fabs(w.elapsed_s - t) < 1e-6) return true;
+            }
+            return false;
+          },
+          2s);
+    }
+    ASSERT_TRUE(seen) << "no early warning for t = " << t;
+  }
+  const std::vector<EarlyWarningMessage> w = observer->early_warnings("slow");
+  ASSERT_EQ(w.size(), 14u);  // one per sample: 6 s apart, more than min_interval_s
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    SCOPED_TRACE(i);
+    EXPECT_EQ(w[i].robot_id, "r9");
+    EXPECT_EQ(w[i].environment, kEnv);
+    EXPECT_EQ(w[i].leg, Leg::Outbound);
+    EXPECT_EQ(w[i].history_count, 3u);
+    EXPECT_EQ(w[i].warning, w[i].miss_probability >= 0.5);
+    if (i > 0) {
+      EXPECT_GE(w[i].miss_probability, w[i - 1].miss_probability);
+    }
+  }
+  EXPECT_FALSE(w.front().warning);
+  EXPECT_TRUE(w.back().warning);
+  // Rate limited by robot time: a sample 1 s after the last warning gives none.
+  robot.pose(Point{0.99 * goal.x_m, 0.99 * goal.y_m}, 0.38, 0.4, t0 + 81.0);
+  robot.goal_reached(t0 + 82.0);
+  ASSERT_TRUE(observer->prediction("slow"));
+  EXPECT_EQ(observer->early_warnings("slow").size(), 14u);
+}
+
+TEST_F(PredictorsEndToEnd, ARestartedServiceRepublishesTheNewFieldsUnchanged) {
+  start_probability_service();
+  connect(true);
+  learn();
+  const Trip close{"r1", 41.0, 62.0, 0, 0, 0, 104.5};
+  const PredictionMessage before = predicted(close, "kept");
+  ASSERT_TRUE(eventually(
+      [&] { return db->scalar("SELECT count(*) FROM tasks WHERE state = 'at_goal'") == 1; }));
+
+  app.reset();  // the store keeps the task at its goal
+  app = std::make_unique<ServiceApp>(config);
+  const auto again = observer->prediction("kept", 2);
+  ASSERT_TRUE(again);
+  const Prediction& p = again->prediction;
+  EXPECT_EQ(p.verdict, before.prediction.verdict);
+  EXPECT_EQ(p.formula_verdict, before.prediction.formula_verdict);
+  EXPECT_EQ(p.predictor, before.prediction.predictor);
+  EXPECT_EQ(p.miss_probability, before.prediction.miss_probability);  // exactly
+  EXPECT_EQ(p.predictor, static_cast<std::uint8_t>(PredictorKind::MissProbability));
+  expect_near(p, before.prediction);
 }
 
 // punctual-service as a child process, killed with SIGKILL while tasks are in flight and

@@ -1,6 +1,7 @@
 #include <punctual/app/ServiceConfig.hpp>
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -24,7 +25,7 @@ TEST(ServiceConfigTest, TheExampleFileLoadsAndValidates) {
   EXPECT_EQ(c.engine.prediction.min_history, 10u);
   EXPECT_EQ(c.engine.prediction.tmo_policy, TmoPolicy::Fixed);
   EXPECT_DOUBLE_EQ(c.engine.matching.tolerance_m, 0.25);
-  ASSERT_EQ(c.environments.size(), 2u);
+  ASSERT_EQ(c.environments.size(), 3u);
   EXPECT_EQ(c.environments[0].id, "warehouse-a");
   EXPECT_EQ(c.environments[0].time_zone, "Europe/Lisbon");
   EXPECT_FALSE(c.engine.auxiliary.at("warehouse-a").enabled);
@@ -34,6 +35,24 @@ TEST(ServiceConfigTest, TheExampleFileLoadsAndValidates) {
   EXPECT_EQ(b.criterion.window.start_minute, 7 * 60);
   EXPECT_EQ(b.criterion.window.end_minute, 9 * 60 + 30);
   EXPECT_EQ(b.criterion.window.weekday_mask, 0x1f);
+  EXPECT_EQ(b.mode, AuxiliaryMode::Manual);
+  const AuxiliarySetting& a = c.engine.auxiliary.at("warehouse-c");
+  EXPECT_EQ(a.mode, AuxiliaryMode::Auto);
+  EXPECT_FALSE(a.enabled);
+  EXPECT_EQ(a.automatic.window, 20u);
+  EXPECT_EQ(a.automatic.enable_after_wrong, 3u);
+  ASSERT_EQ(a.automatic.candidates.size(), 2u);
+  EXPECT_EQ(a.automatic.candidates[0].kind, CriterionKind::LatestN);
+  EXPECT_EQ(a.automatic.candidates[0].latest_n, 5);
+  EXPECT_EQ(a.automatic.candidates[1].kind, CriterionKind::All);
+  // The paper's formula decides unless told otherwise; early warnings are off.
+  EXPECT_EQ(c.engine.predictor, PredictorKind::PaperFormula);
+  EXPECT_DOUBLE_EQ(c.engine.probability.risk_threshold, 0.5);
+  EXPECT_DOUBLE_EQ(c.engine.probability.min_sigma_s, 0.25);
+  EXPECT_DOUBLE_EQ(c.engine.probability.obstacle_sigma_s, 4.0);
+  EXPECT_TRUE(c.engine.probability.condition_on_outbound);
+  EXPECT_FALSE(c.engine.early_warning.enabled);
+  EXPECT_DOUBLE_EQ(c.engine.early_warning.min_interval_s, 1.0);
   // Relative paths are relative to the file's folder.
   EXPECT_NE(c.dds.profiles_file.find("deploy/qos/punctual_profiles.xml"), std::string::npos)
       << c.dds.profiles_file;
@@ -45,6 +64,100 @@ TEST(ServiceConfigTest, AnEmptyConfigIsTheDefaults) {
   EXPECT_EQ(c.dds.domain_id, 0);
   EXPECT_EQ(c.engine.prediction.min_history, 10u);
   EXPECT_TRUE(c.engine.auxiliary.empty());
+  EXPECT_EQ(c.engine.predictor, PredictorKind::PaperFormula);
+  EXPECT_FALSE(c.engine.early_warning.enabled);
+}
+
+TEST(ServiceConfigTest, ThePredictorsBesideThePaperAreConfigured) {
+  const ServiceConfig c = parse_service_config(R"(
+prediction: {min_history: 4, predictor: probability}
+probability: {risk_threshold: 0.3, min_sigma_s: 0.5, obstacle_sigma_s: 2.5,
+              condition_on_outbound: false}
+early_warning: {enabled: true, risk_threshold: 0.7, min_interval_s: 2.5}
+environments:
+  - id: a
+    auxiliary:
+      mode: auto
+      auto:
+        window: 6
+        enable_after_wrong: 2
+        candidates:
+          - {criterion: latest_n, latest_n: 4}
+          - {criterion: time_window, window: {start: "22:00", end: "06:00"}}
+  - id: b
+    auxiliary: {mode: manual, enabled: true, criterion: all}
+)");
+  validate_config(c);
+  EXPECT_EQ(c.engine.predictor, PredictorKind::MissProbability);
+  EXPECT_DOUBLE_EQ(c.engine.probability.risk_threshold, 0.3);
+  EXPECT_DOUBLE_EQ(c.engine.probability.min_sigma_s, 0.5);
+  EXPECT_DOUBLE_EQ(c.engine.probability.obstacle_sigma_s, 2.5);
+  EXPECT_FALSE(c.engine.probability.condition_on_outbound);
+  EXPECT_TRUE(c.engine.early_warning.enabled);
+  EXPECT_DOUBLE_EQ(c.engine.early_warning.risk_threshold, 0.7);
+  EXPECT_DOUBLE_EQ(c.engine.early_warning.min_interval_s, 2.5);
+  const AuxiliarySetting& a = c.engine.auxiliary.at("a");
+  EXPECT_EQ(a.mode, AuxiliaryMode::Auto);
+  EXPECT_EQ(a.automatic.window, 6u);
+  EXPECT_EQ(a.automatic.enable_after_wrong, 2u);
+  ASSERT_EQ(a.automatic.candidates.size(), 2u);
+  EXPECT_EQ(a.automatic.candidates[0].latest_n, 4);
+  EXPECT_EQ(a.automatic.candidates[1].kind, CriterionKind::TimeWindow);
+  EXPECT_EQ(a.automatic.candidates[1].window.start_minute, 22 * 60);
+  EXPECT_EQ(a.automatic.candidates[1].window.end_minute, 6 * 60);
+  EXPECT_EQ(c.engine.auxiliary.at("b").mode, AuxiliaryMode::Manual);
+  EXPECT_TRUE(c.engine.auxiliary.at("b").enabled);
+  // An automatic environment without an auto block: the core's defaults.
+  const ServiceConfig d = parse_service_config("environments: [{id: a, auxiliary: {mode: auto}}]");
+  validate_config(d);
+  EXPECT_EQ(d.engine.auxiliary.at("a").automatic.window, AutoAuxiliaryConfig{}.window);
+  EXPECT_TRUE(d.engine.auxiliary.at("a").automatic.candidates.empty());
+}
+
+TEST(ServiceConfigTest, BadPredictorSettingsNameTheField) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"prediction: {predictor: oracle}", "prediction.predictor"},
+      {"prediction: {predictor: [paper]}", "prediction.predictor"},
+      {"prediction: {predictor: probability, min_history: 1}", "prediction.min_history"},
+      {"probability: {risk_threshold: 1.5}", "probability.risk_threshold"},
+      {"probability: {risk_threshold: 0}", "probability.risk_threshold"},
+      {"probability: {risk_threshold: high}", "probability.risk_threshold"},
+      {"probability: {min_sigma_s: 0}", "probability.min_sigma_s"},
+      {"probability: {obstacle_sigma_s: -1}", "probability.obstacle_sigma_s"},
+      {"probability: {condition_on_outbound: maybe}", "probability.condition_on_outbound"},
+      {"probability: {risk: 0.3}", "probability.risk"},
+      {"probability: 0.5", "probability"},
+      {"early_warning: {enabled: sometimes}", "early_warning.enabled"},
+      {"early_warning: {risk_threshold: 1}", "early_warning.risk_threshold"},
+      {"early_warning: {min_interval_s: -1}", "early_warning.min_interval_s"},
+      {"early_warning: {interval: 3}", "early_warning.interval"},
+      {"environments: [{id: a, auxiliary: {mode: sometimes}}]", "environments[0].auxiliary.mode"},
+      {"environments: [{id: a, auxiliary: {mode: auto, enabled: true}}]",
+       "environments[0].auxiliary.enabled"},
+      {"environments: [{id: a, auxiliary: {mode: auto, criterion: all}}]",
+       "environments[0].auxiliary.criterion"},
+      {"environments: [{id: a, auxiliary: {auto: {window: 3}}}]", "environments[0].auxiliary.auto"},
+      {"environments: [{id: a, auxiliary: {mode: auto, auto: {window: 0}}}]",
+       "environments[0].auxiliary.auto.window"},
+      {"environments: [{id: a, auxiliary: {mode: auto, auto: {size: 3}}}]",
+       "environments[0].auxiliary.auto.size"},
+      {"environments: [{id: a, auxiliary: {mode: auto, auto: {window: 2, enable_after_wrong: 3}}}]",
+       "environments.a.auxiliary.auto.enable_after_wrong"},
+      {"environments: [{id: a, auxiliary: {mode: auto, auto: {candidates: {criterion: all}}}}]",
+       "environments[0].auxiliary.auto.candidates"},
+      {"environments: [{id: a, auxiliary: {mode: auto, auto: {candidates: [{latest_n: 3}]}}}]",
+       "environments[0].auxiliary.auto.candidates[0].criterion"},
+      {"environments: [{id: a, auxiliary: {mode: auto, auto: {candidates: [{criterion: none}]}}}]",
+       "environments.a.auxiliary.auto.candidates[0].criterion"},
+      {"environments: [{id: a, auxiliary: {mode: auto, auto: {candidates: "
+       "[{criterion: all}, {criterion: latest_n, latest_n: 0}]}}}]",
+       "environments.a.auxiliary.auto.candidates[1]"},
+  };
+  for (const auto& [yaml, field] : cases) {
+    SCOPED_TRACE(yaml);
+    const std::string error = error_of(yaml);
+    EXPECT_NE(error.find(field), std::string::npos) << error;
+  }
 }
 
 TEST(ServiceConfigTest, ErrorsNameTheField) {
@@ -145,7 +258,39 @@ TEST(ServiceConfigTest, TheCommandLineReadsTheFileAndOverridesIt) {
   EXPECT_EQ(cl.config->dds.domain_id, 12);
   EXPECT_EQ(cl.config->database.conninfo, "dbname=x");
   EXPECT_EQ(cl.config->log_level, "warn");
-  EXPECT_EQ(cl.config->environments.size(), 2u);  // from the file
+  EXPECT_EQ(cl.config->environments.size(), 3u);  // from the file
+
+  std::vector<const char*> predictors = {
+      "punctual-service", "--config",         file.c_str(),          "--predictor",
+      "probability",      "--risk-threshold", "0.3",                 "--early-warning",
+      "--early-warning-threshold", "0.8"};
+  const CommandLine p =
+      parse_command_line(static_cast<int>(predictors.size()), predictors.data());
+  ASSERT_TRUE(p.config);
+  EXPECT_EQ(p.config->engine.predictor, PredictorKind::MissProbability);
+  EXPECT_DOUBLE_EQ(p.config->engine.probability.risk_threshold, 0.3);
+  EXPECT_TRUE(p.config->engine.early_warning.enabled);
+  EXPECT_DOUBLE_EQ(p.config->engine.early_warning.risk_threshold, 0.8);
+  // --no-early-warning turns off what the file turns on.
+  ServiceConfig on = parse_service_config("early_warning: {enabled: true}");
+  ConfigOverrides no;
+  no.early_warning = false;
+  apply_overrides(on, no);
+  EXPECT_FALSE(on.engine.early_warning.enabled);
+  std::vector<const char*> off = {"punctual-service", "--early-warning", "--no-early-warning"};
+  const CommandLine o = parse_command_line(static_cast<int>(off.size()), off.data());
+  ASSERT_TRUE(o.config);
+  EXPECT_FALSE(o.config->engine.early_warning.enabled);
+  for (const std::vector<const char*>& wrong :
+       {std::vector<const char*>{"punctual-service", "--predictor", "oracle"},
+        std::vector<const char*>{"punctual-service", "--risk-threshold", "2"},
+        std::vector<const char*>{"punctual-service", "--early-warning-threshold", "0"},
+        std::vector<const char*>{"punctual-service", "--predictor", "probability",
+                                 "--min-history", "1"}}) {
+    const CommandLine w = parse_command_line(static_cast<int>(wrong.size()), wrong.data());
+    EXPECT_FALSE(w.config) << wrong[1];
+    EXPECT_EQ(w.exit_code, 2) << wrong[1];
+  }
 
   std::vector<const char*> bad = {"punctual-service", "--min-history", "0"};
   const CommandLine b = parse_command_line(static_cast<int>(bad.size()), bad.data());

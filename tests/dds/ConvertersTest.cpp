@@ -8,6 +8,7 @@
 
 #include <fastdds/rtps/common/SerializedPayload.h>
 
+#include <punctual/core/Predictors.hpp>
 #include <punctual/dds/Converters.hpp>
 #include <punctual/dds/Names.hpp>
 #include <punctual/idl/PunctualPubSubTypes.h>
@@ -218,6 +219,109 @@ TEST(Converters, TypeNamesMatchNames) {
   EXPECT_STREQ(msg::AuxiliaryCommandPubSubType().getName(), dds::kTypeAuxiliaryCommand);
   EXPECT_STREQ(msg::EstimateRequestPubSubType().getName(), dds::kTypeEstimateRequest);
   EXPECT_STREQ(msg::EstimateReplyPubSubType().getName(), dds::kTypeEstimateReply);
+  EXPECT_STREQ(msg::EarlyWarningPubSubType().getName(), dds::kTypeEarlyWarning);
+}
+
+// ---- the predictors beside the paper's formula ----------------------------------------
+
+TEST(Converters, PredictionCarriesTheFormulaVerdictThePredictorAndPMiss) {
+  PredictionMessage in = sample_prediction();
+  in.prediction.verdict = Verdict::Miss;
+  in.prediction.formula_verdict = Verdict::Meet;  // the probability predictor overruled it
+  in.prediction.predictor = static_cast<std::uint8_t>(PredictorKind::MissProbability);
+  in.prediction.miss_probability = 0.8125;
+  const PredictionMessage out = round_trip<msg::PredictionPubSubType>(in);
+  expect_eq(in, out);
+  EXPECT_EQ(out.prediction.formula_verdict, Verdict::Meet);
+  EXPECT_EQ(out.prediction.predictor, in.prediction.predictor);
+  EXPECT_EQ(out.prediction.miss_probability, 0.8125);
+
+  // The defaults: the formula decided, no P(miss).
+  const PredictionMessage plain = round_trip<msg::PredictionPubSubType>(sample_prediction());
+  EXPECT_EQ(plain.prediction.predictor, 0);
+  EXPECT_EQ(plain.prediction.miss_probability, -1.0);
+  EXPECT_EQ(plain.prediction.formula_verdict, Verdict::Unknown);
+
+  for (Verdict v : {Verdict::Unknown, Verdict::Meet, Verdict::Miss}) {
+    for (PredictorKind k : {PredictorKind::PaperFormula, PredictorKind::MissProbability}) {
+      in.prediction.formula_verdict = v;
+      in.prediction.predictor = static_cast<std::uint8_t>(k);
+      const PredictionMessage back = round_trip<msg::PredictionPubSubType>(in);
+      EXPECT_EQ(back.prediction.formula_verdict, v);
+      EXPECT_EQ(back.prediction.predictor, static_cast<std::uint8_t>(k));
+    }
+  }
+}
+
+TEST(Converters, AnUnknownPredictorIsRejectedBothWays) {
+  PredictionMessage in = sample_prediction();
+  in.prediction.predictor = 9;
+  expect_rejected(in, "Prediction.predictor");
+  msg::Prediction wire = dds::to_idl(sample_prediction());
+  wire.predictor(static_cast<msg::PredictorKind>(4));
+  EXPECT_THROW((void)dds::from_idl(wire), std::invalid_argument);
+  wire = dds::to_idl(sample_prediction());
+  wire.formula_verdict(static_cast<msg::Verdict>(6));
+  EXPECT_THROW((void)dds::from_idl(wire), std::invalid_argument);
+}
+
+EarlyWarningMessage sample_early_warning(const std::string& robot = "robot-7") {
+  EarlyWarningMessage m;
+  m.task_id = "task-1001";
+  m.robot_id = robot;
+  m.environment = "warehouse-a";
+  m.leg = Leg::Return;
+  m.elapsed_s = 98.25;
+  m.deadline_s = 312.5;
+  m.miss_probability = 0.625;
+  m.expected_total_s = 318.75;
+  m.sigma_s = 6.5;
+  m.warning = true;
+  m.history_count = 37;
+  return m;
+}
+
+void expect_eq(const EarlyWarningMessage& a, const EarlyWarningMessage& b) {
+  EXPECT_EQ(a.task_id, b.task_id);
+  EXPECT_EQ(a.robot_id, b.robot_id);
+  EXPECT_EQ(a.environment, b.environment);
+  EXPECT_EQ(a.leg, b.leg);
+  EXPECT_EQ(a.elapsed_s, b.elapsed_s);
+  EXPECT_EQ(a.deadline_s, b.deadline_s);
+  EXPECT_EQ(a.miss_probability, b.miss_probability);
+  EXPECT_EQ(a.expected_total_s, b.expected_total_s);
+  EXPECT_EQ(a.sigma_s, b.sigma_s);
+  EXPECT_EQ(a.warning, b.warning);
+  EXPECT_EQ(a.history_count, b.history_count);
+}
+
+TEST(Converters, EarlyWarningRoundTrip) {
+  const EarlyWarningMessage in = sample_early_warning();
+  expect_eq(in, round_trip<msg::EarlyWarningPubSubType>(in));
+  for (Leg leg : {Leg::Outbound, Leg::AtGoal, Leg::Return, Leg::Done}) {
+    EarlyWarningMessage l = sample_early_warning();
+    l.leg = leg;
+    l.warning = leg == Leg::AtGoal;
+    expect_eq(l, round_trip<msg::EarlyWarningPubSubType>(l));
+  }
+  EarlyWarningMessage longest = sample_early_warning(std::string(dds::kMaxIdLength, 'r'));
+  longest.task_id = std::string(dds::kMaxIdLength, 't');
+  longest.environment = std::string(dds::kMaxNameLength, 'e');
+  expect_eq(longest, round_trip<msg::EarlyWarningPubSubType>(longest));
+}
+
+TEST(Converters, EarlyWarningBoundsAreCheckedWithTheFieldName) {
+  expect_rejected(sample_early_warning(std::string(dds::kMaxIdLength + 1, 'r')),
+                  "EarlyWarning.robot_id");
+  EarlyWarningMessage m = sample_early_warning();
+  m.environment = std::string(dds::kMaxNameLength + 1, 'e');
+  expect_rejected(m, "EarlyWarning.environment");
+  m = sample_early_warning();
+  m.history_count = static_cast<std::size_t>(std::numeric_limits<std::uint32_t>::max()) + 1;
+  expect_rejected(m, "EarlyWarning.history_count");
+  msg::EarlyWarning wire = dds::to_idl(sample_early_warning());
+  wire.leg(static_cast<msg::Leg>(8));
+  EXPECT_THROW((void)dds::from_idl(wire), std::invalid_argument);
 }
 
 }  // namespace

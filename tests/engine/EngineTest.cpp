@@ -145,7 +145,7 @@ TEST_F(EngineTest, RejectsAMalformedConfig) {
   bad.matching.tolerance_m = -1.0;
   EXPECT_THROW(PredictionEngine(store, out, bad, logger), std::invalid_argument);
   bad = config;
-  bad.auxiliary["wh-a"] = AuxiliarySetting{true, AuxiliaryCriterion{}};  // enabled, kind none
+  bad.auxiliary["wh-a"].enabled = true;  // enabled, kind none
   try {
     PredictionEngine e(store, out, bad, logger);
     FAIL() << "accepted an enabled setting without a criterion";

@@ -31,6 +31,9 @@ class RecordingOutputSink : public ServiceOutputSink {
   void publish_estimate(const EstimateReply& r) override {
     push([&] { estimates.push_back(r); });
   }
+  void publish_early_warning(const EarlyWarningMessage& m) override {
+    push([&] { early_warnings.push_back(m); });
+  }
 
   // Waits until `condition` (called under the lock) holds; false on timeout.
   bool wait_for(const std::function<bool()>& condition,
@@ -60,6 +63,7 @@ class RecordingOutputSink : public ServiceOutputSink {
   std::vector<OutcomeMessage> outcomes;
   std::vector<EnvironmentSummary> summaries;
   std::vector<EstimateReply> estimates;
+  std::vector<EarlyWarningMessage> early_warnings;
 
  private:
   template <typename F>

@@ -48,14 +48,18 @@ class ServiceApp::Impl {
  public:
   Impl(const ServiceConfig& config, std::shared_ptr<spdlog::logger> logger) : log(std::move(logger)) {
     log->info("event=starting domain={} partition=\"{}\" min_history={} tolerance_m={} "
-              "tmo_policy={}",
+              "tmo_policy={} predictor={} risk_threshold={} early_warning={}",
               config.dds.domain_id, config.dds.partition, config.engine.prediction.min_history,
               config.engine.matching.tolerance_m,
-              config.engine.prediction.tmo_policy == TmoPolicy::Fixed ? "fixed" : "observed");
+              config.engine.prediction.tmo_policy == TmoPolicy::Fixed ? "fixed" : "observed",
+              to_string(config.engine.predictor), config.engine.probability.risk_threshold,
+              config.engine.early_warning.enabled);
     store = std::make_unique<PgHistoryStore>(config.database);
     for (const Environment& env : config.environments) store->put_environment(env);
     participant = std::make_unique<DdsParticipant>(config.dds);
-    output = std::make_unique<DdsServiceOutputWriter>(*participant);
+    DdsServiceOutputOptions topics;
+    topics.early_warning = config.engine.early_warning.enabled;
+    output = std::make_unique<DdsServiceOutputWriter>(*participant, topics);
     engine = std::make_unique<PredictionEngine>(*store, *output, config.engine, log);
     dispatcher = std::make_unique<DdsDispatcher>(config.delivery, [this](const std::string& what) {
       log->error("event=callback_failed error=\"{}\"", what);
@@ -124,6 +128,11 @@ PredictionEngine& ServiceApp::engine() { return *impl_->engine; }
 bool ServiceApp::wait_for_output_readers(std::size_t readers,
                                          std::chrono::milliseconds timeout) const {
   return impl_->output->wait_for_readers(readers, timeout);
+}
+
+bool ServiceApp::wait_for_early_warning_readers(std::size_t readers,
+                                                std::chrono::milliseconds timeout) const {
+  return impl_->output->wait_for_early_warning_readers(readers, timeout);
 }
 
 int run_service(const ServiceConfig& config) {

@@ -14,6 +14,7 @@
 #include <punctual/core/Auxiliary.hpp>
 #include <punctual/core/Formula.hpp>
 #include <punctual/core/Matching.hpp>
+#include <punctual/core/Predictors.hpp>
 
 namespace punctual {
 
@@ -95,49 +96,93 @@ Mask parse_names(const YAML::Node& node, const std::string& field,
   return mask;
 }
 
-AuxiliarySetting parse_auxiliary(const YAML::Node& node, const std::string& path) {
-  check_keys(node, path, {"enabled", "criterion", "latest_n", "window"});
-  AuxiliarySetting s;
-  read(node, "enabled", path, s.enabled, "true or false");
-  std::string kind = "none";
-  if (read(node, "criterion", path, kind, "a criterion name")) {
-    try {
-      s.criterion.kind = parse_criterion_kind(kind);
-    } catch (const std::invalid_argument&) {
-      fail(join(path, "criterion"),
-           "must be none, latest_n, all or time_window, got '" + kind + "'");
-    }
-  }
-  read(node, "latest_n", path, s.criterion.latest_n, "an integer");
-  if (const YAML::Node w = node["window"]) {
-    const std::string wpath = join(path, "window");
-    check_keys(w, wpath, {"start", "end", "weekdays", "months"});
-    std::string text;
-    if (read(w, "start", wpath, text, "HH:MM")) {
-      s.criterion.window.start_minute = parse_clock(text, join(wpath, "start"));
-    }
-    if (read(w, "end", wpath, text, "HH:MM")) {
-      s.criterion.window.end_minute = parse_clock(text, join(wpath, "end"));
-    }
-    if (w["weekdays"]) {
-      s.criterion.window.weekday_mask = parse_names<std::uint8_t>(
-          w["weekdays"], join(wpath, "weekdays"), {"mon", "tue", "wed", "thu", "fri", "sat", "sun"});
-    }
-    if (w["months"]) {
-      s.criterion.window.month_mask = parse_names<std::uint16_t>(
-          w["months"], join(wpath, "months"),
-          {"jan", "feb", "mar", "apr", "may", "jun", "jul", "aug", "sep", "oct", "nov", "dec"});
-    }
-  }
-  return s;
-}
-
 std::size_t read_count(const YAML::Node& node, const char* key, const std::string& path,
                        std::size_t fallback, long long minimum) {
   long long v = static_cast<long long>(fallback);
   read(node, key, path, v, "an integer");
   if (v < minimum) fail(join(path, key), "must be >= " + std::to_string(minimum));
   return static_cast<std::size_t>(v);
+}
+
+// The keys "criterion", "latest_n" and "window" of `node` into `out`.
+void parse_criterion(const YAML::Node& node, const std::string& path, AuxiliaryCriterion& out) {
+  std::string kind = "none";
+  if (read(node, "criterion", path, kind, "a criterion name")) {
+    try {
+      out.kind = parse_criterion_kind(kind);
+    } catch (const std::invalid_argument&) {
+      fail(join(path, "criterion"),
+           "must be none, latest_n, all or time_window, got '" + kind + "'");
+    }
+  }
+  read(node, "latest_n", path, out.latest_n, "an integer");
+  if (const YAML::Node w = node["window"]) {
+    const std::string wpath = join(path, "window");
+    check_keys(w, wpath, {"start", "end", "weekdays", "months"});
+    std::string text;
+    if (read(w, "start", wpath, text, "HH:MM")) {
+      out.window.start_minute = parse_clock(text, join(wpath, "start"));
+    }
+    if (read(w, "end", wpath, text, "HH:MM")) {
+      out.window.end_minute = parse_clock(text, join(wpath, "end"));
+    }
+    if (w["weekdays"]) {
+      out.window.weekday_mask = parse_names<std::uint8_t>(
+          w["weekdays"], join(wpath, "weekdays"), {"mon", "tue", "wed", "thu", "fri", "sat", "sun"});
+    }
+    if (w["months"]) {
+      out.window.month_mask = parse_names<std::uint16_t>(
+          w["months"], join(wpath, "months"),
+          {"jan", "feb", "mar", "apr", "may", "jun", "jul", "aug", "sep", "oct", "nov", "dec"});
+    }
+  }
+}
+
+AutoAuxiliaryConfig parse_auto(const YAML::Node& node, const std::string& path) {
+  check_keys(node, path, {"window", "enable_after_wrong", "candidates"});
+  AutoAuxiliaryConfig a;
+  a.window = read_count(node, "window", path, a.window, 1);
+  a.enable_after_wrong = read_count(node, "enable_after_wrong", path, a.enable_after_wrong, 1);
+  if (const YAML::Node list = node["candidates"]) {
+    const std::string lpath = join(path, "candidates");
+    if (!list.IsSequence()) fail(lpath, "must be a list");
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const std::string cpath = lpath + "[" + std::to_string(i) + "]";
+      check_keys(list[i], cpath, {"criterion", "latest_n", "window"});
+      if (!list[i]["criterion"]) fail(join(cpath, "criterion"), "missing");
+      AuxiliaryCriterion c;
+      parse_criterion(list[i], cpath, c);
+      a.candidates.push_back(c);
+    }
+  }
+  return a;
+}
+
+AuxiliarySetting parse_auxiliary(const YAML::Node& node, const std::string& path) {
+  check_keys(node, path, {"mode", "enabled", "criterion", "latest_n", "window", "auto"});
+  AuxiliarySetting s;
+  std::string mode;
+  if (read(node, "mode", path, mode, "manual or auto")) {
+    try {
+      s.mode = parse_auxiliary_mode(mode);
+    } catch (const std::invalid_argument& e) {
+      fail(join(path, "mode"), e.what());
+    }
+  }
+  if (s.mode == AuxiliaryMode::Auto) {
+    for (const char* key : {"enabled", "criterion", "latest_n", "window"}) {
+      if (node[key]) {
+        fail(join(path, key), "not used with mode auto (the automatic mechanism chooses among "
+                              "auto.candidates)");
+      }
+    }
+    if (const YAML::Node a = node["auto"]) s.automatic = parse_auto(a, join(path, "auto"));
+    return s;
+  }
+  if (node["auto"]) fail(join(path, "auto"), "only used with mode auto");
+  read(node, "enabled", path, s.enabled, "true or false");
+  parse_criterion(node, path, s.criterion);
+  return s;
 }
 
 bool valid_log_level(const std::string& level) {
@@ -165,7 +210,8 @@ ServiceConfig parse_service_config(const std::string& yaml_text, const std::stri
   c.dds.name = "punctual-service";
   if (!root || root.IsNull()) return c;
   check_keys(root, "",
-             {"database", "dds", "prediction", "matching", "environments", "logging", "engine"});
+             {"database", "dds", "prediction", "probability", "early_warning", "matching",
+              "environments", "logging", "engine"});
 
   if (const YAML::Node db = root["database"]) {
     check_keys(db, "database", {"conninfo", "connect_timeout_s", "application_name"});
@@ -196,7 +242,8 @@ ServiceConfig parse_service_config(const std::string& yaml_text, const std::stri
     }
   }
   if (const YAML::Node p = root["prediction"]) {
-    check_keys(p, "prediction", {"min_history", "tmo_policy", "tmo_per_moving_obstacle_s"});
+    check_keys(p, "prediction",
+               {"min_history", "tmo_policy", "tmo_per_moving_obstacle_s", "predictor"});
     c.engine.prediction.min_history =
         read_count(p, "min_history", "prediction", c.engine.prediction.min_history, 1);
     std::string policy;
@@ -209,6 +256,30 @@ ServiceConfig parse_service_config(const std::string& yaml_text, const std::stri
     }
     read(p, "tmo_per_moving_obstacle_s", "prediction",
          c.engine.prediction.tmo_per_moving_obstacle_s, "a number of seconds");
+    std::string predictor;
+    if (read(p, "predictor", "prediction", predictor, "paper or probability")) {
+      try {
+        c.engine.predictor = parse_predictor_kind(predictor);
+      } catch (const std::invalid_argument&) {
+        fail("prediction.predictor", "must be paper or probability, got '" + predictor + "'");
+      }
+    }
+  }
+  if (const YAML::Node pr = root["probability"]) {
+    check_keys(pr, "probability",
+               {"risk_threshold", "min_sigma_s", "obstacle_sigma_s", "condition_on_outbound"});
+    ProbabilityConfig& q = c.engine.probability;
+    read(pr, "risk_threshold", "probability", q.risk_threshold, "a probability in (0, 1)");
+    read(pr, "min_sigma_s", "probability", q.min_sigma_s, "a number of seconds");
+    read(pr, "obstacle_sigma_s", "probability", q.obstacle_sigma_s, "a number of seconds");
+    read(pr, "condition_on_outbound", "probability", q.condition_on_outbound, "true or false");
+  }
+  if (const YAML::Node ew = root["early_warning"]) {
+    check_keys(ew, "early_warning", {"enabled", "risk_threshold", "min_interval_s"});
+    EarlyWarningConfig& w = c.engine.early_warning;
+    read(ew, "enabled", "early_warning", w.enabled, "true or false");
+    read(ew, "risk_threshold", "early_warning", w.risk_threshold, "a probability in (0, 1)");
+    read(ew, "min_interval_s", "early_warning", w.min_interval_s, "a number of seconds");
   }
   if (const YAML::Node m = root["matching"]) {
     check_keys(m, "matching", {"tolerance_m"});
@@ -281,6 +352,18 @@ void apply_overrides(ServiceConfig& c, const ConfigOverrides& o) {
     c.engine.prediction.tmo_per_moving_obstacle_s = *o.tmo_per_moving_obstacle_s;
   }
   if (o.log_level) c.log_level = *o.log_level;
+  if (o.predictor) {
+    try {
+      c.engine.predictor = parse_predictor_kind(*o.predictor);
+    } catch (const std::invalid_argument&) {
+      fail("--predictor", "must be paper or probability, got '" + *o.predictor + "'");
+    }
+  }
+  if (o.risk_threshold) c.engine.probability.risk_threshold = *o.risk_threshold;
+  if (o.early_warning) c.engine.early_warning.enabled = *o.early_warning;
+  if (o.early_warning_threshold) {
+    c.engine.early_warning.risk_threshold = *o.early_warning_threshold;
+  }
 }
 
 void validate_config(const ServiceConfig& c) {
@@ -295,6 +378,14 @@ void validate_config(const ServiceConfig& c) {
   }
   validate_config(c.engine.prediction);  // names its fields "prediction.*"
   validate_rule(c.engine.matching);      // names its field "matching.tolerance_m"
+  validate_probability_config(c.engine.probability);  // names "probability.*"
+  validate_early_warning(c.engine.early_warning);     // names "early_warning.*"
+  if (c.engine.predictor == PredictorKind::MissProbability &&
+      c.engine.prediction.min_history < 2) {
+    fail("prediction.min_history",
+         "must be >= 2 with prediction.predictor probability (P(miss) needs the spread of "
+         "at least 2 records)");
+  }
   std::set<std::string> ids;
   for (std::size_t i = 0; i < c.environments.size(); ++i) {
     const Environment& env = c.environments[i];
@@ -328,6 +419,9 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
   int domain = 0;
   long long min_history = 0;
   double tolerance = 0.0, tmo_each = 0.0;
+  std::string predictor;
+  double risk = 0.0, warning_risk = 0.0;
+  bool early_warning = false;
   bool check = false;
   app.add_option("-c,--config", config_file, "YAML configuration (see deploy/service.yaml)");
   auto* o_db = app.add_option("--database", database,
@@ -345,6 +439,14 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
   auto* o_each = app.add_option("--tmo-per-moving", tmo_each,
                                 "fixed TMO reserve per moving obstacle, seconds");
   auto* o_level = app.add_option("--log-level", level, "trace, debug, info, warn or error");
+  auto* o_predictor = app.add_option("--predictor", predictor,
+                                     "who decides the verdict: paper (the formula) or probability");
+  auto* o_risk = app.add_option("--risk-threshold", risk,
+                                "probability predictor: MISS when P(miss) >= this, in (0, 1)");
+  auto* o_warning = app.add_flag("--early-warning,!--no-early-warning", early_warning,
+                                 "publish early warnings while tasks run (or not)");
+  auto* o_warning_risk = app.add_option("--early-warning-threshold", warning_risk,
+                                        "early warning: warning when P(miss) >= this, in (0, 1)");
   app.add_flag("--check-config", check, "validate the configuration and exit");
 
   CommandLine result;
@@ -368,6 +470,10 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
     if (o_policy->count() > 0) o.tmo_policy = policy;
     if (o_each->count() > 0) o.tmo_per_moving_obstacle_s = tmo_each;
     if (o_level->count() > 0) o.log_level = level;
+    if (o_predictor->count() > 0) o.predictor = predictor;
+    if (o_risk->count() > 0) o.risk_threshold = risk;
+    if (o_warning->count() > 0) o.early_warning = early_warning;
+    if (o_warning_risk->count() > 0) o.early_warning_threshold = warning_risk;
     apply_overrides(config, o);
     validate_config(config);
     result.config = std::move(config);

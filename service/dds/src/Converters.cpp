@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 
+#include <punctual/core/Predictors.hpp>
 #include <punctual/dds/Names.hpp>
 
 namespace punctual::dds {
@@ -196,6 +197,25 @@ msg::MajorityClass to_idl_majority(MajorityClass c) {
   bad_enum("auxiliary_class", static_cast<std::uint32_t>(c));
 }
 
+msg::PredictorKind to_idl_predictor(std::uint8_t kind) {
+  switch (kind) {
+    case static_cast<std::uint8_t>(PredictorKind::PaperFormula): return msg::PREDICTOR_PAPER;
+    case static_cast<std::uint8_t>(PredictorKind::MissProbability):
+      return msg::PREDICTOR_PROBABILITY;
+    default: break;
+  }
+  bad_enum("Prediction.predictor", kind);
+}
+
+std::uint8_t from_idl_predictor(msg::PredictorKind kind, const char* field) {
+  switch (kind) {
+    case msg::PREDICTOR_PAPER: return static_cast<std::uint8_t>(PredictorKind::PaperFormula);
+    case msg::PREDICTOR_PROBABILITY:
+      return static_cast<std::uint8_t>(PredictorKind::MissProbability);
+  }
+  bad_enum(field, static_cast<std::uint32_t>(kind));
+}
+
 MajorityClass from_idl_majority(msg::MajorityClass c, const char* field) {
   switch (c) {
     case msg::MAJORITY_EMPTY: return MajorityClass::Empty;
@@ -366,6 +386,9 @@ msg::Prediction to_idl(const PredictionMessage& message) {
   out.estimated_return_base_s(p.estimated_return_base_s);
   out.slack_s(p.slack_s);
   out.made_at_s(message.made_at_s);
+  out.formula_verdict(to_idl_verdict(p.formula_verdict));
+  out.predictor(to_idl_predictor(p.predictor));
+  out.miss_probability(p.miss_probability);
   return out;
 }
 
@@ -396,6 +419,41 @@ PredictionMessage from_idl(const msg::Prediction& message) {
   p.estimated_return_base_s = message.estimated_return_base_s();
   p.slack_s = message.slack_s();
   out.made_at_s = message.made_at_s();
+  p.formula_verdict = from_idl_verdict(message.formula_verdict(), "Prediction.formula_verdict");
+  p.predictor = from_idl_predictor(message.predictor(), "Prediction.predictor");
+  p.miss_probability = message.miss_probability();
+  return out;
+}
+
+msg::EarlyWarning to_idl(const EarlyWarningMessage& message) {
+  msg::EarlyWarning out;
+  put_string(out.robot_id(), message.robot_id, "EarlyWarning.robot_id");
+  put_string(out.task_id(), message.task_id, "EarlyWarning.task_id");
+  put_string(out.environment(), message.environment, "EarlyWarning.environment");
+  out.leg(to_idl_leg(message.leg));
+  out.elapsed_s(message.elapsed_s);
+  out.deadline_s(message.deadline_s);
+  out.miss_probability(message.miss_probability);
+  out.expected_total_s(message.expected_total_s);
+  out.sigma_s(message.sigma_s);
+  out.warning(message.warning);
+  out.history_count(to_u32(message.history_count, "EarlyWarning.history_count"));
+  return out;
+}
+
+EarlyWarningMessage from_idl(const msg::EarlyWarning& message) {
+  EarlyWarningMessage out;
+  out.robot_id = get_string(message.robot_id());
+  out.task_id = get_string(message.task_id());
+  out.environment = get_string(message.environment());
+  out.leg = from_idl_leg(message.leg(), "EarlyWarning.leg");
+  out.elapsed_s = message.elapsed_s();
+  out.deadline_s = message.deadline_s();
+  out.miss_probability = message.miss_probability();
+  out.expected_total_s = message.expected_total_s();
+  out.sigma_s = message.sigma_s();
+  out.warning = message.warning();
+  out.history_count = message.history_count();
   return out;
 }
 

@@ -14,20 +14,28 @@ using detail::TypedWriter;
 
 class DdsServiceOutputWriter::Impl {
  public:
-  explicit Impl(DdsParticipant::Impl& p)
+  Impl(DdsParticipant::Impl& p, const DdsServiceOutputOptions& options)
       : prediction(p, dds::kTopicPrediction, dds::kProfileStateWriter),
         outcome(p, dds::kTopicOutcome, dds::kProfileLifecycleWriter),
         summary(p, dds::kTopicEnvironmentSummary, dds::kProfileStateWriter),
-        estimate(p, dds::kTopicEstimateReply, dds::kProfileRequestWriter) {}
+        estimate(p, dds::kTopicEstimateReply, dds::kProfileRequestWriter) {
+    if (options.early_warning) {
+      early_warning = std::make_unique<EarlyWarningWriter>(p, dds::kTopicEarlyWarning,
+                                                           dds::kProfileStateWriter);
+    }
+  }
 
+  using EarlyWarningWriter = TypedWriter<msg::EarlyWarning, msg::EarlyWarningPubSubType>;
   TypedWriter<msg::Prediction, msg::PredictionPubSubType> prediction;
   TypedWriter<msg::Outcome, msg::OutcomePubSubType> outcome;
   TypedWriter<msg::EnvironmentSummary, msg::EnvironmentSummaryPubSubType> summary;
   TypedWriter<msg::EstimateReply, msg::EstimateReplyPubSubType> estimate;
+  std::unique_ptr<EarlyWarningWriter> early_warning;  // only when asked for
 };
 
-DdsServiceOutputWriter::DdsServiceOutputWriter(DdsParticipant& participant)
-    : impl_(std::make_unique<Impl>(participant.impl())) {}
+DdsServiceOutputWriter::DdsServiceOutputWriter(DdsParticipant& participant,
+                                               DdsServiceOutputOptions options)
+    : impl_(std::make_unique<Impl>(participant.impl(), options)) {}
 
 DdsServiceOutputWriter::~DdsServiceOutputWriter() = default;
 
@@ -51,6 +59,12 @@ void DdsServiceOutputWriter::publish_estimate(const EstimateReply& reply) {
   impl_->estimate.write(wire);
 }
 
+void DdsServiceOutputWriter::publish_early_warning(const EarlyWarningMessage& message) {
+  if (!impl_->early_warning) return;
+  msg::EarlyWarning wire = dds::to_idl(message);
+  impl_->early_warning->write(wire);
+}
+
 bool DdsServiceOutputWriter::wait_for_readers(std::size_t readers,
                                               std::chrono::milliseconds timeout) const {
   return detail::poll_until(
@@ -66,6 +80,13 @@ bool DdsServiceOutputWriter::wait_for_prediction_readers(std::size_t readers,
   return detail::poll_until([&] { return impl_->prediction.matched() >= readers; }, timeout);
 }
 
+bool DdsServiceOutputWriter::wait_for_early_warning_readers(
+    std::size_t readers, std::chrono::milliseconds timeout) const {
+  if (!impl_->early_warning) return false;
+  return detail::poll_until([&] { return impl_->early_warning->matched() >= readers; },
+                            timeout);
+}
+
 bool DdsServiceOutputWriter::wait_for_acknowledgments(std::chrono::milliseconds timeout) const {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   auto left = [&] {
@@ -74,7 +95,8 @@ bool DdsServiceOutputWriter::wait_for_acknowledgments(std::chrono::milliseconds 
                         deadline - std::chrono::steady_clock::now()));
   };
   return impl_->prediction.wait_acked(left()) && impl_->outcome.wait_acked(left()) &&
-         impl_->summary.wait_acked(left()) && impl_->estimate.wait_acked(left());
+         impl_->summary.wait_acked(left()) && impl_->estimate.wait_acked(left()) &&
+         (!impl_->early_warning || impl_->early_warning->wait_acked(left()));
 }
 
 class DdsServiceOutputReader::Impl {
@@ -90,6 +112,9 @@ class DdsServiceOutputReader::Impl {
             rejected)),
         estimate(detail::make_reader<msg::EstimateReply, msg::EstimateReplyPubSubType>(
             p, dds::kTopicEstimateReply, dds::kProfileRequestReader, d, cb.on_estimate,
+            rejected)),
+        early_warning(detail::make_reader<msg::EarlyWarning, msg::EarlyWarningPubSubType>(
+            p, dds::kTopicEarlyWarning, dds::kProfileStateReader, d, cb.on_early_warning,
             rejected)) {}
 
   std::unique_ptr<TypedReader<msg::Prediction, msg::PredictionPubSubType>> prediction;
@@ -97,6 +122,7 @@ class DdsServiceOutputReader::Impl {
   std::unique_ptr<TypedReader<msg::EnvironmentSummary, msg::EnvironmentSummaryPubSubType>>
       summary;
   std::unique_ptr<TypedReader<msg::EstimateReply, msg::EstimateReplyPubSubType>> estimate;
+  std::unique_ptr<TypedReader<msg::EarlyWarning, msg::EarlyWarningPubSubType>> early_warning;
 };
 
 DdsServiceOutputReader::DdsServiceOutputReader(DdsParticipant& participant,
@@ -114,7 +140,8 @@ bool DdsServiceOutputReader::wait_for_writers(std::size_t writers,
         return detail::has_writers(impl_->prediction, writers) &&
                detail::has_writers(impl_->outcome, writers) &&
                detail::has_writers(impl_->summary, writers) &&
-               detail::has_writers(impl_->estimate, writers);
+               detail::has_writers(impl_->estimate, writers) &&
+               detail::has_writers(impl_->early_warning, writers);
       },
       timeout);
 }

@@ -6,9 +6,11 @@
 #include <stdexcept>
 #include <utility>
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <punctual/core/Matching.hpp>
+#include <punctual/core/Statistics.hpp>
 
 #include "InputChecks.hpp"
 
@@ -41,9 +43,114 @@ bool is_goal(const std::variant<GoalReached, TaskFinished>& e) {
   return std::holds_alternative<GoalReached>(e);
 }
 
+bool same_criterion(const AuxiliaryCriterion& a, const AuxiliaryCriterion& b) {
+  if (a.kind != b.kind) return false;
+  switch (a.kind) {
+    case CriterionKind::LatestN: return a.latest_n == b.latest_n;
+    case CriterionKind::TimeWindow:
+      return a.window.start_minute == b.window.start_minute &&
+             a.window.end_minute == b.window.end_minute &&
+             a.window.weekday_mask == b.window.weekday_mask &&
+             a.window.month_mask == b.window.month_mask;
+    default: return true;
+  }
+}
+
+// Index of `criterion` in `options` (AutoAuxiliary::options()); 0 ("off") when absent.
+std::size_t option_index(const std::vector<AuxiliaryCriterion>& options,
+                         const AuxiliaryCriterion& criterion) {
+  for (std::size_t i = 1; i < options.size(); ++i) {
+    if (same_criterion(options[i], criterion)) return i;
+  }
+  return 0;
+}
+
+// "none", "latest_n(5)", "all", "time_window(420-570,wd=0x1f,mo=0x0)" for log lines.
+std::string describe(const AuxiliaryCriterion& c) {
+  switch (c.kind) {
+    case CriterionKind::LatestN: return fmt::format("latest_n({})", c.latest_n);
+    case CriterionKind::TimeWindow:
+      return fmt::format("time_window({}-{},wd={:#x},mo={:#x})", c.window.start_minute,
+                         c.window.end_minute, c.window.weekday_mask, c.window.month_mask);
+    default: return to_string(c.kind);
+  }
+}
+
+std::string describe_scores(const AutoAuxiliary& a) {
+  const std::vector<std::size_t> scores = a.scores();
+  std::string text;
+  for (std::size_t i = 0; i < scores.size(); ++i) {
+    if (!text.empty()) text += ',';
+    text += describe(a.options()[i]) + ':' + std::to_string(scores[i]);
+  }
+  return text;
+}
+
+// Share of the leg from `from` to `to` done at `pose`: how much nearer the target the robot
+// is than the leg's start, against the straight-line length. 0 when the stations have no
+// distinct coordinates (nothing to measure against: the history's leg time is used alone).
+double leg_fraction(const Point& from, const Point& to, const Point& pose) {
+  const double length = std::hypot(to.x_m - from.x_m, to.y_m - from.y_m);
+  if (!(length > 1e-6)) return 0.0;
+  const double left = std::hypot(to.x_m - pose.x_m, to.y_m - pose.y_m);
+  return std::clamp(1.0 - left / length, 0.0, 1.0);
+}
+
 }  // namespace
 
+const char* to_string(AuxiliaryMode mode) {
+  switch (mode) {
+    case AuxiliaryMode::Manual: return "manual";
+    case AuxiliaryMode::Auto: return "auto";
+  }
+  return "invalid";
+}
+
+AuxiliaryMode parse_auxiliary_mode(const std::string& name) {
+  if (name == "manual") return AuxiliaryMode::Manual;
+  if (name == "auto") return AuxiliaryMode::Auto;
+  throw std::invalid_argument("must be manual or auto, got '" + name + "'");
+}
+
 void validate_setting(const AuxiliarySetting& setting, const std::string& field) {
+  if (setting.mode == AuxiliaryMode::Auto) {
+    if (setting.enabled) {
+      throw std::invalid_argument(field +
+                                  ".enabled: must be false in auto mode (the automatic "
+                                  "mechanism turns it on and off)");
+    }
+    const AutoAuxiliaryConfig& a = setting.automatic;
+    if (a.window < 1) throw std::invalid_argument(field + ".auto.window: must be >= 1");
+    if (a.enable_after_wrong < 1) {
+      throw std::invalid_argument(field + ".auto.enable_after_wrong: must be >= 1");
+    }
+    if (a.enable_after_wrong > a.window) {
+      throw std::invalid_argument(
+          field + ".auto.enable_after_wrong: must be <= auto.window (" +
+          std::to_string(a.window) + "), or the mechanism could never turn on");
+    }
+    for (std::size_t i = 0; i < a.candidates.size(); ++i) {
+      const std::string path = field + ".auto.candidates[" + std::to_string(i) + "]";
+      if (a.candidates[i].kind == CriterionKind::None) {
+        throw std::invalid_argument(path + ".criterion: must not be none");
+      }
+      try {
+        validate_criterion(a.candidates[i]);
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(path + ": " + e.what());
+      }
+    }
+    try {
+      validate_auto_config(a);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(field + ".auto: " + e.what());
+    }
+    return;
+  }
+  if (setting.mode != AuxiliaryMode::Manual) {
+    throw std::invalid_argument(field + ".mode: unknown value " +
+                                std::to_string(static_cast<int>(setting.mode)));
+  }
   if (!setting.enabled) return;
   if (setting.criterion.kind == CriterionKind::None) {
     throw std::invalid_argument(field + ".criterion.kind: must not be none when enabled");
@@ -55,12 +162,40 @@ void validate_setting(const AuxiliarySetting& setting, const std::string& field)
   }
 }
 
+void validate_early_warning(const EarlyWarningConfig& config, const std::string& prefix) {
+  if (!(config.risk_threshold > 0.0 && config.risk_threshold < 1.0)) {
+    throw std::invalid_argument(prefix + "early_warning.risk_threshold: must be in (0, 1), got " +
+                                fmt::format("{}", config.risk_threshold));
+  }
+  if (!std::isfinite(config.min_interval_s) || config.min_interval_s < 0.0) {
+    throw std::invalid_argument(prefix + "early_warning.min_interval_s: must be finite and "
+                                         ">= 0, got " +
+                                fmt::format("{}", config.min_interval_s));
+  }
+}
+
 void validate_config(const EngineConfig& config) {
   try {
     validate_config(config.prediction);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(std::string("engine.prediction: ") + e.what());
   }
+  if (config.predictor != PredictorKind::PaperFormula &&
+      config.predictor != PredictorKind::MissProbability) {
+    throw std::invalid_argument("engine.predictor: unknown value " +
+                                std::to_string(static_cast<int>(config.predictor)));
+  }
+  try {
+    validate_probability_config(config.probability);  // names "probability.<field>"
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("engine.") + e.what());
+  }
+  if (config.predictor == PredictorKind::MissProbability && config.prediction.min_history < 2) {
+    throw std::invalid_argument(
+        "engine.prediction.min_history: must be >= 2 with the probability predictor (P(miss) "
+        "needs the spread of at least 2 records)");
+  }
+  validate_early_warning(config.early_warning, "engine.");
   try {
     validate_rule(config.matching);
   } catch (const std::invalid_argument& e) {
@@ -88,6 +223,19 @@ PredictionEngine::PredictionEngine(HistoryStore& store, ServiceOutputSink& outpu
       log_(logger ? std::move(logger) : spdlog::default_logger()) {
   validate_config(config_);
   std::lock_guard<std::mutex> lock(mutex_);
+  for (auto& [environment, setting] : config_.auxiliary) {
+    if (setting.mode != AuxiliaryMode::Auto) continue;
+    const AutoAuxiliary& a = automatic_.try_emplace(environment, setting.automatic).first->second;
+    setting.enabled = a.enabled();
+    setting.criterion = a.current();
+    std::string options;
+    for (const AuxiliaryCriterion& c : a.options()) {
+      options += (options.empty() ? "" : ",") + describe(c);
+    }
+    log_->info("event=auxiliary_auto environment={} window={} enable_after_wrong={} options={}",
+               environment, setting.automatic.window, setting.automatic.enable_after_wrong,
+               options);
+  }
   resume();
 }
 
@@ -137,14 +285,64 @@ AuxiliarySetting PredictionEngine::setting_locked(const std::string& environment
 
 void PredictionEngine::fill_entry(CacheEntry& entry) {
   entry.loaded = false;
-  entry.statistics = store_.route_statistics(entry.route, config_.matching);
+  entry.statistics = load_statistics(entry.route);
   entry.setting = setting_locked(entry.route.environment);
+  load_auxiliary(entry);
+  entry.loaded = true;
+}
+
+void PredictionEngine::load_auxiliary(CacheEntry& entry) {
   entry.auxiliary.clear();
+  entry.option_records.clear();
+  if (auto a = automatic_.find(entry.route.environment); a != automatic_.end()) {
+    // Every candidate's records, so that the goal can replay them all without the store.
+    const std::vector<AuxiliaryCriterion>& options = a->second.options();
+    std::vector<std::vector<AuxiliaryRecord>> records(options.size());
+    for (std::size_t i = 1; i < options.size(); ++i) {
+      records[i] = store_.auxiliary_records(entry.route, config_.matching, options[i]);
+    }
+    entry.option_records = std::move(records);
+    return;
+  }
   if (entry.setting.enabled) {
     entry.auxiliary =
         store_.auxiliary_records(entry.route, config_.matching, entry.setting.criterion);
   }
-  entry.loaded = true;
+}
+
+std::optional<RouteStatistics> PredictionEngine::load_statistics(const RouteKey& route) {
+  std::optional<RouteStatistics> stats = store_.route_statistics(route, config_.matching);
+  // P(miss) needs the spread of the return leg and its covariance with the outbound time.
+  // A store whose aggregate leaves both out (0) gets them from the route's records; when
+  // they are truly 0 (identical return legs) this costs one more read and changes nothing.
+  if (stats && stats->count >= 2 && stats->rt_stddev_s == 0.0 &&
+      stats->pt_rt_covariance_s2 == 0.0) {
+    if (auto full = compute_statistics(store_.route_records(route, config_.matching))) {
+      stats->rt_stddev_s = full->rt_stddev_s;
+      stats->pt_rt_covariance_s2 = full->pt_rt_covariance_s2;
+    }
+  }
+  return stats;
+}
+
+Prediction PredictionEngine::decide(const GoalState& state,
+                                    const std::optional<RouteStatistics>& stats,
+                                    const std::optional<AuxiliaryCorrection>& correction,
+                                    CriterionKind criterion) const {
+  // The paper's formula, exactly as published, in every case.
+  Prediction p = predict(state, stats, config_.prediction, correction, criterion);
+  p.formula_verdict = p.verdict;
+  p.predictor = static_cast<std::uint8_t>(PredictorKind::PaperFormula);
+  const MissRisk risk =
+      miss_probability_at_goal(state, stats ? &*stats : nullptr, p, config_.probability);
+  if (risk.valid) p.miss_probability = risk.probability;
+  if (config_.predictor == PredictorKind::MissProbability && risk.valid &&
+      p.mode == Mode::Prediction) {
+    p.predictor = static_cast<std::uint8_t>(PredictorKind::MissProbability);
+    p.verdict = risk.probability >= config_.probability.risk_threshold ? Verdict::Miss
+                                                                       : Verdict::Meet;
+  }
+  return p;
 }
 
 std::string PredictionEngine::acquire_route(const RouteKey& route) {
@@ -185,13 +383,13 @@ void PredictionEngine::refresh_after_booking(const std::string& environment,
         // which may have belonged to any route of the environment.
         if (!history_grew ||
             route_matches(entry.route, booking.main_record->route, config_.matching)) {
-          entry.statistics = store_.route_statistics(entry.route, config_.matching);
+          entry.statistics = load_statistics(entry.route);
         }
       }
-      if (booking.auxiliary_record && entry.setting.enabled &&
+      if (booking.auxiliary_record &&
+          (entry.setting.enabled || automatic_.count(environment) != 0) &&
           auxiliary_matches(entry.route, *booking.auxiliary_record, config_.matching)) {
-        entry.auxiliary =
-            store_.auxiliary_records(entry.route, config_.matching, entry.setting.criterion);
+        load_auxiliary(entry);
       }
     } catch (const std::exception& e) {
       ++stats_.store_errors;
@@ -410,11 +608,13 @@ void PredictionEngine::start_locked(const TaskStarted& given) {
     t.prediction = existing->prediction;
   }
   const CacheEntry& entry = cache_[t.cache_key];
+  const AuxiliarySetting setting = setting_locked(env);
   log_->info("event=task_started task={} robot={} environment={} deadline_s={} history={} "
-             "auxiliary={}",
+             "auxiliary={} auxiliary_mode={}",
              id, event.robot_id, env, event.deadline_s,
              entry.statistics ? entry.statistics->count : std::size_t{0},
-             entry.setting.enabled ? to_string(entry.setting.criterion.kind) : "off");
+             setting.enabled ? to_string(setting.criterion.kind) : "off",
+             to_string(setting.mode));
   tasks_[id] = std::move(t);
   environments_.insert(env);
   replay_held(id);
@@ -440,6 +640,79 @@ void PredictionEngine::on_progress(const TaskProgress& event) {
   if (it->second.started.robot_id != event.robot_id) {
     reject(it->second.started.route.environment, "task_progress", event.task_id, "robot_id",
            "task belongs to robot " + it->second.started.robot_id);
+    return;
+  }
+  if (config_.early_warning.enabled) early_warning_locked(it->second, event);
+}
+
+void PredictionEngine::early_warning_locked(InFlight& task, const TaskProgress& event) {
+  if (event.leg == Leg::Done) return;
+  const EarlyWarningConfig& ew = config_.early_warning;
+  if (task.last_warning_s && event.elapsed_s < *task.last_warning_s + ew.min_interval_s) {
+    return;  // rate limit (and a stale sample that arrived late)
+  }
+  auto c = cache_.find(task.cache_key);
+  if (c == cache_.end() || !c->second.loaded || !c->second.statistics ||
+      c->second.statistics->count < 2) {
+    return;  // nothing to judge from (or the route is not cached: no store call here)
+  }
+  const RouteStatistics& stats = *c->second.statistics;
+  const RouteKey& route = task.started.route;
+
+  ProgressState state;
+  state.deadline_s = task.started.deadline_s;
+  state.elapsed_s = event.elapsed_s;
+  state.unknown_obstacles = static_cast<int>(std::min<std::size_t>(event.obstacles.size(), 100000));
+  if (event.leg == Leg::Outbound) {
+    state.returning = false;
+    state.leg_elapsed_s = event.elapsed_s;
+    state.leg_fraction = leg_fraction(route.home.position, route.goal.position, event.pose);
+  } else {
+    if (!task.goal) return;  // overtook its GoalReached: the return leg's start is unknown
+    state.returning = true;
+    state.leg_elapsed_s = std::clamp(event.elapsed_s - task.goal->cet_s, 0.0, event.elapsed_s);
+    state.leg_fraction = event.leg == Leg::AtGoal
+                             ? 0.0
+                             : leg_fraction(route.goal.position, route.home.position, event.pose);
+  }
+  MissRisk risk;
+  try {
+    risk = early_miss_probability(state, stats, config_.probability);
+  } catch (const std::invalid_argument& e) {
+    log_->debug("event=early_warning_skipped task={} reason=\"{}\"", event.task_id, e.what());
+    return;
+  }
+  if (!risk.valid) return;
+
+  EarlyWarningMessage m;
+  m.task_id = event.task_id;
+  m.robot_id = event.robot_id;
+  m.environment = route.environment;
+  m.leg = event.leg;
+  m.elapsed_s = event.elapsed_s;
+  m.deadline_s = task.started.deadline_s;
+  m.miss_probability = risk.probability;
+  m.expected_total_s = risk.expected_total_s;
+  m.sigma_s = risk.sigma_s;
+  m.warning = risk.probability >= ew.risk_threshold;
+  m.history_count = stats.count;
+  task.last_warning_s = event.elapsed_s;
+  ++stats_.early_warnings;
+  try {
+    output_.publish_early_warning(m);
+  } catch (const std::exception& e) {
+    log_->error("event=publish_failed what=early_warning task={} error=\"{}\"", event.task_id,
+                e.what());
+  }
+  if (m.warning && !task.warned) {
+    task.warned = true;
+    log_->info("event=early_warning task={} robot={} environment={} leg={} elapsed_s={} "
+               "deadline_s={} p_miss={:.3f} expected_total_s={:.3f} sigma_s={:.3f}",
+               m.task_id, m.robot_id, m.environment, to_string(m.leg), m.elapsed_s,
+               m.deadline_s, m.miss_probability, m.expected_total_s, m.sigma_s);
+  } else {
+    log_->debug("event=early_warning task={} leg={} elapsed_s={} p_miss={:.3f} warning={}",
+                m.task_id, to_string(m.leg), m.elapsed_s, m.miss_probability, m.warning);
   }
 }
 
@@ -519,15 +792,33 @@ void PredictionEngine::goal_locked(const GoalReached& event) {
   state.moving_unknown_outbound = event.moving_unknown_outbound;
   state.moving_avoidance_outbound_s = event.moving_avoidance_outbound_s;
 
-  std::optional<AuxiliaryCorrection> correction;
-  CriterionKind criterion = CriterionKind::None;
-  if (entry->setting.enabled) {
-    correction = apply_majority_rule(entry->auxiliary);
-    criterion = entry->setting.criterion.kind;
-  }
   Prediction prediction;
+  std::vector<std::pair<AuxiliaryCriterion, Verdict>> replay;
   try {
-    prediction = predict(state, entry->statistics, config_.prediction, correction, criterion);
+    if (auto a = automatic_.find(env); a != automatic_.end()) {
+      // What "off" and each candidate would say; the current choice is published.
+      const std::vector<AuxiliaryCriterion>& options = a->second.options();
+      const std::size_t now = option_index(options, a->second.current());
+      for (std::size_t i = 0; i < options.size(); ++i) {
+        std::optional<AuxiliaryCorrection> correction;
+        if (i > 0) {
+          correction = i < entry->option_records.size()
+                           ? apply_majority_rule(entry->option_records[i])
+                           : apply_majority_rule({});
+        }
+        const Prediction p = decide(state, entry->statistics, correction, options[i].kind);
+        replay.emplace_back(options[i], p.verdict);
+        if (i == now) prediction = p;
+      }
+    } else {
+      std::optional<AuxiliaryCorrection> correction;
+      CriterionKind criterion = CriterionKind::None;
+      if (entry->setting.enabled) {
+        correction = apply_majority_rule(entry->auxiliary);
+        criterion = entry->setting.criterion.kind;
+      }
+      prediction = decide(state, entry->statistics, correction, criterion);
+    }
   } catch (const std::invalid_argument& e) {
     reject(env, "goal_reached", id, "goal_state", e.what());
     return;
@@ -542,6 +833,7 @@ void PredictionEngine::goal_locked(const GoalReached& event) {
   task.state = TaskState::AtGoal;
   task.goal = event;
   task.prediction = prediction;
+  task.replay = std::move(replay);
   ++stats_.predictions;
   try {
     output_.publish_prediction(message);
@@ -549,9 +841,12 @@ void PredictionEngine::goal_locked(const GoalReached& event) {
     log_->error("event=publish_failed what=prediction task={} error=\"{}\"", id, e.what());
   }
   log_->info(
-      "event=prediction task={} robot={} environment={} mode={} verdict={} history={} "
-      "cet_s={} deadline_s={} slack_s={:.3f} aux={} aux_class={} correction_s={:.3f}",
+      "event=prediction task={} robot={} environment={} mode={} verdict={} predictor={} "
+      "formula_verdict={} p_miss={:.4f} history={} cet_s={} deadline_s={} slack_s={:.3f} "
+      "aux={} aux_class={} correction_s={:.3f}",
       id, event.robot_id, env, to_string(prediction.mode), to_string(prediction.verdict),
+      to_string(static_cast<PredictorKind>(prediction.predictor)),
+      to_string(prediction.formula_verdict), prediction.miss_probability,
       prediction.history_count, event.cet_s, task.started.deadline_s, prediction.slack_s,
       to_string(prediction.criterion), to_string(prediction.auxiliary_class),
       prediction.auxiliary_correction_s);
@@ -653,6 +948,7 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
   const std::string robot = task.started.robot_id;
   const std::string cache_key = task.cache_key;
   const bool had_goal = task.goal.has_value();
+  const std::vector<std::pair<AuxiliaryCriterion, Verdict>> replay = std::move(task.replay);
   tasks_.erase(it);
   release_route(cache_key);
   remember_ended(id, env, had_goal);
@@ -664,6 +960,9 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
   }
   ++stats_.finished;
   refresh_after_booking(env, booking, history_grew);
+  if (booking.prediction_correct && !replay.empty()) {
+    learn_auxiliary(env, id, replay, booking.deadline_met);
+  }
 
   OutcomeMessage outcome;
   outcome.task_id = id;
@@ -691,6 +990,40 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
       booking.prediction_correct ? (*booking.prediction_correct ? "yes" : "no") : "n/a",
       outcome.entered_main_history, outcome.entered_auxiliary_history);
   publish_summary_locked(env);
+}
+
+void PredictionEngine::learn_auxiliary(
+    const std::string& environment, const std::string& task_id,
+    const std::vector<std::pair<AuxiliaryCriterion, Verdict>>& replay, bool deadline_met) {
+  auto a = automatic_.find(environment);
+  if (a == automatic_.end()) return;  // switched to manual since the goal
+  std::vector<CandidateVerdict> verdicts;
+  verdicts.reserve(replay.size());
+  for (const auto& [criterion, verdict] : replay) {
+    if (verdict == Verdict::Unknown) return;  // LEARNING: nothing was predicted
+    verdicts.push_back(CandidateVerdict{criterion, (verdict == Verdict::Meet) == deadline_met});
+  }
+  const AuxiliaryCriterion before = a->second.current();
+  try {
+    a->second.observe(verdicts);
+  } catch (const std::invalid_argument& e) {
+    log_->error("event=auxiliary_auto_failed environment={} task={} error=\"{}\"", environment,
+                task_id, e.what());
+    return;
+  }
+  const AuxiliaryCriterion& now = a->second.current();
+  if (same_criterion(before, now)) {
+    log_->debug("event=auxiliary_observed environment={} task={} current={} scores={}",
+                environment, task_id, describe(now), describe_scores(a->second));
+    return;
+  }
+  AuxiliarySetting& setting = config_.auxiliary[environment];
+  setting.enabled = a->second.enabled();
+  setting.criterion = now;
+  ++stats_.auxiliary_switches;
+  log_->info("event=auxiliary_switch environment={} task={} from={} to={} enabled={} scores={}",
+             environment, task_id, describe(before), describe(now), setting.enabled,
+             describe_scores(a->second));
 }
 
 // ---- agent lost ------------------------------------------------------------------------
@@ -762,6 +1095,11 @@ void PredictionEngine::on_auxiliary_command(const AuxiliaryCommand& command) {
   AuxiliarySetting setting;
   setting.enabled = command.enabled;
   setting.criterion = command.enabled ? command.criterion : AuxiliaryCriterion{};
+  if (automatic_.erase(env) != 0) {
+    log_->warn("event=auxiliary_auto_overridden environment={} reason=\"a command sets the "
+               "criterion: manual mode from now on\"",
+               env);
+  }
   config_.auxiliary[env] = setting;
   environments_.insert(env);
   std::size_t refreshed = 0;

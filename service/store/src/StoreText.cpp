@@ -8,6 +8,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <punctual/core/Predictors.hpp>
+
 namespace punctual::store_detail {
 
 std::string format_double(double value) {
@@ -99,6 +101,15 @@ Enum parse_enum(const std::string& name, const Enum (&values)[N], const char* fi
 }  // namespace
 
 std::string prediction_to_json(const Prediction& p) {
+  // Refused here rather than written unreadable (JSON has no NaN; an unknown predictor
+  // would not parse back).
+  if (p.predictor > static_cast<std::uint8_t>(PredictorKind::MissProbability)) {
+    throw std::invalid_argument("prediction.predictor: unknown value " +
+                                std::to_string(p.predictor));
+  }
+  if (!std::isfinite(p.miss_probability)) {
+    throw std::invalid_argument("prediction.miss_probability: must be finite");
+  }
   nlohmann::json j;
   j["mode"] = to_string(p.mode);
   j["verdict"] = to_string(p.verdict);
@@ -120,6 +131,9 @@ std::string prediction_to_json(const Prediction& p) {
   j["estimated_return_s"] = p.estimated_return_s;
   j["estimated_return_base_s"] = p.estimated_return_base_s;
   j["slack_s"] = p.slack_s;
+  j["formula_verdict"] = to_string(p.formula_verdict);
+  j["predictor"] = to_string(static_cast<PredictorKind>(p.predictor));
+  j["miss_probability"] = p.miss_probability;
   return j.dump();
 }
 
@@ -131,6 +145,8 @@ Prediction prediction_from_json(const std::string& json) {
   static const MajorityClass classes[] = {MajorityClass::Empty, MajorityClass::Same,
                                           MajorityClass::More, MajorityClass::Fewer,
                                           MajorityClass::Tie};
+  static const PredictorKind predictors[] = {PredictorKind::PaperFormula,
+                                             PredictorKind::MissProbability};
   try {
     const nlohmann::json j = nlohmann::json::parse(json);
     Prediction p;
@@ -155,6 +171,17 @@ Prediction prediction_from_json(const std::string& json) {
     p.estimated_return_s = j.at("estimated_return_s").get<double>();
     p.estimated_return_base_s = j.at("estimated_return_base_s").get<double>();
     p.slack_s = j.at("slack_s").get<double>();
+    // Rows written before these fields existed: the formula decided, no P(miss).
+    p.formula_verdict = j.contains("formula_verdict")
+                            ? parse_enum(j.at("formula_verdict").get<std::string>(), verdicts,
+                                         "formula_verdict")
+                            : p.verdict;
+    p.predictor = static_cast<std::uint8_t>(
+        j.contains("predictor")
+            ? parse_enum(j.at("predictor").get<std::string>(), predictors, "predictor")
+            : PredictorKind::PaperFormula);
+    p.miss_probability =
+        j.contains("miss_probability") ? j.at("miss_probability").get<double>() : -1.0;
     return p;
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error(std::string("stored prediction is malformed: ") + e.what());

@@ -38,6 +38,9 @@ class ServiceApp {
   /// service's writers see them, at most `timeout`; true when reached. Outcomes are not
   /// kept for readers that match later, so a client that must see them waits for this.
   bool wait_for_output_readers(std::size_t readers, std::chrono::milliseconds timeout) const;
+  /// The same for the early-warning topic (false at once when early warnings are off).
+  bool wait_for_early_warning_readers(std::size_t readers,
+                                      std::chrono::milliseconds timeout) const;
 
  private:
   class Impl;

@@ -18,7 +18,8 @@ namespace punctual {
 struct ServiceConfig {
   PgStoreConfig database;   ///< YAML "database"
   DdsConfig dds;            ///< YAML "dds"
-  /// YAML "prediction", "matching" and each environment's "auxiliary" setting.
+  /// YAML "prediction" (with "predictor"), "probability", "early_warning", "matching" and
+  /// each environment's "auxiliary" setting.
   EngineConfig engine;
   /// YAML "environments": created or updated in the store at start.
   std::vector<Environment> environments;
@@ -38,6 +39,10 @@ struct ConfigOverrides {
   std::optional<std::string> tmo_policy;    ///< --tmo-policy: fixed | observed
   std::optional<double> tmo_per_moving_obstacle_s;  ///< --tmo-per-moving: seconds
   std::optional<std::string> log_level;     ///< --log-level
+  std::optional<std::string> predictor;     ///< --predictor: paper | probability
+  std::optional<double> risk_threshold;     ///< --risk-threshold: probability.risk_threshold
+  std::optional<bool> early_warning;        ///< --early-warning / --no-early-warning
+  std::optional<double> early_warning_threshold;  ///< --early-warning-threshold
 };
 
 /// Parses YAML text. Relative file paths in it are taken relative to `base_dir`.

@@ -33,6 +33,8 @@ msg::AuxiliaryCommand to_idl(const AuxiliaryCommand& command);
 msg::EstimateRequest to_idl(const EstimateRequest& request);
 /// Plain -> wire; throws std::invalid_argument on a bound violation.
 msg::EstimateReply to_idl(const EstimateReply& reply);
+/// Plain -> wire; throws std::invalid_argument on a bound violation.
+msg::EarlyWarning to_idl(const EarlyWarningMessage& message);
 
 /// Wire -> plain; throws std::invalid_argument on an unknown enumerator.
 TaskStarted from_idl(const msg::TaskStarted& event);
@@ -54,5 +56,7 @@ AuxiliaryCommand from_idl(const msg::AuxiliaryCommand& command);
 EstimateRequest from_idl(const msg::EstimateRequest& request);
 /// Wire -> plain.
 EstimateReply from_idl(const msg::EstimateReply& reply);
+/// Wire -> plain; throws std::invalid_argument on an unknown enumerator.
+EarlyWarningMessage from_idl(const msg::EarlyWarning& message);
 
 }  // namespace punctual::dds

@@ -3,7 +3,8 @@
 /// dashboards, the fleet manager and tests. Topics kTopicPrediction (keyed by robot id,
 /// TRANSIENT_LOCAL: a late joiner gets each robot's latest prediction), kTopicOutcome
 /// (keyed by robot id), kTopicEnvironmentSummary (keyed by environment, TRANSIENT_LOCAL),
-/// kTopicEstimateReply (not keyed).
+/// kTopicEstimateReply (not keyed), and, when asked for, kTopicEarlyWarning (keyed by robot
+/// id, TRANSIENT_LOCAL: a late joiner gets each robot's latest early warning).
 
 #include <chrono>
 #include <cstddef>
@@ -17,12 +18,21 @@
 
 namespace punctual {
 
+/// Which optional topics a DdsServiceOutputWriter publishes.
+struct DdsServiceOutputOptions {
+  /// Create the kTopicEarlyWarning writer (with DDS Security, the permissions must then
+  /// allow publishing it). Without it, publish_early_warning() ignores its message.
+  bool early_warning = false;
+};
+
 /// Publishes what the service computes. Each call throws std::invalid_argument when a field
 /// exceeds its IDL bound and std::runtime_error when DDS refuses the sample. Thread-safe.
 class DdsServiceOutputWriter : public ServiceOutputSink {
  public:
-  /// Creates the four writers on `participant` (which must outlive this object).
-  explicit DdsServiceOutputWriter(DdsParticipant& participant);
+  /// Creates the four writers on `participant` (which must outlive this object), and the
+  /// early-warning writer when `options` ask for it.
+  explicit DdsServiceOutputWriter(DdsParticipant& participant,
+                                  DdsServiceOutputOptions options = {});
   ~DdsServiceOutputWriter() override;
   DdsServiceOutputWriter(const DdsServiceOutputWriter&) = delete;
   DdsServiceOutputWriter& operator=(const DdsServiceOutputWriter&) = delete;
@@ -35,6 +45,8 @@ class DdsServiceOutputWriter : public ServiceOutputSink {
   void publish_summary(const EnvironmentSummary& summary) override;
   /// Publishes on kTopicEstimateReply.
   void publish_estimate(const EstimateReply& reply) override;
+  /// Publishes on kTopicEarlyWarning; ignored when the writer was not asked for.
+  void publish_early_warning(const EarlyWarningMessage& message) override;
 
   /// Blocks until each of the four topics has at least `readers` matched readers, at most
   /// `timeout`; true when reached.
@@ -42,6 +54,10 @@ class DdsServiceOutputWriter : public ServiceOutputSink {
   /// Blocks until the prediction topic has at least `readers` matched readers, at most
   /// `timeout`; true when reached.
   bool wait_for_prediction_readers(std::size_t readers, std::chrono::milliseconds timeout) const;
+  /// Blocks until the early-warning topic has at least `readers` matched readers, at most
+  /// `timeout`; true when reached (false at once without the early-warning writer).
+  bool wait_for_early_warning_readers(std::size_t readers,
+                                      std::chrono::milliseconds timeout) const;
   /// Blocks until every sample written so far is acknowledged by all matched reliable
   /// readers, at most `timeout`; true when acknowledged.
   bool wait_for_acknowledgments(std::chrono::milliseconds timeout) const;
@@ -57,6 +73,7 @@ struct ServiceOutputCallbacks {
   std::function<void(const OutcomeMessage&)> on_outcome;        ///< kTopicOutcome
   std::function<void(const EnvironmentSummary&)> on_summary;    ///< kTopicEnvironmentSummary
   std::function<void(const EstimateReply&)> on_estimate;        ///< kTopicEstimateReply
+  std::function<void(const EarlyWarningMessage&)> on_early_warning;  ///< kTopicEarlyWarning
 };
 
 /// Receives the service's output and delivers it through a DdsDispatcher (serialised).

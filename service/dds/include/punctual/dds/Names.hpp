@@ -28,6 +28,8 @@ inline constexpr const char* kTopicAuxiliaryCommand = "punctual_auxiliary_comman
 inline constexpr const char* kTopicEstimateRequest = "punctual_estimate_request";
 /// Service -> client: estimate reply (not keyed; match on request id).
 inline constexpr const char* kTopicEstimateReply = "punctual_estimate_reply";
+/// Service -> clients: a running task's miss risk (keyed by robot id, transient local).
+inline constexpr const char* kTopicEarlyWarning = "punctual_early_warning";
 
 // ---- type names (as registered by fastddsgen and Cyclone idlc) -------------------------
 /// Type of kTopicTaskStarted.
@@ -50,6 +52,8 @@ inline constexpr const char* kTypeAuxiliaryCommand = "punctual::msg::AuxiliaryCo
 inline constexpr const char* kTypeEstimateRequest = "punctual::msg::EstimateRequest";
 /// Type of kTopicEstimateReply.
 inline constexpr const char* kTypeEstimateReply = "punctual::msg::EstimateReply";
+/// Type of kTopicEarlyWarning.
+inline constexpr const char* kTypeEarlyWarning = "punctual::msg::EarlyWarning";
 
 // ---- QoS profile names (deploy/qos/punctual_profiles.xml) ------------------------------
 /// Participant for deployment: Fast DDS default transports (UDPv4 + shared memory).
@@ -64,8 +68,8 @@ inline constexpr const char* kProfileLifecycleReader = "punctual_lifecycle_reade
 inline constexpr const char* kProfileProgressWriter = "punctual_progress_writer";
 /// Reader side of kProfileProgressWriter.
 inline constexpr const char* kProfileProgressReader = "punctual_progress_reader";
-/// Current state (predictions, summaries, auxiliary commands): RELIABLE, TRANSIENT_LOCAL,
-/// KEEP_LAST 1 per key, so a late joiner gets the latest value of every key.
+/// Current state (predictions, early warnings, summaries, auxiliary commands): RELIABLE,
+/// TRANSIENT_LOCAL, KEEP_LAST 1 per key, so a late joiner gets the latest value of every key.
 inline constexpr const char* kProfileStateWriter = "punctual_state_writer";
 /// Reader side of kProfileStateWriter (must also ask for TRANSIENT_LOCAL).
 inline constexpr const char* kProfileStateReader = "punctual_state_reader";

@@ -2,25 +2,59 @@
 /// Settings of the prediction engine, validated once at start.
 
 #include <cstddef>
+#include <cstdint>
 #include <map>
 #include <string>
 
 #include <punctual/core/Auxiliary.hpp>
 #include <punctual/core/Formula.hpp>
 #include <punctual/core/Matching.hpp>
+#include <punctual/core/Predictors.hpp>
 
 namespace punctual {
+
+/// Who decides an environment's auxiliary criterion.
+enum class AuxiliaryMode : std::uint8_t {
+  Manual = 0,  ///< the configuration and the fleet manager's commands
+  Auto = 1,    ///< the automatic mechanism (core AutoAuxiliary), from judged outcomes
+};
+
+/// "manual" / "auto".
+const char* to_string(AuxiliaryMode mode);
+/// Parses a name produced by to_string(); throws std::invalid_argument otherwise.
+AuxiliaryMode parse_auxiliary_mode(const std::string& name);
 
 /// The auxiliary mechanism's setting for one environment.
 struct AuxiliarySetting {
   bool enabled = false;          ///< off unless a config or a command turns it on
   AuxiliaryCriterion criterion;  ///< which auxiliary records are consulted when enabled
+  /// Manual: `enabled` and `criterion` are as configured or commanded. Auto: they start off
+  /// and follow AutoAuxiliary::current(); a command switches the environment to Manual.
+  AuxiliaryMode mode = AuxiliaryMode::Manual;
+  /// For AuxiliaryMode::Auto: window, wrong predictions that turn it on, candidates.
+  AutoAuxiliaryConfig automatic;
+};
+
+/// The early warning on TaskProgress (core early_miss_probability()).
+struct EarlyWarningConfig {
+  bool enabled = false;          ///< publish EarlyWarningMessage while tasks run
+  double risk_threshold = 0.5;   ///< `warning` is true when P(miss) >= this; in (0, 1)
+  /// Least robot-clock time between two warnings of one task, seconds; >= 0.
+  double min_interval_s = 1.0;
 };
 
 /// Everything the engine needs besides its store and its output.
 struct EngineConfig {
   PredictionConfig prediction;   ///< min_history, TMO policy
   MatchingRule matching;         ///< station tolerance
+  /// Which predictor decides a prediction's `verdict`. The paper's formula (the default)
+  /// is computed and published in every case (`formula_verdict` and every term).
+  PredictorKind predictor = PredictorKind::PaperFormula;
+  /// Settings of P(miss), used by the probability predictor and the early warning; P(miss)
+  /// is published with every prediction whose route has at least 2 records.
+  ProbabilityConfig probability;
+  /// Early warnings while tasks run.
+  EarlyWarningConfig early_warning;
   /// Auxiliary setting per environment id; an environment not listed has the mechanism off.
   std::map<std::string, AuxiliarySetting> auxiliary;
   /// Longest accepted id or name, characters (mirrors the wire bound of the IDL).
@@ -36,7 +70,12 @@ struct EngineConfig {
 void validate_config(const EngineConfig& config);
 
 /// Throws std::invalid_argument naming the field when an enabled setting has no usable
-/// criterion. `field` prefixes the message (e.g. "auxiliary.warehouse-a").
+/// criterion, or an automatic one a malformed config. `field` prefixes the message (e.g.
+/// "auxiliary.warehouse-a").
 void validate_setting(const AuxiliarySetting& setting, const std::string& field);
+
+/// Throws std::invalid_argument naming the field ("early_warning.risk_threshold", after
+/// `prefix`) when malformed.
+void validate_early_warning(const EarlyWarningConfig& config, const std::string& prefix = "");
 
 }  // namespace punctual

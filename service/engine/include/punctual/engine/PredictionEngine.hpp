@@ -4,8 +4,28 @@
 ///
 /// - TaskStarted: validated, stored, and the route's statistics and auxiliary records
 ///   (for the environment's current criterion) are loaded into a per-route cache.
-/// - GoalReached: the prediction is computed from the cache alone (core predict() and
-///   apply_majority_rule(); no store call), published, then stored with the goal.
+/// - GoalReached: the prediction is computed from the cache alone (core predict(),
+///   apply_majority_rule() and miss_probability_at_goal(); no store call), published, then
+///   stored with the goal. Every prediction carries the paper's terms and its verdict
+///   (`formula_verdict`), and P(miss) when the route has at least 2 records; `verdict` is
+///   the configured predictor's (EngineConfig::predictor) and `predictor` says which one
+///   decided it (the formula in LEARNING mode, or when P(miss) could not be computed).
+/// - TaskProgress: with early warnings on, the running task's P(miss) (core
+///   early_miss_probability(), from the cached statistics) is published as an
+///   EarlyWarningMessage, at most once per EarlyWarningConfig::min_interval_s of robot time
+///   per task. The share of the current leg done is taken from the pose: how much nearer
+///   the leg's target the robot is than the leg's start, against the straight-line length
+///   between the two stations (0 when the stations have no distinct coordinates). The
+///   return leg starts at the goal's CET; a return-leg sample that overtook its
+///   GoalReached is skipped.
+/// - Automatic auxiliary mechanism (AuxiliaryMode::Auto): the cache holds the auxiliary
+///   records of every candidate criterion, so at the goal the engine also computes what
+///   "off" and each candidate would have predicted (with the configured predictor) and
+///   keeps that with the task; at the finish of a judged task it tells the environment's
+///   AutoAuxiliary which of them were right, and the environment's criterion follows
+///   AutoAuxiliary::current() from the next goal on (each switch logged as
+///   event=auxiliary_switch). A fleet manager's command switches the environment to manual
+///   mode. The mechanism's window lives in memory: a restarted engine starts it off again.
 /// - TaskFinished: booked (core book_outcome()), stored in one transaction, the cache of
 ///   the routes whose history changed is refreshed, the outcome and the environment's
 ///   summary are published.
@@ -40,10 +60,12 @@
 #include <set>
 #include <string>
 #include <unordered_map>
+#include <utility>
 #include <variant>
 #include <vector>
 
 #include <punctual/core/Messages.hpp>
+#include <punctual/core/Predictors.hpp>
 #include <punctual/engine/EngineConfig.hpp>
 #include <punctual/store/HistoryStore.hpp>
 
@@ -69,6 +91,8 @@ struct EngineStats {
   std::uint64_t store_errors = 0;  ///< store calls that failed
   std::uint64_t cache_misses = 0;  ///< goals whose route was not cached (store was read)
   std::uint64_t resumed = 0;       ///< tasks taken over from the store at construction
+  std::uint64_t early_warnings = 0;      ///< early warnings published
+  std::uint64_t auxiliary_switches = 0;  ///< criterion changes by the automatic mechanism
 };
 
 /// The engine. See the file comment.
@@ -88,7 +112,8 @@ class PredictionEngine : public AgentEventSink {
   /// A task started.
   void on_task_started(const TaskStarted& event) override;
   /// Progress of a running task (validated; progress of an unknown task is dropped, as it
-  /// is best effort and may overtake its TaskStarted).
+  /// is best effort and may overtake its TaskStarted). With early warnings on, publishes
+  /// the task's P(miss) (rate-limited, no store call).
   void on_progress(const TaskProgress& event) override;
   /// The robot reached its goal: predicts and publishes, without a store call.
   void on_goal_reached(const GoalReached& event) override;
@@ -96,7 +121,8 @@ class PredictionEngine : public AgentEventSink {
   void on_task_finished(const TaskFinished& event) override;
   /// The robot's agent is gone (liveliness lost): its tasks in flight are abandoned.
   void on_agent_lost(const std::string& robot_id);
-  /// Turns the auxiliary mechanism on or off for an environment (cache refreshed).
+  /// Turns the auxiliary mechanism on or off for an environment (cache refreshed); an
+  /// environment in automatic mode switches to manual mode.
   void on_auxiliary_command(const AuxiliaryCommand& command);
   /// Replies with the route's statistics (count 0 when the route has no history). An empty
   /// route.obstacle_signature means a route without known obstacles.
@@ -118,7 +144,8 @@ class PredictionEngine : public AgentEventSink {
   EngineStats stats() const;
   /// Rejections counted for an environment (kUnattributed included).
   std::uint64_t rejected(const std::string& environment) const;
-  /// The auxiliary setting in force for an environment.
+  /// The auxiliary setting in force for an environment (in automatic mode: the criterion
+  /// the mechanism chose, `enabled` false while it is off).
   AuxiliarySetting auxiliary_setting(const std::string& environment) const;
   /// Tasks in flight (started, not ended).
   std::size_t tasks_in_flight() const;
@@ -131,6 +158,8 @@ class PredictionEngine : public AgentEventSink {
     std::optional<RouteStatistics> statistics;
     std::vector<AuxiliaryRecord> auxiliary;
     AuxiliarySetting setting;  ///< what `auxiliary` was selected with
+    /// Automatic mode: the records of each AutoAuxiliary::options() entry ([0], "off", empty).
+    std::vector<std::vector<AuxiliaryRecord>> option_records;
     std::size_t users = 0;     ///< tasks in flight on this route
     bool loaded = false;       ///< false after a failed store read: read again at goal
   };
@@ -141,6 +170,10 @@ class PredictionEngine : public AgentEventSink {
     std::optional<Prediction> prediction;
     std::string cache_key;
     bool resumed_before_goal = false;  ///< taken over from the store before its goal
+    /// Automatic mode: the verdict "off" and each candidate criterion gave at the goal.
+    std::vector<std::pair<AuxiliaryCriterion, Verdict>> replay;
+    std::optional<double> last_warning_s;  ///< elapsed_s of the last early warning sent
+    bool warned = false;                   ///< an early warning said `warning` already
   };
   struct Ended {
     std::string environment;
@@ -157,6 +190,15 @@ class PredictionEngine : public AgentEventSink {
   std::string acquire_route(const RouteKey& route);
   void release_route(const std::string& key);
   void fill_entry(CacheEntry& entry);
+  void load_auxiliary(CacheEntry& entry);
+  std::optional<RouteStatistics> load_statistics(const RouteKey& route);
+  Prediction decide(const GoalState& state, const std::optional<RouteStatistics>& stats,
+                    const std::optional<AuxiliaryCorrection>& correction,
+                    CriterionKind criterion) const;
+  void early_warning_locked(InFlight& task, const TaskProgress& event);
+  void learn_auxiliary(const std::string& environment, const std::string& task_id,
+                       const std::vector<std::pair<AuxiliaryCriterion, Verdict>>& replay,
+                       bool deadline_met);
   void refresh_after_booking(const std::string& environment, const Bookkeeping& booking,
                              bool history_grew);
 
@@ -184,6 +226,7 @@ class PredictionEngine : public AgentEventSink {
   std::deque<std::pair<std::string, HeldEvent>> held_;
   std::map<std::string, std::uint64_t> rejected_;
   std::set<std::string> environments_;
+  std::map<std::string, AutoAuxiliary> automatic_;  ///< environments in automatic mode
   EngineStats stats_;
 };
 
