@@ -239,55 +239,6 @@ TEST_F(PredictorsEngineTest, TheProbabilityPredictorDecidesAndTheFormulaIsStillP
   EXPECT_LT(misses, kGoalCases.size());
 }
 
-TEST_F(PredictorsEngineTest, AStoreWithoutTheReturnLegSpreadGetsItFromTheRecords) {
-  // A store whose aggregate leaves the return-leg spread out (as an SQL aggregate may).
-  class NoSpreadStore : public CountingStore {
-   public:
-    using CountingStore::CountingStore;
-    std::optional<RouteStatistics> route_statistics(const RouteKey& r,
-                                                    const MatchingRule& m) override {
-      auto s = CountingStore::route_statistics(r, m);
-      if (s) {
-        s->rt_stddev_s = 0.0;
-        s->pt_rt_covariance_s2 = 0.0;
-      }
-      return s;
-    }
-  };
-  NoSpreadStore bare(memory);
-  make_engine();
-  seed_history();
-  engine.reset();
-  PredictionEngine e(bare, out, config, logger);
-  TaskStarted s;
-  s.task_id = "x";
-  s.robot_id = "robot-x";
-  s.route = route();
-  s.deadline_s = 104.0;
-  s.started_at_s = 1.8e9;
-  e.on_task_started(s);
-  GoalReached g;
-  g.task_id = "x";
-  g.robot_id = "robot-x";
-  g.cet_s = 42.0;
-  e.on_goal_reached(g);
-  const auto stats = memory.route_statistics(route(), config.matching);
-  const GoalState gs = goal_state(104.0, 42.0);
-  const Prediction paper = predict(gs, stats, config.prediction);
-  const MissRisk want = miss_probability_at_goal(gs, &*stats, paper, config.probability);
-  EXPECT_DOUBLE_EQ(out.predictions.back().prediction.miss_probability, want.probability);
-  const auto log = bare.log();
-  EXPECT_NE(std::find(log.begin(), log.end(), "route_records"), log.end());
-  // Without the fallback the answer would differ (a spread of min_sigma_s only).
-  RouteStatistics no_spread = *stats;
-  no_spread.rt_stddev_s = 0.0;
-  no_spread.pt_rt_covariance_s2 = 0.0;
-  EXPECT_GT(std::fabs(miss_probability_at_goal(gs, &no_spread, paper, config.probability)
-                          .probability -
-                      want.probability),
-            0.01);
-}
-
 // ---- configuration --------------------------------------------------------------------
 
 TEST_F(PredictorsEngineTest, BadSettingsAreRejectedWithTheFieldNamed) {

@@ -64,6 +64,8 @@ void expect_statistics_near(const RouteStatistics& a, const RouteStatistics& b) 
   EXPECT_NEAR(a.tat_s, b.tat_s, 1e-9);
   EXPECT_NEAR(a.pt_stddev_s, b.pt_stddev_s, 1e-9);
   EXPECT_NEAR(a.tt_stddev_s, b.tt_stddev_s, 1e-9);
+  EXPECT_NEAR(a.rt_stddev_s, b.rt_stddev_s, 1e-9);
+  EXPECT_NEAR(a.pt_rt_covariance_s2, b.pt_rt_covariance_s2, 1e-9);
   EXPECT_NEAR(a.pt_min_s, b.pt_min_s, 1e-9);
   EXPECT_NEAR(a.pt_max_s, b.pt_max_s, 1e-9);
   EXPECT_NEAR(a.tt_min_s, b.tt_min_s, 1e-9);

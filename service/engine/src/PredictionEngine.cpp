@@ -311,18 +311,7 @@ void PredictionEngine::load_auxiliary(CacheEntry& entry) {
 }
 
 std::optional<RouteStatistics> PredictionEngine::load_statistics(const RouteKey& route) {
-  std::optional<RouteStatistics> stats = store_.route_statistics(route, config_.matching);
-  // P(miss) needs the spread of the return leg and its covariance with the outbound time.
-  // A store whose aggregate leaves both out (0) gets them from the route's records; when
-  // they are truly 0 (identical return legs) this costs one more read and changes nothing.
-  if (stats && stats->count >= 2 && stats->rt_stddev_s == 0.0 &&
-      stats->pt_rt_covariance_s2 == 0.0) {
-    if (auto full = compute_statistics(store_.route_records(route, config_.matching))) {
-      stats->rt_stddev_s = full->rt_stddev_s;
-      stats->pt_rt_covariance_s2 = full->pt_rt_covariance_s2;
-    }
-  }
-  return stats;
+  return store_.route_statistics(route, config_.matching);
 }
 
 Prediction PredictionEngine::decide(const GoalState& state,

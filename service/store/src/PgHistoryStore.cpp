@@ -91,7 +91,9 @@ std::vector<Statement> make_statements() {
       {"route_stats", R"(SELECT count(*), avg(partial_time_s), avg(total_time_s),
            coalesce(stddev_samp(partial_time_s), 0), coalesce(stddev_samp(total_time_s), 0),
            min(partial_time_s), max(partial_time_s), min(total_time_s), max(total_time_s),
-           avg(mean_velocity_mps)
+           avg(mean_velocity_mps),
+           coalesce(stddev_samp(total_time_s - partial_time_s), 0),
+           coalesce(covar_samp(partial_time_s, total_time_s - partial_time_s), 0)
          FROM history h WHERE h.route_id = ANY($1::int8[]))"},
       {"route_records", "SELECT " + kHistoryColumns +
                             " FROM history h JOIN routes r ON r.id = h.route_id"
@@ -628,6 +630,8 @@ std::optional<RouteStatistics> PgHistoryStore::route_statistics(const RouteKey& 
     s.tt_min_s = r.real(0, 7);
     s.tt_max_s = r.real(0, 8);
     s.mean_velocity_mps = r.real(0, 9);
+    s.rt_stddev_s = r.real(0, 10);
+    s.pt_rt_covariance_s2 = r.real(0, 11);
     return s;
   });
 }
