@@ -43,6 +43,17 @@ void MonitorPrinter::on_outcome(const OutcomeMessage& m) {
   out_ << line << std::flush;
 }
 
+void MonitorPrinter::on_early_warning(const EarlyWarningMessage& m) {
+  if (!m.warning) return;
+  char line[512];
+  std::snprintf(line, sizeof line,
+                "warning %-10s %-14s P(miss) %.2f at %.1f s on the %s leg: expected TT %.1f s "
+                "(sd %.1f) vs DL %.1f s\n",
+                m.robot_id.c_str(), m.task_id.c_str(), m.miss_probability, m.elapsed_s,
+                to_string(m.leg), m.expected_total_s, m.sigma_s, m.deadline_s);
+  out_ << line << std::flush;
+}
+
 void MonitorPrinter::on_summary(const EnvironmentSummary& s) {
   char line[512];
   std::snprintf(line, sizeof line,

@@ -23,6 +23,8 @@ class MonitorPrinter {
   void on_prediction(const PredictionMessage& m);
   /// Prints an outcome and updates the running correct rate.
   void on_outcome(const OutcomeMessage& m);
+  /// Prints an early warning (a running task's miss risk) when it says `warning`.
+  void on_early_warning(const EarlyWarningMessage& m);
   /// Prints an environment's summary.
   void on_summary(const EnvironmentSummary& s);
   /// Outcomes seen.

@@ -49,6 +49,9 @@ int main(int argc, char** argv) {
       printer.on_outcome(m);
       if (until_outcomes > 0 && printer.outcomes() >= until_outcomes) g_stop = true;
     };
+    callbacks.on_early_warning = [&](const punctual::EarlyWarningMessage& m) {
+      printer.on_early_warning(m);
+    };
     if (!quiet_summaries) {
       callbacks.on_summary = [&](const punctual::EnvironmentSummary& s) { printer.on_summary(s); };
     }

@@ -80,5 +80,20 @@ TEST(Monitor, PrintsPredictionTerms) {
   EXPECT_NE(out.str().find("TAT 102.0"), std::string::npos) << out.str();
 }
 
+TEST(Monitor, PrintsOnlyWarningsThatWarn) {
+  std::ostringstream out;
+  MonitorPrinter printer(out);
+  EarlyWarningMessage m;
+  m.robot_id = "r2";
+  m.task_id = "t4";
+  m.miss_probability = 0.2;
+  printer.on_early_warning(m);
+  EXPECT_TRUE(out.str().empty());
+  m.warning = true;
+  m.miss_probability = 0.81;
+  printer.on_early_warning(m);
+  EXPECT_NE(out.str().find("P(miss) 0.81"), std::string::npos) << out.str();
+}
+
 }  // namespace
 }  // namespace punctual
