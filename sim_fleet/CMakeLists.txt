@@ -12,14 +12,18 @@ add_library(punctual_sim
   src/Robot.cpp
   src/Simulation.cpp
   src/Output.cpp
+  src/FleetManager.cpp
+  src/InProcessLink.cpp
+  src/DdsLink.cpp
   src/Runner.cpp
 )
 add_library(punctual::sim ALIAS punctual_sim)
 target_include_directories(punctual_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(punctual_sim PUBLIC cxx_std_17)
 target_link_libraries(punctual_sim
-  PUBLIC punctual::core punctual::agent box2d::box2d Eigen3::Eigen
-  PRIVATE yaml-cpp nlohmann_json::nlohmann_json punctual::warnings
+  PUBLIC punctual::core punctual::agent punctual::engine punctual::dds box2d::box2d Eigen3::Eigen
+  PRIVATE punctual::store punctual::service_app yaml-cpp nlohmann_json::nlohmann_json
+          spdlog::spdlog Threads::Threads punctual::warnings
 )
 
 add_executable(punctual_sim_app main.cpp)

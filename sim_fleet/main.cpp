@@ -24,7 +24,35 @@ int main(int argc, char** argv) {
   app.add_option("--svg", config.svg, "write an SVG picture of the world here");
   app.add_option("--max-sim-hours", config.max_sim_hours, "stop after this much simulated time");
   app.add_flag("!--no-progress", config.progress, "no progress line");
+  app.add_flag("--fleet-known", config.fleet_known,
+               "robots share their poses: fleet-mates are not counted as unknown obstacles");
+  bool in_process = false;
+  bool no_service = false;
+  auto* f_in = app.add_flag("--in-process", in_process,
+                            "the engine in-process over a memory store (no DDS, no PostgreSQL)");
+  app.add_flag("--no-service", no_service, "no service and no fleet manager (simulation only)")
+      ->excludes(f_in);
+  app.add_option("--service-config", config.service_config,
+                 "punctual-service YAML: where the service is (dds), the in-process engine's settings");
+  app.add_option("--domain", config.domain, "DDS domain id of the service")->check(CLI::Range(0, 232));
+  app.add_option("--partition", config.partition, "DDS partition of the service");
+  app.add_option("--qos-profiles", config.qos_profiles, "Fast DDS QoS profiles XML file");
+  app.add_option("--participant-profile", config.participant_profile, "DDS participant profile");
+  app.add_option("--min-history", config.min_history, "in-process engine: records before PREDICTION mode");
+  app.add_option("--action", config.action, "on a predicted MISS: log, cancel or reassign");
+  app.add_option("--deadline", config.deadline,
+                 "deadline policy: fixed:S, uniform:MIN:MAX or tat:OFF_MIN:OFF_MAX[:MIN_HISTORY[:FALLBACK]] "
+                 "(default: the scenario's)");
+  app.add_option("--run-id", config.run_id,
+                 "prefix of every task id (default over the full stack: a wall-clock stamp)");
+  app.add_option("--service-timeout", config.service_timeout_s,
+                 "longest wait for one answer of the service, seconds");
+  app.add_option("--connect-timeout", config.connect_timeout_s,
+                 "longest wait to find the service at start, seconds");
   CLI11_PARSE(app, argc, argv);
+  config.service = no_service   ? punctual::sim::ServiceMode::None
+                   : in_process ? punctual::sim::ServiceMode::InProcess
+                                : punctual::sim::ServiceMode::FullStack;
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   try {

@@ -27,7 +27,6 @@ ObstacleField::ObstacleField(const Scenario& scenario, World& world, std::uint64
     Fixed f;
     f.def = &def;
     f.entity = world.add_fixed_obstacle(def.name, def.size_m);
-    f.rng = Rng(mix_seed(seed, 1000 + i));
     f.next_draw_s = 0.0;
     fixed_.push_back(f);
   }
@@ -41,15 +40,28 @@ ObstacleField::ObstacleField(const Scenario& scenario, World& world, std::uint64
       const std::string name = def.name + "-" + std::to_string(k + 1);
       w.entity = def.kind == MovingKind::Person ? world.add_person(name, def.radius_m)
                                                 : world.add_forklift(name, def.size_m);
-      w.rng = Rng(mix_seed(seed, 100000 + g * 1000 + static_cast<std::size_t>(k)));
       walkers_.push_back(std::move(w));
       walker_tracks_.emplace_back();
     }
     group_planners_.emplace_back();
   }
+  reseed(seed);
 }
 
 ObstacleField::~ObstacleField() = default;
+
+void ObstacleField::reseed(std::uint64_t seed) {
+  rng_ = Rng(seed);
+  for (std::size_t i = 0; i < fixed_.size(); ++i) {
+    fixed_[i].rng = Rng(mix_seed(seed, 1000 + i));
+  }
+  std::size_t w = 0;
+  for (std::size_t g = 0; g < scenario_.moving_obstacles.size(); ++g) {
+    for (std::size_t k = 0; w < walkers_.size() && walkers_[w].group == g; ++k, ++w) {
+      walkers_[w].rng = Rng(mix_seed(seed, 100000 + g * 1000 + k));
+    }
+  }
+}
 
 GridPlanner& ObstacleField::planner_for(std::size_t group) {
   auto& p = group_planners_[group];

@@ -25,7 +25,10 @@ std::vector<std::string> csv_columns() {
           "fixed_avoidance_outbound_s", "fixed_avoidance_return_s", "moving_avoidance_outbound_s",
           "moving_avoidance_return_s", "distance_m", "mean_velocity_mps",
           "mean_velocity_outbound_mps", "replans", "end", "deadline_met", "truth_fixed_outbound",
-          "truth_moving_outbound", "truth_fixed_return", "truth_moving_return", "misclassified"};
+          "truth_moving_outbound", "truth_fixed_return", "truth_moving_return", "misclassified",
+          "deadline_source", "action", "pred_mode", "pred_verdict", "pred_slack_s",
+          "pred_deadline_s", "pred_cet_s", "pred_pat_s", "pred_tat_s", "pred_tafo_s",
+          "pred_tmo_s", "pred_aux_correction_s", "pred_history_count", "prediction_correct"};
 }
 
 void write_csv_header(std::ostream& out) {
@@ -36,7 +39,7 @@ void write_csv_header(std::ostream& out) {
   out << '\n';
 }
 
-void write_csv_row(std::ostream& out, const TaskRecord& r) {
+void write_csv_row(std::ostream& out, const TaskRecord& r, const TaskFleetInfo* fleet) {
   out << r.task_id << ',' << r.robot << ',' << r.home << ',' << r.goal << ',' << num(r.start_sim_s)
       << ',' << num(r.started_at_s) << ',' << num(r.time_of_day_s, 1) << ',' << num(r.activity, 2)
       << ',' << num(r.deadline_s) << ',' << num(r.partial_time_s) << ',' << num(r.total_time_s)
@@ -47,10 +50,28 @@ void write_csv_row(std::ostream& out, const TaskRecord& r) {
       << num(r.distance_m) << ',' << num(r.mean_velocity_mps, 4) << ','
       << num(r.mean_velocity_outbound_mps, 4) << ',' << r.replans << ',' << to_string(r.end) << ','
       << (r.deadline_met ? 1 : 0) << ',' << r.truth_fixed_outbound << ',' << r.truth_moving_outbound
-      << ',' << r.truth_fixed_return << ',' << r.truth_moving_return << ',' << r.misclassified << '\n';
+      << ',' << r.truth_fixed_return << ',' << r.truth_moving_return << ',' << r.misclassified;
+  if (fleet == nullptr) {
+    out << ",,,,,,,,,,,,,,\n";
+    return;
+  }
+  out << ',' << fleet->deadline_source << ',' << fleet->action;
+  if (const auto& p = fleet->prediction) {
+    out << ',' << to_string(p->mode) << ',' << to_string(p->verdict) << ',' << num(p->slack_s, 4)
+        << ',' << num(p->deadline_s) << ',' << num(p->cet_s, 4) << ',' << num(p->pat_s, 4) << ','
+        << num(p->tat_s, 4) << ',' << num(p->tafo_s, 4) << ',' << num(p->tmo_s, 4) << ','
+        << num(p->auxiliary_correction_s, 4) << ',' << p->history_count;
+  } else {
+    out << ",,,,,,,,,,,";
+  }
+  out << ',';
+  if (fleet->outcome && fleet->outcome->has_correctness) {
+    out << (fleet->outcome->prediction_correct ? 1 : 0);
+  }
+  out << '\n';
 }
 
-void write_json_line(std::ostream& out, const TaskRecord& r) {
+void write_json_line(std::ostream& out, const TaskRecord& r, const TaskFleetInfo* fleet) {
   nlohmann::json j;
   j["task_id"] = r.task_id;
   j["robot"] = r.robot;
@@ -92,6 +113,37 @@ void write_json_line(std::ostream& out, const TaskRecord& r) {
                          {"avoidance_time_s", o.avoidance_time_s}});
   }
   j["obstacles"] = obstacles;
+  if (fleet != nullptr) {
+    j["deadline_source"] = fleet->deadline_source;
+    j["action"] = fleet->action;
+    if (const auto& p = fleet->prediction) {
+      j["prediction"] = {{"mode", to_string(p->mode)},
+                         {"verdict", to_string(p->verdict)},
+                         {"slack_s", p->slack_s},
+                         {"deadline_s", p->deadline_s},
+                         {"cet_s", p->cet_s},
+                         {"pat_s", p->pat_s},
+                         {"tat_s", p->tat_s},
+                         {"tafo_s", p->tafo_s},
+                         {"tafo_formula_s", p->tafo_formula_s},
+                         {"tmo_s", p->tmo_s},
+                         {"auxiliary_correction_s", p->auxiliary_correction_s},
+                         {"reduced", p->reduced},
+                         {"history_count", p->history_count},
+                         {"min_history", p->min_history}};
+    } else {
+      j["prediction"] = nullptr;
+    }
+    if (const auto& o = fleet->outcome) {
+      j["outcome"] = {{"deadline_met", o->deadline_met},
+                      {"judged", o->has_correctness},
+                      {"prediction_correct", o->prediction_correct},
+                      {"entered_main_history", o->entered_main_history},
+                      {"entered_auxiliary_history", o->entered_auxiliary_history}};
+    } else {
+      j["outcome"] = nullptr;
+    }
+  }
   out << j.dump() << '\n';
 }
 

@@ -463,6 +463,13 @@ SimRobot::SimRobot(const Scenario& scenario, std::size_t index, World& world, Gr
 
 Pose SimRobot::pose() const { return world_.pose(entity_); }
 
+void SimRobot::reseed(std::uint64_t seed) {
+  drive_.reseed(mix_seed(seed, 1));
+  laser_.reseed(mix_seed(seed, 2));
+  nav_.reseed(mix_seed(seed, 3));
+  rng_ = Rng(mix_seed(seed, 4));
+}
+
 std::vector<TaskRecord> SimRobot::take_finished() {
   std::vector<TaskRecord> out;
   out.swap(finished_);
@@ -498,7 +505,7 @@ Encounter* SimRobot::encounter_for(std::uint32_t track, Leg leg, const Vec2& whe
     }
     auto m = std::find(e.merged.begin(), e.merged.end(), track);
     if (m != e.merged.end()) {
-      if (tr != nullptr && Perception::is_moving(*tr) && !e.moving) {
+      if (tr != nullptr && !e.moving && walked_off(*tr, e)) {
         e.merged.erase(m);  // it walked off: not the fixed obstacle after all
         break;
       }
@@ -508,31 +515,37 @@ Encounter* SimRobot::encounter_for(std::uint32_t track, Leg leg, const Vec2& whe
   if (!create) {
     return nullptr;
   }
-  const bool maybe_fixed = tr == nullptr || !Perception::is_moving(*tr);
+  // A track that has not walked away from where it was first seen may be a fixed obstacle
+  // perceived again: its track lost behind the robot, or a second track on the same chair
+  // seen from another side, whose centroid slides as the visible face changes and so looks
+  // moving. It is the same obstacle: merge it with a fixed encounter of this leg that stood
+  // right there (out of sight now, or touching it).
+  const bool maybe_fixed = tr == nullptr || !Perception::is_moving(*tr) || !tr->left_origin;
   if (maybe_fixed) {
-    // A fixed obstacle perceived again (its track lost behind the robot, or seen from
-    // another side) is the same obstacle: merge with a fixed encounter of this leg that is
-    // out of sight now and stood right there.
     const double merge = scenario_.perception.merge_distance_m;
+    const double touch = scenario_.perception.same_obstacle_m;
     for (Encounter& e : encounters_) {
       if (e.leg != leg || e.frozen || e.moving) {
         continue;
       }
       const Track* old = perception_.find(e.track);
-      if (old != nullptr && old->visible) {
-        continue;  // both seen at once: two obstacles
-      }
-      double d = (e.position - where).norm();
+      double closest = std::numeric_limits<double>::infinity();
       if (old != nullptr && tr != nullptr) {
         for (const Vec2& p : old->points) {
           for (const Vec2& q : tr->points) {
-            d = std::min(d, (p - q).norm() + 0.5 * merge);
+            closest = std::min(closest, (p - q).norm());
           }
         }
       }
-      if (d < merge) {
+      bool same = false;
+      if (old != nullptr && old->visible) {
+        same = closest < touch;  // both seen at once: one obstacle only when they touch
+      } else {
+        same = std::min((e.position - where).norm(), closest + 0.5 * merge) < merge;
+      }
+      if (same) {
         e.merged.push_back(track);
-        if (e.final || old == nullptr) {
+        if ((e.final || old == nullptr) && (tr == nullptr || !Perception::is_moving(*tr))) {
           e.final = false;
           e.track = track;  // follow the live track from now on
         }
@@ -551,6 +564,12 @@ Encounter* SimRobot::encounter_for(std::uint32_t track, Leg leg, const Vec2& whe
     met_log_.emplace_back(where, encounters_.back().moving);
   }
   return &encounters_.back();
+}
+
+bool SimRobot::walked_off(const Track& track, const Encounter& e) const {
+  return track.left_origin ||
+         (track.position - e.position).norm() >
+             scenario_.perception.merge_distance_m + scenario_.perception.moving_displacement_m;
 }
 
 void SimRobot::refresh_class(Encounter& e) const {
@@ -588,14 +607,50 @@ void SimRobot::resolve_retired() {
   }
 }
 
+bool SimRobot::is_fleet_mate(const Track& track, double radius_m) const {
+  const double near = radius_m + 3.0;  // no track is wider than this
+  for (const Vec2& m : mates_) {
+    if ((track.position - m).squaredNorm() > near * near) {
+      continue;
+    }
+    int inside = 0;
+    for (const Vec2& p : track.points) {
+      inside += (p - m).squaredNorm() <= radius_m * radius_m ? 1 : 0;
+    }
+    if (!track.points.empty() && 2 * inside >= static_cast<int>(track.points.size())) {
+      return true;
+    }
+  }
+  return false;
+}
+
 void SimRobot::note_encounters(double t_s) {
   (void)t_s;
   const PerceptionConfig& pc = scenario_.perception;
   const Vec2 pos = pose().position;
   nav_.path_ahead(pc.path_lookahead_m, 0.25, ahead_);
   const Leg leg = counting_leg();
+  if (pc.fleet_known) {
+    // The fleet-mates' poses, as the fleet shares them.
+    if (mate_ids_.empty()) {  // every robot exists once the simulation runs
+      for (EntityId id = 1; id < world_.entity_count(); ++id) {
+        const EntityInfo& info = world_.entity(id);
+        if (info.kind == EntityKind::Robot && id != entity_ && info.body != nullptr) {
+          mate_ids_.push_back(id);
+        }
+      }
+    }
+    mates_.clear();
+    for (EntityId id : mate_ids_) {
+      mates_.push_back(world_.pose(id).position);
+    }
+  }
+  const double mate_r = 0.5 * std::hypot(def_.footprint_m.x(), def_.footprint_m.y()) + pc.fleet_margin_m;
   for (const Track& tr : perception_.tracks()) {
     if (!tr.visible || tr.observations < 2) {
+      continue;
+    }
+    if (pc.fleet_known && is_fleet_mate(tr, mate_r)) {
       continue;
     }
     bool met = false;
@@ -676,11 +731,11 @@ void SimRobot::begin_task(const TaskOrder& order, double t_s) {
   a.route = scenario_.route_key(order.home, order.goal);
   a.known_obstacles = scenario_.known_obstacle_points();
   a.deadline_s = order.deadline_s;
-  agent_.start(a, epoch(t_s));
   drive_.draw_speed_factor();
   nav_.start(scenario_.station(order.goal).position, def_.nav_speed_mps, pose(), perception_, t_s);
   phase_ = Phase::Outbound;
   next_progress_s_ = t_s;
+  agent_.start(a, epoch(t_s));  // last: a sink sees the robot on its task
 }
 
 void SimRobot::end_leg(Leg leg, double t_s) {
@@ -760,24 +815,15 @@ void SimRobot::end_leg(Leg leg, double t_s) {
   }
 }
 
-void SimRobot::finish_task(EndReason end, double t_s) {
-  if (end == EndReason::Completed) {
-    end_leg(Leg::Return, t_s);
-    agent_.home_reached(epoch(t_s));
-  } else {
-    if (phase_ == Phase::Outbound) {
-      end_leg(Leg::Outbound, t_s);
-    }
-    end_leg(Leg::Return, t_s);
-    if (end == EndReason::Aborted) {
-      agent_.abort(epoch(t_s));
-    } else {
-      agent_.cancel(epoch(t_s));
-    }
+void SimRobot::finish_task(EndReason end, double t_s, Phase next) {
+  const bool outbound = phase_ == Phase::Outbound;
+  if (end != EndReason::Completed && outbound) {
+    end_leg(Leg::Outbound, t_s);
   }
+  end_leg(Leg::Return, t_s);
   record_.end = end;
   record_.total_time_s = t_s - task_start_s_;
-  if (phase_ == Phase::Outbound) {
+  if (outbound) {
     record_.partial_time_s = record_.total_time_s;
   }
   record_.distance_m = distance_m_;
@@ -788,6 +834,27 @@ void SimRobot::finish_task(EndReason end, double t_s) {
   record_ = TaskRecord{};
   encounters_.clear();
   order_.reset();
+  phase_ = next;
+  // Last: a sink that reads the robot sees it off its task.
+  if (end == EndReason::Completed) {
+    agent_.home_reached(epoch(t_s));
+  } else if (end == EndReason::Aborted) {
+    agent_.abort(epoch(t_s));
+  } else {
+    agent_.cancel(epoch(t_s));
+  }
+}
+
+bool SimRobot::cancel(double t_s) {
+  if (!in_task()) {
+    return false;
+  }
+  const std::string home = order_->home;
+  finish_task(EndReason::Cancelled, t_s, Phase::Recover);
+  nav_.start(scenario_.station(home).position, def_.nav_speed_mps, pose(), perception_, t_s);
+  cmd_v_ = 0.0;
+  cmd_w_ = 0.0;
+  return true;
 }
 
 void SimRobot::think(double t_s, double dt_s, TaskSource& tasks) {
@@ -832,9 +899,9 @@ void SimRobot::think(double t_s, double dt_s, TaskSource& tasks) {
         record_.mean_velocity_outbound_mps =
             record_.partial_time_s > 0.0 ? distance_outbound_m_ / record_.partial_time_s : 0.0;
         end_leg(Leg::Outbound, t_s);
-        agent_.goal_reached(epoch(t_s));
         phase_ = Phase::AtGoal;
         dwell_until_s_ = t_s + rng_.uniform(scenario_.tasks.dwell_min_s, scenario_.tasks.dwell_max_s);
+        agent_.goal_reached(epoch(t_s));  // after the phase: a sink sees the robot at its goal
         tasks.on_event(Redraw::GoalReached, t_s);
       }
       break;
@@ -851,8 +918,7 @@ void SimRobot::think(double t_s, double dt_s, TaskSource& tasks) {
       cmd = nav_.update(p, scan, perception_, t_s, dt_s);
       if (nav_.state() == Navigator::State::Arrived) {
         cmd = NavOutput{};
-        finish_task(EndReason::Completed, t_s);
-        phase_ = Phase::Idle;
+        finish_task(EndReason::Completed, t_s, Phase::Idle);
         next_poll_s_ = t_s + rng_.uniform(scenario_.tasks.idle_min_s, scenario_.tasks.idle_max_s);
       }
       break;
@@ -868,8 +934,7 @@ void SimRobot::think(double t_s, double dt_s, TaskSource& tasks) {
   const bool in_task = phase_ == Phase::Outbound || phase_ == Phase::AtGoal || phase_ == Phase::Return;
   if (in_task && t_s - task_start_s_ > scenario_.tasks.abort_after_s) {
     const std::string home = order_->home;
-    finish_task(EndReason::Aborted, t_s);
-    phase_ = Phase::Recover;
+    finish_task(EndReason::Aborted, t_s, Phase::Recover);
     nav_.start(scenario_.station(home).position, def_.nav_speed_mps, p, perception_, t_s);
     cmd = NavOutput{};
   }
@@ -882,8 +947,14 @@ void SimRobot::think(double t_s, double dt_s, TaskSource& tasks) {
         nav_.deviation(p.position) > scenario_.navigation.deviation_m) {
       cause = nav_.detour_cause();
     }
+    const Track* cause_track = cause != 0 ? perception_.find(cause) : nullptr;
+    if (cause_track != nullptr && scenario_.perception.fleet_known &&
+        is_fleet_mate(*cause_track, 0.5 * std::hypot(def_.footprint_m.x(), def_.footprint_m.y()) +
+                                        scenario_.perception.fleet_margin_m)) {
+      cause = 0;  // a fleet-mate: known, not an unknown obstacle
+    }
     if (cause != 0) {
-      const Track* tr = perception_.find(cause);
+      const Track* tr = cause_track;
       if (Encounter* e = encounter_for(cause, leg, tr != nullptr ? tr->position : p.position, true)) {
         e->avoidance_s += dt_s;
       }

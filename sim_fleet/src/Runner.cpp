@@ -1,13 +1,19 @@
 #include <punctual/sim/Runner.hpp>
 
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
 #include <stdexcept>
 
+#include <punctual/app/ServiceConfig.hpp>
 #include <punctual/sim/Output.hpp>
 #include <punctual/sim/Simulation.hpp>
 
@@ -22,7 +28,43 @@ std::string clock_text(double s) {
   return o.str();
 }
 
+std::chrono::milliseconds millis(double s) {
+  return std::chrono::milliseconds(static_cast<long long>(std::llround(s * 1000.0)));
+}
+
+/// "r20240304T080000-1234": UTC now and the process id.
+std::string wall_clock_stamp() {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char text[40];
+  std::strftime(text, sizeof text, "r%Y%m%dT%H%M%S", &utc);
+  return std::string(text) + "-" + std::to_string(::getpid() % 100000);
+}
+
+ServiceConfig service_settings(const RunConfig& c) {
+  ServiceConfig sc = c.service_config.empty() ? parse_service_config("")
+                                              : load_service_config(c.service_config);
+  ConfigOverrides o;
+  o.domain_id = c.domain;
+  o.partition = c.partition;
+  o.qos_profiles = c.qos_profiles;
+  o.participant_profile = c.participant_profile;
+  o.min_history = c.min_history;
+  apply_overrides(sc, o);
+  return sc;
+}
+
 }  // namespace
+
+const char* to_string(ServiceMode mode) {
+  switch (mode) {
+    case ServiceMode::FullStack: return "full-stack";
+    case ServiceMode::InProcess: return "in-process";
+    case ServiceMode::None: return "none";
+  }
+  return "full-stack";
+}
 
 void validate_run_config(const RunConfig& c) {
   if (c.scenario.empty()) {
@@ -37,15 +79,134 @@ void validate_run_config(const RunConfig& c) {
   if (!(c.max_sim_hours > 0.0) || !std::isfinite(c.max_sim_hours)) {
     throw std::invalid_argument("max_sim_hours: must be finite and > 0");
   }
+  (void)parse_corrective_action(c.action);
+  if (!c.deadline.empty()) {
+    (void)parse_deadline_policy(c.deadline, "deadline");
+  }
+  if (!(c.service_timeout_s > 0.0) || !std::isfinite(c.service_timeout_s)) {
+    throw std::invalid_argument("service_timeout: must be finite and > 0");
+  }
+  if (!(c.connect_timeout_s > 0.0) || !std::isfinite(c.connect_timeout_s)) {
+    throw std::invalid_argument("connect_timeout: must be finite and > 0");
+  }
+  if (c.run_id) {
+    const bool ok = c.run_id->size() <= 24 &&
+                    std::all_of(c.run_id->begin(), c.run_id->end(), [](char ch) {
+                      return std::isalnum(static_cast<unsigned char>(ch)) != 0 || ch == '-' ||
+                             ch == '_' || ch == '.';
+                    });
+    if (!ok) {
+      throw std::invalid_argument("run_id: at most 24 letters, digits, '-', '_' or '.', got '" +
+                                  *c.run_id + "'");
+    }
+  }
+  if (c.service == ServiceMode::FullStack && c.min_history) {
+    throw std::invalid_argument(
+        "min_history: over the full stack the service's configuration decides (punctual-service "
+        "--min-history); it applies to --in-process only");
+  }
+  if (c.service == ServiceMode::None &&
+      (c.action != "log" || !c.deadline.empty() || c.min_history)) {
+    throw std::invalid_argument("service: action, deadline and min_history need a service "
+                                "(full stack or in-process)");
+  }
 }
 
-int run_simulation(const RunConfig& config, std::ostream& log, const std::atomic<bool>* stop) {
-  validate_run_config(config);
-  Scenario scenario = load_scenario(config.scenario);
+FleetRun::FleetRun(const RunConfig& config)
+    : FleetRun(config, (validate_run_config(config), load_scenario(config.scenario))) {}
+
+FleetRun::FleetRun(const RunConfig& config, Scenario scenario) {
+  {
+    RunConfig check = config;
+    check.scenario = scenario.name.empty() ? "<scenario>" : scenario.name;
+    validate_run_config(check);
+  }
+  if (config.fleet_known) {
+    scenario.perception.fleet_known = true;
+  }
   SimulationOptions options;
   options.seed = config.seed;
   options.max_tasks = config.tasks;
-  Simulation sim(std::move(scenario), options);
+  if (config.service != ServiceMode::None) {
+    FleetConfig fc;
+    fc.action = parse_corrective_action(config.action);
+    if (!config.deadline.empty()) {
+      fc.deadline = parse_deadline_policy(config.deadline, "deadline");
+    }
+    fc.seed = config.seed;
+    if (config.run_id) {
+      fc.run_id = *config.run_id;
+    } else if (config.service == ServiceMode::FullStack) {
+      fc.run_id = wall_clock_stamp();
+    }
+    const ServiceConfig sc = service_settings(config);
+    // The link is built before the fleet manager knows it, so the manager asks it through
+    // this forwarding source.
+    struct Estimates : EstimateSource {
+      ServiceLink* link = nullptr;
+      std::optional<RouteStatistics> estimate(const RouteKey& route) override {
+        return link != nullptr ? link->estimate(route) : std::nullopt;
+      }
+    };
+    estimates_ = std::make_unique<Estimates>();
+    fleet_ = std::make_unique<FleetManager>(fc, estimates_.get());
+    if (config.service == ServiceMode::InProcess) {
+      InProcessConfig ic;
+      ic.engine = sc.engine;
+      ic.environments = sc.environments;
+      link_ = make_in_process_link(ic, *fleet_);
+    } else {
+      DdsLinkConfig dc;
+      dc.dds = sc.dds;
+      dc.reply_timeout = millis(config.service_timeout_s);
+      dc.connect_timeout = millis(config.connect_timeout_s);
+      std::vector<std::string> robots;
+      for (const RobotDef& r : scenario.robots) {
+        robots.push_back(r.name);
+      }
+      if (scenario.tasks.routes.empty()) {
+        throw std::invalid_argument("tasks.routes: a scenario needs a route to run with a service");
+      }
+      const RouteKey probe =
+          scenario.route_key(scenario.tasks.routes[0].home, scenario.tasks.routes[0].goal);
+      link_ = make_dds_link(dc, robots, probe, *fleet_);
+    }
+    static_cast<Estimates*>(estimates_.get())->link = link_.get();
+    options.sink = &link_->agent_sink();
+    options.task_source = fleet_.get();
+  }
+  sim_ = std::make_unique<Simulation>(std::move(scenario), options);
+  if (fleet_) {
+    fleet_->attach(sim_.get());
+  }
+}
+
+FleetRun::~FleetRun() {
+  sim_.reset();
+  link_.reset();
+  fleet_.reset();
+}
+
+void FleetRun::step() {
+  sim_->step();
+  if (fleet_) {
+    fleet_->after_step();
+  }
+}
+
+std::optional<TaskFleetInfo> FleetRun::info(const std::string& task_id) const {
+  if (!fleet_) {
+    return std::nullopt;
+  }
+  return fleet_->info(task_id);
+}
+
+int run_simulation(const RunConfig& config, std::ostream& log, const std::atomic<bool>* stop) {
+  FleetRun run(config);
+  Simulation& sim = run.simulation();
+  if (run.link() != nullptr) {
+    log << "service: " << run.link()->describe() << ", action on MISS: " << config.action << '\n';
+  }
 
   std::ofstream file;
   std::ostream* out = &std::cout;
@@ -62,10 +223,12 @@ int run_simulation(const RunConfig& config, std::ostream& log, const std::atomic
   std::size_t written = 0;
   auto flush_rows = [&]() {
     for (; written < sim.results().size(); ++written) {
+      const TaskRecord& r = sim.results()[written];
+      const std::optional<TaskFleetInfo> info = run.info(r.task_id);
       if (config.format == "csv") {
-        write_csv_row(*out, sim.results()[written]);
+        write_csv_row(*out, r, info ? &*info : nullptr);
       } else {
-        write_json_line(*out, sim.results()[written]);
+        write_json_line(*out, r, info ? &*info : nullptr);
       }
     }
     out->flush();
@@ -89,16 +252,32 @@ int run_simulation(const RunConfig& config, std::ostream& log, const std::atomic
       eta = w / static_cast<double>(done) * static_cast<double>(config.tasks - done);
     }
     log << "\r[" << done << '/' << config.tasks << "] sim " << clock_text(sim.time_s()) << "  "
-        << std::fixed << std::setprecision(0) << rtf << "x real time  ETA " << clock_text(eta)
-        << "   " << (final ? "\n" : "") << std::flush;
+        << std::fixed << std::setprecision(0) << rtf << "x real time  ETA " << clock_text(eta);
+    if (run.fleet() != nullptr) {
+      const FleetStats fs = run.fleet()->stats();
+      log << "  predictions " << fs.prediction_mode << "  correct ";
+      if (fs.judged > 0) {
+        log << fs.correct << '/' << fs.judged << " (" << std::setprecision(1)
+            << 100.0 * fs.correct_rate() << " %)";
+      } else {
+        log << "-";
+      }
+    }
+    log << "   " << (final ? "\n" : "") << std::flush;
   };
   const double max_sim_s = config.max_sim_hours * 3600.0;
-  while (!sim.done() && sim.time_s() < max_sim_s && (stop == nullptr || !stop->load())) {
-    for (int i = 0; i < 200 && !sim.done(); ++i) {
-      sim.step();
+  try {
+    while (!sim.done() && sim.time_s() < max_sim_s && (stop == nullptr || !stop->load())) {
+      for (int i = 0; i < 200 && !sim.done(); ++i) {
+        run.step();
+      }
+      flush_rows();
+      show(false);
     }
-    flush_rows();
-    show(false);
+  } catch (...) {
+    flush_rows();  // keep what finished before the failure
+    log << '\n';
+    throw;
   }
   flush_rows();
   show(true);
@@ -121,6 +300,16 @@ int run_simulation(const RunConfig& config, std::ostream& log, const std::atomic
         << ", moving as fixed " << cs.moving_as_fixed << ", fixed as fixed " << cs.fixed_as_fixed
         << ", fixed as moving " << cs.fixed_as_moving << ", map geometry " << cs.known_as_unknown
         << ")\n";
+  }
+  if (run.fleet() != nullptr) {
+    const FleetStats fs = run.fleet()->stats();
+    log << "predictions " << fs.predictions << " (" << fs.prediction_mode
+        << " in PREDICTION mode, " << fs.predicted_miss << " MISS); correct " << fs.correct
+        << " of " << fs.judged << " judged";
+    if (fs.judged > 0) {
+      log << " (correct rate " << std::setprecision(3) << fs.correct_rate() << ")";
+    }
+    log << "; cancelled " << fs.cancelled << ", reassigned " << fs.reassigned << '\n';
   }
   return sim.results().size() >= config.tasks ? 0 : 2;
 }

@@ -558,7 +558,7 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
                  {"known_threshold_m", "cluster_gap_m", "min_cluster_points", "gate_m",
                   "track_timeout_s", "window_s", "classify_after_s", "moving_speed_mps", "moving_displacement_m",
                   "met_distance_m", "path_corridor_m", "path_lookahead_m", "merge_distance_m",
-                  "memory_s"});
+                  "memory_s", "fleet_known", "fleet_margin_m", "same_obstacle_m"});
       PerceptionConfig& c = sc.perception;
       opt_double(ctx, n, f, "known_threshold_m", c.known_threshold_m, 0.01, 2.0);
       opt_double(ctx, n, f, "cluster_gap_m", c.cluster_gap_m, 0.01, 5.0);
@@ -579,6 +579,11 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
       opt_double(ctx, n, f, "path_lookahead_m", c.path_lookahead_m, 0.0, 50.0);
       opt_double(ctx, n, f, "merge_distance_m", c.merge_distance_m, 0.0, 10.0);
       opt_double(ctx, n, f, "memory_s", c.memory_s, 0.0, 86400.0);
+      opt_double(ctx, n, f, "same_obstacle_m", c.same_obstacle_m, 0.0, 5.0);
+      if (n["fleet_known"]) {
+        c.fleet_known = as_bool(ctx, n["fleet_known"], join(f, "fleet_known"));
+      }
+      opt_double(ctx, n, f, "fleet_margin_m", c.fleet_margin_m, 0.0, 5.0);
     }
 
     // Robot defaults, then robots.

@@ -66,6 +66,21 @@ Simulation::Simulation(Scenario scenario, SimulationOptions options)
 
 Simulation::~Simulation() = default;
 
+void Simulation::seed_streams(std::uint64_t seed) {
+  task_rng_ = Rng(mix_seed(seed, hash_name("tasks")));
+  for (std::size_t i = 0; i < robots_.size(); ++i) {
+    robots_[i]->reseed(mix_seed(seed, hash_name(scenario_.robots[i].name)));
+  }
+  obstacles_->reseed(mix_seed(seed, hash_name("obstacles")));
+}
+
+void Simulation::reseed_noise(std::uint64_t salt) {
+  if (in_step_) {
+    throw std::logic_error("Simulation::reseed_noise called from inside step()");
+  }
+  seed_streams(mix_seed(mix_seed(options_.seed, hash_name("reseed")), salt));
+}
+
 std::vector<Pose> Simulation::robot_poses() const {
   std::vector<Pose> out;
   out.reserve(robots_.size());
@@ -76,15 +91,47 @@ std::vector<Pose> Simulation::robot_poses() const {
 }
 
 void Simulation::step() {
+  if (in_step_) {
+    throw std::logic_error("Simulation::step called from inside step() (from a sink or task source)");
+  }
+  struct Guard {
+    bool& flag;
+    explicit Guard(bool& f) : flag(f) { flag = true; }
+    ~Guard() { flag = false; }
+    Guard(const Guard&) = delete;
+    Guard& operator=(const Guard&) = delete;
+  } guard(in_step_);
   const double dt = scenario_.time_step_s;
   const double t = time_s_;
+  // Every order handed out is counted here, whoever makes it, and none is handed out past
+  // max_tasks.
+  class Counting : public TaskSource {
+   public:
+    Counting(Simulation& sim, TaskSource& inner) : sim_(sim), inner_(inner) {}
+    std::optional<TaskOrder> next_task(const std::string& robot, double t_s) override {
+      if (sim_.options_.max_tasks > 0 && sim_.tasks_started_ >= sim_.options_.max_tasks) {
+        return std::nullopt;
+      }
+      auto order = inner_.next_task(robot, t_s);
+      if (order) {
+        ++sim_.tasks_started_;
+      }
+      return order;
+    }
+    void on_event(Redraw event, double t_s) override { inner_.on_event(event, t_s); }
+
+   private:
+    Simulation& sim_;
+    TaskSource& inner_;
+  };
+  Counting source(*this, options_.task_source != nullptr ? *options_.task_source : *this);
   poses_ = robot_poses();
   obstacles_->update(t, dt, poses_, tasks_started_);
   for (auto& r : robots_) {
     r->sense(t);
   }
   for (auto& r : robots_) {
-    r->think(t, dt, *this);
+    r->think(t, dt, source);
   }
   for (auto& r : robots_) {
     r->act(dt);
@@ -126,6 +173,15 @@ void Simulation::run_tasks(double max_sim_s, const std::function<void(const Simu
   if (progress) {
     progress(*this);
   }
+}
+
+SimRobot* Simulation::find_robot(const std::string& name) {
+  for (auto& r : robots_) {
+    if (r->name() == name) {
+      return r.get();
+    }
+  }
+  return nullptr;
 }
 
 ClassifierStats Simulation::classifier() const {
@@ -197,7 +253,6 @@ std::optional<TaskOrder> Simulation::next_task(const std::string& robot, double 
   order.home = chosen->home;
   order.goal = chosen->goal;
   order.deadline_s = deadline_for(route_name(order.home, order.goal), t_s);
-  ++tasks_started_;
   return order;
 }
 

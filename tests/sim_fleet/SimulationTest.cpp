@@ -262,5 +262,42 @@ TEST(Simulation, RunConfigIsValidated) {
   EXPECT_NO_THROW(validate_run_config(c));
 }
 
+TEST(Simulation, AFixedObstacleIsCountedOncePerLeg) {
+  // A chair seen from another side forms a second track whose centroid slides as the face
+  // changes: it must join the chair's encounter, not count as a second (moving) obstacle.
+  Scenario sc = load_scenario(test::shipped("corridor"));
+  for (auto& f : sc.fixed_obstacles) {
+    f.after_tasks = 0;
+  }
+  for (auto& m : sc.moving_obstacles) {
+    m.after_tasks = 0;
+  }
+  int legs = 0;
+  int doubled = 0;
+  for (std::uint64_t seed : {1U, 4U}) {
+    SimulationOptions opt;
+    opt.seed = seed;
+    opt.max_tasks = 40;
+    Simulation sim(sc, opt);
+    sim.run_tasks(1e6);
+    ASSERT_EQ(sim.results().size(), 40U);
+    for (const TaskRecord& r : sim.results()) {
+      std::map<std::pair<int, EntityId>, int> counted;
+      for (const PerceivedObstacle& p : r.perceived) {
+        if (p.truth_kind == EntityKind::FixedUnknown) {
+          ++counted[{p.obstacle.leg == Leg::Outbound ? 0 : 1, p.truth_entity}];
+        }
+      }
+      for (const auto& kv : counted) {
+        ++legs;
+        doubled += kv.second > 1 ? 1 : 0;
+      }
+    }
+  }
+  ASSERT_GT(legs, 100);
+  // Before second tracks were merged: 11 of 137 (8 %); now 6 of 136.
+  EXPECT_LE(static_cast<double>(doubled), 0.06 * legs) << doubled << " of " << legs;
+}
+
 }  // namespace
 }  // namespace punctual::sim

@@ -46,6 +46,8 @@ class Laser {
   void scan(const World& world, const Pose& sensor, EntityId self, double t_s, Scan& out);
   /// The settings.
   const LaserConfig& config() const { return config_; }
+  /// Replaces the range-noise stream with one seeded by `seed`.
+  void reseed(std::uint64_t seed) { rng_ = Rng(seed); }
 
  private:
   void cast_known(const KnownMap& map, const Pose& sensor, Scan& out);

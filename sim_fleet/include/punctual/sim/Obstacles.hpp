@@ -33,6 +33,11 @@ class ObstacleField {
   /// A redraw event: fixed obstacles with this redraw policy are drawn again.
   void on_event(Redraw event, double t_s, const std::vector<Pose>& robots, std::size_t tasks_started);
 
+  /// Re-seeds every stream of the field (fixed obstacles' draws, each walker's motion and
+  /// pauses, arrivals) from `seed`, derived exactly as at construction; where every obstacle
+  /// is, and what it is doing, is kept.
+  void reseed(std::uint64_t seed);
+
   /// Every placement of a fixed obstacle so far.
   const std::vector<Placement>& placements() const { return placements_; }
   /// Fixed obstacles present now.

@@ -41,6 +41,9 @@ class DiffDrive {
   void draw_speed_factor();
   /// Stops at once (v = w = 0), e.g. when a task is aborted.
   void halt();
+  /// Replaces the slip/jitter/speed-factor stream with one seeded by `seed`; the current
+  /// slip state and speed factor are kept.
+  void reseed(std::uint64_t seed) { rng_ = Rng(seed); }
 
  private:
   RobotDef def_;
@@ -97,6 +100,9 @@ class Navigator {
   void path_ahead(double length_m, double step_m, std::vector<Vec2>& out) const;
   /// Replans so far (for this navigator's life).
   int replans() const { return replans_; }
+  /// Replaces the navigator's random stream (blocked-replan thresholds) with one seeded by
+  /// `seed`.
+  void reseed(std::uint64_t seed) { rng_ = Rng(seed); }
 
  private:
   bool replan(const Pose& pose, const Perception& perception, double t_s);
@@ -248,6 +254,22 @@ class SimRobot {
   void think(double t_s, double dt_s, TaskSource& tasks);
   /// Sends the wheel commands to the body.
   void act(double dt_s);
+  /// Cancels the task in progress (a fleet manager's corrective action): the agent reports
+  /// TaskFinished (Cancelled), the task's record ends as cancelled, and the robot drives
+  /// home unloaded (nav_speed_mps) without a task and is free again once docked. False (and
+  /// nothing changes) when the robot has no task. Call between steps, never from inside
+  /// step().
+  bool cancel(double t_s);
+  /// True while the robot is on a task (outbound, at its goal or on its way back).
+  bool in_task() const {
+    return phase_ == Phase::Outbound || phase_ == Phase::AtGoal || phase_ == Phase::Return;
+  }
+  /// The task in progress (nullopt when none).
+  const std::optional<TaskOrder>& order() const { return order_; }
+  /// Re-seeds every random stream of the robot (drive slip/jitter/speed factor, laser noise,
+  /// navigator, dwell and idle times) from `seed`, derived exactly as at construction; the
+  /// robot's state is kept.
+  void reseed(std::uint64_t seed);
 
   /// The robot's name.
   const std::string& name() const { return def_.name; }
@@ -279,11 +301,13 @@ class SimRobot {
  private:
   void begin_task(const TaskOrder& order, double t_s);
   void end_leg(Leg leg, double t_s);
-  void finish_task(EndReason end, double t_s);
+  void finish_task(EndReason end, double t_s, Phase next);
   void note_encounters(double t_s);
+  bool is_fleet_mate(const Track& track, double radius_m) const;
   void resolve_retired();
   Encounter* encounter_for(std::uint32_t track, Leg leg, const Vec2& where, bool create);
   void refresh_class(Encounter& e) const;
+  bool walked_off(const Track& track, const Encounter& e) const;
   void report(double t_s, bool force);
   Leg counting_leg() const { return phase_ == Phase::Outbound ? Leg::Outbound : Leg::Return; }
   double epoch(double t_s) const { return scenario_.start_epoch_s + t_s; }
@@ -323,6 +347,8 @@ class SimRobot {
   double next_traj_s_ = 0.0;
   std::vector<std::pair<Vec2, bool>> met_log_;
   std::vector<Vec2> ahead_;
+  std::vector<Vec2> mates_;        // fleet-mates' positions (perception.fleet_known)
+  std::vector<EntityId> mate_ids_;
   double cmd_v_ = 0.0;
   double cmd_w_ = 0.0;
 };

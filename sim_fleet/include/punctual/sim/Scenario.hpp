@@ -165,7 +165,16 @@ struct PerceptionConfig {
   double path_corridor_m = 0.45;     ///< met: lies this close to the path ahead, metres
   double path_lookahead_m = 3.0;     ///< how far ahead along the path that is checked
   double merge_distance_m = 0.6;     ///< fixed obstacles met again this close are the same
+  /// A second track whose points come this close to a visible fixed obstacle's, and that has
+  /// not walked away, is the same obstacle seen from another side, metres.
+  double same_obstacle_m = 0.35;
   double memory_s = 120.0;           ///< fixed obstacles out of sight are kept this long
+  /// Fleet robots share their poses (as a fleet manager's traffic layer does): a track
+  /// within `fleet_margin_m` of a fleet-mate's body is that fleet-mate, not an unknown
+  /// obstacle, and is never counted or reported (it is still seen and avoided). Off by
+  /// default: robots then count one another as unknown obstacles.
+  bool fleet_known = false;
+  double fleet_margin_m = 0.35;      ///< around a fleet-mate's bounding circle, metres
 };
 
 /// Navigation (global planner and local controller).
