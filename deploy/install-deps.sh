@@ -14,7 +14,7 @@ packages=(
   libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   libbenchmark-dev
   cyclonedds-dev cyclonedds-tools
-  gnuplot-nox tzdata
+  gnuplot-nox tzdata openssl
 )
 
 missing=()

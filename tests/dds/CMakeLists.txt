@@ -44,3 +44,21 @@ punctual_add_dds_test(punctual_dds_integration_tests
     PUNCTUAL_QOS_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/punctual_profiles.xml"
 )
 add_dependencies(punctual_dds_integration_tests punctual_dds_test_agent punctual_dds_cyclone_reader)
+
+# DDS Security: a secure dashboard in its own process (exit checks), and the tests, which
+# make a PKI with deploy/security/make-pki.sh in a temporary directory at test time.
+add_executable(punctual_dds_secure_peer DdsSecurePeer.cpp)
+target_link_libraries(punctual_dds_secure_peer PRIVATE punctual::dds punctual::warnings)
+set_target_properties(punctual_dds_secure_peer PROPERTIES
+  OUTPUT_NAME punctual-dds-secure-peer RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+
+punctual_add_dds_test(punctual_dds_security_tests
+  SOURCES SecurityTest.cpp TestSupport.cpp
+  LIBS punctual::dds
+  LABELS integration
+  DEFINITIONS
+    PUNCTUAL_SECURE_PEER="$<TARGET_FILE:punctual_dds_secure_peer>"
+    PUNCTUAL_MAKE_PKI="${PROJECT_SOURCE_DIR}/deploy/security/make-pki.sh"
+    PUNCTUAL_QOS_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/punctual_profiles.xml"
+)
+add_dependencies(punctual_dds_security_tests punctual_dds_secure_peer)

@@ -108,16 +108,28 @@ void ChildProcess::kill_now() {
 }
 
 int ChildProcess::wait_exit(std::chrono::milliseconds timeout) {
-  if (pid_ <= 0) return -1;
+  const ExitStatus status = wait_status(timeout);
+  return status.exited ? status.code : -1;
+}
+
+ExitStatus ChildProcess::wait_status(std::chrono::milliseconds timeout) {
+  ExitStatus result;
+  if (pid_ <= 0) return result;
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   for (;;) {
     int status = 0;
     const pid_t r = ::waitpid(pid_, &status, WNOHANG);
     if (r == pid_) {
       pid_ = -1;
-      return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      result.exited = WIFEXITED(status);
+      result.code = result.exited ? WEXITSTATUS(status) : -1;
+      result.signal = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
+      return result;
     }
-    if (std::chrono::steady_clock::now() >= deadline) return -1;
+    if (std::chrono::steady_clock::now() >= deadline) {
+      result.timed_out = true;
+      return result;
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
 }

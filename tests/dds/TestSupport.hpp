@@ -62,6 +62,14 @@ class Collector {
   std::vector<T> values_;
 };
 
+/// How a child process ended.
+struct ExitStatus {
+  bool timed_out = false;  ///< still running when the wait ended
+  bool exited = false;     ///< ended by exit() or returning from main (`code` is valid)
+  int code = -1;           ///< exit code when `exited`
+  int signal = 0;          ///< the signal that killed it, 0 when none
+};
+
 /// A child process with its stdout on a pipe; killed (SIGKILL) and reaped on destruction.
 class ChildProcess {
  public:
@@ -80,6 +88,8 @@ class ChildProcess {
   void kill_now();
   /// Waits for the child to exit, at most `timeout`; its exit code, or -1 on timeout/signal.
   int wait_exit(std::chrono::milliseconds timeout);
+  /// Waits for the child to end, at most `timeout`, and tells how it ended.
+  ExitStatus wait_status(std::chrono::milliseconds timeout);
 
  private:
   pid_t pid_ = -1;

@@ -1,6 +1,7 @@
 #include <punctual/dds/DdsParticipant.hpp>
 
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <mutex>
@@ -122,7 +123,102 @@ class ProfileRegistry {
   std::map<std::string, std::string> owner_;            // name -> first file defining it
 };
 
+// DDS Security plugin and property names (Fast DDS 2.9 builtin plugins).
+constexpr const char* kAuthPrefix = "dds.sec.auth.builtin.PKI-DH.";
+constexpr const char* kAccessPrefix = "dds.sec.access.builtin.Access-Permissions.";
+
+std::string file_uri(const std::string& absolute_path) { return "file://" + absolute_path; }
+
+// Fills `path` from the directory when empty, makes it absolute, and checks it is readable.
+void resolve_file(std::string& path, const std::string& derived, const char* field) {
+  const std::string full = std::string("dds.security.") + field;
+  if (path.empty()) path = derived;
+  if (path.empty()) {
+    throw std::invalid_argument(full + ": no file given (set it, or dds.security.directory and "
+                                       "dds.security.identity)");
+  }
+  std::error_code ec;
+  const std::filesystem::path absolute = std::filesystem::absolute(path, ec);
+  if (!ec) path = absolute.lexically_normal().string();
+  if (std::filesystem::is_directory(path, ec) || !readable(path)) {
+    throw std::invalid_argument(full + ": cannot read file '" + path + "'");
+  }
+}
+
+// Secure participants still alive, deleted by an exit handler. Fast DDS 2.9 crashes in its
+// own static clean-up when a secure participant outlives main(): OpenSSL's exit handler has
+// already run by then. The handler is registered after the first secure participant exists,
+// hence after OpenSSL registered its own, so it runs first (exit handlers run in reverse).
+class SecureRegistry {
+ public:
+  static SecureRegistry& instance() {
+    static SecureRegistry* registry = new SecureRegistry();  // never destroyed: used at exit
+    return *registry;
+  }
+  void add(DdsParticipant::Impl* impl) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    live_.insert(impl);
+    if (!handler_registered_) {
+      handler_registered_ = true;
+      std::atexit([] { SecureRegistry::instance().destroy_all(); });
+    }
+  }
+  void remove(DdsParticipant::Impl* impl) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    live_.erase(impl);
+  }
+
+ private:
+  void destroy_all() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (DdsParticipant::Impl* impl : live_) impl->destroy();
+    live_.clear();
+  }
+
+  std::mutex mutex_;
+  std::set<DdsParticipant::Impl*> live_;
+  bool handler_registered_ = false;
+};
+
 }  // namespace
+
+DdsSecurityConfig security_from_directory(const std::string& directory,
+                                          const std::string& identity) {
+  DdsSecurityConfig security;
+  security.directory = directory;
+  security.identity = identity;
+  return security;
+}
+
+DdsSecurityConfig resolve_security(const DdsSecurityConfig& security) {
+  DdsSecurityConfig r = security;
+  std::string dir;
+  if (!r.directory.empty()) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(r.directory, ec)) {
+      throw std::invalid_argument("dds.security.directory: not a directory '" + r.directory + "'");
+    }
+    if (r.identity.empty()) {
+      throw std::invalid_argument(
+          "dds.security.identity: must name the participant's credentials in '" + r.directory +
+          "' (e.g. service, agent-1, dashboard, fleet-manager)");
+    }
+    if (r.identity.find('/') != std::string::npos || r.identity == "." || r.identity == "..") {
+      throw std::invalid_argument("dds.security.identity: not a participant name '" +
+                                  r.identity + "'");
+    }
+    dir = r.directory + "/";
+  }
+  const std::string own = dir.empty() ? std::string() : dir + r.identity + "/";
+  resolve_file(r.identity_ca, dir.empty() ? "" : dir + "identity_ca.pem", "identity_ca");
+  resolve_file(r.identity_certificate, own.empty() ? "" : own + "cert.pem",
+               "identity_certificate");
+  resolve_file(r.private_key, own.empty() ? "" : own + "key.pem", "private_key");
+  resolve_file(r.permissions_ca, dir.empty() ? "" : dir + "permissions_ca.pem", "permissions_ca");
+  resolve_file(r.governance, dir.empty() ? "" : dir + "governance.p7s", "governance");
+  resolve_file(r.permissions, dir.empty() ? "" : dir + "permissions.p7s", "permissions");
+  return r;
+}
 
 std::string default_profiles_file() {
   if (const char* env = std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE"); env != nullptr && *env) {
@@ -144,10 +240,12 @@ void validate_config(const DdsConfig& config) {
   if (config.name.empty()) {
     throw std::invalid_argument("dds.name: must not be empty");
   }
+  if (config.security) resolve_security(*config.security);
 }
 
 DdsParticipant::Impl::Impl(const DdsConfig& cfg) : config(cfg) {
   validate_config(config);
+  if (config.security) config.security = resolve_security(*config.security);
   if (config.profiles_file.empty()) config.profiles_file = default_profiles_file();
   const std::set<std::string> defined = ProfileRegistry::instance().load(config.profiles_file);
   // Fail now, not at the first writer, when the file lacks a profile we use.
@@ -168,11 +266,36 @@ DdsParticipant::Impl::Impl(const DdsConfig& cfg) : config(cfg) {
                              config.participant_profile + "' in '" + config.profiles_file + "'");
   }
   pqos.name(config.name);
+  if (config.security) {
+    const DdsSecurityConfig& sec = *config.security;
+    auto& props = pqos.properties().properties();
+    auto set = [&props](const std::string& name, const std::string& value) {
+      props.emplace_back(name, value);
+    };
+    set("dds.sec.auth.plugin", "builtin.PKI-DH");
+    set(std::string(kAuthPrefix) + "identity_ca", file_uri(sec.identity_ca));
+    set(std::string(kAuthPrefix) + "identity_certificate", file_uri(sec.identity_certificate));
+    set(std::string(kAuthPrefix) + "private_key", file_uri(sec.private_key));
+    set("dds.sec.access.plugin", "builtin.Access-Permissions");
+    set(std::string(kAccessPrefix) + "permissions_ca", file_uri(sec.permissions_ca));
+    set(std::string(kAccessPrefix) + "governance", file_uri(sec.governance));
+    set(std::string(kAccessPrefix) + "permissions", file_uri(sec.permissions));
+    set("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+  }
   participant = factory->create_participant(static_cast<fdds::DomainId_t>(config.domain_id), pqos);
   if (participant == nullptr) {
+    if (config.security) {
+      throw std::runtime_error(
+          "dds.security: Fast DDS refused the credentials of '" +
+          config.security->identity_certificate +
+          "' (certificate not signed by the identity CA, key not matching, a document not "
+          "signed by the permissions CA, no grant for this subject, or domain " +
+          std::to_string(config.domain_id) + " not covered); its log above names the cause");
+    }
     throw std::runtime_error("dds: could not create a participant on domain " +
                              std::to_string(config.domain_id));
   }
+  if (config.security) SecureRegistry::instance().add(this);
   try {
     fdds::PublisherQos pub_qos = fdds::PUBLISHER_QOS_DEFAULT;
     fdds::SubscriberQos sub_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
@@ -197,12 +320,16 @@ DdsParticipant::Impl::Impl(const DdsConfig& cfg) : config(cfg) {
       }
     }
   } catch (...) {
+    if (config.security) SecureRegistry::instance().remove(this);
     destroy();
     throw;
   }
 }
 
-DdsParticipant::Impl::~Impl() { destroy(); }
+DdsParticipant::Impl::~Impl() {
+  if (config.security) SecureRegistry::instance().remove(this);
+  destroy();
+}
 
 void DdsParticipant::Impl::destroy() {
   if (participant == nullptr) return;

@@ -32,6 +32,18 @@ inline bool poll_until(const std::function<bool()>& done, std::chrono::milliseco
   }
 }
 
+/// With DDS Security on, the likely cause of a refused endpoint: the grant of this
+/// participant's identity does not allow `action` on `topic` in our partition.
+inline std::string permission_hint(const DdsParticipant::Impl& participant, const char* action,
+                                   const char* topic) {
+  if (!participant.config.security) return "";
+  const DdsSecurityConfig& sec = *participant.config.security;
+  const std::string who = sec.identity.empty() ? sec.identity_certificate : sec.identity;
+  return std::string(" (DDS Security: the permissions of '") + who + "' in '" + sec.permissions +
+         "' must allow it to " + action + " '" + topic + "' in partition '" +
+         participant.config.partition + "')";
+}
+
 /// A DataWriter of IDL type `Wire` (PubSubType `Support`) on one topic.
 template <typename Wire, typename Support>
 class TypedWriter {
@@ -42,7 +54,8 @@ class TypedWriter {
     writer_ = participant.publisher->create_datawriter(&t, participant.writer_qos(profile));
     if (writer_ == nullptr) {
       throw std::runtime_error(std::string("dds: could not create a writer on '") + topic +
-                               "' with profile '" + profile + "'");
+                               "' with profile '" + profile + "'" +
+                               permission_hint(participant, "publish", topic));
     }
   }
   ~TypedWriter() {
@@ -98,7 +111,8 @@ class TypedReader : public fdds::DataReaderListener {
                                                         fdds::StatusMask::all());
     if (reader_ == nullptr) {
       throw std::runtime_error(std::string("dds: could not create a reader on '") + topic +
-                               "' with profile '" + profile + "'");
+                               "' with profile '" + profile + "'" +
+                               permission_hint(participant, "subscribe to", topic));
     }
   }
   ~TypedReader() override {

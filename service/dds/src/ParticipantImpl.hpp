@@ -36,8 +36,10 @@ class DdsParticipant::Impl {
   eprosima::fastdds::dds::Publisher* publisher = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber = nullptr;
 
- private:
+  /// Deletes every contained entity, then the participant (idempotent).
   void destroy();
+
+ private:
 
   std::mutex mutex_;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;

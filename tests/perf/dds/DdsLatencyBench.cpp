@@ -1,19 +1,26 @@
 // punctual-bench-dds: one-way latency (round trip / 2) of a Prediction-sized sample,
 // (1) through bare Fast DDS DataWriter/DataReader listeners and (2) through our
-// DdsServiceOutputWriter / DdsServiceOutputReader (both delivery modes), in one run, on the
-// loopback-only participant profile with the same reliable QoS. Prints median, p99, ratio.
+// DdsServiceOutputWriter / DdsServiceOutputReader (both delivery modes), each without and
+// with DDS Security, in one run, on the loopback-only participant profile with the same
+// reliable QoS. Prints median, p99 and ratios.
+//
+// Every variant has the same topology: four participants (ping writer, echo reader, echo
+// writer, pong reader), the ping in one partition and the pong in another, on topic
+// punctual_prediction, so that the secure variants run under the real permissions: the
+// writers hold the "service" identity, the readers the "dashboard" one. Each variant has a
+// domain of its own (D .. D+5), so that no participant discovers, or must authenticate, the
+// participants of the other variants.
 //
 // Usage: punctual-bench-dds [--samples N] [--warmup N] [--domain D] [--profiles FILE]
-#include <algorithm>
+//                           [--pki DIR | --no-secure]
 #include <chrono>
-#include <condition_variable>
+#include <cstdint>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <exception>
 #include <functional>
 #include <memory>
-#include <mutex>
+#include <optional>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -21,10 +28,12 @@
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/publisher/qos/PublisherQos.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 
 #include <punctual/dds/Converters.hpp>
@@ -32,16 +41,21 @@
 #include <punctual/dds/Names.hpp>
 #include <punctual/idl/PunctualPubSubTypes.h>
 
+#include "BenchSupport.hpp"
+
 namespace {
 
 namespace fdds = eprosima::fastdds::dds;
-using Clock = std::chrono::steady_clock;
+using punctual::bench::Clock;
+using punctual::bench::EchoLatch;
 
 struct Options {
   int samples = 5000;
   int warmup = 300;
   int domain = 143;
   std::string profiles = PUNCTUAL_QOS_FILE;
+  std::string pki;     // empty: a PKI is made for the run
+  bool secure = true;  // false: --no-secure
 };
 
 Options parse(int argc, char** argv) {
@@ -56,10 +70,13 @@ Options parse(int argc, char** argv) {
     else if (arg == "--warmup") o.warmup = std::stoi(value());
     else if (arg == "--domain") o.domain = std::stoi(value());
     else if (arg == "--profiles") o.profiles = value();
+    else if (arg == "--pki") o.pki = value();
+    else if (arg == "--no-secure") o.secure = false;
     else throw std::invalid_argument("unknown argument " + arg);
   }
   if (o.samples < 10) throw std::invalid_argument("--samples: must be >= 10");
   if (o.warmup < 0) throw std::invalid_argument("--warmup: must be >= 0");
+  if (o.domain < 0 || o.domain > 227) throw std::invalid_argument("--domain: must be 0..227");
   return o;
 }
 
@@ -87,89 +104,28 @@ punctual::PredictionMessage prediction_sample() {
   return m;
 }
 
-// Waits for the pong carrying sequence number `seq`.
-class PongLatch {
- public:
-  void arrived(double seq) {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      last_ = seq;
-    }
-    cv_.notify_one();
+// Where a variant's participants live: a domain of its own (so that the participants of
+// other variants are not discovered, nor authenticated, at all), secure with the PKI.
+struct Space {
+  int domain = 0;
+  std::string profiles;
+  std::string pki;  // empty: security off
+
+  Space with_domain(int d) const { return Space{d, profiles, pki}; }
+  punctual::DdsConfig config(const std::string& name, const std::string& partition,
+                             const std::string& identity) const {
+    return punctual::bench::participant_config(domain, profiles, name, partition, pki, identity);
   }
-  bool wait(double seq, std::chrono::milliseconds timeout) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    return cv_.wait_for(lock, timeout, [&] { return last_ >= seq; });
-  }
-
- private:
-  std::mutex mutex_;
-  std::condition_variable cv_;
-  double last_ = -1.0;
 };
 
-struct Result {
-  std::string name;
-  std::vector<double> one_way_us;
-  int lost = 0;
-};
-
-double percentile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  const auto idx = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5);
-  return v[std::min(idx, v.size() - 1)];
-}
-
-// One variant under test: `ping(seq)` sends, `latch` sees the echo come back.
-struct Variant {
-  std::string name;
-  PongLatch* latch = nullptr;
-  std::function<void(double)> ping;
-  Result result;
-  double next_seq = 0.0;
-};
-
-// One round trip of `v`; records it unless warming up.
-void round_trip(Variant& v, bool record) {
-  const double seq = v.next_seq;
-  v.next_seq += 1.0;
+// One round trip through `ping`, echoed back to `latch`; one way = round trip / 2.
+std::optional<double> one_way(const std::function<void(std::uint64_t)>& ping, EchoLatch& latch,
+                              std::uint64_t seq) {
   const auto t0 = Clock::now();
-  v.ping(seq);
-  if (!v.latch->wait(seq, std::chrono::milliseconds(1000))) {
-    ++v.result.lost;
-    return;
-  }
+  ping(seq);
+  if (!latch.wait(seq, std::chrono::milliseconds(1000))) return std::nullopt;
   const auto t1 = Clock::now();
-  if (record) {
-    v.result.one_way_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count() / 2.0);
-  }
-}
-
-// Warm-up, then blocks of 50 round trips per variant in turn, so that drifts of the
-// machine (other load, frequency) hit every variant alike.
-void measure_interleaved(std::vector<Variant>& variants, const Options& o) {
-  for (Variant& v : variants) {
-    v.result.name = v.name;
-    for (int i = 0; i < o.warmup; ++i) round_trip(v, false);
-  }
-  constexpr int kBlock = 50;
-  for (int done = 0; done < o.samples; done += kBlock) {
-    const int n = std::min(kBlock, o.samples - done);
-    for (Variant& v : variants) {
-      for (int i = 0; i < n; ++i) round_trip(v, true);
-    }
-  }
-}
-
-punctual::DdsConfig local_config(const Options& o, const std::string& name,
-                                 const std::string& partition = "") {
-  punctual::DdsConfig c;
-  c.domain_id = o.domain;
-  c.profiles_file = o.profiles;
-  c.participant_profile = punctual::dds::kProfileParticipantLocal;
-  c.partition = partition;
-  c.name = name;
-  return c;
+  return std::chrono::duration<double, std::micro>(t1 - t0).count() / 2.0;
 }
 
 // ---- bare Fast DDS ---------------------------------------------------------------------
@@ -191,77 +147,95 @@ class Bare {
     std::function<void(punctual::msg::Prediction&)> f_;
   };
 
-  // The participants come from DdsParticipant (same profile as ours); everything on the
-  // data path is plain Fast DDS.
-  Bare(const Options& o, PongLatch& latch)
-      : a_holder_(local_config(o, "bench_bare_a")),
-        b_holder_(local_config(o, "bench_bare_b")),
-        echo_listener_([this](punctual::msg::Prediction& s) { pong_writer_->write(&s); }),
-        pong_listener_([&latch](punctual::msg::Prediction& s) { latch.arrived(s.made_at_s()); }) {
-    a_ = &a_holder_.native();
-    b_ = &b_holder_.native();
-    for (auto* p : {a_, b_}) {
-      fdds::TypeSupport type(new punctual::msg::PredictionPubSubType());
-      type.register_type(p);
-    }
-    const std::string type_name = punctual::dds::kTypePrediction;
-    auto* a_pub = a_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-    auto* a_sub = a_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-    auto* b_pub = b_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-    auto* b_sub = b_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-    fdds::DataWriterQos wqos;
-    fdds::DataReaderQos rqos;
-    if (a_pub->get_datawriter_qos_from_profile(punctual::dds::kProfileStateWriter, wqos) !=
-            ReturnCode_t::RETCODE_OK ||
-        a_sub->get_datareader_qos_from_profile(punctual::dds::kProfileStateReader, rqos) !=
-            ReturnCode_t::RETCODE_OK) {
-      throw std::runtime_error("bare: state profiles missing");
-    }
-    auto* a_ping = a_->create_topic("bench_bare_ping", type_name, fdds::TOPIC_QOS_DEFAULT);
-    auto* a_pong = a_->create_topic("bench_bare_pong", type_name, fdds::TOPIC_QOS_DEFAULT);
-    auto* b_ping = b_->create_topic("bench_bare_ping", type_name, fdds::TOPIC_QOS_DEFAULT);
-    auto* b_pong = b_->create_topic("bench_bare_pong", type_name, fdds::TOPIC_QOS_DEFAULT);
-    ping_writer_ = a_pub->create_datawriter(a_ping, wqos);
-    pong_writer_ = b_pub->create_datawriter(b_pong, wqos);
-    b_sub->create_datareader(b_ping, rqos, &echo_listener_);
-    a_sub->create_datareader(a_pong, rqos, &pong_listener_);
-    if (ping_writer_ == nullptr || pong_writer_ == nullptr) {
-      throw std::runtime_error("bare: writer failed");
-    }
-    wait_matched(ping_writer_);
-    wait_matched(pong_writer_);
+  // The participants come from DdsParticipant (same profile and security as ours);
+  // everything on the data path is plain Fast DDS.
+  Bare(const Space& space, const std::string& tag, EchoLatch& latch)
+      : echo_listener_([this](punctual::msg::Prediction& s) { pong_writer_->write(&s); }),
+        pong_listener_([&latch](punctual::msg::Prediction& s) {
+          latch.arrived(static_cast<std::uint64_t>(s.made_at_s()));
+        }),
+        a_tx_(space.config("bench_bare_a_tx", "bench_bare_ping_" + tag, "service")),
+        b_rx_(space.config("bench_bare_b_rx", "bench_bare_ping_" + tag, "dashboard")),
+        b_tx_(space.config("bench_bare_b_tx", "bench_bare_pong_" + tag, "service")),
+        a_rx_(space.config("bench_bare_a_rx", "bench_bare_pong_" + tag, "dashboard")) {
+    ping_writer_ = writer(a_tx_, "bench_bare_ping_" + tag);
+    pong_writer_ = writer(b_tx_, "bench_bare_pong_" + tag);
+    reader(b_rx_, "bench_bare_ping_" + tag, &echo_listener_);
+    reader(a_rx_, "bench_bare_pong_" + tag, &pong_listener_);
+    wait_matched(ping_writer_, "bare " + tag + " ping");
+    wait_matched(pong_writer_, "bare " + tag + " pong");
   }
   ~Bare() {
     // Entities first (their listeners are members), then the participants go with the holders.
-    a_->delete_contained_entities();
-    b_->delete_contained_entities();
+    for (auto* p : {&a_tx_, &b_rx_, &b_tx_, &a_rx_}) p->native().delete_contained_entities();
   }
 
-  void ping(punctual::msg::Prediction& sample, double seq) {
-    sample.made_at_s(seq);
-    ping_writer_->write(&sample);
+  void ping(std::uint64_t seq) {
+    sample_.made_at_s(static_cast<double>(seq));
+    ping_writer_->write(&sample_);
   }
 
  private:
-  static void wait_matched(fdds::DataWriter* w) {
-    const auto deadline = Clock::now() + std::chrono::seconds(10);
+  static fdds::Topic* topic(fdds::DomainParticipant& p) {
+    fdds::TypeSupport type(new punctual::msg::PredictionPubSubType());
+    type.register_type(&p);
+    fdds::Topic* t = p.create_topic(punctual::dds::kTopicPrediction, punctual::dds::kTypePrediction,
+                                    fdds::TOPIC_QOS_DEFAULT);
+    if (t == nullptr) throw std::runtime_error("bare: topic failed");
+    return t;
+  }
+  static fdds::DataWriter* writer(punctual::DdsParticipant& holder, const std::string& partition) {
+    fdds::DomainParticipant& p = holder.native();
+    fdds::PublisherQos qos = fdds::PUBLISHER_QOS_DEFAULT;
+    qos.partition().push_back(partition.c_str());
+    fdds::Publisher* pub = p.create_publisher(qos);
+    fdds::DataWriterQos wqos;
+    if (pub == nullptr ||
+        pub->get_datawriter_qos_from_profile(punctual::dds::kProfileStateWriter, wqos) !=
+            ReturnCode_t::RETCODE_OK) {
+      throw std::runtime_error("bare: publisher or state writer profile missing");
+    }
+    fdds::DataWriter* w = pub->create_datawriter(topic(p), wqos);
+    if (w == nullptr) throw std::runtime_error("bare: writer failed");
+    return w;
+  }
+  static void reader(punctual::DdsParticipant& holder, const std::string& partition,
+                     Listener* listener) {
+    fdds::DomainParticipant& p = holder.native();
+    fdds::SubscriberQos qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+    qos.partition().push_back(partition.c_str());
+    fdds::Subscriber* sub = p.create_subscriber(qos);
+    fdds::DataReaderQos rqos;
+    if (sub == nullptr ||
+        sub->get_datareader_qos_from_profile(punctual::dds::kProfileStateReader, rqos) !=
+            ReturnCode_t::RETCODE_OK) {
+      throw std::runtime_error("bare: subscriber or state reader profile missing");
+    }
+    if (sub->create_datareader(topic(p), rqos, listener) == nullptr) {
+      throw std::runtime_error("bare: reader failed");
+    }
+  }
+  static void wait_matched(fdds::DataWriter* w, const std::string& what) {
+    const auto deadline = Clock::now() + punctual::bench::kMatchTimeout;
     fdds::PublicationMatchedStatus s;
     do {
       w->get_publication_matched_status(s);
       if (s.current_count > 0) return;
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     } while (Clock::now() < deadline);
-    throw std::runtime_error("bare: no match within 10 s");
+    throw punctual::bench::NoMatch(what + ": no match within 30 s");
   }
 
-  punctual::DdsParticipant a_holder_;
-  punctual::DdsParticipant b_holder_;
+  // Listeners before the participants: destroyed after every reader that points to them.
   Listener echo_listener_;
   Listener pong_listener_;
-  fdds::DomainParticipant* a_ = nullptr;
-  fdds::DomainParticipant* b_ = nullptr;
+  punctual::DdsParticipant a_tx_;
+  punctual::DdsParticipant b_rx_;
+  punctual::DdsParticipant b_tx_;
+  punctual::DdsParticipant a_rx_;
   fdds::DataWriter* ping_writer_ = nullptr;
   fdds::DataWriter* pong_writer_ = nullptr;
+  punctual::msg::Prediction sample_ = punctual::dds::to_idl(prediction_sample());
 };
 
 // ---- through our classes ---------------------------------------------------------------
@@ -269,12 +243,11 @@ class Bare {
 // Ping in one partition, pong in another, so each reader hears only its peer.
 class Ours {
  public:
-  Ours(const Options& o, punctual::DeliveryMode mode, PongLatch& latch)
-      : tag_(std::to_string(static_cast<int>(mode))),
-        a_tx_(local_config(o, "bench_a_tx", "bench_ping_" + tag_)),
-        b_rx_(local_config(o, "bench_b_rx", "bench_ping_" + tag_)),
-        b_tx_(local_config(o, "bench_b_tx", "bench_pong_" + tag_)),
-        a_rx_(local_config(o, "bench_a_rx", "bench_pong_" + tag_)),
+  Ours(const Space& space, const std::string& tag, punctual::DeliveryMode mode, EchoLatch& latch)
+      : a_tx_(space.config("bench_a_tx", "bench_ping_" + tag, "service")),
+        b_rx_(space.config("bench_b_rx", "bench_ping_" + tag, "dashboard")),
+        b_tx_(space.config("bench_b_tx", "bench_pong_" + tag, "service")),
+        a_rx_(space.config("bench_a_rx", "bench_pong_" + tag, "dashboard")),
         a_dispatch_(mode),
         b_dispatch_(mode),
         ping_writer_(a_tx_),
@@ -286,12 +259,12 @@ class Ours {
     echo_reader_ = std::make_unique<punctual::DdsServiceOutputReader>(b_rx_, echo, b_dispatch_);
     punctual::ServiceOutputCallbacks pong;
     pong.on_prediction = [&latch](const punctual::PredictionMessage& m) {
-      latch.arrived(m.made_at_s);
+      latch.arrived(static_cast<std::uint64_t>(m.made_at_s));
     };
     pong_reader_ = std::make_unique<punctual::DdsServiceOutputReader>(a_rx_, pong, a_dispatch_);
-    if (!ping_writer_.wait_for_prediction_readers(1, std::chrono::seconds(10)) ||
-        !pong_writer_.wait_for_prediction_readers(1, std::chrono::seconds(10))) {
-      throw std::runtime_error("punctual::dds: no match within 10 s");
+    if (!ping_writer_.wait_for_prediction_readers(1, punctual::bench::kMatchTimeout) ||
+        !pong_writer_.wait_for_prediction_readers(1, punctual::bench::kMatchTimeout)) {
+      throw punctual::bench::NoMatch("punctual::dds " + tag + ": no match within 30 s");
     }
   }
   ~Ours() {
@@ -302,13 +275,12 @@ class Ours {
     b_dispatch_.stop();
   }
 
-  void ping(double seq) {
-    sample_.made_at_s = seq;
+  void ping(std::uint64_t seq) {
+    sample_.made_at_s = static_cast<double>(seq);
     ping_writer_.publish_prediction(sample_);
   }
 
  private:
-  std::string tag_;
   punctual::DdsParticipant a_tx_;
   punctual::DdsParticipant b_rx_;
   punctual::DdsParticipant b_tx_;
@@ -322,15 +294,53 @@ class Ours {
   punctual::PredictionMessage sample_ = prediction_sample();
 };
 
-void print(const Result& r, double baseline_median) {
-  if (r.one_way_us.empty()) {
-    std::printf("%-36s no samples (lost %d)\n", r.name.c_str(), r.lost);
-    return;
+// The three paths of one security mode, and their latches, on domains base .. base+2.
+struct Paths {
+  Paths(const Space& space, const std::string& tag) {
+    using punctual::bench::build_with_retry;
+    bare_ = build_with_retry<Bare>("bare " + tag,
+                                   [&] { return std::make_unique<Bare>(space, tag, bare_latch); });
+    inline_ = build_with_retry<Ours>(tag + "_inline", [&] {
+      return std::make_unique<Ours>(space.with_domain(space.domain + 1), tag + "_inline",
+                                    punctual::DeliveryMode::Inline, inline_latch);
+    });
+    thread_ = build_with_retry<Ours>(tag + "_thread", [&] {
+      return std::make_unique<Ours>(space.with_domain(space.domain + 2), tag + "_thread",
+                                    punctual::DeliveryMode::DispatchThread, thread_latch);
+    });
   }
-  const double median = percentile(r.one_way_us, 0.5);
-  const double p99 = percentile(r.one_way_us, 0.99);
-  std::printf("%-36s %8zu %10.1f %10.1f %8.2f %6d\n", r.name.c_str(), r.one_way_us.size(), median,
-              p99, baseline_median > 0 ? median / baseline_median : 1.0, r.lost);
+
+  Bare& bare() { return *bare_; }
+  Ours& inline_path() { return *inline_; }
+  Ours& thread_path() { return *thread_; }
+
+  EchoLatch bare_latch;
+  EchoLatch inline_latch;
+  EchoLatch thread_latch;
+
+ private:
+  std::unique_ptr<Bare> bare_;
+  std::unique_ptr<Ours> inline_;
+  std::unique_ptr<Ours> thread_;
+};
+
+// Adds the three paths of `paths`, compared with variant `bare_index`.
+void add_variants(std::vector<punctual::bench::Variant>& variants, Paths& paths,
+                  const std::string& suffix, int bare_index) {
+  auto add = [&](const std::string& name, std::function<void(std::uint64_t)> ping,
+                 EchoLatch& latch) {
+    punctual::bench::Variant v;
+    v.name = name + suffix;
+    v.baseline = bare_index;
+    v.once = [ping = std::move(ping), &latch](std::uint64_t seq) { return one_way(ping, latch, seq); };
+    variants.push_back(std::move(v));
+  };
+  add("bare Fast DDS (listener echo)", [&paths](std::uint64_t s) { paths.bare().ping(s); },
+      paths.bare_latch);
+  add("punctual::dds (Inline)", [&paths](std::uint64_t s) { paths.inline_path().ping(s); },
+      paths.inline_latch);
+  add("punctual::dds (DispatchThread)", [&paths](std::uint64_t s) { paths.thread_path().ping(s); },
+      paths.thread_latch);
 }
 
 }  // namespace
@@ -338,36 +348,49 @@ void print(const Result& r, double baseline_median) {
 int main(int argc, char** argv) {
   try {
     const Options o = parse(argc, argv);
+    std::unique_ptr<punctual::bench::BenchPki> pki;
+    if (o.secure) pki = std::make_unique<punctual::bench::BenchPki>(o.pki);
     std::printf("punctual-bench-dds: one-way latency = round trip / 2, Prediction sample "
-                "(%zu bytes max), UDPv4 loopback (no intra-process shortcut), reliable, %d samples per variant after %d\n"
-                "warm-up, variants interleaved in blocks of 50\n",
+                "(%zu bytes max), UDPv4 loopback (no intra-process shortcut), reliable, %d samples "
+                "per variant after %d\nwarm-up, variants interleaved in blocks of 50",
                 static_cast<std::size_t>(punctual::msg::Prediction::getMaxCdrSerializedSize()),
                 o.samples, o.warmup);
-    PongLatch bare_latch;
-    PongLatch inline_latch;
-    PongLatch thread_latch;
-    Bare bare(o, bare_latch);
-    Ours inline_path(o, punctual::DeliveryMode::Inline, inline_latch);
-    Ours thread_path(o, punctual::DeliveryMode::DispatchThread, thread_latch);
-    punctual::msg::Prediction bare_sample = punctual::dds::to_idl(prediction_sample());
-    std::vector<Variant> variants(3);
-    variants[0].name = "bare Fast DDS (listener echo)";
-    variants[0].latch = &bare_latch;
-    variants[0].ping = [&](double seq) { bare.ping(bare_sample, seq); };
-    variants[1].name = "punctual::dds (Inline)";
-    variants[1].latch = &inline_latch;
-    variants[1].ping = [&](double seq) { inline_path.ping(seq); };
-    variants[2].name = "punctual::dds (DispatchThread)";
-    variants[2].latch = &thread_latch;
-    variants[2].ping = [&](double seq) { thread_path.ping(seq); };
-    measure_interleaved(variants, o);
-    std::vector<Result> results;
-    for (const Variant& v : variants) results.push_back(v.result);
+    if (pki) {
+      std::printf("; secure variants: DDS Security (PKI-DH, Access-Permissions, AES-GCM-GMAC; "
+                  "discovery, liveliness, metadata and data ENCRYPT) with the PKI in %s%s",
+                  pki->dir().c_str(), pki->generated() ? " (made for this run)" : "");
+    }
+    std::printf("\n");
 
-    std::printf("%-36s %8s %10s %10s %8s %6s\n", "variant", "samples", "median_us", "p99_us",
-                "ratio", "lost");
-    const double base = results[0].one_way_us.empty() ? 0.0 : percentile(results[0].one_way_us, 0.5);
-    for (const Result& r : results) print(r, base);
+    const Space plain_space{o.domain, o.profiles, ""};
+    const Space secure_space{o.domain + 3, o.profiles, pki ? pki->dir() : ""};
+    Paths plain(plain_space, "plain");
+    std::unique_ptr<Paths> secure;
+    if (pki) secure = std::make_unique<Paths>(secure_space, "secure");
+
+    // x_base: against the bare path of the same security mode.
+    std::vector<punctual::bench::Variant> variants;
+    add_variants(variants, plain, "", 0);
+    if (secure) add_variants(variants, *secure, " + Security", 3);
+    variants[0].baseline = -1;
+    if (secure) variants[3].baseline = 0;  // bare secure against bare plain
+    punctual::bench::measure_interleaved(variants, o.samples, o.warmup);
+
+    punctual::bench::print_table(variants);
+    if (secure) {
+      std::printf("x_first: against bare plain; x_base: against the bare path of the same "
+                  "security mode (bare + Security: against bare plain)\n");
+      std::printf("security cost, secure median / plain median:");
+      const char* names[] = {"bare", "Inline", "DispatchThread"};
+      for (std::size_t i = 0; i < 3; ++i) {
+        std::printf(" %s %.2f%s", names[i],
+                    punctual::bench::percentile(variants[i + 3].us, 0.5) /
+                        punctual::bench::percentile(variants[i].us, 0.5),
+                    i < 2 ? "," : "\n");
+      }
+    } else {
+      std::printf("x_first and x_base: against bare plain\n");
+    }
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "punctual-bench-dds: %s\n", e.what());

@@ -1,8 +1,10 @@
 #pragma once
 /// One DDS domain participant with the Punctual QoS profiles loaded, plus the publisher,
-/// subscriber and topics the adapters share. RAII: the destructor deletes every contained
-/// entity and then the participant explicitly (with DDS Security on, Fast DDS 2.9 crashes
-/// at exit otherwise).
+/// subscriber and topics the adapters share, optionally with DDS Security. RAII: the
+/// destructor deletes every contained entity and then the participant explicitly (with DDS
+/// Security on, Fast DDS 2.9 crashes at exit otherwise). A secure participant still alive
+/// when the process exits (std::exit, a participant that was leaked) is deleted the same
+/// way by an exit handler, before OpenSSL cleans up.
 ///
 /// Destroy every writer and reader built on a participant before the participant.
 ///
@@ -12,6 +14,7 @@
 
 #include <chrono>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <punctual/dds/Names.hpp>
@@ -22,6 +25,30 @@ class DomainParticipant;
 
 namespace punctual {
 
+/// DDS Security credentials of one participant (deploy/security/README.md): PEM
+/// certificates and key, and the governance and permissions documents signed (S/MIME) by
+/// the permissions CA. Either every path, or `directory` + `identity` for a PKI laid out by
+/// deploy/security/make-pki.sh; a path given explicitly wins over the one from `directory`.
+struct DdsSecurityConfig {
+  std::string directory;             ///< a make-pki.sh output directory; empty: paths only
+  std::string identity;              ///< participant name in `directory` (e.g. "service")
+  std::string identity_ca;           ///< identity CA certificate; <directory>/identity_ca.pem
+  std::string identity_certificate;  ///< own certificate; <directory>/<identity>/cert.pem
+  std::string private_key;           ///< own private key; <directory>/<identity>/key.pem
+  std::string permissions_ca;        ///< permissions CA certificate; <directory>/permissions_ca.pem
+  std::string governance;            ///< signed governance; <directory>/governance.p7s
+  std::string permissions;           ///< signed permissions; <directory>/permissions.p7s
+};
+
+/// The credentials of `identity` in a make-pki.sh output `directory` (not yet checked).
+DdsSecurityConfig security_from_directory(const std::string& directory,
+                                          const std::string& identity);
+
+/// `security` with every path filled in from `directory` + `identity` and made absolute.
+/// Throws std::invalid_argument naming the field and the file ("dds.security.private_key:
+/// cannot read file '/pki/service/key.pem'") when a path is missing or unreadable.
+DdsSecurityConfig resolve_security(const DdsSecurityConfig& security);
+
 /// Settings of a participant, validated by the constructor.
 struct DdsConfig {
   int domain_id = 0;             ///< DDS domain id, 0..232
@@ -29,6 +56,8 @@ struct DdsConfig {
   std::string participant_profile = dds::kProfileParticipant;  ///< profile in that file
   std::string partition;         ///< DDS partition of all endpoints; empty: default partition
   std::string name = "punctual"; ///< participant name seen in discovery tools
+  /// DDS Security (authentication, access control, encryption); nullopt: security off.
+  std::optional<DdsSecurityConfig> security;
 };
 
 /// The profiles file used when DdsConfig::profiles_file is empty: the environment variable
@@ -37,7 +66,8 @@ struct DdsConfig {
 /// deploy/qos/punctual_profiles.xml.
 std::string default_profiles_file();
 
-/// Throws std::invalid_argument naming the field ("dds.domain_id") when malformed.
+/// Throws std::invalid_argument naming the field ("dds.domain_id") when malformed, or
+/// naming the field and the file when a security file is missing (see resolve_security).
 void validate_config(const DdsConfig& config);
 
 /// A DDS domain participant for the Punctual data space.
