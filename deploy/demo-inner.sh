@@ -3,7 +3,8 @@
 # are set by pg_virtualenv). Not meant to be run on its own.
 #
 # 1. Histories in PostgreSQL: a generated history, predictions with every term.
-# 2. The simulated warehouse over the full stack: punctual-service (PostgreSQL behind it)
+# 2. punctual-service, punctual-monitor and four scripted punctual-agent robots over DDS.
+# 3. The simulated warehouse over the full stack: punctual-service (PostgreSQL behind it)
 #    and punctual-monitor in the background, punctual-sim's 20 robots publishing over DDS;
 #    the per-task CSV, the SVG picture and the logs go to a demo folder.
 #
@@ -15,6 +16,10 @@ here="${PUNCTUAL_HERE:-$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)}"
 
 echo "== Histories in PostgreSQL: generated runs of three routes, predictions with every term"
 "$bin/punctual-history" demo --records 200 --min-history 50
+
+echo
+echo "== Four scripted robot agents (punctual-agent) over DDS: the fleet learns one route together"
+PUNCTUAL_BIN="$bin" bash "$here/deploy/demo-agents.sh"
 
 tasks="${DEMO_TASKS:-1000}"
 seed="${DEMO_SEED:-1}"

@@ -24,6 +24,13 @@ dds:
   # dispatch_thread: events are handled on one service thread, in arrival order.
   # inline: on the DDS listener thread (lowest latency).
   delivery: dispatch_thread
+  # DDS Security (deploy/security/README.md): authentication, access control, encryption.
+  # Off when absent. A make-pki.sh directory and this participant's name in it; each path
+  # (identity_ca, identity_certificate, private_key, permissions_ca, governance,
+  # permissions) may also be given on its own. Flags: --security-dir, --security-identity.
+  # security:
+  #   directory: /etc/punctual/pki
+  #   identity: service
 
 prediction:
   # Matching main-history records needed before PREDICTION mode (LEARNING below it).

@@ -34,7 +34,18 @@ int main(int argc, char** argv) {
                  "seconds to wait for the service's readers before reading input");
   cli.add_option("--linger", linger_s,
                  "seconds to stay after the end of stdin, so reliable samples are delivered");
+  std::string security_dir, security_identity;
+  cli.add_option("--security-dir", security_dir, "DDS Security: a deploy/security/make-pki.sh directory");
+  cli.add_option("--security-identity", security_identity,
+                 "DDS Security: this agent's name in it (e.g. agent-1); required with --security-dir");
   CLI11_PARSE(cli, argc, argv);
+  if (!security_dir.empty()) {
+    if (security_identity.empty()) {
+      std::fprintf(stderr, "punctual-agent: --security-identity: required with --security-dir\n");
+      return 2;
+    }
+    dds.security = punctual::security_from_directory(security_dir, security_identity);
+  }
 
   try {
     // Before any DDS thread exists, so that they inherit the blocked stop signals.

@@ -152,10 +152,10 @@ EOF
 # Topic names: service/dds/include/punctual/dds/Names.hpp; flows: idl/README.md.
 agent_pub="punctual_task_started punctual_task_progress punctual_goal_reached punctual_task_finished"
 service_sub="$agent_pub punctual_auxiliary_command punctual_estimate_request"
-service_pub="punctual_prediction punctual_outcome punctual_environment_summary punctual_estimate_reply"
-dashboard_sub="punctual_prediction punctual_outcome punctual_environment_summary punctual_estimate_reply punctual_task_progress"
+service_pub="punctual_prediction punctual_outcome punctual_environment_summary punctual_estimate_reply punctual_early_warning"
+dashboard_sub="punctual_prediction punctual_outcome punctual_environment_summary punctual_estimate_reply punctual_task_progress punctual_early_warning"
 fleet_pub="punctual_auxiliary_command punctual_estimate_request"
-fleet_sub="punctual_prediction punctual_outcome punctual_environment_summary punctual_estimate_reply"
+fleet_sub="punctual_prediction punctual_outcome punctual_environment_summary punctual_estimate_reply punctual_early_warning"
 
 # A day back, so that a host whose clock is a little behind accepts the grants at once.
 not_before="$(date -u -d '-1 day' +%Y-%m-%dT%H:%M:%S)"

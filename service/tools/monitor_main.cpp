@@ -34,7 +34,13 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   app.add_option("--until-outcomes", until_outcomes, "stop after this many outcomes (0: never)");
   app.add_flag("--no-summaries", quiet_summaries, "do not print summaries");
+  std::string security_dir;
+  std::string security_identity = "dashboard";
+  app.add_option("--security-dir", security_dir, "DDS Security: a deploy/security/make-pki.sh directory");
+  app.add_option("--security-identity", security_identity, "DDS Security: this participant's name in it")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  if (!security_dir.empty()) dds.security = punctual::security_from_directory(security_dir, security_identity);
 
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);

@@ -649,7 +649,8 @@ TEST_F(PredictorsEndToEnd, ASlowRobotsEarlyWarningsRiseOverDds) {
     EXPECT_EQ(w[i].leg, Leg::Outbound);
     EXPECT_EQ(w[i].history_count, 3u);
     EXPECT_EQ(w[i].warning, w[i].miss_probability >= 0.5);
-    if (i > 0) {
+    // Rising once the pace is measured: past the reference (share 0.1, t = 14, i = 2).
+    if (i >= 3) {
       EXPECT_GE(w[i].miss_probability, w[i - 1].miss_probability);
     }
   }

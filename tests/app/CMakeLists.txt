@@ -11,7 +11,9 @@ function(punctual_app_add_test name prefix)
     PUNCTUAL_QOS_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/punctual_profiles.xml"
     PUNCTUAL_AGENT_EXAMPLE="${PROJECT_SOURCE_DIR}/robot_agent/examples/task.jsonl"
     PUNCTUAL_SERVICE_BIN="$<TARGET_FILE:punctual_service>"
-    PUNCTUAL_AGENT_BIN="$<TARGET_FILE:punctual_agent_app>")
+    PUNCTUAL_AGENT_BIN="$<TARGET_FILE:punctual_agent_app>"
+    PUNCTUAL_MONITOR_BIN="$<TARGET_FILE:punctual_monitor>"
+    PUNCTUAL_MAKE_PKI="${PROJECT_SOURCE_DIR}/deploy/security/make-pki.sh")
   gtest_discover_tests(${name} TEST_PREFIX "${prefix}" DISCOVERY_TIMEOUT 60
     PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT 120)
 endfunction()
@@ -23,9 +25,9 @@ punctual_app_add_test(punctual_app_unit_tests "app."
 )
 
 punctual_app_add_test(punctual_app_integration_tests "app."
-  SOURCES AppTest.cpp AppTestSupport.cpp
+  SOURCES AppTest.cpp SecureServiceTest.cpp AppTestSupport.cpp
   LIBS punctual::service_app punctual::agent punctual::dds PostgreSQL::PostgreSQL
   LABELS integration
 )
 # The end-to-end tests start these as child processes.
-add_dependencies(punctual_app_integration_tests punctual_service punctual_agent_app)
+add_dependencies(punctual_app_integration_tests punctual_service punctual_agent_app punctual_monitor)

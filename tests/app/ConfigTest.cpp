@@ -243,6 +243,50 @@ TEST(ServiceConfigTest, OverridesReplaceTheFile) {
   EXPECT_THROW(apply_overrides(c, bad), std::invalid_argument);
 }
 
+TEST(ServiceConfigTest, DdsSecurityFromTheFileAndTheFlags) {
+  // Off unless asked for.
+  EXPECT_FALSE(parse_service_config("").dds.security.has_value());
+  // A directory relative to the file's folder, the default identity "service".
+  ServiceConfig c = parse_service_config("dds:\n  security:\n    directory: pki\n", "/etc/punctual");
+  ASSERT_TRUE(c.dds.security.has_value());
+  EXPECT_EQ(c.dds.security->directory, "/etc/punctual/pki");
+  EXPECT_EQ(c.dds.security->identity, "service");
+  // Explicit paths and another identity.
+  c = parse_service_config(
+      "dds:\n  security:\n    identity: service-2\n    private_key: /k/key.pem\n"
+      "    governance: gov.p7s\n",
+      "/etc/punctual");
+  ASSERT_TRUE(c.dds.security.has_value());
+  EXPECT_EQ(c.dds.security->identity, "service-2");
+  EXPECT_EQ(c.dds.security->private_key, "/k/key.pem");
+  EXPECT_EQ(c.dds.security->governance, "/etc/punctual/gov.p7s");
+  // Unknown keys are errors.
+  EXPECT_NE(error_of("dds:\n  security:\n    directroy: /pki\n").find("dds.security"), std::string::npos);
+  // Files that are not there are named when the configuration is validated.
+  const std::string missing = error_of("dds:\n  security:\n    directory: /nonexistent/pki\n");
+  EXPECT_NE(missing.find("dds.security."), std::string::npos) << missing;
+  EXPECT_NE(missing.find("/nonexistent/pki"), std::string::npos) << missing;
+  // Flags: --security-dir (identity from the file, else "service"), --security-identity.
+  ConfigOverrides o;
+  o.security_dir = "/srv/pki";
+  apply_overrides(c, o);
+  EXPECT_EQ(c.dds.security->directory, "/srv/pki");
+  EXPECT_EQ(c.dds.security->identity, "service-2");
+  EXPECT_TRUE(c.dds.security->private_key.empty());  // the flag's directory replaces the file's paths
+  ServiceConfig plain = parse_service_config("");
+  ConfigOverrides only_identity;
+  only_identity.security_identity = "service";
+  try {
+    apply_overrides(plain, only_identity);
+    FAIL() << "accepted --security-identity without a directory";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("--security-identity"), std::string::npos) << e.what();
+  }
+  o.security_identity = "service-3";
+  apply_overrides(plain, o);
+  EXPECT_EQ(plain.dds.security->identity, "service-3");
+}
+
 TEST(ServiceConfigTest, TheCommandLineReadsTheFileAndOverridesIt) {
   const std::string file = PUNCTUAL_EXAMPLE_CONFIG;
   std::vector<const char*> argv = {"punctual-service", "--config",      file.c_str(),

@@ -119,13 +119,57 @@ TEST(EarlyWarning, RiskFallsAsAFastRobotProgresses) {
   const MissRisk at_start = early_miss_probability(p, s, ProbabilityConfig{});
   EXPECT_NEAR(at_start.expected_total_s, 102.0, 1e-9);
   EXPECT_GT(at_start.probability, 0.5);
-  // Half the way out after only 19 s: this robot is fast.
+  // A tenth of the way after 4 s (turning and accelerating): the reference. Half the way
+  // out after only 19 s: this robot is fast.
+  PaceReference pace;
+  p.elapsed_s = 4.0;
+  p.leg_elapsed_s = 4.0;
+  p.leg_fraction = 0.1;
+  apply_pace_reference(p, pace);
+  EXPECT_DOUBLE_EQ(p.ref_fraction, 0.1);
+  EXPECT_NEAR(early_miss_probability(p, s, ProbabilityConfig{}).expected_total_s, 102.0, 1e-9);
   p.elapsed_s = 19.0;
   p.leg_elapsed_s = 19.0;
   p.leg_fraction = 0.5;
+  apply_pace_reference(p, pace);
+  EXPECT_DOUBLE_EQ(p.ref_fraction, 0.1);  // kept
+  EXPECT_DOUBLE_EQ(p.ref_leg_elapsed_s, 4.0);
   const MissRisk half = early_miss_probability(p, s, ProbabilityConfig{});
-  EXPECT_LT(half.expected_total_s, 102.0);
+  // Pace since the reference: 15 s for 0.4 of the leg, so 37.5 s per leg; 19 + 0.5 * 37.5 =
+  // 37.75 s to the goal, weighted 0.4 / 0.9 against the history's 42 s.
+  const double w = 0.4 / 0.9;
+  EXPECT_NEAR(half.expected_total_s, (1.0 - w) * 42.0 + w * 37.75 + 60.0, 1e-9);
   EXPECT_LT(half.probability, at_start.probability);
+}
+
+TEST(EarlyWarning, TheStartUpOfALegIsNotTakenForSlowness) {
+  const RouteStatistics s = clean_stats();
+  ProgressState p;
+  p.deadline_s = 102.0;  // DL = TAT: an on-time robot is a coin toss, never a warning
+  PaceReference pace;
+  // 3 s to turn on the spot and speed up cover 6 % of the leg: before the reference, the
+  // history alone speaks.
+  p.elapsed_s = p.leg_elapsed_s = 3.0;
+  p.leg_fraction = 0.06;
+  apply_pace_reference(p, pace);
+  EXPECT_LT(p.ref_fraction, 0.0);
+  EXPECT_NEAR(early_miss_probability(p, s, ProbabilityConfig{}).probability, 0.5, 1e-9);
+  // Then at the usual cruising pace (39 s for the rest of the way out): no rise at all.
+  for (double f = 0.1; f <= 0.95; f += 0.05) {
+    p.leg_fraction = f;
+    p.elapsed_s = p.leg_elapsed_s = 3.0 + (f - 0.06) / 0.94 * 39.0;
+    apply_pace_reference(p, pace);
+    EXPECT_NEAR(early_miss_probability(p, s, ProbabilityConfig{}).expected_total_s, 102.0, 1e-6) << f;
+  }
+  // A new leg takes a new reference.
+  p.returning = true;
+  p.elapsed_s = 50.0;
+  p.leg_elapsed_s = 8.0;
+  p.leg_fraction = 0.12;
+  apply_pace_reference(p, pace);
+  EXPECT_TRUE(pace.returning);
+  EXPECT_DOUBLE_EQ(p.ref_fraction, 0.12);
+  EXPECT_DOUBLE_EQ(p.ref_leg_elapsed_s, 8.0);
 }
 
 TEST(EarlyWarning, ReturningLegOnly) {
@@ -153,6 +197,12 @@ TEST(EarlyWarning, BadProgressIsRejected) {
   EXPECT_THROW(early_miss_probability(p, s, ProbabilityConfig{}), std::invalid_argument);
   p.leg_elapsed_s = 1.0;
   p.deadline_s = 0.0;
+  EXPECT_THROW(early_miss_probability(p, s, ProbabilityConfig{}), std::invalid_argument);
+  p.deadline_s = 100.0;
+  p.ref_fraction = 0.7;  // beyond the share done
+  EXPECT_THROW(early_miss_probability(p, s, ProbabilityConfig{}), std::invalid_argument);
+  p.ref_fraction = 0.2;
+  p.ref_leg_elapsed_s = 5.0;  // more than the seconds on the leg
   EXPECT_THROW(early_miss_probability(p, s, ProbabilityConfig{}), std::invalid_argument);
 }
 

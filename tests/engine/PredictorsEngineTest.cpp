@@ -480,6 +480,7 @@ TEST_F(EarlyWarningEngineTest, ASlowRobotGetsRisingWarningsRateLimitedByRobotTim
   EXPECT_EQ(store.calls(), calls) << "the early warning must not read the store";
   const auto& w = out.early_warnings;
   ASSERT_EQ(w.size(), 16u);  // t = 1, 6, ..., 76
+  PaceReference pace;  // the engine's, replayed: the reference is the t = 11 sample (share 0.14)
   for (std::size_t i = 0; i < w.size(); ++i) {
     SCOPED_TRACE(i);
     const double t = 1.0 + 5.0 * static_cast<double>(i);
@@ -495,14 +496,16 @@ TEST_F(EarlyWarningEngineTest, ASlowRobotGetsRisingWarningsRateLimitedByRobotTim
     s.elapsed_s = t;
     s.leg_fraction = t / 80.0;
     s.leg_elapsed_s = t;
+    apply_pace_reference(s, pace);
     const MissRisk want = early_miss_probability(s, stats, config.probability);
     EXPECT_NEAR(w[i].miss_probability, want.probability, 1e-12);
     EXPECT_NEAR(w[i].expected_total_s, want.expected_total_s, 1e-9);
     EXPECT_NEAR(w[i].sigma_s, want.sigma_s, 1e-12);
     EXPECT_EQ(w[i].warning, w[i].miss_probability >= 0.5);
-    if (i > 0) {
+    // Before the pace is measured (up to the reference at i = 2) the history alone speaks;
+    // from then on the risk rises strictly until it saturates at 1 in double precision.
+    if (i >= 3) {
       EXPECT_GE(w[i].miss_probability, w[i - 1].miss_probability);
-      // Strictly rising until it saturates at 1 in double precision.
       if (w[i - 1].miss_probability < 0.999) {
         EXPECT_GT(w[i].miss_probability, w[i - 1].miss_probability);
       }

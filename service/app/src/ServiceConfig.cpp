@@ -222,7 +222,7 @@ ServiceConfig parse_service_config(const std::string& yaml_text, const std::stri
   if (const YAML::Node d = root["dds"]) {
     check_keys(d, "dds",
                {"domain_id", "profiles_file", "participant_profile", "partition", "name",
-                "delivery"});
+                "delivery", "security"});
     read(d, "domain_id", "dds", c.dds.domain_id, "an integer");
     if (read(d, "profiles_file", "dds", c.dds.profiles_file, "a path")) {
       c.dds.profiles_file = resolve(c.dds.profiles_file, base_dir);
@@ -230,6 +230,27 @@ ServiceConfig parse_service_config(const std::string& yaml_text, const std::stri
     read(d, "participant_profile", "dds", c.dds.participant_profile, "a profile name");
     read(d, "partition", "dds", c.dds.partition, "a string");
     read(d, "name", "dds", c.dds.name, "a string");
+    if (const YAML::Node sec = d["security"]) {
+      // A make-pki.sh directory and this participant's identity in it, or each path.
+      check_keys(sec, "dds.security",
+                 {"directory", "identity", "identity_ca", "identity_certificate", "private_key",
+                  "permissions_ca", "governance", "permissions"});
+      DdsSecurityConfig s;
+      s.identity = "service";
+      read(sec, "identity", "dds.security", s.identity, "a participant name in the directory");
+      const std::pair<const char*, std::string*> paths[] = {
+          {"directory", &s.directory},
+          {"identity_ca", &s.identity_ca},
+          {"identity_certificate", &s.identity_certificate},
+          {"private_key", &s.private_key},
+          {"permissions_ca", &s.permissions_ca},
+          {"governance", &s.governance},
+          {"permissions", &s.permissions}};
+      for (const auto& [key, field] : paths) {
+        if (read(sec, key, "dds.security", *field, "a path")) *field = resolve(*field, base_dir);
+      }
+      c.dds.security = s;
+    }
     std::string delivery;
     if (read(d, "delivery", "dds", delivery, "dispatch_thread or inline")) {
       if (delivery == "dispatch_thread") {
@@ -336,6 +357,15 @@ void apply_overrides(ServiceConfig& c, const ConfigOverrides& o) {
   if (o.qos_profiles) c.dds.profiles_file = *o.qos_profiles;
   if (o.participant_profile) c.dds.participant_profile = *o.participant_profile;
   if (o.partition) c.dds.partition = *o.partition;
+  if (o.security_dir) {
+    const std::string identity = o.security_identity ? *o.security_identity
+                                 : c.dds.security    ? c.dds.security->identity
+                                                     : std::string("service");
+    c.dds.security = security_from_directory(*o.security_dir, identity);
+  } else if (o.security_identity) {
+    if (!c.dds.security) fail("--security-identity", "needs --security-dir or dds.security in the configuration");
+    c.dds.security->identity = *o.security_identity;
+  }
   if (o.min_history) {
     if (*o.min_history < 1) fail("--min-history", "must be >= 1");
     c.engine.prediction.min_history = static_cast<std::size_t>(*o.min_history);
@@ -431,6 +461,11 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
   auto* o_profile = app.add_option("--participant-profile", profile,
                                    "participant profile in that file");
   auto* o_partition = app.add_option("--partition", partition, "DDS partition of all topics");
+  std::string security_dir, security_identity;
+  auto* o_sec_dir = app.add_option("--security-dir", security_dir,
+                                   "DDS Security: a deploy/security/make-pki.sh directory");
+  auto* o_sec_id = app.add_option("--security-identity", security_identity,
+                                  "DDS Security: this participant's name in it (default service)");
   auto* o_min = app.add_option("--min-history", min_history,
                                "matching records needed for PREDICTION mode");
   auto* o_tol = app.add_option("--tolerance", tolerance,
@@ -465,6 +500,8 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
     if (o_qos->count() > 0) o.qos_profiles = qos;
     if (o_profile->count() > 0) o.participant_profile = profile;
     if (o_partition->count() > 0) o.partition = partition;
+    if (o_sec_dir->count() > 0) o.security_dir = security_dir;
+    if (o_sec_id->count() > 0) o.security_identity = security_identity;
     if (o_min->count() > 0) o.min_history = min_history;
     if (o_tol->count() > 0) o.tolerance_m = tolerance;
     if (o_policy->count() > 0) o.tmo_policy = policy;

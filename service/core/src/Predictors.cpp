@@ -89,6 +89,34 @@ void validate_progress(const ProgressState& s) {
     throw std::invalid_argument("leg_elapsed_s must be finite, >= 0 and <= elapsed_s");
   }
   if (s.unknown_obstacles < 0) throw std::invalid_argument("unknown_obstacles is negative");
+  if (s.ref_fraction >= 0.0) {
+    if (!std::isfinite(s.ref_fraction) || s.ref_fraction > s.leg_fraction) {
+      throw std::invalid_argument("ref_fraction must be <= leg_fraction");
+    }
+    if (!std::isfinite(s.ref_leg_elapsed_s) || s.ref_leg_elapsed_s < 0.0 ||
+        s.ref_leg_elapsed_s > s.leg_elapsed_s) {
+      throw std::invalid_argument("ref_leg_elapsed_s must be finite, >= 0 and <= leg_elapsed_s");
+    }
+  } else if (std::isnan(s.ref_fraction)) {
+    throw std::invalid_argument("ref_fraction must not be NaN");
+  }
+}
+
+void apply_pace_reference(ProgressState& state, PaceReference& reference) {
+  if (reference.returning != state.returning) reference = PaceReference{state.returning};
+  if (reference.fraction < 0.0 && state.leg_fraction >= kPaceReferenceFraction) {
+    reference.fraction = state.leg_fraction;
+    reference.leg_elapsed_s = state.leg_elapsed_s;
+  }
+  // A late sample from before the reference keeps no pace of its own.
+  if (reference.fraction >= 0.0 && reference.fraction <= state.leg_fraction &&
+      reference.leg_elapsed_s <= state.leg_elapsed_s) {
+    state.ref_fraction = reference.fraction;
+    state.ref_leg_elapsed_s = reference.leg_elapsed_s;
+  } else {
+    state.ref_fraction = -1.0;
+    state.ref_leg_elapsed_s = 0.0;
+  }
 }
 
 MissRisk early_miss_probability(const ProgressState& state, const RouteStatistics& stats,
@@ -100,11 +128,15 @@ MissRisk early_miss_probability(const ProgressState& state, const RouteStatistic
   const double leg_mean = state.returning ? stats.tat_s - stats.pat_s : stats.pat_s;
   const double leg_sd = state.returning ? stats.rt_stddev_s : stats.pt_stddev_s;
   const double f = state.leg_fraction;
-  // The history's leg time, trusted less as the robot's own pace on this leg becomes known.
+  // The history's leg time, trusted less as the robot's own pace on this leg, measured from
+  // the reference (past the start-up), becomes known.
   double leg_total = leg_mean;
-  if (f > 0.05) {
-    const double pace_total = state.leg_elapsed_s / f;
-    leg_total = (1.0 - f) * leg_mean + f * pace_total;
+  const double ref = state.ref_fraction;
+  if (ref >= 0.0 && ref < 1.0 && f - ref > 0.05) {
+    const double seconds_per_share = (state.leg_elapsed_s - state.ref_leg_elapsed_s) / (f - ref);
+    const double pace_total = state.leg_elapsed_s + (1.0 - f) * seconds_per_share;
+    const double w = (f - ref) / (1.0 - ref);
+    leg_total = (1.0 - w) * leg_mean + w * pace_total;
   }
   leg_total = std::max(leg_total, state.leg_elapsed_s);
   double remaining = leg_total - state.leg_elapsed_s;

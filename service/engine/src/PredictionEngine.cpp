@@ -666,6 +666,7 @@ void PredictionEngine::early_warning_locked(InFlight& task, const TaskProgress& 
   }
   MissRisk risk;
   try {
+    apply_pace_reference(state, task.pace);
     risk = early_miss_probability(state, stats, config_.probability);
   } catch (const std::invalid_argument& e) {
     log_->debug("event=early_warning_skipped task={} reason=\"{}\"", event.task_id, e.what());

@@ -34,6 +34,8 @@ struct ConfigOverrides {
   std::optional<std::string> qos_profiles;  ///< --qos-profiles: XML file
   std::optional<std::string> participant_profile;  ///< --participant-profile
   std::optional<std::string> partition;     ///< --partition
+  std::optional<std::string> security_dir;  ///< --security-dir: a make-pki.sh directory
+  std::optional<std::string> security_identity;  ///< --security-identity: name in it
   std::optional<long long> min_history;     ///< --min-history: records
   std::optional<double> tolerance_m;        ///< --tolerance: metres
   std::optional<std::string> tmo_policy;    ///< --tmo-policy: fixed | observed

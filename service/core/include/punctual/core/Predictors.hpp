@@ -71,14 +71,36 @@ struct ProgressState {
   double leg_fraction = 0.0;      ///< share of the current leg's path done, 0..1
   double leg_elapsed_s = 0.0;     ///< seconds spent on the current leg so far; >= 0
   int unknown_obstacles = 0;      ///< unknown obstacles met so far; >= 0
+  /// Where the robot's pace on this leg is measured from: the leg's share done at the
+  /// reference report (see PaceReference), 0..leg_fraction; negative: no reference yet.
+  double ref_fraction = -1.0;
+  double ref_leg_elapsed_s = 0.0;  ///< seconds on this leg at the reference report
 };
+
+/// Share of a leg from which its pace is measured: what comes before it (turning on the
+/// spot, accelerating) is part of every run and already in the history's mean, so it is not
+/// taken for slowness.
+inline constexpr double kPaceReferenceFraction = 0.1;
+
+/// The caller's memory of one running task's pace reference (one per task).
+struct PaceReference {
+  bool returning = false;      ///< the leg it belongs to
+  double fraction = -1.0;      ///< share of the leg at the reference; negative: none yet
+  double leg_elapsed_s = 0.0;  ///< seconds on the leg at the reference
+};
+
+/// Takes this report as the leg's reference when it is the first at or beyond
+/// kPaceReferenceFraction (a new leg starts a new reference), then copies the reference
+/// into `state`.
+void apply_pace_reference(ProgressState& state, PaceReference& reference);
 
 /// Throws std::invalid_argument naming the field when malformed.
 void validate_progress(const ProgressState& state);
 
 /// P(miss) while the task runs: the remaining part of the current leg is extrapolated
-/// from the history's mean leg time (blended with the robot's own pace on this leg as
-/// the leg progresses), plus the whole return leg when still on the way out.
+/// from the history's mean leg time, blended, as the leg progresses past its reference,
+/// with the robot's own pace since the reference; plus the whole return leg when still on
+/// the way out.
 MissRisk early_miss_probability(const ProgressState& state, const RouteStatistics& stats,
                                 const ProbabilityConfig& config);
 

@@ -174,6 +174,7 @@ class PredictionEngine : public AgentEventSink {
     std::vector<std::pair<AuxiliaryCriterion, Verdict>> replay;
     std::optional<double> last_warning_s;  ///< elapsed_s of the last early warning sent
     bool warned = false;                   ///< an early warning said `warning` already
+    PaceReference pace;                    ///< where the early warning measures the pace from
   };
   struct Ended {
     std::string environment;

@@ -1,0 +1,35 @@
+// punctual-experiments: the paper's evaluation on the simulated warehouse, and beyond it.
+#include <exception>
+#include <iostream>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include <punctual/experiments/App.hpp>
+
+int main(int argc, char** argv) {
+  punctual::experiments::ExperimentsConfig config;
+  CLI::App app{"punctual-experiments: reproduces the paper's evaluation on the simulator and compares predictors"};
+  app.add_option("--out", config.out_dir, "folder for report.md, tasks.csv and the plots")->required();
+  app.add_option("--seed", config.seed, "seed of every simulation run");
+  app.add_flag("--quick", config.quick, "small sizes (for the test)");
+  app.add_option("-j,--jobs", config.parallel, "simulation processes at once");
+  app.add_option("--only", config.only, "run only these runs (e.g. corridor static-c1-1000)");
+  app.add_flag("!--no-progress", config.progress, "no progress on the terminal");
+  app.add_flag("--report-only", config.report_only, "rewrite the report from the runs already in --out");
+  app.add_flag("--full-stack", config.full_stack,
+               "also run the corridor over DDS to a punctual-service child with PostgreSQL behind it");
+  app.add_option("--database", config.database, "--full-stack: libpq conninfo of an empty database (default: PG* variables)");
+  app.add_option("--domain", config.domain_id, "--full-stack: DDS domain id (loopback)");
+  app.add_option("--service-bin", config.service_bin, "--full-stack: punctual-service executable (default: next to this one)");
+  CLI11_PARSE(app, argc, argv);
+  config.command = "punctual-experiments --out " + config.out_dir + " --seed " + std::to_string(config.seed) +
+                   (config.quick ? " --quick" : "") +
+                   (config.full_stack ? " --full-stack" : "");
+  try {
+    return punctual::experiments::run_experiments(config, std::cerr);
+  } catch (const std::exception& e) {
+    std::cerr << "punctual-experiments: " << e.what() << '\n';
+    return 1;
+  }
+}

@@ -1,0 +1,462 @@
+#include <punctual/experiments/App.hpp>
+
+#include <poll.h>
+#include <sys/resource.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <fcntl.h>
+#include <signal.h>
+
+#include <libpq-fe.h>
+
+#include <punctual/dds/DdsParticipant.hpp>
+#include <punctual/dds/Names.hpp>
+#include <punctual/experiments/Harness.hpp>
+#include <punctual/experiments/Plan.hpp>
+#include <punctual/experiments/Report.hpp>
+#include <punctual/sim/Scenario.hpp>
+
+namespace punctual::experiments {
+namespace {
+
+namespace fs = std::filesystem;
+
+void write_summary(const fs::path& path, const JobSummary& s) {
+  std::ofstream f(path);
+  f << "tasks " << s.tasks << "\nsimulated_s " << s.simulated_s << "\nwall_s " << s.wall_s << "\nbranches "
+    << s.branches << "\nbranch_failures " << s.branch_failures << "\nengine_predictions " << s.engine_predictions
+    << "\nengine_rejected " << s.engine_rejected << "\ncpu_s " << s.cpu_s << "\nclassifier_accuracy " << s.classifier_accuracy
+    << "\nfull_stack " << (s.full_stack ? 1 : 0) << "\nservice_predictions " << s.service_predictions
+    << "\nservice_agree " << s.service_agree << "\n";
+}
+
+JobSummary read_summary(const fs::path& path) {
+  JobSummary s;
+  std::ifstream f(path);
+  std::string key;
+  double value = 0.0;
+  while (f >> key >> value) {
+    if (key == "tasks") s.tasks = static_cast<std::size_t>(value);
+    if (key == "simulated_s") s.simulated_s = value;
+    if (key == "wall_s") s.wall_s = value;
+    if (key == "branches") s.branches = static_cast<std::size_t>(value);
+    if (key == "branch_failures") s.branch_failures = static_cast<std::size_t>(value);
+    if (key == "engine_predictions") s.engine_predictions = static_cast<std::size_t>(value);
+    if (key == "engine_rejected") s.engine_rejected = static_cast<std::size_t>(value);
+    if (key == "classifier_accuracy") s.classifier_accuracy = value;
+    if (key == "cpu_s") s.cpu_s = value;
+    if (key == "full_stack") s.full_stack = value != 0.0;
+    if (key == "service_predictions") s.service_predictions = static_cast<std::size_t>(value);
+    if (key == "service_agree") s.service_agree = static_cast<std::size_t>(value);
+  }
+  return s;
+}
+
+/// File name of a job's rows and figures in the runs folder, without extension.
+std::string stem(const JobSpec& job) { return job.full_stack ? job.name + "@full-stack" : job.name; }
+
+/// In a forked worker: runs one job, writes its rows and figures, never returns.
+[[noreturn]] void worker(const JobSpec& job, const fs::path& runs, int progress_fd,
+                         const std::optional<sim::DdsLinkConfig>& link) {
+  int code = 0;
+  try {
+    JobSummary summary;
+    auto report = [progress_fd](std::size_t done, std::size_t total) {
+      char line[64];
+      const int n = std::snprintf(line, sizeof line, "%zu %zu\n", done, total);
+      if (n > 0 && ::write(progress_fd, line, static_cast<std::size_t>(n)) < 0) {
+        // The parent went away: nothing to report to.
+      }
+    };
+    const std::vector<ExperimentRow> rows =
+        run_job(job, summary, report, job.full_stack ? link : std::optional<sim::DdsLinkConfig>{});
+    rusage self{}, children{};
+    ::getrusage(RUSAGE_SELF, &self);
+    ::getrusage(RUSAGE_CHILDREN, &children);
+    auto secs = [](const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec); };
+    summary.cpu_s = secs(self.ru_utime) + secs(self.ru_stime) + secs(children.ru_utime) + secs(children.ru_stime);
+    {
+      std::ofstream csv(runs / (stem(job) + ".csv"));
+      write_csv_header(csv);
+      for (const ExperimentRow& r : rows) write_csv_row(csv, r);
+      csv.close();
+      if (!csv) throw std::runtime_error("cannot write " + (runs / (stem(job) + ".csv")).string());
+    }
+    write_summary(runs / (stem(job) + ".summary"), summary);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "\npunctual-experiments: job %s: %s\n", job.name.c_str(), e.what());
+    code = 1;
+  }
+  std::fflush(stderr);
+  ::_exit(code);
+}
+
+/// Refuses a database that cannot be reached or already holds tasks (the service would take
+/// this run's events for replays of those and ignore them).
+void check_empty_database(const std::string& conninfo) {
+  PGconn* conn = PQconnectdb(conninfo.c_str());
+  auto fail = [&](const std::string& what) {
+    const std::string message = what + (conn != nullptr ? std::string(": ") + PQerrorMessage(conn) : std::string());
+    PQfinish(conn);
+    throw std::invalid_argument("database: " + message);
+  };
+  if (conn == nullptr || PQstatus(conn) != CONNECTION_OK) fail("cannot connect to '" + conninfo + "'");
+  PGresult* r = PQexec(conn, "SELECT to_regclass('public.tasks') IS NOT NULL");
+  if (PQresultStatus(r) != PGRES_TUPLES_OK) {
+    PQclear(r);
+    fail("cannot query");
+  }
+  const bool has_table = std::string(PQgetvalue(r, 0, 0)) == "t";
+  PQclear(r);
+  if (has_table) {
+    r = PQexec(conn, "SELECT count(*) FROM tasks");
+    const bool ok = PQresultStatus(r) == PGRES_TUPLES_OK;
+    const std::string count = ok ? PQgetvalue(r, 0, 0) : "?";
+    PQclear(r);
+    if (!ok) fail("cannot count the tasks");
+    if (count != "0") {
+      PQfinish(conn);
+      throw std::invalid_argument("database: '" + conninfo + "' already holds " + count +
+                                  " tasks; --full-stack needs an empty database");
+    }
+  }
+  PQfinish(conn);
+}
+
+/// punctual-service as a child process for the full-stack runs; stopped (SIGTERM, then
+/// SIGKILL after 15 s) when this goes away.
+class ServiceProcess {
+ public:
+  ServiceProcess(const std::vector<std::string>& argv, const fs::path& log_file) {
+    std::vector<char*> args;
+    for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    std::cout.flush();
+    std::cerr.flush();
+    pid_ = ::fork();
+    if (pid_ < 0) throw std::runtime_error("fork() failed for punctual-service");
+    if (pid_ == 0) {
+      const int fd = ::open(log_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      if (fd >= 0) {
+        ::dup2(fd, STDOUT_FILENO);
+        ::dup2(fd, STDERR_FILENO);
+        ::close(fd);
+      }
+      ::execv(args[0], args.data());
+      std::fprintf(stderr, "punctual-experiments: cannot run %s\n", args[0]);
+      ::_exit(127);
+    }
+  }
+  ~ServiceProcess() { stop(); }
+  ServiceProcess(const ServiceProcess&) = delete;
+  ServiceProcess& operator=(const ServiceProcess&) = delete;
+
+  /// True while the child runs.
+  bool running() {
+    if (pid_ <= 0) return false;
+    int status = 0;
+    const pid_t r = ::waitpid(pid_, &status, WNOHANG);
+    if (r == pid_) {
+      exit_code_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      pid_ = -1;
+      return false;
+    }
+    return true;
+  }
+
+  /// Stops the child; returns its exit code (128 + signal when killed by one).
+  int stop() {
+    if (!running()) return exit_code_;
+    ::kill(pid_, SIGTERM);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(15);
+    while (running() && std::chrono::steady_clock::now() < until) ::usleep(20000);
+    if (running()) {
+      ::kill(pid_, SIGKILL);
+      int status = 0;
+      while (::waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
+      }
+      exit_code_ = 128 + SIGKILL;
+      pid_ = -1;
+    }
+    return exit_code_;
+  }
+
+ private:
+  pid_t pid_ = -1;
+  int exit_code_ = 0;
+};
+
+std::string default_service_bin() {
+  std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return "punctual-service";
+  return (self.parent_path() / "punctual-service").string();
+}
+
+struct Running {
+  pid_t pid = -1;
+  int fd = -1;
+  std::size_t job = 0;
+  std::string buffer;
+  std::size_t done = 0;
+  std::size_t total = 0;
+};
+
+std::string clock_text(double s) {
+  char buf[32];
+  const long t = static_cast<long>(s);
+  std::snprintf(buf, sizeof buf, "%ld:%02ld", t / 60, t % 60);
+  return buf;
+}
+
+}  // namespace
+
+int write_from_runs(const ExperimentsConfig& config, const std::vector<JobSpec>& plan, const fs::path& runs,
+                    const std::vector<bool>& ok, double wall_s, std::size_t parallel, std::ostream& log);
+
+void validate_config(const ExperimentsConfig& c) {
+  if (c.out_dir.empty()) throw std::invalid_argument("out: must be given");
+  if (c.parallel < 1 || c.parallel > 64) throw std::invalid_argument("jobs: must be in 1..64");
+  if (c.domain_id < 0 || c.domain_id > 232) throw std::invalid_argument("domain: must be in 0..232");
+}
+
+int run_experiments(const ExperimentsConfig& config, std::ostream& log) {
+  validate_config(config);
+  const auto started = std::chrono::steady_clock::now();
+  std::vector<JobSpec> plan = make_plan(config.quick ? quick_sizes() : full_sizes(), config.seed);
+  if (!config.only.empty()) {
+    std::vector<JobSpec> kept;
+    for (const JobSpec& j : plan) {
+      for (const std::string& name : config.only) {
+        if (j.name == name) kept.push_back(j);
+      }
+    }
+    if (kept.size() != config.only.size()) throw std::invalid_argument("only: unknown job name");
+    plan = kept;
+  }
+  if (config.full_stack) {
+    auto corridor = std::find_if(plan.begin(), plan.end(), [](const JobSpec& j) { return j.name == "corridor"; });
+    if (corridor == plan.end()) throw std::invalid_argument("full_stack: needs the corridor run (see --only)");
+    JobSpec j = *corridor;
+    j.full_stack = true;
+    j.limit_branches = 0;
+    plan.push_back(j);
+  }
+  const fs::path out(config.out_dir);
+  const fs::path runs = out / "runs";
+  fs::create_directories(runs);
+  log << "punctual-experiments: " << plan.size() << " runs (" << (config.quick ? "quick" : "full") << " size), "
+      << config.parallel << " at a time, seed " << config.seed << "\n";
+  std::cout.flush();
+
+  if (config.report_only) {
+    std::ifstream f(runs / "run.info");
+    if (!f) throw std::invalid_argument("report_only: no runs in " + runs.string());
+    std::string key;
+    double wall = 0.0;
+    double parallel = static_cast<double>(config.parallel);
+    while (f >> key) {
+      if (key == "wall_s") f >> wall;
+      else if (key == "parallel") f >> parallel;
+      else f.ignore(1 << 20, '\n');
+    }
+    return write_from_runs(config, plan, runs, std::vector<bool>(plan.size(), true), wall,
+                           static_cast<std::size_t>(parallel), log);
+  }
+  // Full stack: punctual-service on the given (empty) database, loopback DDS, a partition
+  // of our own.
+  std::unique_ptr<ServiceProcess> service;
+  std::optional<sim::DdsLinkConfig> link;
+  if (config.full_stack) {
+    check_empty_database(config.database);
+    const JobSpec& job = plan.back();
+    const sim::Scenario scenario = sim::load_scenario(job.scenario);
+    const fs::path service_config = fs::absolute(runs / "service.yaml");
+    {
+      std::ofstream f(service_config);
+      f << "# Written by punctual-experiments --full-stack for the " << job.name << " run.\n"
+        << "environments:\n  - id: " << scenario.environment << "\n    time_zone: " << scenario.time_zone
+        << "\n    history_capacity: " << job.history_capacity << "\n";
+    }
+    sim::DdsLinkConfig l;
+    l.dds.domain_id = config.domain_id;
+    l.dds.profiles_file = default_profiles_file();
+    l.dds.participant_profile = dds::kProfileParticipantLocal;
+    l.dds.partition = "punctual-experiments-" + std::to_string(::getpid());
+    l.dds.name = "punctual-experiments";
+    link = l;
+    const std::string bin = config.service_bin.empty() ? default_service_bin() : config.service_bin;
+    if (::access(bin.c_str(), X_OK) != 0) throw std::invalid_argument("service_bin: cannot run '" + bin + "'");
+    std::vector<std::string> argv = {bin, "--config", service_config.string(), "--domain",
+                                     std::to_string(config.domain_id), "--partition", l.dds.partition,
+                                     "--qos-profiles", l.dds.profiles_file, "--participant-profile",
+                                     dds::kProfileParticipantLocal, "--min-history", std::to_string(job.min_history),
+                                     "--log-level", "warn"};
+    if (!config.database.empty()) {
+      argv.push_back("--database");
+      argv.push_back(config.database);
+    }
+    service = std::make_unique<ServiceProcess>(argv, runs / "service.log");
+    log << "punctual-experiments: punctual-service started for the full-stack run (log: "
+        << (runs / "service.log").string() << ")\n";
+  }
+
+  const bool tty = ::isatty(STDERR_FILENO) == 1 && &log == &std::cerr;
+  std::vector<Running> running;
+  std::vector<bool> ok(plan.size(), false);
+  std::size_t next = 0;
+  std::size_t finished = 0;
+  auto elapsed = [&started] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(); };
+  double last_line = -100.0;
+  auto status = [&](bool force) {
+    if (!config.progress) return;
+    const double now = elapsed();
+    if (!force && now - last_line < (tty ? 0.5 : 20.0)) return;
+    last_line = now;
+    std::ostringstream s;
+    s << "[" << clock_text(now) << "] " << finished << "/" << plan.size() << " runs done";
+    for (const Running& r : running) {
+      s << " | " << plan[r.job].name << " ";
+      if (r.total > 0) {
+        s << static_cast<int>(100.0 * static_cast<double>(r.done) / static_cast<double>(r.total)) << "%";
+      } else {
+        s << "…";
+      }
+    }
+    if (tty) {
+      std::string line = s.str();
+      if (line.size() > 150) line.resize(150);
+      log << "\r" << line << "\033[K" << std::flush;
+    } else {
+      log << s.str() << "\n" << std::flush;
+    }
+  };
+
+  while (next < plan.size() || !running.empty()) {
+    while (running.size() < config.parallel && next < plan.size()) {
+      int fds[2];
+      if (::pipe(fds) != 0) throw std::runtime_error("pipe() failed");
+      log.flush();
+      const pid_t pid = ::fork();
+      if (pid < 0) throw std::runtime_error("fork() failed");
+      if (pid == 0) {
+        ::close(fds[0]);
+        for (const Running& r : running) ::close(r.fd);
+        worker(plan[next], runs, fds[1], link);
+      }
+      ::close(fds[1]);
+      Running r;
+      r.pid = pid;
+      r.fd = fds[0];
+      r.job = next++;
+      running.push_back(r);
+    }
+    std::vector<pollfd> pfds;
+    for (const Running& r : running) pfds.push_back(pollfd{r.fd, POLLIN, 0});
+    const int n = ::poll(pfds.data(), pfds.size(), 500);
+    if (n < 0 && errno != EINTR) throw std::runtime_error("poll() failed");
+    for (std::size_t i = running.size(); i-- > 0;) {
+      if (n <= 0 || (pfds[i].revents & (POLLIN | POLLHUP | POLLERR)) == 0) continue;
+      Running& r = running[i];
+      char buf[512];
+      const ssize_t got = ::read(r.fd, buf, sizeof buf);
+      if (got > 0) {
+        r.buffer.append(buf, static_cast<std::size_t>(got));
+        std::size_t nl;
+        while ((nl = r.buffer.find('\n')) != std::string::npos) {
+          std::istringstream line(r.buffer.substr(0, nl));
+          line >> r.done >> r.total;
+          r.buffer.erase(0, nl + 1);
+        }
+        continue;
+      }
+      if (got < 0 && errno == EINTR) continue;
+      ::close(r.fd);
+      int wstatus = 0;
+      while (::waitpid(r.pid, &wstatus, 0) < 0 && errno == EINTR) {
+      }
+      ok[r.job] = WIFEXITED(wstatus) && WEXITSTATUS(wstatus) == 0;
+      ++finished;
+      if (config.progress) {
+        if (tty) log << "\r\033[K";
+        log << "[" << clock_text(elapsed()) << "] " << plan[r.job].name << (ok[r.job] ? " done" : " FAILED") << "\n";
+      }
+      running.erase(running.begin() + static_cast<std::ptrdiff_t>(i));
+      status(true);
+    }
+    status(false);
+    if (service && !service->running()) {
+      log << "punctual-experiments: punctual-service exited early (code " << service->stop() << "); see "
+          << (runs / "service.log").string() << "\n";
+      service.reset();
+    }
+  }
+  if (service) {
+    const int code = service->stop();
+    if (code != 0) {
+      log << "punctual-experiments: punctual-service stopped with code " << code << "; see "
+          << (runs / "service.log").string() << "\n";
+    }
+  }
+  if (tty && config.progress) log << "\r\033[K";
+  {
+    std::ofstream f(runs / "run.info");
+    f << "wall_s " << elapsed() << "\nparallel " << config.parallel << "\nseed " << config.seed << "\nquick "
+      << (config.quick ? 1 : 0) << "\n";
+  }
+  return write_from_runs(config, plan, runs, ok, elapsed(), config.parallel, log);
+}
+
+int write_from_runs(const ExperimentsConfig& config, const std::vector<JobSpec>& plan, const fs::path& runs,
+                    const std::vector<bool>& ok, double wall_s, std::size_t parallel, std::ostream& log) {
+  const fs::path out(config.out_dir);
+  RunInfo info;
+  info.seed = config.seed;
+  info.quick = config.quick;
+  info.parallel = parallel;
+  info.command = config.command;
+  std::vector<ExperimentRow> rows;
+  bool all_ok = true;
+  for (std::size_t i = 0; i < plan.size(); ++i) {
+    if (!ok[i]) {
+      all_ok = false;
+      continue;
+    }
+    std::ifstream csv(runs / (stem(plan[i]) + ".csv"));
+    if (!csv) throw std::invalid_argument("no rows for run " + stem(plan[i]) + " in " + runs.string());
+    std::vector<ExperimentRow> part = read_csv(csv);
+    std::vector<ExperimentRow>& into = plan[i].full_stack ? info.full_stack_rows : rows;
+    into.insert(into.end(), part.begin(), part.end());
+    info.jobs.emplace_back(plan[i], read_summary(runs / (stem(plan[i]) + ".summary")));
+  }
+  if (!all_ok) {
+    log << "punctual-experiments: some runs failed; no report written\n";
+    return 1;
+  }
+  info.wall_s = wall_s;
+  write_report(out.string(), rows, info, log);
+  log << "punctual-experiments: " << rows.size() << " tasks in " << clock_text(info.wall_s) << " (m:s); report in "
+      << (out / "report.md").string() << "\n";
+  log << "regenerate with: " << config.command << "\n";
+  return 0;
+}
+
+}  // namespace punctual::experiments

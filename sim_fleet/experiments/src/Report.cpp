@@ -1,0 +1,972 @@
+#include <punctual/experiments/Report.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <ostream>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include <punctual/core/Evaluation.hpp>
+
+namespace punctual::experiments {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string fixed(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+std::string pct(double share) { return fixed(100.0 * share, 1) + " %"; }
+
+std::string interval_text(const RateInterval& r) {
+  return "[" + fixed(100.0 * r.low, 1) + ", " + fixed(100.0 * r.high, 1) + "]";
+}
+
+std::vector<std::string> split_plus(const std::string& s) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char c : s) {
+    if (c == '+') {
+      out.push_back(cur);
+      cur.clear();
+    } else {
+      cur.push_back(c);
+    }
+  }
+  out.push_back(cur);
+  return out;
+}
+
+bool judged_row(const ExperimentRow& r, const std::string& predictor) {
+  return !verdict_of(r, predictor).empty() && !r.missed.empty();
+}
+
+/// The probability behind a probabilistic predictor's verdict (-1: none).
+double probability_of(const ExperimentRow& r, const std::string& predictor) {
+  if (predictor == "pmiss") return r.p_miss;
+  if (predictor == "early") return r.p_mid;
+  if (predictor == "limit") return r.limit_p;
+  return -1.0;
+}
+
+bool probabilistic(const std::string& predictor) {
+  return predictor == "pmiss" || predictor == "early" || predictor == "limit";
+}
+
+/// Seconds between the decision and the deadline for a miss caught by `predictor`.
+std::optional<double> lead_of(const ExperimentRow& r, const std::string& predictor) {
+  if (r.missed != "1" || verdict_of(r, predictor) != "miss") return std::nullopt;
+  const double decided = predictor == "early" ? r.warn_s : r.cet_s;
+  if (decided < 0.0) return std::nullopt;
+  return r.dl_s - decided;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+struct Metrics {
+  Confusion confusion;
+  std::optional<double> brier;
+  std::vector<double> leads;
+};
+
+Metrics metrics_of(const std::vector<ExperimentRow>& rows, const std::string& experiment,
+                   const std::string& config, const std::string& size, const std::string& subset,
+                   const std::string& predictor) {
+  Metrics m;
+  std::vector<double> p;
+  std::vector<bool> missed;
+  for (const ExperimentRow& r : rows) {
+    if (!selects(r, experiment, config, size, subset) || !judged_row(r, predictor)) continue;
+    m.confusion.add(verdict_of(r, predictor) == "miss", r.missed == "1");
+    if (auto lead = lead_of(r, predictor)) m.leads.push_back(*lead);
+    const double prob = probability_of(r, predictor);
+    if (prob >= 0.0) {
+      p.push_back(prob);
+      missed.push_back(r.missed == "1");
+    }
+  }
+  if (probabilistic(predictor) && !p.empty()) m.brier = score_probabilities(p, missed).brier;
+  return m;
+}
+
+/// One row of a rate table: what is selected and the paper's figure (may be empty).
+struct Selection {
+  std::string experiment;
+  std::string config;
+  std::string size;
+  std::string subset;
+  std::string predictor;
+  std::string paper;
+};
+
+const char* kRateHeader =
+    "| experiment | config | size | subset | predictor | judged | correct | rate | 95 % CI | TP | FP | TN | FN "
+    "| precision (miss) | recall (miss) | Brier | median lead s | of limit | paper |";
+
+void write_rate_table(std::ostream& out, const std::vector<ExperimentRow>& rows,
+                      const std::vector<Selection>& selections) {
+  out << kRateHeader << "\n";
+  out << "|---|---|---|---|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n";
+  for (const Selection& s : selections) {
+    const Metrics m = metrics_of(rows, s.experiment, s.config, s.size, s.subset, s.predictor);
+    const Confusion& c = m.confusion;
+    if (s.predictor == "limit" && c.total() == 0) continue;  // no re-simulation in that run
+    const RateCell limit = rate_of(rows, s.experiment, s.config, s.size, s.subset, "limit");
+    std::string of_limit = "—";
+    if (limit.judged > 0 && limit.correct > 0 && c.total() > 0) {
+      const double own = static_cast<double>(c.correct()) / static_cast<double>(c.total());
+      const double best = static_cast<double>(limit.correct) / static_cast<double>(limit.judged);
+      of_limit = fixed(100.0 * own / best, 0) + " %";
+    }
+    out << "| " << s.experiment << " | " << s.config << " | " << s.size << " | " << s.subset << " | "
+        << s.predictor << " | " << c.total() << " | " << c.correct() << " | "
+        << format_rate(c.correct(), c.total()) << " | "
+        << (c.total() > 0 ? interval_text(c.correct_rate()) : "—") << " | " << c.true_miss << " | "
+        << c.false_miss << " | " << c.true_meet << " | " << c.false_meet << " | "
+        << (c.true_miss + c.false_miss > 0 ? fixed(c.precision_miss(), 2) : "—") << " | "
+        << (c.true_miss + c.false_meet > 0 ? fixed(c.recall_miss(), 2) : "—") << " | "
+        << (m.brier ? fixed(*m.brier, 3) : "—") << " | "
+        << (m.leads.empty() ? "—" : fixed(median(m.leads), 1)) << " | " << of_limit << " | "
+        << (s.paper.empty() ? "—" : s.paper) << " |\n";
+  }
+  out << "\n";
+}
+
+/// Distinct values of a column over the rows of an experiment, in first-seen order.
+std::vector<std::string> distinct(const std::vector<ExperimentRow>& rows, const std::string& experiment,
+                                  std::string ExperimentRow::*member) {
+  std::vector<std::string> out;
+  for (const ExperimentRow& r : rows) {
+    if (r.experiment != experiment) continue;
+    if (std::find(out.begin(), out.end(), r.*member) == out.end()) out.push_back(r.*member);
+  }
+  return out;
+}
+
+std::vector<std::string> static_sizes(const std::vector<ExperimentRow>& rows) {
+  std::vector<std::string> sizes = distinct(rows, "static", &ExperimentRow::size);
+  std::sort(sizes.begin(), sizes.end(), [](const std::string& a, const std::string& b) { return std::stol(a) < std::stol(b); });
+  return sizes;
+}
+
+std::string paper_static(const std::string& size) {
+  if (size == "50") return "52–62 %";
+  if (size == "200") return "72–77 %";
+  if (size == "600") return "84–87 %";
+  if (size == "1000") return "> 90 %";
+  return "";
+}
+
+double paper_static_mid(const std::string& size) {
+  if (size == "50") return 57.0;
+  if (size == "200") return 74.5;
+  if (size == "600") return 85.5;
+  if (size == "1000") return 90.0;
+  return -1.0;
+}
+
+struct MinMeanMax {
+  double min = 0.0, mean = 0.0, max = 0.0;
+  std::size_t n = 0;
+};
+
+MinMeanMax min_mean_max(const std::vector<double>& v) {
+  MinMeanMax m;
+  if (v.empty()) return m;
+  m.n = v.size();
+  m.min = *std::min_element(v.begin(), v.end());
+  m.max = *std::max_element(v.begin(), v.end());
+  double s = 0.0;
+  for (double x : v) s += x;
+  m.mean = s / static_cast<double>(v.size());
+  return m;
+}
+
+double correlation(const std::vector<double>& a, const std::vector<double>& b) {
+  const std::size_t n = a.size();
+  if (n < 3) return std::nan("");
+  double ma = 0.0, mb = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    ma += a[i];
+    mb += b[i];
+  }
+  ma /= static_cast<double>(n);
+  mb /= static_cast<double>(n);
+  double sab = 0.0, saa = 0.0, sbb = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    sab += (a[i] - ma) * (b[i] - mb);
+    saa += (a[i] - ma) * (a[i] - ma);
+    sbb += (b[i] - mb) * (b[i] - mb);
+  }
+  return saa > 0.0 && sbb > 0.0 ? sab / std::sqrt(saa * sbb) : std::nan("");
+}
+
+double stddev(const std::vector<double>& v) {
+  if (v.size() < 2) return std::nan("");
+  const MinMeanMax m = min_mean_max(v);
+  double s = 0.0;
+  for (double x : v) s += (x - m.mean) * (x - m.mean);
+  return std::sqrt(s / static_cast<double>(v.size() - 1));
+}
+
+// ---- plots ------------------------------------------------------------------------------
+
+bool have_gnuplot() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
+
+void run_gnuplot(const fs::path& dir, const std::string& name, const std::string& script, std::ostream& log) {
+  const fs::path gp = dir / "plots" / (name + ".gp");
+  {
+    std::ofstream f(gp);
+    f << "set terminal pngcairo size 900,540 font 'sans,11'\n"
+      << "set output '" << (dir / (name + ".png")).string() << "'\n"
+      << script;
+  }
+  const std::string cmd = "gnuplot '" + gp.string() + "' 2>'" + (dir / "plots" / (name + ".log")).string() + "'";
+  if (std::system(cmd.c_str()) != 0) log << "report: gnuplot failed for " << name << " (see plots/" << name << ".log)\n";
+}
+
+/// Grouped bars with 95 % intervals: one group per `groups` entry, one bar per `series`.
+/// `cell(group, series)` gives the RateCell.
+template <typename Cell>
+void bar_plot(const fs::path& dir, const std::string& name, const std::string& title,
+              const std::vector<std::string>& groups, const std::vector<std::string>& series,
+              const std::vector<std::string>& series_titles, Cell cell, std::ostream& log,
+              const std::string& extra = "") {
+  const fs::path dat = dir / "plots" / (name + ".dat");
+  {
+    std::ofstream f(dat);
+    f << "# group";
+    for (const std::string& s : series) f << " " << s << " low high";
+    f << "\n";
+    for (const std::string& g : groups) {
+      f << '"' << g << '"';
+      for (const std::string& s : series) {
+        const RateCell c = cell(g, s);
+        if (c.judged == 0) {
+          f << " NaN NaN NaN";
+          continue;
+        }
+        const RateInterval ri = wilson_interval(c.correct, c.judged);
+        f << " " << fixed(100.0 * ri.rate, 2) << " " << fixed(100.0 * ri.low, 2) << " " << fixed(100.0 * ri.high, 2);
+      }
+      f << "\n";
+    }
+  }
+  std::ostringstream s;
+  s << "set title '" << title << "'\nset ylabel 'correct predictions (%)'\nset yrange [0:105]\n"
+    << "set grid ytics\nset key outside right top\nset style data histogram\n"
+    << "set style histogram errorbars gap 2 lw 1\nset style fill solid 0.7 border -1\nset boxwidth 0.9\n"
+    << extra << "plot ";
+  for (std::size_t i = 0; i < series.size(); ++i) {
+    const std::size_t col = 2 + 3 * i;
+    s << (i ? ", " : "") << "'" << dat.string() << "' using " << col << ":" << col + 1 << ":" << col + 2
+      << (i == 0 ? ":xtic(1)" : "") << " title '" << series_titles[i] << "'";
+  }
+  s << "\n";
+  run_gnuplot(dir, name, s.str(), log);
+}
+
+/// The runs made again over the full stack, against their in-process twins, task for task.
+void write_full_stack(std::ostream& md, const std::vector<ExperimentRow>& rows, const RunInfo& info) {
+  std::map<std::string, const ExperimentRow*> local;
+  for (const ExperimentRow& r : rows) local[r.task_id] = &r;
+  std::vector<std::string> experiments;
+  for (const ExperimentRow& r : info.full_stack_rows) {
+    if (std::find(experiments.begin(), experiments.end(), r.experiment) == experiments.end()) {
+      experiments.push_back(r.experiment);
+    }
+  }
+  md << "### Over the full stack\n\n"
+     << "The same run again, with the robots' agents publishing over DDS (Fast DDS on loopback) to a "
+        "`punctual-service` process with PostgreSQL behind it: there the `paper` verdicts and the outcome "
+        "judgements are the ones the service published. The rows are in "
+        "[tasks_full_stack.csv](tasks_full_stack.csv). No return legs are re-simulated there (a process with "
+        "DDS threads must not fork), so the limit columns are left out of the comparison.\n\n";
+  md << "| run | tasks | also in-process | rows identical (every column but the limit) | service predictions | "
+        "equal to the in-process engine's | paper, full stack | paper, in-process |\n"
+        "|---|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const std::string& e : experiments) {
+    std::size_t tasks = 0, matched = 0, identical = 0;
+    for (const ExperimentRow& r : info.full_stack_rows) {
+      if (r.experiment != e) continue;
+      ++tasks;
+      auto it = local.find(r.task_id);
+      if (it == local.end()) continue;
+      ++matched;
+      if (comparable_fields(r) == comparable_fields(*it->second)) ++identical;
+    }
+    std::size_t received = 0, agree = 0;
+    for (const auto& [job, s] : info.jobs) {
+      if (job.full_stack && job.experiment == e) {
+        received += s.service_predictions;
+        agree += s.service_agree;
+      }
+    }
+    const RateCell full = rate_of(info.full_stack_rows, e, "all", "all", "all", "paper");
+    const RateCell mine = rate_of(rows, e, "all", "all", "all", "paper");
+    md << "| " << e << " | " << tasks << " | " << matched << " | " << identical << " | " << received << " | " << agree
+       << " | " << format_rate(full.correct, full.judged) << " (" << full.correct << "/" << full.judged << ") | "
+       << format_rate(mine.correct, mine.judged) << " (" << mine.correct << "/" << mine.judged << ") |\n";
+  }
+  md << "\n";
+}
+
+}  // namespace
+
+bool selects(const ExperimentRow& row, const std::string& experiment, const std::string& config,
+             const std::string& size, const std::string& subset) {
+  if (row.experiment != experiment) return false;
+  if (config != "all" && row.config != config) return false;
+  if (size != "all" && row.size != size) return false;
+  if (row.phase == "learning") return false;
+  if (subset == "all") return true;
+  for (const std::string& p : split_plus(subset)) {
+    if (row.phase == p) return true;
+  }
+  return false;
+}
+
+RateCell rate_of(const std::vector<ExperimentRow>& rows, const std::string& experiment,
+                 const std::string& config, const std::string& size, const std::string& subset,
+                 const std::string& predictor) {
+  RateCell c;
+  for (const ExperimentRow& r : rows) {
+    if (!selects(r, experiment, config, size, subset) || !judged_row(r, predictor)) continue;
+    ++c.judged;
+    if ((verdict_of(r, predictor) == "miss") == (r.missed == "1")) ++c.correct;
+  }
+  return c;
+}
+
+std::string comparable_fields(const ExperimentRow& row) {
+  ExperimentRow r = row;
+  r.limit.clear();
+  r.limit_p = -1.0;
+  r.limit_n = 0;
+  std::ostringstream line;
+  write_csv_row(line, r);
+  return line.str();
+}
+
+std::string format_rate(std::size_t correct, std::size_t judged) {
+  if (judged == 0) return "n/a";
+  return pct(static_cast<double>(correct) / static_cast<double>(judged));
+}
+
+void write_report(const std::string& dir_name, const std::vector<ExperimentRow>& rows, const RunInfo& info,
+                  std::ostream& log) {
+  const fs::path dir(dir_name);
+  fs::create_directories(dir / "plots");
+  {
+    std::ofstream csv(dir / "tasks.csv");
+    write_csv_header(csv);
+    for (const ExperimentRow& r : rows) write_csv_row(csv, r);
+  }
+  if (!info.full_stack_rows.empty()) {
+    std::ofstream csv(dir / "tasks_full_stack.csv");
+    write_csv_header(csv);
+    for (const ExperimentRow& r : info.full_stack_rows) write_csv_row(csv, r);
+  }
+
+  const std::vector<std::string> sizes = static_sizes(rows);
+  const std::vector<std::string> configs = distinct(rows, "static", &ExperimentRow::config);
+  const std::string top_size = sizes.empty() ? "" : sizes.back();
+  const std::vector<std::string> goal_predictors = {"paper", "pmiss", "early", "limit"};
+  const std::vector<std::string> aux_predictors = {"paper", "off", "latest5", "all", "window", "autoaux", "pmiss", "limit"};
+
+  const double risk = info.jobs.empty() ? 0.5 : info.jobs.front().first.risk_level;
+  const double early_risk = info.jobs.empty() ? 0.7 : info.jobs.front().first.early_risk_level;
+  std::ostringstream md;
+  md << "# Punctual on the simulator: the paper's evaluation, and beyond it\n\n";
+  md << "Generated by `punctual-experiments` from the task rows in [tasks.csv](tasks.csv) (one row per task, "
+        "learning runs included): every rate below is computed from those rows.\n\n";
+  md << "- Regenerate: `" << info.command << "` (`deploy/experiments.sh` does it all on a fresh machine: installs, "
+        "builds, starts a throwaway PostgreSQL for the full-stack run and runs this at full size)\n";
+  md << "- Size: " << (info.quick ? "**quick** (small sizes, for the test)" : "full (the paper's sizes)")
+     << "; seed " << info.seed << "; " << info.jobs.size() << " simulation runs in " << info.parallel
+     << " parallel processes; wall time " << fixed(info.wall_s, 0) << " s.\n";
+  md << "- Reference predictor: the paper's formula as the in-process prediction service computes it "
+        "(`PredictionEngine` over a `MemoryHistoryStore`, column `paper`). The other predictors are computed "
+        "beside it on the same tasks from the same store with the core functions (`predict`, "
+        "`apply_majority_rule`, `miss_probability_at_goal`, `early_miss_probability`, `AutoAuxiliary`).\n";
+  md << "- A verdict is judged when the task completed (an aborted task has no outcome); "
+        "\"miss\" is the positive class (TP = predicted miss and missed). 95 % intervals are Wilson score "
+        "intervals. \"median lead s\" is the median, over the misses a predictor caught, of the seconds between "
+        "its decision and the deadline. \"of limit\" is the predictor's rate as a share of the limit's on the "
+        "same tasks.\n\n";
+
+  md << "## Predictors\n\n"
+     << "| column | what |\n|---|---|\n"
+     << "| paper | the engine's published verdict: (1) DL − CET ≥ TAT − PAT + TAFO + TMO, at the goal |\n"
+     << "| off | core `predict()` without the auxiliary mechanism (equals `paper` whenever the engine's mechanism is off) |\n"
+     << "| latest5 / all / window | the formula with the auxiliary correction of the latest 5 / all / the time-window "
+        "records (window = the period of the scenario's activity table the task starts in, e.g. 10:00–12:00) |\n"
+     << "| autoaux | the automatic auxiliary mechanism (core `AutoAuxiliary`, fed after each judged task whether off, "
+        "latest5, all and window were right) |\n"
+     << "| pmiss | P(miss) at the goal (core `miss_probability_at_goal`) ≥ " << fixed(risk, 2) << "; Brier over P(miss) |\n"
+     << "| early | early warning: core `early_miss_probability` on every progress report from the start; MISS when it "
+        "reached " << fixed(early_risk, 2) << " on the way out or P(miss) reached " << fixed(risk, 2) << " at the goal; Brier over P(miss) half way to the goal |\n"
+     << "| limit | the best any predictor could do with what is known at the goal: the process forks at GoalReached, "
+        "each child re-seeds the simulation's noise and runs the task to its end; majority of the children's "
+        "outcomes; Brier over the share of children that missed |\n\n";
+
+  // ---- headline ----
+  md << "## Headline\n\n";
+  {
+    std::vector<Selection> sel;
+    for (const std::string& s : sizes) sel.push_back({"static", "all", s, "predict", "paper", paper_static(s)});
+    sel.push_back({"corridor", "corridor", "all", "predict", "paper", "> 90 %"});
+    sel.push_back({"corridor", "corridor", "all", "predict", "limit", ""});
+    sel.push_back({"aux-return", "corridor_return", "all", "B", "paper", "a few wrong (forced)"});
+    sel.push_back({"aux-return", "corridor_return", "all", "C", "paper", "correct again"});
+    sel.push_back({"warehouse", "warehouse", "all", "peak", "window", ""});
+    sel.push_back({"warehouse", "warehouse", "all", "peak", "off", ""});
+    write_rate_table(md, rows, sel);
+  }
+
+  // ---- V-A ----
+  md << "## V-A: static environment\n\n";
+  md << "Per configuration and history size: learning mode until the history holds that many records (the "
+        "history's capacity is that size, so the oldest record is replaced), then prediction mode with "
+        "DL = the TAT read from the history right before each task. Correct prediction rate of the paper's "
+        "formula (engine), with its 95 % interval:\n\n";
+  md << "| configuration |";
+  for (const std::string& s : sizes) md << " " << s << " |";
+  md << "\n|---|";
+  for (std::size_t i = 0; i < sizes.size(); ++i) md << "---|";
+  md << "\n";
+  for (const std::string& c : configs) {
+    md << "| " << c << " |";
+    for (const std::string& s : sizes) {
+      const RateCell cell = rate_of(rows, "static", c, s, "predict", "paper");
+      md << " " << format_rate(cell.correct, cell.judged) << " "
+         << (cell.judged ? interval_text(wilson_interval(cell.correct, cell.judged)) : "") << " |";
+    }
+    md << "\n";
+  }
+  md << "| paper (C1–C3) |";
+  for (const std::string& s : sizes) md << " " << (paper_static(s).empty() ? "—" : paper_static(s)) << " |";
+  md << "\n\n![Fig. 5](fig5_static_rate_per_config.png)\n\n![Fig. 6](fig6_rate_vs_history.png)\n\n";
+
+  // Table III
+  md << "### Table III: execution times at history size " << top_size << "\n\n";
+  md << "Over the prediction-mode tasks (seconds; the paper's figures beside ours).\n\n";
+  md << "| config | time | ours min | ours mean | ours max | paper min | paper mean | paper max |\n|---|---|---:|---:|---:|---:|---:|---:|\n";
+  const std::map<std::string, std::vector<double>> paper3 = {
+      {"paper_c1", {40.97, 42.56, 45.12, 99.95, 102.24, 104.73}},
+      {"paper_c2", {41.22, 44.23, 45.78, 102.23, 104.32, 106.23}},
+      {"paper_c3", {43.83, 46.33, 48.56, 105.34, 108.77, 110.97}}};
+  for (const std::string& c : configs) {
+    std::vector<double> pt, tt;
+    for (const ExperimentRow& r : rows) {
+      if (selects(r, "static", c, top_size, "predict") && r.end == "completed") {
+        pt.push_back(r.pt_s);
+        tt.push_back(r.tt_s);
+      }
+    }
+    const auto p = paper3.count(c) ? paper3.at(c) : std::vector<double>(6, std::nan(""));
+    const MinMeanMax a = min_mean_max(pt), b = min_mean_max(tt);
+    md << "| " << c << " | PT | " << fixed(a.min, 2) << " | " << fixed(a.mean, 2) << " | " << fixed(a.max, 2) << " | "
+       << fixed(p[0], 2) << " | " << fixed(p[1], 2) << " | " << fixed(p[2], 2) << " |\n";
+    md << "| " << c << " | TT | " << fixed(b.min, 2) << " | " << fixed(b.mean, 2) << " | " << fixed(b.max, 2) << " | "
+       << fixed(p[3], 2) << " | " << fixed(p[4], 2) << " | " << fixed(p[5], 2) << " |\n";
+  }
+  md << "\n";
+
+  // Why the size does (not) matter: the measured spread and correlation of the legs.
+  {
+    // Centred per configuration and size, so that the rooms' different means do not show up
+    // as a correlation.
+    std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> groups;
+    for (const ExperimentRow& r : rows) {
+      if (r.experiment == "static" && r.end == "completed" && r.fixed_out + r.fixed_ret + r.moving_out + r.moving_ret == 0) {
+        auto& g = groups[r.config + "/" + r.size];
+        g.first.push_back(r.pt_s);
+        g.second.push_back(r.tt_s - r.pt_s);
+      }
+    }
+    std::vector<double> pt, rt;
+    for (auto& [key, g] : groups) {
+      const double mp = min_mean_max(g.first).mean, mr = min_mean_max(g.second).mean;
+      for (std::size_t i = 0; i < g.first.size(); ++i) {
+        pt.push_back(g.first[i] - mp);
+        rt.push_back(g.second[i] - mr);
+      }
+    }
+    md << "Every static task met no unknown obstacle, so (3) applies and, with DL = TAT, the formula says MEET "
+          "exactly when CET = PT ≤ PAT, while the task meets its deadline when TT ≤ TAT. The verdict is right "
+          "when the outbound and the return leg are on the same side of their means. Measured over the "
+       << pt.size() << " clean static tasks (each centred on its run's mean): s.d. of PT " << fixed(stddev(pt), 2)
+       << " s, of the return leg " << fixed(stddev(rt), 2) << " s, correlation of PT and the return leg "
+       << fixed(correlation(pt, rt), 2)
+       << ". The error of PAT and TAT from n records is about s.d./√n (" << fixed(stddev(pt) / std::sqrt(50.0), 2)
+       << " s for PT at n = 50): a larger history barely moves the verdict, so the rate depends on how strongly "
+          "the two legs co-vary, not on the history size. The limit column below is the best any predictor "
+          "could reach given the state at the goal.\n\n";
+  }
+  {
+    std::vector<Selection> sel;
+    for (const std::string& c : configs) {
+      for (const std::string& s : sizes) {
+        for (const std::string& p : goal_predictors) {
+          sel.push_back({"static", c, s, "predict", p, p == "paper" ? paper_static(s) : ""});
+        }
+      }
+    }
+    for (const std::string& s : sizes) {
+      for (const std::string& p : goal_predictors) sel.push_back({"static", "all", s, "predict", p, p == "paper" ? paper_static(s) : ""});
+    }
+    write_rate_table(md, rows, sel);
+  }
+
+  // ---- V-B ----
+  md << "## V-B: the corridor (real environment)\n\n";
+  {
+    std::size_t boxes = 0, with_obstacles = 0, predicted = 0;
+    for (const ExperimentRow& r : rows) {
+      if (!selects(r, "corridor", "all", "all", "all")) continue;
+      ++predicted;
+      if (r.fixed_ret > r.fixed_out) ++boxes;
+      if (r.fixed_out + r.moving_out + r.fixed_ret + r.moving_ret > 0) ++with_obstacles;
+    }
+    md << "History of " << (rows.empty() ? "" : distinct(rows, "corridor", &ExperimentRow::size).empty() ? "" : distinct(rows, "corridor", &ExperimentRow::size)[0])
+       << " clean learning runs, then prediction mode with DL drawn uniformly in [TAT − 30 s, TAT + 30 s], chairs "
+          "put on the path at each task, a person walking between the doors, and the scenario's box that "
+          "sometimes appears on the way back only; auxiliary mechanism off. Of the "
+       << predicted << " prediction-mode tasks, " << with_obstacles << " met unknown obstacles and " << boxes
+       << " met more fixed ones on the way back than on the way out.\n\n";
+  }
+  {
+    std::vector<Selection> sel;
+    for (const std::string& p : predictor_columns()) sel.push_back({"corridor", "corridor", "all", "predict", p, p == "paper" ? "> 90 %" : ""});
+    write_rate_table(md, rows, sel);
+  }
+  md << "![corridor](corridor_predictors.png)\n\n";
+  if (!info.full_stack_rows.empty()) write_full_stack(md, rows, info);
+
+  // ---- IV ----
+  md << "## IV: the auxiliary mechanism\n\n";
+  md << "### Obstacles on the way back only (corridor_return)\n\n";
+  md << "The corridor with two boxes put on the way back once the robot has reached its goal "
+        "(`sim_fleet/experiments/scenarios/corridor_return.yaml`). Phase A: chairs and people only. Phase B: the "
+        "boxes too, the engine's auxiliary mechanism off. Phase C: the same, the engine's mechanism on with the "
+        "latest N = 5 (an `AuxiliaryCommand` at the phase start). `off`, `latest5`, `all`, `window` and `autoaux` "
+        "are computed on every task of every phase, so they compare on the same tasks.\n\n";
+  {
+    std::vector<Selection> sel;
+    for (const char* ph : {"A", "B", "C", "B+C"}) {
+      for (const std::string& p : aux_predictors) {
+        std::string paper;
+        if (p == "paper" && std::string(ph) == "B") paper = "a few wrong (forced)";
+        if (p == "paper" && std::string(ph) == "C") paper = "correct again";
+        sel.push_back({"aux-return", "corridor_return", "all", ph, p, paper});
+      }
+    }
+    write_rate_table(md, rows, sel);
+  }
+  {
+    std::map<std::string, std::map<std::string, std::size_t>> dif;
+    for (const ExperimentRow& r : rows) {
+      if (!selects(r, "aux-return", "all", "all", "all")) continue;
+      const int d = r.fixed_ret - r.fixed_out;
+      dif[r.phase][d > 0 ? "more" : d < 0 ? "fewer" : "same"]++;
+    }
+    md << "Fixed unknown obstacles on the way back against the way out (DifObstacles sign), per phase:\n\n"
+       << "| phase | more | same | fewer |\n|---|---:|---:|---:|\n";
+    for (auto& [ph, m] : dif) md << "| " << ph << " | " << m["more"] << " | " << m["same"] << " | " << m["fewer"] << " |\n";
+    md << "\n![aux](aux_phases.png)\n\n";
+  }
+  md << "### Time-window criterion in the warehouse\n\n";
+  md << "The warehouse scenario (its racks, pickers, forklift, pallets and boxes redrawn every 10–15 min, "
+        "more of them in the 10:00–12:00 and 14:00–16:00 peaks and fewer over lunch), each robot on one route "
+        "(so that each route gathers history within the day), DL = TAT + U[−20 s, +40 s] (the scenario's "
+        "policy). Subsets by the activity at the task's start: peak (factor > 1), normal, quiet (lunch). "
+        "`window` consults only the auxiliary records started in the same period of the day.\n\n";
+  {
+    std::vector<Selection> sel;
+    for (const char* sub : {"peak", "normal", "quiet", "all"}) {
+      for (const char* p : {"off", "latest5", "all", "window", "autoaux", "pmiss", "early"}) {
+        sel.push_back({"warehouse", "warehouse", "all", sub, p, ""});
+      }
+    }
+    write_rate_table(md, rows, sel);
+  }
+  md << "![warehouse](warehouse_criteria.png)\n\n";
+  {
+    std::map<std::string, std::map<std::string, std::size_t>> choice;
+    for (const ExperimentRow& r : rows) {
+      if (r.phase != "learning" && !r.auto_choice.empty()) choice[r.experiment][r.auto_choice]++;
+    }
+    md << "What the automatic auxiliary mechanism chose (tasks per criterion):\n\n| experiment | none | latest_n | all | time_window |\n|---|---:|---:|---:|---:|\n";
+    for (auto& [e, m] : choice) {
+      md << "| " << e << " | " << m["none"] << " | " << m["latest_n"] << " | " << m["all"] << " | " << m["time_window"] << " |\n";
+    }
+    md << "\n";
+  }
+
+  // ---- beyond: probabilities and early warning ----
+  md << "## Beyond the paper: P(miss), early warning, and the limit\n\n";
+  {
+    std::vector<double> p_goal, p_mid, p_start, p_limit;
+    std::vector<bool> m_goal, m_mid, m_start, m_limit;
+    for (const ExperimentRow& r : rows) {
+      if (r.phase == "learning" || r.missed.empty()) continue;
+      const bool missed = r.missed == "1";
+      if (r.p_miss >= 0.0) { p_goal.push_back(r.p_miss); m_goal.push_back(missed); }
+      if (r.p_mid >= 0.0) { p_mid.push_back(r.p_mid); m_mid.push_back(missed); }
+      if (r.p_start >= 0.0) { p_start.push_back(r.p_start); m_start.push_back(missed); }
+      if (r.limit_p >= 0.0) { p_limit.push_back(r.limit_p); m_limit.push_back(missed); }
+    }
+    md << "Brier score of each P(miss) over every judged task of every experiment (lower is better; "
+          "always saying the base rate scores base × (1 − base)):\n\n"
+       << "| P(miss) | tasks | Brier |\n|---|---:|---:|\n";
+    auto brier_row = [&md](const char* name, const std::vector<double>& p, const std::vector<bool>& m) {
+      if (p.empty()) {
+        md << "| " << name << " | 0 | — |\n";
+        return;
+      }
+      md << "| " << name << " | " << p.size() << " | " << fixed(score_probabilities(p, m).brier, 3) << " |\n";
+    };
+    brier_row("early, at the first progress report", p_start, m_start);
+    brier_row("early, half way to the goal", p_mid, m_mid);
+    brier_row("at the goal (pmiss)", p_goal, m_goal);
+    brier_row("limit (share of re-simulated legs that missed)", p_limit, m_limit);
+    md << "\nReliability of P(miss) at the goal (all experiments, ten equal bins):\n\n"
+       << "| bin | tasks | mean P(miss) | observed miss share |\n|---|---:|---:|---:|\n";
+    const fs::path dat = dir / "plots" / "reliability.dat";
+    std::ofstream f(dat);
+    if (!p_goal.empty()) {
+      const ProbabilityScore score = score_probabilities(p_goal, m_goal, 10);
+      for (const ReliabilityBin& b : score.bins) {
+        if (b.count == 0) continue;
+        md << "| " << fixed(b.low, 1) << "–" << fixed(b.high, 1) << " | " << b.count << " | " << fixed(b.mean_predicted, 3)
+           << " | " << fixed(b.observed, 3) << " |\n";
+        f << "goal " << b.mean_predicted << " " << b.observed << " " << b.count << "\n";
+      }
+    }
+    f << "\n\n";
+    if (!p_mid.empty()) {
+      for (const ReliabilityBin& b : score_probabilities(p_mid, m_mid, 10).bins) {
+        if (b.count > 0) f << "mid " << b.mean_predicted << " " << b.observed << " " << b.count << "\n";
+      }
+    }
+    f << "\n\n";
+    if (!p_limit.empty()) {
+      for (const ReliabilityBin& b : score_probabilities(p_limit, m_limit, 10).bins) {
+        if (b.count > 0) f << "limit " << b.mean_predicted << " " << b.observed << " " << b.count << "\n";
+      }
+    }
+    md << "\n![reliability](reliability.png)\n\n";
+  }
+  {
+    md << "### Early warning against the single check at the goal\n\n"
+       << "Over the tasks that missed their deadline: how many each approach flagged, and how long before the "
+          "deadline (lead = DL − the time of the decision; the paper's check is at CET, the early warning at the "
+          "first progress report on the way out where P(miss) ≥ " << fixed(early_risk, 2) << ", else at the goal)."
+        "\n\n"
+       << "| experiment | misses | paper caught | paper median lead s | early caught | early median lead s | early first warned before the goal | median gain s (both caught) |\n"
+       << "|---|---:|---:|---:|---:|---:|---:|---:|\n";
+    const fs::path dat = dir / "plots" / "lead.dat";
+    std::ofstream f(dat);
+    std::vector<double> all_paper, all_early;
+    for (const char* e : {"static", "corridor", "aux-return", "warehouse"}) {
+      std::size_t misses = 0, before_goal = 0;
+      std::vector<double> lp, le, gain;
+      for (const ExperimentRow& r : rows) {
+        if (r.experiment != e || r.phase == "learning" || r.missed != "1" || r.paper.empty() || r.early.empty()) continue;
+        ++misses;
+        const auto a = lead_of(r, "paper");
+        const auto b = lead_of(r, "early");
+        if (a) lp.push_back(*a);
+        if (b) le.push_back(*b);
+        if (b && r.warn_s < r.cet_s) ++before_goal;
+        if (a && b) gain.push_back(*b - *a);
+      }
+      all_paper.insert(all_paper.end(), lp.begin(), lp.end());
+      all_early.insert(all_early.end(), le.begin(), le.end());
+      md << "| " << e << " | " << misses << " | " << lp.size() << " | " << (lp.empty() ? "—" : fixed(median(lp), 1)) << " | "
+         << le.size() << " | " << (le.empty() ? "—" : fixed(median(le), 1)) << " | " << before_goal << " | "
+         << (gain.empty() ? "—" : fixed(median(gain), 1)) << " |\n";
+    }
+    std::sort(all_paper.begin(), all_paper.end());
+    std::sort(all_early.begin(), all_early.end());
+    for (std::size_t i = 0; i < all_paper.size(); ++i) f << all_paper[i] << " " << all_paper.size() - i << "\n";
+    f << "\n\n";
+    for (std::size_t i = 0; i < all_early.size(); ++i) f << all_early[i] << " " << all_early.size() - i << "\n";
+    md << "\n![lead time](lead_time.png)\n\n";
+  }
+  {
+    md << "### The limit\n\n"
+       << "Per prediction, the process forked at the goal into M children with fresh noise (same world state: "
+          "the obstacles present, the people where they were, the robot's pose and slip state), each running the "
+          "task to its end. The majority verdict is compared with what the task itself did (one more draw of the "
+          "same distribution), so even the limit is wrong on close calls; its expected rate, the mean of "
+          "max(p, 1 − p) over the children's miss share p, is what the best verdict scores on average.\n\n"
+       << "| experiment | tasks | limit rate | limit expected rate | paper on the same tasks | pmiss on the same tasks |\n"
+       << "|---|---:|---:|---:|---:|---:|\n";
+    for (const char* e : {"static", "corridor", "aux-return"}) {
+      std::size_t n = 0, lim = 0, pap = 0, pm = 0;
+      double expected = 0.0;
+      for (const ExperimentRow& r : rows) {
+        if (r.experiment != e || r.phase == "learning" || r.missed.empty() || r.limit.empty() || r.paper.empty()) continue;
+        const bool missed = r.missed == "1";
+        ++n;
+        lim += (r.limit == "miss") == missed ? 1 : 0;
+        pap += (r.paper == "miss") == missed ? 1 : 0;
+        pm += !r.pmiss.empty() && (r.pmiss == "miss") == missed ? 1 : 0;
+        expected += std::max(r.limit_p, 1.0 - r.limit_p);
+      }
+      if (n == 0) continue;
+      md << "| " << e << " | " << n << " | " << format_rate(lim, n) << " | " << pct(expected / static_cast<double>(n)) << " | "
+         << format_rate(pap, n) << " | " << format_rate(pm, n) << " |\n";
+    }
+    md << "\n";
+  }
+  {
+    md << "### Every predictor, every experiment\n\n";
+    std::vector<Selection> sel;
+    for (const std::string& p : predictor_columns()) sel.push_back({"static", "all", "all", "predict", p, ""});
+    for (const std::string& p : predictor_columns()) sel.push_back({"corridor", "corridor", "all", "predict", p, ""});
+    for (const std::string& p : predictor_columns()) sel.push_back({"aux-return", "corridor_return", "all", "all", p, ""});
+    for (const std::string& p : predictor_columns()) {
+      if (p != "limit") sel.push_back({"warehouse", "warehouse", "all", "all", p, ""});
+    }
+    write_rate_table(md, rows, sel);
+  }
+
+  // ---- where and why ----
+  md << "## Where and why ours differ from the paper\n\n";
+  {
+    auto rate = [&rows](const std::string& e, const std::string& c, const std::string& sz, const std::string& sub,
+                        const std::string& p) { return rate_of(rows, e, c, sz, sub, p); };
+    auto share = [](const RateCell& c) { return c.judged ? static_cast<double>(c.correct) / static_cast<double>(c.judged) : 0.0; };
+    auto ci = [](const RateCell& c) { return wilson_interval(c.correct, c.judged); };
+    auto compare = [&](const RateCell& a, const RateCell& b) -> std::string {
+      if (a.judged == 0 || b.judged == 0) return "cannot be compared (no judged task)";
+      const RateInterval x = ci(a), y = ci(b);
+      if (x.low > y.high) return "higher than";
+      if (x.high < y.low) return "lower than";
+      return "not distinguishable from";
+    };
+    if (!sizes.empty()) {
+      const RateCell lo = rate("static", "all", sizes.front(), "predict", "paper");
+      const RateCell hi = rate("static", "all", sizes.back(), "predict", "paper");
+      const RateCell lim = rate("static", "all", sizes.back(), "predict", "limit");
+      md << "- **Static rate against history size.** The paper's rate climbs from 52–62 % (50 records) to above 90 % "
+            "(1000). Ours, pooled over C1–C3: " << format_rate(lo.correct, lo.judged) << " at " << sizes.front()
+         << " and " << format_rate(hi.correct, hi.judged) << " at " << sizes.back() << ": the rate at the largest size is "
+         << compare(hi, lo) << " the rate at the smallest (95 % intervals). The best possible verdict (the limit, at " << sizes.back()
+         << ") scores " << format_rate(lim.correct, lim.judged)
+         << ", so the formula is close to what any predictor could do on these runs. With DL = TAT the question "
+            "at the goal is only whether the return leg will be faster or slower than its mean. Part of the return "
+            "leg's spread follows the outbound leg (the correlation above), the rest is drawn anew after the goal "
+            "(each leg's speed factor, the wheel slip): that part makes roughly one verdict in four a coin toss, "
+            "whatever the history size. More records only sharpen PAT and TAT, whose error at 50 records is already "
+            "a small fraction of the legs' spread. The paper's rise with history size would need a return leg that "
+            "the state at the goal predicts more and more precisely as the averages converge; the paper does not "
+            "report the spread of its times, so we cannot tell where its gain came from. We report what our runs "
+            "measure.\n";
+    }
+    {
+      std::vector<std::string> diffs;
+      for (const std::string& c : configs) {
+        const auto it = paper3.find(c);
+        if (it == paper3.end()) continue;
+        std::vector<double> tt;
+        for (const ExperimentRow& r : rows) {
+          if (selects(r, "static", c, top_size, "predict") && r.end == "completed") tt.push_back(r.tt_s);
+        }
+        if (tt.empty()) continue;
+        diffs.push_back(c + " " + (min_mean_max(tt).mean >= it->second[4] ? "+" : "") + fixed(min_mean_max(tt).mean - it->second[4], 1) + " s");
+      }
+      md << "- **Table III.** The rooms were sized to the paper's times (the return leg is a loaded, slower leg after "
+            "a stop at the goal); mean TT against the paper's:";
+      for (std::size_t i = 0; i < diffs.size(); ++i) md << (i ? ", " : " ") << diffs[i];
+      md << ". Our spread (max − min) is narrower than the paper's in some rooms: MobileSim's noise model is not "
+            "ours.\n";
+    }
+    {
+      const RateCell c = rate("corridor", "corridor", "all", "predict", "paper");
+      const RateCell lim = rate("corridor", "corridor", "all", "predict", "limit");
+      std::size_t wrong = 0, wrong_more = 0, wrong_moving = 0;
+      for (const ExperimentRow& r : rows) {
+        if (!selects(r, "corridor", "corridor", "all", "predict") || r.paper.empty() || r.missed.empty()) continue;
+        if ((r.paper == "miss") == (r.missed == "1")) continue;
+        ++wrong;
+        if (r.fixed_ret > r.fixed_out) ++wrong_more;
+        else if (r.moving_out + r.moving_ret > 0) ++wrong_moving;
+      }
+      md << "- **Corridor.** Paper: above 90 %; ours: " << format_rate(c.correct, c.judged) << " "
+         << (c.judged ? interval_text(ci(c)) : "") << ", against a limit of " << format_rate(lim.correct, lim.judged)
+         << ". Of the formula's " << wrong << " wrong verdicts, " << wrong_more
+         << " were tasks that met more fixed obstacles on the way back than on the way out (the scenario's box "
+            "that appears after the goal, which the formula cannot know), and " << wrong_moving
+         << " of the rest met people. With DL spread over ±30 s around TAT most tasks are far from the deadline "
+            "either way, which is why this rate is higher than the static one.\n";
+    }
+    {
+      const RateCell b = rate("aux-return", "corridor_return", "all", "B", "paper");
+      const RateCell a = rate("aux-return", "corridor_return", "all", "A", "paper");
+      const RateCell c = rate("aux-return", "corridor_return", "all", "C", "paper");
+      const RateCell c_off = rate("aux-return", "corridor_return", "all", "C", "off");
+      const RateCell bc5 = rate("aux-return", "corridor_return", "all", "B+C", "latest5");
+      const RateCell bcoff = rate("aux-return", "corridor_return", "all", "B+C", "off");
+      md << "- **Auxiliary mechanism.** As in the paper, obstacles put on the way back make the formula fail: "
+         << format_rate(a.correct, a.judged) << " before the boxes (A), " << format_rate(b.correct, b.judged)
+         << " with them and the mechanism off (B); with the mechanism on (latest 5, C) the engine scores "
+         << format_rate(c.correct, c.judged) << " where the formula alone would have scored "
+         << format_rate(c_off.correct, c_off.judged) << " on the same tasks. Over B and C together latest 5 scores "
+         << format_rate(bc5.correct, bc5.judged) << " against " << format_rate(bcoff.correct, bcoff.judged)
+         << " without it: " << compare(bc5, bcoff) << " it (95 % intervals).\n";
+    }
+    {
+      const RateCell w = rate("warehouse", "warehouse", "all", "peak", "window");
+      const RateCell l = rate("warehouse", "warehouse", "all", "peak", "latest5");
+      const RateCell o = rate("warehouse", "warehouse", "all", "peak", "off");
+      const RateCell au = rate("warehouse", "warehouse", "all", "peak", "autoaux");
+      md << "- **Time window in the warehouse (peak hours).** off " << format_rate(o.correct, o.judged) << ", latest 5 "
+         << format_rate(l.correct, l.judged) << ", time window " << format_rate(w.correct, w.judged) << ", automatic "
+         << format_rate(au.correct, au.judged) << ". The paper proposes the criterion without measuring it. Here the "
+            "pallets and boxes are redrawn every 10–15 minutes, independently of the tasks, so the return leg meets "
+            "more or fewer of them than the outbound leg in both directions; the auxiliary records of a route are "
+            "few per period of the day, and a majority of them says little about the next task.\n";
+    }
+    (void)share;
+    md << "\n";
+  }
+
+  // ---- checks ----
+  md << "## Consistency checks\n\n";
+  {
+    std::size_t compared = 0, agree = 0, judged = 0, engine_agree = 0;
+    for (const ExperimentRow& r : rows) {
+      if (r.phase == "learning" || r.paper.empty()) continue;
+      // With the engine's mechanism off (everywhere but aux-return phase C) the engine must
+      // equal core predict() without it; in phase C it must equal the latest-5 verdict.
+      const std::string& mine = (r.experiment == "aux-return" && r.phase == "C") ? r.latest5 : r.off;
+      ++compared;
+      if (mine == r.paper) ++agree;
+      if (!r.missed.empty() && !r.engine_correct.empty()) {
+        ++judged;
+        if ((r.engine_correct == "1") == ((r.paper == "miss") == (r.missed == "1"))) ++engine_agree;
+      }
+    }
+    md << "| check | result |\n|---|---|\n";
+    md << "| the engine's verdict equals core `predict()` with the engine's setting | " << agree << " of " << compared << " tasks |\n";
+    md << "| the engine's own outcome judgement equals the one recomputed from the row | " << engine_agree << " of " << judged << " tasks |\n";
+    std::size_t aborted = 0;
+    for (const ExperimentRow& r : rows) aborted += r.end == "completed" ? 0 : 1;
+    md << "| tasks not completed (aborted: not judged) | " << aborted << " of " << rows.size() << " |\n";
+    std::size_t branches = 0, failures = 0;
+    for (const auto& [job, s] : info.jobs) {
+      branches += s.branches;
+      failures += s.branch_failures;
+    }
+    md << "| re-simulated return legs (limit) that did not report | " << failures << " of " << branches << " |\n\n";
+    double cpu = 0.0;
+    for (const auto& [job, s] : info.jobs) cpu += s.cpu_s;
+    md << "CPU time of all runs (re-simulations included): " << fixed(cpu, 0) << " s, i.e. about "
+       << fixed(cpu / static_cast<double>(info.parallel), 0) << " s of wall time on " << info.parallel
+       << " otherwise idle cores (measured wall time: " << fixed(info.wall_s, 0) << " s).\n\n";
+    md << "| run | tasks | simulated h | wall s | CPU s | engine predictions | rejected events | classifier accuracy |\n|---|---:|---:|---:|---:|---:|---:|---:|\n";
+    for (const auto& [job, s] : info.jobs) {
+      md << "| " << job.name << (job.full_stack ? " (full stack)" : "") << " | " << s.tasks << " | " << fixed(s.simulated_s / 3600.0, 1) << " | " << fixed(s.wall_s, 1)
+         << " | " << fixed(s.cpu_s, 1)
+         << " | " << s.engine_predictions << " | " << s.engine_rejected << " | "
+         << (s.classifier_accuracy > 0.0 ? fixed(s.classifier_accuracy, 3) : std::string("— (no obstacle met)")) << " |\n";
+    }
+    md << "\n";
+  }
+
+  {
+    std::ofstream f(dir / "report.md");
+    f << md.str();
+  }
+
+  // ---- plots ----
+  if (!have_gnuplot()) {
+    log << "report: gnuplot not found; plots skipped\n";
+    return;
+  }
+  std::vector<std::string> size_titles;
+  for (const std::string& s : sizes) size_titles.push_back("history " + s);
+  bar_plot(dir, "fig5_static_rate_per_config", "Static environment: correct prediction rate (paper formula)", configs, sizes,
+           size_titles, [&](const std::string& g, const std::string& s) { return rate_of(rows, "static", g, s, "predict", "paper"); },
+           log, "set arrow from graph 0, first 90 to graph 1, first 90 nohead dt 2 lc rgb 'gray40'\n");
+  {
+    const fs::path dat = dir / "plots" / "fig6.dat";
+    std::ofstream f(dat);  // closed before gnuplot reads it (below)
+    f << "# size paper_mid then per config: rate low high\n";
+    for (const std::string& s : sizes) {
+      f << s << " " << (paper_static_mid(s) < 0 ? std::string("NaN") : fixed(paper_static_mid(s), 1));
+      for (const std::string& c : configs) {
+        const RateCell cell = rate_of(rows, "static", c, s, "predict", "paper");
+        const RateInterval ri = wilson_interval(cell.correct, cell.judged);
+        f << " " << fixed(100.0 * ri.rate, 2) << " " << fixed(100.0 * ri.low, 2) << " " << fixed(100.0 * ri.high, 2);
+      }
+      f << "\n";
+    }
+    f.close();
+    std::ostringstream s;
+    s << "set title 'Influence of the history size (paper formula)'\nset xlabel 'history size (records)'\n"
+      << "set ylabel 'correct predictions (%)'\nset yrange [0:105]\nset grid\nset key bottom right\nset logscale x\n"
+      << "plot ";
+    bool any_paper = false;
+    for (const std::string& sz : sizes) any_paper = any_paper || paper_static_mid(sz) >= 0.0;
+    for (std::size_t i = 0; i < configs.size(); ++i) {
+      const std::size_t col = 3 + 3 * i;
+      s << (i ? ", " : "") << "'" << dat.string() << "' using ($1*" << fixed(1.0 + 0.03 * static_cast<double>(i), 2) << "):" << col
+        << ":" << col + 1 << ":" << col + 2 << " with yerrorlines lw 2 title '" << configs[i] << "'";
+    }
+    if (any_paper) {
+      s << ", '" << dat.string() << "' using 1:2 with linespoints dt 2 lw 2 lc rgb 'black' title 'paper (mid of its range)'";
+    }
+    s << "\n";
+    run_gnuplot(dir, "fig6_rate_vs_history", s.str(), log);
+  }
+  bar_plot(dir, "corridor_predictors", "Corridor: correct prediction rate per predictor", predictor_columns(), {"x"}, {"corridor"},
+           [&](const std::string& g, const std::string&) { return rate_of(rows, "corridor", "corridor", "all", "predict", g); }, log,
+           "set key off\nset arrow from graph 0, first 90 to graph 1, first 90 nohead dt 2 lc rgb 'gray40'\n");
+  bar_plot(dir, "aux_phases", "Return-leg obstacles: rate per phase", {"A", "B", "C"}, {"paper", "off", "latest5", "autoaux", "limit"},
+           {"engine (paper)", "off", "latest 5", "automatic", "limit"},
+           [&](const std::string& g, const std::string& s) { return rate_of(rows, "aux-return", "corridor_return", "all", g, s); }, log);
+  bar_plot(dir, "warehouse_criteria", "Warehouse: auxiliary criteria by time of day", {"peak", "normal", "quiet", "all"},
+           {"off", "latest5", "all", "window", "autoaux"}, {"off", "latest 5", "all", "time window", "automatic"},
+           [&](const std::string& g, const std::string& s) { return rate_of(rows, "warehouse", "warehouse", "all", g, s); }, log);
+  {
+    const fs::path dat = dir / "plots" / "reliability.dat";
+    std::ostringstream s;
+    s << "set title 'Reliability of P(miss)'\nset xlabel 'predicted P(miss)'\nset ylabel 'observed share missed'\n"
+      << "set xrange [0:1]\nset yrange [0:1]\nset grid\nset key top left\nset size square\n"
+      << "plot x with lines dt 2 lc rgb 'gray40' title 'perfect', '" << dat.string()
+      << "' index 0 using 2:3 with linespoints lw 2 pt 7 title 'at the goal', '' index 1 using 2:3 with linespoints lw 2 pt 5 "
+         "title 'half way (early)', '' index 2 using 2:3 with linespoints lw 2 pt 9 title 'limit'\n";
+    run_gnuplot(dir, "reliability", s.str(), log);
+  }
+  {
+    const fs::path dat = dir / "plots" / "lead.dat";
+    std::ostringstream s;
+    s << "set title 'Lead time on the misses caught (all experiments)'\nset xlabel 'seconds before the deadline'\n"
+      << "set ylabel 'misses caught with at least this lead (count)'\nset grid\nset key top right\n"
+      << "plot '" << dat.string() << "' index 0 using 1:2 with steps lw 2 title 'paper (at the goal)', '' index 1 using 1:2 "
+         "with steps lw 2 title 'early warning'\n";
+    run_gnuplot(dir, "lead_time", s.str(), log);
+  }
+}
+
+}  // namespace punctual::experiments
