@@ -237,7 +237,11 @@ TEST(Converters, PredictionCarriesTheFormulaVerdictThePredictorAndPMiss) {
   EXPECT_EQ(out.prediction.miss_probability, 0.8125);
 
   // The defaults: the formula decided, no P(miss).
-  const PredictionMessage plain = round_trip<msg::PredictionPubSubType>(sample_prediction());
+  PredictionMessage defaults = sample_prediction();
+  defaults.prediction.formula_verdict = Prediction{}.formula_verdict;
+  defaults.prediction.predictor = Prediction{}.predictor;
+  defaults.prediction.miss_probability = Prediction{}.miss_probability;
+  const PredictionMessage plain = round_trip<msg::PredictionPubSubType>(defaults);
   EXPECT_EQ(plain.prediction.predictor, 0);
   EXPECT_EQ(plain.prediction.miss_probability, -1.0);
   EXPECT_EQ(plain.prediction.formula_verdict, Verdict::Unknown);

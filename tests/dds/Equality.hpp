@@ -106,6 +106,9 @@ inline void expect_eq(const PredictionMessage& a, const PredictionMessage& b) {
   EXPECT_EQ(p.estimated_return_s, q.estimated_return_s);
   EXPECT_EQ(p.estimated_return_base_s, q.estimated_return_base_s);
   EXPECT_EQ(p.slack_s, q.slack_s);
+  EXPECT_EQ(p.formula_verdict, q.formula_verdict);
+  EXPECT_EQ(p.predictor, q.predictor);
+  EXPECT_EQ(p.miss_probability, q.miss_probability);
 }
 
 inline void expect_eq(const OutcomeMessage& a, const OutcomeMessage& b) {

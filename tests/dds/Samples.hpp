@@ -109,6 +109,10 @@ inline PredictionMessage sample_prediction(const std::string& robot = "robot-7",
   p.estimated_return_s = 175.75;
   p.estimated_return_base_s = 167.5;
   p.slack_s = slack_s;
+  // Decided by the probability predictor, against the formula's own verdict.
+  p.formula_verdict = Verdict::Meet;
+  p.predictor = 1;
+  p.miss_probability = 0.6875;
   m.made_at_s = 1717171868.625;
   return m;
 }
