@@ -60,7 +60,8 @@ probability:
 # the stations), before the goal and on the way back.
 early_warning:
   enabled: false
-  risk_threshold: 0.5   # `warning` is true when P(miss) >= this, (0, 1)
+  risk_threshold: 0.7   # `warning` is true when P(miss) >= this, (0, 1); above the verdict's 0.5,
+                        # since a warning before the goal is acted on long before the deadline
   min_interval_s: 1.0   # at most one per task per this much robot time, seconds
 
 matching:

@@ -38,7 +38,9 @@ struct AuxiliarySetting {
 /// The early warning on TaskProgress (core early_miss_probability()).
 struct EarlyWarningConfig {
   bool enabled = false;          ///< publish EarlyWarningMessage while tasks run
-  double risk_threshold = 0.5;   ///< `warning` is true when P(miss) >= this; in (0, 1)
+  /// `warning` is true when P(miss) >= this; in (0, 1). Above the verdict's 0.5: a warning
+  /// before the goal is acted on long before the deadline, so it asks for more confidence.
+  double risk_threshold = 0.7;
   /// Least robot-clock time between two warnings of one task, seconds; >= 0.
   double min_interval_s = 1.0;
 };

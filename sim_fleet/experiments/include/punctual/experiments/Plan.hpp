@@ -59,10 +59,9 @@ struct JobSpec {
   /// behind it), whose predictions make the `paper` column (see run_job).
   bool full_stack = false;
   double risk_level = 0.5;            ///< P(miss) at or above this is a MISS verdict
-  /// Early warning: P(miss) at or above this on the way out raises the warning (a fleet
-  /// manager acts on it long before the goal, so it asks for more confidence than the
-  /// verdict at the goal does); in (0, 1).
-  double early_risk_level = 0.7;
+  /// Early warning: P(miss) at or above this on the way out raises the warning; in (0, 1).
+  /// The service's default (EarlyWarningConfig::risk_threshold).
+  double early_risk_level = EarlyWarningConfig{}.risk_threshold;
 };
 
 /// Throws std::invalid_argument naming the job and field when a spec is malformed.
