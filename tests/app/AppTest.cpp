@@ -473,8 +473,11 @@ TEST_F(EndToEnd, BadInputOverDdsIsRejectedCountedAndTheServiceGoesOn) {
   EXPECT_EQ(p->prediction.mode, Mode::Learning);
   ASSERT_TRUE(observer->outcome("t1"));
   EXPECT_EQ(db->scalar("SELECT count(*) FROM history"), 1);
-  EXPECT_EQ(app->engine().stats().rejected, 6u);
+  // The held finish was early, not bad: five stay rejected.
+  EXPECT_EQ(app->engine().stats().rejected, 5u);
   EXPECT_EQ(app->engine().stats().recovered, 1u);
+  EXPECT_TRUE(observer->summary_where(
+      kEnv, [](const EnvironmentSummary& s) { return s.rejected_messages == 4; }));
 }
 
 TEST_F(EndToEnd, TheExampleStreamRunsThroughPunctualAgent) {

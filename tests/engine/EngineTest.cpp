@@ -561,6 +561,9 @@ TEST_F(EngineTest, AFinishBeforeItsGoalIsRejectedAndHeld) {
   EXPECT_EQ(memory.history_size("wh-a"), 1);
   EXPECT_EQ(engine->stats().recovered, 1u);
   EXPECT_EQ(out.predictions.size(), 1u);
+  // It was early, not bad: no longer counted as rejected.
+  EXPECT_EQ(engine->stats().rejected, 0u);
+  EXPECT_EQ(out.last_summary("wh-a").rejected_messages, 0u);
 }
 
 TEST_F(EngineTest, EventsThatOvertookTheirStartAreRecovered) {
@@ -571,6 +574,18 @@ TEST_F(EngineTest, EventsThatOvertookTheirStartAreRecovered) {
   EXPECT_EQ(engine->stats().recovered, 2u);
   EXPECT_EQ(out.predictions.size(), 1u);
   EXPECT_EQ(memory.task("t1")->state, TaskState::Finished);
+  EXPECT_EQ(engine->rejected(kUnattributed), 0u);
+  EXPECT_EQ(engine->stats().rejected, 0u);
+}
+
+TEST_F(EngineTest, AHeldEventThatIsNeverFollowedStaysRejected) {
+  engine->on_goal_reached(goal("ghost", "robot-9", 40.0));
+  engine->on_goal_reached(goal("early", "robot-1", 40.0));
+  EXPECT_EQ(engine->rejected(kUnattributed), 2u);
+  engine->on_task_started(started("early", "robot-1"));  // only this one comes
+  EXPECT_EQ(engine->stats().recovered, 1u);
+  EXPECT_EQ(engine->rejected(kUnattributed), 1u);
+  EXPECT_EQ(engine->stats().rejected, 1u);
 }
 
 // ---- bad input -------------------------------------------------------------------------

@@ -418,23 +418,31 @@ void PredictionEngine::remember_ended(const std::string& task_id,
   }
 }
 
-void PredictionEngine::hold(const std::string& task_id, HeldEvent event) {
+void PredictionEngine::hold(const std::string& task_id, HeldEvent event,
+                            const std::string& counted_in) {
   if (config_.held_events == 0) return;
-  held_.emplace_back(task_id, std::move(event));
+  held_.push_back(Held{task_id, std::move(event), counted_in});
   while (held_.size() > config_.held_events) held_.pop_front();
 }
 
 void PredictionEngine::replay_held(const std::string& task_id) {
   std::vector<HeldEvent> mine;
+  std::set<std::string> recount;
   for (auto it = held_.begin(); it != held_.end();) {
-    if (it->first == task_id) {
-      mine.push_back(std::move(it->second));
+    if (it->task_id == task_id) {
+      mine.push_back(std::move(it->event));
+      // It was only early, not bad: no longer counted as rejected.
+      auto counted = rejected_.find(it->counted_in);
+      if (counted != rejected_.end() && counted->second > 0) --counted->second;
+      if (stats_.rejected > 0) --stats_.rejected;
+      recount.insert(it->counted_in);
       it = held_.erase(it);
     } else {
       ++it;
     }
   }
   if (mine.empty()) return;
+  for (const std::string& env : recount) publish_summary_locked(env);
   // Goals before finishes: that is the order the held ones missed.
   std::stable_sort(mine.begin(), mine.end(), [](const HeldEvent& a, const HeldEvent& b) {
     return is_goal(a) && !is_goal(b);
@@ -453,7 +461,7 @@ void PredictionEngine::replay_held(const std::string& task_id) {
 
 // ---- rejection and summaries -----------------------------------------------------------
 
-void PredictionEngine::reject(const std::string& environment, const char* kind,
+std::string PredictionEngine::reject(const std::string& environment, const char* kind,
                               const std::string& task_id, const std::string& field,
                               const std::string& reason) {
   const std::string env = environment.empty() || environments_.count(environment) == 0
@@ -469,6 +477,7 @@ void PredictionEngine::reject(const std::string& environment, const char* kind,
   log_->warn("event=rejected kind={} task=\"{}\" field={} environment={} reason=\"{}\"", kind,
              shown, field, env, reason);
   publish_summary_locked(env);
+  return env;
 }
 
 void PredictionEngine::publish_summary_locked(const std::string& environment) {
@@ -734,8 +743,9 @@ void PredictionEngine::goal_locked(const GoalReached& event) {
       }
       return;
     }
-    reject("", "goal_reached", id, "task_id", "unknown task (no task_started seen)");
-    hold(id, event);
+    hold(id, event,
+         reject("", "goal_reached", id, "task_id",
+                "unknown task (no task_started seen; applied if it comes)"));
     return;
   }
 
@@ -875,8 +885,9 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
       log_->debug("event=duplicate kind=task_finished task={}", id);
       return;
     }
-    reject("", "task_finished", id, "task_id", "unknown task (no task_started seen)");
-    hold(id, event);
+    hold(id, event,
+         reject("", "task_finished", id, "task_id",
+                "unknown task (no task_started seen; applied if it comes)"));
     return;
   }
 
@@ -889,8 +900,9 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
   }
   if (event.end == EndReason::Completed && !task.prediction) {
     if (!task.resumed_before_goal) {
-      reject(env, "task_finished", id, "order", "completed before goal_reached");
-      hold(id, event);
+      hold(id, event,
+           reject(env, "task_finished", id, "order",
+                  "completed before goal_reached (applied if it comes)"));
       return;
     }
     log_->warn("event=goal_missed task={} reason=\"reached while the service was down; "

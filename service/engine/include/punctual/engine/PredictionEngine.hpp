@@ -206,11 +206,14 @@ class PredictionEngine : public AgentEventSink {
   std::optional<Ended> ended_task(const std::string& task_id);
   void remember_ended(const std::string& task_id, const std::string& environment,
                       bool had_goal);
-  void hold(const std::string& task_id, HeldEvent event);
+  /// Keeps an event that came before the one it follows; `counted_in` is the summary it was
+  /// counted as rejected in, taken back when the event is recovered.
+  void hold(const std::string& task_id, HeldEvent event, const std::string& counted_in);
   void replay_held(const std::string& task_id);
 
-  void reject(const std::string& environment, const char* kind, const std::string& task_id,
-              const std::string& field, const std::string& reason);
+  /// Logs and counts a rejected event; returns the summary it is counted in.
+  std::string reject(const std::string& environment, const char* kind, const std::string& task_id,
+                     const std::string& field, const std::string& reason);
   void publish_summary_locked(const std::string& environment);
   AuxiliarySetting setting_locked(const std::string& environment) const;
 
@@ -224,7 +227,12 @@ class PredictionEngine : public AgentEventSink {
   std::map<std::string, CacheEntry> cache_;
   std::unordered_map<std::string, Ended> ended_;
   std::deque<std::string> ended_order_;
-  std::deque<std::pair<std::string, HeldEvent>> held_;
+  struct Held {
+    std::string task_id;
+    HeldEvent event;
+    std::string counted_in;  ///< summary whose rejected count it is in
+  };
+  std::deque<Held> held_;
   std::map<std::string, std::uint64_t> rejected_;
   std::set<std::string> environments_;
   std::map<std::string, AutoAuxiliary> automatic_;  ///< environments in automatic mode
