@@ -169,6 +169,8 @@ inline void expect_eq(const EstimateReply& a, const EstimateReply& b) {
   EXPECT_EQ(a.statistics.tt_min_s, b.statistics.tt_min_s);
   EXPECT_EQ(a.statistics.tt_max_s, b.statistics.tt_max_s);
   EXPECT_EQ(a.statistics.mean_velocity_mps, b.statistics.mean_velocity_mps);
+  EXPECT_EQ(a.statistics.rt_stddev_s, b.statistics.rt_stddev_s);
+  EXPECT_EQ(a.statistics.pt_rt_covariance_s2, b.statistics.pt_rt_covariance_s2);
 }
 
 }  // namespace punctual::test

@@ -185,6 +185,8 @@ inline EstimateReply sample_reply(const std::string& id = "req-42") {
   s.tt_min_s = 280.0;
   s.tt_max_s = 305.5;
   s.mean_velocity_mps = 0.91;
+  s.rt_stddev_s = 5.75;
+  s.pt_rt_covariance_s2 = -3.125;
   return r;
 }
 

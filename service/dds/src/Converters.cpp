@@ -586,6 +586,8 @@ msg::EstimateReply to_idl(const EstimateReply& reply) {
   w.tt_min_s(s.tt_min_s);
   w.tt_max_s(s.tt_max_s);
   w.mean_velocity_mps(s.mean_velocity_mps);
+  w.rt_stddev_s(s.rt_stddev_s);
+  w.pt_rt_covariance_s2(s.pt_rt_covariance_s2);
   out.statistics(w);
   return out;
 }
@@ -606,6 +608,8 @@ EstimateReply from_idl(const msg::EstimateReply& reply) {
   s.tt_min_s = w.tt_min_s();
   s.tt_max_s = w.tt_max_s();
   s.mean_velocity_mps = w.mean_velocity_mps();
+  s.rt_stddev_s = w.rt_stddev_s();
+  s.pt_rt_covariance_s2 = w.pt_rt_covariance_s2();
   return out;
 }
 
