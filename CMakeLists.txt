@@ -14,6 +14,7 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+include(GNUInstallDirs)
 
 # Warning flags for our own targets only (never for generated code).
 add_library(punctual_warnings INTERFACE)
@@ -38,6 +39,7 @@ add_subdirectory(idl)
 add_subdirectory(service)
 add_subdirectory(robot_agent)
 add_subdirectory(sim_fleet)
+add_subdirectory(deploy)
 
 if(PUNCTUAL_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -20,3 +20,4 @@ add_executable(punctual_agent_app
 )
 target_link_libraries(punctual_agent_app PRIVATE punctual::agent punctual::dds CLI11::CLI11 punctual::warnings)
 set_target_properties(punctual_agent_app PROPERTIES OUTPUT_NAME punctual-agent)
+install(TARGETS punctual_agent_app RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -36,3 +36,5 @@ target_compile_definitions(punctual_sim PRIVATE
 
 # The paper's evaluation and the predictors beyond it (punctual-experiments).
 add_subdirectory(experiments)
+install(TARGETS punctual_sim_app RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/punctual/scenarios FILES_MATCHING PATTERN "*.yaml")

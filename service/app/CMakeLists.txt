@@ -15,3 +15,4 @@ target_link_libraries(punctual_service_app
 add_executable(punctual_service main.cpp)
 target_link_libraries(punctual_service PRIVATE punctual::service_app punctual::warnings)
 set_target_properties(punctual_service PROPERTIES OUTPUT_NAME punctual-service)
+install(TARGETS punctual_service RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -13,3 +13,4 @@ target_link_libraries(punctual_history PRIVATE punctual::tools CLI11::CLI11 punc
 add_executable(punctual_monitor monitor_main.cpp)
 set_target_properties(punctual_monitor PROPERTIES OUTPUT_NAME punctual-monitor)
 target_link_libraries(punctual_monitor PRIVATE punctual::tools punctual::dds CLI11::CLI11 punctual::warnings)
+install(TARGETS punctual_history punctual_monitor RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

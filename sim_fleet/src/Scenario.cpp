@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <initializer_list>
 #include <set>
@@ -894,6 +895,14 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
 }
 
 std::string shipped_scenario_dir() {
+  // Installed: <prefix>/bin/punctual-sim beside <prefix>/share/punctual/scenarios.
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const std::filesystem::path installed =
+        exe.parent_path().parent_path() / "share" / "punctual" / "scenarios";
+    if (std::filesystem::is_directory(installed, ec)) return installed.string();
+  }
 #ifdef PUNCTUAL_SIM_SCENARIO_DIR
   return PUNCTUAL_SIM_SCENARIO_DIR;
 #else

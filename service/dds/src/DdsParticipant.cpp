@@ -224,6 +224,15 @@ std::string default_profiles_file() {
   if (const char* env = std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE"); env != nullptr && *env) {
     return env;
   }
+  // Installed under another prefix than configured: <prefix>/bin/<exe> beside
+  // <prefix>/share/punctual/qos.
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const std::filesystem::path beside =
+        exe.parent_path().parent_path() / "share" / "punctual" / "qos" / "punctual_profiles.xml";
+    if (readable(beside.string())) return beside.string();
+  }
   if (readable(PUNCTUAL_QOS_INSTALL_FILE)) return PUNCTUAL_QOS_INSTALL_FILE;
   return PUNCTUAL_QOS_SOURCE_FILE;
 }

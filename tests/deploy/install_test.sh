@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# `cmake --install` into a temporary prefix, then what was installed works from there: the
+# files are in place, the systemd unit names the prefix's paths, the installed service
+# validates the installed configuration, and the installed simulator finds the installed
+# scenarios (one that exists only there).
+# Usage: install_test.sh BUILD_DIR
+set -euo pipefail
+build="${1:?usage: install_test.sh BUILD_DIR}"
+prefix="$(mktemp -d /tmp/punctual-install-XXXXXX)"
+trap 'rm -rf "$prefix"' EXIT
+fail() { echo "install_test: $*" >&2; exit 1; }
+
+cmake --install "$build" --prefix "$prefix" > "$prefix/install.log" 2>&1 ||
+  { cat "$prefix/install.log" >&2; fail "cmake --install failed"; }
+
+for f in bin/punctual-service bin/punctual-agent bin/punctual-monitor bin/punctual-sim \
+         bin/punctual-history etc/punctual/service.yaml etc/punctual/qos/punctual_profiles.xml \
+         share/punctual/qos/punctual_profiles.xml share/punctual/scenarios/warehouse.yaml \
+         share/punctual/scenarios/paper_c1.yaml share/punctual/security/make-pki.sh \
+         share/doc/punctual/README.md lib/systemd/system/punctual-service.service; do
+  [ -e "$prefix/$f" ] || fail "not installed: $f"
+done
+[ -x "$prefix/share/punctual/security/make-pki.sh" ] || fail "make-pki.sh is not executable"
+
+unit="$prefix/lib/systemd/system/punctual-service.service"
+grep -qx "ExecStart=$prefix/bin/punctual-service --config $prefix/etc/punctual/service.yaml" "$unit" ||
+  { cat "$unit" >&2; fail "the unit's ExecStart does not name the install prefix"; }
+grep -q "@" "$unit" && fail "the unit still holds an unreplaced @VARIABLE@"
+
+"$prefix/bin/punctual-service" --config "$prefix/etc/punctual/service.yaml" --check-config ||
+  fail "the installed service rejects the installed configuration"
+
+# A scenario that exists only in the installed share folder.
+cp "$prefix/share/punctual/scenarios/paper_c1.yaml" "$prefix/share/punctual/scenarios/only_installed.yaml"
+(cd "$prefix" && "$prefix/bin/punctual-sim" only_installed -n 2 -s 1 --no-service --no-progress \
+   -o "$prefix/out.csv") > "$prefix/sim.log" 2>&1 ||
+  { cat "$prefix/sim.log" >&2; fail "the installed punctual-sim did not find its installed scenario"; }
+[ "$(wc -l < "$prefix/out.csv")" -ge 3 ] || fail "punctual-sim wrote no task rows"
+echo "install_test: ok ($prefix)"
