@@ -118,7 +118,8 @@ void check_empty_database(const std::string& conninfo) {
     PQfinish(conn);
     throw std::invalid_argument("database: " + message);
   };
-  if (conn == nullptr || PQstatus(conn) != CONNECTION_OK) fail("cannot connect to '" + conninfo + "'");
+  // The conninfo is not printed: it may hold a password.
+  if (conn == nullptr || PQstatus(conn) != CONNECTION_OK) fail("cannot connect");
   PGresult* r = PQexec(conn, "SELECT to_regclass('public.tasks') IS NOT NULL");
   if (PQresultStatus(r) != PGRES_TUPLES_OK) {
     PQclear(r);
@@ -134,7 +135,7 @@ void check_empty_database(const std::string& conninfo) {
     if (!ok) fail("cannot count the tasks");
     if (count != "0") {
       PQfinish(conn);
-      throw std::invalid_argument("database: '" + conninfo + "' already holds " + count +
+      throw std::invalid_argument("database: already holds " + count +
                                   " tasks; --full-stack needs an empty database");
     }
   }
