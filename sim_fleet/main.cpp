@@ -38,6 +38,9 @@ int main(int argc, char** argv) {
   app.add_option("--partition", config.partition, "DDS partition of the service");
   app.add_option("--qos-profiles", config.qos_profiles, "Fast DDS QoS profiles XML file");
   app.add_option("--participant-profile", config.participant_profile, "DDS participant profile");
+  app.add_option("--security-dir", config.security_dir, "DDS Security: a deploy/security/make-pki.sh directory");
+  app.add_option("--security-identity", config.security_identity, "DDS Security: this participant's name in it")
+      ->capture_default_str();
   app.add_option("--min-history", config.min_history, "in-process engine: records before PREDICTION mode");
   app.add_option("--action", config.action, "on a predicted MISS: log, cancel or reassign");
   app.add_option("--deadline", config.deadline,

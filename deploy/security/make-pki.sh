@@ -4,7 +4,7 @@
 #
 # Creates a DDS Security PKI for the Punctual data space (README.md in this folder):
 # an identity CA and a permissions CA (ECDSA prime256v1), one identity certificate per
-# participant (service, agent-1..agent-N, dashboard, fleet-manager), and the governance and
+# participant (service, agent-1..agent-N, dashboard, fleet-manager, simulator), and the governance and
 # permissions documents for our topics, signed by the permissions CA (S/MIME, text).
 #
 #   OUTDIR/identity_ca.pem           identity CA certificate (every participant)
@@ -97,7 +97,7 @@ subjectKeyIdentifier=hash
 authorityKeyIdentifier=keyid
 EOF
 
-participants=(service dashboard fleet-manager)
+participants=(service dashboard fleet-manager simulator)
 for ((n = 1; n <= agents; n++)); do participants+=("agent-$n"); done
 
 # One identity: its key, a request, the certificate signed by the identity CA.
@@ -219,6 +219,8 @@ EOF
   grant service "$service_pub" "$service_sub"
   grant dashboard "" "$dashboard_sub"
   grant fleet-manager "$fleet_pub" "$fleet_sub"
+  # punctual-sim over the full stack: its robots' agents and its fleet manager on one participant.
+  grant simulator "$agent_pub $fleet_pub" "$fleet_sub"
   for ((n = 1; n <= agents; n++)); do grant "agent-$n" "$agent_pub" ""; done
   cat <<'EOF'
   </permissions>

@@ -158,6 +158,11 @@ FleetRun::FleetRun(const RunConfig& config, Scenario scenario) {
     } else {
       DdsLinkConfig dc;
       dc.dds = sc.dds;
+      dc.dds.name = "punctual-sim";
+      dc.dds.security.reset();  // the service's identity is not ours
+      if (!config.security_dir.empty()) {
+        dc.dds.security = security_from_directory(config.security_dir, config.security_identity);
+      }
       dc.reply_timeout = millis(config.service_timeout_s);
       dc.connect_timeout = millis(config.connect_timeout_s);
       std::vector<std::string> robots;

@@ -30,7 +30,8 @@ target_compile_definitions(punctual_sim_integration_tests PRIVATE
   PUNCTUAL_SIM_TEST_SCENARIOS="${PROJECT_SOURCE_DIR}/sim_fleet/scenarios"
   PUNCTUAL_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/deploy/service.yaml"
   PUNCTUAL_QOS_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/punctual_profiles.xml"
-  PUNCTUAL_SERVICE_BIN="$<TARGET_FILE:punctual_service>")
+  PUNCTUAL_SERVICE_BIN="$<TARGET_FILE:punctual_service>"
+  PUNCTUAL_MAKE_PKI="${PROJECT_SOURCE_DIR}/deploy/security/make-pki.sh")
 add_dependencies(punctual_sim_integration_tests punctual_service)
 
 add_subdirectory(experiments)

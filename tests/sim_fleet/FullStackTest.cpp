@@ -1,6 +1,10 @@
 // The simulated fleet over the full stack (DDS to punctual-service, PostgreSQL behind it)
 // gives the same predictions as with the engine in-process, task for task.
+#include <unistd.h>
+
 #include <chrono>
+#include <cstdlib>
+#include <filesystem>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -151,6 +155,46 @@ TEST(FullStack, AServiceThatStopsAnsweringStopsTheRunWithAClearError) {
     EXPECT_NE(what.find("within 2 s"), std::string::npos) << what;
   }
   EXPECT_LT(std::chrono::steady_clock::now() - t0, 10s);
+}
+
+TEST(FullStack, ASecureFleetTalksToASecureService) {
+  PUNCTUAL_NEED_PG();
+  char tmpl[] = "/tmp/punctual-sim-pki-XXXXXX";
+  ASSERT_NE(::mkdtemp(tmpl), nullptr);
+  const std::string pki = tmpl;
+  const std::string make = std::string("bash '") + PUNCTUAL_MAKE_PKI + "' '" + pki + "' --agents 1 >/dev/null 2>&1";
+  ASSERT_EQ(std::system(make.c_str()), 0);
+  test::FreshDatabase db;
+  const std::string partition = test::unique_partition();
+  // The service's file names its own identity; punctual-sim never takes it from there.
+  test::Child service({PUNCTUAL_SERVICE_BIN, "--config", PUNCTUAL_EXAMPLE_CONFIG, "--database",
+                       db.conninfo(), "--domain", std::to_string(fleet_domain()), "--partition",
+                       partition, "--qos-profiles", test::profiles_file(), "--participant-profile",
+                       dds::kProfileParticipantLocal, "--min-history", "5", "--log-level", "info",
+                       "--security-dir", pki});
+  ASSERT_TRUE(service.wait_for_line("event=ready", 30s));
+  RunConfig c = paper_c1(ServiceMode::FullStack, partition);
+  c.tasks = 8;
+  c.security_dir = pki;
+  {
+    FleetRun run(c);
+    run_to_end(run);
+    ASSERT_TRUE(run.simulation().done());
+    std::size_t predicted = 0;
+    for (const TaskFleetInfo& t : run.fleet()->tasks()) {
+      ASSERT_TRUE(t.prediction.has_value()) << t.task_id;
+      ASSERT_TRUE(t.outcome.has_value()) << t.task_id;
+      predicted += t.prediction->mode == Mode::Prediction ? 1 : 0;
+    }
+    EXPECT_EQ(predicted, 3U);  // after 5 records
+  }
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM tasks WHERE state = 'finished'"), 8);
+  // Without credentials the secure service is not found.
+  RunConfig plain = paper_c1(ServiceMode::FullStack, partition);
+  plain.connect_timeout_s = 2.0;
+  EXPECT_THROW(FleetRun run(plain), ServiceTimeout);
+  EXPECT_EQ(service.terminate(15s), 0);
+  std::filesystem::remove_all(pki);
 }
 
 }  // namespace

@@ -48,6 +48,10 @@ struct RunConfig {
   std::optional<std::string> partition;            ///< overrides dds.partition
   std::optional<std::string> qos_profiles;         ///< overrides dds.profiles_file
   std::optional<std::string> participant_profile;  ///< overrides dds.participant_profile
+  /// DDS Security: a deploy/security/make-pki.sh directory; empty: security off. The service
+  /// configuration's own dds.security (the service's identity) is never used here.
+  std::string security_dir;
+  std::string security_identity = "simulator";  ///< this participant's name in it
   /// Overrides prediction.min_history of the in-process engine (in-process only: over the
   /// full stack the service's own configuration decides).
   std::optional<long long> min_history;
