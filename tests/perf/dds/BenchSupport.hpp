@@ -20,6 +20,7 @@
 
 #include <unistd.h>
 
+#include <punctual/core/Messages.hpp>
 #include <punctual/dds/DdsParticipant.hpp>
 #include <punctual/dds/Names.hpp>
 
@@ -77,6 +78,29 @@ class Counter {
   std::mutex mutex_;
   std::condition_variable cv_;
   std::uint64_t value_ = 0;
+};
+
+/// Forwards to the engine and counts what it has applied, so a bench knows when a
+/// TaskStarted or TaskFinished has been taken in.
+class CountingSink : public AgentEventSink {
+ public:
+  explicit CountingSink(AgentEventSink& inner) : inner_(inner) {}
+  void on_task_started(const TaskStarted& e) override {
+    inner_.on_task_started(e);
+    started.increment();
+  }
+  void on_progress(const TaskProgress& e) override { inner_.on_progress(e); }
+  void on_goal_reached(const GoalReached& e) override { inner_.on_goal_reached(e); }
+  void on_task_finished(const TaskFinished& e) override {
+    inner_.on_task_finished(e);
+    finished.increment();
+  }
+
+  Counter started;   ///< TaskStarted events applied
+  Counter finished;  ///< TaskFinished events applied
+
+ private:
+  AgentEventSink& inner_;
 };
 
 /// Thrown by a path whose endpoints did not match within kMatchTimeout.

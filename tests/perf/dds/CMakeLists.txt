@@ -18,3 +18,14 @@ target_compile_definitions(punctual_bench_prediction PRIVATE
   PUNCTUAL_QOS_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/punctual_profiles.xml"
   PUNCTUAL_MAKE_PKI="${PROJECT_SOURCE_DIR}/deploy/security/make-pki.sh")
 set_target_properties(punctual_bench_prediction PROPERTIES OUTPUT_NAME punctual-bench-prediction)
+
+# punctual-bench-throughput: a whole fleet reporting at once (starts, predictions, finishes
+# per second, prediction latency under the burst), the engine over PostgreSQL against in
+# memory, in one run. Needs a PostgreSQL server through the PG* variables.
+add_executable(punctual_bench_throughput ThroughputBench.cpp)
+target_link_libraries(punctual_bench_throughput PRIVATE
+  punctual::dds punctual::engine punctual::store PostgreSQL::PostgreSQL spdlog::spdlog punctual::warnings)
+target_compile_definitions(punctual_bench_throughput PRIVATE
+  PUNCTUAL_QOS_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/punctual_profiles.xml"
+  PUNCTUAL_MAKE_PKI="${PROJECT_SOURCE_DIR}/deploy/security/make-pki.sh")
+set_target_properties(punctual_bench_throughput PROPERTIES OUTPUT_NAME punctual-bench-throughput)

@@ -202,28 +202,7 @@ struct Space {
 
 // ---- the service in process ------------------------------------------------------------
 
-// Forwards to the engine and counts what it has applied, so the bench knows when a
-// TaskStarted or TaskFinished has been taken in.
-class CountingSink : public punctual::AgentEventSink {
- public:
-  explicit CountingSink(punctual::AgentEventSink& inner) : inner_(inner) {}
-  void on_task_started(const punctual::TaskStarted& e) override {
-    inner_.on_task_started(e);
-    started.increment();
-  }
-  void on_progress(const punctual::TaskProgress& e) override { inner_.on_progress(e); }
-  void on_goal_reached(const punctual::GoalReached& e) override { inner_.on_goal_reached(e); }
-  void on_task_finished(const punctual::TaskFinished& e) override {
-    inner_.on_task_finished(e);
-    finished.increment();
-  }
-
-  Counter started;
-  Counter finished;
-
- private:
-  punctual::AgentEventSink& inner_;
-};
+using punctual::bench::CountingSink;
 
 class EnginePath {
  public:
