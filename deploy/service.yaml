@@ -54,6 +54,7 @@ probability:
   min_sigma_s: 0.25            # floor of the predictive spread, seconds
   obstacle_sigma_s: 4.0        # extra spread per unknown obstacle met, seconds
   condition_on_outbound: true  # a slow way out predicts a slow way back (no obstacle met)
+  condition_on_velocity: false # obstacles met: scale the way back by history / outbound velocity
 
 # Early warnings: the running task's P(miss) on the punctual_early_warning topic, from
 # TaskProgress (the share of the leg done is taken from the pose, straight line between

@@ -51,6 +51,7 @@ TEST(ServiceConfigTest, TheExampleFileLoadsAndValidates) {
   EXPECT_DOUBLE_EQ(c.engine.probability.min_sigma_s, 0.25);
   EXPECT_DOUBLE_EQ(c.engine.probability.obstacle_sigma_s, 4.0);
   EXPECT_TRUE(c.engine.probability.condition_on_outbound);
+  EXPECT_FALSE(c.engine.probability.condition_on_velocity);
   EXPECT_FALSE(c.engine.early_warning.enabled);
   EXPECT_DOUBLE_EQ(c.engine.early_warning.min_interval_s, 1.0);
   // Relative paths are relative to the file's folder.
@@ -72,7 +73,7 @@ TEST(ServiceConfigTest, ThePredictorsBesideThePaperAreConfigured) {
   const ServiceConfig c = parse_service_config(R"(
 prediction: {min_history: 4, predictor: probability}
 probability: {risk_threshold: 0.3, min_sigma_s: 0.5, obstacle_sigma_s: 2.5,
-              condition_on_outbound: false}
+              condition_on_outbound: false, condition_on_velocity: true}
 early_warning: {enabled: true, risk_threshold: 0.7, min_interval_s: 2.5}
 environments:
   - id: a
@@ -93,6 +94,7 @@ environments:
   EXPECT_DOUBLE_EQ(c.engine.probability.min_sigma_s, 0.5);
   EXPECT_DOUBLE_EQ(c.engine.probability.obstacle_sigma_s, 2.5);
   EXPECT_FALSE(c.engine.probability.condition_on_outbound);
+  EXPECT_TRUE(c.engine.probability.condition_on_velocity);
   EXPECT_TRUE(c.engine.early_warning.enabled);
   EXPECT_DOUBLE_EQ(c.engine.early_warning.risk_threshold, 0.7);
   EXPECT_DOUBLE_EQ(c.engine.early_warning.min_interval_s, 2.5);

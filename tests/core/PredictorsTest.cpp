@@ -73,6 +73,41 @@ TEST(MissProbability, ConditionsOnASlowOutboundLeg) {
   EXPECT_LT(miss_probability_at_goal(g, &s, paper, plain).probability, 0.5);
 }
 
+TEST(MissProbability, ConditionsOnTheOutboundVelocityWhenObstaclesWereMet) {
+  RouteStatistics s = clean_stats();
+  s.mean_velocity_mps = 0.8;
+  GoalState g;
+  g.current_execution_time_s = 50.0;
+  g.deadline_s = 120.0;
+  g.fixed_unknown_outbound = 1;
+  g.mean_velocity_outbound_mps = 0.64;  // 0.8 / 0.64 = 1.25: a slow robot
+  const Prediction paper = predict(g, s, formula_config());
+  ProbabilityConfig with;
+  with.condition_on_velocity = true;
+  const MissRisk off = miss_probability_at_goal(g, &s, paper, ProbabilityConfig{});
+  const MissRisk on = miss_probability_at_goal(g, &s, paper, with);
+  // The return leg (TAT - PAT = 60 s) a quarter longer.
+  EXPECT_NEAR(on.expected_total_s - off.expected_total_s, 0.25 * 60.0, 1e-9);
+  EXPECT_GT(on.probability, off.probability);
+  // Clamped to 3/2 for a robot that crawled out.
+  g.mean_velocity_outbound_mps = 0.1;
+  EXPECT_NEAR(miss_probability_at_goal(g, &s, paper, with).expected_total_s - off.expected_total_s,
+              0.5 * 60.0, 1e-9);
+  // Unknown velocity, or no obstacle met (the outbound time itself is then the pace): no change.
+  g.mean_velocity_outbound_mps = 0.0;
+  EXPECT_NEAR(miss_probability_at_goal(g, &s, paper, with).expected_total_s, off.expected_total_s, 1e-12);
+  GoalState clean;
+  clean.current_execution_time_s = 42.0;
+  clean.deadline_s = 102.0;
+  clean.mean_velocity_outbound_mps = 0.4;
+  const Prediction p2 = predict(clean, s, formula_config());
+  EXPECT_NEAR(miss_probability_at_goal(clean, &s, p2, with).expected_total_s,
+              miss_probability_at_goal(clean, &s, p2, ProbabilityConfig{}).expected_total_s, 1e-12);
+  // A negative velocity is bad input.
+  g.mean_velocity_outbound_mps = -1.0;
+  EXPECT_THROW(miss_probability_at_goal(g, &s, paper, with), std::invalid_argument);
+}
+
 TEST(MissProbability, InvalidWithoutHistory) {
   GoalState g;
   g.current_execution_time_s = 42.0;

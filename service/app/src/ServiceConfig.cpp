@@ -288,12 +288,14 @@ ServiceConfig parse_service_config(const std::string& yaml_text, const std::stri
   }
   if (const YAML::Node pr = root["probability"]) {
     check_keys(pr, "probability",
-               {"risk_threshold", "min_sigma_s", "obstacle_sigma_s", "condition_on_outbound"});
+               {"risk_threshold", "min_sigma_s", "obstacle_sigma_s", "condition_on_outbound",
+                "condition_on_velocity"});
     ProbabilityConfig& q = c.engine.probability;
     read(pr, "risk_threshold", "probability", q.risk_threshold, "a probability in (0, 1)");
     read(pr, "min_sigma_s", "probability", q.min_sigma_s, "a number of seconds");
     read(pr, "obstacle_sigma_s", "probability", q.obstacle_sigma_s, "a number of seconds");
     read(pr, "condition_on_outbound", "probability", q.condition_on_outbound, "true or false");
+    read(pr, "condition_on_velocity", "probability", q.condition_on_velocity, "true or false");
   }
   if (const YAML::Node ew = root["early_warning"]) {
     check_keys(ew, "early_warning", {"enabled", "risk_threshold", "min_interval_s"});

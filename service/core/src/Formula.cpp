@@ -36,6 +36,7 @@ void validate_goal_state(const GoalState& state) {
   require_count(state.fixed_unknown_outbound, "fixed_unknown_outbound");
   require_count(state.moving_unknown_outbound, "moving_unknown_outbound");
   require_non_negative(state.moving_avoidance_outbound_s, "moving_avoidance_outbound_s");
+  require_non_negative(state.mean_velocity_outbound_mps, "mean_velocity_outbound_mps");
 }
 
 const char* to_string(Mode mode) {

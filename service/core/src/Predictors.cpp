@@ -69,6 +69,13 @@ MissRisk miss_probability_at_goal(const GoalState& state, const RouteStatistics*
     mean_return += beta * (state.current_execution_time_s - stats->pat_s);
     var_return -= stats->pt_rt_covariance_s2 * stats->pt_rt_covariance_s2 / pt_var;
   }
+  if (met > 0 && config.condition_on_velocity && state.mean_velocity_outbound_mps > 0.0 &&
+      stats->mean_velocity_mps > 0.0) {
+    // A detour lengthens the way out's distance and time alike; its velocity is the pace.
+    const double ratio =
+        std::clamp(stats->mean_velocity_mps / state.mean_velocity_outbound_mps, 2.0 / 3.0, 1.5);
+    mean_return += (ratio - 1.0) * (stats->tat_s - stats->pat_s);
+  }
   var_return *= predictive_inflation(stats->count);
   var_return += met * config.obstacle_sigma_s * config.obstacle_sigma_s;
   return risk(state.deadline_s, state.current_execution_time_s + mean_return, var_return,

@@ -791,6 +791,7 @@ void PredictionEngine::goal_locked(const GoalReached& event) {
   state.fixed_unknown_outbound = event.fixed_unknown_outbound;
   state.moving_unknown_outbound = event.moving_unknown_outbound;
   state.moving_avoidance_outbound_s = event.moving_avoidance_outbound_s;
+  state.mean_velocity_outbound_mps = event.mean_velocity_outbound_mps;
 
   Prediction prediction;
   std::vector<std::pair<AuxiliaryCriterion, Verdict>> replay;

@@ -512,6 +512,7 @@ class ExperimentSink final : public AgentEventSink {
     gs.fixed_unknown_outbound = e.fixed_unknown_outbound;
     gs.moving_unknown_outbound = e.moving_unknown_outbound;
     gs.moving_avoidance_outbound_s = e.moving_avoidance_outbound_s;
+    gs.mean_velocity_outbound_mps = e.mean_velocity_outbound_mps;
     const std::optional<RouteStatistics> stats = store_.route_statistics(o.route, config_.matching);
     const Prediction off = predict(gs, stats, config_.prediction);
     r.history = static_cast<int>(off.history_count);
@@ -541,6 +542,13 @@ class ExperimentSink final : public AgentEventSink {
       r.p_miss = pm.probability;
       r.pmiss = pm.probability >= job_.risk_level ? "miss" : "meet";
       if (r.warn_s < 0.0 && pm.probability >= job_.risk_level) r.warn_s = e.cet_s;
+    }
+    ProbabilityConfig with_velocity = probability_;
+    with_velocity.condition_on_velocity = true;
+    const MissRisk pv = miss_probability_at_goal(gs, stats ? &*stats : nullptr, off, with_velocity);
+    if (pv.valid) {
+      r.p_miss_v = pv.probability;
+      r.pmissv = pv.probability >= job_.risk_level ? "miss" : "meet";
     }
     r.early = r.warn_s >= 0.0 ? "miss" : "meet";
     if (job_.limit_branches > 0 && sim_ != nullptr) return run_branches(o, e);

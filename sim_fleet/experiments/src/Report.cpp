@@ -54,13 +54,14 @@ bool judged_row(const ExperimentRow& r, const std::string& predictor) {
 /// The probability behind a probabilistic predictor's verdict (-1: none).
 double probability_of(const ExperimentRow& r, const std::string& predictor) {
   if (predictor == "pmiss") return r.p_miss;
+  if (predictor == "pmissv") return r.p_miss_v;
   if (predictor == "early") return r.p_mid;
   if (predictor == "limit") return r.limit_p;
   return -1.0;
 }
 
 bool probabilistic(const std::string& predictor) {
-  return predictor == "pmiss" || predictor == "early" || predictor == "limit";
+  return predictor == "pmiss" || predictor == "pmissv" || predictor == "early" || predictor == "limit";
 }
 
 /// Seconds between the decision and the deadline for a miss caught by `predictor`.
@@ -387,7 +388,7 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
   const std::vector<std::string> configs = distinct(rows, "static", &ExperimentRow::config);
   const std::string top_size = sizes.empty() ? "" : sizes.back();
   const std::vector<std::string> goal_predictors = {"paper", "pmiss", "early", "limit"};
-  const std::vector<std::string> aux_predictors = {"paper", "off", "latest5", "all", "window", "autoaux", "pmiss", "limit"};
+  const std::vector<std::string> aux_predictors = {"paper", "off", "latest5", "all", "window", "autoaux", "pmiss", "pmissv", "limit"};
 
   const double risk = info.jobs.empty() ? 0.5 : info.jobs.front().first.risk_level;
   const double early_risk = info.jobs.empty() ? 0.7 : info.jobs.front().first.early_risk_level;
@@ -419,6 +420,8 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
      << "| autoaux | the automatic auxiliary mechanism (core `AutoAuxiliary`, fed after each judged task whether off, "
         "latest5, all and window were right) |\n"
      << "| pmiss | P(miss) at the goal (core `miss_probability_at_goal`) ≥ " << fixed(risk, 2) << "; Brier over P(miss) |\n"
+     << "| pmissv | the same with the robot's outbound velocity (`condition_on_velocity`: when obstacles were met, the "
+        "return leg scaled by the history's mean velocity over the outbound one) |\n"
      << "| early | early warning: core `early_miss_probability` on every progress report from the start; MISS when it "
         "reached " << fixed(early_risk, 2) << " on the way out or P(miss) reached " << fixed(risk, 2) << " at the goal; Brier over P(miss) half way to the goal |\n"
      << "| limit | the best any predictor could do with what is known at the goal: the process forks at GoalReached, "
@@ -600,7 +603,7 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
   {
     std::vector<Selection> sel;
     for (const char* sub : {"peak", "normal", "quiet", "all"}) {
-      for (const char* p : {"off", "latest5", "all", "window", "autoaux", "pmiss", "early"}) {
+      for (const char* p : {"off", "latest5", "all", "window", "autoaux", "pmiss", "pmissv", "early"}) {
         sel.push_back({"warehouse", "warehouse", "all", sub, p, ""});
       }
     }
@@ -622,12 +625,13 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
   // ---- beyond: probabilities and early warning ----
   md << "## Beyond the paper: P(miss), early warning, and the limit\n\n";
   {
-    std::vector<double> p_goal, p_mid, p_start, p_limit;
-    std::vector<bool> m_goal, m_mid, m_start, m_limit;
+    std::vector<double> p_goal, p_goal_v, p_mid, p_start, p_limit;
+    std::vector<bool> m_goal, m_goal_v, m_mid, m_start, m_limit;
     for (const ExperimentRow& r : rows) {
       if (r.phase == "learning" || r.missed.empty()) continue;
       const bool missed = r.missed == "1";
       if (r.p_miss >= 0.0) { p_goal.push_back(r.p_miss); m_goal.push_back(missed); }
+      if (r.p_miss_v >= 0.0) { p_goal_v.push_back(r.p_miss_v); m_goal_v.push_back(missed); }
       if (r.p_mid >= 0.0) { p_mid.push_back(r.p_mid); m_mid.push_back(missed); }
       if (r.p_start >= 0.0) { p_start.push_back(r.p_start); m_start.push_back(missed); }
       if (r.limit_p >= 0.0) { p_limit.push_back(r.limit_p); m_limit.push_back(missed); }
@@ -645,6 +649,7 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
     brier_row("early, at the first progress report", p_start, m_start);
     brier_row("early, half way to the goal", p_mid, m_mid);
     brier_row("at the goal (pmiss)", p_goal, m_goal);
+    brier_row("at the goal, with the outbound velocity (pmissv)", p_goal_v, m_goal_v);
     brier_row("limit (share of re-simulated legs that missed)", p_limit, m_limit);
     md << "\nReliability of P(miss) at the goal (all experiments, ten equal bins):\n\n"
        << "| bin | tasks | mean P(miss) | observed miss share |\n|---|---:|---:|---:|\n";
@@ -845,6 +850,25 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
             "pallets and boxes are redrawn every 10–15 minutes, independently of the tasks, so the return leg meets "
             "more or fewer of them than the outbound leg in both directions; the auxiliary records of a route are "
             "few per period of the day, and a majority of them says little about the next task.\n";
+    }
+    {
+      std::ostringstream parts;
+      bool first = true;
+      for (const char* e : {"corridor", "aux-return", "warehouse"}) {
+        const RateCell pm = rate(e, "all", "all", "all", "pmiss");
+        const RateCell pv = rate(e, "all", "all", "all", "pmissv");
+        if (pm.judged == 0) continue;
+        parts << (first ? "" : "; ") << e << " " << format_rate(pv.correct, pv.judged) << " against "
+              << format_rate(pm.correct, pm.judged) << " (" << compare(pv, pm) << " it)";
+        first = false;
+      }
+      md << "- **The robot's velocity (pmissv).** The paper stored it and did not use it. With it, P(miss) "
+            "at the goal scores: "
+         << parts.str()
+         << " (95 % intervals). Here each leg's speed factor is drawn anew, so the way out's velocity says "
+            "nothing of the way back's, and after obstacles it is lowered by the waits and detours themselves. "
+            "It stays off by default (`probability.condition_on_velocity`); a fleet whose robots keep their "
+            "pace from leg to leg (load, battery, wear) is where it can help.\n";
     }
     (void)share;
     md << "\n";

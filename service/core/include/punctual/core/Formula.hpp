@@ -39,6 +39,9 @@ struct GoalState {
   int fixed_unknown_outbound = 0;          ///< fixed unknown obstacles met on the way out
   int moving_unknown_outbound = 0;         ///< moving unknown obstacles met on the way out
   double moving_avoidance_outbound_s = 0.0;///< total time spent avoiding moving ones, s
+  /// Mean velocity on the way out (distance over CET), m/s; 0: unknown. Not a term of the
+  /// formula; P(miss) may use it (ProbabilityConfig::condition_on_velocity).
+  double mean_velocity_outbound_mps = 0.0;
 };
 
 /// Throws std::invalid_argument naming the field for NaN, infinite or negative inputs.

@@ -42,6 +42,10 @@ struct ProbabilityConfig {
   double min_sigma_s = 0.25;      ///< floor of the predictive spread, seconds; > 0
   double obstacle_sigma_s = 4.0;  ///< extra spread per unknown obstacle met, seconds; >= 0
   bool condition_on_outbound = true;  ///< use the PT / return-leg correlation
+  /// When unknown obstacles were met on the way out (so its time says little of the robot's
+  /// pace), scale the return leg by the history's mean velocity over the robot's outbound
+  /// one (clamped to 2/3..3/2): a robot that drove slowly out drives slowly back.
+  bool condition_on_velocity = false;
 };
 
 /// Throws std::invalid_argument naming the field when malformed.

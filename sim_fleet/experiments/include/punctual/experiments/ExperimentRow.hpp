@@ -46,6 +46,9 @@ struct ExperimentRow {
   std::string auto_choice;  ///< criterion the automatic mechanism used ("none" = off)
   double p_miss = -1.0;     ///< P(miss) at the goal (core miss_probability_at_goal); -1: none
   VerdictText pmiss;        ///< P(miss) >= risk level
+  /// P(miss) at the goal with the outbound velocity (ProbabilityConfig::condition_on_velocity).
+  double p_miss_v = -1.0;
+  VerdictText pmissv;       ///< p_miss_v >= risk level
   double p_start = -1.0;    ///< early-warning P(miss) at the first progress report; -1: none
   double p_mid = -1.0;      ///< early-warning P(miss) half way to the goal; -1: none
   VerdictText early;        ///< early warning raised by the goal (on the way out or at it)
