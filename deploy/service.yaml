@@ -57,8 +57,9 @@ probability:
   condition_on_velocity: false # obstacles met: scale the way back by history / outbound velocity
 
 # Early warnings: the running task's P(miss) on the punctual_early_warning topic, from
-# TaskProgress (the share of the leg done is taken from the pose, straight line between
-# the stations), before the goal and on the way back.
+# TaskProgress (the share of the leg done is the agent's leg_progress when it reports one,
+# else the pose on the straight line between the stations), before the goal and on the way
+# back.
 early_warning:
   enabled: false
   risk_threshold: 0.7   # `warning` is true when P(miss) >= this, (0, 1); above the verdict's 0.5,

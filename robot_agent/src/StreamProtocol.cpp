@@ -103,6 +103,10 @@ StreamPose parse_pose(const json& j) {
   p.heading_rad = optional_number(j, "heading", 0.0);
   p.velocity_mps = optional_number(j, "velocity", 0.0);
   if (p.velocity_mps < 0.0) fail("velocity", "must be >= 0");
+  if (j.contains("progress")) {
+    p.leg_progress = required_number(j, "progress");
+    if (p.leg_progress < 0.0 || p.leg_progress > 1.0) fail("progress", "must be in 0..1");
+  }
   return p;
 }
 
@@ -189,7 +193,7 @@ bool StreamAgent::apply_line(const std::string& line, std::size_t line_number) {
       double t;
       void operator()(const StreamTask& c) const { agent.start(c.assignment, t); }
       void operator()(const StreamPose& c) const {
-        agent.pose(c.pose, c.heading_rad, c.velocity_mps, t);
+        agent.pose(c.pose, c.heading_rad, c.velocity_mps, t, c.leg_progress);
       }
       void operator()(const StreamObstacle& c) const { agent.obstacle(c.obstacle, t); }
       void operator()(const StreamStatus& c) const {

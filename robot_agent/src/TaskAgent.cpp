@@ -110,7 +110,8 @@ void TaskAgent::start(const TaskAssignment& assignment, double now_s) {
   sink_.on_task_started(event);
 }
 
-void TaskAgent::pose(const Point& pose, double heading_rad, double velocity_mps, double now_s) {
+void TaskAgent::pose(const Point& pose, double heading_rad, double velocity_mps, double now_s,
+                     double leg_progress) {
   require(state_ == State::Outbound || state_ == State::AtGoal || state_ == State::Return,
           "pose");
   if (!std::isfinite(pose.x_m) || !std::isfinite(pose.y_m)) {
@@ -119,6 +120,9 @@ void TaskAgent::pose(const Point& pose, double heading_rad, double velocity_mps,
   if (!std::isfinite(heading_rad)) throw std::invalid_argument("heading_rad: must be finite");
   if (!finite_nonnegative(velocity_mps)) {
     throw std::invalid_argument("velocity_mps: must be finite and >= 0");
+  }
+  if (std::isnan(leg_progress) || leg_progress > 1.0) {
+    throw std::invalid_argument("leg_progress: must be in 0..1 (or negative: not known)");
   }
   advance_clock(now_s);
 
@@ -138,6 +142,7 @@ void TaskAgent::pose(const Point& pose, double heading_rad, double velocity_mps,
   event.leg = leg();
   event.elapsed_s = account_.elapsed_s;
   event.obstacles = account_.obstacles;
+  event.leg_progress = leg_progress < 0.0 ? -1.0 : leg_progress;
   sink_.on_progress(event);
 }
 

@@ -153,6 +153,26 @@ bool Navigator::replan(const Pose& pose, const Perception& perception, double t_
   return true;
 }
 
+double Navigator::progress(const Vec2& p) const {
+  if (nominal_.size() < 2) return 0.0;
+  double total = 0.0;
+  double best_d = 1e300;
+  double best_arc = 0.0;
+  for (std::size_t i = 0; i + 1 < nominal_.size(); ++i) {
+    const Vec2 a = nominal_[i];
+    const Vec2 ab = nominal_[i + 1] - a;
+    const double len = ab.norm();
+    const double t = len > 0.0 ? std::clamp((p - a).dot(ab) / (len * len), 0.0, 1.0) : 0.0;
+    const double d = (p - (a + t * ab)).norm();
+    if (d < best_d) {
+      best_d = d;
+      best_arc = total + t * len;
+    }
+    total += len;
+  }
+  return total > 0.0 ? std::clamp(best_arc / total, 0.0, 1.0) : 0.0;
+}
+
 void Navigator::project(const Vec2& p) {
   if (path_.size() < 2) {
     seg_ = 0;
@@ -960,7 +980,8 @@ void SimRobot::think(double t_s, double dt_s, TaskSource& tasks) {
       }
     }
     if (t_s >= next_progress_s_) {
-      agent_.pose(Point{p.position.x(), p.position.y()}, p.heading_rad, std::abs(drive_.body_v()), epoch(t_s));
+      agent_.pose(Point{p.position.x(), p.position.y()}, p.heading_rad, std::abs(drive_.body_v()), epoch(t_s),
+                  nav_.progress(p.position));
       next_progress_s_ = t_s + scenario_.navigation.progress_period_s;
     }
   }

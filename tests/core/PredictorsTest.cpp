@@ -207,6 +207,37 @@ TEST(EarlyWarning, TheStartUpOfALegIsNotTakenForSlowness) {
   EXPECT_DOUBLE_EQ(p.ref_leg_elapsed_s, 8.0);
 }
 
+TEST(EarlyWarning, StraightLineFractionBetweenTheStations) {
+  const Point home{0.0, 0.0}, goal{30.0, 40.0};  // 50 m apart
+  EXPECT_DOUBLE_EQ(straight_line_fraction(home, goal, home), 0.0);
+  EXPECT_DOUBLE_EQ(straight_line_fraction(home, goal, goal), 1.0);
+  EXPECT_NEAR(straight_line_fraction(home, goal, Point{15.0, 20.0}), 0.5, 1e-12);
+  // Farther from the goal than the start (a detour the other way): clamped at 0.
+  EXPECT_DOUBLE_EQ(straight_line_fraction(home, goal, Point{-30.0, -40.0}), 0.0);
+  // 10 m from the goal, off the line: 1 - 10 / 50.
+  EXPECT_NEAR(straight_line_fraction(home, goal, Point{30.0, 30.0}), 0.8, 1e-12);
+  // Stations without distinct coordinates: nothing to measure against.
+  EXPECT_DOUBLE_EQ(straight_line_fraction(home, home, goal), 0.0);
+}
+
+TEST(EarlyWarning, TheRobotsOwnProgressWinsOverTheStraightLine) {
+  RouteKey route;
+  route.home = Station{"dock", Point{0.0, 0.0}};
+  route.goal = Station{"shelf", Point{50.0, 0.0}};
+  TaskProgress p;
+  p.pose = Point{10.0, 0.0};
+  p.leg = Leg::Outbound;
+  EXPECT_NEAR(leg_fraction_of(p, route), 0.2, 1e-12);  // not reported: the straight line
+  p.leg_progress = 0.35;                                // the path winds: the robot knows
+  EXPECT_DOUBLE_EQ(leg_fraction_of(p, route), 0.35);
+  p.leg = Leg::Return;
+  p.leg_progress = -1.0;
+  EXPECT_NEAR(leg_fraction_of(p, route), 0.8, 1e-12);  // 40 m of 50 back home done
+  p.leg = Leg::AtGoal;
+  p.leg_progress = 0.9;
+  EXPECT_DOUBLE_EQ(leg_fraction_of(p, route), 0.0);
+}
+
 TEST(EarlyWarning, ReturningLegOnly) {
   const RouteStatistics s = clean_stats();
   ProgressState p;

@@ -45,6 +45,7 @@ inline void expect_eq(const TaskProgress& a, const TaskProgress& b) {
   EXPECT_EQ(a.velocity_mps, b.velocity_mps);
   EXPECT_EQ(a.leg, b.leg);
   EXPECT_EQ(a.elapsed_s, b.elapsed_s);
+  EXPECT_EQ(a.leg_progress, b.leg_progress);
   ASSERT_EQ(a.obstacles.size(), b.obstacles.size());
   for (std::size_t i = 0; i < a.obstacles.size(); ++i) {
     EXPECT_EQ(a.obstacles[i].id, b.obstacles[i].id);

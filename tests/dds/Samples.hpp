@@ -51,6 +51,7 @@ inline TaskProgress sample_progress(const std::string& robot = "robot-7") {
   b.position = Point{-1.0, 2.0};
   b.avoidance_time_s = 0.75;
   e.obstacles = {a, b};
+  e.leg_progress = 0.625;
   return e;
 }
 

@@ -706,6 +706,24 @@ TEST_F(EngineTest, EachBadInputIsRejectedLoggedAndCounted) {
          e.on_progress(p);
        },
        "open", "pose", "wh-a"},
+      {"progress beyond the leg",
+       [](PredictionEngine& e) {
+         TaskProgress p;
+         p.task_id = "open";
+         p.robot_id = "robot-1";
+         p.leg_progress = 1.5;
+         e.on_progress(p);
+       },
+       "open", "leg_progress", "wh-a"},
+      {"NaN progress",
+       [](PredictionEngine& e) {
+         TaskProgress p;
+         p.task_id = "open";
+         p.robot_id = "robot-1";
+         p.leg_progress = kNaN;
+         e.on_progress(p);
+       },
+       "open", "leg_progress", "wh-a"},
       {"auxiliary on without a criterion",
        [](PredictionEngine& e) {
          AuxiliaryCommand c;

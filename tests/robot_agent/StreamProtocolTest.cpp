@@ -60,6 +60,12 @@ TEST(StreamParse, PoseStatusObstacle) {
   EXPECT_DOUBLE_EQ(pose.pose.y_m, -2.0);
   EXPECT_DOUBLE_EQ(pose.heading_rad, 0.5);
   EXPECT_DOUBLE_EQ(pose.velocity_mps, 0.7);
+  EXPECT_LT(pose.leg_progress, 0.0);  // not given
+  auto q = parse_stream_line(R"({"type":"pose","time":6,"x":1,"y":2,"progress":0.25})");
+  ASSERT_TRUE(q);
+  EXPECT_DOUBLE_EQ(std::get<StreamPose>(q->command).leg_progress, 0.25);
+  EXPECT_THROW(parse_stream_line(R"({"type":"pose","time":6,"x":1,"y":2,"progress":1.5})"),
+               std::invalid_argument);
 
   const std::vector<std::pair<std::string, StreamStatus::Kind>> statuses = {
       {"goal_reached", StreamStatus::Kind::GoalReached},

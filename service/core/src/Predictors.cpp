@@ -82,6 +82,21 @@ MissRisk miss_probability_at_goal(const GoalState& state, const RouteStatistics*
               config.min_sigma_s);
 }
 
+double straight_line_fraction(const Point& from, const Point& to, const Point& pose) {
+  const double length = std::hypot(to.x_m - from.x_m, to.y_m - from.y_m);
+  if (!(length > 1e-6)) return 0.0;
+  const double left = std::hypot(to.x_m - pose.x_m, to.y_m - pose.y_m);
+  return std::clamp(1.0 - left / length, 0.0, 1.0);
+}
+
+double leg_fraction_of(const TaskProgress& p, const RouteKey& route) {
+  if (p.leg == Leg::AtGoal) return 0.0;
+  if (std::isfinite(p.leg_progress) && p.leg_progress >= 0.0) return std::min(p.leg_progress, 1.0);
+  return p.leg == Leg::Outbound
+             ? straight_line_fraction(route.home.position, route.goal.position, p.pose)
+             : straight_line_fraction(route.goal.position, route.home.position, p.pose);
+}
+
 void validate_progress(const ProgressState& s) {
   if (!std::isfinite(s.deadline_s) || !(s.deadline_s > 0.0)) {
     throw std::invalid_argument("deadline_s must be finite and > 0");

@@ -265,6 +265,7 @@ msg::TaskProgress to_idl(const TaskProgress& event) {
   out.velocity_mps(event.velocity_mps);
   out.leg(to_idl_leg(event.leg));
   out.elapsed_s(event.elapsed_s);
+  out.leg_progress(event.leg_progress);
   check_length(event.obstacles.size(), kMaxUnknownObstacles, "TaskProgress.obstacles");
   out.obstacles().reserve(event.obstacles.size());
   for (const UnknownObstacle& o : event.obstacles) {
@@ -288,6 +289,7 @@ TaskProgress from_idl(const msg::TaskProgress& event) {
   out.velocity_mps = event.velocity_mps();
   out.leg = from_idl_leg(event.leg(), "TaskProgress.leg");
   out.elapsed_s = event.elapsed_s();
+  out.leg_progress = event.leg_progress();
   out.obstacles.reserve(event.obstacles().size());
   for (const msg::UnknownObstacle& w : event.obstacles()) {
     UnknownObstacle o;

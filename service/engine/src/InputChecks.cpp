@@ -100,6 +100,8 @@ std::optional<Problem> check(const TaskProgress& e, std::size_t max_length) {
   PUNCTUAL_CHECK(finite(e.heading_rad, "heading_rad"));
   PUNCTUAL_CHECK(non_negative(e.velocity_mps, "velocity_mps"));
   PUNCTUAL_CHECK(non_negative(e.elapsed_s, "elapsed_s"));
+  PUNCTUAL_CHECK(finite(e.leg_progress, "leg_progress"));
+  if (e.leg_progress > 1.0) return Problem{"leg_progress", "must be <= 1 (negative: not reported)"};
   if (e.leg > Leg::Done) return Problem{"leg", "unknown value"};
   for (const UnknownObstacle& o : e.obstacles) {
     PUNCTUAL_CHECK(point(o.position, "obstacles.position"));

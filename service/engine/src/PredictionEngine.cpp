@@ -86,16 +86,6 @@ std::string describe_scores(const AutoAuxiliary& a) {
   return text;
 }
 
-// Share of the leg from `from` to `to` done at `pose`: how much nearer the target the robot
-// is than the leg's start, against the straight-line length. 0 when the stations have no
-// distinct coordinates (nothing to measure against: the history's leg time is used alone).
-double leg_fraction(const Point& from, const Point& to, const Point& pose) {
-  const double length = std::hypot(to.x_m - from.x_m, to.y_m - from.y_m);
-  if (!(length > 1e-6)) return 0.0;
-  const double left = std::hypot(to.x_m - pose.x_m, to.y_m - pose.y_m);
-  return std::clamp(1.0 - left / length, 0.0, 1.0);
-}
-
 }  // namespace
 
 const char* to_string(AuxiliaryMode mode) {
@@ -664,14 +654,12 @@ void PredictionEngine::early_warning_locked(InFlight& task, const TaskProgress& 
   if (event.leg == Leg::Outbound) {
     state.returning = false;
     state.leg_elapsed_s = event.elapsed_s;
-    state.leg_fraction = leg_fraction(route.home.position, route.goal.position, event.pose);
+    state.leg_fraction = leg_fraction_of(event, route);
   } else {
     if (!task.goal) return;  // overtook its GoalReached: the return leg's start is unknown
     state.returning = true;
     state.leg_elapsed_s = std::clamp(event.elapsed_s - task.goal->cet_s, 0.0, event.elapsed_s);
-    state.leg_fraction = event.leg == Leg::AtGoal
-                             ? 0.0
-                             : leg_fraction(route.goal.position, route.home.position, event.pose);
+    state.leg_fraction = leg_fraction_of(event, route);
   }
   MissRisk risk;
   try {

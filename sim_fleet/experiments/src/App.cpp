@@ -303,6 +303,9 @@ int run_experiments(const ExperimentsConfig& config, std::ostream& log) {
     l.dds.participant_profile = dds::kProfileParticipantLocal;
     l.dds.partition = "punctual-experiments-" + std::to_string(::getpid());
     l.dds.name = "punctual-experiments";
+    // Generous: the runs share two cores with the service, and a timeout fails the run.
+    l.reply_timeout = std::chrono::milliseconds(30000);
+    l.connect_timeout = std::chrono::milliseconds(60000);
     link = l;
     const std::string bin = config.service_bin.empty() ? default_service_bin() : config.service_bin;
     if (::access(bin.c_str(), X_OK) != 0) throw std::invalid_argument("service_bin: cannot run '" + bin + "'");

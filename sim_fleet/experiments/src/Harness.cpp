@@ -114,28 +114,6 @@ TimeWindow period_window(const sim::Scenario& s, double tod_s) {
   return w;
 }
 
-/// Share of `path` done at the point of it closest to `p`, 0..1.
-double path_fraction(const sim::Path& path, const sim::Vec2& p) {
-  if (path.size() < 2) return 0.0;
-  double total = 0.0;
-  double best_d = 1e300;
-  double best_arc = 0.0;
-  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
-    const sim::Vec2 a = path[i];
-    const sim::Vec2 ab = path[i + 1] - a;
-    const double len = ab.norm();
-    double t = len > 0.0 ? (p - a).dot(ab) / (len * len) : 0.0;
-    t = std::clamp(t, 0.0, 1.0);
-    const double d = (p - (a + t * ab)).norm();
-    if (d < best_d) {
-      best_d = d;
-      best_arc = total + t * len;
-    }
-    total += len;
-  }
-  return total > 0.0 ? std::clamp(best_arc / total, 0.0, 1.0) : 0.0;
-}
-
 /// The candidates of the auxiliary mechanism, in the order of the row's columns. The time
 /// window entry stands for "the period of the day the task starts in" (see period_window).
 struct Candidates {
@@ -368,7 +346,7 @@ class ExperimentSink final : public AgentEventSink {
     ps.elapsed_s = e.elapsed_s;
     ps.returning = e.leg != Leg::Outbound;
     ps.leg_elapsed_s = ps.returning ? std::clamp(e.elapsed_s - o.row.cet_s, 0.0, e.elapsed_s) : e.elapsed_s;
-    ps.leg_fraction = leg_fraction(e);
+    ps.leg_fraction = leg_fraction_of(e, o.route);  // as the service takes it
     ps.unknown_obstacles = static_cast<int>(e.obstacles.size());
     apply_pace_reference(ps, o.pace);
     const MissRisk risk = early_miss_probability(ps, *o.start_stats, probability_);
@@ -483,16 +461,6 @@ class ExperimentSink final : public AgentEventSink {
     const Candidates k;
     c.candidates = {k.latest5, k.all, k.window};
     return c;
-  }
-
-  double leg_fraction(const TaskProgress& e) const {
-    if (sim_ == nullptr) return 0.0;
-    for (const auto& robot : sim_->robots()) {
-      if (robot->name() == e.robot_id) {
-        return path_fraction(robot->navigator().nominal_path(), sim::Vec2(e.pose.x_m, e.pose.y_m));
-      }
-    }
-    return 0.0;
   }
 
   Prediction with_criterion(const GoalState& gs, const std::optional<RouteStatistics>& stats,

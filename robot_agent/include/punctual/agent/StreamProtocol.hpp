@@ -34,6 +34,7 @@ struct StreamPose {
   Point pose;                 ///< metres
   double heading_rad = 0.0;   ///< radians
   double velocity_mps = 0.0;  ///< m/s
+  double leg_progress = -1.0; ///< share of the leg's planned path done, 0..1; -1: not given
 };
 
 /// A navigation status line.

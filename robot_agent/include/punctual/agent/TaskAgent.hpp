@@ -86,7 +86,8 @@ class TaskAgent {
   /// The robot's pose: adds to the path length and emits TaskProgress.
   /// Allowed in Outbound, AtGoal, Return.
   /// @param pose metres; @param heading_rad radians; @param velocity_mps m/s
-  void pose(const Point& pose, double heading_rad, double velocity_mps, double now_s);
+  void pose(const Point& pose, double heading_rad, double velocity_mps, double now_s,
+            double leg_progress = -1.0);
 
   /// Adds or updates an unknown obstacle (see the file comment). `obstacle.leg` is ignored:
   /// the agent sets it. Allowed in Outbound, AtGoal, Return.

@@ -96,6 +96,9 @@ class Navigator {
   std::uint32_t detour_cause() const { return detour_cause_; }
   /// Distance from `p` to the nominal path near the robot's progress, metres.
   double deviation(const Vec2& p);
+  /// Share of the nominal path done at its point closest to `p`, 0..1 (what a navigation
+  /// stack reports as route progress); 0 without a path.
+  double progress(const Vec2& p) const;
   /// Path ahead of the robot (from its projection, up to `length_m`), as samples.
   void path_ahead(double length_m, double step_m, std::vector<Vec2>& out) const;
   /// Replans so far (for this navigator's life).

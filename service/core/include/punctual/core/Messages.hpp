@@ -52,6 +52,10 @@ struct TaskProgress {
   Leg leg = Leg::Outbound;
   double elapsed_s = 0.0;          ///< seconds since the start
   std::vector<UnknownObstacle> obstacles;  ///< met so far in this task
+  /// Share of the current leg's planned path done, 0..1, as the robot's navigation knows
+  /// it; negative: not reported (the service then measures the straight line between the
+  /// stations).
+  double leg_progress = -1.0;
 };
 
 /// The robot reached its goal: the moment of the paper's prediction.

@@ -21,6 +21,7 @@
 
 #include <punctual/core/Auxiliary.hpp>
 #include <punctual/core/Formula.hpp>
+#include <punctual/core/Messages.hpp>
 #include <punctual/core/Statistics.hpp>
 
 namespace punctual {
@@ -97,6 +98,17 @@ struct PaceReference {
 /// kPaceReferenceFraction (a new leg starts a new reference), then copies the reference
 /// into `state`.
 void apply_pace_reference(ProgressState& state, PaceReference& reference);
+
+/// Share of the leg from `from` to `to` done at `pose`, 0..1: how much nearer the target the
+/// robot is than the leg's start, against the straight-line length (what a service that
+/// knows the stations but not the robot's path can measure). 0 when the stations have no
+/// distinct coordinates.
+double straight_line_fraction(const Point& from, const Point& to, const Point& pose);
+
+/// The share of the current leg done at a progress report, as the service takes it: 0 at
+/// the goal; the robot's own `leg_progress` when it reports one (clamped to 0..1); else
+/// straight_line_fraction between the leg's stations of `route`.
+double leg_fraction_of(const TaskProgress& progress, const RouteKey& route);
 
 /// Throws std::invalid_argument naming the field when malformed.
 void validate_progress(const ProgressState& state);
