@@ -57,13 +57,17 @@ int run(const std::string& args, const fs::path& dir) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
+/// A DDS domain of its own: the secure tests' handshakes and the other suites' participants
+/// come and go on theirs.
+int experiments_domain() { return (punctual::test::test_domain() + 5) % 233; }
+
 TEST(FullStackExperiment, CorridorOverDdsAndPostgresGivesTheInProcessRows) {
   PUNCTUAL_NEED_PG();
   punctual::test::FreshDatabase db;
   const fs::path dir = temp_dir();
   ASSERT_FALSE(dir.empty());
   const std::string args = "--quick --no-progress --seed 5 --only corridor --full-stack --database '" +
-                           db.conninfo() + "' --domain " + std::to_string(punctual::test::test_domain()) +
+                           db.conninfo() + "' --domain " + std::to_string(experiments_domain()) +
                            " --service-bin " + PUNCTUAL_SERVICE_BIN;
   ASSERT_EQ(run(args, dir), 0) << slurp(dir / "run.log") << slurp(dir / "runs" / "service.log");
 
