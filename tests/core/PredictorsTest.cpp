@@ -238,6 +238,48 @@ TEST(EarlyWarning, TheRobotsOwnProgressWinsOverTheStraightLine) {
   EXPECT_DOUBLE_EQ(leg_fraction_of(p, route), 0.0);
 }
 
+TEST(EarlyWarning, StatesFromTheAgentsEvents) {
+  RouteKey route;
+  route.home = Station{"dock", Point{0.0, 0.0}};
+  route.goal = Station{"shelf", Point{40.0, 0.0}};
+  GoalReached g;
+  g.cet_s = 44.0;
+  g.fixed_unknown_outbound = 1;
+  g.moving_unknown_outbound = 2;
+  g.moving_avoidance_outbound_s = 3.5;
+  g.mean_velocity_outbound_mps = 0.9;
+  const GoalState gs = goal_state_of(g, 110.0);
+  EXPECT_DOUBLE_EQ(gs.deadline_s, 110.0);
+  EXPECT_DOUBLE_EQ(gs.current_execution_time_s, 44.0);
+  EXPECT_EQ(gs.fixed_unknown_outbound, 1);
+  EXPECT_EQ(gs.moving_unknown_outbound, 2);
+  EXPECT_DOUBLE_EQ(gs.moving_avoidance_outbound_s, 3.5);
+  EXPECT_DOUBLE_EQ(gs.mean_velocity_outbound_mps, 0.9);
+
+  TaskProgress p;
+  p.pose = Point{30.0, 0.0};
+  p.elapsed_s = 60.0;
+  p.leg = Leg::Return;
+  p.obstacles.resize(2);
+  EXPECT_FALSE(progress_state_of(p, route, 110.0, -1.0));  // overtook its GoalReached
+  const auto back = progress_state_of(p, route, 110.0, 44.0);
+  ASSERT_TRUE(back);
+  EXPECT_TRUE(back->returning);
+  EXPECT_DOUBLE_EQ(back->leg_elapsed_s, 16.0);
+  EXPECT_NEAR(back->leg_fraction, 0.25, 1e-12);  // 10 m of 40 back
+  EXPECT_EQ(back->unknown_obstacles, 2);
+  EXPECT_DOUBLE_EQ(back->deadline_s, 110.0);
+  p.leg = Leg::Outbound;
+  p.elapsed_s = 20.0;
+  const auto out = progress_state_of(p, route, 110.0, -1.0);
+  ASSERT_TRUE(out);
+  EXPECT_FALSE(out->returning);
+  EXPECT_DOUBLE_EQ(out->leg_elapsed_s, 20.0);
+  EXPECT_NEAR(out->leg_fraction, 0.75, 1e-12);
+  p.leg = Leg::Done;
+  EXPECT_FALSE(progress_state_of(p, route, 110.0, 44.0));
+}
+
 TEST(EarlyWarning, ReturningLegOnly) {
   const RouteStatistics s = clean_stats();
   ProgressState p;

@@ -97,6 +97,35 @@ double leg_fraction_of(const TaskProgress& p, const RouteKey& route) {
              : straight_line_fraction(route.goal.position, route.home.position, p.pose);
 }
 
+GoalState goal_state_of(const GoalReached& goal, double deadline_s) {
+  GoalState s;
+  s.deadline_s = deadline_s;
+  s.current_execution_time_s = goal.cet_s;
+  s.fixed_unknown_outbound = goal.fixed_unknown_outbound;
+  s.moving_unknown_outbound = goal.moving_unknown_outbound;
+  s.moving_avoidance_outbound_s = goal.moving_avoidance_outbound_s;
+  s.mean_velocity_outbound_mps = goal.mean_velocity_outbound_mps;
+  return s;
+}
+
+std::optional<ProgressState> progress_state_of(const TaskProgress& p, const RouteKey& route,
+                                               double deadline_s, double goal_cet_s) {
+  if (p.leg == Leg::Done) return std::nullopt;
+  ProgressState s;
+  s.deadline_s = deadline_s;
+  s.elapsed_s = p.elapsed_s;
+  s.unknown_obstacles = static_cast<int>(std::min<std::size_t>(p.obstacles.size(), 100000));
+  s.returning = p.leg != Leg::Outbound;
+  if (s.returning) {
+    if (goal_cet_s < 0.0) return std::nullopt;
+    s.leg_elapsed_s = std::clamp(p.elapsed_s - goal_cet_s, 0.0, p.elapsed_s);
+  } else {
+    s.leg_elapsed_s = p.elapsed_s;
+  }
+  s.leg_fraction = leg_fraction_of(p, route);
+  return s;
+}
+
 void validate_progress(const ProgressState& s) {
   if (!std::isfinite(s.deadline_s) || !(s.deadline_s > 0.0)) {
     throw std::invalid_argument("deadline_s must be finite and > 0");

@@ -647,24 +647,13 @@ void PredictionEngine::early_warning_locked(InFlight& task, const TaskProgress& 
   const RouteStatistics& stats = *c->second.statistics;
   const RouteKey& route = task.started.route;
 
-  ProgressState state;
-  state.deadline_s = task.started.deadline_s;
-  state.elapsed_s = event.elapsed_s;
-  state.unknown_obstacles = static_cast<int>(std::min<std::size_t>(event.obstacles.size(), 100000));
-  if (event.leg == Leg::Outbound) {
-    state.returning = false;
-    state.leg_elapsed_s = event.elapsed_s;
-    state.leg_fraction = leg_fraction_of(event, route);
-  } else {
-    if (!task.goal) return;  // overtook its GoalReached: the return leg's start is unknown
-    state.returning = true;
-    state.leg_elapsed_s = std::clamp(event.elapsed_s - task.goal->cet_s, 0.0, event.elapsed_s);
-    state.leg_fraction = leg_fraction_of(event, route);
-  }
+  std::optional<ProgressState> state = progress_state_of(
+      event, route, task.started.deadline_s, task.goal ? task.goal->cet_s : -1.0);
+  if (!state) return;  // a return-leg report that overtook its GoalReached
   MissRisk risk;
   try {
-    apply_pace_reference(state, task.pace);
-    risk = early_miss_probability(state, stats, config_.probability);
+    apply_pace_reference(*state, task.pace);
+    risk = early_miss_probability(*state, stats, config_.probability);
   } catch (const std::invalid_argument& e) {
     log_->debug("event=early_warning_skipped task={} reason=\"{}\"", event.task_id, e.what());
     return;
@@ -773,13 +762,7 @@ void PredictionEngine::goal_locked(const GoalReached& event) {
     }
   }
 
-  GoalState state;
-  state.deadline_s = task.started.deadline_s;
-  state.current_execution_time_s = event.cet_s;
-  state.fixed_unknown_outbound = event.fixed_unknown_outbound;
-  state.moving_unknown_outbound = event.moving_unknown_outbound;
-  state.moving_avoidance_outbound_s = event.moving_avoidance_outbound_s;
-  state.mean_velocity_outbound_mps = event.mean_velocity_outbound_mps;
+  const GoalState state = goal_state_of(event, task.started.deadline_s);
 
   Prediction prediction;
   std::vector<std::pair<AuxiliaryCriterion, Verdict>> replay;

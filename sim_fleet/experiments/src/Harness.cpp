@@ -341,13 +341,11 @@ class ExperimentSink final : public AgentEventSink {
     if (o.row.phase == "learning" || !o.start_stats || o.start_stats->count < config_.prediction.min_history) {
       return;
     }
-    ProgressState ps;
-    ps.deadline_s = o.row.dl_s;
-    ps.elapsed_s = e.elapsed_s;
-    ps.returning = e.leg != Leg::Outbound;
-    ps.leg_elapsed_s = ps.returning ? std::clamp(e.elapsed_s - o.row.cet_s, 0.0, e.elapsed_s) : e.elapsed_s;
-    ps.leg_fraction = leg_fraction_of(e, o.route);  // as the service takes it
-    ps.unknown_obstacles = static_cast<int>(e.obstacles.size());
+    // As the service takes it (PredictionEngine).
+    std::optional<ProgressState> state =
+        progress_state_of(e, o.route, o.row.dl_s, o.at_goal ? o.row.cet_s : -1.0);
+    if (!state) return;
+    ProgressState& ps = *state;
     apply_pace_reference(ps, o.pace);
     const MissRisk risk = early_miss_probability(ps, *o.start_stats, probability_);
     if (!risk.valid) return;
@@ -448,6 +446,7 @@ class ExperimentSink final : public AgentEventSink {
     RouteKey route;
     std::optional<RouteStatistics> start_stats;
     bool judged = false;
+    bool at_goal = false;  ///< its GoalReached has come (row.cet_s is set)
     PaceReference pace;
   };
 
@@ -474,13 +473,8 @@ class ExperimentSink final : public AgentEventSink {
   bool predict_all(Open& o, const GoalReached& e) {
     ExperimentRow& r = o.row;
     r.cet_s = e.cet_s;
-    GoalState gs;
-    gs.deadline_s = r.dl_s;
-    gs.current_execution_time_s = e.cet_s;
-    gs.fixed_unknown_outbound = e.fixed_unknown_outbound;
-    gs.moving_unknown_outbound = e.moving_unknown_outbound;
-    gs.moving_avoidance_outbound_s = e.moving_avoidance_outbound_s;
-    gs.mean_velocity_outbound_mps = e.mean_velocity_outbound_mps;
+    o.at_goal = true;
+    const GoalState gs = goal_state_of(e, r.dl_s);
     const std::optional<RouteStatistics> stats = store_.route_statistics(o.route, config_.matching);
     const Prediction off = predict(gs, stats, config_.prediction);
     r.history = static_cast<int>(off.history_count);

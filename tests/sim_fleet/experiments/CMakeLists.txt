@@ -17,6 +17,7 @@ target_compile_definitions(punctual_experiments_tests PRIVATE
 punctual_add_test(punctual_experiments_integration_tests
   SOURCES
     FullStackExperimentTest.cpp
+    ReportCheck.cpp
     ${PROJECT_SOURCE_DIR}/tests/app/AppTestSupport.cpp
   LIBS punctual::experiments punctual::service_app punctual::dds PostgreSQL::PostgreSQL
   LABELS integration

@@ -21,12 +21,7 @@ using namespace punctual::experiments;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::ostringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+std::string slurp(const fs::path& p) { return check::slurp(p.string()); }
 
 class QuickRun : public ::testing::Test {
  protected:

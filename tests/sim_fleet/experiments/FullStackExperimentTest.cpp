@@ -16,18 +16,14 @@
 #include <punctual/experiments/Report.hpp>
 
 #include "AppTestSupport.hpp"
+#include "ReportCheck.hpp"
 
 namespace fs = std::filesystem;
 using namespace punctual::experiments;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::ostringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+std::string slurp(const fs::path& p) { return check::slurp(p.string()); }
 
 std::vector<ExperimentRow> rows_of(const fs::path& p) {
   std::ifstream f(p);

@@ -1,9 +1,18 @@
 #include "ReportCheck.hpp"
 
 #include <cstdio>
+#include <fstream>
 #include <sstream>
 
 namespace punctual::experiments::check {
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::ostringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
 namespace {
 
 std::vector<std::string> split(const std::string& s, char sep) {

@@ -9,6 +9,9 @@
 
 namespace punctual::experiments::check {
 
+/// The whole text of the file at `path` ("" when it cannot be read).
+std::string slurp(const std::string& path);
+
 /// One CSV row, by column name.
 using Row = std::map<std::string, std::string>;
 

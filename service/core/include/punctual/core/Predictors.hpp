@@ -110,6 +110,17 @@ double straight_line_fraction(const Point& from, const Point& to, const Point& p
 /// straight_line_fraction between the leg's stations of `route`.
 double leg_fraction_of(const TaskProgress& progress, const RouteKey& route);
 
+/// The inputs of the formula and of P(miss) at the goal, from the agent's GoalReached.
+GoalState goal_state_of(const GoalReached& goal, double deadline_s);
+
+/// The early warning's inputs from a progress report of a task with deadline `deadline_s`
+/// on `route`; `goal_cet_s` is the CET of its GoalReached, negative when that has not come.
+/// nullopt for a report that cannot be judged: the task is done, or a return-leg report
+/// overtook its GoalReached (the return leg's start is unknown). The pace reference is not
+/// applied (apply_pace_reference).
+std::optional<ProgressState> progress_state_of(const TaskProgress& progress, const RouteKey& route,
+                                               double deadline_s, double goal_cet_s);
+
 /// Throws std::invalid_argument naming the field when malformed.
 void validate_progress(const ProgressState& state);
 
