@@ -108,6 +108,27 @@ struct EarlyWarningMessage {
   std::size_t history_count = 0;   ///< records behind the estimate
 };
 
+/// The service took a task (published once, at its TaskStarted): what the history said
+/// when the task started, which is what its prediction at the goal will be computed from
+/// (prediction.history_read: task_start). Lets a fleet manager see at assignment what the
+/// service expects, and an agent tell a lost start from a slow one.
+struct TaskAcceptedMessage {
+  std::string task_id;
+  std::string robot_id;
+  std::string environment;
+  Mode mode = Mode::Learning;         ///< the mode the goal will be predicted in
+  std::size_t history_count = 0;      ///< main-history records of the route in the snapshot
+  std::size_t min_history = 0;        ///< records needed for PREDICTION mode
+  double pat_s = 0.0;                 ///< PAT, seconds; NaN when the route has no record
+  double tat_s = 0.0;                 ///< TAT, seconds; NaN when the route has no record
+  double deadline_s = 0.0;            ///< DL, seconds from the start
+  double expected_total_s = 0.0;      ///< TT expected with no unknown obstacle (TAT), s; NaN
+                                      ///< when the route has no record
+  std::size_t auxiliary_count = 0;    ///< auxiliary records in the snapshot
+  CriterionKind criterion = CriterionKind::None;  ///< auxiliary criterion in force (none: off)
+  double accepted_at_s = 0.0;         ///< the task's start, robot-clock epoch seconds
+};
+
 /// What happened, against what was predicted.
 struct OutcomeMessage {
   std::string task_id;
@@ -187,6 +208,8 @@ class ServiceOutputSink {
   virtual void publish_estimate(const EstimateReply& reply) = 0;
   /// A running task's miss risk (early warning); sinks that do not carry it ignore it.
   virtual void publish_early_warning(const EarlyWarningMessage& message) { (void)message; }
+  /// A task was taken (at its TaskStarted); sinks that do not carry it ignore it.
+  virtual void publish_task_accepted(const TaskAcceptedMessage& message) { (void)message; }
 };
 
 }  // namespace punctual
