@@ -96,6 +96,20 @@ const char* to_string(AuxiliaryMode mode) {
   return "invalid";
 }
 
+const char* to_string(HistoryRead read) {
+  switch (read) {
+    case HistoryRead::TaskStart: return "task_start";
+    case HistoryRead::Goal: return "goal";
+  }
+  return "invalid";
+}
+
+HistoryRead parse_history_read(const std::string& name) {
+  if (name == "task_start") return HistoryRead::TaskStart;
+  if (name == "goal") return HistoryRead::Goal;
+  throw std::invalid_argument("must be task_start or goal, got '" + name + "'");
+}
+
 AuxiliaryMode parse_auxiliary_mode(const std::string& name) {
   if (name == "manual") return AuxiliaryMode::Manual;
   if (name == "auto") return AuxiliaryMode::Auto;

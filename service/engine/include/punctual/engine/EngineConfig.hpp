@@ -24,6 +24,18 @@ const char* to_string(AuxiliaryMode mode);
 /// Parses a name produced by to_string(); throws std::invalid_argument otherwise.
 AuxiliaryMode parse_auxiliary_mode(const std::string& name);
 
+/// When a task's history is read (paper III-A: "when the robot receives the indication of a
+/// new task, before it starts moving").
+enum class HistoryRead : std::uint8_t {
+  TaskStart = 0,  ///< the paper's: each task keeps the snapshot it was started with
+  Goal = 1,       ///< fresher: records of tasks that finished while it ran count too
+};
+
+/// "task_start" / "goal".
+const char* to_string(HistoryRead read);
+/// Parses a name produced by to_string(); throws std::invalid_argument otherwise.
+HistoryRead parse_history_read(const std::string& name);
+
 /// The auxiliary mechanism's setting for one environment.
 struct AuxiliarySetting {
   bool enabled = false;          ///< off unless a config or a command turns it on
@@ -48,6 +60,8 @@ struct EarlyWarningConfig {
 /// Everything the engine needs besides its store and its output.
 struct EngineConfig {
   PredictionConfig prediction;   ///< min_history, TMO policy
+  /// When the route statistics and auxiliary records of a task are read.
+  HistoryRead history_read = HistoryRead::TaskStart;
   MatchingRule matching;         ///< station tolerance
   /// Which predictor decides a prediction's `verdict`. The paper's formula (the default)
   /// is computed and published in every case (`formula_verdict` and every term).
