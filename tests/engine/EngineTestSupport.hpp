@@ -34,6 +34,9 @@ class RecordingOutputSink : public ServiceOutputSink {
   void publish_early_warning(const EarlyWarningMessage& m) override {
     push([&] { early_warnings.push_back(m); });
   }
+  void publish_task_accepted(const TaskAcceptedMessage& m) override {
+    push([&] { accepted.push_back(m); });
+  }
 
   // Waits until `condition` (called under the lock) holds; false on timeout.
   bool wait_for(const std::function<bool()>& condition,
@@ -64,6 +67,7 @@ class RecordingOutputSink : public ServiceOutputSink {
   std::vector<EnvironmentSummary> summaries;
   std::vector<EstimateReply> estimates;
   std::vector<EarlyWarningMessage> early_warnings;
+  std::vector<TaskAcceptedMessage> accepted;
 
  private:
   template <typename F>
@@ -123,9 +127,11 @@ class CountingStore : public HistoryStore {
     count("add_auxiliary");
     return inner_.add_auxiliary(r, m);
   }
-  bool start_task(const TaskStarted& s) override {
+  using HistoryStore::start_task;
+  bool start_task(const TaskStarted& s,
+                  const std::optional<HistorySnapshot>& snapshot) override {
     count("start_task");
-    return inner_.start_task(s);
+    return inner_.start_task(s, snapshot);
   }
   bool record_goal(const GoalReached& g, const Prediction& p) override {
     count("record_goal");

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <exception>
+#include <limits>
 #include <stdexcept>
 #include <utility>
 
@@ -257,12 +258,14 @@ void PredictionEngine::resume() {
     t.goal = row.goal;
     t.prediction = row.prediction;
     t.cache_key = acquire_route(row.started.route);
+    t.snapshot = row.snapshot;
     t.resumed_before_goal = !row.prediction;
     environments_.insert(row.started.route.environment);
     const std::string id = row.started.task_id;
     tasks_[id] = std::move(t);
     ++stats_.resumed;
     const InFlight& in = tasks_[id];
+    publish_accepted_locked(id, in);
     if (in.prediction && in.goal) {
       PredictionMessage m;
       m.task_id = id;
@@ -289,33 +292,97 @@ AuxiliarySetting PredictionEngine::setting_locked(const std::string& environment
 
 void PredictionEngine::fill_entry(CacheEntry& entry) {
   entry.loaded = false;
-  entry.statistics = load_statistics(entry.route);
+  entry.current.statistics = load_statistics(entry.route);
   entry.setting = setting_locked(entry.route.environment);
   load_auxiliary(entry);
   entry.loaded = true;
 }
 
 void PredictionEngine::load_auxiliary(CacheEntry& entry) {
-  entry.auxiliary.clear();
-  entry.option_records.clear();
+  HistorySnapshot& now = entry.current;
+  now.auxiliary_enabled = entry.setting.enabled;
+  now.criterion = entry.setting.criterion;
+  now.correction = AuxiliaryCorrection{};
+  now.option_corrections.clear();
   if (auto a = automatic_.find(entry.route.environment); a != automatic_.end()) {
-    // Every candidate's records, so that the goal can replay them all without the store.
+    // Every candidate's correction, so that the goal can replay them all without the store.
     const std::vector<AuxiliaryCriterion>& options = a->second.options();
-    std::vector<std::vector<AuxiliaryRecord>> records(options.size());
+    std::vector<AuxiliaryCorrection> corrections(options.size());
     for (std::size_t i = 1; i < options.size(); ++i) {
-      records[i] = store_.auxiliary_records(entry.route, config_.matching, options[i]);
+      corrections[i] =
+          apply_majority_rule(store_.auxiliary_records(entry.route, config_.matching, options[i]));
     }
-    entry.option_records = std::move(records);
+    now.option_corrections = std::move(corrections);
     return;
   }
   if (entry.setting.enabled) {
-    entry.auxiliary =
-        store_.auxiliary_records(entry.route, config_.matching, entry.setting.criterion);
+    now.correction = apply_majority_rule(
+        store_.auxiliary_records(entry.route, config_.matching, entry.setting.criterion));
   }
 }
 
 std::optional<RouteStatistics> PredictionEngine::load_statistics(const RouteKey& route) {
   return store_.route_statistics(route, config_.matching);
+}
+
+HistorySnapshot PredictionEngine::snapshot_now(const CacheEntry& entry) const {
+  HistorySnapshot s = entry.current;
+  if (auto a = automatic_.find(entry.route.environment); a != automatic_.end()) {
+    // The automatic mechanism's choice moves with outcomes, not with the cache.
+    s.auxiliary_enabled = a->second.enabled();
+    s.criterion = a->second.current();
+  }
+  return s;
+}
+
+const HistorySnapshot* PredictionEngine::history_for(const InFlight& task,
+                                                     HistorySnapshot& scratch) const {
+  if (config_.history_read == HistoryRead::TaskStart && task.snapshot) return &*task.snapshot;
+  auto c = cache_.find(task.cache_key);
+  if (c == cache_.end() || !c->second.loaded) return nullptr;
+  scratch = snapshot_now(c->second);
+  return &scratch;
+}
+
+void PredictionEngine::publish_accepted_locked(const std::string& task_id, const InFlight& task) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  TaskAcceptedMessage m;
+  m.task_id = task_id;
+  m.robot_id = task.started.robot_id;
+  m.environment = task.started.route.environment;
+  m.deadline_s = task.started.deadline_s;
+  m.accepted_at_s = task.started.started_at_s;
+  m.min_history = config_.prediction.min_history;
+  m.pat_s = m.tat_s = m.expected_total_s = nan;
+  HistorySnapshot scratch;
+  if (const HistorySnapshot* h = history_for(task, scratch)) {
+    if (h->statistics) {
+      m.history_count = h->statistics->count;
+      m.pat_s = h->statistics->pat_s;
+      m.tat_s = h->statistics->tat_s;
+      m.expected_total_s = h->statistics->tat_s;
+    }
+    if (h->auxiliary_enabled) {
+      m.criterion = h->criterion.kind;
+      if (automatic_.count(m.environment) != 0) {
+        const std::vector<AuxiliaryCriterion>& options =
+            automatic_.at(m.environment).options();
+        const std::size_t i = option_index(options, h->criterion);
+        if (i < h->option_corrections.size()) {
+          m.auxiliary_count = h->option_corrections[i].records;
+        }
+      } else {
+        m.auxiliary_count = h->correction.records;
+      }
+    }
+  }
+  m.mode = m.history_count >= config_.prediction.min_history ? Mode::Prediction : Mode::Learning;
+  try {
+    output_.publish_task_accepted(m);
+  } catch (const std::exception& e) {
+    log_->error("event=publish_failed what=task_accepted task={} error=\"{}\"", task_id,
+                e.what());
+  }
 }
 
 Prediction PredictionEngine::decide(const GoalState& state,
@@ -376,7 +443,7 @@ void PredictionEngine::refresh_after_booking(const std::string& environment,
         // which may have belonged to any route of the environment.
         if (!history_grew ||
             route_matches(entry.route, booking.main_record->route, config_.matching)) {
-          entry.statistics = load_statistics(entry.route);
+          entry.current.statistics = load_statistics(entry.route);
         }
       }
       if (booking.auxiliary_record &&
@@ -550,6 +617,7 @@ void PredictionEngine::start_locked(const TaskStarted& given) {
     } else {
       ++stats_.duplicates;
       log_->debug("event=duplicate kind=task_started task={}", id);
+      publish_accepted_locked(id, it->second);  // the agent may have missed the first
     }
     return;
   }
@@ -559,35 +627,48 @@ void PredictionEngine::start_locked(const TaskStarted& given) {
     return;
   }
 
+  // The history is read now, before the robot moves (paper III-A), and kept with the task.
+  std::string cache_key = acquire_route(event.route);
+  std::optional<HistorySnapshot> snapshot;
+  if (const CacheEntry& entry = cache_[cache_key]; entry.loaded) snapshot = snapshot_now(entry);
+
   bool fresh = false;
   std::optional<TaskRow> existing;
   try {
-    fresh = store_.start_task(event);
+    fresh = store_.start_task(event, snapshot);
     if (!fresh) existing = store_.task(id);
   } catch (const std::exception& e) {
+    release_route(cache_key);
     ++stats_.store_errors;
     log_->error("event=store_failed op=start_task task={} error=\"{}\"", id, e.what());
     return;  // not tracked: a redelivered TaskStarted tries again
   }
   if (existing) {
     if (existing->state == TaskState::Finished || existing->state == TaskState::Abandoned) {
+      release_route(cache_key);
       remember_ended(id, existing->started.route.environment, existing->goal.has_value());
       ++stats_.duplicates;
       log_->debug("event=duplicate kind=task_started task={} (ended in store)", id);
       return;
     }
     if (existing->started.robot_id != event.robot_id) {
+      release_route(cache_key);
       reject(env, "task_started", id, "robot_id",
              "task id already in use by robot " + existing->started.robot_id);
       return;
     }
     // Open in the store but not here (started by an earlier engine that this one did not
-    // resume): take it over as the store has it.
+    // resume): take it over as the store has it, with the snapshot it was started with.
     ++stats_.duplicates;
+    const std::string stored_key = acquire_route(existing->started.route);
+    release_route(cache_key);
+    cache_key = stored_key;
     event = existing->started;
+    snapshot = existing->snapshot;
   } else if (fresh) {
     ++stats_.started;
   } else {
+    release_route(cache_key);
     log_->error("event=store_inconsistent op=start_task task={} reason=\"refused, but no row\"",
                 id);
     return;
@@ -603,22 +684,23 @@ void PredictionEngine::start_locked(const TaskStarted& given) {
 
   InFlight t;
   t.started = event;
-  t.cache_key = acquire_route(event.route);
+  t.cache_key = cache_key;
+  t.snapshot = std::move(snapshot);
   if (existing) {
     t.state = existing->state;
     t.goal = existing->goal;
     t.prediction = existing->prediction;
   }
-  const CacheEntry& entry = cache_[t.cache_key];
   const AuxiliarySetting setting = setting_locked(env);
   log_->info("event=task_started task={} robot={} environment={} deadline_s={} history={} "
-             "auxiliary={} auxiliary_mode={}",
+             "auxiliary={} auxiliary_mode={} history_read={}",
              id, event.robot_id, env, event.deadline_s,
-             entry.statistics ? entry.statistics->count : std::size_t{0},
+             t.snapshot && t.snapshot->statistics ? t.snapshot->statistics->count : std::size_t{0},
              setting.enabled ? to_string(setting.criterion.kind) : "off",
-             to_string(setting.mode));
-  tasks_[id] = std::move(t);
+             to_string(setting.mode), to_string(config_.history_read));
+  InFlight& stored = tasks_[id] = std::move(t);
   environments_.insert(env);
+  publish_accepted_locked(id, stored);
   replay_held(id);
 }
 
@@ -653,12 +735,12 @@ void PredictionEngine::early_warning_locked(InFlight& task, const TaskProgress& 
   if (task.last_warning_s && event.elapsed_s < *task.last_warning_s + ew.min_interval_s) {
     return;  // rate limit (and a stale sample that arrived late)
   }
-  auto c = cache_.find(task.cache_key);
-  if (c == cache_.end() || !c->second.loaded || !c->second.statistics ||
-      c->second.statistics->count < 2) {
+  HistorySnapshot scratch;
+  const HistorySnapshot* history = history_for(task, scratch);
+  if (history == nullptr || !history->statistics || history->statistics->count < 2) {
     return;  // nothing to judge from (or the route is not cached: no store call here)
   }
-  const RouteStatistics& stats = *c->second.statistics;
+  const RouteStatistics& stats = *history->statistics;
   const RouteKey& route = task.started.route;
 
   std::optional<ProgressState> state = progress_state_of(
@@ -757,23 +839,27 @@ void PredictionEngine::goal_locked(const GoalReached& event) {
     return;
   }
 
-  // The prediction path: everything comes from the cache, nothing from the store.
-  CacheEntry* entry = nullptr;
-  if (auto c = cache_.find(task.cache_key); c != cache_.end()) entry = &c->second;
-  if (entry == nullptr || !entry->loaded) {
+  // The prediction path: everything comes from the task's snapshot or the cache, nothing
+  // from the store (but for a route that could not be read before).
+  HistorySnapshot scratch;
+  const HistorySnapshot* history = history_for(task, scratch);
+  if (history == nullptr) {
     ++stats_.cache_misses;
     log_->warn("event=cache_miss task={} environment={}", id, env);
-    if (entry == nullptr) {
+    auto c = cache_.find(task.cache_key);
+    if (c == cache_.end()) {
       task.cache_key = acquire_route(task.started.route);
-      entry = &cache_[task.cache_key];
     } else {
       try {
-        fill_entry(*entry);
+        fill_entry(c->second);
       } catch (const std::exception& e) {
         ++stats_.store_errors;
         log_->error("event=store_failed op=load_route task={} error=\"{}\"", id, e.what());
       }
     }
+    // What the store holds now (or nothing, when it could not be read: LEARNING).
+    scratch = snapshot_now(cache_[task.cache_key]);
+    history = &scratch;
   }
 
   const GoalState state = goal_state_of(event, task.started.deadline_s);
@@ -782,28 +868,30 @@ void PredictionEngine::goal_locked(const GoalReached& event) {
   std::vector<std::pair<AuxiliaryCriterion, Verdict>> replay;
   try {
     if (auto a = automatic_.find(env); a != automatic_.end()) {
-      // What "off" and each candidate would say; the current choice is published.
+      // What "off" and each candidate would say; the choice in force is published.
       const std::vector<AuxiliaryCriterion>& options = a->second.options();
-      const std::size_t now = option_index(options, a->second.current());
+      const std::size_t chosen = history->auxiliary_enabled
+                                     ? option_index(options, history->criterion)
+                                     : 0;
       for (std::size_t i = 0; i < options.size(); ++i) {
         std::optional<AuxiliaryCorrection> correction;
         if (i > 0) {
-          correction = i < entry->option_records.size()
-                           ? apply_majority_rule(entry->option_records[i])
+          correction = i < history->option_corrections.size()
+                           ? history->option_corrections[i]
                            : apply_majority_rule({});
         }
-        const Prediction p = decide(state, entry->statistics, correction, options[i].kind);
+        const Prediction p = decide(state, history->statistics, correction, options[i].kind);
         replay.emplace_back(options[i], p.verdict);
-        if (i == now) prediction = p;
+        if (i == chosen) prediction = p;
       }
     } else {
       std::optional<AuxiliaryCorrection> correction;
       CriterionKind criterion = CriterionKind::None;
-      if (entry->setting.enabled) {
-        correction = apply_majority_rule(entry->auxiliary);
-        criterion = entry->setting.criterion.kind;
+      if (history->auxiliary_enabled) {
+        correction = history->correction;
+        criterion = history->criterion.kind;
       }
-      prediction = decide(state, entry->statistics, correction, criterion);
+      prediction = decide(state, history->statistics, correction, criterion);
     }
   } catch (const std::invalid_argument& e) {
     reject(env, "goal_reached", id, "goal_state", e.what());

@@ -224,8 +224,10 @@ bool MemoryHistoryStore::add_auxiliary(const AuxiliaryRecord& record, const Matc
   return add_auxiliary_locked(record, rule);
 }
 
-bool MemoryHistoryStore::start_task(const TaskStarted& started) {
+bool MemoryHistoryStore::start_task(const TaskStarted& started,
+                                    const std::optional<HistorySnapshot>& snapshot) {
   validate_started(started);
+  if (snapshot) validate_snapshot(*snapshot);
   std::lock_guard<std::mutex> lock(mutex_);
   if (tasks_.count(started.task_id) != 0) return false;
   ensure_environment(started.route.environment);
@@ -233,6 +235,7 @@ bool MemoryHistoryStore::start_task(const TaskStarted& started) {
   entry.seq = next_seq_++;
   entry.row.started = started;
   entry.row.started.started_at_s = round_to_micros(started.started_at_s);
+  entry.row.snapshot = snapshot;
   tasks_.emplace(started.task_id, std::move(entry));
   return true;
 }

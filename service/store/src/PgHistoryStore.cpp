@@ -56,7 +56,7 @@ const std::string kTaskColumns = R"(task_id, robot_id, environment_id,
   goal_moving_avoidance_s, goal_mean_velocity_mps, prediction::text,
   partial_time_s, total_time_s, fixed_unknown_outbound, fixed_unknown_return,
   moving_unknown_outbound, moving_unknown_return, mean_velocity_mps, end_reason,
-  prediction_correct)";
+  prediction_correct, snapshot::text)";
 
 std::vector<Statement> make_statements() {
   return {
@@ -169,9 +169,10 @@ std::vector<Statement> make_statements() {
 
       {"task_insert", R"(INSERT INTO tasks (task_id, robot_id, environment_id,
            home_name, home_x, home_y, goal_name, goal_x, goal_y, obstacle_signature,
-           known_obstacles, deadline_s, started_at, state)
+           known_obstacles, deadline_s, started_at, state, snapshot)
          VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11::float8[], $12,
-                 timestamptz 'epoch' + $13::int8 * interval '1 microsecond', 'started')
+                 timestamptz 'epoch' + $13::int8 * interval '1 microsecond', 'started',
+                 $14::jsonb)
          ON CONFLICT (task_id) DO NOTHING RETURNING task_id)"},
       {"task_goal", R"(UPDATE tasks SET state = 'at_goal', goal_robot_id = $2, cet_s = $3,
            goal_fixed_unknown = $4, goal_moving_unknown = $5, goal_fixed_avoidance_s = $6,
@@ -287,6 +288,7 @@ TaskRow read_task(const PgResult& r, int row) {
     t.goal = std::move(g);
   }
   if (!r.is_null(row, 21)) t.prediction = prediction_from_json(r.text(row, 21));
+  if (!r.is_null(row, 31)) t.snapshot = snapshot_from_json(r.text(row, 31));
   if (!r.is_null(row, 29)) {
     TaskResult res;
     res.task_id = s.task_id;
@@ -486,7 +488,7 @@ class PgHistoryStore::Impl {
     return connection_.exec("aux_insert", insert).rows() == 1;
   }
 
-  bool insert_task(const TaskStarted& s) {
+  bool insert_task(const TaskStarted& s, const std::optional<HistorySnapshot>& snapshot) {
     PgParams p;
     p.text(s.task_id)
         .text(s.robot_id)
@@ -501,6 +503,11 @@ class PgHistoryStore::Impl {
         .text(format_points(s.known_obstacles))
         .real(s.deadline_s)
         .integer(to_micros(s.started_at_s));
+    if (snapshot) {
+      p.text(snapshot_to_json(*snapshot));
+    } else {
+      p.null();
+    }
     return connection_.exec("task_insert", p).rows() == 1;
   }
 
@@ -718,12 +725,14 @@ bool PgHistoryStore::add_auxiliary(const AuxiliaryRecord& record, const Matching
   });
 }
 
-bool PgHistoryStore::start_task(const TaskStarted& started) {
+bool PgHistoryStore::start_task(const TaskStarted& started,
+                                const std::optional<HistorySnapshot>& snapshot) {
   validate_started(started);
+  if (snapshot) validate_snapshot(*snapshot);
   return impl_->call([&] {
     Transaction tx(impl_->db());
     impl_->db().exec("env_ensure", PgParams().text(started.route.environment));
-    const bool inserted = impl_->insert_task(started);
+    const bool inserted = impl_->insert_task(started, snapshot);
     tx.commit();
     return inserted;
   });
@@ -765,7 +774,7 @@ bool PgHistoryStore::finish_task(const TaskResult& result, const Bookkeeping& bo
       started.deadline_s = result.deadline_s;
       started.started_at_s = result.started_at_s;
       db.exec("env_ensure", PgParams().text(result.route.environment));
-      impl_->insert_task(started);
+      impl_->insert_task(started, std::nullopt);
       state = db.exec("task_lock", PgParams().text(result.task_id));
     }
     if (parse_task_state(state.text(0, 0)) == TaskState::Finished) {

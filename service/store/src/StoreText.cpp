@@ -188,4 +188,100 @@ Prediction prediction_from_json(const std::string& json) {
   }
 }
 
+namespace {
+
+nlohmann::json correction_to_json(const AuxiliaryCorrection& c) {
+  return {{"correction_s", c.correction_s},
+          {"winner", to_string(c.winner)},
+          {"records", c.records},
+          {"winning", c.winning}};
+}
+
+AuxiliaryCorrection correction_from_json(const nlohmann::json& j) {
+  static const MajorityClass classes[] = {MajorityClass::Empty, MajorityClass::Same,
+                                          MajorityClass::More, MajorityClass::Fewer,
+                                          MajorityClass::Tie};
+  AuxiliaryCorrection c;
+  c.correction_s = j.at("correction_s").get<double>();
+  c.winner = parse_enum(j.at("winner").get<std::string>(), classes, "winner");
+  c.records = j.at("records").get<std::size_t>();
+  c.winning = j.at("winning").get<std::size_t>();
+  return c;
+}
+
+}  // namespace
+
+std::string snapshot_to_json(const HistorySnapshot& s) {
+  nlohmann::json j;
+  if (s.statistics) {
+    const RouteStatistics& st = *s.statistics;
+    j["statistics"] = {{"count", st.count},
+                       {"pat_s", st.pat_s},
+                       {"tat_s", st.tat_s},
+                       {"pt_stddev_s", st.pt_stddev_s},
+                       {"tt_stddev_s", st.tt_stddev_s},
+                       {"rt_stddev_s", st.rt_stddev_s},
+                       {"pt_rt_covariance_s2", st.pt_rt_covariance_s2},
+                       {"pt_min_s", st.pt_min_s},
+                       {"pt_max_s", st.pt_max_s},
+                       {"tt_min_s", st.tt_min_s},
+                       {"tt_max_s", st.tt_max_s},
+                       {"mean_velocity_mps", st.mean_velocity_mps}};
+  } else {
+    j["statistics"] = nullptr;
+  }
+  j["auxiliary_enabled"] = s.auxiliary_enabled;
+  j["criterion"] = {{"kind", to_string(s.criterion.kind)},
+                    {"latest_n", s.criterion.latest_n},
+                    {"start_minute", s.criterion.window.start_minute},
+                    {"end_minute", s.criterion.window.end_minute},
+                    {"weekday_mask", s.criterion.window.weekday_mask},
+                    {"month_mask", s.criterion.window.month_mask}};
+  j["correction"] = correction_to_json(s.correction);
+  nlohmann::json options = nlohmann::json::array();
+  for (const AuxiliaryCorrection& c : s.option_corrections) options.push_back(correction_to_json(c));
+  j["option_corrections"] = std::move(options);
+  return j.dump();
+}
+
+HistorySnapshot snapshot_from_json(const std::string& json) {
+  static const CriterionKind kinds[] = {CriterionKind::None, CriterionKind::LatestN,
+                                        CriterionKind::All, CriterionKind::TimeWindow};
+  try {
+    const nlohmann::json j = nlohmann::json::parse(json);
+    HistorySnapshot s;
+    if (const nlohmann::json& st = j.at("statistics"); !st.is_null()) {
+      RouteStatistics r;
+      r.count = st.at("count").get<std::size_t>();
+      r.pat_s = st.at("pat_s").get<double>();
+      r.tat_s = st.at("tat_s").get<double>();
+      r.pt_stddev_s = st.at("pt_stddev_s").get<double>();
+      r.tt_stddev_s = st.at("tt_stddev_s").get<double>();
+      r.rt_stddev_s = st.at("rt_stddev_s").get<double>();
+      r.pt_rt_covariance_s2 = st.at("pt_rt_covariance_s2").get<double>();
+      r.pt_min_s = st.at("pt_min_s").get<double>();
+      r.pt_max_s = st.at("pt_max_s").get<double>();
+      r.tt_min_s = st.at("tt_min_s").get<double>();
+      r.tt_max_s = st.at("tt_max_s").get<double>();
+      r.mean_velocity_mps = st.at("mean_velocity_mps").get<double>();
+      s.statistics = r;
+    }
+    s.auxiliary_enabled = j.at("auxiliary_enabled").get<bool>();
+    const nlohmann::json& c = j.at("criterion");
+    s.criterion.kind = parse_enum(c.at("kind").get<std::string>(), kinds, "criterion");
+    s.criterion.latest_n = c.at("latest_n").get<int>();
+    s.criterion.window.start_minute = c.at("start_minute").get<int>();
+    s.criterion.window.end_minute = c.at("end_minute").get<int>();
+    s.criterion.window.weekday_mask = c.at("weekday_mask").get<std::uint8_t>();
+    s.criterion.window.month_mask = c.at("month_mask").get<std::uint16_t>();
+    s.correction = correction_from_json(j.at("correction"));
+    for (const nlohmann::json& o : j.at("option_corrections")) {
+      s.option_corrections.push_back(correction_from_json(o));
+    }
+    return s;
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(std::string("stored snapshot is malformed: ") + e.what());
+  }
+}
+
 }  // namespace punctual::store_detail

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include <punctual/core/Snapshot.hpp>
 #include <punctual/core/Formula.hpp>
 #include <punctual/core/Types.hpp>
 
@@ -37,5 +38,9 @@ double round_to_micros(double epoch_s);
 std::string prediction_to_json(const Prediction& prediction);
 /// Reads an object written by prediction_to_json(); throws std::runtime_error otherwise.
 Prediction prediction_from_json(const std::string& json);
+/// A task's history snapshot as a JSON object (the tasks.snapshot column).
+std::string snapshot_to_json(const HistorySnapshot& snapshot);
+/// Reads an object written by snapshot_to_json(); throws std::runtime_error otherwise.
+HistorySnapshot snapshot_from_json(const std::string& json);
 
 }  // namespace punctual::store_detail

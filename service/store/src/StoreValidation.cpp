@@ -130,6 +130,39 @@ void validate_prediction(const Prediction& p) {
   for (const auto& [value, name] : terms) require_finite(value, std::string("prediction.") + name);
 }
 
+void validate_snapshot(const HistorySnapshot& snapshot) {
+  if (const auto& st = snapshot.statistics) {
+    const std::pair<double, const char*> values[] = {
+        {st->pat_s, "pat_s"},
+        {st->tat_s, "tat_s"},
+        {st->pt_stddev_s, "pt_stddev_s"},
+        {st->tt_stddev_s, "tt_stddev_s"},
+        {st->rt_stddev_s, "rt_stddev_s"},
+        {st->pt_rt_covariance_s2, "pt_rt_covariance_s2"},
+        {st->pt_min_s, "pt_min_s"},
+        {st->pt_max_s, "pt_max_s"},
+        {st->tt_min_s, "tt_min_s"},
+        {st->tt_max_s, "tt_max_s"},
+        {st->mean_velocity_mps, "mean_velocity_mps"},
+    };
+    for (const auto& [value, name] : values) {
+      require_finite(value, std::string("snapshot.statistics.") + name);
+    }
+    if (st->count == 0) fail("snapshot.statistics.count", "must be >= 1");
+  }
+  if (snapshot.auxiliary_enabled) {
+    try {
+      validate_criterion(snapshot.criterion);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("snapshot.criterion: ") + e.what());
+    }
+  }
+  require_finite(snapshot.correction.correction_s, "snapshot.correction.correction_s");
+  for (const AuxiliaryCorrection& c : snapshot.option_corrections) {
+    require_finite(c.correction_s, "snapshot.option_corrections.correction_s");
+  }
+}
+
 void validate_booking(const TaskResult& result, const Bookkeeping& booking) {
   validate_result(result);
   require_epoch(result.started_at_s, "result.started_at_s");

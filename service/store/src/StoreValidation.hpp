@@ -28,6 +28,8 @@ void validate_started(const TaskStarted& started);
 void validate_goal(const GoalReached& goal);
 /// Every term finite.
 void validate_prediction(const Prediction& prediction);
+/// Finite statistics and corrections, a valid criterion when enabled.
+void validate_snapshot(const HistorySnapshot& snapshot);
 /// The result (core validate_result) and the records it books, which must carry its id.
 void validate_booking(const TaskResult& result, const Bookkeeping& booking);
 

@@ -2,9 +2,15 @@
 /// The prediction service's logic: agent events in, predictions, outcomes and summaries
 /// out, the histories in a HistoryStore.
 ///
-/// - TaskStarted: validated, stored, and the route's statistics and auxiliary records
-///   (for the environment's current criterion) are loaded into a per-route cache.
-/// - GoalReached: the prediction is computed from the cache alone (core predict(),
+/// - TaskStarted: validated; the route's statistics and auxiliary records (for the
+///   environment's current criterion) are loaded into a per-route cache, and the task keeps
+///   a snapshot of them (HistorySnapshot), stored with the task's row; a TaskAccepted with
+///   the snapshot's mode, record count, PAT, TAT and expected total is published. With
+///   HistoryRead::TaskStart (the default, paper III-A) the task's prediction, its P(miss)
+///   and its early warnings are computed from that snapshot, also after a restart; with
+///   HistoryRead::Goal from the cache at the goal, which records of tasks finished in the
+///   meantime have refreshed.
+/// - GoalReached: the prediction is computed from the snapshot or the cache alone (core predict(),
 ///   apply_majority_rule() and miss_probability_at_goal(); no store call), published, then
 ///   stored with the goal. Every prediction carries the paper's terms and its verdict
 ///   (`formula_verdict`), and P(miss) when the route has at least 2 records; `verdict` is
@@ -66,6 +72,7 @@
 
 #include <punctual/core/Messages.hpp>
 #include <punctual/core/Predictors.hpp>
+#include <punctual/core/Snapshot.hpp>
 #include <punctual/engine/EngineConfig.hpp>
 #include <punctual/store/HistoryStore.hpp>
 
@@ -155,11 +162,10 @@ class PredictionEngine : public AgentEventSink {
  private:
   struct CacheEntry {
     RouteKey route;
-    std::optional<RouteStatistics> statistics;
-    std::vector<AuxiliaryRecord> auxiliary;
-    AuxiliarySetting setting;  ///< what `auxiliary` was selected with
-    /// Automatic mode: the records of each AutoAuxiliary::options() entry ([0], "off", empty).
-    std::vector<std::vector<AuxiliaryRecord>> option_records;
+    /// The route's statistics and auxiliary corrections as the store has them now
+    /// (automatic mode: one correction per candidate, in option_corrections).
+    HistorySnapshot current;
+    AuxiliarySetting setting;  ///< what `current`'s corrections were selected with
     std::size_t users = 0;     ///< tasks in flight on this route
     bool loaded = false;       ///< false after a failed store read: read again at goal
   };
@@ -169,6 +175,9 @@ class PredictionEngine : public AgentEventSink {
     std::optional<GoalReached> goal;
     std::optional<Prediction> prediction;
     std::string cache_key;
+    /// The history as read when the task started (what it is predicted from with
+    /// HistoryRead::TaskStart); nullopt when the route could not be read then.
+    std::optional<HistorySnapshot> snapshot;
     bool resumed_before_goal = false;  ///< taken over from the store before its goal
     /// Automatic mode: the verdict "off" and each candidate criterion gave at the goal.
     std::vector<std::pair<AuxiliaryCriterion, Verdict>> replay;
@@ -193,6 +202,13 @@ class PredictionEngine : public AgentEventSink {
   void fill_entry(CacheEntry& entry);
   void load_auxiliary(CacheEntry& entry);
   std::optional<RouteStatistics> load_statistics(const RouteKey& route);
+  /// The environment's history for a route, now: the cache entry with the criterion in force.
+  HistorySnapshot snapshot_now(const CacheEntry& entry) const;
+  /// What a task is predicted from at its goal (or judged from by the early warning): its
+  /// start snapshot with HistoryRead::TaskStart, else the cache; nullptr when neither is
+  /// loaded. `scratch` holds a snapshot made from the cache.
+  const HistorySnapshot* history_for(const InFlight& task, HistorySnapshot& scratch) const;
+  void publish_accepted_locked(const std::string& task_id, const InFlight& task);
   Prediction decide(const GoalState& state, const std::optional<RouteStatistics>& stats,
                     const std::optional<AuxiliaryCorrection>& correction,
                     CriterionKind criterion) const;

@@ -14,6 +14,7 @@
 #include <punctual/core/Matching.hpp>
 #include <punctual/core/Messages.hpp>
 #include <punctual/core/Outcome.hpp>
+#include <punctual/core/Snapshot.hpp>
 #include <punctual/core/Statistics.hpp>
 #include <punctual/core/Types.hpp>
 
@@ -41,6 +42,9 @@ struct TaskRow {
   std::optional<Prediction> prediction;    ///< the prediction made at goal
   std::optional<TaskResult> result;        ///< once finished
   std::optional<bool> prediction_correct;  ///< once finished and judged
+  /// The history the task is predicted from, as read at its start; nullopt when none was
+  /// kept (the route could not be read then, or the row predates snapshots).
+  std::optional<HistorySnapshot> snapshot;
 };
 
 /// Persistent histories and tasks. Unknown environments are created on first use with
@@ -80,8 +84,12 @@ class HistoryStore {
   /// Adds an auxiliary record; false when the task id is already recorded.
   virtual bool add_auxiliary(const AuxiliaryRecord& record, const MatchingRule& rule) = 0;
 
-  /// Records a started task; false when the task id is known already.
-  virtual bool start_task(const TaskStarted& started) = 0;
+  /// Records a started task with the history snapshot it will be predicted from; false
+  /// (nothing written) when the task id is known already.
+  virtual bool start_task(const TaskStarted& started,
+                          const std::optional<HistorySnapshot>& snapshot) = 0;
+  /// Records a started task without a snapshot.
+  bool start_task(const TaskStarted& started) { return start_task(started, std::nullopt); }
   /// Records the goal and the prediction made there; false when the task is unknown or
   /// already past the goal.
   virtual bool record_goal(const GoalReached& goal, const Prediction& prediction) = 0;

@@ -33,7 +33,9 @@ class MemoryHistoryStore final : public HistoryStore {
                                                  const AuxiliaryCriterion& criterion) override;
   bool add_history(const HistoryRecord& record, const MatchingRule& rule) override;
   bool add_auxiliary(const AuxiliaryRecord& record, const MatchingRule& rule) override;
-  bool start_task(const TaskStarted& started) override;
+  using HistoryStore::start_task;
+  bool start_task(const TaskStarted& started,
+                  const std::optional<HistorySnapshot>& snapshot) override;
   bool record_goal(const GoalReached& goal, const Prediction& prediction) override;
   bool finish_task(const TaskResult& result, const Bookkeeping& booking,
                    const MatchingRule& rule) override;
