@@ -308,7 +308,27 @@ TEST_F(AuxiliaryEngineTest, TheCommandChangesPredictions) {
   EXPECT_EQ(out.predictions.back().prediction.criterion, CriterionKind::None);
 }
 
-TEST_F(AuxiliaryEngineTest, ACommandReachesTasksAlreadyInFlightWithoutAStoreCallAtGoal) {
+TEST_F(AuxiliaryEngineTest, ACommandTakesEffectFromTheNextTaskStarted) {
+  // Paper III-A: what a task is predicted from is read when it starts.
+  engine->on_task_started(started("before", "robot-2", 120.0));
+  engine->on_auxiliary_command(command(true, 1));  // latest only: +8.4
+  engine->on_task_started(started("after", "robot-3", 120.0));
+  const std::uint64_t before = store.calls();
+  engine->on_goal_reached(goal("before", "robot-2", 50.0, 1));
+  engine->on_goal_reached(goal("after", "robot-3", 50.0, 1));
+  EXPECT_EQ(store.calls(), before + 2);  // record_goal twice, after publishing
+  ASSERT_GE(out.predictions.size(), 2u);
+  const Prediction& first = out.predictions[out.predictions.size() - 2].prediction;
+  const Prediction& second = out.predictions.back().prediction;
+  EXPECT_EQ(first.criterion, CriterionKind::None);
+  EXPECT_DOUBLE_EQ(first.auxiliary_correction_s, 0.0);
+  EXPECT_EQ(second.criterion, CriterionKind::LatestN);
+  EXPECT_NEAR(second.auxiliary_correction_s, 8.4, 1e-9);
+}
+
+TEST_F(AuxiliaryEngineTest, WithHistoryReadAtGoalACommandReachesTasksInFlightWithoutAStoreCall) {
+  config.history_read = HistoryRead::Goal;
+  make_engine();
   engine->on_task_started(started("x", "robot-2", 120.0));
   engine->on_auxiliary_command(command(true, 1));  // latest only: +8.4
   const std::uint64_t before = store.calls();
@@ -317,7 +337,25 @@ TEST_F(AuxiliaryEngineTest, ACommandReachesTasksAlreadyInFlightWithoutAStoreCall
   EXPECT_NEAR(out.predictions.back().prediction.auxiliary_correction_s, 8.4, 1e-9);
 }
 
-TEST_F(AuxiliaryEngineTest, ANewAuxiliaryRecordRefreshesTheCache) {
+TEST_F(AuxiliaryEngineTest, AnAuxiliaryRecordOfATaskFinishedMeanwhileDoesNotCount) {
+  engine->on_auxiliary_command(command(true, 1));
+  const auto at_start =
+      memory.auxiliary_records(route(), config.matching, command(true, 1).criterion);
+  ASSERT_EQ(at_start.size(), 1u);
+  engine->on_task_started(started("late", "robot-9", 120.0));
+  at_s += 10.0;
+  run_task("a5", 50.0, 50.0 + 69.0, 1, 0);  // -1 obstacle, newest record now
+  engine->on_goal_reached(goal("late", "robot-9", 50.0, 1));
+  const Prediction& p = out.predictions.back().prediction;
+  // The latest record when "late" started was a4 (+1 obstacle), not a5 (-1).
+  EXPECT_EQ(at_start[0].task_id, "a4");
+  EXPECT_EQ(p.auxiliary_class, MajorityClass::More);
+  EXPECT_DOUBLE_EQ(p.auxiliary_correction_s, at_start[0].dif_time_s);
+}
+
+TEST_F(AuxiliaryEngineTest, WithHistoryReadAtGoalANewAuxiliaryRecordRefreshesTheCache) {
+  config.history_read = HistoryRead::Goal;
+  make_engine();
   engine->on_auxiliary_command(command(true, 1));
   engine->on_task_started(started("late", "robot-9", 120.0));  // cached: latest is a4
   at_s += 10.0;
@@ -358,7 +396,80 @@ TEST_F(EngineTest, NoStoreCallOnTheGoalPath) {
   EXPECT_EQ(engine->stats().cache_misses, 0u);
 }
 
-TEST_F(EngineTest, AFinishedTaskRefreshesTheCacheOfItsRoute) {
+TEST_F(EngineTest, TheHistoryIsReadWhenTheTaskStarts) {
+  // Robot A starts on a route with 1 record (return leg 60 s); robot B finishes a task on
+  // the same route (return leg 120 s); A reaches its goal. Paper III-A: A is predicted from
+  // the 1 record it started with: 115 - 40 >= 100 - 40, slack +15 s, MEET.
+  config.prediction.min_history = 1;
+  make_engine();
+  run_task("first", 40.0, 100.0);
+  engine->on_task_started(started("a", "robot-a", 115.0));
+  engine->on_task_started(started("b", "robot-b", 200.0));
+  engine->on_goal_reached(goal("b", "robot-b", 40.0));
+  engine->on_task_finished(finished("b", "robot-b", 40.0, 160.0));
+  ASSERT_EQ(memory.route_statistics(route(), config.matching)->count, 2u);
+  engine->on_goal_reached(goal("a", "robot-a", 40.0));
+  const Prediction& p = out.predictions.back().prediction;
+  EXPECT_EQ(out.predictions.back().task_id, "a");
+  EXPECT_EQ(p.history_count, 1u);
+  EXPECT_DOUBLE_EQ(p.tat_s, 100.0);
+  EXPECT_NEAR(p.slack_s, 15.0, 1e-9);
+  EXPECT_EQ(p.verdict, Verdict::Meet);
+}
+
+TEST_F(EngineTest, ARestartedEnginePredictsFromTheSnapshotTheTaskStartedWith) {
+  config.prediction.min_history = 1;
+  make_engine();
+  run_task("first", 40.0, 100.0);
+  engine->on_task_started(started("a", "robot-a", 115.0));
+  engine->on_task_started(started("b", "robot-b", 200.0));
+  engine->on_goal_reached(goal("b", "robot-b", 40.0));
+  engine->on_task_finished(finished("b", "robot-b", 40.0, 160.0));
+  make_engine();  // as after a kill -9 between A's start and its goal
+  ASSERT_TRUE(memory.task("a")->snapshot);
+  engine->on_goal_reached(goal("a", "robot-a", 40.0));
+  const Prediction& p = out.predictions.back().prediction;
+  EXPECT_EQ(p.history_count, 1u);
+  EXPECT_NEAR(p.slack_s, 15.0, 1e-9);
+}
+
+TEST_F(EngineTest, TaskAcceptedSaysWhatTheServiceExpectsAtTheStart) {
+  config.prediction.min_history = 2;
+  make_engine();
+  engine->on_task_started(started("none", "robot-n", 115.0));
+  ASSERT_EQ(out.accepted.size(), 1u);
+  const TaskAcceptedMessage& empty = out.accepted.back();
+  EXPECT_EQ(empty.task_id, "none");
+  EXPECT_EQ(empty.robot_id, "robot-n");
+  EXPECT_EQ(empty.environment, "wh-a");
+  EXPECT_EQ(empty.mode, Mode::Learning);
+  EXPECT_EQ(empty.history_count, 0u);
+  EXPECT_EQ(empty.min_history, 2u);
+  EXPECT_TRUE(std::isnan(empty.pat_s));
+  EXPECT_TRUE(std::isnan(empty.tat_s));
+  EXPECT_TRUE(std::isnan(empty.expected_total_s));
+  EXPECT_DOUBLE_EQ(empty.deadline_s, 115.0);
+
+  run_task("r1", 40.0, 100.0);
+  run_task("r2", 44.0, 110.0);
+  out.accepted.clear();
+  engine->on_task_started(started("full", "robot-f", 120.0));
+  ASSERT_EQ(out.accepted.size(), 1u);
+  const TaskAcceptedMessage& full = out.accepted.back();
+  EXPECT_EQ(full.mode, Mode::Prediction);
+  EXPECT_EQ(full.history_count, 2u);
+  EXPECT_DOUBLE_EQ(full.pat_s, 42.0);
+  EXPECT_DOUBLE_EQ(full.tat_s, 105.0);
+  EXPECT_DOUBLE_EQ(full.expected_total_s, 105.0);
+  EXPECT_EQ(full.criterion, CriterionKind::None);
+  // A repeated TaskStarted (the agent missed the acknowledgement) is acknowledged again.
+  engine->on_task_started(started("full", "robot-f", 120.0));
+  ASSERT_EQ(out.accepted.size(), 2u);
+  EXPECT_EQ(out.accepted.back().history_count, 2u);
+}
+
+TEST_F(EngineTest, WithHistoryReadAtGoalAFinishedTaskRefreshesTheCacheOfItsRoute) {
+  config.history_read = HistoryRead::Goal;
   config.prediction.min_history = 1;
   make_engine();
   engine->on_task_started(started("a", "robot-a"));
@@ -374,7 +485,8 @@ TEST_F(EngineTest, AFinishedTaskRefreshesTheCacheOfItsRoute) {
   EXPECT_DOUBLE_EQ(out.predictions.back().prediction.tat_s, 100.0);
 }
 
-TEST_F(EngineTest, AnEvictionByCapacityRefreshesOtherRoutes) {
+TEST_F(EngineTest, WithHistoryReadAtGoalAnEvictionByCapacityRefreshesOtherRoutes) {
+  config.history_read = HistoryRead::Goal;
   Environment env;
   env.id = "wh-a";
   env.history_capacity = 2;

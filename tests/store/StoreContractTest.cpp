@@ -836,6 +836,76 @@ TYPED_TEST_P(StoreContract, MalformedInputIsRejected) {
   EXPECT_TRUE(s.open_tasks().empty());
 }
 
+TYPED_TEST_P(StoreContract, ATaskKeepsTheHistorySnapshotItStartedWith) {
+  HistoryStore& s = this->store();
+  HistorySnapshot snap;
+  RouteStatistics st;
+  st.count = 7;
+  st.pat_s = 41.25;
+  st.tat_s = 102.125;
+  st.pt_stddev_s = 0.5;
+  st.tt_stddev_s = 1.0 / 3.0;  // not exact in decimal: must come back bit for bit
+  st.rt_stddev_s = 0.75;
+  st.pt_rt_covariance_s2 = -0.0625;
+  st.pt_min_s = 40.0;
+  st.pt_max_s = 43.5;
+  st.tt_min_s = 100.0;
+  st.tt_max_s = 104.75;
+  st.mean_velocity_mps = 0.8125;
+  snap.statistics = st;
+  snap.auxiliary_enabled = true;
+  snap.criterion.kind = CriterionKind::TimeWindow;
+  snap.criterion.window.start_minute = 420;
+  snap.criterion.window.end_minute = 570;
+  snap.criterion.window.weekday_mask = 0x1f;
+  snap.criterion.window.month_mask = 0x801;
+  snap.correction = AuxiliaryCorrection{8.0666666666666664, MajorityClass::More, 4, 3};
+  snap.option_corrections = {AuxiliaryCorrection{},
+                             AuxiliaryCorrection{-2.5, MajorityClass::Fewer, 5, 3}};
+  ASSERT_TRUE(s.start_task(started("snap-1", base_route(), 1700000000.0, 130.0), snap));
+  ASSERT_TRUE(s.start_task(started("snap-2", base_route(), 1700000001.0, 130.0)));
+
+  const auto row = s.task("snap-1");
+  ASSERT_TRUE(row && row->snapshot && row->snapshot->statistics);
+  const HistorySnapshot& back = *row->snapshot;
+  EXPECT_EQ(back.statistics->count, 7u);
+  EXPECT_EQ(back.statistics->pat_s, st.pat_s);
+  EXPECT_EQ(back.statistics->tat_s, st.tat_s);
+  EXPECT_EQ(back.statistics->tt_stddev_s, st.tt_stddev_s);
+  EXPECT_EQ(back.statistics->pt_rt_covariance_s2, st.pt_rt_covariance_s2);
+  EXPECT_EQ(back.statistics->tt_max_s, st.tt_max_s);
+  EXPECT_EQ(back.statistics->mean_velocity_mps, st.mean_velocity_mps);
+  EXPECT_TRUE(back.auxiliary_enabled);
+  EXPECT_EQ(back.criterion.kind, CriterionKind::TimeWindow);
+  EXPECT_EQ(back.criterion.window.start_minute, 420);
+  EXPECT_EQ(back.criterion.window.end_minute, 570);
+  EXPECT_EQ(back.criterion.window.weekday_mask, 0x1f);
+  EXPECT_EQ(back.criterion.window.month_mask, 0x801);
+  EXPECT_EQ(back.correction.correction_s, snap.correction.correction_s);
+  EXPECT_EQ(back.correction.winner, MajorityClass::More);
+  EXPECT_EQ(back.correction.records, 4u);
+  EXPECT_EQ(back.correction.winning, 3u);
+  ASSERT_EQ(back.option_corrections.size(), 2u);
+  EXPECT_EQ(back.option_corrections[1].winner, MajorityClass::Fewer);
+  EXPECT_EQ(back.option_corrections[1].correction_s, -2.5);
+  // What a restarted service resumes from.
+  bool seen = false;
+  for (const TaskRow& open : s.open_tasks()) {
+    if (open.started.task_id != "snap-1") continue;
+    seen = true;
+    ASSERT_TRUE(open.snapshot);
+    EXPECT_EQ(open.snapshot->statistics->tat_s, st.tat_s);
+  }
+  EXPECT_TRUE(seen);
+  EXPECT_FALSE(s.task("snap-2")->snapshot.has_value());
+
+  HistorySnapshot bad = snap;
+  bad.statistics->pat_s = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(s.start_task(started("snap-3", base_route(), 1700000002.0, 130.0), bad),
+               std::invalid_argument);
+  EXPECT_FALSE(s.task("snap-3").has_value());
+}
+
 TYPED_TEST_P(StoreContract, TaskStateNamesRoundTrip) {
   for (TaskState st : {TaskState::Started, TaskState::AtGoal, TaskState::Finished,
                        TaskState::Abandoned}) {
@@ -860,7 +930,8 @@ REGISTER_TYPED_TEST_SUITE_P(StoreContract, UnknownEnvironmentIsMadeOnFirstUseWit
                             AddAuxiliaryIsIdempotentByTaskId, TaskLifecycleIsKept,
                             FinishTaskWritesRecordAndStateTogether, FinishingAnUnknownTaskRecordsIt,
                             OpenTasksAbandonAndSummary, ConcurrentWritersAreSerialised,
-                            MalformedInputIsRejected, TaskStateNamesRoundTrip);
+                            MalformedInputIsRejected, ATaskKeepsTheHistorySnapshotItStartedWith,
+                            TaskStateNamesRoundTrip);
 
 #ifdef PUNCTUAL_STORE_CONTRACT_PG
 INSTANTIATE_TYPED_TEST_SUITE_P(store_pg, StoreContract, ::testing::Types<PgFactory>);
