@@ -325,7 +325,7 @@ class ExperimentSink final : public AgentEventSink {
     r.activity = scenario_.activity_factor(r.start_tod_s);
     r.dl_s = e.deadline_s;
     o.route = e.route;
-    o.start_stats = store_.route_statistics(e.route, config_.matching);
+    read_at_start(o);
     open_[e.task_id] = std::move(o);
     engine_.on_task_started(e);
     if (service_ != nullptr) service_->on_task_started(e);
@@ -445,6 +445,10 @@ class ExperimentSink final : public AgentEventSink {
     ExperimentRow row;
     RouteKey route;
     std::optional<RouteStatistics> start_stats;
+    /// The history as read at the start (prediction.history_read: task_start, as the
+    /// service): each candidate criterion's correction and the automatic mechanism's choice.
+    AuxiliaryCorrection start_latest5, start_all, start_window;
+    AuxiliaryCriterion start_choice;
     bool judged = false;
     bool at_goal = false;  ///< its GoalReached has come (row.cet_s is set)
     PaceReference pace;
@@ -462,11 +466,28 @@ class ExperimentSink final : public AgentEventSink {
     return c;
   }
 
-  Prediction with_criterion(const GoalState& gs, const std::optional<RouteStatistics>& stats,
-                            const RouteKey& route, const AuxiliaryCriterion& criterion) {
-    const std::vector<AuxiliaryRecord> records = store_.auxiliary_records(route, config_.matching, criterion);
-    const AuxiliaryCorrection correction = apply_majority_rule(records);
-    return predict(gs, stats, config_.prediction, correction, criterion.kind);
+  AuxiliaryCorrection correction_now(const RouteKey& route, const AuxiliaryCriterion& criterion) {
+    return apply_majority_rule(store_.auxiliary_records(route, config_.matching, criterion));
+  }
+
+  AuxiliaryCriterion window_at(double start_tod_s) const {
+    AuxiliaryCriterion window = candidates_.window;
+    window.window = period_window(scenario_, start_tod_s);
+    return window;
+  }
+
+  /// Reads the history for a task as the service does at its start.
+  void read_at_start(Open& o) {
+    o.start_stats = store_.route_statistics(o.route, config_.matching);
+    o.start_latest5 = correction_now(o.route, candidates_.latest5);
+    o.start_all = correction_now(o.route, candidates_.all);
+    o.start_window = correction_now(o.route, window_at(o.row.start_tod_s));
+    o.start_choice = auto_.current();
+  }
+
+  Prediction with_correction(const GoalState& gs, const std::optional<RouteStatistics>& stats,
+                             const AuxiliaryCorrection& correction, CriterionKind kind) {
+    return predict(gs, stats, config_.prediction, correction, kind);
   }
 
   /// Every predictor at the goal. Returns true in a re-simulation child.
@@ -475,7 +496,9 @@ class ExperimentSink final : public AgentEventSink {
     r.cet_s = e.cet_s;
     o.at_goal = true;
     const GoalState gs = goal_state_of(e, r.dl_s);
-    const std::optional<RouteStatistics> stats = store_.route_statistics(o.route, config_.matching);
+    // What the task is predicted from: as read at its start, or now (history_read: goal).
+    if (config_.history_read == HistoryRead::Goal) read_at_start(o);
+    const std::optional<RouteStatistics>& stats = o.start_stats;
     const Prediction off = predict(gs, stats, config_.prediction);
     r.history = static_cast<int>(off.history_count);
     r.pat_s = off.pat_s;
@@ -486,12 +509,12 @@ class ExperimentSink final : public AgentEventSink {
     }
     o.judged = true;
     r.off = verdict_text(off.verdict);
-    r.latest5 = verdict_text(with_criterion(gs, stats, o.route, candidates_.latest5).verdict);
-    r.all = verdict_text(with_criterion(gs, stats, o.route, candidates_.all).verdict);
-    AuxiliaryCriterion window = candidates_.window;
-    window.window = period_window(scenario_, r.start_tod_s);
-    r.window = verdict_text(with_criterion(gs, stats, o.route, window).verdict);
-    const AuxiliaryCriterion& choice = auto_.current();
+    r.latest5 = verdict_text(
+        with_correction(gs, stats, o.start_latest5, CriterionKind::LatestN).verdict);
+    r.all = verdict_text(with_correction(gs, stats, o.start_all, CriterionKind::All).verdict);
+    r.window =
+        verdict_text(with_correction(gs, stats, o.start_window, CriterionKind::TimeWindow).verdict);
+    const AuxiliaryCriterion& choice = o.start_choice;
     r.auto_choice = to_string(choice.kind);
     switch (choice.kind) {
       case CriterionKind::None: r.autoaux = r.off; break;

@@ -404,7 +404,10 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
   md << "- Reference predictor: the paper's formula as the in-process prediction service computes it "
         "(`PredictionEngine` over a `MemoryHistoryStore`, column `paper`). The other predictors are computed "
         "beside it on the same tasks from the same store with the core functions (`predict`, "
-        "`apply_majority_rule`, `miss_probability_at_goal`, `early_miss_probability`, `AutoAuxiliary`).\n";
+        "`apply_majority_rule`, `miss_probability_at_goal`, `early_miss_probability`, `AutoAuxiliary`).\n"
+        "- Every predictor reads a task's history when the task starts (`prediction.history_read: task_start`, "
+        "the service's default and the paper's III-A): records of tasks that finish while it runs count from "
+        "the next task on, for the engine and the columns beside it alike.\n";
   md << "- A verdict is judged when the task completed (an aborted task has no outcome); "
         "\"miss\" is the positive class (TP = predicted miss and missed). 95 % intervals are Wilson score "
         "intervals. \"median lead s\" is the median, over the misses a predictor caught, of the seconds between "
