@@ -23,11 +23,13 @@ add_custom_command(
 
 add_library(punctual_store
   src/HistoryStore.cpp
+  src/Journal.cpp
   src/MemoryHistoryStore.cpp
   src/PgHistoryStore.cpp
   src/PgConnection.cpp
   src/StoreText.cpp
   src/StoreValidation.cpp
+  src/WriteBehindStore.cpp
   ${punctual_migrations_cpp}
 )
 add_library(punctual::store ALIAS punctual_store)
@@ -38,6 +40,7 @@ target_include_directories(punctual_store
 target_compile_features(punctual_store PUBLIC cxx_std_17)
 target_link_libraries(punctual_store
   PUBLIC punctual::core
-  PRIVATE PostgreSQL::PostgreSQL nlohmann_json::nlohmann_json Threads::Threads punctual::warnings
+  PRIVATE PostgreSQL::PostgreSQL nlohmann_json::nlohmann_json spdlog::spdlog Threads::Threads
+          punctual::warnings
 )
 set_target_properties(punctual_store PROPERTIES POSITION_INDEPENDENT_CODE ON)

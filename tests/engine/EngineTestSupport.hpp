@@ -157,6 +157,10 @@ class CountingStore : public HistoryStore {
     count("summary");
     return inner_.summary(e);
   }
+  StoreImage image(std::size_t recent_ended) override {
+    count("image");
+    return inner_.image(recent_ended);
+  }
 
  private:
   void count(const char* name) {

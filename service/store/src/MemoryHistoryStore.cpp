@@ -344,4 +344,67 @@ EnvironmentSummary MemoryHistoryStore::summary(const std::string& environment) {
   return s;
 }
 
+StoreImage MemoryHistoryStore::image(std::size_t recent_ended) {
+  std::vector<std::string> environment_ids;
+  StoreImage image;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& [id, env] : environments_) {
+      image.environments.push_back(env.settings);
+      environment_ids.push_back(id);
+    }
+    for (const Route& route : routes_) {
+      if (route.capacity) image.route_capacities.emplace_back(route.key, *route.capacity);
+    }
+    for (const auto& [seq, stored] : history_) image.history.push_back(as_stored(stored));
+    for (const auto& [id, entry] : auxiliary_) image.auxiliary.push_back(entry.second);
+    std::sort(image.auxiliary.begin(), image.auxiliary.end(),
+              [](const AuxiliaryRecord& a, const AuxiliaryRecord& b) {
+                return a.started_at_s != b.started_at_s ? a.started_at_s < b.started_at_s
+                                                        : a.task_id < b.task_id;
+              });
+    std::vector<const TaskEntry*> open;
+    std::vector<const TaskEntry*> ended;
+    for (const auto& [id, entry] : tasks_) {
+      (is_open(entry.row.state) ? open : ended).push_back(&entry);
+    }
+    auto by_seq = [](const TaskEntry* a, const TaskEntry* b) { return a->seq < b->seq; };
+    std::sort(ended.begin(), ended.end(), by_seq);
+    if (ended.size() > recent_ended) {
+      ended.erase(ended.begin(), ended.end() - static_cast<std::ptrdiff_t>(recent_ended));
+    }
+    open.insert(open.end(), ended.begin(), ended.end());
+    std::sort(open.begin(), open.end(), by_seq);
+    for (const TaskEntry* entry : open) image.tasks.push_back(entry->row);
+  }
+  for (const std::string& id : environment_ids) image.summaries.push_back(summary(id));
+  return image;
+}
+
+bool MemoryHistoryStore::import_task(const TaskRow& row) {
+  validate_started(row.started);
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (tasks_.count(row.started.task_id) != 0) return false;
+  ensure_environment(row.started.route.environment);
+  TaskEntry entry;
+  entry.seq = next_seq_++;
+  entry.row = row;
+  entry.row.started.started_at_s = round_to_micros(row.started.started_at_s);
+  tasks_.emplace(row.started.task_id, std::move(entry));
+  return true;
+}
+
+std::size_t MemoryHistoryStore::forget_ended(std::size_t keep) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<std::pair<std::int64_t, std::string>> ended;
+  for (const auto& [id, entry] : tasks_) {
+    if (!is_open(entry.row.state)) ended.emplace_back(entry.seq, id);
+  }
+  if (ended.size() <= keep) return 0;
+  std::sort(ended.begin(), ended.end());
+  const std::size_t gone = ended.size() - keep;
+  for (std::size_t i = 0; i < gone; ++i) tasks_.erase(ended[i].second);
+  return gone;
+}
+
 }  // namespace punctual

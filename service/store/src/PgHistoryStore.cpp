@@ -852,4 +852,56 @@ EnvironmentSummary PgHistoryStore::summary(const std::string& environment) {
   });
 }
 
+StoreImage PgHistoryStore::image(std::size_t recent_ended) {
+  StoreImage image;
+  std::vector<std::string> ids;
+  impl_->call([&] {
+    PgConnection& db = impl_->db();
+    Transaction tx(db);  // one consistent view of every table
+    ids.clear();
+    image = StoreImage{};
+    PgResult envs = db.exec_params("SELECT id FROM environments ORDER BY id", PgParams());
+    for (int i = 0; i < envs.rows(); ++i) ids.emplace_back(envs.text(i, 0));
+    PgResult caps = db.exec_params(
+        R"(SELECT environment_id, obstacle_signature, home_name, home_x, home_y, goal_name,
+                  goal_x, goal_y, capacity FROM routes WHERE capacity IS NOT NULL ORDER BY id)",
+        PgParams());
+    for (int i = 0; i < caps.rows(); ++i) {
+      RouteKey key;
+      key.environment = caps.text(i, 0);
+      key.obstacle_signature = caps.text(i, 1);
+      key.home = read_station(caps, i, 2);
+      key.goal = read_station(caps, i, 5);
+      image.route_capacities.emplace_back(key, caps.integer(i, 8));
+    }
+    PgResult history = db.exec_params(
+        ("SELECT " + kHistoryColumns +
+         " FROM history h JOIN routes r ON r.id = h.route_id ORDER BY h.seq")
+            .c_str(),
+        PgParams());
+    for (int i = 0; i < history.rows(); ++i) image.history.push_back(read_history(history, i));
+    PgResult aux = db.exec_params(
+        ("SELECT " + kAuxiliaryColumns +
+         " FROM auxiliary a JOIN trips t ON t.id = a.trip_id ORDER BY a.started_at, a.task_id")
+            .c_str(),
+        PgParams());
+    for (int i = 0; i < aux.rows(); ++i) image.auxiliary.push_back(read_auxiliary(aux, i));
+    PgResult ended = db.exec_params(
+        ("SELECT " + kTaskColumns +
+         " FROM tasks WHERE state IN ('finished', 'abandoned') ORDER BY seq DESC LIMIT $1")
+            .c_str(),
+        PgParams().integer(static_cast<std::int64_t>(recent_ended)));
+    for (int i = ended.rows() - 1; i >= 0; --i) image.tasks.push_back(read_task(ended, i));
+    PgResult open = db.exec("task_open", PgParams());
+    for (int i = 0; i < open.rows(); ++i) image.tasks.push_back(read_task(open, i));
+    tx.commit();
+    return true;
+  });
+  for (const std::string& id : ids) {
+    if (auto env = environment(id)) image.environments.push_back(*env);
+    image.summaries.push_back(summary(id));
+  }
+  return image;
+}
+
 }  // namespace punctual

@@ -47,6 +47,18 @@ struct TaskRow {
   std::optional<HistorySnapshot> snapshot;
 };
 
+/// Everything a copy in memory needs to answer as the store does (WriteBehindStore).
+struct StoreImage {
+  std::vector<Environment> environments;  ///< every environment's settings
+  /// Routes given a capacity of their own (set_route_capacity()), with it.
+  std::vector<std::pair<RouteKey, std::int64_t>> route_capacities;
+  std::vector<HistoryRecord> history;      ///< every main-history record, oldest first
+  std::vector<AuxiliaryRecord> auxiliary;  ///< every auxiliary record, oldest first
+  /// Every open task and the latest ended ones (as many as asked for), oldest first.
+  std::vector<TaskRow> tasks;
+  std::vector<EnvironmentSummary> summaries;  ///< one per environment
+};
+
 /// Persistent histories and tasks. Unknown environments are created on first use with
 /// default settings (UTC, capacity 1000). Every write that belongs together is atomic.
 /// Methods throw StoreError on failure and std::invalid_argument on malformed input.
@@ -107,6 +119,9 @@ class HistoryStore {
   /// Running figures of an environment from the tasks table (rejected_messages is 0: the
   /// service counts those).
   virtual EnvironmentSummary summary(const std::string& environment) = 0;
+  /// Everything at once, for a copy in memory; `recent_ended`: how many of the latest ended
+  /// tasks to include besides the open ones.
+  virtual StoreImage image(std::size_t recent_ended) = 0;
 };
 
 }  // namespace punctual

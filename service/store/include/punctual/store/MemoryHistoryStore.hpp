@@ -43,6 +43,14 @@ class MemoryHistoryStore final : public HistoryStore {
   std::optional<TaskRow> task(const std::string& task_id) override;
   std::vector<TaskRow> open_tasks() override;
   EnvironmentSummary summary(const std::string& environment) override;
+  StoreImage image(std::size_t recent_ended) override;
+
+  /// Takes a task row as it is (e.g. from another store's image()); false when the task id
+  /// is known already.
+  bool import_task(const TaskRow& row);
+  /// Forgets the oldest ended tasks beyond the latest `keep` (the histories stay).
+  /// Returns how many were forgotten.
+  std::size_t forget_ended(std::size_t keep);
 
  private:
   struct Route {

@@ -64,6 +64,7 @@ class PgHistoryStore final : public HistoryStore {
   std::optional<TaskRow> task(const std::string& task_id) override;
   std::vector<TaskRow> open_tasks() override;
   EnvironmentSummary summary(const std::string& environment) override;
+  StoreImage image(std::size_t recent_ended) override;
 
  private:
   class Impl;
