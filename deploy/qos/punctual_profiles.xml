@@ -206,7 +206,8 @@
       </qos>
     </data_reader>
 
-    <!-- Current state per key (predictions, summaries, auxiliary commands): a late joiner
+    <!-- Current state per key (predictions, early warnings, task acceptances, summaries,
+         auxiliary commands): a late joiner (an agent restarted mid-task, a dashboard)
          receives the latest sample of every key. Writer AND reader ask for TRANSIENT_LOCAL. -->
     <data_writer profile_name="punctual_state_writer">
       <topic>

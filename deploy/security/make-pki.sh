@@ -152,10 +152,12 @@ EOF
 # Topic names: service/dds/include/punctual/dds/Names.hpp; flows: idl/README.md.
 agent_pub="punctual_task_started punctual_task_progress punctual_goal_reached punctual_task_finished"
 service_sub="$agent_pub punctual_auxiliary_command punctual_estimate_request"
-service_pub="punctual_prediction punctual_outcome punctual_environment_summary punctual_estimate_reply punctual_early_warning"
-dashboard_sub="punctual_prediction punctual_outcome punctual_environment_summary punctual_estimate_reply punctual_task_progress punctual_early_warning"
+service_pub="punctual_prediction punctual_outcome punctual_environment_summary punctual_estimate_reply punctual_early_warning punctual_task_accepted"
+# Agents read the service's acknowledgement of their tasks, nothing else.
+agent_sub="punctual_task_accepted"
+dashboard_sub="punctual_prediction punctual_outcome punctual_environment_summary punctual_estimate_reply punctual_task_progress punctual_early_warning punctual_task_accepted"
 fleet_pub="punctual_auxiliary_command punctual_estimate_request"
-fleet_sub="punctual_prediction punctual_outcome punctual_environment_summary punctual_estimate_reply punctual_early_warning"
+fleet_sub="punctual_prediction punctual_outcome punctual_environment_summary punctual_estimate_reply punctual_early_warning punctual_task_accepted"
 
 # A day back, so that a host whose clock is a little behind accepts the grants at once.
 not_before="$(date -u -d '-1 day' +%Y-%m-%dT%H:%M:%S)"
@@ -221,7 +223,7 @@ EOF
   grant fleet-manager "$fleet_pub" "$fleet_sub"
   # punctual-sim over the full stack: its robots' agents and its fleet manager on one participant.
   grant simulator "$agent_pub $fleet_pub" "$fleet_sub"
-  for ((n = 1; n <= agents; n++)); do grant "agent-$n" "$agent_pub" ""; done
+  for ((n = 1; n <= agents; n++)); do grant "agent-$n" "$agent_pub" "$agent_sub"; done
   cat <<'EOF'
   </permissions>
 </dds>

@@ -2,6 +2,7 @@
 // checks of the converters.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -220,6 +221,7 @@ TEST(Converters, TypeNamesMatchNames) {
   EXPECT_STREQ(msg::EstimateRequestPubSubType().getName(), dds::kTypeEstimateRequest);
   EXPECT_STREQ(msg::EstimateReplyPubSubType().getName(), dds::kTypeEstimateReply);
   EXPECT_STREQ(msg::EarlyWarningPubSubType().getName(), dds::kTypeEarlyWarning);
+  EXPECT_STREQ(msg::TaskAcceptedPubSubType().getName(), dds::kTypeTaskAccepted);
 }
 
 // ---- the predictors beside the paper's formula ----------------------------------------
@@ -326,6 +328,80 @@ TEST(Converters, EarlyWarningBoundsAreCheckedWithTheFieldName) {
   msg::EarlyWarning wire = dds::to_idl(sample_early_warning());
   wire.leg(static_cast<msg::Leg>(8));
   EXPECT_THROW((void)dds::from_idl(wire), std::invalid_argument);
+}
+
+// ---- the acknowledgement of a task ---------------------------------------------------
+
+using test::expect_eq;  // beside the local EarlyWarning overload above, which hides it
+
+TEST(Converters, TaskAcceptedRoundTrip) {
+  const TaskAcceptedMessage in = sample_task_accepted();
+  expect_eq(in, round_trip<msg::TaskAcceptedPubSubType>(in));
+  for (Mode mode : {Mode::Learning, Mode::Prediction}) {
+    for (CriterionKind kind : {CriterionKind::None, CriterionKind::LatestN, CriterionKind::All,
+                               CriterionKind::TimeWindow}) {
+      TaskAcceptedMessage m = sample_task_accepted();
+      m.mode = mode;
+      m.criterion = kind;
+      expect_eq(m, round_trip<msg::TaskAcceptedPubSubType>(m));
+    }
+  }
+  TaskAcceptedMessage longest = sample_task_accepted(std::string(dds::kMaxIdLength, 'r'),
+                                                     std::string(dds::kMaxIdLength, 't'));
+  longest.environment = std::string(dds::kMaxNameLength, 'e');
+  expect_eq(longest, round_trip<msg::TaskAcceptedPubSubType>(longest));
+}
+
+TEST(Converters, TaskAcceptedOnARouteWithoutRecordsCarriesNaN) {
+  const TaskAcceptedMessage in = sample_task_accepted_unknown_route();
+  const TaskAcceptedMessage out = round_trip<msg::TaskAcceptedPubSubType>(in);
+  expect_eq(in, out);
+  EXPECT_TRUE(std::isnan(out.pat_s));
+  EXPECT_TRUE(std::isnan(out.tat_s));
+  EXPECT_TRUE(std::isnan(out.expected_total_s));
+  EXPECT_EQ(out.deadline_s, in.deadline_s);  // known times stay numbers
+  EXPECT_EQ(out.mode, Mode::Learning);
+}
+
+TEST(Converters, TaskAcceptedBoundsAreCheckedWithTheFieldName) {
+  expect_rejected(sample_task_accepted(std::string(dds::kMaxIdLength + 1, 'r')),
+                  "TaskAccepted.robot_id");
+  expect_rejected(sample_task_accepted("robot-7", std::string(dds::kMaxIdLength + 1, 't')),
+                  "TaskAccepted.task_id");
+  TaskAcceptedMessage m = sample_task_accepted();
+  m.environment = std::string(dds::kMaxNameLength + 1, 'e');
+  expect_rejected(m, "TaskAccepted.environment");
+  const std::size_t too_many =
+      static_cast<std::size_t>(std::numeric_limits<std::uint32_t>::max()) + 1;
+  m = sample_task_accepted();
+  m.history_count = too_many;
+  expect_rejected(m, "TaskAccepted.history_count");
+  m = sample_task_accepted();
+  m.min_history = too_many;
+  expect_rejected(m, "TaskAccepted.min_history");
+  m = sample_task_accepted();
+  m.auxiliary_count = too_many;
+  expect_rejected(m, "TaskAccepted.auxiliary_count");
+}
+
+TEST(Converters, TaskAcceptedWithAnUnknownEnumeratorFromTheWireIsRejected) {
+  msg::TaskAccepted wire = dds::to_idl(sample_task_accepted());
+  wire.mode(static_cast<msg::Mode>(5));
+  try {
+    (void)dds::from_idl(wire);
+    ADD_FAILURE() << "an unknown mode was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("TaskAccepted.mode"), std::string::npos) << e.what();
+  }
+  wire = dds::to_idl(sample_task_accepted());
+  wire.criterion(static_cast<msg::CriterionKind>(11));
+  try {
+    (void)dds::from_idl(wire);
+    ADD_FAILURE() << "an unknown criterion was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("TaskAccepted.criterion"), std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <punctual/core/Messages.hpp>
 
 namespace punctual::test {
@@ -110,6 +112,27 @@ inline void expect_eq(const PredictionMessage& a, const PredictionMessage& b) {
   EXPECT_EQ(p.formula_verdict, q.formula_verdict);
   EXPECT_EQ(p.predictor, q.predictor);
   EXPECT_EQ(p.miss_probability, q.miss_probability);
+}
+
+/// Equal doubles, or both NaN (a time the service does not know travels as NaN).
+inline void expect_same_double(double a, double b, const char* field) {
+  EXPECT_TRUE((std::isnan(a) && std::isnan(b)) || a == b) << field << ": " << a << " vs " << b;
+}
+
+inline void expect_eq(const TaskAcceptedMessage& a, const TaskAcceptedMessage& b) {
+  EXPECT_EQ(a.task_id, b.task_id);
+  EXPECT_EQ(a.robot_id, b.robot_id);
+  EXPECT_EQ(a.environment, b.environment);
+  EXPECT_EQ(a.mode, b.mode);
+  EXPECT_EQ(a.history_count, b.history_count);
+  EXPECT_EQ(a.min_history, b.min_history);
+  expect_same_double(a.pat_s, b.pat_s, "pat_s");
+  expect_same_double(a.tat_s, b.tat_s, "tat_s");
+  EXPECT_EQ(a.deadline_s, b.deadline_s);
+  expect_same_double(a.expected_total_s, b.expected_total_s, "expected_total_s");
+  EXPECT_EQ(a.auxiliary_count, b.auxiliary_count);
+  EXPECT_EQ(a.criterion, b.criterion);
+  EXPECT_EQ(a.accepted_at_s, b.accepted_at_s);
 }
 
 inline void expect_eq(const OutcomeMessage& a, const OutcomeMessage& b) {

@@ -2,6 +2,7 @@
 // Sample messages with every field set to a distinct, non-default value, so a field that
 // a converter or the wire drops or swaps shows up as a mismatch.
 
+#include <limits>
 #include <string>
 
 #include <punctual/core/Messages.hpp>
@@ -115,6 +116,39 @@ inline PredictionMessage sample_prediction(const std::string& robot = "robot-7",
   p.predictor = 1;
   p.miss_probability = 0.6875;
   m.made_at_s = 1717171868.625;
+  return m;
+}
+
+inline TaskAcceptedMessage sample_task_accepted(const std::string& robot = "robot-7",
+                                                const std::string& task = "task-1001") {
+  TaskAcceptedMessage m;
+  m.task_id = task;
+  m.robot_id = robot;
+  m.environment = "warehouse-a";
+  m.mode = Mode::Prediction;
+  m.history_count = 37;
+  m.min_history = 10;
+  m.pat_s = 140.25;
+  m.tat_s = 290.5;
+  m.deadline_s = 312.5;
+  m.expected_total_s = 290.75;
+  m.auxiliary_count = 4;
+  m.criterion = CriterionKind::LatestN;
+  m.accepted_at_s = 1717171717.125;
+  return m;
+}
+
+/// A task on a route with no record yet: LEARNING, and the times are NaN.
+inline TaskAcceptedMessage sample_task_accepted_unknown_route(
+    const std::string& robot = "robot-8", const std::string& task = "task-1002") {
+  TaskAcceptedMessage m = sample_task_accepted(robot, task);
+  m.mode = Mode::Learning;
+  m.history_count = 0;
+  m.auxiliary_count = 0;
+  m.criterion = CriterionKind::None;
+  m.pat_s = std::numeric_limits<double>::quiet_NaN();
+  m.tat_s = std::numeric_limits<double>::quiet_NaN();
+  m.expected_total_s = std::numeric_limits<double>::quiet_NaN();
   return m;
 }
 

@@ -459,6 +459,42 @@ EarlyWarningMessage from_idl(const msg::EarlyWarning& message) {
   return out;
 }
 
+msg::TaskAccepted to_idl(const TaskAcceptedMessage& message) {
+  msg::TaskAccepted out;
+  put_string(out.robot_id(), message.robot_id, "TaskAccepted.robot_id");
+  put_string(out.task_id(), message.task_id, "TaskAccepted.task_id");
+  put_string(out.environment(), message.environment, "TaskAccepted.environment");
+  out.mode(to_idl_mode(message.mode));
+  out.history_count(to_u32(message.history_count, "TaskAccepted.history_count"));
+  out.min_history(to_u32(message.min_history, "TaskAccepted.min_history"));
+  out.pat_s(message.pat_s);
+  out.tat_s(message.tat_s);
+  out.deadline_s(message.deadline_s);
+  out.expected_total_s(message.expected_total_s);
+  out.auxiliary_count(to_u32(message.auxiliary_count, "TaskAccepted.auxiliary_count"));
+  out.criterion(to_idl_criterion(message.criterion));
+  out.accepted_at_s(message.accepted_at_s);
+  return out;
+}
+
+TaskAcceptedMessage from_idl(const msg::TaskAccepted& message) {
+  TaskAcceptedMessage out;
+  out.robot_id = get_string(message.robot_id());
+  out.task_id = get_string(message.task_id());
+  out.environment = get_string(message.environment());
+  out.mode = from_idl_mode(message.mode(), "TaskAccepted.mode");
+  out.history_count = message.history_count();
+  out.min_history = message.min_history();
+  out.pat_s = message.pat_s();
+  out.tat_s = message.tat_s();
+  out.deadline_s = message.deadline_s();
+  out.expected_total_s = message.expected_total_s();
+  out.auxiliary_count = message.auxiliary_count();
+  out.criterion = from_idl_criterion(message.criterion(), "TaskAccepted.criterion");
+  out.accepted_at_s = message.accepted_at_s();
+  return out;
+}
+
 msg::Outcome to_idl(const OutcomeMessage& message) {
   msg::Outcome out;
   put_string(out.robot_id(), message.robot_id, "Outcome.robot_id");

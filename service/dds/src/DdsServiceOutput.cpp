@@ -18,7 +18,8 @@ class DdsServiceOutputWriter::Impl {
       : prediction(p, dds::kTopicPrediction, dds::kProfileStateWriter),
         outcome(p, dds::kTopicOutcome, dds::kProfileLifecycleWriter),
         summary(p, dds::kTopicEnvironmentSummary, dds::kProfileStateWriter),
-        estimate(p, dds::kTopicEstimateReply, dds::kProfileRequestWriter) {
+        estimate(p, dds::kTopicEstimateReply, dds::kProfileRequestWriter),
+        task_accepted(p, dds::kTopicTaskAccepted, dds::kProfileStateWriter) {
     if (options.early_warning) {
       early_warning = std::make_unique<EarlyWarningWriter>(p, dds::kTopicEarlyWarning,
                                                            dds::kProfileStateWriter);
@@ -30,6 +31,7 @@ class DdsServiceOutputWriter::Impl {
   TypedWriter<msg::Outcome, msg::OutcomePubSubType> outcome;
   TypedWriter<msg::EnvironmentSummary, msg::EnvironmentSummaryPubSubType> summary;
   TypedWriter<msg::EstimateReply, msg::EstimateReplyPubSubType> estimate;
+  TypedWriter<msg::TaskAccepted, msg::TaskAcceptedPubSubType> task_accepted;
   std::unique_ptr<EarlyWarningWriter> early_warning;  // only when asked for
 };
 
@@ -65,6 +67,11 @@ void DdsServiceOutputWriter::publish_early_warning(const EarlyWarningMessage& me
   impl_->early_warning->write(wire);
 }
 
+void DdsServiceOutputWriter::publish_task_accepted(const TaskAcceptedMessage& message) {
+  msg::TaskAccepted wire = dds::to_idl(message);
+  impl_->task_accepted.write(wire);
+}
+
 bool DdsServiceOutputWriter::wait_for_readers(std::size_t readers,
                                               std::chrono::milliseconds timeout) const {
   return detail::poll_until(
@@ -87,6 +94,11 @@ bool DdsServiceOutputWriter::wait_for_early_warning_readers(
                             timeout);
 }
 
+bool DdsServiceOutputWriter::wait_for_task_accepted_readers(
+    std::size_t readers, std::chrono::milliseconds timeout) const {
+  return detail::poll_until([&] { return impl_->task_accepted.matched() >= readers; }, timeout);
+}
+
 bool DdsServiceOutputWriter::wait_for_acknowledgments(std::chrono::milliseconds timeout) const {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   auto left = [&] {
@@ -96,6 +108,7 @@ bool DdsServiceOutputWriter::wait_for_acknowledgments(std::chrono::milliseconds 
   };
   return impl_->prediction.wait_acked(left()) && impl_->outcome.wait_acked(left()) &&
          impl_->summary.wait_acked(left()) && impl_->estimate.wait_acked(left()) &&
+         impl_->task_accepted.wait_acked(left()) &&
          (!impl_->early_warning || impl_->early_warning->wait_acked(left()));
 }
 
@@ -115,6 +128,9 @@ class DdsServiceOutputReader::Impl {
             rejected)),
         early_warning(detail::make_reader<msg::EarlyWarning, msg::EarlyWarningPubSubType>(
             p, dds::kTopicEarlyWarning, dds::kProfileStateReader, d, cb.on_early_warning,
+            rejected)),
+        task_accepted(detail::make_reader<msg::TaskAccepted, msg::TaskAcceptedPubSubType>(
+            p, dds::kTopicTaskAccepted, dds::kProfileStateReader, d, cb.on_task_accepted,
             rejected)) {}
 
   std::unique_ptr<TypedReader<msg::Prediction, msg::PredictionPubSubType>> prediction;
@@ -123,6 +139,7 @@ class DdsServiceOutputReader::Impl {
       summary;
   std::unique_ptr<TypedReader<msg::EstimateReply, msg::EstimateReplyPubSubType>> estimate;
   std::unique_ptr<TypedReader<msg::EarlyWarning, msg::EarlyWarningPubSubType>> early_warning;
+  std::unique_ptr<TypedReader<msg::TaskAccepted, msg::TaskAcceptedPubSubType>> task_accepted;
 };
 
 DdsServiceOutputReader::DdsServiceOutputReader(DdsParticipant& participant,
@@ -141,7 +158,8 @@ bool DdsServiceOutputReader::wait_for_writers(std::size_t writers,
                detail::has_writers(impl_->outcome, writers) &&
                detail::has_writers(impl_->summary, writers) &&
                detail::has_writers(impl_->estimate, writers) &&
-               detail::has_writers(impl_->early_warning, writers);
+               detail::has_writers(impl_->early_warning, writers) &&
+               detail::has_writers(impl_->task_accepted, writers);
       },
       timeout);
 }

@@ -35,6 +35,8 @@ msg::EstimateRequest to_idl(const EstimateRequest& request);
 msg::EstimateReply to_idl(const EstimateReply& reply);
 /// Plain -> wire; throws std::invalid_argument on a bound violation.
 msg::EarlyWarning to_idl(const EarlyWarningMessage& message);
+/// Plain -> wire; throws std::invalid_argument on a bound violation. NaN times pass as NaN.
+msg::TaskAccepted to_idl(const TaskAcceptedMessage& message);
 
 /// Wire -> plain; throws std::invalid_argument on an unknown enumerator.
 TaskStarted from_idl(const msg::TaskStarted& event);
@@ -58,5 +60,7 @@ EstimateRequest from_idl(const msg::EstimateRequest& request);
 EstimateReply from_idl(const msg::EstimateReply& reply);
 /// Wire -> plain; throws std::invalid_argument on an unknown enumerator.
 EarlyWarningMessage from_idl(const msg::EarlyWarning& message);
+/// Wire -> plain; throws std::invalid_argument on an unknown enumerator. NaN times stay NaN.
+TaskAcceptedMessage from_idl(const msg::TaskAccepted& message);
 
 }  // namespace punctual::dds

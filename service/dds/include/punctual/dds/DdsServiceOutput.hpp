@@ -3,8 +3,10 @@
 /// dashboards, the fleet manager and tests. Topics kTopicPrediction (keyed by robot id,
 /// TRANSIENT_LOCAL: a late joiner gets each robot's latest prediction), kTopicOutcome
 /// (keyed by robot id), kTopicEnvironmentSummary (keyed by environment, TRANSIENT_LOCAL),
-/// kTopicEstimateReply (not keyed), and, when asked for, kTopicEarlyWarning (keyed by robot
-/// id, TRANSIENT_LOCAL: a late joiner gets each robot's latest early warning).
+/// kTopicEstimateReply (not keyed), kTopicTaskAccepted (keyed by robot id, TRANSIENT_LOCAL:
+/// an agent that joins late gets its robot's latest acceptance) and, when asked for,
+/// kTopicEarlyWarning (keyed by robot id, TRANSIENT_LOCAL: a late joiner gets each robot's
+/// latest early warning).
 
 #include <chrono>
 #include <cstddef>
@@ -29,7 +31,7 @@ struct DdsServiceOutputOptions {
 /// exceeds its IDL bound and std::runtime_error when DDS refuses the sample. Thread-safe.
 class DdsServiceOutputWriter : public ServiceOutputSink {
  public:
-  /// Creates the four writers on `participant` (which must outlive this object), and the
+  /// Creates the five writers on `participant` (which must outlive this object), and the
   /// early-warning writer when `options` ask for it.
   explicit DdsServiceOutputWriter(DdsParticipant& participant,
                                   DdsServiceOutputOptions options = {});
@@ -47,9 +49,12 @@ class DdsServiceOutputWriter : public ServiceOutputSink {
   void publish_estimate(const EstimateReply& reply) override;
   /// Publishes on kTopicEarlyWarning; ignored when the writer was not asked for.
   void publish_early_warning(const EarlyWarningMessage& message) override;
+  /// Publishes on kTopicTaskAccepted.
+  void publish_task_accepted(const TaskAcceptedMessage& message) override;
 
-  /// Blocks until each of the four topics has at least `readers` matched readers, at most
-  /// `timeout`; true when reached.
+  /// Blocks until each of the prediction, outcome, summary and estimate topics has at least
+  /// `readers` matched readers, at most `timeout`; true when reached. The acceptance topic
+  /// is not waited for: clients that do not read it (the simulator) are clients all the same.
   bool wait_for_readers(std::size_t readers, std::chrono::milliseconds timeout) const;
   /// Blocks until the prediction topic has at least `readers` matched readers, at most
   /// `timeout`; true when reached.
@@ -57,6 +62,10 @@ class DdsServiceOutputWriter : public ServiceOutputSink {
   /// Blocks until the early-warning topic has at least `readers` matched readers, at most
   /// `timeout`; true when reached (false at once without the early-warning writer).
   bool wait_for_early_warning_readers(std::size_t readers,
+                                      std::chrono::milliseconds timeout) const;
+  /// Blocks until the task-accepted topic has at least `readers` matched readers, at most
+  /// `timeout`; true when reached.
+  bool wait_for_task_accepted_readers(std::size_t readers,
                                       std::chrono::milliseconds timeout) const;
   /// Blocks until every sample written so far is acknowledged by all matched reliable
   /// readers, at most `timeout`; true when acknowledged.
@@ -74,6 +83,7 @@ struct ServiceOutputCallbacks {
   std::function<void(const EnvironmentSummary&)> on_summary;    ///< kTopicEnvironmentSummary
   std::function<void(const EstimateReply&)> on_estimate;        ///< kTopicEstimateReply
   std::function<void(const EarlyWarningMessage&)> on_early_warning;  ///< kTopicEarlyWarning
+  std::function<void(const TaskAcceptedMessage&)> on_task_accepted;  ///< kTopicTaskAccepted
 };
 
 /// Receives the service's output and delivers it through a DdsDispatcher (serialised).

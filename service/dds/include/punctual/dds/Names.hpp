@@ -30,6 +30,9 @@ inline constexpr const char* kTopicEstimateRequest = "punctual_estimate_request"
 inline constexpr const char* kTopicEstimateReply = "punctual_estimate_reply";
 /// Service -> clients: a running task's miss risk (keyed by robot id, transient local).
 inline constexpr const char* kTopicEarlyWarning = "punctual_early_warning";
+/// Service -> agents and clients: the service took a task, at its start (keyed by robot id,
+/// transient local).
+inline constexpr const char* kTopicTaskAccepted = "punctual_task_accepted";
 
 // ---- type names (as registered by fastddsgen and Cyclone idlc) -------------------------
 /// Type of kTopicTaskStarted.
@@ -54,6 +57,8 @@ inline constexpr const char* kTypeEstimateRequest = "punctual::msg::EstimateRequ
 inline constexpr const char* kTypeEstimateReply = "punctual::msg::EstimateReply";
 /// Type of kTopicEarlyWarning.
 inline constexpr const char* kTypeEarlyWarning = "punctual::msg::EarlyWarning";
+/// Type of kTopicTaskAccepted.
+inline constexpr const char* kTypeTaskAccepted = "punctual::msg::TaskAccepted";
 
 // ---- QoS profile names (deploy/qos/punctual_profiles.xml) ------------------------------
 /// Participant for deployment: Fast DDS default transports (UDPv4 + shared memory).
@@ -68,7 +73,8 @@ inline constexpr const char* kProfileLifecycleReader = "punctual_lifecycle_reade
 inline constexpr const char* kProfileProgressWriter = "punctual_progress_writer";
 /// Reader side of kProfileProgressWriter.
 inline constexpr const char* kProfileProgressReader = "punctual_progress_reader";
-/// Current state (predictions, early warnings, summaries, auxiliary commands): RELIABLE,
+/// Current state (predictions, early warnings, task acceptances, summaries, auxiliary
+/// commands): RELIABLE,
 /// TRANSIENT_LOCAL, KEEP_LAST 1 per key, so a late joiner gets the latest value of every key.
 inline constexpr const char* kProfileStateWriter = "punctual_state_writer";
 /// Reader side of kProfileStateWriter (must also ask for TRANSIENT_LOCAL).
