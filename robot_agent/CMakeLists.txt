@@ -3,6 +3,7 @@
 # parser). The simulated fleet uses this library as it is.
 add_library(punctual_agent
   src/StreamProtocol.cpp
+  src/TaskAcceptance.cpp
   src/TaskAgent.cpp
 )
 add_library(punctual::agent ALIAS punctual_agent)

@@ -1,6 +1,6 @@
 // punctual-agent: connects a robot stack to the prediction service. Reads the agent
-// stream (JSON Lines, robot_agent/README.md) from stdin or a UNIX socket and publishes the
-// task events over DDS.
+// stream (JSON Lines, robot_agent/README.md) from stdin or a UNIX socket, publishes the
+// task events over DDS, and logs the service's acknowledgement (TaskAccepted) of each task.
 #include <chrono>
 #include <cstdio>
 #include <exception>
@@ -10,9 +10,12 @@
 #include <CLI/CLI.hpp>
 
 #include <punctual/agent/StreamProtocol.hpp>
+#include <punctual/agent/TaskAcceptance.hpp>
 #include <punctual/agent/TaskAgent.hpp>
 #include <punctual/dds/DdsAgentEvents.hpp>
+#include <punctual/dds/DdsDispatcher.hpp>
 #include <punctual/dds/DdsParticipant.hpp>
+#include <punctual/dds/DdsServiceOutput.hpp>
 
 #include "app/AgentRunner.hpp"
 
@@ -52,22 +55,38 @@ int main(int argc, char** argv) {
     punctual::block_stop_signals();
     punctual::DdsParticipant participant(dds);
     punctual::DdsAgentEventWriter writer(participant);
+    punctual::AcceptanceWatch watch(robot_id, writer);
+    punctual::DdsDispatcher dispatcher;
+    punctual::ServiceOutputCallbacks acknowledgements;
+    acknowledgements.on_task_accepted = [&watch](const punctual::TaskAcceptedMessage& m) {
+      if (const auto line = watch.on_task_accepted(m)) {
+        std::fprintf(stderr, "punctual-agent: %s\n", line->c_str());
+      }
+    };
+    punctual::DdsServiceOutputReader reader(
+        participant, acknowledgements, dispatcher, [](const std::string& why) {
+          std::fprintf(stderr, "punctual-agent: rejected acknowledgement: %s\n", why.c_str());
+        });
     if (!writer.wait_for_readers(1, std::chrono::milliseconds(static_cast<long>(wait_s * 1000)))) {
       std::fprintf(stderr, "punctual-agent: no service matched within %.1f s; going on\n", wait_s);
     }
     std::fprintf(stderr, "punctual-agent: ready robot=%s input=%s\n", robot_id.c_str(),
                  input.socket_path.empty() ? "stdin" : input.socket_path.c_str());
-    punctual::TaskAgent agent(robot_id, writer);
+    punctual::TaskAgent agent(robot_id, watch);
     punctual::StreamAgent stream(agent, [](const std::string& message) {
       std::fprintf(stderr, "punctual-agent: %s\n", message.c_str());
     });
     punctual::run_agent_input(input, stream);
     const punctual::StreamStats s = stream.stats();
-    std::fprintf(stderr, "punctual-agent: done lines=%zu applied=%zu errors=%zu state=%s\n",
-                 s.lines, s.applied, s.errors, punctual::to_string(agent.state()));
     if (input.socket_path.empty() && linger_s > 0.0) {
       std::this_thread::sleep_for(std::chrono::milliseconds(static_cast<long>(linger_s * 1000)));
     }
+    dispatcher.stop();  // no acknowledgement is counted after the summary
+    std::fprintf(stderr,
+                 "punctual-agent: done lines=%zu applied=%zu errors=%zu state=%s tasks=%zu "
+                 "accepted=%zu\n",
+                 s.lines, s.applied, s.errors, punctual::to_string(agent.state()), watch.started(),
+                 watch.accepted());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "punctual-agent: %s\n", e.what());
     return 1;

@@ -3,6 +3,7 @@
 add_executable(punctual_agent_tests
   LineSplitterTest.cpp
   StreamProtocolTest.cpp
+  TaskAcceptanceTest.cpp
   TaskAgentTest.cpp
   ${PROJECT_SOURCE_DIR}/robot_agent/app/AgentRunner.cpp
 )
