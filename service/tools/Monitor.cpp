@@ -1,7 +1,9 @@
 #include "Monitor.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <ostream>
+#include <string>
 
 namespace punctual {
 
@@ -51,6 +53,26 @@ void MonitorPrinter::on_early_warning(const EarlyWarningMessage& m) {
                 "(sd %.1f) vs DL %.1f s\n",
                 m.robot_id.c_str(), m.task_id.c_str(), m.miss_probability, m.elapsed_s,
                 to_string(m.leg), m.expected_total_s, m.sigma_s, m.deadline_s);
+  out_ << line << std::flush;
+}
+
+void MonitorPrinter::on_task_accepted(const TaskAcceptedMessage& m) {
+  // A route with no record has no PAT, TAT or expected total (NaN on the wire).
+  auto time = [](double s) {
+    if (!std::isfinite(s)) return std::string("   -  ");
+    char text[32];
+    std::snprintf(text, sizeof text, "%6.1f", s);
+    return std::string(text);
+  };
+  char line[512];
+  std::snprintf(line, sizeof line,
+                "accept  %-10s %-14s %-10s %zu of %zu records  PAT %s  TAT %s  expected TT %s s "
+                "vs DL %.1f s%s\n",
+                m.robot_id.c_str(), m.task_id.c_str(),
+                m.mode == Mode::Learning ? "LEARNING" : "PREDICTION", m.history_count,
+                m.min_history, time(m.pat_s).c_str(), time(m.tat_s).c_str(),
+                time(m.expected_total_s).c_str(), m.deadline_s,
+                m.criterion == CriterionKind::None ? "" : " [aux]");
   out_ << line << std::flush;
 }
 

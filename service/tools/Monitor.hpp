@@ -1,6 +1,6 @@
 #pragma once
-/// punctual-monitor: a terminal dashboard. Subscribes to the service's predictions,
-/// outcomes and summaries over DDS and prints each as it arrives, with the running correct
+/// punctual-monitor: a terminal dashboard. Subscribes to the service's task acceptances,
+/// predictions, outcomes and summaries over DDS and prints each as it arrives, with the running correct
 /// prediction rate.
 
 #include <cstddef>
@@ -25,6 +25,8 @@ class MonitorPrinter {
   void on_outcome(const OutcomeMessage& m);
   /// Prints an early warning (a running task's miss risk) when it says `warning`.
   void on_early_warning(const EarlyWarningMessage& m);
+  /// Prints the service's acknowledgement of a task: what it expects at the start.
+  void on_task_accepted(const TaskAcceptedMessage& m);
   /// Prints an environment's summary.
   void on_summary(const EnvironmentSummary& s);
   /// Outcomes seen.

@@ -1,4 +1,5 @@
-// punctual-monitor: prints the service's predictions, outcomes and summaries over DDS.
+// punctual-monitor: prints the service's task acceptances, predictions, outcomes and summaries
+// over DDS.
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -57,6 +58,9 @@ int main(int argc, char** argv) {
     };
     callbacks.on_early_warning = [&](const punctual::EarlyWarningMessage& m) {
       printer.on_early_warning(m);
+    };
+    callbacks.on_task_accepted = [&](const punctual::TaskAcceptedMessage& m) {
+      printer.on_task_accepted(m);
     };
     if (!quiet_summaries) {
       callbacks.on_summary = [&](const punctual::EnvironmentSummary& s) { printer.on_summary(s); };

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <sstream>
 #include <string>
 
@@ -93,6 +94,38 @@ TEST(Monitor, PrintsOnlyWarningsThatWarn) {
   m.miss_probability = 0.81;
   printer.on_early_warning(m);
   EXPECT_NE(out.str().find("P(miss) 0.81"), std::string::npos) << out.str();
+}
+
+TEST(Monitor, PrintsTheAcknowledgementOfATask) {
+  std::ostringstream out;
+  MonitorPrinter printer(out);
+  TaskAcceptedMessage m;
+  m.robot_id = "r3";
+  m.task_id = "t5";
+  m.mode = Mode::Prediction;
+  m.history_count = 12;
+  m.min_history = 10;
+  m.pat_s = 41.5;
+  m.tat_s = 88.25;
+  m.expected_total_s = 88.25;
+  m.deadline_s = 95.0;
+  printer.on_task_accepted(m);
+  EXPECT_NE(out.str().find("accept  r3"), std::string::npos) << out.str();
+  EXPECT_NE(out.str().find("PREDICTION 12 of 10 records"), std::string::npos) << out.str();
+  EXPECT_NE(out.str().find("PAT   41.5  TAT   88.2"), std::string::npos) << out.str();
+  EXPECT_NE(out.str().find("expected TT   88.2 s vs DL 95.0 s"), std::string::npos) << out.str();
+
+  // A route with no record yet: no times to show, and no "nan" either.
+  std::ostringstream first;
+  MonitorPrinter learning(first);
+  m.mode = Mode::Learning;
+  m.history_count = 0;
+  m.pat_s = m.tat_s = m.expected_total_s = std::numeric_limits<double>::quiet_NaN();
+  learning.on_task_accepted(m);
+  EXPECT_NE(first.str().find("LEARNING   0 of 10 records  PAT    -    TAT    -  "),
+            std::string::npos)
+      << first.str();
+  EXPECT_EQ(first.str().find("nan"), std::string::npos) << first.str();
 }
 
 }  // namespace
