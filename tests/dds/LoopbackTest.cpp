@@ -205,6 +205,54 @@ TEST_F(Loopback, LateJoinerGetsTheCurrentPredictionAndSummaryOfEveryKey) {
   dispatcher.stop();
 }
 
+// The reader punctual-agent uses: the acknowledgement topic alone.
+TEST_F(Loopback, TaskAcceptedReachesTheAgentSideReader) {
+  Collector<TaskAcceptedMessage> accepted;
+  DdsDispatcher dispatcher;
+  ServiceOutputCallbacks callbacks;
+  callbacks.on_task_accepted = accepted.sink();
+  DdsServiceOutputReader reader(b_, callbacks, dispatcher);
+  DdsServiceOutputWriter writer(a_);
+  ASSERT_TRUE(reader.wait_for_writers(1, kMatch));
+  ASSERT_TRUE(writer.wait_for_task_accepted_readers(1, kMatch));
+  EXPECT_FALSE(writer.wait_for_prediction_readers(1, milliseconds(100)));  // only that topic
+
+  writer.publish_task_accepted(sample_task_accepted("robot-7"));
+  writer.publish_task_accepted(sample_task_accepted_unknown_route("robot-8"));  // NaN times
+  ASSERT_TRUE(accepted.wait_count(2, kDeliver));
+  std::map<std::string, TaskAcceptedMessage> by_robot;
+  for (const TaskAcceptedMessage& m : accepted.values()) by_robot[m.robot_id] = m;
+  ASSERT_EQ(by_robot.size(), 2u);
+  expect_eq(sample_task_accepted("robot-7"), by_robot["robot-7"]);
+  expect_eq(sample_task_accepted_unknown_route("robot-8"), by_robot["robot-8"]);
+  EXPECT_TRUE(writer.wait_for_acknowledgments(kDeliver));
+  dispatcher.stop();
+}
+
+// An agent restarted mid-task still learns whether its task was taken.
+TEST_F(Loopback, LateAgentGetsItsRobotsLatestAcceptance) {
+  DdsServiceOutputWriter writer(a_);
+  writer.publish_task_accepted(sample_task_accepted("robot-a", "task-a1"));
+  writer.publish_task_accepted(sample_task_accepted("robot-a", "task-a2"));  // replaces a1
+  writer.publish_task_accepted(sample_task_accepted_unknown_route("robot-b", "task-b1"));
+
+  Collector<TaskAcceptedMessage> accepted;
+  DdsDispatcher dispatcher;
+  ServiceOutputCallbacks callbacks;
+  callbacks.on_task_accepted = accepted.sink();
+  DdsServiceOutputReader reader(b_, callbacks, dispatcher);
+  ASSERT_TRUE(accepted.wait_count(2, kDeliver));
+  ASSERT_TRUE(writer.wait_for_acknowledgments(kDeliver));
+  ASSERT_TRUE(dispatcher.wait_idle(kDeliver));
+  std::map<std::string, std::vector<std::string>> tasks_by_robot;
+  for (const TaskAcceptedMessage& m : accepted.values()) {
+    tasks_by_robot[m.robot_id].push_back(m.task_id);
+  }
+  EXPECT_EQ(tasks_by_robot["robot-a"], std::vector<std::string>{"task-a2"});
+  EXPECT_EQ(tasks_by_robot["robot-b"], std::vector<std::string>{"task-b1"});
+  dispatcher.stop();
+}
+
 TEST_F(Loopback, ThreeHundredRobotsAreAllDelivered) {
   constexpr int kRobots = 300;
   RecordingSink sink;
