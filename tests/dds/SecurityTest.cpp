@@ -159,6 +159,23 @@ TEST(Security, AgentEventsReachTheSecureService) {
   dispatcher.stop();
 }
 
+TEST(Security, SecureAgentReceivesTheAcknowledgementOfItsTask) {
+  const std::string partition = unique_partition();
+  DdsParticipant service(secure_config(partition, "service"));
+  DdsParticipant agent(secure_config(partition, "agent-1"));
+  DdsServiceOutputWriter writer(service);
+  Collector<TaskAcceptedMessage> accepted;
+  DdsDispatcher dispatcher;
+  ServiceOutputCallbacks callbacks;
+  callbacks.on_task_accepted = accepted.sink();
+  DdsServiceOutputReader reader(agent, callbacks, dispatcher);
+  ASSERT_TRUE(writer.wait_for_task_accepted_readers(1, kMatch));
+  writer.publish_task_accepted(sample_task_accepted_unknown_route("robot-1"));
+  ASSERT_TRUE(accepted.wait_count(1, kDeliver));
+  expect_eq(sample_task_accepted_unknown_route("robot-1"), accepted.values().at(0));
+  dispatcher.stop();
+}
+
 TEST(Security, ParticipantWithoutCredentialsGetsNothingAndSendsNothing) {
   const std::string partition = unique_partition();
   DdsParticipant service(secure_config(partition, "service"));
@@ -235,6 +252,8 @@ TEST(Security, EveryRoleIsHeldToItsGrant) {
   DdsDispatcher dispatcher;
   ServiceOutputCallbacks predictions;
   predictions.on_prediction = [](const PredictionMessage&) {};
+  ServiceOutputCallbacks acceptances;
+  acceptances.on_task_accepted = [](const TaskAcceptedMessage&) {};
   CommandCallbacks commands;
   commands.on_auxiliary = [](const AuxiliaryCommand&) {};
   class NullSink : public AgentEventSink {
@@ -244,8 +263,9 @@ TEST(Security, EveryRoleIsHeldToItsGrant) {
     void on_task_finished(const TaskFinished&) override {}
   } sink;
 
-  // Agents publish their events and nothing else; they read nothing.
+  // Agents publish their events and read only the acknowledgement of their tasks.
   EXPECT_NO_THROW(DdsAgentEventWriter w(agent));
+  EXPECT_NO_THROW(DdsServiceOutputReader r(agent, acceptances, dispatcher));
   EXPECT_THROW(DdsServiceOutputReader r(agent, predictions, dispatcher), std::runtime_error);
   EXPECT_THROW(DdsCommandWriter w(agent), std::runtime_error);
   EXPECT_THROW(DdsServiceOutputWriter w(agent), std::runtime_error);
@@ -258,9 +278,11 @@ TEST(Security, EveryRoleIsHeldToItsGrant) {
   // The fleet manager sends commands and reads the output, but does not pose as the service.
   EXPECT_NO_THROW(DdsCommandWriter w(fleet));
   EXPECT_NO_THROW(DdsServiceOutputReader r(fleet, predictions, dispatcher));
+  EXPECT_NO_THROW(DdsServiceOutputReader r(fleet, acceptances, dispatcher));
   EXPECT_THROW(DdsServiceOutputWriter w(fleet), std::runtime_error);
   EXPECT_THROW(DdsCommandReader r(fleet, commands, dispatcher), std::runtime_error);
-  // Dashboards may not command.
+  // Dashboards read the acknowledgements too, and may not command.
+  EXPECT_NO_THROW(DdsServiceOutputReader r(dashboard, acceptances, dispatcher));
   EXPECT_THROW(DdsCommandWriter w(dashboard), std::runtime_error);
   dispatcher.stop();
 }
