@@ -31,11 +31,16 @@
       <Peers>
         <Peer address="127.0.0.1"/>
       </Peers>
-      <!-- A Fast DDS participant that starts after this reader announces itself to its
-           multicast group, which this reader does not listen to: this reader learns of it
-           only from its own next announcement to the peers (the other side answers), which
-           Cyclone sends every 30 s by default. An agent whose task is shorter than that
-           would never be seen. One second bounds how late a new participant is seen. -->
+      <!-- Where multicast does not carry (across hosts on most robot networks), a Fast DDS
+           participant that starts after this reader (an agent with a new task, a restarted
+           service) announces itself to a multicast group this reader never hears: the
+           reader learns of it only when its own periodic announcement to the peers reaches
+           it and is answered. Cyclone re-announces every 8 s by default (its trace here:
+           SPDPInterval 30 s, capped by the 10 s lease), so an agent that lives a few
+           seconds could come and go unseen. One second bounds that delay; the cost is one
+           small datagram per peer port per second. (On one host Fast DDS's multicast
+           announcements reach this reader anyway: the interop test sees a late participant
+           within about 0.1 s.) -->
       <SPDPInterval>1s</SPDPInterval>
     </Discovery>
   </Domain>

@@ -20,7 +20,8 @@ target_link_libraries(punctual_dds_test_agent PRIVATE punctual::dds punctual::wa
 set_target_properties(punctual_dds_test_agent PROPERTIES
   OUTPUT_NAME punctual-dds-test-agent RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 
-# Cyclone DDS reader of the prediction topic, in C, from the same IDL through idlc.
+# Cyclone DDS reader of the prediction and task-accepted topics, in C, from the same IDL
+# through idlc; configured with the shipped deploy/interop/cyclonedds.xml.
 idlc_generate(TARGET punctual_cyclone_types FILES ${PUNCTUAL_IDL_FILE})
 add_executable(punctual_dds_cyclone_reader CycloneReader.c)
 target_link_libraries(punctual_dds_cyclone_reader PRIVATE punctual_cyclone_types CycloneDDS::ddsc)
@@ -41,6 +42,7 @@ punctual_add_dds_test(punctual_dds_integration_tests
   DEFINITIONS
     PUNCTUAL_TEST_AGENT="$<TARGET_FILE:punctual_dds_test_agent>"
     PUNCTUAL_CYCLONE_READER="$<TARGET_FILE:punctual_dds_cyclone_reader>"
+    PUNCTUAL_CYCLONE_CONFIG="${PROJECT_SOURCE_DIR}/deploy/interop/cyclonedds.xml"
     PUNCTUAL_QOS_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/punctual_profiles.xml"
 )
 add_dependencies(punctual_dds_integration_tests punctual_dds_test_agent punctual_dds_cyclone_reader)

@@ -1,16 +1,17 @@
-/* A Cyclone DDS reader of the Punctual prediction topic, built from the same IDL with
- * Cyclone's idlc: the proof that the wire format is plain DDS and not Fast DDS only.
- * Prints "ready" once its reader exists, then one line of key=value pairs per received
- * prediction; exits 0 after <count> predictions, 1 when <timeout_s> passes first.
- * Usage: punctual-dds-cyclone-reader <domain> <partition> <count> <timeout_s>
- * Loopback-only networking comes from CYCLONEDDS_URI, set by the test. */
+/* A Cyclone DDS reader of a Punctual service topic (punctual_prediction or
+ * punctual_task_accepted), built from the same IDL with Cyclone's idlc: the proof that the
+ * wire format is plain DDS and not Fast DDS only.
+ * Prints "ready" once its reader exists, "matched" when it has matched a writer, then one
+ * line of key=value pairs per received sample; exits 0 after <count> samples, 1 when
+ * <timeout_s> passes first (or Cyclone refuses its configuration).
+ * Usage: punctual-dds-cyclone-reader <domain> <partition> <count> <timeout_s> [<topic>]
+ * Networking comes from CYCLONEDDS_URI: the test sets it to deploy/interop/cyclonedds.xml. */
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "dds/dds.h"
 #include "Punctual.h"
-
-#define TOPIC_NAME "punctual_prediction"
 
 static void print_prediction(const punctual_msg_Prediction *p) {
   printf("prediction robot_id=%s task_id=%s environment=%s mode=%d verdict=%d "
@@ -28,9 +29,30 @@ static void print_prediction(const punctual_msg_Prediction *p) {
   fflush(stdout);
 }
 
+/* NaN prints as "nan", which strtod reads back as NaN. */
+static void print_task_accepted(const punctual_msg_TaskAccepted *a) {
+  printf("task_accepted robot_id=%s task_id=%s environment=%s mode=%d history_count=%u "
+         "min_history=%u pat_s=%.17g tat_s=%.17g deadline_s=%.17g expected_total_s=%.17g "
+         "auxiliary_count=%u criterion=%d accepted_at_s=%.17g\n",
+         a->robot_id, a->task_id, a->environment, (int)a->mode, (unsigned)a->history_count,
+         (unsigned)a->min_history, a->pat_s, a->tat_s, a->deadline_s, a->expected_total_s,
+         (unsigned)a->auxiliary_count, (int)a->criterion, a->accepted_at_s);
+  fflush(stdout);
+}
+
 int main(int argc, char **argv) {
-  if (argc != 5) {
-    fprintf(stderr, "usage: %s <domain> <partition> <count> <timeout_s>\n", argv[0]);
+  if (argc != 5 && argc != 6) {
+    fprintf(stderr, "usage: %s <domain> <partition> <count> <timeout_s> [<topic>]\n", argv[0]);
+    return 2;
+  }
+  const char *topic_name = argc == 6 ? argv[5] : "punctual_prediction";
+  const dds_topic_descriptor_t *descriptor = NULL;
+  if (strcmp(topic_name, "punctual_prediction") == 0) {
+    descriptor = &punctual_msg_Prediction_desc;
+  } else if (strcmp(topic_name, "punctual_task_accepted") == 0) {
+    descriptor = &punctual_msg_TaskAccepted_desc;
+  } else {
+    fprintf(stderr, "unknown topic %s\n", topic_name);
     return 2;
   }
   const dds_domainid_t domain = (dds_domainid_t)atoi(argv[1]);
@@ -44,7 +66,7 @@ int main(int argc, char **argv) {
     return 1;
   }
   dds_entity_t topic =
-      dds_create_topic(participant, &punctual_msg_Prediction_desc, TOPIC_NAME, NULL, NULL);
+      dds_create_topic(participant, descriptor, topic_name, NULL, NULL);
   if (topic < 0) {
     fprintf(stderr, "dds_create_topic: %s\n", dds_strretcode(-topic));
     return 1;
@@ -65,7 +87,7 @@ int main(int argc, char **argv) {
     fprintf(stderr, "dds_create_reader: %s\n", dds_strretcode(-reader));
     return 1;
   }
-  dds_set_status_mask(reader, DDS_DATA_AVAILABLE_STATUS);
+  dds_set_status_mask(reader, DDS_DATA_AVAILABLE_STATUS | DDS_SUBSCRIPTION_MATCHED_STATUS);
   dds_entity_t waitset = dds_create_waitset(participant);
   dds_waitset_attach(waitset, reader, reader);
   printf("ready\n");
@@ -73,10 +95,19 @@ int main(int argc, char **argv) {
 
   int received = 0;
   int rc = 1;
+  int matched = 0;
   while (received < count) {
     const dds_time_t now = dds_time();
     if (now >= deadline) break;
     dds_waitset_wait(waitset, NULL, 0, deadline - now);
+    /* Read (and so reset) the status every time, or the waitset would keep waking up. */
+    dds_subscription_matched_status_t match;
+    if (dds_get_subscription_matched_status(reader, &match) == DDS_RETCODE_OK && !matched &&
+        match.current_count > 0) {
+      matched = 1;
+      printf("matched\n");
+      fflush(stdout);
+    }
     void *samples[1] = {NULL};
     dds_sample_info_t infos[1];
     for (;;) {
@@ -84,7 +115,11 @@ int main(int argc, char **argv) {
       const dds_return_t n = dds_take(reader, samples, infos, 1, 1);
       if (n <= 0) break;
       if (infos[0].valid_data) {
-        print_prediction((const punctual_msg_Prediction *)samples[0]);
+        if (descriptor == &punctual_msg_Prediction_desc) {
+          print_prediction((const punctual_msg_Prediction *)samples[0]);
+        } else {
+          print_task_accepted((const punctual_msg_TaskAccepted *)samples[0]);
+        }
         ++received;
       }
       dds_return_loan(reader, samples, n);
