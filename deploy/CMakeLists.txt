@@ -1,11 +1,13 @@
 # What `cmake --install` puts beside the executables: the service configuration and the QoS
-# profiles (operator-editable, under etc/punctual), the DDS Security PKI script, and a
+# profiles (operator-editable, under etc/punctual), the DDS Security PKI script, the Cyclone
+# DDS configuration for readers on another vendor (idl/README.md), and a
 # systemd unit whose paths are those of the install prefix (written at install time, so
 # `cmake --install build --prefix DIR` gets DIR's paths).
 install(FILES service.yaml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/punctual)
 install(FILES qos/punctual_profiles.xml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/punctual/qos)
 install(PROGRAMS security/make-pki.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/punctual/security)
 install(FILES security/README.md DESTINATION ${CMAKE_INSTALL_DATADIR}/punctual/security)
+install(FILES interop/cyclonedds.xml DESTINATION ${CMAKE_INSTALL_DATADIR}/punctual/interop)
 install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(CODE "
   set(PUNCTUAL_BIN_DIR \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}\")

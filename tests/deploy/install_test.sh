@@ -16,7 +16,7 @@ cmake --install "$build" --prefix "$prefix" > "$prefix/install.log" 2>&1 ||
 for f in bin/punctual-service bin/punctual-agent bin/punctual-monitor bin/punctual-sim \
          bin/punctual-history etc/punctual/service.yaml etc/punctual/qos/punctual_profiles.xml \
          share/punctual/qos/punctual_profiles.xml share/punctual/scenarios/warehouse.yaml \
-         share/punctual/scenarios/paper_c1.yaml share/punctual/security/make-pki.sh \
+         share/punctual/scenarios/paper_c1.yaml share/punctual/security/make-pki.sh share/punctual/interop/cyclonedds.xml \
          share/doc/punctual/README.md lib/systemd/system/punctual-service.service; do
   [ -e "$prefix/$f" ] || fail "not installed: $f"
 done
