@@ -46,6 +46,11 @@ prediction:
   # Either way every prediction carries the formula's terms and its own verdict
   # (formula_verdict), and P(miss) once the route has 2 records.
   predictor: paper
+  # When a task's route history is read:
+  #   task_start: the paper's; each task is predicted from the history as it was when the
+  #               task started (the default);
+  #   goal:       at the goal; records of tasks that finished while it ran count too.
+  history_read: task_start
 
 # P(miss): the return leg as a Normal around the formula's estimate, spread from the
 # route's history (used by the probability predictor and the early warning).
@@ -78,10 +83,18 @@ environments:
   - id: warehouse-a
     time_zone: Europe/Lisbon     # peak-hour windows are local times
     history_capacity: 1000       # main-history records kept (paper V: 1000 is enough)
+    # What history_capacity bounds:
+    #   environment: all routes together, the paper's single history (the default); a busy
+    #                route then evicts the oldest records of the quiet ones;
+    #   route:       each route keeps up to history_capacity records of its own. Use it
+    #                when an environment has several routes.
+    history_capacity_scope: route
     auxiliary:
       mode: manual               # manual (the default: this file and commands) or auto
       enabled: false             # a fleet manager can switch it at run time over DDS
-      criterion: latest_n        # none, latest_n, all, time_window
+      # With enabled: true one of latest_n, all, time_window (none is refused then);
+      # with enabled: false the criterion is what a command that turns it on would use.
+      criterion: latest_n
       latest_n: 5
   - id: warehouse-b
     time_zone: UTC
@@ -89,6 +102,9 @@ environments:
     auxiliary:
       enabled: true
       criterion: time_window     # the morning peak on weekdays
+      # Local times HH:MM, to the minute: the start is inclusive, the end is exclusive
+      # (07:00 to 09:30 takes tasks started 07:00:00 to 09:29:59, not 09:30). start > end
+      # wraps midnight; start == end is the whole day.
       window:
         start: "07:00"
         end: "09:30"

@@ -71,6 +71,8 @@ Station station(const json& object, const char* name) {
     s.position = point(v, field);
   } else if (s.name.empty()) {
     fail(field, "needs a name or coordinates");
+  } else {
+    s.has_position = false;  // by name only: never matched by coordinates
   }
   return s;
 }

@@ -4,6 +4,7 @@
 # Migrations in the order they are applied; the number before the first '_' is the version.
 set(PUNCTUAL_MIGRATIONS
   ${CMAKE_CURRENT_SOURCE_DIR}/../../schema/001_init.sql
+  ${CMAKE_CURRENT_SOURCE_DIR}/../../schema/002_capacity_scope.sql
 )
 
 # Passed to the script joined by '|' so that no generator splits the list.

@@ -1,5 +1,7 @@
 #include "HistoryTool.hpp"
 
+#include "Terms.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <ostream>
@@ -42,11 +44,7 @@ RouteKey key_of(const std::string& env, const DemoRoute& r) {
   return k;
 }
 
-std::string fmt(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%8.2f", v);
-  return b;
-}
+std::string fmt(double v) { return format_term(v, "%8.2f", 8); }
 
 struct Situation {
   const char* what;
@@ -150,7 +148,9 @@ void run_history_demo(HistoryStore& store, const HistoryDemoOptions& o, std::ost
   unknown.goal.name = "goal-new";
   const Prediction p = predict(goal(100, 40, 0, 0, 0), store.route_statistics(unknown, rule), config);
   out << "\nunknown route home -> goal-new: mode " << to_string(p.mode) << ", " << p.history_count
-      << " of " << p.min_history << " records\n";
+      << " of " << p.min_history << " records; DL" << fmt(p.deadline_s) << "  CET"
+      << fmt(p.cet_s) << "  PAT" << fmt(p.pat_s) << "  TAT" << fmt(p.tat_s) << "  TAFO"
+      << fmt(p.tafo_s) << "  TMO" << fmt(p.tmo_s) << "  slack" << fmt(p.slack_s) << '\n';
 }
 
 bool print_route_statistics(HistoryStore& store, const RouteKey& route, std::ostream& out) {

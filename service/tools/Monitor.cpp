@@ -2,6 +2,9 @@
 
 #include <cstdio>
 #include <ostream>
+#include <string>
+
+#include "Terms.hpp"
 
 namespace punctual {
 
@@ -9,18 +12,22 @@ MonitorPrinter::MonitorPrinter(std::ostream& out) : out_(out) {}
 
 void MonitorPrinter::on_prediction(const PredictionMessage& m) {
   const Prediction& p = m.prediction;
+  auto term = [](double v) { return format_term(v, "%.1f"); };
+  // The formula's terms, each "n/a" when not known (LEARNING with no history).
+  const std::string terms = "(DL " + term(p.deadline_s) + " - CET " + term(p.cet_s) +
+                            ") - (TAT " + term(p.tat_s) + " - PAT " + term(p.pat_s) +
+                            " + TAFO " + term(p.tafo_s) + " + TMO " + term(p.tmo_s) + ")";
+  const std::string slack = format_term(p.slack_s, "%+7.2f", 7);
   char line[512];
   if (p.mode == Mode::Learning) {
     std::snprintf(line, sizeof line,
-                  "predict %-10s %-14s LEARNING   %zu of %zu records  DL %.1f  CET %.1f\n",
+                  "predict %-10s %-14s LEARNING   %zu of %zu records  slack %s s = %s%s\n",
                   m.robot_id.c_str(), m.task_id.c_str(), p.history_count, p.min_history,
-                  p.deadline_s, p.cet_s);
+                  slack.c_str(), terms.c_str(), p.criterion == CriterionKind::None ? "" : " [aux]");
   } else {
-    std::snprintf(line, sizeof line,
-                  "predict %-10s %-14s %-10s slack %+7.2f s = (DL %.1f - CET %.1f) - (TAT %.1f - "
-                  "PAT %.1f + TAFO %.1f + TMO %.1f)%s  n=%zu\n",
-                  m.robot_id.c_str(), m.task_id.c_str(), p.verdict == Verdict::Miss ? "MISS" : "MEET",
-                  p.slack_s, p.deadline_s, p.cet_s, p.tat_s, p.pat_s, p.tafo_s, p.tmo_s,
+    std::snprintf(line, sizeof line, "predict %-10s %-14s %-10s slack %s s = %s%s  n=%zu\n",
+                  m.robot_id.c_str(), m.task_id.c_str(),
+                  p.verdict == Verdict::Miss ? "MISS" : "MEET", slack.c_str(), terms.c_str(),
                   p.criterion == CriterionKind::None ? "" : " [aux]", p.history_count);
   }
   out_ << line << std::flush;

@@ -173,26 +173,32 @@ struct Model {
 
 void expect_near(const Prediction& got, const Prediction& want) {
   // PostgreSQL averages in SQL: equal to the last few bits.
-  const double eps = 1e-9;
+  auto near_term = [](double a, double b, const char* what) {
+    if (std::isnan(a) || std::isnan(b)) {  // not known (LEARNING with no history): on both
+      EXPECT_TRUE(std::isnan(a) && std::isnan(b)) << what << ": " << a << " vs " << b;
+      return;
+    }
+    EXPECT_NEAR(a, b, 1e-9) << what;
+  };
   EXPECT_EQ(got.mode, want.mode);
   EXPECT_EQ(got.verdict, want.verdict);
   EXPECT_EQ(got.history_count, want.history_count);
   EXPECT_EQ(got.min_history, want.min_history);
-  EXPECT_NEAR(got.deadline_s, want.deadline_s, eps);
-  EXPECT_NEAR(got.cet_s, want.cet_s, eps);
-  EXPECT_NEAR(got.pat_s, want.pat_s, eps);
-  EXPECT_NEAR(got.tat_s, want.tat_s, eps);
-  EXPECT_NEAR(got.tafo_s, want.tafo_s, eps);
-  EXPECT_NEAR(got.tafo_formula_s, want.tafo_formula_s, eps);
-  EXPECT_NEAR(got.tmo_s, want.tmo_s, eps);
-  EXPECT_NEAR(got.auxiliary_correction_s, want.auxiliary_correction_s, eps);
+  near_term(got.deadline_s, want.deadline_s, "deadline_s");
+  near_term(got.cet_s, want.cet_s, "cet_s");
+  near_term(got.pat_s, want.pat_s, "pat_s");
+  near_term(got.tat_s, want.tat_s, "tat_s");
+  near_term(got.tafo_s, want.tafo_s, "tafo_s");
+  near_term(got.tafo_formula_s, want.tafo_formula_s, "tafo_formula_s");
+  near_term(got.tmo_s, want.tmo_s, "tmo_s");
+  near_term(got.auxiliary_correction_s, want.auxiliary_correction_s, "auxiliary_correction_s");
   EXPECT_EQ(got.criterion, want.criterion);
   EXPECT_EQ(got.auxiliary_class, want.auxiliary_class);
   EXPECT_EQ(got.auxiliary_count, want.auxiliary_count);
   EXPECT_EQ(got.reduced, want.reduced);
-  EXPECT_NEAR(got.remaining_s, want.remaining_s, eps);
-  EXPECT_NEAR(got.estimated_return_s, want.estimated_return_s, eps);
-  EXPECT_NEAR(got.slack_s, want.slack_s, eps);
+  near_term(got.remaining_s, want.remaining_s, "remaining_s");
+  near_term(got.estimated_return_s, want.estimated_return_s, "estimated_return_s");
+  near_term(got.slack_s, want.slack_s, "slack_s");
 }
 
 // One task of a script.

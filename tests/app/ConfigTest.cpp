@@ -1,5 +1,7 @@
 #include <punctual/app/ServiceConfig.hpp>
 
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -195,7 +197,7 @@ TEST(ServiceConfigTest, ErrorsNameTheField) {
                 .find("environments[0].history_capacity"),
             std::string::npos);
   EXPECT_NE(error_of("environments: [{id: a, auxiliary: {enabled: true}}]")
-                .find("environments.a.auxiliary.criterion.kind"),
+                .find("environments[0].auxiliary.criterion"),
             std::string::npos);
   EXPECT_NE(error_of("environments: [{id: a, auxiliary: {criterion: newest}}]")
                 .find("environments[0].auxiliary.criterion"),
@@ -208,6 +210,86 @@ TEST(ServiceConfigTest, ErrorsNameTheField) {
             std::string::npos);
   EXPECT_NE(error_of("prediction: [1, 2]").find("prediction"), std::string::npos);
   EXPECT_NE(error_of("{unclosed").find("not valid YAML"), std::string::npos);
+}
+
+TEST(ServiceConfigTest, AnEnabledMechanismNeedsACriterionOtherThanNone) {
+  const std::string none =
+      error_of("environments: [{id: a}, {id: b, auxiliary: {enabled: true, criterion: none}}]");
+  EXPECT_NE(none.find("environments[1].auxiliary.criterion"), std::string::npos) << none;
+  EXPECT_NE(none.find("enabled"), std::string::npos) << none;
+  EXPECT_NE(none.find("latest_n, all or time_window"), std::string::npos) << none;
+  // none with the mechanism off is fine, and so is every other criterion when enabled.
+  EXPECT_EQ(error_of("environments: [{id: a, auxiliary: {enabled: false, criterion: none}}]"),
+            "");
+  for (const char* criterion : {"latest_n", "all", "time_window"}) {
+    EXPECT_EQ(error_of(std::string("environments: [{id: a, auxiliary: {enabled: true, "
+                                   "criterion: ") +
+                       criterion + "}}]"),
+              "")
+        << criterion;
+  }
+}
+
+TEST(ServiceConfigTest, HistoryCapacityScopeIsPerEnvironment) {
+  const ServiceConfig c = parse_service_config(
+      "environments:\n"
+      "  - {id: a}\n"
+      "  - {id: b, history_capacity: 200, history_capacity_scope: route}\n"
+      "  - {id: c, history_capacity_scope: environment}\n");
+  validate_config(c);
+  ASSERT_EQ(c.environments.size(), 3u);
+  EXPECT_EQ(c.environments[0].history_capacity_scope, HistoryCapacityScope::Environment);
+  EXPECT_EQ(c.environments[1].history_capacity_scope, HistoryCapacityScope::Route);
+  EXPECT_EQ(c.environments[1].history_capacity, 200);
+  EXPECT_EQ(c.environments[2].history_capacity_scope, HistoryCapacityScope::Environment);
+  const std::string bad = error_of("environments: [{id: a, history_capacity_scope: robot}]");
+  EXPECT_NE(bad.find("environments[0].history_capacity_scope"), std::string::npos) << bad;
+  EXPECT_NE(bad.find("environment or route"), std::string::npos) << bad;
+}
+
+TEST(ServiceConfigTest, HistoryReadIsConfigured) {
+  EXPECT_EQ(parse_service_config("").engine.history_read, HistoryRead::TaskStart);
+  EXPECT_EQ(parse_service_config("prediction: {history_read: task_start}").engine.history_read,
+            HistoryRead::TaskStart);
+  const ServiceConfig goal = parse_service_config("prediction: {history_read: goal}");
+  validate_config(goal);
+  EXPECT_EQ(goal.engine.history_read, HistoryRead::Goal);
+  const std::string bad = error_of("prediction: {history_read: finish}");
+  EXPECT_NE(bad.find("prediction.history_read"), std::string::npos) << bad;
+  EXPECT_NE(bad.find("task_start or goal"), std::string::npos) << bad;
+}
+
+std::string file_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+TEST(ServiceConfigTest, TheShippedFileDocumentsItsSettings) {
+  const std::string yaml = file_text(PUNCTUAL_EXAMPLE_CONFIG);
+  ASSERT_FALSE(yaml.empty());
+  // The time window's end is exclusive, at minute granularity.
+  EXPECT_NE(yaml.find("end is exclusive"), std::string::npos);
+  EXPECT_NE(yaml.find("history_capacity_scope"), std::string::npos);
+  EXPECT_NE(yaml.find("history_read"), std::string::npos);
+  // The criteria offered for an enabled mechanism are those that work when enabled.
+  EXPECT_EQ(yaml.find("# none, latest_n, all, time_window"), std::string::npos);
+  const ServiceConfig c = load_service_config(PUNCTUAL_EXAMPLE_CONFIG);
+  EXPECT_EQ(c.engine.history_read, HistoryRead::TaskStart);
+  ASSERT_EQ(c.environments.size(), 3u);
+  EXPECT_EQ(c.environments[0].history_capacity_scope, HistoryCapacityScope::Route);
+  EXPECT_EQ(c.environments[1].history_capacity_scope, HistoryCapacityScope::Environment);
+}
+
+TEST(ServiceConfigTest, TheShippedFilePassesCheckConfig) {
+  const std::string file = PUNCTUAL_EXAMPLE_CONFIG;
+  std::vector<const char*> argv = {"punctual-service", "--config", file.c_str(),
+                                   "--check-config"};
+  const CommandLine cl = parse_command_line(static_cast<int>(argv.size()), argv.data());
+  EXPECT_EQ(cl.exit_code, 0);
+  ASSERT_TRUE(cl.config);
+  EXPECT_TRUE(cl.check_only);
 }
 
 TEST(ServiceConfigTest, OverridesReplaceTheFile) {

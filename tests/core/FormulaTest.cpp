@@ -182,6 +182,87 @@ TEST(Formula, UnknownRouteIsLearningWithZeroCount) {
   EXPECT_EQ(p.history_count, 0U);
 }
 
+TEST(Formula, ReducedMeansFormulaThreeWasApplied) {
+  GoalState g;
+  g.deadline_s = 110.0;
+  g.current_execution_time_s = 43.0;
+  const std::optional<RouteStatistics> s = stats(20, 42.5, 102.5);
+  EXPECT_TRUE(predict(g, s, config()).reduced);
+  // A correction added to TAFO (more or fewer won): (1), not (3).
+  for (MajorityClass added : {MajorityClass::More, MajorityClass::Fewer}) {
+    AuxiliaryCorrection corr;
+    corr.winner = added;
+    corr.correction_s = added == MajorityClass::More ? 8.0 : -3.0;
+    corr.records = 4;
+    const Prediction p = predict(g, s, config(), corr, CriterionKind::LatestN);
+    EXPECT_FALSE(p.reduced) << to_string(added);
+    EXPECT_DOUBLE_EQ(p.estimated_return_s, 60.0 + corr.correction_s);
+  }
+  // Nothing added (same, a tie, no records): still (3).
+  for (MajorityClass nothing : {MajorityClass::Same, MajorityClass::Tie, MajorityClass::Empty}) {
+    AuxiliaryCorrection corr;
+    corr.winner = nothing;
+    EXPECT_TRUE(predict(g, s, config(), corr, CriterionKind::All).reduced) << to_string(nothing);
+  }
+  // Any unknown obstacle met on the way out: (1).
+  GoalState fixed = g;
+  fixed.fixed_unknown_outbound = 1;
+  EXPECT_FALSE(predict(fixed, s, config()).reduced);
+  GoalState moving = g;
+  moving.moving_unknown_outbound = 1;
+  EXPECT_FALSE(predict(moving, s, config()).reduced);
+  // LEARNING with no records: nothing was applied.
+  EXPECT_FALSE(predict(g, std::nullopt, config()).reduced);
+  // LEARNING with a few records computes the terms as PREDICTION would.
+  EXPECT_TRUE(predict(g, stats(3, 42.5, 102.5), config(10)).reduced);
+}
+
+TEST(Formula, LearningWithoutHistoryLeavesUnknownTermsNaN) {
+  GoalState g;
+  g.deadline_s = 110.0;
+  g.current_execution_time_s = 43.0;
+  g.fixed_unknown_outbound = 1;
+  g.moving_unknown_outbound = 2;
+  AuxiliaryCorrection corr;
+  corr.winner = MajorityClass::More;
+  corr.correction_s = 5.0;
+  corr.records = 3;
+  const Prediction p = predict(g, std::nullopt, config(), corr, CriterionKind::LatestN);
+  EXPECT_EQ(p.mode, Mode::Learning);
+  EXPECT_EQ(p.verdict, Verdict::Unknown);
+  EXPECT_EQ(p.history_count, 0U);
+  // Not a fake TAFO = CET, nor PAT = TAT = 0.
+  for (double unknown : {p.pat_s, p.tat_s, p.tafo_s, p.tafo_formula_s, p.estimated_return_s,
+                         p.estimated_return_base_s, p.slack_s}) {
+    EXPECT_TRUE(std::isnan(unknown)) << unknown;
+  }
+  // What is known is published.
+  EXPECT_DOUBLE_EQ(p.deadline_s, 110.0);
+  EXPECT_DOUBLE_EQ(p.cet_s, 43.0);
+  EXPECT_DOUBLE_EQ(p.remaining_s, 67.0);
+  EXPECT_DOUBLE_EQ(p.tmo_s, 6.0);
+  EXPECT_DOUBLE_EQ(p.auxiliary_correction_s, 5.0);
+  EXPECT_EQ(p.auxiliary_class, MajorityClass::More);
+  EXPECT_FALSE(p.reduced);
+}
+
+TEST(Formula, LearningWithAFewRecordsComputesEveryTerm) {
+  GoalState g;
+  g.deadline_s = 110.0;
+  g.current_execution_time_s = 50.0;
+  g.fixed_unknown_outbound = 1;
+  const Prediction p = predict(g, stats(3, 42.5, 102.5), config(10));
+  EXPECT_EQ(p.mode, Mode::Learning);
+  EXPECT_EQ(p.verdict, Verdict::Unknown);
+  EXPECT_EQ(p.formula_verdict, Verdict::Unknown);
+  EXPECT_DOUBLE_EQ(p.pat_s, 42.5);
+  EXPECT_DOUBLE_EQ(p.tat_s, 102.5);
+  EXPECT_DOUBLE_EQ(p.tafo_s, 7.5);
+  EXPECT_DOUBLE_EQ(p.estimated_return_s, 67.5);
+  EXPECT_DOUBLE_EQ(p.slack_s, 60.0 - 67.5);
+  EXPECT_FALSE(p.reduced);
+}
+
 TEST(Formula, DeadlineAlreadyPassedIsAMiss) {
   GoalState g;
   g.deadline_s = 40.0;

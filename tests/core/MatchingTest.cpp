@@ -15,7 +15,29 @@ TEST(Matching, NamedStationMatchesByNameOnly) {
   MatchingRule rule;
   EXPECT_TRUE(station_matches(named("dock-1", 0, 0), named("dock-1", 5, 5), rule));
   EXPECT_FALSE(station_matches(named("dock-1", 0, 0), named("dock-2", 0, 0), rule));
-  EXPECT_FALSE(station_matches(named("dock-1", 0, 0), at(0, 0), rule));
+  // A name on one side only: coordinates decide, whichever side has the name.
+  EXPECT_TRUE(station_matches(named("dock-1", 0, 0), at(0.1, 0), rule));
+  EXPECT_FALSE(station_matches(named("dock-1", 0, 0), at(1, 0), rule));
+}
+
+TEST(Matching, ANameOnlyStationNeverMatchesByCoordinates) {
+  MatchingRule rule;
+  const Station dock = station_by_name("dock-1");
+  EXPECT_FALSE(dock.has_position);
+  // Not the map origin, whichever side asks.
+  EXPECT_FALSE(station_matches(dock, at(0, 0), rule));
+  EXPECT_FALSE(station_matches(at(0, 0), dock, rule));
+  EXPECT_FALSE(station_matches(dock, at(0.1, 0.1), MatchingRule{100.0}));
+  // By name it matches, with or without coordinates on the other side.
+  EXPECT_TRUE(station_matches(dock, named("dock-1", 0, 0), rule));
+  EXPECT_TRUE(station_matches(named("dock-1", 3, 4), dock, rule));
+  EXPECT_TRUE(station_matches(dock, station_by_name("dock-1"), rule));
+  EXPECT_FALSE(station_matches(dock, station_by_name("dock-2"), rule));
+  EXPECT_FALSE(station_matches(dock, named("dock-2", 0, 0), rule));
+  const RouteKey name_only{"w", dock, station_by_name("shelf"), "sig"};
+  const RouteKey origin{"w", at(0, 0), at(0, 0), "sig"};
+  EXPECT_FALSE(route_matches(name_only, origin, rule));
+  EXPECT_FALSE(route_matches(origin, name_only, rule));
 }
 
 TEST(Matching, CoordinatesMatchWithinTolerance) {
@@ -73,6 +95,8 @@ TEST(Matching, SignatureIsOrderIndependentAndQuantized) {
 TEST(Matching, Validation) {
   EXPECT_NO_THROW(validate_station(at(1, 2), "home"));
   EXPECT_THROW(validate_station(at(std::nan(""), 2), "home"), std::invalid_argument);
+  EXPECT_NO_THROW(validate_station(station_by_name("dock"), "home"));
+  EXPECT_THROW(validate_station(station_by_name(""), "home"), std::invalid_argument);
   MatchingRule rule;
   rule.tolerance_m = 0.0;
   EXPECT_THROW(validate_rule(rule), std::invalid_argument);

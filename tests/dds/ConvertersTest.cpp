@@ -2,6 +2,7 @@
 // checks of the converters.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -42,6 +43,25 @@ Plain round_trip(const Plain& plain) {
 TEST(Converters, TaskStartedRoundTrip) {
   const TaskStarted in = sample_task_started();
   expect_eq(in, round_trip<msg::TaskStartedPubSubType>(in));
+}
+
+TEST(Converters, ANameOnlyStationTravelsWithNaNCoordinates) {
+  TaskStarted in = sample_task_started();
+  in.route.home = station_by_name("dock-1");
+  const msg::TaskStarted wire = dds::to_idl(in);
+  EXPECT_TRUE(std::isnan(wire.route().home_station().position().x_m()));
+  EXPECT_TRUE(std::isnan(wire.route().home_station().position().y_m()));
+  EXPECT_EQ(wire.route().home_station().name().to_string(), "dock-1");
+  const TaskStarted back = round_trip<msg::TaskStartedPubSubType>(in);
+  EXPECT_FALSE(back.route.home.has_position);
+  EXPECT_EQ(back.route.home.name, "dock-1");
+  EXPECT_TRUE(back.route.goal.has_position);
+  expect_eq(in, back);
+  // A station at the origin keeps its coordinates.
+  in.route.home = Station{"dock-1", Point{0.0, 0.0}};
+  const TaskStarted origin = round_trip<msg::TaskStartedPubSubType>(in);
+  EXPECT_TRUE(origin.route.home.has_position);
+  EXPECT_EQ(origin.route.home.position.x_m, 0.0);
 }
 
 TEST(Converters, TaskProgressRoundTrip) {

@@ -2,11 +2,19 @@
 // Field-by-field comparisons of the plain messages, for the round-trip tests. Exact
 // equality on doubles is intended: the wire carries IEEE doubles unchanged.
 
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include <punctual/core/Messages.hpp>
 
 namespace punctual::test {
+
+/// Equal, or both NaN (a term not known, e.g. in LEARNING mode).
+inline void expect_same(double a, double b, const char* what) {
+  if (std::isnan(a) && std::isnan(b)) return;
+  EXPECT_EQ(a, b) << what;
+}
 
 inline void expect_eq(const Point& a, const Point& b) {
   EXPECT_EQ(a.x_m, b.x_m);
@@ -15,7 +23,8 @@ inline void expect_eq(const Point& a, const Point& b) {
 
 inline void expect_eq(const Station& a, const Station& b) {
   EXPECT_EQ(a.name, b.name);
-  expect_eq(a.position, b.position);
+  EXPECT_EQ(a.has_position, b.has_position);
+  if (a.has_position && b.has_position) expect_eq(a.position, b.position);
 }
 
 inline void expect_eq(const RouteKey& a, const RouteKey& b) {
@@ -91,25 +100,25 @@ inline void expect_eq(const PredictionMessage& a, const PredictionMessage& b) {
   EXPECT_EQ(p.verdict, q.verdict);
   EXPECT_EQ(p.history_count, q.history_count);
   EXPECT_EQ(p.min_history, q.min_history);
-  EXPECT_EQ(p.deadline_s, q.deadline_s);
-  EXPECT_EQ(p.cet_s, q.cet_s);
-  EXPECT_EQ(p.pat_s, q.pat_s);
-  EXPECT_EQ(p.tat_s, q.tat_s);
-  EXPECT_EQ(p.tafo_s, q.tafo_s);
-  EXPECT_EQ(p.tafo_formula_s, q.tafo_formula_s);
-  EXPECT_EQ(p.tmo_s, q.tmo_s);
-  EXPECT_EQ(p.auxiliary_correction_s, q.auxiliary_correction_s);
+  expect_same(p.deadline_s, q.deadline_s, "deadline_s");
+  expect_same(p.cet_s, q.cet_s, "cet_s");
+  expect_same(p.pat_s, q.pat_s, "pat_s");
+  expect_same(p.tat_s, q.tat_s, "tat_s");
+  expect_same(p.tafo_s, q.tafo_s, "tafo_s");
+  expect_same(p.tafo_formula_s, q.tafo_formula_s, "tafo_formula_s");
+  expect_same(p.tmo_s, q.tmo_s, "tmo_s");
+  expect_same(p.auxiliary_correction_s, q.auxiliary_correction_s, "auxiliary_correction_s");
   EXPECT_EQ(p.criterion, q.criterion);
   EXPECT_EQ(p.auxiliary_class, q.auxiliary_class);
   EXPECT_EQ(p.auxiliary_count, q.auxiliary_count);
   EXPECT_EQ(p.reduced, q.reduced);
-  EXPECT_EQ(p.remaining_s, q.remaining_s);
-  EXPECT_EQ(p.estimated_return_s, q.estimated_return_s);
-  EXPECT_EQ(p.estimated_return_base_s, q.estimated_return_base_s);
-  EXPECT_EQ(p.slack_s, q.slack_s);
+  expect_same(p.remaining_s, q.remaining_s, "remaining_s");
+  expect_same(p.estimated_return_s, q.estimated_return_s, "estimated_return_s");
+  expect_same(p.estimated_return_base_s, q.estimated_return_base_s, "estimated_return_base_s");
+  expect_same(p.slack_s, q.slack_s, "slack_s");
   EXPECT_EQ(p.formula_verdict, q.formula_verdict);
   EXPECT_EQ(p.predictor, q.predictor);
-  EXPECT_EQ(p.miss_probability, q.miss_probability);
+  expect_same(p.miss_probability, q.miss_probability, "miss_probability");
 }
 
 inline void expect_eq(const OutcomeMessage& a, const OutcomeMessage& b) {

@@ -73,27 +73,36 @@ TaskFinished finished(const std::string& id, const std::string& robot, double pt
   return e;
 }
 
+// Equal, or both NaN (a term not known: LEARNING with no history).
+void same_term(double a, double b, const char* what) {
+  if (std::isnan(a) || std::isnan(b)) {
+    EXPECT_TRUE(std::isnan(a) && std::isnan(b)) << what << ": " << a << " vs " << b;
+    return;
+  }
+  EXPECT_DOUBLE_EQ(a, b) << what;
+}
+
 void expect_same(const Prediction& a, const Prediction& b) {
   EXPECT_EQ(a.mode, b.mode);
   EXPECT_EQ(a.verdict, b.verdict);
   EXPECT_EQ(a.history_count, b.history_count);
   EXPECT_EQ(a.min_history, b.min_history);
-  EXPECT_DOUBLE_EQ(a.deadline_s, b.deadline_s);
-  EXPECT_DOUBLE_EQ(a.cet_s, b.cet_s);
-  EXPECT_DOUBLE_EQ(a.pat_s, b.pat_s);
-  EXPECT_DOUBLE_EQ(a.tat_s, b.tat_s);
-  EXPECT_DOUBLE_EQ(a.tafo_s, b.tafo_s);
-  EXPECT_DOUBLE_EQ(a.tafo_formula_s, b.tafo_formula_s);
-  EXPECT_DOUBLE_EQ(a.tmo_s, b.tmo_s);
-  EXPECT_DOUBLE_EQ(a.auxiliary_correction_s, b.auxiliary_correction_s);
+  same_term(a.deadline_s, b.deadline_s, "deadline_s");
+  same_term(a.cet_s, b.cet_s, "cet_s");
+  same_term(a.pat_s, b.pat_s, "pat_s");
+  same_term(a.tat_s, b.tat_s, "tat_s");
+  same_term(a.tafo_s, b.tafo_s, "tafo_s");
+  same_term(a.tafo_formula_s, b.tafo_formula_s, "tafo_formula_s");
+  same_term(a.tmo_s, b.tmo_s, "tmo_s");
+  same_term(a.auxiliary_correction_s, b.auxiliary_correction_s, "auxiliary_correction_s");
   EXPECT_EQ(a.criterion, b.criterion);
   EXPECT_EQ(a.auxiliary_class, b.auxiliary_class);
   EXPECT_EQ(a.auxiliary_count, b.auxiliary_count);
   EXPECT_EQ(a.reduced, b.reduced);
-  EXPECT_DOUBLE_EQ(a.remaining_s, b.remaining_s);
-  EXPECT_DOUBLE_EQ(a.estimated_return_s, b.estimated_return_s);
-  EXPECT_DOUBLE_EQ(a.estimated_return_base_s, b.estimated_return_base_s);
-  EXPECT_DOUBLE_EQ(a.slack_s, b.slack_s);
+  same_term(a.remaining_s, b.remaining_s, "remaining_s");
+  same_term(a.estimated_return_s, b.estimated_return_s, "estimated_return_s");
+  same_term(a.estimated_return_base_s, b.estimated_return_base_s, "estimated_return_base_s");
+  same_term(a.slack_s, b.slack_s, "slack_s");
 }
 
 class EngineTest : public ::testing::Test {

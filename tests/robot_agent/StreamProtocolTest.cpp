@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <punctual/core/Matching.hpp>
+
 #include "RecordingAgentSink.hpp"
 
 namespace punctual {
@@ -49,7 +51,19 @@ TEST(StreamParse, StationByNameOnly) {
       R"({"type":"task","time":1,"task_id":"t","environment":"wh","home":{"name":"a"},)"
       R"("goal":{"name":"b"},"deadline_s":5})");
   ASSERT_TRUE(l);
-  EXPECT_EQ(std::get<StreamTask>(l->command).assignment.route.goal.name, "b");
+  const RouteKey& route = std::get<StreamTask>(l->command).assignment.route;
+  EXPECT_EQ(route.goal.name, "b");
+  // Name only: no coordinates, so it can never be taken for a station at (0, 0).
+  EXPECT_FALSE(route.home.has_position);
+  EXPECT_FALSE(route.goal.has_position);
+  EXPECT_FALSE(station_matches(route.home, Station{"", Point{0.0, 0.0}}, MatchingRule{}));
+  // A station with coordinates (and a name) has them.
+  const auto both = parse_stream_line(
+      R"({"type":"task","time":1,"task_id":"t","environment":"wh","home":{"name":"a","x":0,"y":0},)"
+      R"("goal":{"x":1,"y":2},"deadline_s":5})");
+  ASSERT_TRUE(both);
+  EXPECT_TRUE(std::get<StreamTask>(both->command).assignment.route.home.has_position);
+  EXPECT_TRUE(std::get<StreamTask>(both->command).assignment.route.goal.has_position);
 }
 
 TEST(StreamParse, PoseStatusObstacle) {

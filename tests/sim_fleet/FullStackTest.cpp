@@ -1,5 +1,6 @@
 // The simulated fleet over the full stack (DDS to punctual-service, PostgreSQL behind it)
 // gives the same predictions as with the engine in-process, task for task.
+#include <cmath>
 #include <unistd.h>
 
 #include <chrono>
@@ -86,14 +87,22 @@ TEST(FullStack, PredictionsAreTheSameAsInProcess) {
     EXPECT_EQ(p.verdict, q.verdict);
     EXPECT_EQ(p.history_count, q.history_count);
     EXPECT_EQ(p.reduced, q.reduced);
-    EXPECT_NEAR(p.deadline_s, q.deadline_s, 1e-6);
-    EXPECT_NEAR(p.cet_s, q.cet_s, 1e-6);
-    EXPECT_NEAR(p.pat_s, q.pat_s, 1e-6);
-    EXPECT_NEAR(p.tat_s, q.tat_s, 1e-6);
-    EXPECT_NEAR(p.tafo_s, q.tafo_s, 1e-6);
-    EXPECT_NEAR(p.tmo_s, q.tmo_s, 1e-6);
-    EXPECT_NEAR(p.auxiliary_correction_s, q.auxiliary_correction_s, 1e-6);
-    EXPECT_NEAR(p.slack_s, q.slack_s, 1e-6);
+    // A term not known (NaN, no history yet) must be unknown on both sides.
+    auto near = [](double x, double y, const char* what) {
+      if (std::isnan(x) || std::isnan(y)) {
+        EXPECT_TRUE(std::isnan(x) && std::isnan(y)) << what << ": " << x << " vs " << y;
+      } else {
+        EXPECT_NEAR(x, y, 1e-6) << what;
+      }
+    };
+    near(p.deadline_s, q.deadline_s, "deadline_s");
+    near(p.cet_s, q.cet_s, "cet_s");
+    near(p.pat_s, q.pat_s, "pat_s");
+    near(p.tat_s, q.tat_s, "tat_s");
+    near(p.tafo_s, q.tafo_s, "tafo_s");
+    near(p.tmo_s, q.tmo_s, "tmo_s");
+    near(p.auxiliary_correction_s, q.auxiliary_correction_s, "auxiliary_correction_s");
+    near(p.slack_s, q.slack_s, "slack_s");
     ASSERT_TRUE(a[i].outcome.has_value());
     ASSERT_TRUE(b[i].outcome.has_value());
     EXPECT_EQ(a[i].outcome->has_correctness, b[i].outcome->has_correctness);

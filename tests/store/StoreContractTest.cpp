@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include <punctual/core/Auxiliary.hpp>
+#include <punctual/core/Formula.hpp>
 #include <punctual/core/Statistics.hpp>
 #include <punctual/store/HistoryStore.hpp>
 #include <punctual/store/MemoryHistoryStore.hpp>
@@ -222,6 +223,65 @@ TYPED_TEST_P(StoreContract, NamedStationsMatchByNameOnly) {
       this->store().route_statistics(route("w", at(1, 0), at(10, 0)), this->rule_).has_value());
 }
 
+TYPED_TEST_P(StoreContract, NameOnlyStationsNeverMatchByCoordinates) {
+  HistoryStore& s = this->store();
+  // A coordinates-only record at the map origin.
+  const RouteKey origin = route("w", at(0, 0), at(10, 0));
+  ASSERT_TRUE(s.add_history(history("at-origin", origin, 50, 100, 1e9), this->rule_));
+  // A name-only home is not the origin: no match, whatever the tolerance.
+  const RouteKey by_name = route("w", station_by_name("dock"), at(10, 0));
+  EXPECT_FALSE(s.route_statistics(by_name, this->rule_).has_value());
+  EXPECT_FALSE(s.route_statistics(by_name, MatchingRule{1000.0}).has_value());
+  // Its record makes a route of its own, found by name only.
+  ASSERT_TRUE(s.add_history(history("by-name", by_name, 52, 104, 1e9 + 1), this->rule_));
+  EXPECT_EQ(ids(s.route_records(origin, this->rule_)), std::vector<std::string>{"at-origin"});
+  EXPECT_EQ(ids(s.route_records(route("w", at(0.05, 0), at(10, 0)), MatchingRule{1000.0})),
+            std::vector<std::string>{"at-origin"});
+  const auto named_records = s.route_records(by_name, this->rule_);
+  ASSERT_EQ(ids(named_records), std::vector<std::string>{"by-name"});
+  EXPECT_FALSE(named_records[0].route.home.has_position);
+  EXPECT_EQ(named_records[0].route.home.name, "dock");
+  EXPECT_TRUE(named_records[0].route.goal.has_position);
+  // The same name with coordinates elsewhere matches it by name (and, with coordinates at
+  // the origin, the unnamed origin record by distance as well).
+  EXPECT_EQ(ids(s.route_records(route("w", named("dock", 5, 5), at(10, 0)), this->rule_)),
+            std::vector<std::string>{"by-name"});
+  EXPECT_EQ(ids(s.route_records(route("w", named("dock", 0, 0), at(10, 0)), this->rule_)),
+            (std::vector<std::string>{"at-origin", "by-name"}));
+  // A name on one side only and coordinates on both: the distance decides.
+  EXPECT_EQ(ids(s.route_records(route("w", named("gate", 0.1, 0), at(10, 0)), this->rule_)),
+            std::vector<std::string>{"at-origin"});
+
+  // The auxiliary history follows the same rule.
+  AuxiliaryCriterion all;
+  all.kind = CriterionKind::All;
+  ASSERT_TRUE(s.add_auxiliary(auxiliary("aux-origin", "w", at(0, 0), at(10, 0), 1e9, 1, 2.0),
+                              this->rule_));
+  EXPECT_TRUE(s.auxiliary_records(by_name, this->rule_, all).empty());
+  ASSERT_TRUE(s.add_auxiliary(
+      auxiliary("aux-name", "w", station_by_name("dock"), at(10, 0), 1e9 + 1, 1, 3.0),
+      this->rule_));
+  const auto aux = s.auxiliary_records(by_name, this->rule_, all);
+  ASSERT_EQ(ids(aux), std::vector<std::string>{"aux-name"});
+  EXPECT_FALSE(aux[0].home.has_position);
+  EXPECT_EQ(ids(s.auxiliary_records(origin, this->rule_, all)),
+            std::vector<std::string>{"aux-origin"});
+
+  // A task keeps its name-only station.
+  ASSERT_TRUE(s.start_task(started("task-name", by_name, 1e9)));
+  const auto row = s.task("task-name");
+  ASSERT_TRUE(row.has_value());
+  EXPECT_FALSE(row->started.route.home.has_position);
+  EXPECT_EQ(row->started.route.home.name, "dock");
+  EXPECT_TRUE(row->started.route.goal.has_position);
+  EXPECT_EQ(row->started.route.goal.position.x_m, 10.0);
+  // A station with neither name nor coordinates is refused.
+  Station nothing;
+  nothing.has_position = false;
+  EXPECT_THROW(s.route_statistics(route("w", nothing, at(10, 0)), this->rule_),
+               std::invalid_argument);
+}
+
 TYPED_TEST_P(StoreContract, UnnamedStationsMatchWithinTolerance) {
   ASSERT_TRUE(this->store().add_history(history("t1", route("w", at(1, 1), at(5, 5)), 50, 100, 1e9),
                                         this->rule_));
@@ -321,6 +381,68 @@ TYPED_TEST_P(StoreContract, EnvironmentCapacityReplacesItsOldestRecord) {
                                         this->rule_));
   EXPECT_EQ(this->store().history_size("w"), 3);
   EXPECT_EQ(this->store().history_size("x"), 1);
+}
+
+// A busy route and a quiet one in an environment of capacity 3.
+template <typename Store>
+void fill_busy_and_quiet(Store& s, const MatchingRule& rule) {
+  const RouteKey busy = base_route();
+  const RouteKey quiet = route("w", at(0, 0), at(20, 0));
+  ASSERT_TRUE(s.add_history(history("quiet-1", quiet, 50, 100, 1e9), rule));
+  ASSERT_TRUE(s.add_history(history("quiet-2", quiet, 51, 101, 1e9 + 1), rule));
+  for (int i = 1; i <= 5; ++i) {
+    ASSERT_TRUE(s.add_history(
+        history("busy-" + std::to_string(i), busy, 50 + i, 100 + i, 1e9 + 10 + i), rule));
+  }
+}
+
+TYPED_TEST_P(StoreContract, EnvironmentScopeLetsABusyRouteEvictAQuietOne) {
+  HistoryStore& s = this->store();
+  s.put_environment(Environment{"w", "UTC", 3});  // the scope defaults to the environment
+  EXPECT_EQ(s.environment("w")->history_capacity_scope, HistoryCapacityScope::Environment);
+  fill_busy_and_quiet(s, this->rule_);
+  EXPECT_EQ(s.history_size("w"), 3);
+  EXPECT_EQ(ids(s.route_records(base_route(), this->rule_)),
+            (std::vector<std::string>{"busy-3", "busy-4", "busy-5"}));
+  EXPECT_FALSE(s.route_statistics(route("w", at(0, 0), at(20, 0)), this->rule_).has_value());
+}
+
+TYPED_TEST_P(StoreContract, RouteScopeKeepsEachRoutesOwnRecords) {
+  HistoryStore& s = this->store();
+  Environment env{"w", "UTC", 3};
+  env.history_capacity_scope = HistoryCapacityScope::Route;
+  s.put_environment(env);
+  const auto kept = s.environment("w");
+  ASSERT_TRUE(kept.has_value());
+  EXPECT_EQ(kept->history_capacity_scope, HistoryCapacityScope::Route);
+  EXPECT_EQ(kept->history_capacity, 3);
+  fill_busy_and_quiet(s, this->rule_);
+  const RouteKey quiet = route("w", at(0, 0), at(20, 0));
+  // The busy route evicted only its own oldest records; the quiet one keeps both.
+  EXPECT_EQ(ids(s.route_records(base_route(), this->rule_)),
+            (std::vector<std::string>{"busy-3", "busy-4", "busy-5"}));
+  EXPECT_EQ(ids(s.route_records(quiet, this->rule_)),
+            (std::vector<std::string>{"quiet-1", "quiet-2"}));
+  EXPECT_EQ(s.history_size("w"), 5);
+  // A route capacity below the environment's still applies to its route.
+  s.set_route_capacity(quiet, this->rule_, 1);
+  EXPECT_EQ(ids(s.route_records(quiet, this->rule_)), std::vector<std::string>{"quiet-2"});
+  EXPECT_EQ(s.history_size("w"), 4);
+  s.set_route_capacity(quiet, this->rule_, std::nullopt);
+  // Lowering the capacity trims every route at once.
+  env.history_capacity = 2;
+  s.put_environment(env);
+  EXPECT_EQ(ids(s.route_records(base_route(), this->rule_)),
+            (std::vector<std::string>{"busy-4", "busy-5"}));
+  EXPECT_EQ(ids(s.route_records(quiet, this->rule_)), std::vector<std::string>{"quiet-2"});
+  EXPECT_EQ(s.history_size("w"), 3);
+  // Back to the environment scope: the environment's oldest go, whatever their route.
+  env.history_capacity_scope = HistoryCapacityScope::Environment;
+  s.put_environment(env);
+  EXPECT_EQ(s.history_size("w"), 2);
+  EXPECT_EQ(ids(s.route_records(base_route(), this->rule_)),
+            (std::vector<std::string>{"busy-4", "busy-5"}));
+  EXPECT_FALSE(s.route_statistics(quiet, this->rule_).has_value());
 }
 
 TYPED_TEST_P(StoreContract, RouteCapacityReplacesTheRoutesOldestRecord) {
@@ -636,6 +758,47 @@ TYPED_TEST_P(StoreContract, TaskLifecycleIsKept) {
   EXPECT_EQ(s.history_size("w"), 0);
 }
 
+TYPED_TEST_P(StoreContract, UnknownPredictionTermsStayUnknown) {
+  HistoryStore& s = this->store();
+  ASSERT_TRUE(s.start_task(started("task-1", base_route(), 1e9)));
+  // LEARNING with no history, as core predict() makes it.
+  GoalState g;
+  g.deadline_s = 120.0;
+  g.current_execution_time_s = 61.3;
+  g.fixed_unknown_outbound = 1;
+  g.moving_unknown_outbound = 2;
+  const Prediction learning = predict(g, std::nullopt, PredictionConfig{});
+  ASSERT_TRUE(std::isnan(learning.pat_s));
+  ASSERT_TRUE(s.record_goal(goal_of("task-1"), learning));
+  const auto row = s.task("task-1");
+  ASSERT_TRUE(row.has_value() && row->prediction.has_value());
+  const Prediction& p = *row->prediction;
+  EXPECT_EQ(p.mode, Mode::Learning);
+  EXPECT_EQ(p.history_count, 0u);
+  for (double unknown : {p.pat_s, p.tat_s, p.tafo_s, p.tafo_formula_s, p.estimated_return_s,
+                         p.estimated_return_base_s, p.slack_s}) {
+    EXPECT_TRUE(std::isnan(unknown));
+  }
+  EXPECT_EQ(p.deadline_s, 120.0);
+  EXPECT_EQ(p.cet_s, 61.3);
+  EXPECT_EQ(p.remaining_s, 120.0 - 61.3);
+  EXPECT_EQ(p.tmo_s, 4.0);
+  EXPECT_FALSE(p.reduced);
+  // The open task comes back the same way after a restart.
+  const auto open = s.open_tasks();
+  ASSERT_EQ(open.size(), 1u);
+  ASSERT_TRUE(open[0].prediction.has_value());
+  EXPECT_TRUE(std::isnan(open[0].prediction->slack_s));
+  // Infinity is never a term, and PREDICTION mode needs every term.
+  ASSERT_TRUE(s.start_task(started("task-2", base_route(), 1e9)));
+  Prediction infinite = learning;
+  infinite.pat_s = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(s.record_goal(goal_of("task-2"), infinite), std::invalid_argument);
+  Prediction predicted = learning;
+  predicted.mode = Mode::Prediction;
+  EXPECT_THROW(s.record_goal(goal_of("task-2"), predicted), std::invalid_argument);
+}
+
 TYPED_TEST_P(StoreContract, FinishTaskWritesRecordAndStateTogether) {
   HistoryStore& s = this->store();
   const TaskStarted st = started("task-1", base_route(), 1.7e9);
@@ -803,6 +966,9 @@ TYPED_TEST_P(StoreContract, MalformedInputIsRejected) {
   EXPECT_THROW(s.put_environment(Environment{"w", "Mars/Olympus_Mons", 10}),
                std::invalid_argument);
   EXPECT_THROW(s.put_environment(Environment{"w", "UTC", 0}), std::invalid_argument);
+  Environment bad_scope{"w", "UTC", 10};
+  bad_scope.history_capacity_scope = static_cast<HistoryCapacityScope>(7);
+  EXPECT_THROW(s.put_environment(bad_scope), std::invalid_argument);
   EXPECT_THROW(s.set_route_capacity(r, rule, 0), std::invalid_argument);
   EXPECT_THROW(s.environment(""), std::invalid_argument);
   EXPECT_THROW(s.history_size(""), std::invalid_argument);
@@ -848,9 +1014,12 @@ TYPED_TEST_P(StoreContract, TaskStateNamesRoundTrip) {
 REGISTER_TYPED_TEST_SUITE_P(StoreContract, UnknownEnvironmentIsMadeOnFirstUseWithDefaults,
                             PutEnvironmentCreatesAndUpdates, StatisticsAgreeWithCore,
                             StatisticsOfOneRecordHaveZeroDeviation, NamedStationsMatchByNameOnly,
+                            NameOnlyStationsNeverMatchByCoordinates,
                             UnnamedStationsMatchWithinTolerance, RecordJoinsTheFirstMatchingRoute,
                             RecordsComeBackAsStoredOldestFirst,
                             EnvironmentCapacityReplacesItsOldestRecord,
+                            EnvironmentScopeLetsABusyRouteEvictAQuietOne,
+                            RouteScopeKeepsEachRoutesOwnRecords,
                             RouteCapacityReplacesTheRoutesOldestRecord, LoweringACapacityTrimsAtOnce,
                             AddHistoryIsIdempotentByTaskId,
                             AuxiliaryLatestNIsThePapersTableTwoExample, AuxiliaryAllAndNone,
@@ -858,6 +1027,7 @@ REGISTER_TYPED_TEST_SUITE_P(StoreContract, UnknownEnvironmentIsMadeOnFirstUseWit
                             AuxiliaryTimeWindowIsLocalToTheEnvironment,
                             AuxiliaryCriteriaAgreeWithCoreSelection,
                             AddAuxiliaryIsIdempotentByTaskId, TaskLifecycleIsKept,
+                            UnknownPredictionTermsStayUnknown,
                             FinishTaskWritesRecordAndStateTogether, FinishingAnUnknownTaskRecordsIt,
                             OpenTasksAbandonAndSummary, ConcurrentWritersAreSerialised,
                             MalformedInputIsRejected, TaskStateNamesRoundTrip);

@@ -3,6 +3,7 @@
 #include <sstream>
 #include <string>
 
+#include <punctual/core/Formula.hpp>
 #include <punctual/store/MemoryHistoryStore.hpp>
 
 #include "HistoryTool.hpp"
@@ -28,6 +29,11 @@ TEST(HistoryDemo, LoadsTheHistoryAndPrintsEveryTerm) {
   EXPECT_NE(text.find("prediction  meet"), std::string::npos) << text;
   EXPECT_NE(text.find("prediction  miss"), std::string::npos) << text;
   EXPECT_NE(text.find("mode learning, 0 of 50 records"), std::string::npos) << text;
+  // With no history PAT, TAT, TAFO and the slack are not known: n/a, not 0 or CET.
+  EXPECT_NE(text.find("PAT     n/a  TAT     n/a  TAFO     n/a  TMO    0.00  slack     n/a"),
+            std::string::npos)
+      << text;
+  EXPECT_EQ(text.find("nan"), std::string::npos) << text;
   // Loading again inserts nothing new: the task ids are already recorded.
   std::ostringstream again;
   run_history_demo(store, options, again);
@@ -78,6 +84,37 @@ TEST(Monitor, PrintsPredictionTerms) {
   EXPECT_NE(out.str().find("MISS"), std::string::npos) << out.str();
   EXPECT_NE(out.str().find("slack   -2.50 s"), std::string::npos) << out.str();
   EXPECT_NE(out.str().find("TAT 102.0"), std::string::npos) << out.str();
+}
+
+TEST(Monitor, PrintsUnknownTermsAsNotAvailable) {
+  std::ostringstream out;
+  MonitorPrinter printer(out);
+  PredictionMessage m;
+  m.robot_id = "r7";
+  m.task_id = "t10";
+  GoalState g;
+  g.deadline_s = 100.0;
+  g.current_execution_time_s = 40.0;
+  g.fixed_unknown_outbound = 1;
+  m.prediction = predict(g, std::nullopt, PredictionConfig{});
+  printer.on_prediction(m);
+  const std::string text = out.str();
+  EXPECT_NE(text.find("LEARNING"), std::string::npos) << text;
+  EXPECT_NE(text.find("0 of 10 records"), std::string::npos) << text;
+  EXPECT_NE(text.find("DL 100.0 - CET 40.0"), std::string::npos) << text;
+  EXPECT_NE(text.find("TAT n/a - PAT n/a + TAFO n/a + TMO 0.0"), std::string::npos) << text;
+  EXPECT_NE(text.find("slack     n/a s"), std::string::npos) << text;
+  EXPECT_EQ(text.find("nan"), std::string::npos) << text;
+  // A LEARNING prediction with a few records shows its terms.
+  std::ostringstream few;
+  MonitorPrinter second(few);
+  RouteStatistics s;
+  s.count = 3;
+  s.pat_s = 38.0;
+  s.tat_s = 90.0;
+  m.prediction = predict(g, s, PredictionConfig{});
+  second.on_prediction(m);
+  EXPECT_NE(few.str().find("TAT 90.0 - PAT 38.0 + TAFO 2.0"), std::string::npos) << few.str();
 }
 
 TEST(Monitor, PrintsOnlyWarningsThatWarn) {

@@ -182,6 +182,13 @@ AuxiliarySetting parse_auxiliary(const YAML::Node& node, const std::string& path
   if (node["auto"]) fail(join(path, "auto"), "only used with mode auto");
   read(node, "enabled", path, s.enabled, "true or false");
   parse_criterion(node, path, s.criterion);
+  if (s.enabled && s.criterion.kind == CriterionKind::None) {
+    // "none" is the mechanism off: with enabled true it is a contradiction, not a default.
+    fail(join(path, "criterion"),
+         std::string(node["criterion"] ? "is none" : "is missing (none)") +
+             " while enabled is true; give latest_n, all or time_window, or set enabled: "
+             "false to turn the mechanism off");
+  }
   return s;
 }
 
@@ -264,7 +271,8 @@ ServiceConfig parse_service_config(const std::string& yaml_text, const std::stri
   }
   if (const YAML::Node p = root["prediction"]) {
     check_keys(p, "prediction",
-               {"min_history", "tmo_policy", "tmo_per_moving_obstacle_s", "predictor"});
+               {"min_history", "tmo_policy", "tmo_per_moving_obstacle_s", "predictor",
+                "history_read"});
     c.engine.prediction.min_history =
         read_count(p, "min_history", "prediction", c.engine.prediction.min_history, 1);
     std::string policy;
@@ -283,6 +291,14 @@ ServiceConfig parse_service_config(const std::string& yaml_text, const std::stri
         c.engine.predictor = parse_predictor_kind(predictor);
       } catch (const std::invalid_argument&) {
         fail("prediction.predictor", "must be paper or probability, got '" + predictor + "'");
+      }
+    }
+    std::string history_read;
+    if (read(p, "history_read", "prediction", history_read, "task_start or goal")) {
+      try {
+        c.engine.history_read = parse_history_read(history_read);
+      } catch (const std::invalid_argument&) {
+        fail("prediction.history_read", "must be task_start or goal, got '" + history_read + "'");
       }
     }
   }
@@ -325,11 +341,20 @@ ServiceConfig parse_service_config(const std::string& yaml_text, const std::stri
     for (std::size_t i = 0; i < envs.size(); ++i) {
       const std::string path = "environments[" + std::to_string(i) + "]";
       const YAML::Node n = envs[i];
-      check_keys(n, path, {"id", "time_zone", "history_capacity", "auxiliary"});
+      check_keys(n, path,
+                 {"id", "time_zone", "history_capacity", "history_capacity_scope", "auxiliary"});
       Environment env;
       if (!read(n, "id", path, env.id, "a string")) fail(join(path, "id"), "missing");
       read(n, "time_zone", path, env.time_zone, "an IANA time zone name");
       read(n, "history_capacity", path, env.history_capacity, "an integer");
+      std::string scope;
+      if (read(n, "history_capacity_scope", path, scope, "environment or route")) {
+        try {
+          env.history_capacity_scope = parse_history_capacity_scope(scope);
+        } catch (const std::invalid_argument& e) {
+          fail(join(path, "history_capacity_scope"), e.what());
+        }
+      }
       if (const YAML::Node a = n["auxiliary"]) {
         c.engine.auxiliary[env.id] = parse_auxiliary(a, join(path, "auxiliary"));
       }

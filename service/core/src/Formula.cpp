@@ -1,6 +1,7 @@
 #include <punctual/core/Formula.hpp>
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -69,18 +70,9 @@ Prediction predict(const GoalState& state, const std::optional<RouteStatistics>&
   p.remaining_s = p.deadline_s - p.cet_s;
   p.min_history = config.min_history;
   p.history_count = stats ? stats->count : 0;
-  if (stats) {
-    p.pat_s = stats->pat_s;
-    p.tat_s = stats->tat_s;
-  }
 
   const bool fixed_met = state.fixed_unknown_outbound > 0;
   const bool moving_met = state.moving_unknown_outbound > 0;
-  p.reduced = !fixed_met && !moving_met;
-
-  // (2): the time lost to fixed unknown obstacles on the way out is expected again on the
-  // way back. Only fixed obstacles repeat; moving ones get the TMO reserve instead.
-  p.tafo_formula_s = fixed_met ? p.cet_s - p.pat_s : 0.0;
   if (moving_met) {
     p.tmo_s = config.tmo_policy == TmoPolicy::Fixed
                   ? config.tmo_per_moving_obstacle_s * state.moving_unknown_outbound
@@ -92,6 +84,31 @@ Prediction predict(const GoalState& state, const std::optional<RouteStatistics>&
     p.auxiliary_count = correction->records;
     p.auxiliary_correction_s = correction->correction_s;
   }
+  // The majority rule adds its class's mean DifTime only when more or fewer won.
+  const bool corrected = p.criterion != CriterionKind::None &&
+                         (p.auxiliary_class == MajorityClass::More ||
+                          p.auxiliary_class == MajorityClass::Fewer);
+
+  if (p.history_count == 0) {
+    // No history: PAT and TAT, and every term built on them, are not known. They are
+    // published as NaN rather than as 0, which a reader would take for a measurement.
+    const double unknown = std::numeric_limits<double>::quiet_NaN();
+    p.pat_s = p.tat_s = unknown;
+    p.tafo_formula_s = p.tafo_s = unknown;
+    p.estimated_return_base_s = p.estimated_return_s = p.slack_s = unknown;
+    p.reduced = false;
+    p.mode = Mode::Learning;
+    p.verdict = Verdict::Unknown;
+    return p;
+  }
+  p.pat_s = stats->pat_s;
+  p.tat_s = stats->tat_s;
+  // (3) applies when nothing is added to TAT - PAT: no unknown obstacle and no correction.
+  p.reduced = !fixed_met && !moving_met && !corrected;
+
+  // (2): the time lost to fixed unknown obstacles on the way out is expected again on the
+  // way back. Only fixed obstacles repeat; moving ones get the TMO reserve instead.
+  p.tafo_formula_s = fixed_met ? p.cet_s - p.pat_s : 0.0;
   p.tafo_s = p.tafo_formula_s + p.auxiliary_correction_s;
   p.estimated_return_base_s = p.tat_s - p.pat_s + p.tafo_formula_s + p.tmo_s;
   p.estimated_return_s = p.tat_s - p.pat_s + p.tafo_s + p.tmo_s;

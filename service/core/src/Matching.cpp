@@ -18,9 +18,11 @@ double distance(const Point& a, const Point& b) { return std::hypot(a.x_m - b.x_
 }  // namespace
 
 bool station_matches(const Station& query, const Station& candidate, const MatchingRule& rule) {
-  if (!query.name.empty()) {
+  if (!query.name.empty() && !candidate.name.empty()) {
     return query.name == candidate.name;
   }
+  // A name on one side at most: coordinates decide, and a name-only station has none.
+  if (!query.has_position || !candidate.has_position) return false;
   return distance(query.position, candidate.position) <= rule.tolerance_m;
 }
 
@@ -71,6 +73,12 @@ std::string obstacle_signature(std::vector<Point> obstacles, double quantum_m) {
 }
 
 void validate_station(const Station& station, const char* field) {
+  if (!station.has_position) {
+    if (station.name.empty()) {
+      throw std::invalid_argument(std::string(field) + ": needs a name or coordinates");
+    }
+    return;
+  }
   if (!finite_point(station.position)) {
     throw std::invalid_argument(std::string(field) + ": coordinates must be finite");
   }

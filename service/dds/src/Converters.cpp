@@ -1,5 +1,6 @@
 #include <punctual/dds/Converters.hpp>
 
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <stdexcept>
@@ -59,17 +60,28 @@ msg::Point to_idl_point(const Point& p) {
 
 Point from_idl_point(const msg::Point& p) { return Point{p.x_m(), p.y_m()}; }
 
+// A station given by name only travels with NaN coordinates (idl/README.md), so that it
+// is never taken for a station at the map origin.
+constexpr double kNoCoordinate = std::numeric_limits<double>::quiet_NaN();
+
 msg::Station to_idl_station(const Station& s, const char* field) {
   msg::Station out;
   put_string(out.name(), s.name, field);
-  out.position(to_idl_point(s.position));
+  out.position(s.has_position ? to_idl_point(s.position)
+                              : to_idl_point(Point{kNoCoordinate, kNoCoordinate}));
   return out;
 }
 
 Station from_idl_station(const msg::Station& s) {
   Station out;
   out.name = get_string(s.name());
-  out.position = from_idl_point(s.position());
+  const Point p = from_idl_point(s.position());
+  if (std::isnan(p.x_m) && std::isnan(p.y_m)) {
+    // Name only (a station without a name either is refused by the input checks).
+    out.has_position = false;
+  } else {
+    out.position = p;
+  }
   return out;
 }
 

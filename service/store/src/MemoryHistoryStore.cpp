@@ -71,7 +71,12 @@ void MemoryHistoryStore::erase_record(std::int64_t seq) {
 }
 
 void MemoryHistoryStore::trim_route(std::size_t route) {
-  const std::optional<std::int64_t> capacity = routes_[route].capacity;
+  std::optional<std::int64_t> capacity = routes_[route].capacity;
+  // With the route scope the environment's capacity bounds each route as well.
+  const Environment& env = environments_.at(routes_[route].key.environment).settings;
+  if (env.history_capacity_scope == HistoryCapacityScope::Route) {
+    capacity = capacity ? std::min(*capacity, env.history_capacity) : env.history_capacity;
+  }
   if (!capacity) return;
   while (static_cast<std::int64_t>(routes_[route].records.size()) > *capacity) {
     erase_record(*routes_[route].records.begin());
@@ -79,6 +84,12 @@ void MemoryHistoryStore::trim_route(std::size_t route) {
 }
 
 void MemoryHistoryStore::trim_environment(EnvState& env) {
+  if (env.settings.history_capacity_scope == HistoryCapacityScope::Route) {
+    for (std::size_t i = 0; i < routes_.size(); ++i) {
+      if (routes_[i].key.environment == env.settings.id) trim_route(i);
+    }
+    return;
+  }
   while (static_cast<std::int64_t>(env.records.size()) > env.settings.history_capacity) {
     erase_record(*env.records.begin());
   }

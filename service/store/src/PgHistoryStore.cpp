@@ -1,7 +1,11 @@
 #include <punctual/store/PgHistoryStore.hpp>
 
+#include <algorithm>
 #include <atomic>
+#include <cmath>
+#include <limits>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -20,25 +24,36 @@ namespace {
 // pg_advisory_xact_lock key that serialises migrations of one database ("punct" + 1).
 constexpr std::int64_t kMigrationLockKey = 0x70756e637401;
 
-// Route matching (Matching.hpp) over the routes table `r`.
+// Station matching (Matching.hpp) in SQL: both named, the names decide; otherwise both
+// need coordinates (a name-only station has NaN ones, and 'NaN' = 'NaN' holds in
+// PostgreSQL) within the tolerance.
+std::string station_match(const std::string& column, const std::string& name,
+                          const std::string& x, const std::string& y,
+                          const std::string& tolerance) {
+  const std::string cx = column + "_x";
+  const std::string cy = column + "_y";
+  return "CASE WHEN " + name + "::text <> '' AND " + column + "_name <> '' THEN " + column +
+         "_name = " + name + "::text\n"
+         "           WHEN " + x + "::float8 = 'NaN'::float8 OR " + cx +
+         " = 'NaN'::float8 THEN false\n"
+         "           ELSE sqrt((" + cx + " - " + x + "::float8) * (" + cx + " - " + x +
+         "::float8)\n"
+         "                   + (" + cy + " - " + y + "::float8) * (" + cy + " - " + y +
+         "::float8)) <= " + tolerance + "::float8 END";
+}
+
+// Route matching over the routes table `r`.
 // $1 environment, $2 signature, $3..$5 home name/x/y, $6..$8 goal name/x/y, $9 tolerance.
-const std::string kRouteMatch = R"(r.environment_id = $1::text AND r.obstacle_signature = $2::text
-  AND CASE WHEN $3::text <> '' THEN r.home_name = $3::text
-           ELSE sqrt((r.home_x - $4::float8) * (r.home_x - $4::float8)
-                   + (r.home_y - $5::float8) * (r.home_y - $5::float8)) <= $9::float8 END
-  AND CASE WHEN $6::text <> '' THEN r.goal_name = $6::text
-           ELSE sqrt((r.goal_x - $7::float8) * (r.goal_x - $7::float8)
-                   + (r.goal_y - $8::float8) * (r.goal_y - $8::float8)) <= $9::float8 END)";
+const std::string kRouteMatch =
+    "r.environment_id = $1::text AND r.obstacle_signature = $2::text\n  AND " +
+    station_match("r.home", "$3", "$4", "$5", "$9") + "\n  AND " +
+    station_match("r.goal", "$6", "$7", "$8", "$9");
 
 // Auxiliary matching over the trips table `t`: environment, home and goal, no signature.
 // $1 environment, $2..$4 home name/x/y, $5..$7 goal name/x/y, $8 tolerance.
-const std::string kTripMatch = R"(t.environment_id = $1::text
-  AND CASE WHEN $2::text <> '' THEN t.home_name = $2::text
-           ELSE sqrt((t.home_x - $3::float8) * (t.home_x - $3::float8)
-                   + (t.home_y - $4::float8) * (t.home_y - $4::float8)) <= $8::float8 END
-  AND CASE WHEN $5::text <> '' THEN t.goal_name = $5::text
-           ELSE sqrt((t.goal_x - $6::float8) * (t.goal_x - $6::float8)
-                   + (t.goal_y - $7::float8) * (t.goal_y - $7::float8)) <= $8::float8 END)";
+const std::string kTripMatch = "t.environment_id = $1::text\n  AND " +
+                               station_match("t.home", "$2", "$3", "$4", "$8") + "\n  AND " +
+                               station_match("t.goal", "$5", "$6", "$7", "$8");
 
 const std::string kHistoryColumns = R"(h.task_id, r.environment_id, r.obstacle_signature,
   r.home_name, r.home_x, r.home_y, r.goal_name, r.goal_x, r.goal_y,
@@ -61,17 +76,23 @@ const std::string kTaskColumns = R"(task_id, robot_id, environment_id,
 std::vector<Statement> make_statements() {
   return {
       {"env_ensure", "INSERT INTO environments (id) VALUES ($1) ON CONFLICT (id) DO NOTHING"},
-      {"env_lock",
-       "SELECT history_capacity, record_count FROM environments WHERE id = $1 FOR UPDATE"},
-      {"env_put", R"(INSERT INTO environments (id, time_zone, history_capacity)
-         VALUES ($1, $2, $3)
+      {"env_lock", R"(SELECT history_capacity, record_count, history_capacity_scope
+         FROM environments WHERE id = $1 FOR UPDATE)"},
+      {"env_put", R"(INSERT INTO environments (id, time_zone, history_capacity,
+           history_capacity_scope)
+         VALUES ($1, $2, $3, $4)
          ON CONFLICT (id) DO UPDATE
-           SET time_zone = EXCLUDED.time_zone, history_capacity = EXCLUDED.history_capacity
-         RETURNING history_capacity, record_count)"},
-      {"env_get", "SELECT time_zone, history_capacity FROM environments WHERE id = $1"},
+           SET time_zone = EXCLUDED.time_zone, history_capacity = EXCLUDED.history_capacity,
+               history_capacity_scope = EXCLUDED.history_capacity_scope
+         RETURNING history_capacity, record_count, history_capacity_scope)"},
+      {"env_get", R"(SELECT time_zone, history_capacity, history_capacity_scope
+         FROM environments WHERE id = $1)"},
       {"env_size", "SELECT record_count FROM environments WHERE id = $1"},
       {"env_count_add", R"(UPDATE environments SET record_count = record_count + $2
-         WHERE id = $1 RETURNING history_capacity, record_count)"},
+         WHERE id = $1 RETURNING history_capacity, record_count, history_capacity_scope)"},
+      // Routes of an environment holding more than $2 records (capacity scope "route").
+      {"env_routes_over", R"(SELECT id, record_count FROM routes
+         WHERE environment_id = $1 AND record_count > $2 ORDER BY id)"},
       {"env_summary", R"(SELECT tasks_started, tasks_finished, predictions, learning, judged,
          correct, abandoned FROM environments WHERE id = $1)"},
 
@@ -193,16 +214,21 @@ std::vector<Statement> make_statements() {
   };
 }
 
+// A name-only station's coordinates are stored and sent as NaN.
+constexpr double kNoCoordinate = std::numeric_limits<double>::quiet_NaN();
+double x_of(const Station& s) { return s.has_position ? s.position.x_m : kNoCoordinate; }
+double y_of(const Station& s) { return s.has_position ? s.position.y_m : kNoCoordinate; }
+
 PgParams route_params(const RouteKey& route, const MatchingRule& rule) {
   PgParams p;
   p.text(route.environment)
       .text(route.obstacle_signature)
       .text(route.home.name)
-      .real(route.home.position.x_m)
-      .real(route.home.position.y_m)
+      .real(x_of(route.home))
+      .real(y_of(route.home))
       .text(route.goal.name)
-      .real(route.goal.position.x_m)
-      .real(route.goal.position.y_m)
+      .real(x_of(route.goal))
+      .real(y_of(route.goal))
       .real(rule.tolerance_m);
   return p;
 }
@@ -212,11 +238,11 @@ PgParams trip_params(const std::string& environment, const Station& home, const 
   PgParams p;
   p.text(environment)
       .text(home.name)
-      .real(home.position.x_m)
-      .real(home.position.y_m)
+      .real(x_of(home))
+      .real(y_of(home))
       .text(goal.name)
-      .real(goal.position.x_m)
-      .real(goal.position.y_m)
+      .real(x_of(goal))
+      .real(y_of(goal))
       .real(rule.tolerance_m);
   return p;
 }
@@ -224,8 +250,13 @@ PgParams trip_params(const std::string& environment, const Station& home, const 
 Station read_station(const PgResult& r, int row, int column) {
   Station s;
   s.name = r.text(row, column);
-  s.position.x_m = r.real(row, column + 1);
-  s.position.y_m = r.real(row, column + 2);
+  const double x = r.real(row, column + 1);
+  const double y = r.real(row, column + 2);
+  if (std::isnan(x) && std::isnan(y)) {
+    s.has_position = false;
+  } else {
+    s.position = Point{x, y};
+  }
   return s;
 }
 
@@ -393,11 +424,11 @@ class PgHistoryStore::Impl {
     p.text(route.environment)
         .text(route.obstacle_signature)
         .text(route.home.name)
-        .real(route.home.position.x_m)
-        .real(route.home.position.y_m)
+        .real(x_of(route.home))
+        .real(y_of(route.home))
         .text(route.goal.name)
-        .real(route.goal.position.x_m)
-        .real(route.goal.position.y_m);
+        .real(x_of(route.goal))
+        .real(y_of(route.goal));
     return connection_.exec("route_insert", p).integer(0, 0);
   }
 
@@ -408,11 +439,11 @@ class PgHistoryStore::Impl {
     PgParams p;
     p.text(record.environment)
         .text(record.home.name)
-        .real(record.home.position.x_m)
-        .real(record.home.position.y_m)
+        .real(x_of(record.home))
+        .real(y_of(record.home))
         .text(record.goal.name)
-        .real(record.goal.position.x_m)
-        .real(record.goal.position.y_m);
+        .real(x_of(record.goal))
+        .real(y_of(record.goal));
     return connection_.exec("trip_insert", p).integer(0, 0);
   }
 
@@ -424,24 +455,43 @@ class PgHistoryStore::Impl {
     return found;
   }
 
-  void ensure_and_lock_environment(const std::string& id) {
+  // The environment's capacity and its scope (what it bounds).
+  struct EnvCapacity {
+    std::int64_t capacity = 0;
+    HistoryCapacityScope scope = HistoryCapacityScope::Environment;
+  };
+
+  // Creates the environment if needed and locks its row; returns its capacity settings.
+  EnvCapacity ensure_and_lock_environment(const std::string& id) {
     connection_.exec("env_ensure", PgParams().text(id));
-    connection_.exec("env_lock", PgParams().text(id));
+    PgResult r = connection_.exec("env_lock", PgParams().text(id));
+    return EnvCapacity{r.integer(0, 0), parse_history_capacity_scope(r.text(0, 2))};
   }
 
-  // Deletes the environment's oldest records beyond its capacity; `count` and `capacity`
-  // are its current figures.
-  void trim_environment(const std::string& id, std::int64_t capacity, std::int64_t count) {
-    if (count <= capacity) return;
-    const std::int64_t removed =
-        connection_.exec("env_trim", PgParams().text(id).integer(count - capacity))
-            .integer(0, 0);
-    connection_.exec("env_count_add", PgParams().text(id).integer(-removed));
+  // Deletes the oldest records beyond the environment's capacity: of the environment as a
+  // whole, or of each of its routes (scope "route"). `count` is its current record count.
+  void trim_environment(const std::string& id, std::int64_t capacity, std::int64_t count,
+                        HistoryCapacityScope scope) {
+    std::int64_t removed = 0;
+    if (scope == HistoryCapacityScope::Route) {
+      PgResult over = connection_.exec("env_routes_over", PgParams().text(id).integer(capacity));
+      for (int i = 0; i < over.rows(); ++i) {
+        removed += connection_
+                       .exec("route_trim", PgParams()
+                                               .integer(over.integer(i, 0))
+                                               .integer(over.integer(i, 1) - capacity))
+                       .integer(0, 0);
+      }
+    } else if (count > capacity) {
+      removed = connection_.exec("env_trim", PgParams().text(id).integer(count - capacity))
+                    .integer(0, 0);
+    }
+    if (removed > 0) connection_.exec("env_count_add", PgParams().text(id).integer(-removed));
   }
 
   bool add_history_in(const HistoryRecord& record, const MatchingRule& rule) {
     const std::string& env = record.route.environment;
-    ensure_and_lock_environment(env);
+    const EnvCapacity limits = ensure_and_lock_environment(env);
     const std::int64_t route = find_or_insert_route(record.route, rule);
     PgParams insert;
     insert.text(record.task_id)
@@ -456,19 +506,24 @@ class PgHistoryStore::Impl {
     if (connection_.exec("history_insert", insert).rows() == 0) return false;
 
     // The route's capacity first (replacing its own oldest record), then the environment's.
+    // With the scope "route" the environment's capacity bounds each route instead.
     PgResult counted = connection_.exec("route_count_add", PgParams().integer(route).integer(1));
+    std::optional<std::int64_t> capacity;
+    if (!counted.is_null(0, 0)) capacity = counted.integer(0, 0);
+    if (limits.scope == HistoryCapacityScope::Route) {
+      capacity = capacity ? std::min(*capacity, limits.capacity) : limits.capacity;
+    }
     std::int64_t removed = 0;
-    if (!counted.is_null(0, 0)) {
-      const std::int64_t capacity = counted.integer(0, 0);
-      const std::int64_t count = counted.integer(0, 1);
-      if (count > capacity) {
-        removed = connection_.exec("route_trim", PgParams().integer(route).integer(count - capacity))
-                      .integer(0, 0);
-      }
+    const std::int64_t count = counted.integer(0, 1);
+    if (capacity && count > *capacity) {
+      removed = connection_.exec("route_trim", PgParams().integer(route).integer(count - *capacity))
+                    .integer(0, 0);
     }
     PgResult env_counted =
         connection_.exec("env_count_add", PgParams().text(env).integer(1 - removed));
-    trim_environment(env, env_counted.integer(0, 0), env_counted.integer(0, 1));
+    if (limits.scope == HistoryCapacityScope::Environment) {
+      trim_environment(env, env_counted.integer(0, 0), env_counted.integer(0, 1), limits.scope);
+    }
     return true;
   }
 
@@ -492,11 +547,11 @@ class PgHistoryStore::Impl {
         .text(s.robot_id)
         .text(s.route.environment)
         .text(s.route.home.name)
-        .real(s.route.home.position.x_m)
-        .real(s.route.home.position.y_m)
+        .real(x_of(s.route.home))
+        .real(y_of(s.route.home))
         .text(s.route.goal.name)
-        .real(s.route.goal.position.x_m)
-        .real(s.route.goal.position.y_m)
+        .real(x_of(s.route.goal))
+        .real(y_of(s.route.goal))
         .text(s.route.obstacle_signature)
         .text(format_points(s.known_obstacles))
         .real(s.deadline_s)
@@ -565,11 +620,14 @@ void PgHistoryStore::put_environment(const Environment& environment) {
   validate_environment(environment);
   impl_->call([&] {
     Transaction tx(impl_->db());
-    PgResult r = impl_->db().exec("env_put", PgParams()
-                                                 .text(environment.id)
-                                                 .text(environment.time_zone)
-                                                 .integer(environment.history_capacity));
-    impl_->trim_environment(environment.id, r.integer(0, 0), r.integer(0, 1));
+    PgResult r = impl_->db().exec("env_put",
+                                  PgParams()
+                                      .text(environment.id)
+                                      .text(environment.time_zone)
+                                      .integer(environment.history_capacity)
+                                      .text(to_string(environment.history_capacity_scope)));
+    impl_->trim_environment(environment.id, r.integer(0, 0), r.integer(0, 1),
+                            parse_history_capacity_scope(r.text(0, 2)));
     tx.commit();
   });
 }
@@ -583,6 +641,7 @@ std::optional<Environment> PgHistoryStore::environment(const std::string& id) {
     e.id = id;
     e.time_zone = r.text(0, 0);
     e.history_capacity = r.integer(0, 1);
+    e.history_capacity_scope = parse_history_capacity_scope(r.text(0, 2));
     return e;
   });
 }

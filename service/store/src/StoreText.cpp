@@ -3,6 +3,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <system_error>
 
@@ -100,9 +101,26 @@ Enum parse_enum(const std::string& name, const Enum (&values)[N], const char* fi
 
 }  // namespace
 
+namespace {
+
+// JSON has no NaN: a term not known (NaN) is written as null and read back as NaN.
+nlohmann::json term_to_json(double value) {
+  if (std::isnan(value)) return nullptr;
+  if (!std::isfinite(value)) throw std::invalid_argument("prediction: a term is infinite");
+  return value;
+}
+
+double term_from_json(const nlohmann::json& j, const char* key) {
+  const nlohmann::json& v = j.at(key);
+  if (v.is_null()) return std::numeric_limits<double>::quiet_NaN();
+  return v.get<double>();
+}
+
+}  // namespace
+
 std::string prediction_to_json(const Prediction& p) {
-  // Refused here rather than written unreadable (JSON has no NaN; an unknown predictor
-  // would not parse back).
+  // Refused here rather than written unreadable (an unknown predictor would not parse
+  // back; P(miss) is -1 when not computed, never NaN).
   if (p.predictor > static_cast<std::uint8_t>(PredictorKind::MissProbability)) {
     throw std::invalid_argument("prediction.predictor: unknown value " +
                                 std::to_string(p.predictor));
@@ -115,22 +133,22 @@ std::string prediction_to_json(const Prediction& p) {
   j["verdict"] = to_string(p.verdict);
   j["history_count"] = p.history_count;
   j["min_history"] = p.min_history;
-  j["deadline_s"] = p.deadline_s;
-  j["cet_s"] = p.cet_s;
-  j["pat_s"] = p.pat_s;
-  j["tat_s"] = p.tat_s;
-  j["tafo_s"] = p.tafo_s;
-  j["tafo_formula_s"] = p.tafo_formula_s;
-  j["tmo_s"] = p.tmo_s;
-  j["auxiliary_correction_s"] = p.auxiliary_correction_s;
+  j["deadline_s"] = term_to_json(p.deadline_s);
+  j["cet_s"] = term_to_json(p.cet_s);
+  j["pat_s"] = term_to_json(p.pat_s);
+  j["tat_s"] = term_to_json(p.tat_s);
+  j["tafo_s"] = term_to_json(p.tafo_s);
+  j["tafo_formula_s"] = term_to_json(p.tafo_formula_s);
+  j["tmo_s"] = term_to_json(p.tmo_s);
+  j["auxiliary_correction_s"] = term_to_json(p.auxiliary_correction_s);
   j["criterion"] = to_string(p.criterion);
   j["auxiliary_class"] = to_string(p.auxiliary_class);
   j["auxiliary_count"] = p.auxiliary_count;
   j["reduced"] = p.reduced;
-  j["remaining_s"] = p.remaining_s;
-  j["estimated_return_s"] = p.estimated_return_s;
-  j["estimated_return_base_s"] = p.estimated_return_base_s;
-  j["slack_s"] = p.slack_s;
+  j["remaining_s"] = term_to_json(p.remaining_s);
+  j["estimated_return_s"] = term_to_json(p.estimated_return_s);
+  j["estimated_return_base_s"] = term_to_json(p.estimated_return_base_s);
+  j["slack_s"] = term_to_json(p.slack_s);
   j["formula_verdict"] = to_string(p.formula_verdict);
   j["predictor"] = to_string(static_cast<PredictorKind>(p.predictor));
   j["miss_probability"] = p.miss_probability;
@@ -154,23 +172,23 @@ Prediction prediction_from_json(const std::string& json) {
     p.verdict = parse_enum(j.at("verdict").get<std::string>(), verdicts, "verdict");
     p.history_count = j.at("history_count").get<std::size_t>();
     p.min_history = j.at("min_history").get<std::size_t>();
-    p.deadline_s = j.at("deadline_s").get<double>();
-    p.cet_s = j.at("cet_s").get<double>();
-    p.pat_s = j.at("pat_s").get<double>();
-    p.tat_s = j.at("tat_s").get<double>();
-    p.tafo_s = j.at("tafo_s").get<double>();
-    p.tafo_formula_s = j.at("tafo_formula_s").get<double>();
-    p.tmo_s = j.at("tmo_s").get<double>();
-    p.auxiliary_correction_s = j.at("auxiliary_correction_s").get<double>();
+    p.deadline_s = term_from_json(j, "deadline_s");
+    p.cet_s = term_from_json(j, "cet_s");
+    p.pat_s = term_from_json(j, "pat_s");
+    p.tat_s = term_from_json(j, "tat_s");
+    p.tafo_s = term_from_json(j, "tafo_s");
+    p.tafo_formula_s = term_from_json(j, "tafo_formula_s");
+    p.tmo_s = term_from_json(j, "tmo_s");
+    p.auxiliary_correction_s = term_from_json(j, "auxiliary_correction_s");
     p.criterion = parse_enum(j.at("criterion").get<std::string>(), kinds, "criterion");
     p.auxiliary_class =
         parse_enum(j.at("auxiliary_class").get<std::string>(), classes, "auxiliary_class");
     p.auxiliary_count = j.at("auxiliary_count").get<std::size_t>();
     p.reduced = j.at("reduced").get<bool>();
-    p.remaining_s = j.at("remaining_s").get<double>();
-    p.estimated_return_s = j.at("estimated_return_s").get<double>();
-    p.estimated_return_base_s = j.at("estimated_return_base_s").get<double>();
-    p.slack_s = j.at("slack_s").get<double>();
+    p.remaining_s = term_from_json(j, "remaining_s");
+    p.estimated_return_s = term_from_json(j, "estimated_return_s");
+    p.estimated_return_base_s = term_from_json(j, "estimated_return_base_s");
+    p.slack_s = term_from_json(j, "slack_s");
     // Rows written before these fields existed: the formula decided, no P(miss).
     p.formula_verdict = j.contains("formula_verdict")
                             ? parse_enum(j.at("formula_verdict").get<std::string>(), verdicts,

@@ -55,6 +55,10 @@ void require_id(const std::string& id, const char* field) {
 void validate_environment(const Environment& environment) {
   require_id(environment.id, "environment.id");
   if (environment.history_capacity < 1) fail("environment.history_capacity", "must be >= 1");
+  if (environment.history_capacity_scope != HistoryCapacityScope::Environment &&
+      environment.history_capacity_scope != HistoryCapacityScope::Route) {
+    fail("environment.history_capacity_scope", "must be environment or route");
+  }
   try {
     (void)to_local_time(0.0, environment.time_zone);
   } catch (const std::invalid_argument& e) {
@@ -113,21 +117,30 @@ void validate_goal(const GoalReached& goal) {
 }
 
 void validate_prediction(const Prediction& p) {
-  const std::pair<double, const char*> terms[] = {
+  // Terms that a LEARNING prediction may leave unknown (NaN; Formula.hpp); never infinite.
+  const bool may_be_unknown = p.mode == Mode::Learning;
+  const std::pair<double, const char*> known[] = {
       {p.deadline_s, "deadline_s"},
       {p.cet_s, "cet_s"},
+      {p.tmo_s, "tmo_s"},
+      {p.auxiliary_correction_s, "auxiliary_correction_s"},
+      {p.remaining_s, "remaining_s"},
+  };
+  for (const auto& [value, name] : known) require_finite(value, std::string("prediction.") + name);
+  const std::pair<double, const char*> terms[] = {
       {p.pat_s, "pat_s"},
       {p.tat_s, "tat_s"},
       {p.tafo_s, "tafo_s"},
       {p.tafo_formula_s, "tafo_formula_s"},
-      {p.tmo_s, "tmo_s"},
-      {p.auxiliary_correction_s, "auxiliary_correction_s"},
-      {p.remaining_s, "remaining_s"},
       {p.estimated_return_s, "estimated_return_s"},
       {p.estimated_return_base_s, "estimated_return_base_s"},
       {p.slack_s, "slack_s"},
   };
-  for (const auto& [value, name] : terms) require_finite(value, std::string("prediction.") + name);
+  for (const auto& [value, name] : terms) {
+    if (may_be_unknown && std::isnan(value)) continue;
+    require_finite(value, std::string("prediction.") + name +
+                              (may_be_unknown ? " (NaN: not known)" : ""));
+  }
 }
 
 void validate_booking(const TaskResult& result, const Bookkeeping& booking) {

@@ -451,8 +451,11 @@ class ExperimentSink final : public AgentEventSink {
   };
 
   static bool same_prediction(const Prediction& a, const Prediction& b) {
+    // The slack is NaN (not known) for both when there is no history.
+    const bool same_slack = (std::isnan(a.slack_s) && std::isnan(b.slack_s)) ||
+                            std::abs(a.slack_s - b.slack_s) <= 1e-6;
     return a.mode == b.mode && a.verdict == b.verdict && a.history_count == b.history_count &&
-           std::abs(a.slack_s - b.slack_s) <= 1e-6;
+           same_slack;
   }
 
   static AutoAuxiliaryConfig auto_config() {

@@ -9,20 +9,24 @@
 PREPARE route_ids(text, text, text, float8, float8, text, float8, float8, float8) AS
 SELECT coalesce(array_agg(r.id ORDER BY r.id), '{}') AS route_ids FROM routes r WHERE
   r.environment_id = $1::text AND r.obstacle_signature = $2::text
-  AND CASE WHEN $3::text <> '' THEN r.home_name = $3::text
+  AND CASE WHEN $3::text <> '' AND r.home_name <> '' THEN r.home_name = $3::text
+           WHEN $4::float8 = 'NaN'::float8 OR r.home_x = 'NaN'::float8 THEN false
            ELSE sqrt((r.home_x - $4::float8) * (r.home_x - $4::float8)
                    + (r.home_y - $5::float8) * (r.home_y - $5::float8)) <= $9::float8 END
-  AND CASE WHEN $6::text <> '' THEN r.goal_name = $6::text
+  AND CASE WHEN $6::text <> '' AND r.goal_name <> '' THEN r.goal_name = $6::text
+           WHEN $7::float8 = 'NaN'::float8 OR r.goal_x = 'NaN'::float8 THEN false
            ELSE sqrt((r.goal_x - $7::float8) * (r.goal_x - $7::float8)
                    + (r.goal_y - $8::float8) * (r.goal_y - $8::float8)) <= $9::float8 END;
 
 PREPARE route_find(text, text, text, float8, float8, text, float8, float8, float8) AS
 SELECT r.id FROM routes r WHERE
   r.environment_id = $1::text AND r.obstacle_signature = $2::text
-  AND CASE WHEN $3::text <> '' THEN r.home_name = $3::text
+  AND CASE WHEN $3::text <> '' AND r.home_name <> '' THEN r.home_name = $3::text
+           WHEN $4::float8 = 'NaN'::float8 OR r.home_x = 'NaN'::float8 THEN false
            ELSE sqrt((r.home_x - $4::float8) * (r.home_x - $4::float8)
                    + (r.home_y - $5::float8) * (r.home_y - $5::float8)) <= $9::float8 END
-  AND CASE WHEN $6::text <> '' THEN r.goal_name = $6::text
+  AND CASE WHEN $6::text <> '' AND r.goal_name <> '' THEN r.goal_name = $6::text
+           WHEN $7::float8 = 'NaN'::float8 OR r.goal_x = 'NaN'::float8 THEN false
            ELSE sqrt((r.goal_x - $7::float8) * (r.goal_x - $7::float8)
                    + (r.goal_y - $8::float8) * (r.goal_y - $8::float8)) <= $9::float8 END
 ORDER BY r.id LIMIT 1;
@@ -37,10 +41,12 @@ FROM history h WHERE h.route_id = ANY($1::int8[]);
 PREPARE trip_ids(text, text, float8, float8, text, float8, float8, float8) AS
 SELECT coalesce(array_agg(t.id ORDER BY t.id), '{}') AS trip_ids FROM trips t WHERE
   t.environment_id = $1::text
-  AND CASE WHEN $2::text <> '' THEN t.home_name = $2::text
+  AND CASE WHEN $2::text <> '' AND t.home_name <> '' THEN t.home_name = $2::text
+           WHEN $3::float8 = 'NaN'::float8 OR t.home_x = 'NaN'::float8 THEN false
            ELSE sqrt((t.home_x - $3::float8) * (t.home_x - $3::float8)
                    + (t.home_y - $4::float8) * (t.home_y - $4::float8)) <= $8::float8 END
-  AND CASE WHEN $5::text <> '' THEN t.goal_name = $5::text
+  AND CASE WHEN $5::text <> '' AND t.goal_name <> '' THEN t.goal_name = $5::text
+           WHEN $6::float8 = 'NaN'::float8 OR t.goal_x = 'NaN'::float8 THEN false
            ELSE sqrt((t.goal_x - $6::float8) * (t.goal_x - $6::float8)
                    + (t.goal_y - $7::float8) * (t.goal_y - $7::float8)) <= $8::float8 END;
 

@@ -60,6 +60,10 @@ const char* to_string(Mode mode);
 const char* to_string(Verdict verdict);
 
 /// A prediction with every term of the formula, so that a reader can check it.
+/// A term that cannot be known is NaN: with no matching history (LEARNING, history_count
+/// 0) PAT, TAT, both TAFOs, both estimated returns and the slack; DL, CET, DL - CET, TMO
+/// and the auxiliary terms are always numbers. With 1 .. min_history - 1 records every
+/// term is computed from them as in PREDICTION mode, and the verdict stays Unknown.
 struct Prediction {
   Mode mode = Mode::Learning;
   Verdict verdict = Verdict::Unknown;
@@ -67,20 +71,22 @@ struct Prediction {
   std::size_t min_history = 0;       ///< records needed for PREDICTION mode
   double deadline_s = 0.0;           ///< DL, s
   double cet_s = 0.0;                ///< CET, s
-  double pat_s = 0.0;                ///< PAT, s (0 in LEARNING with no history)
-  double tat_s = 0.0;                ///< TAT, s
-  double tafo_s = 0.0;               ///< TAFO including the auxiliary correction, s
-  double tafo_formula_s = 0.0;       ///< TAFO from (2) alone, before the correction, s
+  double pat_s = 0.0;                ///< PAT, s (NaN with no history)
+  double tat_s = 0.0;                ///< TAT, s (NaN with no history)
+  double tafo_s = 0.0;               ///< TAFO including the auxiliary correction, s (NaN: no history)
+  double tafo_formula_s = 0.0;       ///< TAFO from (2) alone, before the correction, s (NaN: no history)
   double tmo_s = 0.0;                ///< TMO, s
   double auxiliary_correction_s = 0.0;  ///< added to TAFO by the auxiliary mechanism, s
   CriterionKind criterion = CriterionKind::None;  ///< auxiliary criterion used
   MajorityClass auxiliary_class = MajorityClass::Empty;  ///< what the majority rule found
   std::size_t auxiliary_count = 0;   ///< auxiliary records consulted
-  bool reduced = false;              ///< true when (3) applied: no unknown obstacle met
+  /// True exactly when (3) applied: history known, no unknown obstacle (fixed or moving)
+  /// met on the way out and no auxiliary correction added (class neither More nor Fewer).
+  bool reduced = false;
   double remaining_s = 0.0;          ///< DL - CET, s
-  double estimated_return_s = 0.0;   ///< TAT - PAT + TAFO + TMO, s
-  double estimated_return_base_s = 0.0;  ///< the same without the auxiliary correction, s
-  double slack_s = 0.0;              ///< remaining - estimated return; < 0 means MISS, s
+  double estimated_return_s = 0.0;   ///< TAT - PAT + TAFO + TMO, s (NaN: no history)
+  double estimated_return_base_s = 0.0;  ///< the same without the auxiliary correction, s (NaN: no history)
+  double slack_s = 0.0;              ///< remaining - estimated return; < 0 means MISS, s (NaN: no history)
   /// The verdict of (1) itself; equal to `verdict` unless another predictor decided it.
   Verdict formula_verdict = Verdict::Unknown;
   /// Which predictor decided `verdict` (PredictorKind in Predictors.hpp; 0 = the formula).

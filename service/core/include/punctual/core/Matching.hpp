@@ -1,11 +1,12 @@
 #pragma once
 /// Which history records belong to a task's route.
 ///
-/// Rule: a station given with a name matches records whose station has the same name
-/// (coordinates are then not compared: a named station may be re-surveyed). A station
-/// given without a name matches records whose station lies within `tolerance_m`
-/// (Euclidean) of the given coordinates, whatever their name. Environment and
-/// known-obstacle signature must be equal. The auxiliary history matches on
+/// Rule, symmetric in the two stations: when both have a name, they match when the names
+/// are equal (coordinates are then not compared: a named station may be re-surveyed).
+/// Otherwise (a name on one side at most) they match when both have coordinates and lie
+/// within `tolerance_m` (Euclidean) of each other; a station given by name only
+/// (Station::has_position false) therefore never matches by coordinates, so it matches
+/// only a station of the same name. Environment and known-obstacle signature must be equal. The auxiliary history matches on
 /// environment, home and goal only (paper IV), not on the signature.
 
 #include <string>
@@ -35,7 +36,8 @@ bool auxiliary_matches(const RouteKey& query, const AuxiliaryRecord& candidate,
 /// @param quantum_m rounding step in metres; must be > 0
 std::string obstacle_signature(std::vector<Point> obstacles, double quantum_m = 0.05);
 
-/// Throws std::invalid_argument naming `field` when a coordinate is not finite.
+/// Throws std::invalid_argument naming `field` when a station with coordinates has one
+/// that is not finite, or a station without coordinates has no name.
 void validate_station(const Station& station, const char* field);
 
 /// Throws std::invalid_argument when the rule's tolerance is not finite and > 0.

@@ -3,7 +3,9 @@
 /// Units: positions in metres, times in seconds, velocities in metres per second.
 
 #include <cstdint>
+#include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace punctual {
@@ -15,10 +17,21 @@ struct Point {
 };
 
 /// A place a task starts from or goes to: a named station, a bare coordinate, or both.
+/// A station given by name only has `has_position` false: it then never matches by
+/// coordinates, and `position` is unused (kept at (0, 0)).
 struct Station {
   std::string name;  ///< station name; empty when the task gives coordinates only
-  Point position;    ///< metres
+  Point position;    ///< metres; meaningful only when has_position
+  bool has_position = true;  ///< false: given by name only (name must not be empty)
 };
+
+/// A station given by name only (no coordinates).
+inline Station station_by_name(std::string name) {
+  Station s;
+  s.name = std::move(name);
+  s.has_position = false;
+  return s;
+}
 
 /// What identifies "the same task" in the main history (paper III-B): same environment,
 /// same home, same goal, same arrangement of known obstacles.
@@ -29,11 +42,34 @@ struct RouteKey {
   std::string obstacle_signature;  ///< see obstacle_signature() in Matching.hpp
 };
 
+/// What an environment's history_capacity bounds.
+enum class HistoryCapacityScope : std::uint8_t {
+  Environment = 0,  ///< all its routes together (the paper's single history): a busy
+                    ///< route evicts the oldest record of any route
+  Route = 1,        ///< each route on its own: a route evicts only its own oldest record
+};
+
+/// "environment" / "route".
+inline const char* to_string(HistoryCapacityScope scope) {
+  return scope == HistoryCapacityScope::Route ? "route" : "environment";
+}
+
+/// Parses a name produced by to_string(); throws std::invalid_argument otherwise.
+inline HistoryCapacityScope parse_history_capacity_scope(const std::string& name) {
+  if (name == "environment") return HistoryCapacityScope::Environment;
+  if (name == "route") return HistoryCapacityScope::Route;
+  throw std::invalid_argument("must be environment or route, got '" + name + "'");
+}
+
 /// An environment (a mapped building) and the settings the history keeps per environment.
 struct Environment {
   std::string id;                    ///< environment id, e.g. "warehouse-a"
   std::string time_zone = "UTC";     ///< IANA time zone name; peak hours are local
-  std::int64_t history_capacity = 1000;  ///< main-history records kept for the environment
+  /// Main-history records kept: for the whole environment, or for each of its routes
+  /// (history_capacity_scope).
+  std::int64_t history_capacity = 1000;
+  /// What history_capacity bounds; the environment (the paper's) unless set.
+  HistoryCapacityScope history_capacity_scope = HistoryCapacityScope::Environment;
 };
 
 /// One record of the main history (paper Table I): a task that met no unknown obstacle.
