@@ -3,6 +3,7 @@
 // punctual::agent; the expected predictions computed with the core on the same inputs.
 
 #include <algorithm>
+#include <utility>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -567,8 +568,15 @@ class PredictorsEndToEnd : public EndToEnd {
     SCOPED_TRACE(id);
     const Prediction& p = got->prediction;
     EXPECT_EQ(p.formula_verdict, paper.verdict);
-    EXPECT_NEAR(p.slack_s, paper.slack_s, 1e-9);
-    EXPECT_NEAR(p.estimated_return_s, paper.estimated_return_s, 1e-9);
+    // Not known (NaN) with no history yet: then on both sides.
+    for (const auto& [a, b] : {std::pair<double, double>{p.slack_s, paper.slack_s},
+                               {p.estimated_return_s, paper.estimated_return_s}}) {
+      if (std::isnan(a) || std::isnan(b)) {
+        EXPECT_TRUE(std::isnan(a) && std::isnan(b)) << a << " vs " << b;
+      } else {
+        EXPECT_NEAR(a, b, 1e-9);
+      }
+    }
     const auto stats = compute_statistics(model.history);
     if (stats && stats->count >= 2) {
       const MissRisk risk = miss_probability_at_goal(g, &*stats, paper, config.engine.probability);
