@@ -3,6 +3,7 @@
 // punctual::agent; the expected predictions computed with the core on the same inputs.
 
 #include <algorithm>
+#include <utility>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -173,26 +174,32 @@ struct Model {
 
 void expect_near(const Prediction& got, const Prediction& want) {
   // PostgreSQL averages in SQL: equal to the last few bits.
-  const double eps = 1e-9;
+  auto near_term = [](double a, double b, const char* what) {
+    if (std::isnan(a) || std::isnan(b)) {  // not known (LEARNING with no history): on both
+      EXPECT_TRUE(std::isnan(a) && std::isnan(b)) << what << ": " << a << " vs " << b;
+      return;
+    }
+    EXPECT_NEAR(a, b, 1e-9) << what;
+  };
   EXPECT_EQ(got.mode, want.mode);
   EXPECT_EQ(got.verdict, want.verdict);
   EXPECT_EQ(got.history_count, want.history_count);
   EXPECT_EQ(got.min_history, want.min_history);
-  EXPECT_NEAR(got.deadline_s, want.deadline_s, eps);
-  EXPECT_NEAR(got.cet_s, want.cet_s, eps);
-  EXPECT_NEAR(got.pat_s, want.pat_s, eps);
-  EXPECT_NEAR(got.tat_s, want.tat_s, eps);
-  EXPECT_NEAR(got.tafo_s, want.tafo_s, eps);
-  EXPECT_NEAR(got.tafo_formula_s, want.tafo_formula_s, eps);
-  EXPECT_NEAR(got.tmo_s, want.tmo_s, eps);
-  EXPECT_NEAR(got.auxiliary_correction_s, want.auxiliary_correction_s, eps);
+  near_term(got.deadline_s, want.deadline_s, "deadline_s");
+  near_term(got.cet_s, want.cet_s, "cet_s");
+  near_term(got.pat_s, want.pat_s, "pat_s");
+  near_term(got.tat_s, want.tat_s, "tat_s");
+  near_term(got.tafo_s, want.tafo_s, "tafo_s");
+  near_term(got.tafo_formula_s, want.tafo_formula_s, "tafo_formula_s");
+  near_term(got.tmo_s, want.tmo_s, "tmo_s");
+  near_term(got.auxiliary_correction_s, want.auxiliary_correction_s, "auxiliary_correction_s");
   EXPECT_EQ(got.criterion, want.criterion);
   EXPECT_EQ(got.auxiliary_class, want.auxiliary_class);
   EXPECT_EQ(got.auxiliary_count, want.auxiliary_count);
   EXPECT_EQ(got.reduced, want.reduced);
-  EXPECT_NEAR(got.remaining_s, want.remaining_s, eps);
-  EXPECT_NEAR(got.estimated_return_s, want.estimated_return_s, eps);
-  EXPECT_NEAR(got.slack_s, want.slack_s, eps);
+  near_term(got.remaining_s, want.remaining_s, "remaining_s");
+  near_term(got.estimated_return_s, want.estimated_return_s, "estimated_return_s");
+  near_term(got.slack_s, want.slack_s, "slack_s");
 }
 
 // One task of a script.
@@ -561,8 +568,15 @@ class PredictorsEndToEnd : public EndToEnd {
     SCOPED_TRACE(id);
     const Prediction& p = got->prediction;
     EXPECT_EQ(p.formula_verdict, paper.verdict);
-    EXPECT_NEAR(p.slack_s, paper.slack_s, 1e-9);
-    EXPECT_NEAR(p.estimated_return_s, paper.estimated_return_s, 1e-9);
+    // Not known (NaN) with no history yet: then on both sides.
+    for (const auto& [a, b] : {std::pair<double, double>{p.slack_s, paper.slack_s},
+                               {p.estimated_return_s, paper.estimated_return_s}}) {
+      if (std::isnan(a) || std::isnan(b)) {
+        EXPECT_TRUE(std::isnan(a) && std::isnan(b)) << a << " vs " << b;
+      } else {
+        EXPECT_NEAR(a, b, 1e-9);
+      }
+    }
     const auto stats = compute_statistics(model.history);
     if (stats && stats->count >= 2) {
       const MissRisk risk = miss_probability_at_goal(g, &*stats, paper, config.engine.probability);
