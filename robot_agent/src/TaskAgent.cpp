@@ -157,19 +157,29 @@ void TaskAgent::obstacle(const UnknownObstacle& obstacle, double now_s) {
   }
   advance_clock(now_s);
 
+  // One entry per tracker id and side of the goal: a box met on the way out and again on
+  // the way back counts on both legs, each with its own avoidance time. The goal belongs to
+  // the way back (its sightings come after the prediction).
+  const Leg here = leg();
+  const bool outbound = here == Leg::Outbound;
   auto it = std::find_if(account_.obstacles.begin(), account_.obstacles.end(),
-                         [&](const UnknownObstacle& o) { return o.id == obstacle.id; });
+                         [&](const UnknownObstacle& o) {
+                           return o.id == obstacle.id && (o.leg == Leg::Outbound) == outbound;
+                         });
   if (it == account_.obstacles.end()) {
     UnknownObstacle o = obstacle;
-    o.leg = leg();
+    o.leg = here;
     account_.obstacles.push_back(o);
   } else {
-    // The leg of first sight stays; classification and avoidance time are the tracker's
-    // latest word on the obstacle.
+    // The first sighting on this side stays (leg, position); classification and avoidance
+    // time are the tracker's latest word on the obstacle for this leg.
     it->moving = obstacle.moving;
     it->avoidance_time_s = obstacle.avoidance_time_s;
   }
+  tally();
+}
 
+void TaskAgent::tally() {
   account_.fixed_outbound = account_.moving_outbound = 0;
   account_.fixed_return = account_.moving_return = 0;
   account_.fixed_avoidance_outbound_s = account_.moving_avoidance_outbound_s = 0.0;

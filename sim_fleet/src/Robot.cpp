@@ -574,7 +574,7 @@ Encounter* SimRobot::encounter_for(std::uint32_t track, Leg leg, const Vec2& whe
     }
   }
   Encounter e;
-  e.id = next_encounter_id_++;
+  e.id = encounter_id(track, leg, where, maybe_fixed);
   e.leg = leg;
   e.track = track;
   e.position = where;
@@ -584,6 +584,39 @@ Encounter* SimRobot::encounter_for(std::uint32_t track, Leg leg, const Vec2& whe
     met_log_.emplace_back(where, encounters_.back().moving);
   }
   return &encounters_.back();
+}
+
+std::uint32_t SimRobot::encounter_id(std::uint32_t track, Leg leg, const Vec2& where,
+                                     bool maybe_fixed) {
+  // On the way back an obstacle of the way out keeps its id, as a persistent obstacle
+  // layer's tracker keeps it: its perception track (or one merged into it) lives on, or,
+  // fixed, it stands where a fixed one of the way out stood. An id serves once per leg.
+  if (leg == Leg::Return) {
+    auto taken = [&](std::uint32_t id) {
+      return std::any_of(encounters_.begin(), encounters_.end(),
+                         [&](const Encounter& e) { return e.leg == Leg::Return && e.id == id; });
+    };
+    const Encounter* nearest = nullptr;
+    double nearest_m = scenario_.perception.merge_distance_m;
+    for (const Encounter& out : encounters_) {
+      if (out.leg != Leg::Outbound || out.spurious || taken(out.id)) {
+        continue;
+      }
+      if (out.track == track ||
+          std::find(out.merged.begin(), out.merged.end(), track) != out.merged.end()) {
+        return out.id;
+      }
+      const double d = (out.position - where).norm();
+      if (maybe_fixed && !out.moving && d < nearest_m) {
+        nearest = &out;
+        nearest_m = d;
+      }
+    }
+    if (nearest != nullptr) {
+      return nearest->id;
+    }
+  }
+  return next_encounter_id_++;
 }
 
 bool SimRobot::walked_off(const Track& track, const Encounter& e) const {

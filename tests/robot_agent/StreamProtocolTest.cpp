@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "DifObstacles.hpp"
 #include "RecordingAgentSink.hpp"
 
 namespace punctual {
@@ -197,6 +198,37 @@ TEST(StreamAgentTest, ExampleFileRunsCleanly) {
   ASSERT_EQ(f.size(), 1u);
   EXPECT_EQ(f[0].fixed_unknown_return, 1);
   EXPECT_DOUBLE_EQ(f[0].total_time_s, 93.0);
+}
+
+TEST(StreamAgentTest, ExampleStreamMeetsTheSameFixedObstacleOnBothLegs) {
+  // The shipped example meets the fixed box of the way out again on the way back, under
+  // the same tracker id: the paper's central assumption, so DifObstacles must be 0.
+  std::ifstream in(PUNCTUAL_AGENT_EXAMPLE);
+  ASSERT_TRUE(in) << PUNCTUAL_AGENT_EXAMPLE;
+  RecordingAgentSink sink;
+  TaskAgent agent("robot-1", sink);
+  std::vector<std::string> errors;
+  StreamAgent stream(agent, [&](const std::string& m) { errors.push_back(m); });
+  stream.run(in);
+  ASSERT_TRUE(errors.empty()) << errors.front();
+
+  const TaskAccount& acc = agent.account();
+  std::vector<std::uint32_t> fixed_out;
+  std::vector<std::uint32_t> fixed_back;
+  for (const UnknownObstacle& o : acc.obstacles) {
+    if (!o.moving) (o.leg == Leg::Outbound ? fixed_out : fixed_back).push_back(o.id);
+  }
+  ASSERT_EQ(fixed_back.size(), 1u);
+  EXPECT_EQ(fixed_out, fixed_back);  // the same tracker id on both legs
+
+  const auto f = sink.all<TaskFinished>();
+  ASSERT_EQ(f.size(), 1u);
+  EXPECT_EQ(f[0].fixed_unknown_outbound, 1);
+  EXPECT_EQ(f[0].fixed_unknown_return, f[0].fixed_unknown_outbound);
+  EXPECT_EQ(test::dif_obstacles(f[0]), 0);
+  // Each leg its own avoidance time: 4.5 s on the way out, 4.0 s on the way back.
+  EXPECT_DOUBLE_EQ(acc.fixed_avoidance_outbound_s, 4.5);
+  EXPECT_DOUBLE_EQ(acc.fixed_avoidance_return_s, 4.0);
 }
 
 }  // namespace

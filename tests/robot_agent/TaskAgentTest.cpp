@@ -7,6 +7,7 @@
 
 #include <punctual/core/Matching.hpp>
 
+#include "DifObstacles.hpp"
 #include "RecordingAgentSink.hpp"
 
 namespace punctual {
@@ -160,7 +161,6 @@ TEST_F(TaskAgentTest, CountsUnknownObstaclesByKindAndLeg) {
   agent.leave_goal(22.0);
   agent.obstacle(obstacle(5, false, 3.0), 30.0);
   agent.obstacle(obstacle(6, false, 3.0), 31.0);
-  agent.obstacle(obstacle(1, false, 7.0), 32.0);  // seen on the way out: stays outbound
   agent.home_reached(45.0);
 
   const auto f = sink.all<TaskFinished>();
@@ -170,13 +170,76 @@ TEST_F(TaskAgentTest, CountsUnknownObstaclesByKindAndLeg) {
   EXPECT_EQ(f[0].fixed_unknown_return, 2);
   EXPECT_EQ(f[0].moving_unknown_return, 1);
   const TaskAccount& acc = agent.account();
-  EXPECT_DOUBLE_EQ(acc.fixed_avoidance_outbound_s, 9.0);
+  EXPECT_DOUBLE_EQ(acc.fixed_avoidance_outbound_s, 8.0);
   EXPECT_DOUBLE_EQ(acc.fixed_avoidance_return_s, 6.0);
   EXPECT_DOUBLE_EQ(acc.moving_avoidance_return_s, 0.5);
   ASSERT_EQ(acc.obstacles.size(), 6u);
   EXPECT_EQ(acc.obstacles[0].leg, Leg::Outbound);
   EXPECT_EQ(acc.obstacles[3].leg, Leg::AtGoal);
   EXPECT_EQ(acc.obstacles[4].leg, Leg::Return);
+}
+
+TEST_F(TaskAgentTest, SameTrackerIdOnBothLegsCountsOnBoth) {
+  // A persistent obstacle layer keeps id 1 for the box: met on the way out and again on
+  // the way back, it counts on both legs, each with the avoidance time of that leg.
+  agent.start(assignment(), 0.0);
+  agent.obstacle(obstacle(1, false, 0.0), 3.0);
+  agent.obstacle(obstacle(1, false, 4.5), 8.0);
+  agent.goal_reached(20.0);
+  agent.obstacle(obstacle(1, false, 0.0), 21.0);  // seen again from the goal
+  agent.leave_goal(22.0);
+  agent.obstacle(obstacle(1, false, 2.5), 30.0);
+  agent.obstacle(obstacle(1, false, 4.0), 33.0);  // the running total of this leg
+  agent.pose(Point{1.0, 0.0}, 3.14, 0.5, 40.0);
+  agent.home_reached(45.0);
+
+  const auto g = sink.all<GoalReached>();
+  ASSERT_EQ(g.size(), 1u);
+  EXPECT_EQ(g[0].fixed_unknown_outbound, 1);
+  EXPECT_DOUBLE_EQ(g[0].fixed_avoidance_outbound_s, 4.5);
+  const auto f = sink.all<TaskFinished>();
+  ASSERT_EQ(f.size(), 1u);
+  EXPECT_EQ(f[0].fixed_unknown_outbound, 1);
+  EXPECT_EQ(f[0].fixed_unknown_return, 1);
+  EXPECT_EQ(f[0].moving_unknown_outbound + f[0].moving_unknown_return, 0);
+  EXPECT_EQ(test::dif_obstacles(f[0]), 0);  // the paper's "found again on the way back"
+
+  const TaskAccount& acc = agent.account();
+  EXPECT_DOUBLE_EQ(acc.fixed_avoidance_outbound_s, 4.5);
+  EXPECT_DOUBLE_EQ(acc.fixed_avoidance_return_s, 4.0);
+  ASSERT_EQ(acc.obstacles.size(), 2u);  // one entry per leg
+  EXPECT_EQ(acc.obstacles[0].id, 1u);
+  EXPECT_EQ(acc.obstacles[0].leg, Leg::Outbound);
+  EXPECT_DOUBLE_EQ(acc.obstacles[0].avoidance_time_s, 4.5);
+  EXPECT_EQ(acc.obstacles[1].id, 1u);
+  EXPECT_EQ(acc.obstacles[1].leg, Leg::AtGoal);  // first seen again at the goal
+  EXPECT_DOUBLE_EQ(acc.obstacles[1].avoidance_time_s, 4.0);
+  const auto p = sink.all<TaskProgress>();
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_EQ(p[0].obstacles.size(), 2u);  // progress carries both entries
+}
+
+TEST_F(TaskAgentTest, TheWayOutStaysAsGoalReachedReportedIt) {
+  // What the tracker says about an id on the way back is about the way back: the way out's
+  // entry keeps its class and time, so TaskFinished repeats GoalReached's outbound counts.
+  agent.start(assignment(), 0.0);
+  agent.obstacle(obstacle(4, false, 2.0), 5.0);
+  agent.goal_reached(10.0);
+  agent.leave_goal(11.0);
+  agent.obstacle(obstacle(4, true, 0.5), 15.0);  // on the way back it is seen to move
+  agent.home_reached(25.0);
+
+  const auto g = sink.all<GoalReached>();
+  const auto f = sink.all<TaskFinished>();
+  ASSERT_EQ(g.size(), 1u);
+  ASSERT_EQ(f.size(), 1u);
+  EXPECT_EQ(f[0].fixed_unknown_outbound, g[0].fixed_unknown_outbound);
+  EXPECT_EQ(f[0].moving_unknown_outbound, g[0].moving_unknown_outbound);
+  EXPECT_EQ(f[0].fixed_unknown_outbound, 1);
+  EXPECT_EQ(f[0].moving_unknown_return, 1);
+  EXPECT_EQ(f[0].fixed_unknown_return, 0);
+  EXPECT_DOUBLE_EQ(agent.account().fixed_avoidance_outbound_s, 2.0);
+  EXPECT_DOUBLE_EQ(agent.account().moving_avoidance_return_s, 0.5);
 }
 
 TEST_F(TaskAgentTest, ReclassifiedObstacleMovesBetweenCounts) {

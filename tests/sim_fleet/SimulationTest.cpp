@@ -4,10 +4,12 @@
 
 #include <gtest/gtest.h>
 
+#include <punctual/agent/TaskAgent.hpp>
 #include <punctual/sim/Output.hpp>
 #include <punctual/sim/Runner.hpp>
 #include <punctual/sim/Simulation.hpp>
 
+#include "../robot_agent/DifObstacles.hpp"
 #include "TestWorlds.hpp"
 
 namespace punctual::sim {
@@ -171,6 +173,80 @@ TEST(Simulation, AgentEventsMatchTheTaskRecords) {
                  r.moving_unknown_return;
   }
   EXPECT_GT(obstacles, 0);  // the corridor has chairs and people from the first task
+}
+
+TEST(Simulation, AgentCountsTheRecordedPerLegEncountersAsTheRecordDoes) {
+  // The robots' trackers keep an obstacle's id when it is met again on the way back (one
+  // encounter per leg). Fed through an agent, each record's encounters must give the
+  // record's own counts, times and DifObstacles.
+  Scenario sc = load_scenario(test::shipped("corridor"));
+  for (auto& f : sc.fixed_obstacles) {
+    f.after_tasks = 0;
+  }
+  for (auto& m : sc.moving_obstacles) {
+    m.after_tasks = 0;
+  }
+  SimulationOptions opt;
+  opt.seed = 4;
+  opt.max_tasks = 12;
+  Simulation sim(sc, opt);
+  sim.run_tasks(1e6);
+  ASSERT_EQ(sim.results().size(), 12U);
+  int completed = 0;
+  int on_both_legs = 0;
+  for (const TaskRecord& r : sim.results()) {
+    if (r.end != EndReason::Completed) {
+      continue;
+    }
+    ++completed;
+    Recorder rec;
+    TaskAgent agent(r.robot, rec);
+    TaskAssignment a;
+    a.task_id = r.task_id;
+    a.route = sc.route_key(r.home, r.goal);
+    a.known_obstacles = sc.known_obstacle_points();
+    a.deadline_s = r.deadline_s;
+    double t = r.started_at_s;
+    agent.start(a, t);
+    for (const UnknownObstacle& o : r.obstacles) {
+      if (o.leg == Leg::Outbound) {
+        agent.obstacle(o, t += 0.5);
+      }
+    }
+    agent.goal_reached(t += 0.5);
+    agent.leave_goal(t += 0.5);
+    for (const UnknownObstacle& o : r.obstacles) {
+      if (o.leg != Leg::Outbound) {
+        agent.obstacle(o, t += 0.5);
+        for (const UnknownObstacle& out : r.obstacles) {
+          on_both_legs += out.leg == Leg::Outbound && out.id == o.id ? 1 : 0;
+        }
+      }
+    }
+    agent.home_reached(t += 0.5);
+
+    ASSERT_EQ(rec.goals.size(), 1U);
+    ASSERT_EQ(rec.finished.size(), 1U);
+    const GoalReached& g = rec.goals[0];
+    const TaskFinished& f = rec.finished[0];
+    EXPECT_EQ(g.fixed_unknown_outbound, r.fixed_unknown_outbound) << r.task_id;
+    EXPECT_EQ(g.moving_unknown_outbound, r.moving_unknown_outbound) << r.task_id;
+    EXPECT_NEAR(g.fixed_avoidance_outbound_s, r.fixed_avoidance_outbound_s, 1e-9) << r.task_id;
+    EXPECT_NEAR(g.moving_avoidance_outbound_s, r.moving_avoidance_outbound_s, 1e-9) << r.task_id;
+    EXPECT_EQ(f.fixed_unknown_outbound, r.fixed_unknown_outbound) << r.task_id;
+    EXPECT_EQ(f.fixed_unknown_return, r.fixed_unknown_return) << r.task_id;
+    EXPECT_EQ(f.moving_unknown_outbound, r.moving_unknown_outbound) << r.task_id;
+    EXPECT_EQ(f.moving_unknown_return, r.moving_unknown_return) << r.task_id;
+    EXPECT_NEAR(agent.account().fixed_avoidance_return_s, r.fixed_avoidance_return_s, 1e-9)
+        << r.task_id;
+    EXPECT_NEAR(agent.account().moving_avoidance_return_s, r.moving_avoidance_return_s, 1e-9)
+        << r.task_id;
+    if (const auto dif = punctual::test::dif_obstacles(f)) {
+      EXPECT_EQ(*dif, r.fixed_unknown_return - r.fixed_unknown_outbound) << r.task_id;
+    }
+  }
+  EXPECT_GE(completed, 10);
+  EXPECT_GT(on_both_legs, 0);  // the corridor's chairs are met again on the way back
 }
 
 TEST(Simulation, StopsStartingTasksAtTheLimit) {

@@ -16,10 +16,16 @@
 /// simulation's) clock in seconds since the Unix epoch, so a simulation may run faster
 /// than real time. Times must not go backwards within a task.
 ///
-/// Unknown obstacles: each report names a tracker id; the first report of an id fixes the
-/// leg the obstacle counts for (the leg the robot was on when it was first seen); later
-/// reports of the same id update its classification (fixed or moving) and its avoidance
-/// time (the caller's running total for that obstacle, not an increment).
+/// Unknown obstacles: each report names a tracker id. An obstacle counts on every leg it
+/// is met on: the way out, and the way back (sightings at the goal count for the way back,
+/// as they come after the prediction). A tracker that keeps the same id for the same box
+/// on both legs (persistent obstacle layers do) gets one entry per id and leg, each with
+/// that leg's own classification and avoidance time, so the same fixed box met on both
+/// legs gives DifObstacles = 0. Later reports of an id on the same leg update that leg's
+/// entry: its classification (fixed or moving) and its avoidance time, the caller's running
+/// total for that obstacle on the current leg in seconds (not an increment, and not
+/// carried over from the way out). Entries of the way out no longer change after
+/// goal_reached, so TaskFinished repeats what GoalReached said about the way out.
 ///
 /// Not thread-safe: call it from one thread (the robot's control loop).
 
@@ -56,15 +62,18 @@ struct TaskAccount {
   double elapsed_s = 0.0;           ///< seconds from the start to the latest call
   double outbound_distance_m = 0.0; ///< path length on the way out, metres
   double total_distance_m = 0.0;    ///< path length so far, metres
-  int fixed_outbound = 0;           ///< fixed unknown obstacles first met on the way out
-  int moving_outbound = 0;          ///< moving unknown obstacles first met on the way out
-  int fixed_return = 0;             ///< fixed unknown obstacles first met at goal or after
-  int moving_return = 0;            ///< moving unknown obstacles first met at goal or after
+  int fixed_outbound = 0;           ///< fixed unknown obstacles met on the way out
+  int moving_outbound = 0;          ///< moving unknown obstacles met on the way out
+  int fixed_return = 0;             ///< fixed unknown obstacles met at the goal or after
+  int moving_return = 0;            ///< moving unknown obstacles met at the goal or after
   double fixed_avoidance_outbound_s = 0.0;   ///< seconds
   double moving_avoidance_outbound_s = 0.0;  ///< seconds
   double fixed_avoidance_return_s = 0.0;     ///< seconds
   double moving_avoidance_return_s = 0.0;    ///< seconds
-  std::vector<UnknownObstacle> obstacles;    ///< every unknown obstacle met, by first sight
+  /// Every unknown obstacle met, one entry per tracker id and leg (Outbound; AtGoal or
+  /// Return, the leg of its first sighting after the goal), in order of first sight: at
+  /// most two entries per id.
+  std::vector<UnknownObstacle> obstacles;
 };
 
 /// The task state machine of one robot (see the file comment).
@@ -89,8 +98,9 @@ class TaskAgent {
   void pose(const Point& pose, double heading_rad, double velocity_mps, double now_s,
             double leg_progress = -1.0);
 
-  /// Adds or updates an unknown obstacle (see the file comment). `obstacle.leg` is ignored:
-  /// the agent sets it. Allowed in Outbound, AtGoal, Return.
+  /// Adds or updates the current leg's entry of an unknown obstacle (see the file comment).
+  /// `obstacle.leg` is ignored: the agent sets it. Allowed in Outbound, AtGoal, Return.
+  /// @param obstacle avoidance_time_s: running total on the current leg, seconds, >= 0
   /// Throws std::invalid_argument for a negative or non-finite avoidance time.
   void obstacle(const UnknownObstacle& obstacle, double now_s);
 
@@ -124,6 +134,7 @@ class TaskAgent {
   void require(bool allowed, const char* action) const;
   void advance_clock(double now_s);
   void finish(EndReason end, double now_s);
+  void tally();
   Leg leg() const;
 
   std::string robot_id_;

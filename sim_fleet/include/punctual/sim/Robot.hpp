@@ -169,7 +169,9 @@ class TaskSource {
 
 /// An unknown obstacle met on one leg of a task, as perception saw it.
 struct Encounter {
-  std::uint32_t id = 0;          ///< unique within the task (reported to the agent)
+  /// Tracker id reported to the agent: an obstacle of the way out met again on the way
+  /// back keeps its id (one encounter per leg, each with its own avoidance time).
+  std::uint32_t id = 0;
   Leg leg = Leg::Outbound;       ///< Outbound, or Return (goal dwell counts as return)
   std::uint32_t track = 0;       ///< perception track
   std::vector<std::uint32_t> merged;  ///< later tracks found to be the same fixed obstacle
@@ -309,6 +311,7 @@ class SimRobot {
   bool is_fleet_mate(const Track& track, double radius_m) const;
   void resolve_retired();
   Encounter* encounter_for(std::uint32_t track, Leg leg, const Vec2& where, bool create);
+  std::uint32_t encounter_id(std::uint32_t track, Leg leg, const Vec2& where, bool maybe_fixed);
   void refresh_class(Encounter& e) const;
   bool walked_off(const Track& track, const Encounter& e) const;
   void report(double t_s, bool force);

@@ -23,13 +23,14 @@ enum class Leg : std::uint8_t { Outbound = 0, AtGoal = 1, Return = 2, Done = 3 }
 /// "outbound" / "at_goal" / "return" / "done".
 const char* to_string(Leg leg);
 
-/// An unknown obstacle the robot met (not explained by the known map).
+/// An unknown obstacle the robot met on one leg (not explained by the known map). The same
+/// obstacle met on the way out and on the way back is two of these with the same id.
 struct UnknownObstacle {
-  std::uint32_t id = 0;        ///< tracker id, unique within the task
-  bool moving = false;         ///< classified moving (true) or fixed (false)
-  Leg leg = Leg::Outbound;     ///< where it was met
-  Point position;              ///< where it was first seen, metres
-  double avoidance_time_s = 0.0;  ///< time spent avoiding it, seconds
+  std::uint32_t id = 0;        ///< tracker id, the same obstacle's on both legs
+  bool moving = false;         ///< classified moving (true) or fixed (false) on this leg
+  Leg leg = Leg::Outbound;     ///< where it was met (AtGoal/Return: first seen after the goal)
+  Point position;              ///< where it was first seen on this leg, metres
+  double avoidance_time_s = 0.0;  ///< time spent avoiding it on this leg, seconds
 };
 
 /// A task was assigned and the robot starts moving.

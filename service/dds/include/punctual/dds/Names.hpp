@@ -94,7 +94,7 @@ inline constexpr std::size_t kMaxNameLength = 64;
 inline constexpr std::size_t kMaxSignatureLength = 32;
 /// Most known obstacles in a TaskStarted.
 inline constexpr std::size_t kMaxKnownObstacles = 256;
-/// Most unknown obstacles in a TaskProgress.
+/// Most unknown-obstacle entries (one per obstacle and leg) in a TaskProgress.
 inline constexpr std::size_t kMaxUnknownObstacles = 128;
 
 }  // namespace punctual::dds
