@@ -5,6 +5,7 @@
 punctual_add_test(punctual_store_tests
   SOURCES
     StoreContractTest.cpp
+    WriteBehindStoreTest.cpp
   LIBS punctual::store
 )
 

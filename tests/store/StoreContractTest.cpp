@@ -17,6 +17,7 @@
 #include <punctual/core/Statistics.hpp>
 #include <punctual/store/HistoryStore.hpp>
 #include <punctual/store/MemoryHistoryStore.hpp>
+#include <punctual/store/WriteBehindStore.hpp>
 
 #include "StoreTestData.hpp"
 
@@ -32,6 +33,18 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 struct MemoryFactory {
   static bool available(std::string*) { return true; }
   static std::unique_ptr<HistoryStore> make() { return std::make_unique<MemoryHistoryStore>(); }
+};
+
+// The write-behind store over `Inner`: the contract holds for what it answers from its copy
+// in memory, and for the durable store behind it once everything is written.
+template <typename Inner>
+struct WriteBehindFactory {
+  static bool available(std::string* why) { return Inner::available(why); }
+  static std::unique_ptr<HistoryStore> make() {
+    WriteBehindConfig c;
+    c.journal_dir = scratch_dir("write-behind-contract");
+    return std::make_unique<WriteBehindStore>(Inner::make(), MatchingRule{}, c);
+  }
 };
 
 template <typename Factory>
@@ -1105,8 +1118,12 @@ REGISTER_TYPED_TEST_SUITE_P(StoreContract, UnknownEnvironmentIsMadeOnFirstUseWit
 
 #ifdef PUNCTUAL_STORE_CONTRACT_PG
 INSTANTIATE_TYPED_TEST_SUITE_P(store_pg, StoreContract, ::testing::Types<PgFactory>);
+INSTANTIATE_TYPED_TEST_SUITE_P(store_pg_write_behind, StoreContract,
+                               ::testing::Types<WriteBehindFactory<PgFactory>>);
 #else
 INSTANTIATE_TYPED_TEST_SUITE_P(store_memory, StoreContract, ::testing::Types<MemoryFactory>);
+INSTANTIATE_TYPED_TEST_SUITE_P(store_write_behind, StoreContract,
+                               ::testing::Types<WriteBehindFactory<MemoryFactory>>);
 #endif
 
 }  // namespace

@@ -2,12 +2,34 @@
 /// Builders for store tests: routes, records, tasks and UTC instants.
 
 #include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <mutex>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <punctual/store/HistoryStore.hpp>
 
 namespace punctual::test {
+
+/// A new empty directory under the temporary folder, removed when the test program exits.
+inline std::string scratch_dir(const std::string& prefix) {
+  struct Scratch {
+    std::mutex mutex;
+    std::vector<std::string> dirs;
+    ~Scratch() {
+      std::error_code ignored;
+      for (const std::string& d : dirs) std::filesystem::remove_all(d, ignored);
+    }
+  };
+  static Scratch scratch;
+  std::string pattern = (std::filesystem::temp_directory_path() / (prefix + "-XXXXXX")).string();
+  if (::mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp " + pattern);
+  std::lock_guard<std::mutex> lock(scratch.mutex);
+  scratch.dirs.push_back(pattern);
+  return pattern;
+}
 
 /// Seconds since the epoch of a UTC calendar instant (proleptic Gregorian).
 inline double epoch_utc(int year, int month, int day, int hour = 0, int minute = 0,

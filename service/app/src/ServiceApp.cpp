@@ -1,8 +1,10 @@
 #include <punctual/app/ServiceApp.hpp>
 
+#include <chrono>
 #include <csignal>
 #include <exception>
 #include <stdexcept>
+#include <thread>
 #include <utility>
 
 #include <pthread.h>
@@ -17,6 +19,7 @@
 #include <punctual/dds/DdsServiceOutput.hpp>
 #include <punctual/engine/PredictionEngine.hpp>
 #include <punctual/store/PgHistoryStore.hpp>
+#include <punctual/store/WriteBehindStore.hpp>
 
 namespace punctual {
 
@@ -54,7 +57,17 @@ class ServiceApp::Impl {
               config.engine.prediction.tmo_policy == TmoPolicy::Fixed ? "fixed" : "observed",
               to_string(config.engine.predictor), config.engine.probability.risk_threshold,
               config.engine.early_warning.enabled);
-    store = std::make_unique<PgHistoryStore>(config.database);
+    database = connect(config);
+    if (config.write_behind) {
+      WriteBehindConfig journal = config.journal;
+      journal.journal_dir = journal_dir_for(config);
+      log->info("event=write_behind journal_dir=\"{}\"", journal.journal_dir);
+      write_behind =
+          std::make_unique<WriteBehindStore>(*database, config.engine.matching, journal, log);
+      store = write_behind.get();
+    } else {
+      store = database.get();
+    }
     for (const Environment& env : config.environments) store->put_environment(env);
     participant = std::make_unique<DdsParticipant>(config.dds);
     DdsServiceOutputOptions topics;
@@ -102,11 +115,38 @@ class ServiceApp::Impl {
     engine.reset();
     output.reset();
     participant.reset();
-    store.reset();
+    if (write_behind) {
+      // What PostgreSQL has not taken yet stays in the journal for the next start.
+      if (!write_behind->flush(std::chrono::seconds(5))) {
+        const WriteBehindStats w = write_behind->stats();
+        log->warn("event=write_behind_pending entries={} journal_dir_kept=true", w.pending);
+      }
+    }
+    store = nullptr;
+    write_behind.reset();
+    database.reset();
+  }
+
+  // PostgreSQL, waited for up to database.start_wait_s (retrying every second).
+  std::unique_ptr<PgHistoryStore> connect(const ServiceConfig& config) {
+    const auto deadline = std::chrono::steady_clock::now() +
+                          std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                              std::chrono::duration<double>(config.database_start_wait_s));
+    for (;;) {
+      try {
+        return std::make_unique<PgHistoryStore>(config.database);
+      } catch (const StoreError& e) {
+        if (std::chrono::steady_clock::now() >= deadline) throw;
+        log->warn("event=store_unavailable op=connect retry_in_s=1 error=\"{}\"", e.what());
+        std::this_thread::sleep_for(std::chrono::seconds(1));
+      }
+    }
   }
 
   std::shared_ptr<spdlog::logger> log;
-  std::unique_ptr<PgHistoryStore> store;
+  std::unique_ptr<PgHistoryStore> database;
+  std::unique_ptr<WriteBehindStore> write_behind;
+  HistoryStore* store = nullptr;  ///< write_behind, or database when writes are synchronous
   std::unique_ptr<DdsParticipant> participant;
   std::unique_ptr<DdsServiceOutputWriter> output;
   std::unique_ptr<PredictionEngine> engine;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -217,14 +218,25 @@ ServiceConfig parse_service_config(const std::string& yaml_text, const std::stri
   c.dds.name = "punctual-service";
   if (!root || root.IsNull()) return c;
   check_keys(root, "",
-             {"database", "dds", "prediction", "probability", "early_warning", "matching",
-              "environments", "logging", "engine"});
+             {"database", "store", "dds", "prediction", "probability", "early_warning",
+              "matching", "environments", "logging", "engine"});
 
   if (const YAML::Node db = root["database"]) {
-    check_keys(db, "database", {"conninfo", "connect_timeout_s", "application_name"});
+    check_keys(db, "database",
+               {"conninfo", "connect_timeout_s", "application_name", "start_wait_s"});
+    read(db, "start_wait_s", "database", c.database_start_wait_s, "a number of seconds");
     read(db, "conninfo", "database", c.database.conninfo, "a string");
     read(db, "connect_timeout_s", "database", c.database.connect_timeout_s, "an integer");
     read(db, "application_name", "database", c.database.application_name, "a string");
+  }
+  if (const YAML::Node st = root["store"]) {
+    check_keys(st, "store", {"write_behind", "journal_dir", "remembered_tasks", "max_queued"});
+    read(st, "write_behind", "store", c.write_behind, "true or false");
+    if (read(st, "journal_dir", "store", c.journal.journal_dir, "a path")) {
+      c.journal.journal_dir = resolve(c.journal.journal_dir, base_dir);
+    }
+    read(st, "remembered_tasks", "store", c.journal.remembered_tasks, "a count");
+    read(st, "max_queued", "store", c.journal.max_queued, "a count");
   }
   if (const YAML::Node d = root["dds"]) {
     check_keys(d, "dds",
@@ -380,6 +392,7 @@ ServiceConfig load_service_config(const std::string& path) {
 
 void apply_overrides(ServiceConfig& c, const ConfigOverrides& o) {
   if (o.database) c.database.conninfo = *o.database;
+  if (o.journal_dir) c.journal.journal_dir = *o.journal_dir;
   if (o.domain_id) c.dds.domain_id = *o.domain_id;
   if (o.qos_profiles) c.dds.profiles_file = *o.qos_profiles;
   if (o.participant_profile) c.dds.participant_profile = *o.participant_profile;
@@ -423,8 +436,31 @@ void apply_overrides(ServiceConfig& c, const ConfigOverrides& o) {
   }
 }
 
+std::string journal_dir_for(const ServiceConfig& c) {
+  if (!c.journal.journal_dir.empty()) return c.journal.journal_dir;
+  const char* state = std::getenv("STATE_DIRECTORY");
+  const std::string root = state != nullptr && *state != '\0' ? state : "/var/tmp";
+  std::uint64_t h = 1469598103934665603ULL;  // FNV-1a of the conninfo
+  for (unsigned char ch : c.database.conninfo) h = (h ^ ch) * 1099511628211ULL;
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  return root + "/punctual-journal/" + c.database.application_name + "-" + hex;
+}
+
 void validate_config(const ServiceConfig& c) {
   if (c.database.connect_timeout_s < 1) fail("database.connect_timeout_s", "must be >= 1");
+  if (!std::isfinite(c.database_start_wait_s) || c.database_start_wait_s < 0.0) {
+    fail("database.start_wait_s", "must be finite and >= 0");
+  }
+  if (c.write_behind) {
+    try {
+      WriteBehindConfig journal = c.journal;
+      journal.journal_dir = journal_dir_for(c);
+      validate_config(journal);
+    } catch (const std::invalid_argument& e) {
+      fail("store", e.what());
+    }
+  }
   if (c.database.application_name.empty()) {
     fail("database.application_name", "must not be empty");
   }
@@ -472,7 +508,7 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
   CLI::App app{"punctual-service: predicts whether warehouse robots will miss their task "
                "deadlines, from the history of earlier runs of the same route."};
   std::string config_file;
-  std::string database, qos, profile, partition, policy, level;
+  std::string database, qos, profile, partition, policy, level, journal_dir;
   int domain = 0;
   long long min_history = 0;
   double tolerance = 0.0, tmo_each = 0.0;
@@ -483,6 +519,9 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
   app.add_option("-c,--config", config_file, "YAML configuration (see deploy/service.yaml)");
   auto* o_db = app.add_option("--database", database,
                               "libpq connection string; empty: PG* environment variables");
+  auto* o_journal = app.add_option(
+      "--journal-dir", journal_dir,
+      "write-behind journal directory (store.journal_dir); one service per directory");
   auto* o_domain = app.add_option("--domain", domain, "DDS domain id (0..232)");
   auto* o_qos = app.add_option("--qos-profiles", qos, "Fast DDS QoS profiles XML file");
   auto* o_profile = app.add_option("--participant-profile", profile,
@@ -523,6 +562,7 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
                                                : load_service_config(config_file);
     ConfigOverrides o;
     if (o_db->count() > 0) o.database = database;
+    if (o_journal->count() > 0) o.journal_dir = journal_dir;
     if (o_domain->count() > 0) o.domain_id = domain;
     if (o_qos->count() > 0) o.qos_profiles = qos;
     if (o_profile->count() > 0) o.participant_profile = profile;

@@ -23,6 +23,7 @@
 #include <punctual/store/MemoryHistoryStore.hpp>
 
 #include "Journal.hpp"
+#include "StoreValidation.hpp"
 
 namespace punctual {
 
@@ -153,8 +154,13 @@ class WriteBehindStore::Impl {
 
  private:
   void open_directory() {
-    if (::mkdir(config_.journal_dir.c_str(), 0750) != 0 && errno != EEXIST) {
-      throw StoreError("journal: cannot create " + config_.journal_dir + ": " + errno_text());
+    // mkdir -p
+    for (std::size_t at = 1; at != std::string::npos;) {
+      at = config_.journal_dir.find('/', at + 1);
+      const std::string part = config_.journal_dir.substr(0, at);
+      if (::mkdir(part.c_str(), 0750) != 0 && errno != EEXIST) {
+        throw StoreError("journal: cannot create " + part + ": " + errno_text());
+      }
     }
     const std::string lock_path = config_.journal_dir + "/lock";
     lock_fd_ = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0640);
@@ -416,6 +422,12 @@ WriteBehindStore::WriteBehindStore(HistoryStore& durable, const MatchingRule& ru
                                    std::shared_ptr<spdlog::logger> logger)
     : impl_(std::make_unique<Impl>(durable, rule, std::move(config), std::move(logger))) {}
 
+WriteBehindStore::WriteBehindStore(std::unique_ptr<HistoryStore> durable, const MatchingRule& rule,
+                                   WriteBehindConfig config,
+                                   std::shared_ptr<spdlog::logger> logger)
+    : owned_(std::move(durable)),
+      impl_(std::make_unique<Impl>(*owned_, rule, std::move(config), std::move(logger))) {}
+
 WriteBehindStore::~WriteBehindStore() = default;
 
 bool WriteBehindStore::flush(std::chrono::milliseconds timeout) { return impl_->flush(timeout); }
@@ -519,6 +531,7 @@ std::optional<TaskRow> WriteBehindStore::task(const std::string& task_id) {
 std::vector<TaskRow> WriteBehindStore::open_tasks() { return impl_->copy().open_tasks(); }
 
 EnvironmentSummary WriteBehindStore::summary(const std::string& environment) {
+  store_detail::require_id(environment, "environment");
   return impl_->summary(environment);
 }
 

@@ -11,12 +11,23 @@
 #include <punctual/dds/DdsParticipant.hpp>
 #include <punctual/engine/EngineConfig.hpp>
 #include <punctual/store/PgHistoryStore.hpp>
+#include <punctual/store/WriteBehindStore.hpp>
 
 namespace punctual {
 
 /// Everything punctual-service is configured with.
 struct ServiceConfig {
   PgStoreConfig database;   ///< YAML "database"
+  /// YAML "database.start_wait_s": how long the service waits for PostgreSQL at start
+  /// (retrying every second) before it gives up; 0: not at all. Seconds.
+  double database_start_wait_s = 0.0;
+  /// YAML "store.write_behind": writes go through the journal to PostgreSQL behind the
+  /// event path (WriteBehindStore); false: each write waits for PostgreSQL.
+  bool write_behind = true;
+  /// YAML "store": journal_dir, remembered_tasks, max_queued. An empty journal_dir is
+  /// made from $STATE_DIRECTORY (systemd), else /var/tmp, and the database's conninfo
+  /// (journal_dir_for()).
+  WriteBehindConfig journal;
   DdsConfig dds;            ///< YAML "dds"
   /// YAML "prediction" (with "predictor"), "probability", "early_warning", "matching" and
   /// each environment's "auxiliary" setting.
@@ -30,6 +41,7 @@ struct ServiceConfig {
 /// Values given on the command line; each set one replaces the file's.
 struct ConfigOverrides {
   std::optional<std::string> database;      ///< --database: libpq conninfo
+  std::optional<std::string> journal_dir;   ///< --journal-dir: store.journal_dir
   std::optional<int> domain_id;             ///< --domain
   std::optional<std::string> qos_profiles;  ///< --qos-profiles: XML file
   std::optional<std::string> participant_profile;  ///< --participant-profile
@@ -60,6 +72,11 @@ ServiceConfig load_service_config(const std::string& path);
 /// Applies command-line overrides. Throws std::invalid_argument naming the flag for a
 /// malformed value (e.g. --tmo-policy sometimes).
 void apply_overrides(ServiceConfig& config, const ConfigOverrides& overrides);
+
+/// The journal directory a config uses: store.journal_dir, else
+/// <$STATE_DIRECTORY or /var/tmp>/punctual-journal/<application name>-<hash of conninfo>,
+/// so that services on different databases never share one.
+std::string journal_dir_for(const ServiceConfig& config);
 
 /// Throws std::invalid_argument naming the field when the config cannot run.
 void validate_config(const ServiceConfig& config);

@@ -73,6 +73,9 @@ class WriteBehindStore final : public HistoryStore {
   /// @param rule the matching rule of the engine, for the copy in memory
   WriteBehindStore(HistoryStore& durable, const MatchingRule& rule, WriteBehindConfig config,
                    std::shared_ptr<spdlog::logger> logger = nullptr);
+  /// The same, owning the durable store.
+  WriteBehindStore(std::unique_ptr<HistoryStore> durable, const MatchingRule& rule,
+                   WriteBehindConfig config, std::shared_ptr<spdlog::logger> logger = nullptr);
   /// Stops the writer (what is not written stays in the journal for the next start).
   ~WriteBehindStore() override;
   WriteBehindStore(const WriteBehindStore&) = delete;
@@ -111,6 +114,7 @@ class WriteBehindStore final : public HistoryStore {
 
  private:
   class Impl;
+  std::unique_ptr<HistoryStore> owned_;  ///< the durable store when owned; outlives impl_
   std::unique_ptr<Impl> impl_;
 };
 
