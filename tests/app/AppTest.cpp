@@ -729,6 +729,9 @@ TEST_F(EndToEnd, AKilledServiceResumesAndLosesOrDuplicatesNoHistoryRow) {
   TaskAssignment a3{"f3", e2e_route(), kKnown, 110.0};
   TaskAssignment a4{"f4", e2e_route(), kKnown, 110.0};
   TaskAssignment a5{"f5", e2e_route(), kKnown, 110.0};
+  // f3 is predicted from the history as it is when it starts (paper III-A), also after the
+  // restart: without the records f1 and f2 leave while it runs.
+  const auto history_at_f3_start = model;
   const Trip l5{"r5", 42.0, 61.0};
   for (const auto& [robot, task] : {std::pair{"r3", &a3}, {"r4", &a4}, {"r5", &a5}}) {
     clock_s += 1000.0;
@@ -763,7 +766,8 @@ TEST_F(EndToEnd, AKilledServiceResumesAndLosesOrDuplicatesNoHistoryRow) {
   // f3 reaches its goal after the restart: predicted from the resumed cache.
   TaskAgent& r3 = fleet->robot("r3");
   r3.goal_reached(starts["f3"] + l3.cet_s);
-  const Prediction p3 = model.expect(goal_state(l3));
+  const Prediction p3 = history_at_f3_start.expect(goal_state(l3));
+  EXPECT_EQ(p3.history_count, 3u);
   const auto got3 = observer->prediction("f3");
   ASSERT_TRUE(got3);
   expect_near(got3->prediction, p3);
@@ -777,8 +781,12 @@ TEST_F(EndToEnd, AKilledServiceResumesAndLosesOrDuplicatesNoHistoryRow) {
   run({"r0", 40.5, 60.5}, "n1");
   run({"r1", 41.5, 60.0}, "n2");
 
-  // Every history row once: h1-h3, f1-f3, f5, n1-n2 (f4 was cancelled).
+  // Every history row once: h1-h3, f1-f3, f5, n1-n2 (f4 was cancelled). The rows are
+  // written behind the event path: waited for.
   EXPECT_EQ(model.history.size(), 9u);
+  EXPECT_TRUE(eventually([&] {
+    return db->scalar("SELECT count(*) FROM tasks WHERE state = 'finished'") == 10;
+  }));
   EXPECT_EQ(db->scalar("SELECT count(*) FROM history"), 9);
   EXPECT_EQ(db->scalar("SELECT count(DISTINCT task_id) FROM history"), 9);
   EXPECT_EQ(db->scalar("SELECT count(*) FROM tasks"), 10);
