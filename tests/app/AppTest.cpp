@@ -704,6 +704,81 @@ TEST_F(PredictorsEndToEnd, ARestartedServiceRepublishesTheNewFieldsUnchanged) {
 
 // punctual-service as a child process, killed with SIGKILL while tasks are in flight and
 // started again over the same database.
+// PostgreSQL stopped mid-run, and the service killed while it is away: every task still
+// gets its prediction and its outcome, and once PostgreSQL is back every row is there once.
+TEST_F(EndToEnd, APostgresOutageAndAKillDuringItLoseAndDuplicateNothing) {
+  if (auto why = test::OwnCluster::unavailable()) {
+    FAIL() << "a stoppable PostgreSQL is needed: " << *why;
+  }
+  test::OwnCluster pg;
+  const std::string journal = ::testing::TempDir() + "punctual-outage-" + partition;
+  const std::vector<std::string> argv = {
+      PUNCTUAL_SERVICE_BIN, "--database", pg.conninfo(), "--journal-dir", journal,
+      "--database-start-wait", "60", "--domain", std::to_string(test::test_domain()),
+      "--partition", partition, "--qos-profiles", test::profiles_file(),
+      "--participant-profile", "punctual_participant_local", "--min-history", "2",
+      "--log-level", "info"};
+  model.config.min_history = 2;
+  auto service = std::make_unique<Child>(argv);
+  ASSERT_TRUE(service->wait_for_line("event=ready"));
+  connect();
+  run({"r0", 40.0, 60.0}, "before-1");
+  run({"r0", 42.0, 61.0}, "before-2");
+  ASSERT_TRUE(eventually([&] { return pg.scalar("SELECT count(*) FROM history") == 2; }));
+
+  pg.stop();
+  // While PostgreSQL is away: whole tasks, predicted and judged as usual.
+  for (int i = 0; i < 6; ++i) {
+    run({"r" + std::to_string(1 + i % 3), 40.0 + i, 60.0 + i}, "during-" + std::to_string(i));
+  }
+  ASSERT_TRUE(service->wait_for_line("event=store_unavailable", 10s));
+  // Two more in flight (one at its goal), then the service dies, PostgreSQL still away.
+  const Trip k1{"r4", 41.0, 60.5}, k2{"r5", 43.0, 61.5};
+  to_goal(k1, "killed-1");
+  const Prediction p1 = model.expect(goal_state(k1));
+  ASSERT_TRUE(observer->prediction("killed-1"));
+  const auto history_at_k2_start = model;
+  clock_s += 1000.0;
+  starts["killed-2"] = clock_s;
+  fleet->robot("r5").start(TaskAssignment{"killed-2", e2e_route(), kKnown, 110.0}, clock_s);
+  ASSERT_TRUE(service->wait_for_line("event=task_started task=killed-2"));
+  service->kill_now();
+
+  // Restarted while PostgreSQL is still away: it waits for it, then replays its journal.
+  service = std::make_unique<Child>(argv);
+  ASSERT_TRUE(service->wait_for_line("event=store_unavailable op=connect", 20s));
+  pg.start();
+  ASSERT_TRUE(service->wait_for_line("event=journal_replayed", 60s));
+  ASSERT_TRUE(service->wait_for_line("event=ready tasks_in_flight=2", 20s));
+  ASSERT_TRUE(fleet->writer.wait_for_readers(2, 15s));
+  ASSERT_TRUE(observer->prediction("killed-1", 2));  // republished, unchanged
+  to_home(k1, "killed-1", p1);
+  ASSERT_TRUE(observer->outcome("killed-1"));
+  TaskAgent& r5 = fleet->robot("r5");
+  r5.goal_reached(starts["killed-2"] + k2.cet_s);
+  const Prediction p2 = history_at_k2_start.expect(goal_state(k2));
+  const auto got2 = observer->prediction("killed-2");
+  ASSERT_TRUE(got2);
+  expect_near(got2->prediction, p2);
+  to_home(k2, "killed-2", p2);
+  ASSERT_TRUE(observer->outcome("killed-2"));
+  run({"r0", 40.5, 60.5}, "after-1");
+
+  // Every task once, finished; every history row once.
+  ASSERT_TRUE(eventually([&] {
+    return pg.scalar("SELECT count(*) FROM tasks WHERE state = 'finished'") == 11;
+  }, 30s));
+  EXPECT_EQ(pg.scalar("SELECT count(*) FROM tasks"), 11);
+  EXPECT_EQ(model.history.size(), 11u);
+  EXPECT_EQ(pg.scalar("SELECT count(*) FROM history"), 11);
+  EXPECT_EQ(pg.scalar("SELECT count(DISTINCT task_id) FROM history"), 11);
+  EXPECT_EQ(pg.scalar("SELECT count(*) FROM tasks WHERE prediction IS NOT NULL"), 11);
+  EXPECT_EQ(pg.scalar("SELECT tasks_finished FROM environments WHERE id = '" +
+                      std::string(kEnv) + "'"),
+            11);
+  EXPECT_EQ(service->terminate(), 0);
+}
+
 TEST_F(EndToEnd, AKilledServiceResumesAndLosesOrDuplicatesNoHistoryRow) {
   const std::vector<std::string> argv = {
       PUNCTUAL_SERVICE_BIN, "--database", db->conninfo(), "--domain",

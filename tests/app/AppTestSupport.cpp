@@ -73,8 +73,11 @@ FreshDatabase::~FreshDatabase() {
   PQclear(r);
 }
 
-std::vector<std::vector<std::string>> FreshDatabase::rows(const std::string& sql) const {
-  Connection c(conninfo_);
+namespace {
+
+std::vector<std::vector<std::string>> query_rows(const std::string& conninfo,
+                                                const std::string& sql) {
+  Connection c(conninfo);
   if (!c.ok()) throw std::runtime_error("PostgreSQL: " + c.error());
   PGresult* r = PQexec(c.conn, sql.c_str());
   if (PQresultStatus(r) != PGRES_TUPLES_OK) {
@@ -92,11 +95,90 @@ std::vector<std::vector<std::string>> FreshDatabase::rows(const std::string& sql
   return out;
 }
 
-long long FreshDatabase::scalar(const std::string& sql) const {
-  const auto r = rows(sql);
+long long query_scalar(const std::string& conninfo, const std::string& sql) {
+  const auto r = query_rows(conninfo, sql);
   if (r.size() != 1 || r[0].size() != 1) throw std::runtime_error(sql + ": not one value");
   return std::stoll(r[0][0]);
 }
+
+}  // namespace
+
+std::vector<std::vector<std::string>> FreshDatabase::rows(const std::string& sql) const {
+  return query_rows(conninfo_, sql);
+}
+
+long long FreshDatabase::scalar(const std::string& sql) const {
+  return query_scalar(conninfo_, sql);
+}
+
+// ---- OwnCluster --------------------------------------------------------------------------
+
+namespace {
+
+int run_quiet(const std::string& command) {
+  const int status = std::system((command + " >/dev/null 2>&1").c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+bool port_taken(int port) {
+  if (::access(("/var/run/postgresql/.s.PGSQL." + std::to_string(port)).c_str(), F_OK) == 0) {
+    return true;
+  }
+  return run_quiet("bash -c 'exec 3<>/dev/tcp/127.0.0.1/" + std::to_string(port) + "'") == 0;
+}
+
+}  // namespace
+
+std::optional<std::string> OwnCluster::unavailable() {
+  if (::geteuid() != 0) return std::string("pg_createcluster needs root");
+  if (run_quiet("command -v pg_createcluster") != 0) {
+    return std::string("pg_createcluster not found (package postgresql-common)");
+  }
+  return std::nullopt;
+}
+
+OwnCluster::OwnCluster() {
+  if (auto why = unavailable()) throw std::runtime_error(*why);
+  std::random_device rd;
+  name_ = "punctual_test_" + std::to_string(::getpid()) + "_" + std::to_string(rd() % 100000);
+  int port = 20000 + static_cast<int>(rd() % 20000);
+  while (port_taken(port)) ++port;
+  port_ = port;
+  // trust: the test connects as postgres from root over the cluster's own socket.
+  if (run_quiet("pg_createcluster 15 " + name_ + " -p " + std::to_string(port_) +
+                " --start -- --auth=trust") != 0) {
+    throw std::runtime_error("pg_createcluster 15 " + name_ + " failed");
+  }
+  if (!eventually([&] { return run_quiet("pg_isready -q -h /var/run/postgresql -p " +
+                                         std::to_string(port_)) == 0; },
+                  std::chrono::seconds(30))) {
+    throw std::runtime_error("cluster " + name_ + " did not start");
+  }
+  Connection c("host=/var/run/postgresql port=" + std::to_string(port_) +
+               " user=postgres dbname=postgres");
+  if (!c.ok()) throw std::runtime_error("PostgreSQL: " + c.error());
+  exec_or_throw(c.conn, "CREATE DATABASE punctual");
+  conninfo_ = "host=/var/run/postgresql port=" + std::to_string(port_) +
+              " user=postgres dbname=punctual connect_timeout=2";
+}
+
+OwnCluster::~OwnCluster() {
+  if (!name_.empty()) run_quiet("pg_dropcluster --stop 15 " + name_);
+}
+
+void OwnCluster::stop() {
+  if (run_quiet("pg_ctlcluster 15 " + name_ + " stop -m fast") != 0) {
+    throw std::runtime_error("pg_ctlcluster stop " + name_ + " failed");
+  }
+}
+
+void OwnCluster::start() {
+  if (run_quiet("pg_ctlcluster 15 " + name_ + " start") != 0) {
+    throw std::runtime_error("pg_ctlcluster start " + name_ + " failed");
+  }
+}
+
+long long OwnCluster::scalar(const std::string& sql) const { return query_scalar(conninfo_, sql); }
 
 int test_domain() {
   const char* v = std::getenv("PUNCTUAL_TEST_DOMAIN");

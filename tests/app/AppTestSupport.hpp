@@ -55,6 +55,34 @@ class FreshDatabase {
   std::string conninfo_;
 };
 
+/// A PostgreSQL 15 cluster of the test's own (pg_createcluster, as root, on a free port),
+/// which the test can stop and start; dropped on destruction. For fault tests: the shared
+/// server of the test run (pg_virtualenv) must not be stopped.
+class OwnCluster {
+ public:
+  /// Why no such cluster can be made here; nullopt when it can.
+  static std::optional<std::string> unavailable();
+  /// Creates and starts the cluster and a database "punctual" in it; throws on failure.
+  OwnCluster();
+  ~OwnCluster();
+  OwnCluster(const OwnCluster&) = delete;
+  OwnCluster& operator=(const OwnCluster&) = delete;
+
+  /// Stops the server (fast shutdown: connections are cut).
+  void stop();
+  /// Starts it again.
+  void start();
+  /// libpq conninfo of its database.
+  const std::string& conninfo() const { return conninfo_; }
+  /// Runs a query returning one integer (the server must be up).
+  long long scalar(const std::string& sql) const;
+
+ private:
+  std::string name_;
+  int port_ = 0;
+  std::string conninfo_;
+};
+
 /// PUNCTUAL_TEST_DOMAIN, default 143.
 int test_domain();
 /// The domain after it (mod 233), for a test that must not share its domain with other

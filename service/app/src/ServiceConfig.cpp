@@ -393,6 +393,7 @@ ServiceConfig load_service_config(const std::string& path) {
 void apply_overrides(ServiceConfig& c, const ConfigOverrides& o) {
   if (o.database) c.database.conninfo = *o.database;
   if (o.journal_dir) c.journal.journal_dir = *o.journal_dir;
+  if (o.database_start_wait_s) c.database_start_wait_s = *o.database_start_wait_s;
   if (o.domain_id) c.dds.domain_id = *o.domain_id;
   if (o.qos_profiles) c.dds.profiles_file = *o.qos_profiles;
   if (o.participant_profile) c.dds.participant_profile = *o.participant_profile;
@@ -522,6 +523,10 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
   auto* o_journal = app.add_option(
       "--journal-dir", journal_dir,
       "write-behind journal directory (store.journal_dir); one service per directory");
+  double start_wait = 0.0;
+  auto* o_start_wait = app.add_option(
+      "--database-start-wait", start_wait,
+      "seconds to wait for PostgreSQL at start (database.start_wait_s)");
   auto* o_domain = app.add_option("--domain", domain, "DDS domain id (0..232)");
   auto* o_qos = app.add_option("--qos-profiles", qos, "Fast DDS QoS profiles XML file");
   auto* o_profile = app.add_option("--participant-profile", profile,
@@ -563,6 +568,7 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
     ConfigOverrides o;
     if (o_db->count() > 0) o.database = database;
     if (o_journal->count() > 0) o.journal_dir = journal_dir;
+    if (o_start_wait->count() > 0) o.database_start_wait_s = start_wait;
     if (o_domain->count() > 0) o.domain_id = domain;
     if (o_qos->count() > 0) o.qos_profiles = qos;
     if (o_profile->count() > 0) o.participant_profile = profile;

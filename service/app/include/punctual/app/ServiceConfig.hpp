@@ -42,6 +42,7 @@ struct ServiceConfig {
 struct ConfigOverrides {
   std::optional<std::string> database;      ///< --database: libpq conninfo
   std::optional<std::string> journal_dir;   ///< --journal-dir: store.journal_dir
+  std::optional<double> database_start_wait_s;  ///< --database-start-wait: seconds
   std::optional<int> domain_id;             ///< --domain
   std::optional<std::string> qos_profiles;  ///< --qos-profiles: XML file
   std::optional<std::string> participant_profile;  ///< --participant-profile
