@@ -12,6 +12,26 @@ database:
   conninfo: ""
   connect_timeout_s: 5
   application_name: punctual-service
+  # Seconds to wait for PostgreSQL at start, retrying every second (0: fail at once). A
+  # service restarted during an outage waits here, then replays its journal.
+  # Flag: --database-start-wait.
+  start_wait_s: 60
+
+store:
+  # true: every write is applied in memory, appended to the journal and written to
+  # PostgreSQL by a writer thread behind the event path, retried with backoff while
+  # PostgreSQL is away (a prediction never waits for a write; nothing is lost while
+  # PostgreSQL is down). false: each write waits for PostgreSQL, and fails while it is away.
+  write_behind: true
+  # The journal's folder; one service per folder (locked). Empty: $STATE_DIRECTORY
+  # (systemd StateDirectory=), else /var/tmp, then punctual-journal/<application_name>-
+  # <hash of the conninfo>. Flag: --journal-dir.
+  journal_dir: ""
+  # Ended tasks kept in memory beside the open ones (replays of their events recognised).
+  remembered_tasks: 20000
+  # Journal entries held in memory while PostgreSQL is away; beyond, the journal file on
+  # disk is the queue (bounded only by the disk: a full disk fails the write, logged).
+  max_queued: 200000
 
 dds:
   domain_id: 0

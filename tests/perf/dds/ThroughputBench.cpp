@@ -5,9 +5,11 @@
 // own participant feeding a PredictionEngine (dispatch thread, logging at info into a null
 // sink) that publishes through a DdsServiceOutputWriter; an agent participant with one
 // DdsAgentEventWriter for every robot; a dashboard participant that receives the
-// predictions. The two paths differ only in the engine's HistoryStore: MemoryHistoryStore
-// or PgHistoryStore on a database made for the run (through the PG* variables; dropped at
-// the end).
+// predictions. The three paths differ only in the engine's HistoryStore: MemoryHistoryStore,
+// PgHistoryStore (each write waits for PostgreSQL) or WriteBehindStore over a PgHistoryStore
+// (the service's default: writes journaled and written behind), on a database made for the
+// run (through the PG* variables; dropped at the end). After the waves the write-behind
+// path's queue is drained and the time that takes is printed with its rows in PostgreSQL.
 //
 // A wave: every robot starts a task (TaskStarted for all, then wait until the engine has
 // applied them: each start reads the route's statistics and auxiliary records from the
@@ -24,6 +26,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <stdexcept>
 #include <exception>
 #include <map>
 #include <memory>
@@ -41,6 +44,7 @@
 #include <punctual/engine/PredictionEngine.hpp>
 #include <punctual/store/MemoryHistoryStore.hpp>
 #include <punctual/store/PgHistoryStore.hpp>
+#include <punctual/store/WriteBehindStore.hpp>
 
 #include "BenchSupport.hpp"
 
@@ -226,7 +230,8 @@ class Path {
 /// A database for the run, through the PG* variables; dropped on destruction.
 class BenchDatabase {
  public:
-  BenchDatabase() : name_("punctual_bench_tp_" + std::to_string(::getpid())) {
+  explicit BenchDatabase(const std::string& suffix = "")
+      : name_("punctual_bench_tp_" + std::to_string(::getpid()) + suffix) {
     exec("CREATE DATABASE " + name_);
   }
   ~BenchDatabase() {
@@ -306,18 +311,36 @@ int main(int argc, char** argv) {
     pg_config.conninfo = db.conninfo();
     pg_config.application_name = "punctual-bench-throughput";
     punctual::PgHistoryStore postgres(pg_config);
+    BenchDatabase behind_db("_wb");
+    punctual::PgStoreConfig behind_config = pg_config;
+    behind_config.conninfo = behind_db.conninfo();
+    punctual::PgHistoryStore behind_durable(behind_config);
+    char journal_dir[] = "/tmp/punctual-bench-journal-XXXXXX";
+    if (::mkdtemp(journal_dir) == nullptr) throw std::runtime_error("mkdtemp");
+    punctual::WriteBehindConfig journal;
+    journal.journal_dir = journal_dir;
+    auto quiet = std::make_shared<spdlog::logger>("bench", std::make_shared<spdlog::sinks::null_sink_mt>());
+    punctual::WriteBehindStore behind(behind_durable, punctual::MatchingRule{}, journal, quiet);
     {
       const std::string tag = "bench_tp_" + std::to_string(::getpid());
       Path in_memory(memory, domain, profiles, tag + "_mem", routes);
       Path in_postgres(postgres, domain + 1, profiles, tag + "_pg", routes);
-      Totals m, p;
+      Path in_behind(behind, domain + 2, profiles, tag + "_wb", routes);
+      Totals m, p, wb;
       for (int w = 0; w < waves; ++w) {
         const Wave a = in_memory.wave(w, robots);
         const Wave b = in_postgres.wave(w, robots);
+        const Wave c = in_behind.wave(w, robots);
         if (w == 0) continue;  // learning mode, warm-up
         m.add(a);
         p.add(b);
+        wb.add(c);
       }
+      const auto drain_start = std::chrono::steady_clock::now();
+      const bool drained = behind.flush(std::chrono::seconds(120));
+      const double drain_s = std::chrono::duration<double>(std::chrono::steady_clock::now() -
+                                                           drain_start)
+                                 .count();
       std::printf("punctual-bench-throughput: %d robots on %d routes report at once, %d waves "
                   "(the first is a warm-up), medians; UDPv4 loopback, dispatch thread\n",
                   robots, routes, waves);
@@ -330,10 +353,29 @@ int main(int argc, char** argv) {
       };
       row("memory", m);
       row("postgres", p);
+      row("behind", wb);
       std::printf("postgres / memory: starts x%.2f, predictions x%.2f, finishes x%.2f "
                   "(rates: below 1 is slower)\n",
                   median(p.start) / median(m.start), median(p.predict) / median(m.predict),
                   median(p.finish) / median(m.finish));
+      std::printf("behind / memory: starts x%.2f, predictions x%.2f, finishes x%.2f; "
+                  "latency p99 x%.2f\n",
+                  median(wb.start) / median(m.start), median(wb.predict) / median(m.predict),
+                  median(wb.finish) / median(m.finish),
+                  punctual::bench::percentile(wb.latency, 0.99) /
+                      punctual::bench::percentile(m.latency, 0.99));
+      std::printf("behind / postgres: finishes x%.2f; latency p99 x%.2f\n",
+                  median(wb.finish) / median(p.finish),
+                  punctual::bench::percentile(wb.latency, 0.99) /
+                      punctual::bench::percentile(p.latency, 0.99));
+      const punctual::WriteBehindStats ws = behind.stats();
+      std::printf("write-behind: drained=%s in %.2f s after the last wave; written=%llu "
+                  "retries=%llu failed=%llu pending=%llu\n",
+                  drained ? "yes" : "no", drain_s,
+                  static_cast<unsigned long long>(ws.written),
+                  static_cast<unsigned long long>(ws.retries),
+                  static_cast<unsigned long long>(ws.failed),
+                  static_cast<unsigned long long>(ws.pending));
       const punctual::EngineStats sm = in_memory.stats();
       const punctual::EngineStats sp = in_postgres.stats();
       std::printf("engine check: memory predictions=%llu rejected=%llu store_errors=%llu; "
