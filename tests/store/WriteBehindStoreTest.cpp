@@ -9,8 +9,10 @@
 #include <atomic>
 #include <chrono>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -141,6 +143,15 @@ void run_task(HistoryStore& s, const std::string& id, double at_s, double pt_s, 
   r.mean_velocity_mps = 0.8;
   r.known_obstacles = {};
   ASSERT_TRUE(s.finish_task(r, book_outcome(r, p), MatchingRule{}));
+}
+
+bool eventually_true(const std::function<bool()>& done, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!done()) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(1ms);
+  }
+  return true;
 }
 
 WriteBehindConfig config_in(const std::string& dir) {
@@ -307,6 +318,29 @@ TEST(WriteBehindStore, BeyondTheMemoryQueueTheJournalIsTheQueue) {
   const auto records = durable.inner.route_records(the_route(), MatchingRule{});
   ASSERT_EQ(records.size(), 10u);
   for (int i = 0; i < 10; ++i) EXPECT_EQ(records[i].task_id, "t-" + std::to_string(i));
+}
+
+TEST(WriteBehindStore, AJournalRewrittenWhileEntriesArePendingLosesNothing) {
+  SwitchedStore durable;
+  const std::string dir = scratch_dir("wb-rewrite");
+  WriteBehindConfig c = config_in(dir);
+  c.rewrite_bytes = 4096;
+  {
+    WriteBehindStore store(durable, MatchingRule{}, c);
+    durable.down = true;
+    for (int i = 0; i < 300; ++i) {
+      run_task(store, "t-" + std::to_string(i), 1.7e9 + 1000.0 * i, 40.0, 100.0 + i * 0.01);
+    }
+    durable.down = false;
+    // Stopped part way, after at least one rewrite: the rest is in the rewritten journal.
+    ASSERT_TRUE(eventually_true([&] { return store.stats().rewrites > 0; }, 10s));
+  }
+  WriteBehindStore again(durable, MatchingRule{}, c);
+  ASSERT_TRUE(again.flush(20s));
+  const auto records = durable.inner.route_records(the_route(), MatchingRule{});
+  ASSERT_EQ(records.size(), 300u);
+  for (int i = 0; i < 300; ++i) EXPECT_EQ(records[i].task_id, "t-" + std::to_string(i));
+  EXPECT_EQ(durable.inner.summary("w").tasks_finished, 300u);
 }
 
 TEST(WriteBehindStore, AnUnreachableDurableStoreAtStartIsAStoreError) {

@@ -284,6 +284,7 @@ class WriteBehindStore::Impl {
       left -= static_cast<std::size_t>(n);
     }
     dirty_ = true;
+    journal_bytes_ += line.size();
     ++stats_.journaled;
   }
 
@@ -359,6 +360,10 @@ class WriteBehindStore::Impl {
         drained_.notify_all();
       } else if (stats_.written % 256 == 0) {
         save_written_locked();
+        // Under a load that never lets the queue run dry: keep the journal and the copy
+        // bounded all the same.
+        if (journal_bytes_ > config_.rewrite_bytes && !spilled_) rewrite_locked();
+        if (stats_.written % 4096 == 0) forget_locked();
       }
     }
   }
@@ -388,10 +393,42 @@ class WriteBehindStore::Impl {
     if (::ftruncate(journal_fd_, 0) != 0) {
       log_->error("event=journal_failed op=truncate error=\"{}\"", errno_text());
     }
+    journal_bytes_ = 0;
     spilled_ = false;
   }
 
   void forget_locked() { copy_.forget_ended(config_.remembered_tasks); }
+
+  // The journal rewritten with only the entries not written yet (all in the memory queue):
+  // a new file beside it, synced, then renamed over it.
+  void rewrite_locked() {
+    save_written_locked();
+    const std::string temp = journal_path_ + ".tmp";
+    const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0640);
+    if (fd < 0) {
+      log_->error("event=journal_failed op=rewrite error=\"{}\"", errno_text());
+      return;
+    }
+    std::string text;
+    for (const JournalEntry& e : queue_) text += store_detail::encode(e) + '\n';
+    const bool ok = ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size()) &&
+                    ::fdatasync(fd) == 0;
+    ::close(fd);
+    if (!ok || ::rename(temp.c_str(), journal_path_.c_str()) != 0) {
+      log_->error("event=journal_failed op=rewrite error=\"{}\"", errno_text());
+      ::unlink(temp.c_str());
+      return;
+    }
+    const int fresh = ::open(journal_path_.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
+    if (fresh < 0) {
+      log_->error("event=journal_failed op=reopen error=\"{}\"", errno_text());
+      return;
+    }
+    ::close(journal_fd_);
+    journal_fd_ = fresh;
+    journal_bytes_ = text.size();
+    ++stats_.rewrites;
+  }
 
   HistoryStore& durable_;
   MatchingRule rule_;
@@ -408,6 +445,7 @@ class WriteBehindStore::Impl {
   std::uint64_t last_seq_ = 0;     ///< of the last entry journaled
   std::uint64_t written_seq_ = 0;  ///< of the last entry the durable store took
   std::uint64_t pending_ = 0;      ///< journaled, not written
+  std::uint64_t journal_bytes_ = 0;  ///< size of the journal file
   bool spilled_ = false;           ///< some pending entries are only in the journal
   bool dirty_ = false;             ///< appended since the last fdatasync
   bool stop_ = false;

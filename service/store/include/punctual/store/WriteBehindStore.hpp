@@ -46,6 +46,9 @@ struct WriteBehindConfig {
   std::chrono::milliseconds sync_interval{10};  ///< most time between a write and its fdatasync
   std::chrono::milliseconds retry_min{100};     ///< first wait after a failed write
   std::chrono::milliseconds retry_max{2000};    ///< longest wait between attempts
+  /// A journal larger than this while entries are still pending is rewritten with only
+  /// those (so that a load that never lets the queue run dry keeps it bounded), bytes.
+  std::uint64_t rewrite_bytes = 64ull << 20;
 };
 
 /// Throws std::invalid_argument naming the field ("journal_dir", ...) when malformed.
@@ -59,6 +62,7 @@ struct WriteBehindStats {
   std::uint64_t retries = 0;     ///< failed attempts that will be retried
   std::uint64_t failed = 0;      ///< entries the durable store refused as malformed
   std::uint64_t pending = 0;     ///< entries not written yet
+  std::uint64_t rewrites = 0;    ///< journal rewrites while entries were pending
   bool durable_up = true;        ///< the last attempt on the durable store succeeded
 };
 
