@@ -14,7 +14,7 @@
 // task starts (paper III-A: "the history is consulted when the robot receives the indication
 // of a new task, before it starts moving"), restart or not. With no matching record there is
 // no PAT and no TAT: PAT, TAT, TAFO, the estimates and the slack are NaN. `reduced` means
-// formula (3): no unknown obstacle on the way out and no auxiliary correction. Conventions
+// formula (3): a history, no unknown obstacle on the way out and no auxiliary correction. Conventions
 // taken from core/Outcome.cpp, which the README does not spell out: a task that did not
 // complete is neither met nor judged; an auxiliary record needs a prediction with at least
 // one main-history record behind it.
@@ -388,7 +388,8 @@ class Oracle {
     p.estimated_return_base_s = p.tat_s - p.pat_s + tafo_formula + p.tmo_s;
     p.estimated_return_s = p.estimated_return_base_s + p.auxiliary_correction_s;
     p.slack_s = p.remaining_s - p.estimated_return_s;
-    p.reduced = t.fixed_out == 0 && t.moving_out == 0 && !corrected;
+    // (3) needs a history to apply to: with no record nothing is reduced.
+    p.reduced = !s.main.empty() && t.fixed_out == 0 && t.moving_out == 0 && !corrected;
     if (s.main.size() >= kMinHistory) {
       p.mode = Mode::Prediction;
       p.verdict = p.slack_s >= 0.0 ? Verdict::Meet : Verdict::Miss;
