@@ -1,8 +1,13 @@
 # punctual::engine: the service logic between agent events, the history store and the
 # service outputs. No middleware here: the DDS adapters and the app wire it up.
 add_library(punctual_engine
+  src/EndedTasks.cpp
+  src/EngineConfig.cpp
+  src/HeldEvents.cpp
   src/InputChecks.cpp
   src/PredictionEngine.cpp
+  src/RouteCache.cpp
+  src/TasksInFlight.cpp
 )
 add_library(punctual::engine ALIAS punctual_engine)
 target_include_directories(punctual_engine

@@ -13,12 +13,23 @@
 #include <punctual/core/Matching.hpp>
 #include <punctual/core/Statistics.hpp>
 
+#include "EndedTasks.hpp"
+#include "HeldEvents.hpp"
 #include "InputChecks.hpp"
+#include "RouteCache.hpp"
+#include "TasksInFlight.hpp"
 
 namespace punctual {
 
 using engine_detail::check;
-using engine_detail::route_key;
+using engine_detail::Ended;
+using engine_detail::EndedTasks;
+using engine_detail::Held;
+using engine_detail::HeldEvent;
+using engine_detail::HeldEvents;
+using engine_detail::InFlight;
+using engine_detail::RouteCache;
+using engine_detail::TasksInFlight;
 using engine_detail::usable_id;
 
 namespace {
@@ -40,7 +51,7 @@ const char* differing_goal_field(const GoalReached& a, const GoalReached& b) {
   return "moving_avoidance_outbound_s";
 }
 
-bool is_goal(const std::variant<GoalReached, TaskFinished>& e) {
+bool is_goal(const HeldEvent& e) {
   return std::holds_alternative<GoalReached>(e);
 }
 
@@ -89,137 +100,6 @@ std::string describe_scores(const AutoAuxiliary& a) {
 
 }  // namespace
 
-const char* to_string(AuxiliaryMode mode) {
-  switch (mode) {
-    case AuxiliaryMode::Manual: return "manual";
-    case AuxiliaryMode::Auto: return "auto";
-  }
-  return "invalid";
-}
-
-const char* to_string(HistoryRead read) {
-  switch (read) {
-    case HistoryRead::TaskStart: return "task_start";
-    case HistoryRead::Goal: return "goal";
-  }
-  return "invalid";
-}
-
-HistoryRead parse_history_read(const std::string& name) {
-  if (name == "task_start") return HistoryRead::TaskStart;
-  if (name == "goal") return HistoryRead::Goal;
-  throw std::invalid_argument("must be task_start or goal, got '" + name + "'");
-}
-
-AuxiliaryMode parse_auxiliary_mode(const std::string& name) {
-  if (name == "manual") return AuxiliaryMode::Manual;
-  if (name == "auto") return AuxiliaryMode::Auto;
-  throw std::invalid_argument("must be manual or auto, got '" + name + "'");
-}
-
-void validate_setting(const AuxiliarySetting& setting, const std::string& field) {
-  if (setting.mode == AuxiliaryMode::Auto) {
-    if (setting.enabled) {
-      throw std::invalid_argument(field +
-                                  ".enabled: must be false in auto mode (the automatic "
-                                  "mechanism turns it on and off)");
-    }
-    const AutoAuxiliaryConfig& a = setting.automatic;
-    if (a.window < 1) throw std::invalid_argument(field + ".auto.window: must be >= 1");
-    if (a.enable_after_wrong < 1) {
-      throw std::invalid_argument(field + ".auto.enable_after_wrong: must be >= 1");
-    }
-    if (a.enable_after_wrong > a.window) {
-      throw std::invalid_argument(
-          field + ".auto.enable_after_wrong: must be <= auto.window (" +
-          std::to_string(a.window) + "), or the mechanism could never turn on");
-    }
-    for (std::size_t i = 0; i < a.candidates.size(); ++i) {
-      const std::string path = field + ".auto.candidates[" + std::to_string(i) + "]";
-      if (a.candidates[i].kind == CriterionKind::None) {
-        throw std::invalid_argument(path + ".criterion: must not be none");
-      }
-      try {
-        validate_criterion(a.candidates[i]);
-      } catch (const std::invalid_argument& e) {
-        throw std::invalid_argument(path + ": " + e.what());
-      }
-    }
-    try {
-      validate_auto_config(a);
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(field + ".auto: " + e.what());
-    }
-    return;
-  }
-  if (setting.mode != AuxiliaryMode::Manual) {
-    throw std::invalid_argument(field + ".mode: unknown value " +
-                                std::to_string(static_cast<int>(setting.mode)));
-  }
-  if (!setting.enabled) return;
-  if (setting.criterion.kind == CriterionKind::None) {
-    throw std::invalid_argument(field + ".criterion.kind: must not be none when enabled");
-  }
-  try {
-    validate_criterion(setting.criterion);
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(field + ".criterion: " + e.what());
-  }
-}
-
-void validate_early_warning(const EarlyWarningConfig& config, const std::string& prefix) {
-  if (!(config.risk_threshold > 0.0 && config.risk_threshold < 1.0)) {
-    throw std::invalid_argument(prefix + "early_warning.risk_threshold: must be in (0, 1), got " +
-                                fmt::format("{}", config.risk_threshold));
-  }
-  if (!std::isfinite(config.min_interval_s) || config.min_interval_s < 0.0) {
-    throw std::invalid_argument(prefix + "early_warning.min_interval_s: must be finite and "
-                                         ">= 0, got " +
-                                fmt::format("{}", config.min_interval_s));
-  }
-}
-
-void validate_config(const EngineConfig& config) {
-  try {
-    validate_config(config.prediction);
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(std::string("engine.prediction: ") + e.what());
-  }
-  if (config.predictor != PredictorKind::PaperFormula &&
-      config.predictor != PredictorKind::MissProbability) {
-    throw std::invalid_argument("engine.predictor: unknown value " +
-                                std::to_string(static_cast<int>(config.predictor)));
-  }
-  try {
-    validate_probability_config(config.probability);  // names "probability.<field>"
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(std::string("engine.") + e.what());
-  }
-  if (config.predictor == PredictorKind::MissProbability && config.prediction.min_history < 2) {
-    throw std::invalid_argument(
-        "engine.prediction.min_history: must be >= 2 with the probability predictor (P(miss) "
-        "needs the spread of at least 2 records)");
-  }
-  validate_early_warning(config.early_warning, "engine.");
-  try {
-    validate_rule(config.matching);
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(std::string("engine.matching: ") + e.what());
-  }
-  for (const auto& [environment, setting] : config.auxiliary) {
-    if (environment.empty()) {
-      throw std::invalid_argument("engine.auxiliary: environment id must not be empty");
-    }
-    validate_setting(setting, "engine.auxiliary." + environment);
-  }
-  if (config.max_string_length == 0) {
-    throw std::invalid_argument("engine.max_string_length: must be >= 1");
-  }
-  if (config.remembered_tasks == 0) {
-    throw std::invalid_argument("engine.remembered_tasks: must be >= 1");
-  }
-}
-
 PredictionEngine::PredictionEngine(HistoryStore& store, ServiceOutputSink& output,
                                    EngineConfig config, std::shared_ptr<spdlog::logger> logger)
     : store_(store),
@@ -227,6 +107,11 @@ PredictionEngine::PredictionEngine(HistoryStore& store, ServiceOutputSink& outpu
       config_(std::move(config)),
       log_(logger ? std::move(logger) : spdlog::default_logger()) {
   validate_config(config_);
+  cache_ = std::make_unique<RouteCache>(store_, config_.matching, config_.auxiliary, automatic_,
+                                        stats_.store_errors, *log_);
+  tasks_ = std::make_unique<TasksInFlight>();
+  ended_ = std::make_unique<EndedTasks>(config_.remembered_tasks);
+  held_ = std::make_unique<HeldEvents>(config_.held_events);
   std::lock_guard<std::mutex> lock(mutex_);
   for (auto& [environment, setting] : config_.auxiliary) {
     if (setting.mode != AuxiliaryMode::Auto) continue;
@@ -257,14 +142,13 @@ void PredictionEngine::resume() {
     t.state = row.state;
     t.goal = row.goal;
     t.prediction = row.prediction;
-    t.cache_key = acquire_route(row.started.route);
+    t.cache_key = cache_->acquire(row.started.route);
     t.snapshot = row.snapshot;
     t.resumed_before_goal = !row.prediction;
     environments_.insert(row.started.route.environment);
     const std::string id = row.started.task_id;
-    tasks_[id] = std::move(t);
+    const InFlight& in = tasks_->put(id, std::move(t));
     ++stats_.resumed;
-    const InFlight& in = tasks_[id];
     publish_accepted_locked(id, in);
     if (in.prediction && in.goal) {
       PredictionMessage m;
@@ -280,67 +164,22 @@ void PredictionEngine::resume() {
       }
     }
   }
-  log_->info("event=resumed tasks_in_flight={} routes_cached={}", tasks_.size(), cache_.size());
+  log_->info("event=resumed tasks_in_flight={} routes_cached={}", tasks_->size(),
+             cache_->size());
 }
 
-// ---- route cache -----------------------------------------------------------------------
+// ---- history of a task -----------------------------------------------------------------
 
 AuxiliarySetting PredictionEngine::setting_locked(const std::string& environment) const {
-  auto it = config_.auxiliary.find(environment);
-  return it == config_.auxiliary.end() ? AuxiliarySetting{} : it->second;
-}
-
-void PredictionEngine::fill_entry(CacheEntry& entry) {
-  entry.loaded = false;
-  entry.current.statistics = load_statistics(entry.route);
-  entry.setting = setting_locked(entry.route.environment);
-  load_auxiliary(entry);
-  entry.loaded = true;
-}
-
-void PredictionEngine::load_auxiliary(CacheEntry& entry) {
-  HistorySnapshot& now = entry.current;
-  now.auxiliary_enabled = entry.setting.enabled;
-  now.criterion = entry.setting.criterion;
-  now.correction = AuxiliaryCorrection{};
-  now.option_corrections.clear();
-  if (auto a = automatic_.find(entry.route.environment); a != automatic_.end()) {
-    // Every candidate's correction, so that the goal can replay them all without the store.
-    const std::vector<AuxiliaryCriterion>& options = a->second.options();
-    std::vector<AuxiliaryCorrection> corrections(options.size());
-    for (std::size_t i = 1; i < options.size(); ++i) {
-      corrections[i] =
-          apply_majority_rule(store_.auxiliary_records(entry.route, config_.matching, options[i]));
-    }
-    now.option_corrections = std::move(corrections);
-    return;
-  }
-  if (entry.setting.enabled) {
-    now.correction = apply_majority_rule(
-        store_.auxiliary_records(entry.route, config_.matching, entry.setting.criterion));
-  }
-}
-
-std::optional<RouteStatistics> PredictionEngine::load_statistics(const RouteKey& route) {
-  return store_.route_statistics(route, config_.matching);
-}
-
-HistorySnapshot PredictionEngine::snapshot_now(const CacheEntry& entry) const {
-  HistorySnapshot s = entry.current;
-  if (auto a = automatic_.find(entry.route.environment); a != automatic_.end()) {
-    // The automatic mechanism's choice moves with outcomes, not with the cache.
-    s.auxiliary_enabled = a->second.enabled();
-    s.criterion = a->second.current();
-  }
-  return s;
+  return cache_->setting(environment);
 }
 
 const HistorySnapshot* PredictionEngine::history_for(const InFlight& task,
                                                      HistorySnapshot& scratch) const {
   if (config_.history_read == HistoryRead::TaskStart && task.snapshot) return &*task.snapshot;
-  auto c = cache_.find(task.cache_key);
-  if (c == cache_.end() || !c->second.loaded) return nullptr;
-  scratch = snapshot_now(c->second);
+  std::optional<HistorySnapshot> now = cache_->snapshot(task.cache_key);
+  if (!now) return nullptr;
+  scratch = std::move(*now);
   return &scratch;
 }
 
@@ -405,65 +244,10 @@ Prediction PredictionEngine::decide(const GoalState& state,
   return p;
 }
 
-std::string PredictionEngine::acquire_route(const RouteKey& route) {
-  std::string key = route_key(route);
-  auto [it, inserted] = cache_.try_emplace(key);
-  CacheEntry& entry = it->second;
-  ++entry.users;
-  if (inserted || !entry.loaded) {
-    entry.route = route;
-    try {
-      fill_entry(entry);
-    } catch (const std::exception& e) {
-      ++stats_.store_errors;
-      log_->error("event=store_failed op=load_route environment={} error=\"{}\"",
-                  route.environment, e.what());
-    }
-  }
-  return key;
-}
-
-void PredictionEngine::release_route(const std::string& key) {
-  auto it = cache_.find(key);
-  if (it == cache_.end()) return;
-  if (it->second.users <= 1) {
-    cache_.erase(it);
-  } else {
-    --it->second.users;
-  }
-}
-
-void PredictionEngine::refresh_after_booking(const std::string& environment,
-                                             const Bookkeeping& booking, bool history_grew) {
-  for (auto& [key, entry] : cache_) {
-    if (entry.route.environment != environment) continue;
-    try {
-      if (booking.main_record) {
-        // When the history did not grow by one, a capacity limit replaced an old record,
-        // which may have belonged to any route of the environment.
-        if (!history_grew ||
-            route_matches(entry.route, booking.main_record->route, config_.matching)) {
-          entry.current.statistics = load_statistics(entry.route);
-        }
-      }
-      if (booking.auxiliary_record &&
-          (entry.setting.enabled || automatic_.count(environment) != 0) &&
-          auxiliary_matches(entry.route, *booking.auxiliary_record, config_.matching)) {
-        load_auxiliary(entry);
-      }
-    } catch (const std::exception& e) {
-      ++stats_.store_errors;
-      entry.loaded = false;
-      log_->error("event=store_failed op=refresh_route environment={} error=\"{}\"",
-                  environment, e.what());
-    }
-  }
-}
-
 // ---- ended tasks and held events -------------------------------------------------------
 
-std::optional<PredictionEngine::Ended> PredictionEngine::ended_task(const std::string& task_id) {
-  if (auto it = ended_.find(task_id); it != ended_.end()) return it->second;
+std::optional<Ended> PredictionEngine::ended_task(const std::string& task_id) {
+  if (auto known = ended_->find(task_id)) return known;
   std::optional<TaskRow> row;
   try {
     row = store_.task(task_id);
@@ -475,50 +259,24 @@ std::optional<PredictionEngine::Ended> PredictionEngine::ended_task(const std::s
   if (!row || (row->state != TaskState::Finished && row->state != TaskState::Abandoned)) {
     return std::nullopt;
   }
-  remember_ended(task_id, row->started.route.environment, row->goal.has_value());
-  return ended_[task_id];
-}
-
-void PredictionEngine::remember_ended(const std::string& task_id,
-                                      const std::string& environment, bool had_goal) {
-  if (ended_.count(task_id) == 0) ended_order_.push_back(task_id);
-  ended_[task_id] = Ended{environment, had_goal};
-  while (ended_order_.size() > config_.remembered_tasks) {
-    ended_.erase(ended_order_.front());
-    ended_order_.pop_front();
-  }
-}
-
-void PredictionEngine::hold(const std::string& task_id, HeldEvent event,
-                            const std::string& counted_in) {
-  if (config_.held_events == 0) return;
-  held_.push_back(Held{task_id, std::move(event), counted_in});
-  while (held_.size() > config_.held_events) held_.pop_front();
+  ended_->remember(task_id, Ended{row->started.route.environment, row->goal.has_value()});
+  return ended_->find(task_id);
 }
 
 void PredictionEngine::replay_held(const std::string& task_id) {
-  std::vector<HeldEvent> mine;
-  std::set<std::string> recount;
-  for (auto it = held_.begin(); it != held_.end();) {
-    if (it->task_id == task_id) {
-      mine.push_back(std::move(it->event));
-      // It was only early, not bad: no longer counted as rejected.
-      auto counted = rejected_.find(it->counted_in);
-      if (counted != rejected_.end() && counted->second > 0) --counted->second;
-      if (stats_.rejected > 0) --stats_.rejected;
-      recount.insert(it->counted_in);
-      it = held_.erase(it);
-    } else {
-      ++it;
-    }
-  }
+  std::vector<Held> mine = held_->take(task_id);
   if (mine.empty()) return;
+  std::set<std::string> recount;
+  for (const Held& h : mine) {
+    // It was only early, not bad: no longer counted as rejected.
+    auto counted = rejected_.find(h.counted_in);
+    if (counted != rejected_.end() && counted->second > 0) --counted->second;
+    if (stats_.rejected > 0) --stats_.rejected;
+    recount.insert(h.counted_in);
+  }
   for (const std::string& env : recount) publish_summary_locked(env);
-  // Goals before finishes: that is the order the held ones missed.
-  std::stable_sort(mine.begin(), mine.end(), [](const HeldEvent& a, const HeldEvent& b) {
-    return is_goal(a) && !is_goal(b);
-  });
-  for (HeldEvent& e : mine) {
+  for (Held& h : mine) {
+    HeldEvent& e = h.event;
     ++stats_.recovered;
     log_->info("event=recovered task={} kind={}", task_id,
                is_goal(e) ? "goal_reached" : "task_finished");
@@ -610,27 +368,26 @@ void PredictionEngine::start_locked(const TaskStarted& given) {
   const std::string& id = event.task_id;
   const std::string& env = event.route.environment;
 
-  if (auto it = tasks_.find(id); it != tasks_.end()) {
-    if (it->second.started.robot_id != event.robot_id) {
+  if (const InFlight* known = tasks_->find(id)) {
+    if (known->started.robot_id != event.robot_id) {
       reject(env, "task_started", id, "robot_id",
-             "task id already in use by robot " + it->second.started.robot_id);
+             "task id already in use by robot " + known->started.robot_id);
     } else {
       ++stats_.duplicates;
       log_->debug("event=duplicate kind=task_started task={}", id);
-      publish_accepted_locked(id, it->second);  // the agent may have missed the first
+      publish_accepted_locked(id, *known);  // the agent may have missed the first
     }
     return;
   }
-  if (ended_.count(id) != 0) {
+  if (ended_->contains(id)) {
     ++stats_.duplicates;
     log_->debug("event=duplicate kind=task_started task={} (ended)", id);
     return;
   }
 
   // The history is read now, before the robot moves (paper III-A), and kept with the task.
-  std::string cache_key = acquire_route(event.route);
-  std::optional<HistorySnapshot> snapshot;
-  if (const CacheEntry& entry = cache_[cache_key]; entry.loaded) snapshot = snapshot_now(entry);
+  std::string cache_key = cache_->acquire(event.route);
+  std::optional<HistorySnapshot> snapshot = cache_->snapshot(cache_key);
 
   bool fresh = false;
   std::optional<TaskRow> existing;
@@ -638,21 +395,21 @@ void PredictionEngine::start_locked(const TaskStarted& given) {
     fresh = store_.start_task(event, snapshot);
     if (!fresh) existing = store_.task(id);
   } catch (const std::exception& e) {
-    release_route(cache_key);
+    cache_->release(cache_key);
     ++stats_.store_errors;
     log_->error("event=store_failed op=start_task task={} error=\"{}\"", id, e.what());
     return;  // not tracked: a redelivered TaskStarted tries again
   }
   if (existing) {
     if (existing->state == TaskState::Finished || existing->state == TaskState::Abandoned) {
-      release_route(cache_key);
-      remember_ended(id, existing->started.route.environment, existing->goal.has_value());
+      cache_->release(cache_key);
+      ended_->remember(id, Ended{existing->started.route.environment, existing->goal.has_value()});
       ++stats_.duplicates;
       log_->debug("event=duplicate kind=task_started task={} (ended in store)", id);
       return;
     }
     if (existing->started.robot_id != event.robot_id) {
-      release_route(cache_key);
+      cache_->release(cache_key);
       reject(env, "task_started", id, "robot_id",
              "task id already in use by robot " + existing->started.robot_id);
       return;
@@ -660,15 +417,15 @@ void PredictionEngine::start_locked(const TaskStarted& given) {
     // Open in the store but not here (started by an earlier engine that this one did not
     // resume): take it over as the store has it, with the snapshot it was started with.
     ++stats_.duplicates;
-    const std::string stored_key = acquire_route(existing->started.route);
-    release_route(cache_key);
+    const std::string stored_key = cache_->acquire(existing->started.route);
+    cache_->release(cache_key);
     cache_key = stored_key;
     event = existing->started;
     snapshot = existing->snapshot;
   } else if (fresh) {
     ++stats_.started;
   } else {
-    release_route(cache_key);
+    cache_->release(cache_key);
     log_->error("event=store_inconsistent op=start_task task={} reason=\"refused, but no row\"",
                 id);
     return;
@@ -676,11 +433,9 @@ void PredictionEngine::start_locked(const TaskStarted& given) {
 
   // A robot runs one task at a time: an older task of this robot still in flight lost
   // its end somewhere and will never finish.
-  std::vector<std::string> replaced;
-  for (const auto& [other_id, other] : tasks_) {
-    if (other.started.robot_id == event.robot_id) replaced.push_back(other_id);
+  for (const std::string& other_id : tasks_->of_robot(event.robot_id)) {
+    abandon_locked(other_id, "replaced");
   }
-  for (const std::string& other_id : replaced) abandon_locked(other_id, "replaced");
 
   InFlight t;
   t.started = event;
@@ -698,7 +453,7 @@ void PredictionEngine::start_locked(const TaskStarted& given) {
              t.snapshot && t.snapshot->statistics ? t.snapshot->statistics->count : std::size_t{0},
              setting.enabled ? to_string(setting.criterion.kind) : "off",
              to_string(setting.mode), to_string(config_.history_read));
-  InFlight& stored = tasks_[id] = std::move(t);
+  InFlight& stored = tasks_->put(id, std::move(t));
   environments_.insert(env);
   publish_accepted_locked(id, stored);
   replay_held(id);
@@ -709,24 +464,23 @@ void PredictionEngine::start_locked(const TaskStarted& given) {
 void PredictionEngine::on_progress(const TaskProgress& event) {
   std::lock_guard<std::mutex> lock(mutex_);
   ++stats_.events;
-  auto it = tasks_.find(event.task_id);
+  InFlight* task = tasks_->find(event.task_id);
   if (auto problem = check(event, config_.max_string_length)) {
-    const std::string env =
-        it == tasks_.end() ? std::string() : it->second.started.route.environment;
+    const std::string env = task == nullptr ? std::string() : task->started.route.environment;
     reject(env, "task_progress", event.task_id, problem->field, problem->reason);
     return;
   }
-  if (it == tasks_.end()) {
+  if (task == nullptr) {
     log_->debug("event=dropped kind=task_progress task={} reason=\"not in flight\"",
                 event.task_id);
     return;
   }
-  if (it->second.started.robot_id != event.robot_id) {
-    reject(it->second.started.route.environment, "task_progress", event.task_id, "robot_id",
-           "task belongs to robot " + it->second.started.robot_id);
+  if (task->started.robot_id != event.robot_id) {
+    reject(task->started.route.environment, "task_progress", event.task_id, "robot_id",
+           "task belongs to robot " + task->started.robot_id);
     return;
   }
-  if (config_.early_warning.enabled) early_warning_locked(it->second, event);
+  if (config_.early_warning.enabled) early_warning_locked(*task, event);
 }
 
 void PredictionEngine::early_warning_locked(InFlight& task, const TaskProgress& event) {
@@ -798,14 +552,13 @@ void PredictionEngine::on_goal_reached(const GoalReached& event) {
 
 void PredictionEngine::goal_locked(const GoalReached& event) {
   const std::string& id = event.task_id;
-  auto it = tasks_.find(id);
+  InFlight* found = tasks_->find(id);
   if (auto problem = check(event, config_.max_string_length)) {
-    const std::string env =
-        it == tasks_.end() ? std::string() : it->second.started.route.environment;
+    const std::string env = found == nullptr ? std::string() : found->started.route.environment;
     reject(env, "goal_reached", id, problem->field, problem->reason);
     return;
   }
-  if (it == tasks_.end()) {
+  if (found == nullptr) {
     if (auto ended = ended_task(id)) {
       if (ended->had_goal) {
         ++stats_.duplicates;
@@ -816,13 +569,13 @@ void PredictionEngine::goal_locked(const GoalReached& event) {
       }
       return;
     }
-    hold(id, event,
-         reject("", "goal_reached", id, "task_id",
+    held_->hold(id, event,
+                reject("", "goal_reached", id, "task_id",
                 "unknown task (no task_started seen; applied if it comes)"));
     return;
   }
 
-  InFlight& task = it->second;
+  InFlight& task = *found;
   const std::string& env = task.started.route.environment;
   if (task.started.robot_id != event.robot_id) {
     reject(env, "goal_reached", id, "robot_id", "task belongs to robot " + task.started.robot_id);
@@ -846,19 +599,8 @@ void PredictionEngine::goal_locked(const GoalReached& event) {
   if (history == nullptr) {
     ++stats_.cache_misses;
     log_->warn("event=cache_miss task={} environment={}", id, env);
-    auto c = cache_.find(task.cache_key);
-    if (c == cache_.end()) {
-      task.cache_key = acquire_route(task.started.route);
-    } else {
-      try {
-        fill_entry(c->second);
-      } catch (const std::exception& e) {
-        ++stats_.store_errors;
-        log_->error("event=store_failed op=load_route task={} error=\"{}\"", id, e.what());
-      }
-    }
     // What the store holds now (or nothing, when it could not be read: LEARNING).
-    scratch = snapshot_now(cache_[task.cache_key]);
+    scratch = cache_->reload(task.cache_key, task.started.route, id);
     history = &scratch;
   }
 
@@ -946,26 +688,25 @@ void PredictionEngine::on_task_finished(const TaskFinished& event) {
 
 void PredictionEngine::finish_locked(const TaskFinished& event) {
   const std::string& id = event.task_id;
-  auto it = tasks_.find(id);
+  InFlight* found = tasks_->find(id);
   if (auto problem = check(event, config_.max_string_length)) {
-    const std::string env =
-        it == tasks_.end() ? std::string() : it->second.started.route.environment;
+    const std::string env = found == nullptr ? std::string() : found->started.route.environment;
     reject(env, "task_finished", id, problem->field, problem->reason);
     return;
   }
-  if (it == tasks_.end()) {
+  if (found == nullptr) {
     if (ended_task(id)) {
       ++stats_.duplicates;
       log_->debug("event=duplicate kind=task_finished task={}", id);
       return;
     }
-    hold(id, event,
-         reject("", "task_finished", id, "task_id",
-                "unknown task (no task_started seen; applied if it comes)"));
+    held_->hold(id, event,
+                reject("", "task_finished", id, "task_id",
+                       "unknown task (no task_started seen; applied if it comes)"));
     return;
   }
 
-  InFlight& task = it->second;
+  InFlight& task = *found;
   const std::string env = task.started.route.environment;
   if (task.started.robot_id != event.robot_id) {
     reject(env, "task_finished", id, "robot_id",
@@ -974,9 +715,9 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
   }
   if (event.end == EndReason::Completed && !task.prediction) {
     if (!task.resumed_before_goal) {
-      hold(id, event,
-           reject(env, "task_finished", id, "order",
-                  "completed before goal_reached (applied if it comes)"));
+      held_->hold(id, event,
+                  reject(env, "task_finished", id, "order",
+                         "completed before goal_reached (applied if it comes)"));
       return;
     }
     log_->warn("event=goal_missed task={} reason=\"reached while the service was down; "
@@ -1025,9 +766,9 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
   const std::string cache_key = task.cache_key;
   const bool had_goal = task.goal.has_value();
   const std::vector<std::pair<AuxiliaryCriterion, Verdict>> replay = std::move(task.replay);
-  tasks_.erase(it);
-  release_route(cache_key);
-  remember_ended(id, env, had_goal);
+  tasks_->erase(id);
+  cache_->release(cache_key);
+  ended_->remember(id, Ended{env, had_goal});
 
   if (!written) {
     ++stats_.duplicates;
@@ -1035,7 +776,7 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
     return;
   }
   ++stats_.finished;
-  refresh_after_booking(env, booking, history_grew);
+  cache_->refresh_after_booking(env, booking, history_grew);
   if (booking.prediction_correct && !replay.empty()) {
     learn_auxiliary(env, id, replay, booking.deadline_met);
   }
@@ -1107,10 +848,7 @@ void PredictionEngine::learn_auxiliary(
 void PredictionEngine::on_agent_lost(const std::string& robot_id) {
   std::lock_guard<std::mutex> lock(mutex_);
   ++stats_.events;
-  std::vector<std::string> ids;
-  for (const auto& [id, task] : tasks_) {
-    if (task.started.robot_id == robot_id) ids.push_back(id);
-  }
+  const std::vector<std::string> ids = tasks_->of_robot(robot_id);
   if (ids.empty()) {
     log_->info("event=agent_lost robot={} tasks_in_flight=0", robot_id);
     return;
@@ -1119,9 +857,9 @@ void PredictionEngine::on_agent_lost(const std::string& robot_id) {
 }
 
 void PredictionEngine::abandon_locked(const std::string& task_id, const char* why) {
-  auto it = tasks_.find(task_id);
-  if (it == tasks_.end()) return;
-  InFlight& task = it->second;
+  InFlight* found = tasks_->find(task_id);
+  if (found == nullptr) return;
+  InFlight& task = *found;
   const std::string env = task.started.route.environment;
   try {
     if (!store_.abandon_task(task_id)) {
@@ -1144,9 +882,9 @@ void PredictionEngine::abandon_locked(const std::string& task_id, const char* wh
   const bool had_goal = task.goal.has_value();
   log_->warn("event=task_abandoned task={} robot={} environment={} reason={}", task_id,
              task.started.robot_id, env, why);
-  tasks_.erase(it);
-  release_route(cache_key);
-  remember_ended(task_id, env, had_goal);
+  tasks_->erase(task_id);
+  cache_->release(cache_key);
+  ended_->remember(task_id, Ended{env, had_goal});
   ++stats_.abandoned;
   try {
     output_.publish_outcome(outcome);
@@ -1178,18 +916,7 @@ void PredictionEngine::on_auxiliary_command(const AuxiliaryCommand& command) {
   }
   config_.auxiliary[env] = setting;
   environments_.insert(env);
-  std::size_t refreshed = 0;
-  for (auto& [key, entry] : cache_) {
-    if (entry.route.environment != env) continue;
-    try {
-      fill_entry(entry);
-      ++refreshed;
-    } catch (const std::exception& e) {
-      ++stats_.store_errors;
-      log_->error("event=store_failed op=load_route environment={} error=\"{}\"", env,
-                  e.what());
-    }
-  }
+  const std::size_t refreshed = cache_->refill(env);
   log_->info("event=auxiliary_command environment={} enabled={} criterion={} latest_n={} "
              "routes_refreshed={}",
              env, setting.enabled, to_string(setting.criterion.kind), setting.criterion.latest_n,
@@ -1256,12 +983,12 @@ AuxiliarySetting PredictionEngine::auxiliary_setting(const std::string& environm
 
 std::size_t PredictionEngine::tasks_in_flight() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return tasks_.size();
+  return tasks_->size();
 }
 
 std::size_t PredictionEngine::cached_routes() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return cache_.size();
+  return cache_->size();
 }
 
 }  // namespace punctual

@@ -58,16 +58,13 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <deque>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <set>
 #include <string>
-#include <unordered_map>
 #include <utility>
-#include <variant>
 #include <vector>
 
 #include <punctual/core/Messages.hpp>
@@ -81,6 +78,15 @@ class logger;
 }
 
 namespace punctual {
+
+namespace engine_detail {
+struct Ended;
+class EndedTasks;
+class HeldEvents;
+struct InFlight;
+class RouteCache;
+class TasksInFlight;
+}  // namespace engine_detail
 
 /// Environment id under which rejections that name no known environment are counted.
 inline constexpr const char* kUnattributed = "*";
@@ -160,71 +166,29 @@ class PredictionEngine : public AgentEventSink {
   std::size_t cached_routes() const;
 
  private:
-  struct CacheEntry {
-    RouteKey route;
-    /// The route's statistics and auxiliary corrections as the store has them now
-    /// (automatic mode: one correction per candidate, in option_corrections).
-    HistorySnapshot current;
-    AuxiliarySetting setting;  ///< what `current`'s corrections were selected with
-    std::size_t users = 0;     ///< tasks in flight on this route
-    bool loaded = false;       ///< false after a failed store read: read again at goal
-  };
-  struct InFlight {
-    TaskStarted started;
-    TaskState state = TaskState::Started;
-    std::optional<GoalReached> goal;
-    std::optional<Prediction> prediction;
-    std::string cache_key;
-    /// The history as read when the task started (what it is predicted from with
-    /// HistoryRead::TaskStart); nullopt when the route could not be read then.
-    std::optional<HistorySnapshot> snapshot;
-    bool resumed_before_goal = false;  ///< taken over from the store before its goal
-    /// Automatic mode: the verdict "off" and each candidate criterion gave at the goal.
-    std::vector<std::pair<AuxiliaryCriterion, Verdict>> replay;
-    std::optional<double> last_warning_s;  ///< elapsed_s of the last early warning sent
-    bool warned = false;                   ///< an early warning said `warning` already
-    PaceReference pace;                    ///< where the early warning measures the pace from
-  };
-  struct Ended {
-    std::string environment;
-    bool had_goal = false;
-  };
-  using HeldEvent = std::variant<GoalReached, TaskFinished>;
-
   void resume();
   void start_locked(const TaskStarted& event);
   void goal_locked(const GoalReached& event);
   void finish_locked(const TaskFinished& event);
   void abandon_locked(const std::string& task_id, const char* why);
 
-  std::string acquire_route(const RouteKey& route);
-  void release_route(const std::string& key);
-  void fill_entry(CacheEntry& entry);
-  void load_auxiliary(CacheEntry& entry);
-  std::optional<RouteStatistics> load_statistics(const RouteKey& route);
-  /// The environment's history for a route, now: the cache entry with the criterion in force.
-  HistorySnapshot snapshot_now(const CacheEntry& entry) const;
   /// What a task is predicted from at its goal (or judged from by the early warning): its
   /// start snapshot with HistoryRead::TaskStart, else the cache; nullptr when neither is
   /// loaded. `scratch` holds a snapshot made from the cache.
-  const HistorySnapshot* history_for(const InFlight& task, HistorySnapshot& scratch) const;
-  void publish_accepted_locked(const std::string& task_id, const InFlight& task);
+  const HistorySnapshot* history_for(const engine_detail::InFlight& task,
+                                     HistorySnapshot& scratch) const;
+  void publish_accepted_locked(const std::string& task_id, const engine_detail::InFlight& task);
   Prediction decide(const GoalState& state, const std::optional<RouteStatistics>& stats,
                     const std::optional<AuxiliaryCorrection>& correction,
                     CriterionKind criterion) const;
-  void early_warning_locked(InFlight& task, const TaskProgress& event);
+  void early_warning_locked(engine_detail::InFlight& task, const TaskProgress& event);
   void learn_auxiliary(const std::string& environment, const std::string& task_id,
                        const std::vector<std::pair<AuxiliaryCriterion, Verdict>>& replay,
                        bool deadline_met);
-  void refresh_after_booking(const std::string& environment, const Bookkeeping& booking,
-                             bool history_grew);
 
-  std::optional<Ended> ended_task(const std::string& task_id);
-  void remember_ended(const std::string& task_id, const std::string& environment,
-                      bool had_goal);
-  /// Keeps an event that came before the one it follows; `counted_in` is the summary it was
-  /// counted as rejected in, taken back when the event is recovered.
-  void hold(const std::string& task_id, HeldEvent event, const std::string& counted_in);
+  /// The ended task as remembered, else as the store has it; nullopt when not ended.
+  std::optional<engine_detail::Ended> ended_task(const std::string& task_id);
+  /// Applies the events held for a task whose predecessor has now come.
   void replay_held(const std::string& task_id);
 
   /// Logs and counts a rejected event; returns the summary it is counted in.
@@ -239,20 +203,14 @@ class PredictionEngine : public AgentEventSink {
   std::shared_ptr<spdlog::logger> log_;
 
   mutable std::mutex mutex_;
-  std::unordered_map<std::string, InFlight> tasks_;
-  std::map<std::string, CacheEntry> cache_;
-  std::unordered_map<std::string, Ended> ended_;
-  std::deque<std::string> ended_order_;
-  struct Held {
-    std::string task_id;
-    HeldEvent event;
-    std::string counted_in;  ///< summary whose rejected count it is in
-  };
-  std::deque<Held> held_;
-  std::map<std::string, std::uint64_t> rejected_;
-  std::set<std::string> environments_;
   std::map<std::string, AutoAuxiliary> automatic_;  ///< environments in automatic mode
   EngineStats stats_;
+  std::unique_ptr<engine_detail::RouteCache> cache_;
+  std::unique_ptr<engine_detail::TasksInFlight> tasks_;
+  std::unique_ptr<engine_detail::EndedTasks> ended_;
+  std::unique_ptr<engine_detail::HeldEvents> held_;
+  std::map<std::string, std::uint64_t> rejected_;
+  std::set<std::string> environments_;
 };
 
 }  // namespace punctual
