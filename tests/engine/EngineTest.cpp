@@ -4,6 +4,7 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -153,6 +154,17 @@ TEST_F(EngineTest, RejectsAMalformedConfig) {
   bad = config;
   bad.matching.tolerance_m = -1.0;
   EXPECT_THROW(PredictionEngine(store, out, bad, logger), std::invalid_argument);
+  for (double grace : {-1.0, kNaN, kInf}) {
+    bad = config;
+    bad.replaced_grace_s = grace;
+    try {
+      PredictionEngine e(store, out, bad, logger);
+      FAIL() << "accepted replaced_grace_s " << grace;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("engine.replaced_grace_s"), std::string::npos)
+          << e.what();
+    }
+  }
   bad = config;
   bad.auxiliary["wh-a"].enabled = true;  // enabled, kind none
   try {
@@ -630,11 +642,194 @@ TEST_F(EngineTest, AnAgentLostAbandonsItsTasks) {
   EXPECT_EQ(engine->tasks_in_flight(), 1u);
 }
 
-TEST_F(EngineTest, ANewTaskOfTheSameRobotAbandonsTheOldOne) {
+TaskProgress progress(const std::string& id, const std::string& robot, double elapsed_s) {
+  TaskProgress p;
+  p.task_id = id;
+  p.robot_id = robot;
+  p.pose = Point{5.0, 2.0};
+  p.leg = Leg::Outbound;
+  p.elapsed_s = elapsed_s;
+  return p;
+}
+
+TEST_F(EngineTest, AStartThatOvertookThePreviousFinishDoesNotAbandonThePreviousTask) {
+  const double t0 = 1.7e9;
+  engine->on_task_started(started("t1", "robot-1", 110.0, route(), t0));
+  engine->on_goal_reached(goal("t1", "robot-1", 40.0));
+  // t1 ended at t0 + 100; its TaskFinished is still being repaired when t2 starts.
+  engine->on_task_started(started("t2", "robot-1", 110.0, route(), t0 + 101.0));
+  engine->on_progress(progress("t2", "robot-1", 1.0));
+  EXPECT_EQ(engine->tasks_in_flight(), 2u);
+  EXPECT_EQ(memory.task("t1")->state, TaskState::AtGoal);
+  EXPECT_TRUE(out.outcomes.empty());
+
+  engine->on_task_finished(finished("t1", "robot-1", 40.0, 100.0));
+  ASSERT_EQ(out.outcomes.size(), 1u);
+  EXPECT_EQ(out.outcomes[0].task_id, "t1");
+  EXPECT_EQ(out.outcomes[0].end, EndReason::Completed);
+  EXPECT_TRUE(out.outcomes[0].deadline_met);
+  EXPECT_TRUE(out.outcomes[0].entered_main_history);
+  EXPECT_EQ(memory.task("t1")->state, TaskState::Finished);
+  EXPECT_EQ(memory.history_size("wh-a"), 1);
+  EXPECT_EQ(engine->stats().abandoned, 0u);
+  EXPECT_EQ(engine->stats().duplicates, 0u);
+
+  // t2 goes on as the robot's only task.
+  engine->on_goal_reached(goal("t2", "robot-1", 42.0));
+  engine->on_task_finished(finished("t2", "robot-1", 42.0, 99.0));
+  EXPECT_EQ(memory.history_size("wh-a"), 2);
+  EXPECT_EQ(engine->tasks_in_flight(), 0u);
+  EXPECT_EQ(engine->stats().rejected, 0u);
+}
+
+TEST_F(EngineTest, AReplacedTaskWhoseFinishNeverComesIsAbandonedAfterTheGrace) {
+  const double t0 = 1.7e9;
+  const double grace = config.replaced_grace_s;
+  ASSERT_GT(grace, 1.0);
+  engine->on_task_started(started("t1", "robot-1", 110.0, route(), t0));
+  engine->on_goal_reached(goal("t1", "robot-1", 40.0));
+  engine->on_task_started(started("t2", "robot-1", 110.0, route(), t0 + 101.0));
+  engine->on_progress(progress("t2", "robot-1", grace - 1.0));
+  EXPECT_EQ(engine->tasks_in_flight(), 2u);
+  EXPECT_TRUE(out.outcomes.empty());
+  // A sample of t1 itself does not count against it.
+  engine->on_progress(progress("t1", "robot-1", 101.0 + grace + 1.0));
+  EXPECT_EQ(engine->tasks_in_flight(), 2u);
+
+  engine->on_progress(progress("t2", "robot-1", grace));  // the robot's clock: grace over
+  EXPECT_EQ(engine->tasks_in_flight(), 1u);
+  EXPECT_EQ(memory.task("t1")->state, TaskState::Abandoned);
+  EXPECT_EQ(memory.task("t2")->state, TaskState::Started);
+  ASSERT_EQ(out.outcomes.size(), 1u);
+  EXPECT_EQ(out.outcomes[0].task_id, "t1");
+  EXPECT_EQ(out.outcomes[0].end, EndReason::Abandoned);
+  EXPECT_EQ(out.outcomes[0].mode, Mode::Learning);
+  EXPECT_EQ(engine->stats().abandoned, 1u);
+  EXPECT_EQ(out.last_summary("wh-a").abandoned, 1u);
+  // Its finish after all: too late, nothing changes.
+  engine->on_task_finished(finished("t1", "robot-1", 40.0, 100.0));
+  EXPECT_EQ(memory.history_size("wh-a"), 0);
+  EXPECT_EQ(out.outcomes.size(), 1u);
+}
+
+TEST_F(EngineTest, TheNextTaskFinishingEndsTheWaitForTheReplacedOne) {
+  // The robot's finishes come in order: t2's finish here means t1's was lost.
+  const double t0 = 1.7e9;
+  engine->on_task_started(started("t1", "robot-1", 110.0, route(), t0));
+  engine->on_task_started(started("t2", "robot-1", 110.0, route(), t0 + 50.0));
+  engine->on_task_finished(finished("t2", "robot-1", 0.5, 1.0, 0, 0, EndReason::Cancelled));
+  EXPECT_EQ(engine->tasks_in_flight(), 0u);
+  EXPECT_EQ(memory.task("t1")->state, TaskState::Abandoned);
+  ASSERT_EQ(out.outcomes.size(), 2u);
+  EXPECT_EQ(out.outcomes[0].task_id, "t2");
+  EXPECT_EQ(out.outcomes[1].task_id, "t1");
+  EXPECT_EQ(out.outcomes[1].end, EndReason::Abandoned);
+}
+
+TEST_F(EngineTest, AReplacedTaskWithAHeldFinishStillWaitsForItsGoal) {
+  const double t0 = 1.7e9;
+  engine->on_task_started(started("t1", "robot-1", 110.0, route(), t0));
+  engine->on_task_finished(finished("t1", "robot-1", 40.0, 100.0));  // held: no goal yet
+  engine->on_task_started(started("t2", "robot-1", 110.0, route(), t0 + 101.0));
+  engine->on_task_finished(finished("t2", "robot-1", 0.5, 1.0, 0, 0, EndReason::Cancelled));
+  EXPECT_EQ(memory.task("t1")->state, TaskState::Started);
+  engine->on_goal_reached(goal("t1", "robot-1", 40.0));
+  EXPECT_EQ(memory.task("t1")->state, TaskState::Finished);
+  EXPECT_EQ(memory.history_size("wh-a"), 1);
+  EXPECT_EQ(engine->stats().abandoned, 0u);
+}
+
+TEST_F(EngineTest, ARestartedEngineStillWaitsForAReplacedTasksFinish) {
+  const double t0 = 1.7e9;
+  engine->on_task_started(started("t1", "robot-1", 110.0, route(), t0));
+  engine->on_goal_reached(goal("t1", "robot-1", 40.0));
+  engine->on_task_started(started("t2", "robot-1", 110.0, route(), t0 + 101.0));
+  make_engine();
+  EXPECT_EQ(engine->tasks_in_flight(), 2u);
+  engine->on_task_finished(finished("t1", "robot-1", 40.0, 100.0));
+  EXPECT_EQ(memory.task("t1")->state, TaskState::Finished);
+  EXPECT_EQ(memory.history_size("wh-a"), 1);
+  // And the grace still runs: a third task of the robot is the last one left.
+  engine->on_task_started(started("t3", "robot-1", 110.0, route(), t0 + 200.0));
+  engine->on_progress(progress("t3", "robot-1", config.replaced_grace_s));
+  EXPECT_EQ(memory.task("t2")->state, TaskState::Abandoned);
+  EXPECT_EQ(engine->tasks_in_flight(), 1u);
+}
+
+TEST_F(EngineTest, WithNoGraceANewTaskOfTheSameRobotAbandonsTheOldOneAtOnce) {
+  config.replaced_grace_s = 0.0;
+  make_engine();
   engine->on_task_started(started("t1", "robot-1"));
   engine->on_task_started(started("t2", "robot-1"));
   EXPECT_EQ(memory.task("t1")->state, TaskState::Abandoned);
   EXPECT_EQ(engine->tasks_in_flight(), 1u);
+}
+
+TEST_F(EngineTest, AReplayedFinishRepublishesTheStoredOutcome) {
+  run_task("h1", 40.0, 100.0);
+  run_task("h2", 40.0, 100.0);
+  run_task("h3", 40.0, 100.0);
+  at_s += 1000.0;
+  const TaskStarted s = started("t4", "robot-1", 110.0, route(), at_s);
+  const GoalReached g = goal("t4", "robot-1", 44.0);
+  const TaskFinished f = finished("t4", "robot-1", 44.0, 104.0);
+  engine->on_task_started(s);
+  engine->on_goal_reached(g);
+  ASSERT_EQ(out.predictions.back().task_id, "t4");
+  const Prediction prediction = out.predictions.back().prediction;
+  ASSERT_EQ(prediction.mode, Mode::Prediction);
+  // Killed between the finish's commit and the outcome's publication.
+  out.on_outcome = [](const OutcomeMessage&) { throw std::runtime_error("killed"); };
+  engine->on_task_finished(f);
+  ASSERT_EQ(memory.task("t4")->state, TaskState::Finished);
+  const std::size_t before = out.outcomes.size();
+  out.on_outcome = nullptr;
+
+  make_engine();  // the agent's writer replays the task's latest events
+  engine->on_task_started(s);
+  engine->on_goal_reached(g);
+  engine->on_task_finished(f);
+  engine->on_task_finished(f);
+  ASSERT_EQ(out.outcomes.size(), before + 1);
+  const OutcomeMessage& o = out.outcomes.back();
+  EXPECT_EQ(o.task_id, "t4");
+  EXPECT_EQ(o.robot_id, "robot-1");
+  EXPECT_EQ(o.environment, "wh-a");
+  EXPECT_EQ(o.end, EndReason::Completed);
+  EXPECT_EQ(o.mode, Mode::Prediction);
+  EXPECT_EQ(o.verdict, prediction.verdict);
+  EXPECT_TRUE(o.deadline_met);
+  EXPECT_TRUE(o.has_correctness);
+  EXPECT_EQ(o.prediction_correct, prediction.verdict == Verdict::Meet);
+  EXPECT_DOUBLE_EQ(o.deadline_s, 110.0);
+  EXPECT_DOUBLE_EQ(o.total_time_s, 104.0);
+  EXPECT_TRUE(o.entered_main_history);
+  EXPECT_FALSE(o.entered_auxiliary_history);
+  EXPECT_EQ(memory.history_size("wh-a"), 4);
+  EXPECT_EQ(engine->stats().rejected, 0u);
+  EXPECT_EQ(out.predictions.size(), 4u);
+
+  // Published by this engine: a further replay is only a duplicate.
+  make_engine();
+  engine->on_task_finished(f);
+  EXPECT_EQ(out.outcomes.size(), before + 2);  // a new engine cannot know it went out
+  engine->on_task_finished(f);
+  EXPECT_EQ(out.outcomes.size(), before + 2);
+}
+
+TEST_F(EngineTest, AFinishWhoseOutcomeCouldNotBePublishedIsPublishedOnItsRedelivery) {
+  engine->on_task_started(started("t1", "robot-1"));
+  engine->on_goal_reached(goal("t1", "robot-1", 40.0));
+  out.on_outcome = [](const OutcomeMessage&) { throw std::runtime_error("writer gone"); };
+  engine->on_task_finished(finished("t1", "robot-1", 40.0, 100.0));
+  out.on_outcome = nullptr;
+  EXPECT_TRUE(out.outcomes.empty());
+  engine->on_task_finished(finished("t1", "robot-1", 40.0, 100.0));
+  ASSERT_EQ(out.outcomes.size(), 1u);
+  EXPECT_EQ(out.outcomes[0].task_id, "t1");
+  EXPECT_EQ(memory.history_size("wh-a"), 1);
+  engine->on_task_finished(finished("t1", "robot-1", 40.0, 100.0));
+  EXPECT_EQ(out.outcomes.size(), 1u);
 }
 
 TEST_F(EngineTest, CancelledAndAbortedTasksEndWithoutAGoal) {

@@ -23,6 +23,7 @@ class RecordingOutputSink : public ServiceOutputSink {
     push([&] { predictions.push_back(m); });
   }
   void publish_outcome(const OutcomeMessage& m) override {
+    if (on_outcome) on_outcome(m);  // may throw: the outcome is then not recorded
     push([&] { outcomes.push_back(m); });
   }
   void publish_summary(const EnvironmentSummary& s) override {
@@ -60,6 +61,7 @@ class RecordingOutputSink : public ServiceOutputSink {
   }
 
   std::function<void(const PredictionMessage&)> on_prediction;  // called before recording
+  std::function<void(const OutcomeMessage&)> on_outcome;        // called before recording
   std::mutex mutex;
   std::condition_variable changed;
   std::vector<PredictionMessage> predictions;

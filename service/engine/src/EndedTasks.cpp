@@ -19,4 +19,8 @@ void EndedTasks::remember(const std::string& task_id, Ended ended) {
   }
 }
 
+void EndedTasks::mark_published(const std::string& task_id) {
+  if (auto it = ended_.find(task_id); it != ended_.end()) it->second.outcome_published = true;
+}
+
 }  // namespace punctual::engine_detail

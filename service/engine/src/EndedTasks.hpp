@@ -14,6 +14,9 @@ namespace punctual::engine_detail {
 struct Ended {
   std::string environment;
   bool had_goal = false;
+  /// This engine published the task's outcome; false when it learnt of the end from the
+  /// store, or the publication failed (a replayed finish then publishes it again).
+  bool outcome_published = false;
 };
 
 /// The remembered ended tasks. Not thread-safe: the engine's mutex guards it.
@@ -28,6 +31,8 @@ class EndedTasks {
   bool contains(const std::string& task_id) const { return ended_.count(task_id) != 0; }
   /// Remembers (or updates) an ended task, forgetting the oldest beyond the capacity.
   void remember(const std::string& task_id, Ended ended);
+  /// Records that the task's outcome was published (no-op when it is not remembered).
+  void mark_published(const std::string& task_id);
 
  private:
   std::size_t capacity_;

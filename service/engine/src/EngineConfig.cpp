@@ -137,6 +137,10 @@ void validate_config(const EngineConfig& config) {
   if (config.remembered_tasks == 0) {
     throw std::invalid_argument("engine.remembered_tasks: must be >= 1");
   }
+  if (!std::isfinite(config.replaced_grace_s) || config.replaced_grace_s < 0.0) {
+    throw std::invalid_argument("engine.replaced_grace_s: must be finite and >= 0, got " +
+                                fmt::format("{}", config.replaced_grace_s));
+  }
 }
 
 }  // namespace punctual

@@ -33,4 +33,10 @@ std::vector<Held> HeldEvents::take(const std::string& task_id) {
   return mine;
 }
 
+bool HeldEvents::holds_finish(const std::string& task_id) const {
+  return std::any_of(held_.begin(), held_.end(), [&](const Held& h) {
+    return h.task_id == task_id && std::holds_alternative<TaskFinished>(h.event);
+  });
+}
+
 }  // namespace punctual::engine_detail

@@ -36,6 +36,8 @@ class HeldEvents {
   /// Removes and returns the events held for a task, goals before finishes (the order the
   /// held ones missed), otherwise in the order they came.
   std::vector<Held> take(const std::string& task_id);
+  /// True when a finish of the task is held.
+  bool holds_finish(const std::string& task_id) const;
   /// Events held.
   std::size_t size() const { return held_.size(); }
 

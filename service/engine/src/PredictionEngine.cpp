@@ -98,6 +98,28 @@ std::string describe_scores(const AutoAuxiliary& a) {
   return text;
 }
 
+// The outcome of a booked task, as finish_locked() publishes it and a replayed finish
+// publishes it again from the stored row.
+OutcomeMessage outcome_message(const std::string& robot_id, const std::string& environment,
+                               const std::optional<Prediction>& prediction,
+                               const TaskResult& result, const Bookkeeping& booking) {
+  OutcomeMessage outcome;
+  outcome.task_id = result.task_id;
+  outcome.robot_id = robot_id;
+  outcome.environment = environment;
+  outcome.mode = prediction ? prediction->mode : Mode::Learning;
+  outcome.verdict = prediction ? prediction->verdict : Verdict::Unknown;
+  outcome.deadline_met = booking.deadline_met;
+  outcome.has_correctness = booking.prediction_correct.has_value();
+  outcome.prediction_correct = booking.prediction_correct.value_or(false);
+  outcome.deadline_s = result.deadline_s;
+  outcome.total_time_s = result.total_time_s;
+  outcome.end = result.end;
+  outcome.entered_main_history = booking.main_record.has_value();
+  outcome.entered_auxiliary_history = booking.auxiliary_record.has_value();
+  return outcome;
+}
+
 }  // namespace
 
 PredictionEngine::PredictionEngine(HistoryStore& store, ServiceOutputSink& output,
@@ -163,6 +185,21 @@ void PredictionEngine::resume() {
         log_->error("event=publish_failed what=prediction task={} error=\"{}\"", id, e.what());
       }
     }
+  }
+  // Two open tasks of one robot: the earlier ones were replaced and wait for their finish.
+  std::set<std::string> robots;
+  for (const TaskRow& row : rows) robots.insert(row.started.robot_id);
+  for (const std::string& robot : robots) {
+    std::string current;
+    double latest = 0.0;
+    for (const TaskRow& row : rows) {
+      if (row.started.robot_id != robot) continue;
+      if (current.empty() || row.started.started_at_s > latest) {
+        current = row.started.task_id;
+        latest = row.started.started_at_s;
+      }
+    }
+    tasks_->mark_replaced(robot, latest, current);
   }
   log_->info("event=resumed tasks_in_flight={} routes_cached={}", tasks_->size(),
              cache_->size());
@@ -431,11 +468,19 @@ void PredictionEngine::start_locked(const TaskStarted& given) {
     return;
   }
 
-  // A robot runs one task at a time: an older task of this robot still in flight lost
-  // its end somewhere and will never finish.
+  // A robot runs one task at a time: an older task of this robot still in flight has
+  // ended, but its finish may still be on its way (another topic, being repaired). It waits
+  // for it, within the grace (replaced_grace_s, robot clock).
   for (const std::string& other_id : tasks_->of_robot(event.robot_id)) {
-    abandon_locked(other_id, "replaced");
+    const InFlight& other = *tasks_->find(other_id);
+    if (other.replaced_at_s || other.started.started_at_s > event.started_at_s) continue;
+    log_->info("event=task_replaced task={} robot={} by={} grace_s={}", other_id,
+               event.robot_id, id, config_.replaced_grace_s);
   }
+  tasks_->mark_replaced(event.robot_id, event.started_at_s, id);
+  expire_replaced_locked(event.robot_id, event.started_at_s, id);
+  // A start that came after a later task's (a late replay): this one is the replaced one.
+  const std::optional<double> latest = tasks_->latest_start(event.robot_id);
 
   InFlight t;
   t.started = event;
@@ -446,6 +491,7 @@ void PredictionEngine::start_locked(const TaskStarted& given) {
     t.goal = existing->goal;
     t.prediction = existing->prediction;
   }
+  if (latest && *latest > event.started_at_s) t.replaced_at_s = *latest;
   const AuxiliarySetting setting = setting_locked(env);
   log_->info("event=task_started task={} robot={} environment={} deadline_s={} history={} "
              "auxiliary={} auxiliary_mode={} history_read={}",
@@ -480,7 +526,9 @@ void PredictionEngine::on_progress(const TaskProgress& event) {
            "task belongs to robot " + task->started.robot_id);
     return;
   }
+  const double at_s = task->started.started_at_s + event.elapsed_s;
   if (config_.early_warning.enabled) early_warning_locked(*task, event);
+  expire_replaced_locked(event.robot_id, at_s, event.task_id);
 }
 
 void PredictionEngine::early_warning_locked(InFlight& task, const TaskProgress& event) {
@@ -547,7 +595,9 @@ void PredictionEngine::early_warning_locked(InFlight& task, const TaskProgress& 
 void PredictionEngine::on_goal_reached(const GoalReached& event) {
   std::lock_guard<std::mutex> lock(mutex_);
   ++stats_.events;
+  const std::optional<double> at_s = robot_time_locked(event.task_id, event.robot_id, event.cet_s);
   goal_locked(event);
+  if (at_s) expire_replaced_locked(event.robot_id, *at_s, event.task_id);
 }
 
 void PredictionEngine::goal_locked(const GoalReached& event) {
@@ -683,7 +733,41 @@ void PredictionEngine::goal_locked(const GoalReached& event) {
 void PredictionEngine::on_task_finished(const TaskFinished& event) {
   std::lock_guard<std::mutex> lock(mutex_);
   ++stats_.events;
+  const std::optional<double> at_s =
+      robot_time_locked(event.task_id, event.robot_id, event.total_time_s);
+  // at_s is set only for a task in flight: its start is then known.
+  const double started_at_s = at_s ? tasks_->find(event.task_id)->started.started_at_s : 0.0;
   finish_locked(event);
+  if (!at_s) return;
+  if (tasks_->find(event.task_id) == nullptr) {
+    // Booked. The robot's finishes come from one writer, in order: the finish of a task it
+    // ran before this one, not here yet, was lost (unless it is held, waiting for its goal).
+    std::vector<std::string> lost = tasks_->replaced_before(event.robot_id, started_at_s);
+    std::sort(lost.begin(), lost.end());
+    for (const std::string& id : lost) {
+      if (!held_->holds_finish(id)) abandon_locked(id, "replaced");
+    }
+  }
+  expire_replaced_locked(event.robot_id, *at_s, event.task_id);
+}
+
+std::optional<double> PredictionEngine::robot_time_locked(const std::string& task_id,
+                                                          const std::string& robot_id,
+                                                          double offset_s) const {
+  const InFlight* task = tasks_->find(task_id);
+  if (task == nullptr || task->started.robot_id != robot_id || !std::isfinite(offset_s) ||
+      offset_s < 0.0) {
+    return std::nullopt;
+  }
+  return task->started.started_at_s + offset_s;
+}
+
+void PredictionEngine::expire_replaced_locked(const std::string& robot_id, double now_s,
+                                              const std::string& except_id) {
+  std::vector<std::string> due =
+      tasks_->replaced_due(robot_id, now_s, config_.replaced_grace_s, except_id);
+  std::sort(due.begin(), due.end());
+  for (const std::string& id : due) abandon_locked(id, "replaced");
 }
 
 void PredictionEngine::finish_locked(const TaskFinished& event) {
@@ -695,9 +779,11 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
     return;
   }
   if (found == nullptr) {
-    if (ended_task(id)) {
+    if (auto ended = ended_task(id)) {
       ++stats_.duplicates;
       log_->debug("event=duplicate kind=task_finished task={}", id);
+      // The engine that booked it may have stopped before publishing the outcome.
+      if (!ended->outcome_published) republish_outcome_locked(id);
       return;
     }
     held_->hold(id, event,
@@ -773,6 +859,7 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
   if (!written) {
     ++stats_.duplicates;
     log_->info("event=duplicate kind=task_finished task={} (finished in store)", id);
+    republish_outcome_locked(id);
     return;
   }
   ++stats_.finished;
@@ -781,22 +868,10 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
     learn_auxiliary(env, id, replay, booking.deadline_met);
   }
 
-  OutcomeMessage outcome;
-  outcome.task_id = id;
-  outcome.robot_id = robot;
-  outcome.environment = env;
-  outcome.mode = prediction ? prediction->mode : Mode::Learning;
-  outcome.verdict = prediction ? prediction->verdict : Verdict::Unknown;
-  outcome.deadline_met = booking.deadline_met;
-  outcome.has_correctness = booking.prediction_correct.has_value();
-  outcome.prediction_correct = booking.prediction_correct.value_or(false);
-  outcome.deadline_s = result.deadline_s;
-  outcome.total_time_s = result.total_time_s;
-  outcome.end = result.end;
-  outcome.entered_main_history = booking.main_record.has_value();
-  outcome.entered_auxiliary_history = booking.auxiliary_record.has_value();
+  const OutcomeMessage outcome = outcome_message(robot, env, prediction, result, booking);
   try {
     output_.publish_outcome(outcome);
+    ended_->mark_published(id);
   } catch (const std::exception& e) {
     log_->error("event=publish_failed what=outcome task={} error=\"{}\"", id, e.what());
   }
@@ -806,6 +881,46 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
       id, robot, env, to_string(result.end), result.total_time_s, booking.deadline_met,
       booking.prediction_correct ? (*booking.prediction_correct ? "yes" : "no") : "n/a",
       outcome.entered_main_history, outcome.entered_auxiliary_history);
+  publish_summary_locked(env);
+}
+
+void PredictionEngine::republish_outcome_locked(const std::string& task_id) {
+  std::optional<TaskRow> row;
+  try {
+    row = store_.task(task_id);
+  } catch (const std::exception& e) {
+    ++stats_.store_errors;
+    log_->error("event=store_failed op=task task={} error=\"{}\"", task_id, e.what());
+    return;  // a redelivered finish tries again
+  }
+  if (!row || row->state != TaskState::Finished || !row->result) {
+    ended_->mark_published(task_id);  // abandoned: its outcome went out when it was
+    return;
+  }
+  const std::string& env = row->started.route.environment;
+  Bookkeeping booking;
+  try {
+    booking = book_outcome(*row->result, row->prediction);
+  } catch (const std::invalid_argument& e) {
+    ended_->mark_published(task_id);
+    log_->error("event=republish_failed task={} error=\"{}\"", task_id, e.what());
+    return;
+  }
+  booking.prediction_correct = row->prediction_correct;  // as judged when it was booked
+  const OutcomeMessage outcome =
+      outcome_message(row->started.robot_id, env, row->prediction, *row->result, booking);
+  try {
+    output_.publish_outcome(outcome);
+  } catch (const std::exception& e) {
+    log_->error("event=publish_failed what=outcome task={} error=\"{}\"", task_id, e.what());
+    return;
+  }
+  ended_->mark_published(task_id);
+  ++stats_.republished;
+  log_->info("event=outcome_republished task={} robot={} environment={} end={} "
+             "deadline_met={} correct={}",
+             task_id, outcome.robot_id, env, to_string(outcome.end), outcome.deadline_met,
+             outcome.has_correctness ? (outcome.prediction_correct ? "yes" : "no") : "n/a");
   publish_summary_locked(env);
 }
 
@@ -884,7 +999,7 @@ void PredictionEngine::abandon_locked(const std::string& task_id, const char* wh
              task.started.robot_id, env, why);
   tasks_->erase(task_id);
   cache_->release(cache_key);
-  ended_->remember(task_id, Ended{env, had_goal});
+  ended_->remember(task_id, Ended{env, had_goal, true});
   ++stats_.abandoned;
   try {
     output_.publish_outcome(outcome);

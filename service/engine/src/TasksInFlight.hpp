@@ -32,6 +32,10 @@ struct InFlight {
   std::optional<double> last_warning_s;  ///< elapsed_s of the last early warning sent
   bool warned = false;                   ///< an early warning said `warning` already
   PaceReference pace;                    ///< where the early warning measures the pace from
+  /// Robot-clock epoch seconds at which a later task of the same robot started: from then
+  /// on this one only waits for its finish, which may still be on its way (the topics are
+  /// separate), for EngineConfig::replaced_grace_s of robot time.
+  std::optional<double> replaced_at_s;
 };
 
 /// The tasks in flight by id. Not thread-safe: the engine's mutex guards it.
@@ -47,6 +51,20 @@ class TasksInFlight {
   void erase(const std::string& task_id);
   /// Ids of the robot's tasks in flight.
   std::vector<std::string> of_robot(const std::string& robot_id) const;
+  /// Marks every task of the robot but `current_id` that started no later than `at_s` as
+  /// replaced at `at_s` (an earlier mark is kept).
+  /// @param at_s robot-clock epoch seconds, the start of the task that replaced them
+  void mark_replaced(const std::string& robot_id, double at_s, const std::string& current_id);
+  /// The latest start among the robot's tasks in flight, robot-clock epoch seconds;
+  /// nullopt when it has none.
+  std::optional<double> latest_start(const std::string& robot_id) const;
+  /// Ids of the robot's replaced tasks whose grace has run out at robot-clock time `now_s`
+  /// (epoch seconds), `except_id` excluded.
+  std::vector<std::string> replaced_due(const std::string& robot_id, double now_s,
+                                        double grace_s, const std::string& except_id) const;
+  /// Ids of the robot's replaced tasks that started before `started_at_s` (epoch seconds).
+  std::vector<std::string> replaced_before(const std::string& robot_id,
+                                           double started_at_s) const;
   /// Tasks in flight.
   std::size_t size() const { return tasks_.size(); }
 

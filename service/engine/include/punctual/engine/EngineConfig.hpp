@@ -79,6 +79,12 @@ struct EngineConfig {
   std::size_t remembered_tasks = 4096;
   /// Out-of-order events held in case their missing predecessor still arrives.
   std::size_t held_events = 256;
+  /// Robot-clock seconds a task still waits for its finish once a later TaskStarted of
+  /// the same robot came (the finish may be repaired on its topic while the start overtook
+  /// it); finite, >= 0; 0 abandons the earlier task at once. Measured on the events of the
+  /// robot (starts, progress, goals, finishes); the robot's later task finishing ends the
+  /// wait too (one writer's samples arrive in order, so that finish is lost).
+  double replaced_grace_s = 5.0;
 };
 
 /// Throws std::invalid_argument naming the field ("engine.prediction.min_history") when

@@ -34,7 +34,15 @@
 ///   mode. The mechanism's window lives in memory: a restarted engine starts it off again.
 /// - TaskFinished: booked (core book_outcome()), stored in one transaction, the cache of
 ///   the routes whose history changed is refreshed, the outcome and the environment's
-///   summary are published.
+///   summary are published. A finish of a task the store has as finished whose outcome this
+///   engine has not published (it was restarted between the commit and the publication,
+///   and the agent's writer replays the event) publishes the stored outcome again.
+/// - A robot runs one task at a time, but its next TaskStarted may overtake the previous
+///   task's TaskFinished (another topic, still being repaired). The previous task is then
+///   not abandoned at once: both are in flight, and the previous one is abandoned
+///   ("replaced", outcome END_ABANDONED) only once EngineConfig::replaced_grace_s of the
+///   robot's clock (the times its events carry) has passed since the new task's start, or
+///   when a later task of the robot finishes (one writer's finishes arrive in order).
 ///
 /// Replays are harmless: an event already applied (same task, same content) is ignored,
 /// a task is stored once, and a task gets at most one prediction. A new engine over the
@@ -106,6 +114,7 @@ struct EngineStats {
   std::uint64_t resumed = 0;       ///< tasks taken over from the store at construction
   std::uint64_t early_warnings = 0;      ///< early warnings published
   std::uint64_t auxiliary_switches = 0;  ///< criterion changes by the automatic mechanism
+  std::uint64_t republished = 0;  ///< stored outcomes published again for a replayed finish
 };
 
 /// The engine. See the file comment.
@@ -171,6 +180,17 @@ class PredictionEngine : public AgentEventSink {
   void goal_locked(const GoalReached& event);
   void finish_locked(const TaskFinished& event);
   void abandon_locked(const std::string& task_id, const char* why);
+  /// Publishes again the outcome of a task the store has as finished (the engine that
+  /// booked it may have stopped before publishing it).
+  void republish_outcome_locked(const std::string& task_id);
+  /// Robot-clock epoch seconds of an event `offset_s` after its task's start; nullopt when
+  /// the task is not in flight for that robot or the offset is not a time.
+  std::optional<double> robot_time_locked(const std::string& task_id, const std::string& robot_id,
+                                          double offset_s) const;
+  /// Abandons the robot's replaced tasks whose grace has run out at robot-clock `now_s`
+  /// (epoch seconds), but `except_id` (whose event shows it is still alive).
+  void expire_replaced_locked(const std::string& robot_id, double now_s,
+                              const std::string& except_id);
 
   /// What a task is predicted from at its goal (or judged from by the early warning): its
   /// start snapshot with HistoryRead::TaskStart, else the cache; nullptr when neither is
