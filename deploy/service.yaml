@@ -131,3 +131,6 @@ engine:
   max_string_length: 64   # longest id or name accepted (the IDL bound)
   remembered_tasks: 4096  # ended tasks kept in memory to recognise replays cheaply
   held_events: 256        # out-of-order events kept in case their predecessor arrives
+  # Robot-clock seconds a task waits for its finish once the robot's next task started
+  # (the finish may still be repaired on its topic); then it is abandoned. 0: at once.
+  replaced_grace_s: 5.0

@@ -329,12 +329,14 @@ ServiceConfig parse_service_config(const std::string& yaml_text, const std::stri
     read(l, "level", "logging", c.log_level, "a level name");
   }
   if (const YAML::Node e = root["engine"]) {
-    check_keys(e, "engine", {"max_string_length", "remembered_tasks", "held_events"});
+    check_keys(e, "engine",
+               {"max_string_length", "remembered_tasks", "held_events", "replaced_grace_s"});
     c.engine.max_string_length =
         read_count(e, "max_string_length", "engine", c.engine.max_string_length, 1);
     c.engine.remembered_tasks =
         read_count(e, "remembered_tasks", "engine", c.engine.remembered_tasks, 1);
     c.engine.held_events = read_count(e, "held_events", "engine", c.engine.held_events, 0);
+    read(e, "replaced_grace_s", "engine", c.engine.replaced_grace_s, "a number of seconds");
   }
   if (const YAML::Node envs = root["environments"]) {
     if (!envs.IsSequence()) fail("environments", "must be a list");
