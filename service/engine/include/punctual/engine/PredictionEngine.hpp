@@ -34,7 +34,15 @@
 ///   mode. The mechanism's window lives in memory: a restarted engine starts it off again.
 /// - TaskFinished: booked (core book_outcome()), stored in one transaction, the cache of
 ///   the routes whose history changed is refreshed, the outcome and the environment's
-///   summary are published.
+///   summary are published. A finish of a task the store has as finished whose outcome this
+///   engine has not published (it was restarted between the commit and the publication,
+///   and the agent's writer replays the event) publishes the stored outcome again.
+/// - A robot runs one task at a time, but its next TaskStarted may overtake the previous
+///   task's TaskFinished (another topic, still being repaired). The previous task is then
+///   not abandoned at once: both are in flight, and the previous one is abandoned
+///   ("replaced", outcome END_ABANDONED) only once EngineConfig::replaced_grace_s of the
+///   robot's clock (the times its events carry) has passed since the new task's start, or
+///   when a later task of the robot finishes (one writer's finishes arrive in order).
 ///
 /// Replays are harmless: an event already applied (same task, same content) is ignored,
 /// a task is stored once, and a task gets at most one prediction. A new engine over the
@@ -58,16 +66,13 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <deque>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <set>
 #include <string>
-#include <unordered_map>
 #include <utility>
-#include <variant>
 #include <vector>
 
 #include <punctual/core/Messages.hpp>
@@ -81,6 +86,15 @@ class logger;
 }
 
 namespace punctual {
+
+namespace engine_detail {
+struct Ended;
+class EndedTasks;
+class HeldEvents;
+struct InFlight;
+class RouteCache;
+class TasksInFlight;
+}  // namespace engine_detail
 
 /// Environment id under which rejections that name no known environment are counted.
 inline constexpr const char* kUnattributed = "*";
@@ -100,6 +114,7 @@ struct EngineStats {
   std::uint64_t resumed = 0;       ///< tasks taken over from the store at construction
   std::uint64_t early_warnings = 0;      ///< early warnings published
   std::uint64_t auxiliary_switches = 0;  ///< criterion changes by the automatic mechanism
+  std::uint64_t republished = 0;  ///< stored outcomes published again for a replayed finish
 };
 
 /// The engine. See the file comment.
@@ -160,71 +175,40 @@ class PredictionEngine : public AgentEventSink {
   std::size_t cached_routes() const;
 
  private:
-  struct CacheEntry {
-    RouteKey route;
-    /// The route's statistics and auxiliary corrections as the store has them now
-    /// (automatic mode: one correction per candidate, in option_corrections).
-    HistorySnapshot current;
-    AuxiliarySetting setting;  ///< what `current`'s corrections were selected with
-    std::size_t users = 0;     ///< tasks in flight on this route
-    bool loaded = false;       ///< false after a failed store read: read again at goal
-  };
-  struct InFlight {
-    TaskStarted started;
-    TaskState state = TaskState::Started;
-    std::optional<GoalReached> goal;
-    std::optional<Prediction> prediction;
-    std::string cache_key;
-    /// The history as read when the task started (what it is predicted from with
-    /// HistoryRead::TaskStart); nullopt when the route could not be read then.
-    std::optional<HistorySnapshot> snapshot;
-    bool resumed_before_goal = false;  ///< taken over from the store before its goal
-    /// Automatic mode: the verdict "off" and each candidate criterion gave at the goal.
-    std::vector<std::pair<AuxiliaryCriterion, Verdict>> replay;
-    std::optional<double> last_warning_s;  ///< elapsed_s of the last early warning sent
-    bool warned = false;                   ///< an early warning said `warning` already
-    PaceReference pace;                    ///< where the early warning measures the pace from
-  };
-  struct Ended {
-    std::string environment;
-    bool had_goal = false;
-  };
-  using HeldEvent = std::variant<GoalReached, TaskFinished>;
-
   void resume();
   void start_locked(const TaskStarted& event);
   void goal_locked(const GoalReached& event);
   void finish_locked(const TaskFinished& event);
   void abandon_locked(const std::string& task_id, const char* why);
+  /// Publishes again the outcome of a task the store has as finished (the engine that
+  /// booked it may have stopped before publishing it).
+  void republish_outcome_locked(const std::string& task_id);
+  /// Robot-clock epoch seconds of an event `offset_s` after its task's start; nullopt when
+  /// the task is not in flight for that robot or the offset is not a time.
+  std::optional<double> robot_time_locked(const std::string& task_id, const std::string& robot_id,
+                                          double offset_s) const;
+  /// Abandons the robot's replaced tasks whose grace has run out at robot-clock `now_s`
+  /// (epoch seconds), but `except_id` (whose event shows it is still alive).
+  void expire_replaced_locked(const std::string& robot_id, double now_s,
+                              const std::string& except_id);
 
-  std::string acquire_route(const RouteKey& route);
-  void release_route(const std::string& key);
-  void fill_entry(CacheEntry& entry);
-  void load_auxiliary(CacheEntry& entry);
-  std::optional<RouteStatistics> load_statistics(const RouteKey& route);
-  /// The environment's history for a route, now: the cache entry with the criterion in force.
-  HistorySnapshot snapshot_now(const CacheEntry& entry) const;
   /// What a task is predicted from at its goal (or judged from by the early warning): its
   /// start snapshot with HistoryRead::TaskStart, else the cache; nullptr when neither is
   /// loaded. `scratch` holds a snapshot made from the cache.
-  const HistorySnapshot* history_for(const InFlight& task, HistorySnapshot& scratch) const;
-  void publish_accepted_locked(const std::string& task_id, const InFlight& task);
+  const HistorySnapshot* history_for(const engine_detail::InFlight& task,
+                                     HistorySnapshot& scratch) const;
+  void publish_accepted_locked(const std::string& task_id, const engine_detail::InFlight& task);
   Prediction decide(const GoalState& state, const std::optional<RouteStatistics>& stats,
                     const std::optional<AuxiliaryCorrection>& correction,
                     CriterionKind criterion) const;
-  void early_warning_locked(InFlight& task, const TaskProgress& event);
+  void early_warning_locked(engine_detail::InFlight& task, const TaskProgress& event);
   void learn_auxiliary(const std::string& environment, const std::string& task_id,
                        const std::vector<std::pair<AuxiliaryCriterion, Verdict>>& replay,
                        bool deadline_met);
-  void refresh_after_booking(const std::string& environment, const Bookkeeping& booking,
-                             bool history_grew);
 
-  std::optional<Ended> ended_task(const std::string& task_id);
-  void remember_ended(const std::string& task_id, const std::string& environment,
-                      bool had_goal);
-  /// Keeps an event that came before the one it follows; `counted_in` is the summary it was
-  /// counted as rejected in, taken back when the event is recovered.
-  void hold(const std::string& task_id, HeldEvent event, const std::string& counted_in);
+  /// The ended task as remembered, else as the store has it; nullopt when not ended.
+  std::optional<engine_detail::Ended> ended_task(const std::string& task_id);
+  /// Applies the events held for a task whose predecessor has now come.
   void replay_held(const std::string& task_id);
 
   /// Logs and counts a rejected event; returns the summary it is counted in.
@@ -239,20 +223,14 @@ class PredictionEngine : public AgentEventSink {
   std::shared_ptr<spdlog::logger> log_;
 
   mutable std::mutex mutex_;
-  std::unordered_map<std::string, InFlight> tasks_;
-  std::map<std::string, CacheEntry> cache_;
-  std::unordered_map<std::string, Ended> ended_;
-  std::deque<std::string> ended_order_;
-  struct Held {
-    std::string task_id;
-    HeldEvent event;
-    std::string counted_in;  ///< summary whose rejected count it is in
-  };
-  std::deque<Held> held_;
-  std::map<std::string, std::uint64_t> rejected_;
-  std::set<std::string> environments_;
   std::map<std::string, AutoAuxiliary> automatic_;  ///< environments in automatic mode
   EngineStats stats_;
+  std::unique_ptr<engine_detail::RouteCache> cache_;
+  std::unique_ptr<engine_detail::TasksInFlight> tasks_;
+  std::unique_ptr<engine_detail::EndedTasks> ended_;
+  std::unique_ptr<engine_detail::HeldEvents> held_;
+  std::map<std::string, std::uint64_t> rejected_;
+  std::set<std::string> environments_;
 };
 
 }  // namespace punctual
