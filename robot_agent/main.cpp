@@ -1,11 +1,12 @@
 // punctual-agent: connects a robot stack to the prediction service. Reads the agent
 // stream (JSON Lines, robot_agent/README.md) from stdin or a UNIX socket, publishes the
 // task events over DDS, and logs the service's acknowledgement (TaskAccepted) of each task.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <exception>
 #include <string>
-#include <thread>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -26,7 +27,8 @@ int main(int argc, char** argv) {
   punctual::DdsConfig dds;
   dds.name = "punctual-agent";
   double wait_s = 10.0;
-  double linger_s = 1.0;
+  double ack_timeout_s = 10.0;
+  double back_pressure_s = 30.0;
   cli.add_option("--robot-id", robot_id, "this robot's id")->required();
   cli.add_option("--socket", input.socket_path, "listen on this UNIX socket instead of stdin");
   cli.add_option("--domain", dds.domain_id, "DDS domain id (0..232)");
@@ -35,8 +37,12 @@ int main(int argc, char** argv) {
   cli.add_option("--partition", dds.partition, "DDS partition");
   cli.add_option("--wait-for-service", wait_s,
                  "seconds to wait for the service's readers before reading input");
-  cli.add_option("--linger", linger_s,
-                 "seconds to stay after the end of stdin, so reliable samples are delivered");
+  cli.add_option("--ack-timeout,--linger", ack_timeout_s,
+                 "at exit, longest wait in seconds for the service to acknowledge every event");
+  cli.add_option("--back-pressure-limit", back_pressure_s,
+                 "longest wait in seconds for room to publish one event while the service has "
+                 "not acknowledged earlier ones; then the event is reported undelivered")
+      ->check(CLI::PositiveNumber);
   std::string security_dir, security_identity;
   cli.add_option("--security-dir", security_dir, "DDS Security: a deploy/security/make-pki.sh directory");
   cli.add_option("--security-identity", security_identity,
@@ -54,7 +60,16 @@ int main(int argc, char** argv) {
     // Before any DDS thread exists, so that they inherit the blocked stop signals.
     punctual::block_stop_signals();
     punctual::DdsParticipant participant(dds);
-    punctual::DdsAgentEventWriter writer(participant);
+    punctual::AgentWriterOptions writer_options;
+    writer_options.back_pressure_limit =
+        std::chrono::milliseconds(static_cast<long>(back_pressure_s * 1000));
+    writer_options.on_back_pressure = [](const std::string& topic, std::chrono::milliseconds w) {
+      std::fprintf(stderr,
+                   "punctual-agent: back-pressure on %s: the service has not acknowledged "
+                   "earlier events; waiting (%.1f s so far)\n",
+                   topic.c_str(), static_cast<double>(w.count()) / 1000.0);
+    };
+    punctual::DdsAgentEventWriter writer(participant, writer_options);
     punctual::AcceptanceWatch watch(robot_id, writer);
     punctual::DdsDispatcher dispatcher;
     punctual::ServiceOutputCallbacks acknowledgements;
@@ -76,17 +91,39 @@ int main(int argc, char** argv) {
     punctual::StreamAgent stream(agent, [](const std::string& message) {
       std::fprintf(stderr, "punctual-agent: %s\n", message.c_str());
     });
-    punctual::run_agent_input(input, stream);
-    const punctual::StreamStats s = stream.stats();
-    if (input.socket_path.empty() && linger_s > 0.0) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(static_cast<long>(linger_s * 1000)));
+    const punctual::InputEnd end = punctual::run_agent_input(input, stream);
+    if (agent.in_flight()) {
+      // Stopping with a task in flight: end it explicitly rather than leave it open.
+      const std::string task = agent.account().task_id;
+      try {
+        agent.abandon();
+        std::fprintf(stderr, "punctual-agent: abandoned task=%s reason=%s\n", task.c_str(),
+                     end == punctual::InputEnd::EndOfInput ? "end_of_input" : "stopped");
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "punctual-agent: could not abandon task=%s: %s\n", task.c_str(),
+                     e.what());
+      }
     }
+    const std::vector<std::string> unacknowledged = writer.unacknowledged(
+        std::chrono::milliseconds(static_cast<long>(std::max(0.0, ack_timeout_s) * 1000)));
+    const punctual::StreamStats s = stream.stats();
     dispatcher.stop();  // no acknowledgement is counted after the summary
+    const punctual::AgentDelivery d = writer.delivery();
+    std::string pending;
+    for (const std::string& topic : unacknowledged) pending += (pending.empty() ? "" : ",") + topic;
     std::fprintf(stderr,
                  "punctual-agent: done lines=%zu applied=%zu errors=%zu state=%s tasks=%zu "
-                 "accepted=%zu\n",
+                 "accepted=%zu events=%zu undelivered=%zu back_pressure=%zu unacknowledged=%s\n",
                  s.lines, s.applied, s.errors, punctual::to_string(agent.state()), watch.started(),
-                 watch.accepted());
+                 watch.accepted(), d.written, d.undelivered, d.retries,
+                 pending.empty() ? "none" : pending.c_str());
+    if (d.undelivered > 0 || !unacknowledged.empty()) {
+      std::fprintf(stderr,
+                   "punctual-agent: not every event reached the service (undelivered=%zu, "
+                   "unacknowledged on: %s)\n",
+                   d.undelivered, pending.empty() ? "none" : pending.c_str());
+      return 3;
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "punctual-agent: %s\n", e.what());
     return 1;

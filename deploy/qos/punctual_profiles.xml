@@ -52,19 +52,26 @@
     </participant>
 
     <!-- Lifecycle events (TaskStarted, GoalReached, TaskFinished) and outcomes.
-         TRANSIENT_LOCAL on both sides: a service restarted mid-run receives each robot's
-         latest events again (the engine ignores replays), and a client that joins late
-         still receives the latest outcomes. -->
+         KEEP_ALL on both sides: no event is overwritten before every matched reader has
+         acknowledged it. A writer holds at most 64 samples per robot; when they are all
+         unacknowledged, write() blocks up to max_blocking_time and then fails, which the
+         agent treats as back-pressure (it retries, then reports the event undelivered),
+         never as a silent drop. Acknowledged samples make room for new ones, so the history
+         stays bounded (max_samples is 5000 robots x 64, a cap: memory grows from
+         allocated_samples as needed). A reader holding 64 unread samples of a robot refuses
+         more until it has taken some, and the writer repairs them later: flow control, not
+         loss. TRANSIENT_LOCAL on both sides: a service restarted mid-run
+         receives each robot's latest events again (the engine ignores replays), and a
+         client that joins late still receives the latest outcomes. -->
     <data_writer profile_name="punctual_lifecycle_writer">
       <topic>
         <historyQos>
-          <kind>KEEP_LAST</kind>
-          <depth>8</depth>
+          <kind>KEEP_ALL</kind>
         </historyQos>
         <resourceLimitsQos>
-          <max_samples>40000</max_samples>
+          <max_samples>320000</max_samples>
           <max_instances>5000</max_instances>
-          <max_samples_per_instance>8</max_samples_per_instance>
+          <max_samples_per_instance>64</max_samples_per_instance>
           <allocated_samples>64</allocated_samples>
         </resourceLimitsQos>
       </topic>
@@ -105,13 +112,12 @@
     <data_reader profile_name="punctual_lifecycle_reader">
       <topic>
         <historyQos>
-          <kind>KEEP_LAST</kind>
-          <depth>8</depth>
+          <kind>KEEP_ALL</kind>
         </historyQos>
         <resourceLimitsQos>
-          <max_samples>40000</max_samples>
+          <max_samples>320000</max_samples>
           <max_instances>5000</max_instances>
-          <max_samples_per_instance>8</max_samples_per_instance>
+          <max_samples_per_instance>64</max_samples_per_instance>
           <allocated_samples>64</allocated_samples>
         </resourceLimitsQos>
       </topic>

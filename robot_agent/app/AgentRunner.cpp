@@ -111,15 +111,15 @@ void block_stop_signals() {
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
 }
 
-void run_agent_input(const AgentInput& input, StreamAgent& stream) {
+InputEnd run_agent_input(const AgentInput& input, StreamAgent& stream) {
   block_stop_signals();
   const sigset_t set = stop_set();
   Fd signal_fd(::signalfd(-1, &set, SFD_CLOEXEC));
   if (signal_fd.get() < 0) throw std::runtime_error(error_text("signalfd"));
 
   if (input.socket_path.empty()) {
-    pump(STDIN_FILENO, signal_fd.get(), stream);
-    return;
+    return pump(STDIN_FILENO, signal_fd.get(), stream) ? InputEnd::EndOfInput
+                                                        : InputEnd::StopSignal;
   }
 
   sockaddr_un address{};
@@ -150,6 +150,7 @@ void run_agent_input(const AgentInput& input, StreamAgent& stream) {
     if (!pump(connection.get(), signal_fd.get(), stream)) break;
   }
   ::unlink(input.socket_path.c_str());
+  return InputEnd::StopSignal;  // a socket is read until a stop signal
 }
 
 }  // namespace punctual

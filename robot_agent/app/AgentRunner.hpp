@@ -26,11 +26,14 @@ class LineSplitter {
   std::string pending_;
 };
 
+/// Why the input loop returned.
+enum class InputEnd { EndOfInput, StopSignal };
+
 /// Reads the input and applies each line to `stream`. Blocks SIGINT and SIGTERM in the
 /// calling thread (call before starting other threads so they inherit the mask) and
 /// returns when one arrives, or at the end of stdin. Throws std::runtime_error when the
 /// socket cannot be set up.
-void run_agent_input(const AgentInput& input, StreamAgent& stream);
+InputEnd run_agent_input(const AgentInput& input, StreamAgent& stream);
 
 /// Blocks SIGINT and SIGTERM in the calling thread (and the threads it starts later).
 void block_stop_signals();

@@ -241,6 +241,11 @@ void TaskAgent::abort(double now_s) {
   finish(EndReason::Aborted, now_s);
 }
 
+void TaskAgent::abandon() {
+  require(in_flight(), "abandon");
+  finish(EndReason::Abandoned, last_now_s_);
+}
+
 void TaskAgent::finish(EndReason end, double now_s) {
   advance_clock(now_s);
   // A task that never reached its goal spent all its time on the way out.

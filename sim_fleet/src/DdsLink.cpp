@@ -1,6 +1,7 @@
 // The full-stack service link: DDS to a separately running punctual-service.
 #include <unistd.h>
 
+#include <algorithm>
 #include <condition_variable>
 #include <map>
 #include <mutex>
@@ -149,6 +150,8 @@ class DdsLink : public ServiceLink, private AgentEventSink {
     }
   }
 
+  // Sends the request, and again with the same id every request_retry until answered or
+  // `timeout`: the service answers each copy, the first reply wins, later ones are ignored.
   std::optional<EstimateReply> ask(const RouteKey& route, std::chrono::milliseconds timeout) {
     EstimateRequest request;
     request.request_id = "sim-" + std::to_string(::getpid()) + "-" + std::to_string(++requests_);
@@ -157,11 +160,18 @@ class DdsLink : public ServiceLink, private AgentEventSink {
       std::lock_guard<std::mutex> lock(mutex_);
       awaiting_estimate_.insert(request.request_id);
     }
-    commands_->request_estimate(request);
+    const auto deadline = Clock::now() + timeout;
     std::unique_lock<std::mutex> lock(mutex_);
-    const bool came = changed_.wait_for(lock, timeout, [&] {
-      return replies_.count(request.request_id) > 0;
-    });
+    bool came = false;
+    while (!came && Clock::now() < deadline) {
+      lock.unlock();
+      commands_->request_estimate(request);
+      lock.lock();
+      const auto next = std::min(deadline, Clock::now() + config_.request_retry);
+      came = changed_.wait_until(lock, next, [&] {
+        return replies_.count(request.request_id) > 0;
+      });
+    }
     awaiting_estimate_.erase(request.request_id);
     if (!came) {
       return std::nullopt;
@@ -241,6 +251,9 @@ std::unique_ptr<ServiceLink> make_dds_link(const DdsLinkConfig& config,
   validate_config(config.dds);
   if (config.reply_timeout.count() <= 0) {
     throw std::invalid_argument("service_timeout: must be > 0");
+  }
+  if (config.request_retry.count() <= 0) {
+    throw std::invalid_argument("request_retry: must be > 0");
   }
   return std::make_unique<DdsLink>(config, robots, probe_route, observer);
 }

@@ -36,7 +36,7 @@ punctual_add_dds_test(punctual_dds_unit_tests
 )
 
 punctual_add_dds_test(punctual_dds_integration_tests
-  SOURCES LoopbackTest.cpp ProfilesTest.cpp InteropTest.cpp TestSupport.cpp
+  SOURCES LoopbackTest.cpp LossyWireTest.cpp ProfilesTest.cpp InteropTest.cpp TestSupport.cpp
   LIBS punctual::dds
   LABELS integration
   DEFINITIONS

@@ -5,7 +5,9 @@
 #include <map>
 #include <mutex>
 #include <set>
+#include <stdexcept>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -25,26 +27,71 @@ namespace fdds = eprosima::fastdds::dds;
 
 class DdsAgentEventWriter::Impl {
  public:
-  explicit Impl(DdsParticipant::Impl& p)
-      : started(p, dds::kTopicTaskStarted, dds::kProfileLifecycleWriter),
+  Impl(DdsParticipant::Impl& p, AgentWriterOptions o)
+      : options(std::move(o)),
+        started(p, dds::kTopicTaskStarted, dds::kProfileLifecycleWriter),
         progress(p, dds::kTopicTaskProgress, dds::kProfileProgressWriter),
         goal(p, dds::kTopicGoalReached, dds::kProfileLifecycleWriter),
-        finished(p, dds::kTopicTaskFinished, dds::kProfileLifecycleWriter) {}
+        finished(p, dds::kTopicTaskFinished, dds::kProfileLifecycleWriter) {
+    if (options.back_pressure_limit.count() <= 0) {
+      throw std::invalid_argument("back_pressure_limit: must be > 0 ms");
+    }
+  }
 
+  // A refused lifecycle write is back-pressure (KEEP_ALL history full of unacknowledged
+  // samples; each attempt already blocked max_blocking_time): retry, never drop silently.
+  template <typename Writer, typename Wire>
+  void write_lifecycle(Writer& writer, Wire& wire, const char* topic, std::size_t& written) {
+    const auto start = std::chrono::steady_clock::now();
+    for (;;) {
+      if (writer.try_write(wire)) {
+        std::lock_guard<std::mutex> lock(mutex);
+        ++delivery.written;
+        ++written;
+        return;
+      }
+      const auto waited = std::chrono::duration_cast<std::chrono::milliseconds>(
+          std::chrono::steady_clock::now() - start);
+      if (waited >= options.back_pressure_limit) {
+        {
+          std::lock_guard<std::mutex> lock(mutex);
+          ++delivery.undelivered;
+        }
+        throw std::runtime_error(std::string("dds: write on '") + topic + "' refused for " +
+                                 std::to_string(waited.count()) +
+                                 " ms (back-pressure: readers do not acknowledge); undelivered");
+      }
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        ++delivery.retries;
+      }
+      if (options.on_back_pressure) options.on_back_pressure(topic, waited);
+      // Each attempt blocks max_blocking_time inside DDS; a refusal for another reason
+      // (resource limits) returns at once, so do not spin.
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+
+  AgentWriterOptions options;
+  mutable std::mutex mutex;
+  AgentDelivery delivery;
+  std::size_t started_written = 0;
+  std::size_t goal_written = 0;
+  std::size_t finished_written = 0;
   TypedWriter<msg::TaskStarted, msg::TaskStartedPubSubType> started;
   TypedWriter<msg::TaskProgress, msg::TaskProgressPubSubType> progress;
   TypedWriter<msg::GoalReached, msg::GoalReachedPubSubType> goal;
   TypedWriter<msg::TaskFinished, msg::TaskFinishedPubSubType> finished;
 };
 
-DdsAgentEventWriter::DdsAgentEventWriter(DdsParticipant& participant)
-    : impl_(std::make_unique<Impl>(participant.impl())) {}
+DdsAgentEventWriter::DdsAgentEventWriter(DdsParticipant& participant, AgentWriterOptions options)
+    : impl_(std::make_unique<Impl>(participant.impl(), std::move(options))) {}
 
 DdsAgentEventWriter::~DdsAgentEventWriter() = default;
 
 void DdsAgentEventWriter::on_task_started(const TaskStarted& event) {
   msg::TaskStarted wire = dds::to_idl(event);
-  impl_->started.write(wire);
+  impl_->write_lifecycle(impl_->started, wire, dds::kTopicTaskStarted, impl_->started_written);
 }
 
 void DdsAgentEventWriter::on_progress(const TaskProgress& event) {
@@ -54,12 +101,12 @@ void DdsAgentEventWriter::on_progress(const TaskProgress& event) {
 
 void DdsAgentEventWriter::on_goal_reached(const GoalReached& event) {
   msg::GoalReached wire = dds::to_idl(event);
-  impl_->goal.write(wire);
+  impl_->write_lifecycle(impl_->goal, wire, dds::kTopicGoalReached, impl_->goal_written);
 }
 
 void DdsAgentEventWriter::on_task_finished(const TaskFinished& event) {
   msg::TaskFinished wire = dds::to_idl(event);
-  impl_->finished.write(wire);
+  impl_->write_lifecycle(impl_->finished, wire, dds::kTopicTaskFinished, impl_->finished_written);
 }
 
 bool DdsAgentEventWriter::wait_for_readers(std::size_t readers,
@@ -70,6 +117,38 @@ bool DdsAgentEventWriter::wait_for_readers(std::size_t readers,
                impl_->goal.matched() >= readers && impl_->finished.matched() >= readers;
       },
       timeout);
+}
+
+std::vector<std::string> DdsAgentEventWriter::unacknowledged(
+    std::chrono::milliseconds timeout) const {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  auto left = [&] {
+    return std::max(std::chrono::milliseconds(0),
+                    std::chrono::duration_cast<std::chrono::milliseconds>(
+                        deadline - std::chrono::steady_clock::now()));
+  };
+  std::size_t written[3];
+  {
+    std::lock_guard<std::mutex> lock(impl_->mutex);
+    written[0] = impl_->started_written;
+    written[1] = impl_->goal_written;
+    written[2] = impl_->finished_written;
+  }
+  std::vector<std::string> out;
+  auto check = [&](const auto& writer, std::size_t count, const char* topic) {
+    if (count == 0) return;
+    // No matched reader acknowledges trivially: nothing was delivered to anyone.
+    if (writer.matched() == 0 || !writer.wait_acked(left())) out.emplace_back(topic);
+  };
+  check(impl_->started, written[0], dds::kTopicTaskStarted);
+  check(impl_->goal, written[1], dds::kTopicGoalReached);
+  check(impl_->finished, written[2], dds::kTopicTaskFinished);
+  return out;
+}
+
+AgentDelivery DdsAgentEventWriter::delivery() const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  return impl_->delivery;
 }
 
 // ---- reader ----------------------------------------------------------------------------

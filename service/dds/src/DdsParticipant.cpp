@@ -275,6 +275,7 @@ DdsParticipant::Impl::Impl(const DdsConfig& cfg) : config(cfg) {
                              config.participant_profile + "' in '" + config.profiles_file + "'");
   }
   pqos.name(config.name);
+  if (config.adjust_participant_qos) config.adjust_participant_qos(pqos);
   if (config.security) {
     const DdsSecurityConfig& sec = *config.security;
     auto& props = pqos.properties().properties();

@@ -72,6 +72,10 @@ class TypedWriter {
     }
   }
 
+  /// Writes `sample`; false when DDS refuses it (for a KEEP_ALL writer: its history is full
+  /// of unacknowledged samples for longer than max_blocking_time).
+  bool try_write(Wire& sample) { return writer_->write(&sample); }
+
   /// Readers currently matched.
   std::size_t matched() const {
     fdds::PublicationMatchedStatus status;

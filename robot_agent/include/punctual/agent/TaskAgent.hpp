@@ -9,7 +9,7 @@
 ///
 ///     Idle --start--> Outbound --goal_reached--> AtGoal --leave_goal--> Return
 ///     Return --home_reached--> Done          (home_reached in AtGoal implies leave_goal)
-///     Outbound | AtGoal | Return --cancel | abort--> Done
+///     Outbound | AtGoal | Return --cancel | abort | abandon--> Done
 ///     Done --start--> Outbound               (the next task)
 ///
 /// Time: the agent never reads a clock. Every call carries `now_s`, the robot's (or the
@@ -120,6 +120,16 @@ class TaskAgent {
 
   /// Navigation gave up: emits TaskFinished (Aborted). Allowed in Outbound, AtGoal, Return.
   void abort(double now_s);
+
+  /// The agent stops with the task in flight (end of its input, SIGTERM): emits
+  /// TaskFinished (Abandoned) at the time of the latest call, since the agent reads no
+  /// clock. Allowed in Outbound, AtGoal, Return.
+  void abandon();
+
+  /// True while a task is in flight (Outbound, AtGoal, Return).
+  bool in_flight() const {
+    return state_ == State::Outbound || state_ == State::AtGoal || state_ == State::Return;
+  }
 
   /// Current state.
   State state() const { return state_; }

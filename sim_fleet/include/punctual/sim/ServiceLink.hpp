@@ -71,6 +71,10 @@ struct DdsLinkConfig {
   std::chrono::milliseconds connect_timeout{30000};
   /// At most one progress sample per robot per this much wall time (0: every sample).
   std::chrono::milliseconds progress_period{100};
+  /// An estimate request not answered within this much wall time is sent again, with the
+  /// same request id (a reply can be lost, e.g. sent before the service matched our
+  /// reader), until answered or reply_timeout; > 0.
+  std::chrono::milliseconds request_retry{250};
 };
 
 /// Connects to a running punctual-service over DDS: creates the participant, one writer

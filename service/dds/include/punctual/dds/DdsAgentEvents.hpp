@@ -8,6 +8,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <punctual/core/Messages.hpp>
 #include <punctual/dds/DdsDispatcher.hpp>
@@ -15,12 +16,32 @@
 
 namespace punctual {
 
+/// How a DdsAgentEventWriter meets back-pressure on the lifecycle topics (KEEP_ALL: a write
+/// blocks while the robot's history is full of samples a reader has not acknowledged).
+struct AgentWriterOptions {
+  /// Longest time one lifecycle event is retried while DDS refuses it; then it is counted
+  /// undelivered and the call throws. Milliseconds, > 0.
+  std::chrono::milliseconds back_pressure_limit{30000};
+  /// Called on the writing thread when a lifecycle write is refused and retried, with the
+  /// topic and the time waited so far for that event.
+  std::function<void(const std::string& topic, std::chrono::milliseconds waited)>
+      on_back_pressure;
+};
+
+/// What a DdsAgentEventWriter did with the lifecycle events (started, goal, finished).
+struct AgentDelivery {
+  std::size_t written = 0;      ///< lifecycle events DDS accepted
+  std::size_t undelivered = 0;  ///< lifecycle events still refused after back_pressure_limit
+  std::size_t retries = 0;      ///< refused writes that were retried (back-pressure)
+};
+
 /// Publishes an agent's events. Each call throws std::invalid_argument when a field exceeds
-/// its IDL bound and std::runtime_error when DDS refuses the sample. Thread-safe.
+/// its IDL bound and std::runtime_error when DDS refuses the sample (a lifecycle event:
+/// refused for longer than AgentWriterOptions::back_pressure_limit). Thread-safe.
 class DdsAgentEventWriter : public AgentEventSink {
  public:
   /// Creates the four writers on `participant` (which must outlive this object).
-  explicit DdsAgentEventWriter(DdsParticipant& participant);
+  explicit DdsAgentEventWriter(DdsParticipant& participant, AgentWriterOptions options = {});
   ~DdsAgentEventWriter() override;
   DdsAgentEventWriter(const DdsAgentEventWriter&) = delete;
   DdsAgentEventWriter& operator=(const DdsAgentEventWriter&) = delete;
@@ -37,6 +58,14 @@ class DdsAgentEventWriter : public AgentEventSink {
   /// Blocks until each of the four topics has at least `readers` matched readers, at most
   /// `timeout`; true when reached.
   bool wait_for_readers(std::size_t readers, std::chrono::milliseconds timeout) const;
+
+  /// Waits, at most `timeout` in all, until every matched reader has acknowledged every
+  /// lifecycle sample written; returns the lifecycle topics where that was not reached, or
+  /// where samples were written and no reader is matched (empty: all delivered).
+  std::vector<std::string> unacknowledged(std::chrono::milliseconds timeout) const;
+
+  /// Counts of the lifecycle events so far.
+  AgentDelivery delivery() const;
 
  private:
   class Impl;

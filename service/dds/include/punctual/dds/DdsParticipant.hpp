@@ -13,6 +13,7 @@
 /// a second file that redefines a profile name throws instead of being ignored silently.
 
 #include <chrono>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -21,6 +22,7 @@
 
 namespace eprosima::fastdds::dds {
 class DomainParticipant;
+class DomainParticipantQos;
 }
 
 namespace punctual {
@@ -58,6 +60,10 @@ struct DdsConfig {
   std::string name = "punctual"; ///< participant name seen in discovery tools
   /// DDS Security (authentication, access control, encryption); nullopt: security off.
   std::optional<DdsSecurityConfig> security;
+  /// Called with the participant QoS read from `participant_profile`, before the
+  /// participant is created; empty: the profile as it is. A seam for tests and tools that
+  /// need what XML cannot say (e.g. Fast DDS's lossy test transport).
+  std::function<void(eprosima::fastdds::dds::DomainParticipantQos&)> adjust_participant_qos;
 };
 
 /// The profiles file used when DdsConfig::profiles_file is empty: the environment variable
