@@ -104,7 +104,7 @@
       <times>
         <heartbeatPeriod>
           <sec>0</sec>
-          <nanosec>100000000</nanosec>
+          <nanosec>10000000</nanosec>
         </heartbeatPeriod>
       </times>
     </data_writer>
@@ -139,6 +139,12 @@
           <kind>OFF</kind>
         </data_sharing>
       </qos>
+      <times>
+        <heartbeatResponseDelay>
+          <sec>0</sec>
+          <nanosec>0</nanosec>
+        </heartbeatResponseDelay>
+      </times>
     </data_reader>
 
     <!-- Progress: only the latest matters; a lost sample is replaced by the next one. -->

@@ -1,5 +1,6 @@
 #include <punctual/dds/DdsAgentEvents.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cstring>
 #include <map>
@@ -43,6 +44,7 @@ class DdsAgentEventWriter::Impl {
   template <typename Writer, typename Wire>
   void write_lifecycle(Writer& writer, Wire& wire, const char* topic, std::size_t& written) {
     const auto start = std::chrono::steady_clock::now();
+    if (options.ordered) wait_for_other_topics(&written, start);
     for (;;) {
       if (writer.try_write(wire)) {
         std::lock_guard<std::mutex> lock(mutex);
@@ -70,6 +72,37 @@ class DdsAgentEventWriter::Impl {
       // (resource limits) returns at once, so do not spin.
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
+  }
+
+  // The three lifecycle topics are separate: a reader may take a later event of one before
+  // an earlier event of another. Waiting until the samples already written on the other
+  // topics are acknowledged (hence received) keeps a robot's events in the order written.
+  // A wait past the back-pressure limit goes on with the write: late, never dropped.
+  void wait_for_other_topics(const std::size_t* self, std::chrono::steady_clock::time_point start) {
+    auto left = [&] {
+      return std::max(std::chrono::milliseconds(0),
+                      std::chrono::duration_cast<std::chrono::milliseconds>(
+                          start + options.back_pressure_limit - std::chrono::steady_clock::now()));
+    };
+    auto settle = [&](const auto& other, const std::size_t* count, const char* other_topic) {
+      if (count == self) return;
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (*count == 0) return;
+      }
+      if (other.wait_acked(left())) return;
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        ++delivery.retries;
+      }
+      if (options.on_back_pressure) {
+        options.on_back_pressure(other_topic, std::chrono::duration_cast<std::chrono::milliseconds>(
+                                                  std::chrono::steady_clock::now() - start));
+      }
+    };
+    settle(started, &started_written, dds::kTopicTaskStarted);
+    settle(goal, &goal_written, dds::kTopicGoalReached);
+    settle(finished, &finished_written, dds::kTopicTaskFinished);
   }
 
   AgentWriterOptions options;

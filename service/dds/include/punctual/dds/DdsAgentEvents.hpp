@@ -22,6 +22,10 @@ struct AgentWriterOptions {
   /// Longest time one lifecycle event is retried while DDS refuses it; then it is counted
   /// undelivered and the call throws. Milliseconds, > 0.
   std::chrono::milliseconds back_pressure_limit{30000};
+  /// Before a lifecycle event, wait (at most back_pressure_limit) until the events written
+  /// on the other lifecycle topics are acknowledged, so that a reader receives a robot's
+  /// events in the order written even though they travel on three topics.
+  bool ordered = true;
   /// Called on the writing thread when a lifecycle write is refused and retried, with the
   /// topic and the time waited so far for that event.
   std::function<void(const std::string& topic, std::chrono::milliseconds waited)>
