@@ -127,6 +127,22 @@ TEST_F(TaskAgentTest, AbortOnTheWayBack) {
   EXPECT_DOUBLE_EQ(f[0].total_time_s, 50.0);
 }
 
+TEST_F(TaskAgentTest, AbandonEndsTheTaskInFlightAtTheLatestTime) {
+  EXPECT_THROW(agent.abandon(), InvalidTransition) << "no task in flight";
+  agent.start(assignment(), 100.0);
+  agent.goal_reached(120.0);
+  agent.pose(Point{1.0, 0.0}, 0.0, 0.5, 131.0);
+  EXPECT_TRUE(agent.in_flight());
+  agent.abandon();
+  EXPECT_FALSE(agent.in_flight());
+  const auto f = sink.all<TaskFinished>();
+  ASSERT_EQ(f.size(), 1u);
+  EXPECT_EQ(f[0].end, EndReason::Abandoned);
+  EXPECT_DOUBLE_EQ(f[0].partial_time_s, 20.0);
+  EXPECT_DOUBLE_EQ(f[0].total_time_s, 31.0);
+  EXPECT_THROW(agent.abandon(), InvalidTransition) << "already ended";
+}
+
 TEST_F(TaskAgentTest, NextTaskAfterDone) {
   agent.start(assignment("a"), 0.0);
   agent.goal_reached(10.0);

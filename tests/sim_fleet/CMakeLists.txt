@@ -21,6 +21,7 @@ target_compile_definitions(punctual_sim_tests PRIVATE
 punctual_add_test(punctual_sim_integration_tests
   SOURCES
     FullStackTest.cpp
+    DdsLinkTest.cpp
     ${PROJECT_SOURCE_DIR}/tests/app/AppTestSupport.cpp
   LIBS punctual::sim punctual::service_app punctual::dds PostgreSQL::PostgreSQL
   LABELS integration
