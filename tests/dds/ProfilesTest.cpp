@@ -158,10 +158,15 @@ TEST_F(ProfileValues, LifecycleIsReliableWithFastHeartbeatsLivelinessAndRoom) {
   EXPECT_EQ(w.liveliness().lease_duration.seconds, 2);
   EXPECT_GE(w.resource_limits().max_instances, 1000);
   EXPECT_EQ(w.reliable_writer_qos().times.heartbeatPeriod.seconds, 0);
-  EXPECT_EQ(w.reliable_writer_qos().times.heartbeatPeriod.nanosec, 100000000u);
+  EXPECT_EQ(w.reliable_writer_qos().times.heartbeatPeriod.nanosec, 10000000u);
+  // Nothing overwritten before it is acknowledged; bounded per robot.
+  EXPECT_EQ(w.history().kind, fdds::KEEP_ALL_HISTORY_QOS);
+  EXPECT_EQ(w.resource_limits().max_samples_per_instance, 64);
   const fdds::DataReaderQos r = reader(dds::kProfileLifecycleReader);
   EXPECT_EQ(r.reliability().kind, fdds::RELIABLE_RELIABILITY_QOS);
+  EXPECT_EQ(r.history().kind, fdds::KEEP_ALL_HISTORY_QOS);
   EXPECT_GE(r.resource_limits().max_instances, 1000);
+  EXPECT_EQ(r.reliable_reader_qos().times.heartbeatResponseDelay.nanosec, 0u);
 }
 
 TEST_F(ProfileValues, StateIsTransientLocalKeepLastOnBothSides) {

@@ -77,12 +77,13 @@ class DdsAgentEventWriter::Impl {
   // The three lifecycle topics are separate: a reader may take a later event of one before
   // an earlier event of another. Waiting until the samples already written on the other
   // topics are acknowledged (hence received) keeps a robot's events in the order written.
-  // A wait past the back-pressure limit goes on with the write: late, never dropped.
+  // A wait past order_wait goes on with the write: late, never dropped.
   void wait_for_other_topics(const std::size_t* self, std::chrono::steady_clock::time_point start) {
+    const auto limit = std::min(options.order_wait, options.back_pressure_limit);
     auto left = [&] {
       return std::max(std::chrono::milliseconds(0),
                       std::chrono::duration_cast<std::chrono::milliseconds>(
-                          start + options.back_pressure_limit - std::chrono::steady_clock::now()));
+                          start + limit - std::chrono::steady_clock::now()));
     };
     auto settle = [&](const auto& other, const std::size_t* count, const char* other_topic) {
       if (count == self) return;

@@ -22,10 +22,13 @@ struct AgentWriterOptions {
   /// Longest time one lifecycle event is retried while DDS refuses it; then it is counted
   /// undelivered and the call throws. Milliseconds, > 0.
   std::chrono::milliseconds back_pressure_limit{30000};
-  /// Before a lifecycle event, wait (at most back_pressure_limit) until the events written
-  /// on the other lifecycle topics are acknowledged, so that a reader receives a robot's
-  /// events in the order written even though they travel on three topics.
+  /// Before a lifecycle event, wait (at most order_wait) until the events written on the
+  /// other lifecycle topics are acknowledged, so that a reader receives a robot's events in
+  /// the order written even though they travel on three topics.
   bool ordered = true;
+  /// Longest such wait per event, milliseconds; then the event is written anyway. Bounds the
+  /// stall while a reader that died is still matched (until its participant's lease ends).
+  std::chrono::milliseconds order_wait{1000};
   /// Called on the writing thread when a lifecycle write is refused and retried, with the
   /// topic and the time waited so far for that event.
   std::function<void(const std::string& topic, std::chrono::milliseconds waited)>
