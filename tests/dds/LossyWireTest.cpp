@@ -170,6 +170,9 @@ TEST(LossyWire, EventsAReaderNeverAcknowledgesAreReportedUnacknowledged) {
   DdsParticipant agent(local_config(partition, "agent"));
   DdsAgentEventWriter writer(agent);
   ASSERT_TRUE(writer.wait_for_readers(1, 20s));
+  // Both sides matched first: a sample the reader dropped for want of a match would be
+  // asked for again by an ACKNACK, which this reader never sends.
+  ASSERT_TRUE(reader.wait_for_writers(1, 20s));
 
   writer.on_task_started(sample_task_started("robot-unheard", "task-unheard"));
   ASSERT_TRUE(sink.events.wait_count(1, 10s));
