@@ -233,7 +233,7 @@ void run_gnuplot(const fs::path& dir, const std::string& name, const std::string
   const fs::path gp = dir / "plots" / (name + ".gp");
   {
     std::ofstream f(gp);
-    f << "set terminal pngcairo size 900,540 font 'sans,11'\n"
+    f << "set terminal pngcairo noenhanced size 900,540 font 'sans,11'\n"
       << "set output '" << (dir / (name + ".png")).string() << "'\n"
       << script;
   }
