@@ -138,6 +138,8 @@ TEST_F(AgentDelivery, EndOfInputWithATaskInFlightEndsItAsAbandoned) {
   ASSERT_TRUE(agent.wait_for_line("ready"));
   agent.write_stdin(task_line("eof-1", 1750000000.0) + "\n" + pose_line(1750000004.0, 4) + "\n");
   ASSERT_TRUE(eventually([&] { return task_state("eof-1") == "started/-"; }, 10s));
+  // The service's acknowledgement reaches the agent: a route with no record yet.
+  EXPECT_TRUE(agent.wait_for_line("accepted task=eof-1 mode=learning records=0", 10s));
   agent.close_stdin();
   EXPECT_EQ(agent.wait_exit(20s), 0);
   EXPECT_TRUE(any_line_has(agent, "abandoned task=eof-1 reason=end_of_input"));

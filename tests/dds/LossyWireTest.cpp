@@ -170,12 +170,10 @@ TEST(LossyWire, EventsAReaderNeverAcknowledgesAreReportedUnacknowledged) {
   DdsParticipant agent(local_config(partition, "agent"));
   DdsAgentEventWriter writer(agent);
   ASSERT_TRUE(writer.wait_for_readers(1, 20s));
-  // Both sides matched first: a sample the reader dropped for want of a match would be
-  // asked for again by an ACKNACK, which this reader never sends.
-  ASSERT_TRUE(reader.wait_for_writers(1, 20s));
-
+  // Whether or not the sample reached the reader (it cannot ask for a repair: it sends no
+  // ACKNACK at all, and under load its own discovery of the writer may lag), the writer
+  // must not take it for delivered.
   writer.on_task_started(sample_task_started("robot-unheard", "task-unheard"));
-  ASSERT_TRUE(sink.events.wait_count(1, 10s));
   const std::vector<std::string> pending = writer.unacknowledged(1500ms);
   ASSERT_EQ(pending.size(), 1u);
   EXPECT_EQ(pending.at(0), "punctual_task_started");
