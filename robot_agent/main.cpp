@@ -3,6 +3,8 @@
 // task events over DDS, and logs the service's acknowledgement (TaskAccepted) of each task.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -20,6 +22,18 @@
 
 #include "app/AgentRunner.hpp"
 
+// CLI11's number checks let NaN through (every comparison with it is false).
+const CLI::Validator kSeconds(
+    [](std::string& text) -> std::string {
+      char* end = nullptr;
+      const double v = std::strtod(text.c_str(), &end);
+      if (end == text.c_str() || *end != '\0' || !std::isfinite(v) || v < 0.0) {
+        return "must be a finite number of seconds >= 0, got '" + text + "'";
+      }
+      return std::string();
+    },
+    "SECONDS");
+
 int main(int argc, char** argv) {
   CLI::App cli{"punctual-agent: turns a robot's task stream (JSON Lines) into Punctual events"};
   std::string robot_id;
@@ -36,13 +50,18 @@ int main(int argc, char** argv) {
   cli.add_option("--participant-profile", dds.participant_profile, "participant profile");
   cli.add_option("--partition", dds.partition, "DDS partition");
   cli.add_option("--wait-for-service", wait_s,
-                 "seconds to wait for the service's readers before reading input");
+                 "seconds to wait for the service's readers before reading input")
+      ->check(kSeconds)
+      ->capture_default_str();
   cli.add_option("--ack-timeout,--linger", ack_timeout_s,
-                 "at exit, longest wait in seconds for the service to acknowledge every event");
+                 "at exit, longest wait in seconds for the service to acknowledge every event")
+      ->check(kSeconds)
+      ->capture_default_str();
   cli.add_option("--back-pressure-limit", back_pressure_s,
                  "longest wait in seconds for room to publish one event while the service has "
                  "not acknowledged earlier ones; then the event is reported undelivered")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::PositiveNumber & kSeconds)
+      ->capture_default_str();
   std::string security_dir, security_identity;
   cli.add_option("--security-dir", security_dir, "DDS Security: a deploy/security/make-pki.sh directory");
   cli.add_option("--security-identity", security_identity,

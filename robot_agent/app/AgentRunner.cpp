@@ -10,12 +10,40 @@
 #include <pthread.h>
 #include <sys/signalfd.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/un.h>
 #include <unistd.h>
 
 namespace punctual {
 
 namespace {
+
+// Only a socket that nobody listens on is removed: anything else at the path (a regular
+// file, a directory, a live agent's socket) is refused, never replaced.
+void remove_stale_socket(const std::string& path) {
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) != 0) {
+    if (errno == ENOENT) return;
+    throw std::runtime_error("--socket: cannot inspect " + path + ": " + std::strerror(errno));
+  }
+  if (!S_ISSOCK(st.st_mode)) {
+    throw std::runtime_error("--socket: " + path +
+                             " exists and is not a socket; refusing to replace it");
+  }
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  std::strncpy(address.sun_path, path.c_str(), sizeof address.sun_path - 1);
+  const int probe = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (probe < 0) throw std::runtime_error(std::string("socket: ") + std::strerror(errno));
+  const bool live =
+      ::connect(probe, reinterpret_cast<const sockaddr*>(&address), sizeof address) == 0;
+  ::close(probe);
+  if (live) {
+    throw std::runtime_error("--socket: " + path +
+                             " is in use by a listening process; refusing to replace it");
+  }
+  ::unlink(path.c_str());  // a stale socket of an earlier run
+}
 
 std::string error_text(const char* what) { return std::string(what) + ": " + std::strerror(errno); }
 
@@ -131,7 +159,7 @@ InputEnd run_agent_input(const AgentInput& input, StreamAgent& stream) {
   std::strncpy(address.sun_path, input.socket_path.c_str(), sizeof address.sun_path - 1);
   Fd listener(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
   if (listener.get() < 0) throw std::runtime_error(error_text("socket"));
-  ::unlink(input.socket_path.c_str());  // a stale socket of an earlier run
+  remove_stale_socket(input.socket_path);
   if (::bind(listener.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
     throw std::runtime_error(error_text(("bind " + input.socket_path).c_str()));
   }

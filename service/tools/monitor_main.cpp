@@ -2,6 +2,9 @@
 // over DDS.
 #include <atomic>
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <string>
 #include <csignal>
 #include <iostream>
 #include <mutex>
@@ -20,6 +23,18 @@ std::atomic<bool> g_stop{false};
 void on_signal(int) { g_stop = true; }
 }  // namespace
 
+// CLI11's number checks let NaN through (every comparison with it is false).
+const CLI::Validator kSeconds(
+    [](std::string& text) -> std::string {
+      char* end = nullptr;
+      const double v = std::strtod(text.c_str(), &end);
+      if (end == text.c_str() || *end != '\0' || !std::isfinite(v) || v < 0.0) {
+        return "must be a finite number of seconds >= 0, got '" + text + "'";
+      }
+      return std::string();
+    },
+    "SECONDS");
+
 int main(int argc, char** argv) {
   CLI::App app{"punctual-monitor: the service's predictions, outcomes and summaries as they arrive"};
   punctual::DdsConfig dds;
@@ -32,7 +47,7 @@ int main(int argc, char** argv) {
   app.add_option("--participant-profile", dds.participant_profile, "participant profile");
   app.add_option("--partition", dds.partition, "DDS partition");
   app.add_option("--duration", duration_s, "stop after this many seconds (0: until SIGINT)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kSeconds);
   app.add_option("--until-outcomes", until_outcomes, "stop after this many outcomes (0: never)");
   app.add_flag("--no-summaries", quiet_summaries, "do not print summaries");
   std::string security_dir;

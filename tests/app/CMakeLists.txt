@@ -25,7 +25,8 @@ punctual_app_add_test(punctual_app_unit_tests "app."
 )
 
 punctual_app_add_test(punctual_app_integration_tests "app."
-  SOURCES AppTest.cpp AgentAcceptanceTest.cpp AgentDeliveryTest.cpp SecureServiceTest.cpp AppTestSupport.cpp
+  SOURCES AppTest.cpp AgentAcceptanceTest.cpp AgentDeliveryTest.cpp CommandLineTest.cpp
+    SecureServiceTest.cpp AppTestSupport.cpp
   LIBS punctual::service_app punctual::agent punctual::dds PostgreSQL::PostgreSQL
   LABELS integration
 )

@@ -434,3 +434,33 @@ TEST(ServiceConfigTest, TheCommandLineReadsTheFileAndOverridesIt) {
 
 }  // namespace
 }  // namespace punctual
+
+namespace punctual {
+namespace {
+
+// Values of a shape no field check foresaw were uncaught YAML conversions: the process
+// aborted (also the systemd pre-start --check-config). Each is now an error with its field.
+TEST(ServiceConfigTest, ValuesOfAnUnforeseenShapeAreErrorsNotAborts) {
+  const std::string env_head =
+      "environments:\n  - id: wh\n    auxiliary:\n      enabled: true\n"
+      "      criterion: time_window\n      window:\n        start: \"07:00\"\n"
+      "        end: \"09:00\"\n";
+  const std::pair<std::string, std::string> cases[] = {
+      {env_head + "        weekdays: [[mon]]\n", "weekdays"},
+      {env_head + "        months: [{jan: 1}]\n", "months"},
+      {"? [a, b]\n: 1\n", "config"},
+      {"prediction:\n  ? {x: 1}\n  : 2\n", "prediction"},
+  };
+  for (const auto& [yaml, field] : cases) {
+    SCOPED_TRACE(yaml);
+    try {
+      parse_service_config(yaml);
+      ADD_FAILURE() << "accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace punctual

@@ -34,6 +34,9 @@ void check_keys(const YAML::Node& node, const std::string& path,
                 const std::set<std::string>& allowed) {
   if (!node.IsMap()) fail(path.empty() ? "config" : path, "must be a mapping");
   for (const auto& kv : node) {
+    if (!kv.first.IsScalar()) {
+      fail(path.empty() ? "config" : path, "keys must be plain names, not lists or mappings");
+    }
     const std::string key = kv.first.as<std::string>();
     if (allowed.count(key) == 0) {
       std::string list;
@@ -80,6 +83,7 @@ Mask parse_names(const YAML::Node& node, const std::string& field,
   if (!node.IsSequence()) fail(field, "must be a list");
   Mask mask = 0;
   for (const auto& item : node) {
+    if (!item.IsScalar()) fail(field, "must be a list of names, not of lists or mappings");
     const std::string name = item.as<std::string>();
     bool found = false;
     for (std::size_t i = 0; i < names.size(); ++i) {
@@ -206,7 +210,23 @@ TmoPolicy parse_tmo_policy(const std::string& name) {
   throw std::invalid_argument("must be fixed or observed, got '" + name + "'");
 }
 
+namespace {
+ServiceConfig parse_checked(const std::string& yaml_text, const std::string& base_dir);
+}  // namespace
+
 ServiceConfig parse_service_config(const std::string& yaml_text, const std::string& base_dir) {
+  try {
+    return parse_checked(yaml_text, base_dir);
+  } catch (const YAML::Exception& e) {
+    // A value of a shape no field check foresaw: an error with its place, never an abort.
+    fail("config", "malformed value at line " + std::to_string(e.mark.line + 1) + ", column " +
+                       std::to_string(e.mark.column + 1) + ": " + e.msg);
+  }
+}
+
+namespace {
+
+ServiceConfig parse_checked(const std::string& yaml_text, const std::string& base_dir) {
   YAML::Node root;
   try {
     root = YAML::Load(yaml_text);
@@ -377,6 +397,8 @@ ServiceConfig parse_service_config(const std::string& yaml_text, const std::stri
   }
   return c;
 }
+
+}  // namespace
 
 ServiceConfig load_service_config(const std::string& path) {
   std::ifstream in(path);
