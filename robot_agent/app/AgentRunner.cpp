@@ -91,6 +91,11 @@ Waited wait_readable(int fd, int signal_fd) {
 bool pump(int fd, int signal_fd, StreamAgent& stream) {
   LineSplitter splitter;
   auto apply = [&](const std::string& line) { stream.apply_line(line, stream.stats().lines + 1); };
+  auto overlong = [&](std::size_t bytes) {
+    stream.reject_line(stream.stats().lines + 1,
+                       "longer than " + std::to_string(kMaxLineBytes) + " bytes (" +
+                           std::to_string(bytes) + "); skipped");
+  };
   char buffer[4096];
   for (;;) {
     const Waited w = wait_readable(fd, signal_fd);
@@ -102,36 +107,57 @@ bool pump(int fd, int signal_fd, StreamAgent& stream) {
       throw std::runtime_error(error_text("read"));
     }
     if (n == 0) {
-      splitter.finish(apply);
+      splitter.finish(apply, overlong);
       return true;
     }
-    splitter.feed(buffer, static_cast<std::size_t>(n), apply);
+    splitter.feed(buffer, static_cast<std::size_t>(n), apply, overlong);
   }
 }
 
 }  // namespace
 
 void LineSplitter::feed(const char* data, std::size_t size,
-                        const std::function<void(const std::string&)>& on_line) {
-  pending_.append(data, size);
-  std::size_t start = 0;
-  for (std::size_t nl = pending_.find('\n'); nl != std::string::npos;
-       nl = pending_.find('\n', start)) {
-    std::string line = pending_.substr(start, nl - start);
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    on_line(line);
-    start = nl + 1;
+                        const std::function<void(const std::string&)>& on_line,
+                        const std::function<void(std::size_t)>& on_overlong) {
+  std::size_t at = 0;
+  while (at < size) {
+    // Only the new bytes are searched: a long line costs its length once, not per read.
+    const void* found = std::memchr(data + at, '\n', size - at);
+    const std::size_t end =
+        found != nullptr ? static_cast<std::size_t>(static_cast<const char*>(found) - data) : size;
+    const std::size_t piece = end - at;
+    if (overlong_) {
+      dropped_ += piece;
+    } else if (pending_.size() + piece > max_) {
+      overlong_ = true;
+      dropped_ = pending_.size() + piece;
+      std::string().swap(pending_);
+    } else {
+      pending_.append(data + at, piece);
+    }
+    if (found == nullptr) break;
+    deliver(on_line, on_overlong);
+    at = end + 1;
   }
-  pending_.erase(0, start);
 }
 
-void LineSplitter::finish(const std::function<void(const std::string&)>& on_line) {
-  if (!pending_.empty()) {
-    std::string line;
-    line.swap(pending_);
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    on_line(line);
+void LineSplitter::deliver(const std::function<void(const std::string&)>& on_line,
+                           const std::function<void(std::size_t)>& on_overlong) {
+  if (overlong_) {
+    if (on_overlong) on_overlong(dropped_);
+    overlong_ = false;
+    dropped_ = 0;
+    return;
   }
+  std::string line;
+  line.swap(pending_);
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  on_line(line);
+}
+
+void LineSplitter::finish(const std::function<void(const std::string&)>& on_line,
+                          const std::function<void(std::size_t)>& on_overlong) {
+  if (overlong_ || !pending_.empty()) deliver(on_line, on_overlong);
 }
 
 void block_stop_signals() {

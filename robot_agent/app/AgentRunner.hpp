@@ -14,16 +14,31 @@ struct AgentInput {
   std::string socket_path;  ///< empty: stdin; else a UNIX stream socket to listen on
 };
 
-/// Splits a byte stream into lines ('\n'; a trailing '\r' is dropped).
+/// Longest stream line taken, bytes (robot_agent/README.md); a longer one is rejected whole.
+inline constexpr std::size_t kMaxLineBytes = 1u << 20;
+
+/// Splits a byte stream into lines ('\n'; a trailing '\r' is dropped), in time linear in
+/// the bytes fed, keeping at most `max_line_bytes` of a line.
 class LineSplitter {
  public:
-  /// Appends bytes; calls `on_line` for each complete line.
-  void feed(const char* data, std::size_t size, const std::function<void(const std::string&)>& on_line);
+  /// @param max_line_bytes longest line delivered; a longer one is dropped and reported
+  explicit LineSplitter(std::size_t max_line_bytes = kMaxLineBytes) : max_(max_line_bytes) {}
+  /// Appends bytes; calls `on_line` for each complete line and `on_overlong` (with its
+  /// length in bytes) for each line longer than the limit.
+  void feed(const char* data, std::size_t size, const std::function<void(const std::string&)>& on_line,
+            const std::function<void(std::size_t)>& on_overlong = {});
   /// Delivers a last line without '\n', if any.
-  void finish(const std::function<void(const std::string&)>& on_line);
+  void finish(const std::function<void(const std::string&)>& on_line,
+              const std::function<void(std::size_t)>& on_overlong = {});
 
  private:
+  void deliver(const std::function<void(const std::string&)>& on_line,
+               const std::function<void(std::size_t)>& on_overlong);
+
+  std::size_t max_;
   std::string pending_;
+  bool overlong_ = false;
+  std::size_t dropped_ = 0;  ///< bytes of the over-long line so far
 };
 
 /// Why the input loop returned.

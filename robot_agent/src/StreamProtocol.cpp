@@ -220,6 +220,12 @@ bool StreamAgent::apply_line(const std::string& line, std::size_t line_number) {
   }
 }
 
+void StreamAgent::reject_line(std::size_t line_number, const std::string& reason) {
+  ++stats_.lines;
+  ++stats_.errors;
+  if (on_error_) on_error_("line " + std::to_string(line_number) + ": " + reason);
+}
+
 StreamStats StreamAgent::run(std::istream& in) {
   std::string line;
   while (std::getline(in, line)) {

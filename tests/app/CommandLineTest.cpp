@@ -86,5 +86,20 @@ TEST(CommandLine, TheAgentRefusesASocketAnotherProcessListensOn) {
   ::unlink(path.c_str());
 }
 
+TEST(CommandLine, AnOverLongStreamLineIsSkippedWithAReason) {
+  const std::string path = scratch_path("long.jsonl");
+  {
+    std::ofstream out(path);
+    out << std::string(3u << 20, 'x') << "\n" << "{\"type\":\"nonsense\"}\n";
+  }
+  Child c({PUNCTUAL_AGENT_BIN, "--robot-id", "r", "--wait-for-service", "0", "--ack-timeout",
+           "0"},
+          path);
+  EXPECT_NE(c.wait_exit(20s), -1) << "did not exit";
+  EXPECT_TRUE(any_line_has(c, "line 1: longer than 1048576 bytes (3145728); skipped"));
+  EXPECT_TRUE(any_line_has(c, "line 2:")) << "the line after it was not read";
+  ::unlink(path.c_str());
+}
+
 }  // namespace
 }  // namespace punctual

@@ -80,6 +80,9 @@ class StreamAgent {
   /// Applies one line; `line_number` counts from 1. Returns false when it was rejected.
   bool apply_line(const std::string& line, std::size_t line_number);
 
+  /// Counts a line rejected before parsing (e.g. over-long) and reports `reason` for it.
+  void reject_line(std::size_t line_number, const std::string& reason);
+
   /// Reads `in` to its end, line by line; line numbers continue across calls.
   StreamStats run(std::istream& in);
 
