@@ -153,6 +153,8 @@ TYPED_TEST_P(PgStoreTest, UnreachableServerIsAStoreError) {
     FAIL() << "connected to a closed port";
   } catch (const StoreError& e) {
     EXPECT_NE(std::string(e.what()).find("cannot connect"), std::string::npos) << e.what();
+    // One line, safe inside a log field in double quotes.
+    EXPECT_EQ(std::string(e.what()).find_first_of("\n\""), std::string::npos) << e.what();
   }
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));
 

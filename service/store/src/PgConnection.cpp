@@ -9,9 +9,20 @@ namespace punctual::store_detail {
 
 namespace {
 
+// libpq's message on one line, fit for a log field in double quotes: its inner line
+// breaks ("...failed: ...\n\tIs the server running...") become "; " and its quotes single.
 std::string trimmed(const char* message) {
-  std::string text = message ? message : "";
-  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
+  std::string text;
+  for (const char* c = message ? message : ""; *c != '\0'; ++c) {
+    if (*c == '\n' || *c == '\r') {
+      text += "; ";
+    } else if (*c == '\t') {
+      continue;
+    } else {
+      text += *c == '"' ? '\'' : *c;
+    }
+  }
+  while (!text.empty() && (text.back() == ' ' || text.back() == ';')) text.pop_back();
   return text.empty() ? "no message from libpq" : text;
 }
 
