@@ -39,7 +39,10 @@ dds:
   # punctual_participant: default transports (UDPv4 + shared memory);
   # punctual_participant_local: loopback UDPv4 only (one machine).
   participant_profile: punctual_participant
-  partition: ""
+  # Every Punctual piece (service, agents, sim, monitor) uses the partition "punctual" unless
+  # told otherwise; "" is DDS's default partition, shared with every other DDS application.
+  # Give each site or test bench its own partition (or domain) on a shared network.
+  partition: punctual
   name: punctual-service
   # dispatch_thread: events are handled on one service thread, in arrival order.
   # inline: on the DDS listener thread (lowest latency).

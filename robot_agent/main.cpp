@@ -45,10 +45,14 @@ int main(int argc, char** argv) {
   double back_pressure_s = 30.0;
   cli.add_option("--robot-id", robot_id, "this robot's id")->required();
   cli.add_option("--socket", input.socket_path, "listen on this UNIX socket instead of stdin");
-  cli.add_option("--domain", dds.domain_id, "DDS domain id (0..232)");
-  cli.add_option("--qos-profiles", dds.profiles_file, "Fast DDS QoS profiles XML file");
-  cli.add_option("--participant-profile", dds.participant_profile, "participant profile");
-  cli.add_option("--partition", dds.partition, "DDS partition");
+  cli.add_option("--domain", dds.domain_id, "DDS domain id")
+      ->check(CLI::Range(0, 232))
+      ->capture_default_str();
+  cli.add_option("--qos-profiles", dds.profiles_file,
+                 "Fast DDS QoS profiles XML file (default: the installed punctual_profiles.xml)");
+  cli.add_option("--participant-profile", dds.participant_profile, "participant profile")
+      ->capture_default_str();
+  cli.add_option("--partition", dds.partition, "DDS partition")->capture_default_str();
   cli.add_option("--wait-for-service", wait_s,
                  "seconds to wait for the service's readers before reading input")
       ->check(kSeconds)
@@ -104,8 +108,9 @@ int main(int argc, char** argv) {
     if (!writer.wait_for_readers(1, std::chrono::milliseconds(static_cast<long>(wait_s * 1000)))) {
       std::fprintf(stderr, "punctual-agent: no service matched within %.1f s; going on\n", wait_s);
     }
-    std::fprintf(stderr, "punctual-agent: ready robot=%s input=%s\n", robot_id.c_str(),
-                 input.socket_path.empty() ? "stdin" : input.socket_path.c_str());
+    std::fprintf(stderr, "punctual-agent: ready robot=%s input=%s domain=%d partition='%s'\n",
+                 robot_id.c_str(), input.socket_path.empty() ? "stdin" : input.socket_path.c_str(),
+                 dds.domain_id, dds.partition.c_str());
     punctual::TaskAgent agent(robot_id, watch);
     punctual::StreamAgent stream(agent, [](const std::string& message) {
       std::fprintf(stderr, "punctual-agent: %s\n", message.c_str());
@@ -142,6 +147,11 @@ int main(int argc, char** argv) {
                    "unacknowledged on: %s)\n",
                    d.undelivered, pending.empty() ? "none" : pending.c_str());
       return 3;
+    }
+    if (s.errors > 0) {
+      std::fprintf(stderr, "punctual-agent: %zu of %zu input lines were rejected (reasons above)\n",
+                   s.errors, s.lines);
+      return 4;
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "punctual-agent: %s\n", e.what());

@@ -1,10 +1,11 @@
 # Command-line tools around the service:
-# - punctual-history: seed and inspect the histories in PostgreSQL;
+# - punctual-history: seed, inspect and export the histories in PostgreSQL;
 # - punctual-monitor: a terminal dashboard of predictions, outcomes and summaries over DDS.
-add_library(punctual_tools STATIC HistoryTool.cpp Monitor.cpp)
+add_library(punctual_tools STATIC HistoryInspect.cpp HistoryTool.cpp Monitor.cpp)
 add_library(punctual::tools ALIAS punctual_tools)
 target_include_directories(punctual_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(punctual_tools PUBLIC punctual::core punctual::store PRIVATE punctual::warnings)
+target_link_libraries(punctual_tools PUBLIC punctual::core punctual::store
+                      PRIVATE nlohmann_json::nlohmann_json punctual::warnings)
 
 add_executable(punctual_history main.cpp)
 set_target_properties(punctual_history PROPERTIES OUTPUT_NAME punctual-history)

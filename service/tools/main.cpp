@@ -1,4 +1,5 @@
-// punctual-history: seeds and inspects the fleet's histories in PostgreSQL.
+// punctual-history: seeds, inspects and exports the fleet's histories in PostgreSQL.
+#include <fstream>
 #include <iostream>
 #include <stdexcept>
 
@@ -6,26 +7,108 @@
 
 #include <punctual/store/PgHistoryStore.hpp>
 
+#include "HistoryInspect.hpp"
 #include "HistoryTool.hpp"
 
+namespace {
+
+/// The route filter options shared by inspect and export.
+struct RouteOptions {
+  std::string environment;
+  std::string home;
+  std::string goal;
+  std::string signature;
+  double tolerance_m = 0.25;
+
+  void add_to(CLI::App& cmd) {
+    cmd.add_option("-e,--environment", environment, "environment id")->required();
+    cmd.add_option("--home", home, "only routes from this home: NAME, X,Y (metres) or NAME@X,Y");
+    cmd.add_option("--goal", goal, "only routes to this goal: NAME, X,Y (metres) or NAME@X,Y");
+    cmd.add_option("--signature", signature, "only routes of this known-obstacle signature");
+    cmd.add_option("--tolerance", tolerance_m, "station matching by coordinates, metres")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+  }
+
+  punctual::RouteQuery query() const {
+    punctual::RouteQuery q;
+    q.environment = environment;
+    if (!home.empty()) q.home = punctual::parse_station_spec(home, "--home");
+    if (!goal.empty()) q.goal = punctual::parse_station_spec(goal, "--goal");
+    q.obstacle_signature = signature;
+    q.tolerance_m = tolerance_m;
+    return q;
+  }
+};
+
+}  // namespace
+
 int main(int argc, char** argv) {
-  CLI::App app{"punctual-history: seed and inspect Punctual's histories in PostgreSQL"};
+  CLI::App app{"punctual-history: seed, inspect and export Punctual's histories in PostgreSQL"};
   punctual::PgStoreConfig db;
   app.add_option("--db", db.conninfo, "libpq connection string (default: PG* variables)");
   app.require_subcommand(1);
+
   punctual::HistoryDemoOptions demo;
   CLI::App* demo_cmd = app.add_subcommand(
       "demo", "load a generated history of three routes and print predictions with every term");
-  demo_cmd->add_option("--environment", demo.environment, "environment id");
-  demo_cmd->add_option("--time-zone", demo.time_zone, "the environment's IANA time zone");
-  demo_cmd->add_option("--records", demo.records_per_route, "records per route")->check(CLI::PositiveNumber);
-  demo_cmd->add_option("--min-history", demo.min_history, "records needed to predict")->check(CLI::PositiveNumber);
-  demo_cmd->add_option("--seed", demo.seed, "random seed");
+  demo_cmd->add_option("--environment", demo.environment, "environment id")->capture_default_str();
+  demo_cmd->add_option("--time-zone", demo.time_zone, "the environment's IANA time zone")
+      ->capture_default_str();
+  demo_cmd->add_option("--records", demo.records_per_route, "records per route")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  demo_cmd->add_option("--min-history", demo.min_history, "records needed to predict")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  demo_cmd->add_option("--seed", demo.seed, "random seed")->capture_default_str();
+
+  RouteOptions inspect;
+  std::size_t latest = 10;
+  CLI::App* inspect_cmd = app.add_subcommand(
+      "inspect", "an environment's settings, task figures and routes with their statistics; "
+                 "with --home/--goal also the routes' latest records");
+  inspect.add_to(*inspect_cmd);
+  inspect_cmd->add_option("--latest", latest, "records shown per route")->capture_default_str();
+
+  RouteOptions exported;
+  bool auxiliary = false;
+  std::string format = "csv";
+  std::string output;
+  CLI::App* export_cmd = app.add_subcommand(
+      "export", "every main-history (or auxiliary) record of the matching routes, oldest first");
+  exported.add_to(*export_cmd);
+  export_cmd->add_flag("--auxiliary", auxiliary, "the auxiliary records instead");
+  export_cmd->add_option("-f,--format", format, "csv or jsonl")
+      ->check(CLI::IsMember({"csv", "jsonl"}))
+      ->capture_default_str();
+  export_cmd->add_option("-o,--output", output, "file to write (default: standard output)");
   CLI11_PARSE(app, argc, argv);
   try {
     punctual::validate_config(db);
-    punctual::PgHistoryStore store(db);
-    if (*demo_cmd) punctual::run_history_demo(store, demo, std::cout);
+    if (*demo_cmd) {
+      punctual::PgHistoryStore store(db);
+      punctual::run_history_demo(store, demo, std::cout);
+    } else if (*inspect_cmd) {
+      const punctual::RouteQuery q = inspect.query();
+      punctual::PgHistoryStore store(db);
+      punctual::run_history_inspect(store, q, latest, std::cout);
+    } else if (*export_cmd) {
+      const punctual::RouteQuery q = exported.query();
+      const punctual::ExportFormat f = punctual::parse_export_format(format);
+      std::ofstream file;
+      if (!output.empty()) {
+        file.open(output);
+        if (!file) throw std::invalid_argument("--output: cannot write '" + output + "'");
+      }
+      punctual::PgHistoryStore store(db);
+      const std::size_t n = punctual::run_history_export(store, q, auxiliary, f,
+                                                         output.empty() ? std::cout : file);
+      file.close();
+      if (!output.empty() && !file) throw std::runtime_error("--output: writing '" + output + "' failed");
+      std::cerr << "punctual-history: exported " << n << (auxiliary ? " auxiliary" : "")
+                << " records\n";
+    }
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "punctual-history: " << e.what() << '\n';

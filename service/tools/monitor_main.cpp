@@ -42,13 +42,19 @@ int main(int argc, char** argv) {
   double duration_s = 0.0;
   std::size_t until_outcomes = 0;
   bool quiet_summaries = false;
-  app.add_option("--domain", dds.domain_id, "DDS domain id")->check(CLI::Range(0, 232));
-  app.add_option("--qos-profiles", dds.profiles_file, "Fast DDS QoS profiles XML file");
-  app.add_option("--participant-profile", dds.participant_profile, "participant profile");
-  app.add_option("--partition", dds.partition, "DDS partition");
+  app.add_option("--domain", dds.domain_id, "DDS domain id")
+      ->check(CLI::Range(0, 232))
+      ->capture_default_str();
+  app.add_option("--qos-profiles", dds.profiles_file,
+                 "Fast DDS QoS profiles XML file (default: the installed punctual_profiles.xml)");
+  app.add_option("--participant-profile", dds.participant_profile, "participant profile")
+      ->capture_default_str();
+  app.add_option("--partition", dds.partition, "DDS partition")->capture_default_str();
   app.add_option("--duration", duration_s, "stop after this many seconds (0: until SIGINT)")
-      ->check(kSeconds);
-  app.add_option("--until-outcomes", until_outcomes, "stop after this many outcomes (0: never)");
+      ->check(kSeconds)
+      ->capture_default_str();
+  app.add_option("--until-outcomes", until_outcomes, "stop after this many outcomes (0: never)")
+      ->capture_default_str();
   app.add_flag("--no-summaries", quiet_summaries, "do not print summaries");
   std::string security_dir;
   std::string security_identity = "dashboard";
@@ -80,6 +86,8 @@ int main(int argc, char** argv) {
     if (!quiet_summaries) {
       callbacks.on_summary = [&](const punctual::EnvironmentSummary& s) { printer.on_summary(s); };
     }
+    std::cerr << "punctual-monitor: listening on DDS domain " << dds.domain_id << ", partition '"
+              << dds.partition << "'\n";
     punctual::DdsServiceOutputReader reader(participant, callbacks, dispatcher,
                                             [](const std::string& why) {
                                               std::cerr << "punctual-monitor: rejected sample: "

@@ -101,5 +101,28 @@ TEST(CommandLine, AnOverLongStreamLineIsSkippedWithAReason) {
   ::unlink(path.c_str());
 }
 
+TEST(CommandLine, AnAgentWhoseLinesWereAllRejectedDoesNotExitZero) {
+  const std::string path = scratch_path("all-bad.jsonl");
+  {
+    std::ofstream out(path);
+    out << "{\"type\":\"nonsense\"}\n" << "not json\n" << "{\"type\":\"goal_reached\"}\n";
+  }
+  Child c({PUNCTUAL_AGENT_BIN, "--robot-id", "r", "--wait-for-service", "0", "--ack-timeout",
+           "0", "--domain", std::to_string(test::test_domain())},
+          path);
+  EXPECT_EQ(c.wait_exit(20s), 4);
+  EXPECT_TRUE(any_line_has(c, "3 of 3 input lines were rejected"));
+  ::unlink(path.c_str());
+}
+
+TEST(CommandLine, TheAgentSaysOnWhichDomainAndPartitionItTalks) {
+  Child c({PUNCTUAL_AGENT_BIN, "--robot-id", "r", "--wait-for-service", "0", "--ack-timeout", "0",
+           "--domain", std::to_string(test::test_domain()), "--partition", "site-7"},
+          "/dev/null");
+  EXPECT_NE(c.wait_exit(20s), -1) << "did not exit";
+  EXPECT_TRUE(any_line_has(c, "domain=" + std::to_string(test::test_domain()) +
+                                  " partition='site-7'"));
+}
+
 }  // namespace
 }  // namespace punctual

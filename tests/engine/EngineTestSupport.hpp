@@ -95,6 +95,10 @@ class CountingStore : public HistoryStore {
   }
 
   void put_environment(const Environment& e) override { count("put_environment"); inner_.put_environment(e); }
+  std::vector<RouteSummary> routes(const std::string& e) override {
+    count("routes");
+    return inner_.routes(e);
+  }
   std::optional<Environment> environment(const std::string& id) override {
     count("environment");
     return inner_.environment(id);

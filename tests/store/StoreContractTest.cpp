@@ -396,6 +396,28 @@ TYPED_TEST_P(StoreContract, EnvironmentCapacityReplacesItsOldestRecord) {
   EXPECT_EQ(this->store().history_size("x"), 1);
 }
 
+TYPED_TEST_P(StoreContract, RoutesListEachRouteOfTheEnvironmentWithItsRecordCount) {
+  HistoryStore& s = this->store();
+  EXPECT_TRUE(s.routes("w").empty());
+  const RouteKey a = base_route();
+  const RouteKey b = route("w", station_by_name("dock"), named("shelf-9", 4.0, 2.0));
+  ASSERT_TRUE(s.add_history(history("a1", a, 50, 100, 1e9), this->rule_));
+  ASSERT_TRUE(s.add_history(history("b1", b, 30, 70, 1e9), this->rule_));
+  ASSERT_TRUE(s.add_history(history("a2", a, 51, 101, 1e9), this->rule_));
+  ASSERT_TRUE(s.add_history(history("x1", route("x", at(0, 0), at(1, 1)), 5, 9, 1e9), this->rule_));
+  const std::vector<RouteSummary> listed = s.routes("w");
+  ASSERT_EQ(listed.size(), 2u);
+  EXPECT_EQ(listed[0].records, 2);
+  EXPECT_TRUE(route_matches(a, listed[0].route, this->rule_));
+  EXPECT_EQ(listed[1].records, 1);
+  EXPECT_EQ(listed[1].route.home.name, "dock");
+  EXPECT_FALSE(listed[1].route.home.has_position);
+  EXPECT_EQ(listed[1].route.goal.name, "shelf-9");
+  EXPECT_DOUBLE_EQ(listed[1].route.goal.position.x_m, 4.0);
+  EXPECT_EQ(s.routes("x").size(), 1u);
+  EXPECT_THROW(s.routes(""), std::invalid_argument);
+}
+
 // A busy route and a quiet one in an environment of capacity 3.
 template <typename Store>
 void fill_busy_and_quiet(Store& s, const MatchingRule& rule) {
@@ -1095,6 +1117,7 @@ TYPED_TEST_P(StoreContract, TaskStateNamesRoundTrip) {
 }
 
 REGISTER_TYPED_TEST_SUITE_P(StoreContract, UnknownEnvironmentIsMadeOnFirstUseWithDefaults,
+                            RoutesListEachRouteOfTheEnvironmentWithItsRecordCount,
                             PutEnvironmentCreatesAndUpdates, StatisticsAgreeWithCore,
                             StatisticsOfOneRecordHaveZeroDeviation, NamedStationsMatchByNameOnly,
                             NameOnlyStationsNeverMatchByCoordinates,

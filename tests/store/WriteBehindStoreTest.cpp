@@ -56,6 +56,10 @@ class SwitchedStore final : public HistoryStore {
     up();
     return inner.history_size(e);
   }
+  std::vector<RouteSummary> routes(const std::string& e) override {
+    up();
+    return inner.routes(e);
+  }
   std::vector<AuxiliaryRecord> auxiliary_records(const RouteKey& r, const MatchingRule& m,
                                                  const AuxiliaryCriterion& c) override {
     up();

@@ -1,4 +1,4 @@
 punctual_add_test(punctual_tools_tests
-  SOURCES ToolsTest.cpp
-  LIBS punctual::tools
+  SOURCES HistoryInspectTest.cpp ToolsTest.cpp
+  LIBS punctual::tools nlohmann_json::nlohmann_json
 )

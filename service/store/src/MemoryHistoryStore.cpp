@@ -157,6 +157,17 @@ std::int64_t MemoryHistoryStore::history_size(const std::string& environment) {
   return it == environments_.end() ? 0 : static_cast<std::int64_t>(it->second.records.size());
 }
 
+std::vector<RouteSummary> MemoryHistoryStore::routes(const std::string& environment) {
+  require_id(environment, "environment");
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<RouteSummary> out;
+  for (const Route& r : routes_) {
+    if (r.key.environment != environment || r.records.empty()) continue;
+    out.push_back(RouteSummary{r.key, static_cast<std::int64_t>(r.records.size())});
+  }
+  return out;
+}
+
 std::vector<AuxiliaryRecord> MemoryHistoryStore::auxiliary_records(
     const RouteKey& route, const MatchingRule& rule, const AuxiliaryCriterion& criterion) {
   validate_rule(rule);

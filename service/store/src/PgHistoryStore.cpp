@@ -138,6 +138,9 @@ std::vector<Statement> make_statements() {
                    WHERE r.id = p.route_id RETURNING p.n)
          SELECT coalesce(sum(n), 0)::int8 FROM fixed)"},
 
+      {"env_routes", R"(SELECT obstacle_signature, home_name, home_x, home_y, goal_name,
+           goal_x, goal_y, record_count FROM routes
+           WHERE environment_id = $1 AND record_count > 0 ORDER BY id)"},
       {"history_has", "SELECT 1 FROM history WHERE task_id = $1"},
       {"history_insert", R"(INSERT INTO history (task_id, environment_id, route_id,
            partial_time_s, total_time_s, known_obstacle_count, mean_velocity_mps,
@@ -722,6 +725,24 @@ std::int64_t PgHistoryStore::history_size(const std::string& environment) {
   return impl_->call([&]() -> std::int64_t {
     PgResult r = impl_->db().exec("env_size", PgParams().text(environment));
     return r.rows() == 0 ? 0 : r.integer(0, 0);
+  });
+}
+
+std::vector<RouteSummary> PgHistoryStore::routes(const std::string& environment) {
+  require_id(environment, "environment");
+  return impl_->call([&] {
+    std::vector<RouteSummary> out;
+    PgResult r = impl_->db().exec("env_routes", PgParams().text(environment));
+    for (int i = 0; i < r.rows(); ++i) {
+      RouteSummary s;
+      s.route.environment = environment;
+      s.route.obstacle_signature = r.text(i, 0);
+      s.route.home = read_station(r, i, 1);
+      s.route.goal = read_station(r, i, 4);
+      s.records = r.integer(i, 7);
+      out.push_back(std::move(s));
+    }
+    return out;
   });
 }
 

@@ -507,6 +507,10 @@ std::int64_t WriteBehindStore::history_size(const std::string& environment) {
   return impl_->copy().history_size(environment);
 }
 
+std::vector<RouteSummary> WriteBehindStore::routes(const std::string& environment) {
+  return impl_->copy().routes(environment);
+}
+
 std::vector<AuxiliaryRecord> WriteBehindStore::auxiliary_records(
     const RouteKey& route, const MatchingRule& rule, const AuxiliaryCriterion& criterion) {
   return impl_->copy().auxiliary_records(route, rule, criterion);

@@ -56,7 +56,7 @@ struct DdsConfig {
   int domain_id = 0;             ///< DDS domain id, 0..232
   std::string profiles_file;     ///< XML QoS profiles; empty: default_profiles_file()
   std::string participant_profile = dds::kProfileParticipant;  ///< profile in that file
-  std::string partition;         ///< DDS partition of all endpoints; empty: default partition
+  std::string partition = dds::kDefaultPartition;  ///< DDS partition of all endpoints; "": DDS's default partition
   std::string name = "punctual"; ///< participant name seen in discovery tools
   /// DDS Security (authentication, access control, encryption); nullopt: security off.
   std::optional<DdsSecurityConfig> security;

@@ -9,6 +9,9 @@ namespace punctual::dds {
 
 // ---- topic names ----------------------------------------------------------------------
 /// Robot agent -> service: a task started (keyed by robot id).
+/// The DDS partition every piece uses unless configured otherwise: not the empty default
+/// partition, so that Punctual's pieces never talk to other DDS applications by accident.
+inline constexpr const char* kDefaultPartition = "punctual";
 inline constexpr const char* kTopicTaskStarted = "punctual_task_started";
 /// Robot agent -> service: periodic progress (keyed by robot id, best effort).
 inline constexpr const char* kTopicTaskProgress = "punctual_task_progress";

@@ -47,6 +47,12 @@ struct TaskRow {
   std::optional<HistorySnapshot> snapshot;
 };
 
+/// A route of the main history and how many records it holds now.
+struct RouteSummary {
+  RouteKey route;            ///< stations of the route's first record, and its signature
+  std::int64_t records = 0;  ///< main-history records kept for it
+};
+
 /// Everything a copy in memory needs to answer as the store does (WriteBehindStore).
 struct StoreImage {
   std::vector<Environment> environments;  ///< every environment's settings
@@ -82,6 +88,8 @@ class HistoryStore {
                                                    const MatchingRule& rule) = 0;
   /// Main-history records of an environment, all routes.
   virtual std::int64_t history_size(const std::string& environment) = 0;
+  /// The environment's routes (those that hold records now), in the order they were made.
+  virtual std::vector<RouteSummary> routes(const std::string& environment) = 0;
   /// Auxiliary records of the route's home and goal (signature ignored) selected by
   /// `criterion`, newest first; the time window is evaluated in the environment's zone.
   /// CriterionKind::None returns nothing.

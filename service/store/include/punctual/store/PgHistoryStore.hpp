@@ -50,6 +50,7 @@ class PgHistoryStore final : public HistoryStore {
   std::vector<HistoryRecord> route_records(const RouteKey& route,
                                            const MatchingRule& rule) override;
   std::int64_t history_size(const std::string& environment) override;
+  std::vector<RouteSummary> routes(const std::string& environment) override;
   std::vector<AuxiliaryRecord> auxiliary_records(const RouteKey& route, const MatchingRule& rule,
                                                  const AuxiliaryCriterion& criterion) override;
   bool add_history(const HistoryRecord& record, const MatchingRule& rule) override;
