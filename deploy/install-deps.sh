@@ -15,6 +15,7 @@ packages=(
   libbenchmark-dev
   cyclonedds-dev cyclonedds-tools
   gnuplot-nox tzdata openssl
+  iproute2 iptables
 )
 
 missing=()

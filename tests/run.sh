@@ -21,8 +21,10 @@ if [ "${CI:-}" = "true" ] || [ "${PUNCTUAL_WERROR:-}" = "ON" ]; then werror=ON; 
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DPUNCTUAL_WERROR="$werror"
 cmake --build "$build_dir" -j "$jobs"
 
-# Tests that need PostgreSQL fail (not skip) when it is missing.
+# Tests that need PostgreSQL fail (not skip) when it is missing; so do the tests that need
+# network namespaces (root, ip, iptables) when run as root.
 export PUNCTUAL_REQUIRE_PG=1
+if [ "$(id -u)" -eq 0 ]; then export PUNCTUAL_REQUIRE_NETNS=1; fi
 # Keep DDS traffic of the tests on this machine and off any other test run's domain.
 export PUNCTUAL_TEST_DOMAIN="${PUNCTUAL_TEST_DOMAIN:-$(( (RANDOM % 100) + 100 ))}"
 

@@ -31,12 +31,30 @@
           <address>127.0.0.1</address>
         </interfaceWhiteList>
       </transport_descriptor>
+      <!-- UDPv4 on every interface. -->
+      <transport_descriptor>
+        <transport_id>punctual_udp</transport_id>
+        <type>UDPv4</type>
+      </transport_descriptor>
     </transport_descriptors>
 
     <!-- Deployment: the Fast DDS default transports (UDPv4 on every interface, shared memory). -->
     <participant profile_name="punctual_participant">
       <rtps>
         <name>punctual</name>
+      </rtps>
+    </participant>
+
+    <!-- UDPv4 on every interface and no shared memory: containers and network namespaces,
+         where processes may share /dev/shm but not a network, so that shared memory would
+         bypass the network they are meant to use. -->
+    <participant profile_name="punctual_participant_udp">
+      <rtps>
+        <name>punctual_udp</name>
+        <userTransports>
+          <transport_id>punctual_udp</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
       </rtps>
     </participant>
 

@@ -107,6 +107,16 @@ std::vector<std::vector<std::string>> FreshDatabase::rows(const std::string& sql
   return query_rows(conninfo_, sql);
 }
 
+void FreshDatabase::execute(const std::string& sql) const {
+  Connection c(conninfo_);
+  if (!c.ok()) throw std::runtime_error("PostgreSQL: " + c.error());
+  PGresult* r = PQexec(c.conn, sql.c_str());
+  const bool ok = PQresultStatus(r) == PGRES_COMMAND_OK || PQresultStatus(r) == PGRES_TUPLES_OK;
+  const std::string error = ok ? "" : PQresultErrorMessage(r);
+  PQclear(r);
+  if (!ok) throw std::runtime_error(sql + ": " + error);
+}
+
 long long FreshDatabase::scalar(const std::string& sql) const {
   return query_scalar(conninfo_, sql);
 }

@@ -45,6 +45,8 @@ class FreshDatabase {
 
   /// libpq conninfo of the database (other settings from the PG* variables).
   const std::string& conninfo() const { return conninfo_; }
+  /// Runs a statement that returns no rows (e.g. DDL); throws on failure.
+  void execute(const std::string& sql) const;
   /// Runs a query returning one integer.
   long long scalar(const std::string& sql) const;
   /// Runs a query; rows of text values.

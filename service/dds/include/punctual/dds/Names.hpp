@@ -68,6 +68,9 @@ inline constexpr const char* kTypeTaskAccepted = "punctual::msg::TaskAccepted";
 inline constexpr const char* kProfileParticipant = "punctual_participant";
 /// Participant for one host: UDPv4 on 127.0.0.1 only, no multicast interface (tests, demo).
 inline constexpr const char* kProfileParticipantLocal = "punctual_participant_local";
+/// Participant for containers and network namespaces: UDPv4 on every interface, no shared
+/// memory.
+inline constexpr const char* kProfileParticipantUdp = "punctual_participant_udp";
 /// Lifecycle events and outcomes: RELIABLE, VOLATILE, KEEP_LAST per key, liveliness.
 inline constexpr const char* kProfileLifecycleWriter = "punctual_lifecycle_writer";
 /// Reader side of kProfileLifecycleWriter.
