@@ -50,7 +50,9 @@ class InProcessLink : public ServiceLink {
     auto sink = std::make_shared<spdlog::sinks::stderr_sink_mt>();
     auto log = std::make_shared<spdlog::logger>("punctual-sim-engine", sink);
     log->set_level(spdlog::level::warn);
-    engine_ = std::make_unique<PredictionEngine>(store_, output_, config.engine, log);
+    EngineConfig engine = config.engine;
+    for (const Environment& e : config.environments) engine.environments.insert(e.id);
+    engine_ = std::make_unique<PredictionEngine>(store_, output_, engine, log);
   }
 
   AgentEventSink& agent_sink() override { return *engine_; }

@@ -154,6 +154,7 @@ FleetRun::FleetRun(const RunConfig& config, Scenario scenario) {
       InProcessConfig ic;
       ic.engine = sc.engine;
       ic.environments = sc.environments;
+      ic.engine.environments.insert(scenario.environment);  // the simulation's own
       link_ = make_in_process_link(ic, *fleet_);
     } else {
       DdsLinkConfig dc;

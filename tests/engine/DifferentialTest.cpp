@@ -669,6 +669,7 @@ TEST_P(DifferentialTest, EveryPublishedTermMatchesTheOracle) {
   store->put_environment(env);
 
   EngineConfig config;
+  config.environments = {kEnvironment};
   config.prediction.min_history = kMinHistory;
   config.prediction.tmo_policy = TmoPolicy::Fixed;
   config.prediction.tmo_per_moving_obstacle_s = kTmoPerMoving_s;

@@ -115,6 +115,7 @@ class EngineTest : public ::testing::Test {
     logger->set_level(spdlog::level::debug);
     config.prediction.min_history = 3;
     config.prediction.tmo_per_moving_obstacle_s = 2.0;
+    config.environments = {"wh-a"};
     make_engine();
   }
 

@@ -60,6 +60,7 @@ class PredictorsEngineTest : public ::testing::Test {
     logger = std::make_shared<spdlog::logger>("predictors-test", ring);
     logger->set_level(spdlog::level::debug);
     config.prediction.min_history = 3;
+    config.environments = {"wh-p"};
   }
 
   void make_engine() {

@@ -266,6 +266,7 @@ TEST(Seams, AnEngineAsSinkWhoseOutputReadsTheSimulation) {
   ReadingOutput output(&ptr);
   EngineConfig config;
   config.prediction.min_history = 2;
+  config.accept_unknown_environments = true;  // the room's environment is the test's own
   PredictionEngine engine(store, output, config);
   SimulationOptions opt;
   opt.max_tasks = 4;

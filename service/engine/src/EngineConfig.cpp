@@ -75,14 +75,19 @@ void validate_setting(const AuxiliarySetting& setting, const std::string& field)
     throw std::invalid_argument(field + ".mode: unknown value " +
                                 std::to_string(static_cast<int>(setting.mode)));
   }
-  if (!setting.enabled) return;
-  if (setting.criterion.kind == CriterionKind::None) {
+  if (setting.enabled && setting.criterion.kind == CriterionKind::None) {
     throw std::invalid_argument(field + ".criterion.kind: must not be none when enabled");
   }
-  try {
-    validate_criterion(setting.criterion);
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(field + ".criterion: " + e.what());
+  // Every field, whichever the kind and whether enabled or not: a setting that is off now
+  // must not fail when it is turned on.
+  for (CriterionKind kind : {CriterionKind::LatestN, CriterionKind::TimeWindow}) {
+    AuxiliaryCriterion each = setting.criterion;
+    each.kind = kind;
+    try {
+      validate_criterion(each);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(field + ".criterion: " + e.what());
+    }
   }
 }
 
@@ -131,8 +136,11 @@ void validate_config(const EngineConfig& config) {
     }
     validate_setting(setting, "engine.auxiliary." + environment);
   }
-  if (config.max_string_length == 0) {
-    throw std::invalid_argument("engine.max_string_length: must be >= 1");
+  if (config.max_string_length == 0 || config.max_string_length > kWireStringBound) {
+    throw std::invalid_argument("engine.max_string_length: must be within 1.." +
+                                std::to_string(kWireStringBound) +
+                                " (the wire's string bound, idl/Punctual.idl), got " +
+                                std::to_string(config.max_string_length));
   }
   if (config.remembered_tasks == 0) {
     throw std::invalid_argument("engine.remembered_tasks: must be >= 1");

@@ -51,6 +51,13 @@ const char* differing_goal_field(const GoalReached& a, const GoalReached& b) {
   return "moving_avoidance_outbound_s";
 }
 
+// A replay of a start, not another task under the same id.
+bool same_start(const TaskStarted& a, const TaskStarted& b) {
+  return a.robot_id == b.robot_id && same_time(a.started_at_s, b.started_at_s) &&
+         same_time(a.deadline_s, b.deadline_s) && a.route.environment == b.route.environment &&
+         a.route.home.name == b.route.home.name && a.route.goal.name == b.route.goal.name;
+}
+
 bool is_goal(const HeldEvent& e) {
   return std::holds_alternative<GoalReached>(e);
 }
@@ -134,7 +141,9 @@ PredictionEngine::PredictionEngine(HistoryStore& store, ServiceOutputSink& outpu
   tasks_ = std::make_unique<TasksInFlight>();
   ended_ = std::make_unique<EndedTasks>(config_.remembered_tasks);
   held_ = std::make_unique<HeldEvents>(config_.held_events);
+  reused_ = std::make_unique<EndedTasks>(config_.remembered_tasks);
   std::lock_guard<std::mutex> lock(mutex_);
+  environments_.insert(config_.environments.begin(), config_.environments.end());
   for (auto& [environment, setting] : config_.auxiliary) {
     if (setting.mode != AuxiliaryMode::Auto) continue;
     const AutoAuxiliary& a = automatic_.try_emplace(environment, setting.automatic).first->second;
@@ -394,7 +403,37 @@ void PredictionEngine::on_task_started(const TaskStarted& event) {
     reject(env, "task_started", event.task_id, problem->field, problem->reason);
     return;
   }
+  if (!environment_allowed(env)) {
+    reject("", "task_started", event.task_id, "route.environment",
+           "'" + env + "' is not configured (engine.accept_unknown_environments is false)");
+    return;
+  }
   start_locked(event);
+}
+
+bool PredictionEngine::environment_allowed(const std::string& environment) const {
+  return config_.accept_unknown_environments || config_.environments.count(environment) != 0;
+}
+
+bool PredictionEngine::reject_reused_locked(const TaskStarted& event, const TaskStarted& earlier,
+                                            const char* state) {
+  if (same_start(event, earlier)) return false;
+  // Once per reusing start: its own replays are duplicates, not new rejections.
+  const std::string key = fmt::format("{}\n{}\n{:.6f}", event.task_id, event.robot_id,
+                                      event.started_at_s);
+  if (reused_->contains(key)) {
+    ++stats_.duplicates;
+    log_->debug("event=duplicate kind=task_started task={} (reused id, rejected before)",
+                event.task_id);
+    return true;
+  }
+  reused_->remember(key, Ended{});
+  reject(earlier.route.environment, "task_started", event.task_id, "task_id",
+         fmt::format("already used by an earlier task ({}) of robot {} started at {:.3f}; this "
+                     "start is of robot {} at {:.3f}",
+                     state, earlier.robot_id, earlier.started_at_s, event.robot_id,
+                     event.started_at_s));
+  return true;
 }
 
 void PredictionEngine::start_locked(const TaskStarted& given) {
@@ -406,10 +445,7 @@ void PredictionEngine::start_locked(const TaskStarted& given) {
   const std::string& env = event.route.environment;
 
   if (const InFlight* known = tasks_->find(id)) {
-    if (known->started.robot_id != event.robot_id) {
-      reject(env, "task_started", id, "robot_id",
-             "task id already in use by robot " + known->started.robot_id);
-    } else {
+    if (!reject_reused_locked(event, known->started, "in flight")) {
       ++stats_.duplicates;
       log_->debug("event=duplicate kind=task_started task={}", id);
       publish_accepted_locked(id, *known);  // the agent may have missed the first
@@ -417,6 +453,14 @@ void PredictionEngine::start_locked(const TaskStarted& given) {
     return;
   }
   if (ended_->contains(id)) {
+    std::optional<TaskRow> row;
+    try {
+      row = store_.task(id);
+    } catch (const std::exception& e) {
+      ++stats_.store_errors;
+      log_->error("event=store_failed op=task task={} error=\"{}\"", id, e.what());
+    }
+    if (row && reject_reused_locked(event, row->started, "ended")) return;
     ++stats_.duplicates;
     log_->debug("event=duplicate kind=task_started task={} (ended)", id);
     return;
@@ -441,14 +485,13 @@ void PredictionEngine::start_locked(const TaskStarted& given) {
     if (existing->state == TaskState::Finished || existing->state == TaskState::Abandoned) {
       cache_->release(cache_key);
       ended_->remember(id, Ended{existing->started.route.environment, existing->goal.has_value()});
+      if (reject_reused_locked(event, existing->started, "ended")) return;
       ++stats_.duplicates;
       log_->debug("event=duplicate kind=task_started task={} (ended in store)", id);
       return;
     }
-    if (existing->started.robot_id != event.robot_id) {
+    if (reject_reused_locked(event, existing->started, "in flight")) {
       cache_->release(cache_key);
-      reject(env, "task_started", id, "robot_id",
-             "task id already in use by robot " + existing->started.robot_id);
       return;
     }
     // Open in the store but not here (started by an earlier engine that this one did not
@@ -1021,6 +1064,11 @@ void PredictionEngine::on_auxiliary_command(const AuxiliaryCommand& command) {
     reject(env, "auxiliary_command", "", problem->field, problem->reason);
     return;
   }
+  if (!environment_allowed(env)) {
+    reject("", "auxiliary_command", "", "environment",
+           "'" + env + "' is not configured (engine.accept_unknown_environments is false)");
+    return;
+  }
   AuxiliarySetting setting;
   setting.enabled = command.enabled;
   setting.criterion = command.enabled ? command.criterion : AuxiliaryCriterion{};
@@ -1036,6 +1084,28 @@ void PredictionEngine::on_auxiliary_command(const AuxiliaryCommand& command) {
              "routes_refreshed={}",
              env, setting.enabled, to_string(setting.criterion.kind), setting.criterion.latest_n,
              refreshed);
+}
+
+void PredictionEngine::on_refused_command(const AuxiliaryCommand& command,
+                                          const std::string& sender, const std::string& reason,
+                                          bool log) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++stats_.events;
+  const std::string env = environments_.count(command.environment) != 0
+                              ? command.environment
+                              : std::string(kUnattributed);
+  ++stats_.rejected;
+  ++rejected_[env];
+  const std::string named = command.environment.substr(0, config_.max_string_length);
+  if (log) {
+    log_->warn("event=rejected kind=auxiliary_command sender={} field=commands.enabled "
+               "environment={} named=\"{}\" reason=\"{}\"",
+               sender, env, named, reason);
+  } else {
+    log_->debug("event=rejected kind=auxiliary_command sender={} environment={} named=\"{}\"",
+                sender, env, named);
+  }
+  publish_summary_locked(env);
 }
 
 void PredictionEngine::on_estimate_request(const EstimateRequest& request) {

@@ -707,6 +707,7 @@ std::vector<ExperimentRow> run_job(const JobSpec& job, JobSummary& summary, cons
   store.put_environment(env);
 
   EngineConfig config;
+  config.environments = {env.id};
   config.prediction.min_history = job.min_history;
   auto logger = std::make_shared<spdlog::logger>("experiment", std::make_shared<spdlog::sinks::null_sink_st>());
   logger->set_level(spdlog::level::off);

@@ -220,6 +220,7 @@ class EnginePath {
     // The engine logs as in service (info: one line per event), into a null sink.
     logger_->set_level(spdlog::level::info);
     fill_history(store_, history, config_.matching);
+    config_.environments = {kEnvironment};
     engine_ = std::make_unique<punctual::PredictionEngine>(store_, output_, config_, logger_);
     sink_ = std::make_unique<CountingSink>(*engine_);
     events_ = std::make_unique<punctual::DdsAgentEventReader>(service_, *sink_, service_dispatch_);

@@ -104,6 +104,7 @@ class Path {
     env.history_capacity = 100000;
     store_.put_environment(env);
     config_.prediction.min_history = 5;
+    config_.environments = {kEnvironment};
     engine_ = std::make_unique<punctual::PredictionEngine>(store_, output_, config_, logger_);
     sink_ = std::make_unique<CountingSink>(*engine_);
     events_ = std::make_unique<punctual::DdsAgentEventReader>(service_, *sink_, service_dispatch_);

@@ -4,6 +4,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <map>
+#include <set>
 #include <string>
 
 #include <punctual/core/Auxiliary.hpp>
@@ -57,6 +58,10 @@ struct EarlyWarningConfig {
   double min_interval_s = 1.0;
 };
 
+/// Longest string the wire carries (the bound of every id and name in idl/Punctual.idl),
+/// characters.
+inline constexpr std::size_t kWireStringBound = 64;
+
 /// Everything the engine needs besides its store and its output.
 struct EngineConfig {
   PredictionConfig prediction;   ///< min_history, TMO policy
@@ -73,8 +78,15 @@ struct EngineConfig {
   EarlyWarningConfig early_warning;
   /// Auxiliary setting per environment id; an environment not listed has the mechanism off.
   std::map<std::string, AuxiliarySetting> auxiliary;
-  /// Longest accepted id or name, characters (mirrors the wire bound of the IDL).
+  /// Longest accepted id or name, characters; at most kWireStringBound.
   std::size_t max_string_length = 64;
+  /// Ids of the configured environments. A TaskStarted or AuxiliaryCommand naming another
+  /// is refused (logged, counted under kUnattributed), so that a typo never creates an
+  /// environment, unless accept_unknown_environments.
+  std::set<std::string> environments;
+  /// YAML "engine.accept_unknown_environments": true accepts events of environments that
+  /// are not configured (each is created on first use).
+  bool accept_unknown_environments = false;
   /// Ended task ids kept in memory to recognise replays without a store lookup.
   std::size_t remembered_tasks = 4096;
   /// Out-of-order events held in case their missing predecessor still arrives.

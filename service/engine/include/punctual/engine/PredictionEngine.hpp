@@ -146,6 +146,11 @@ class PredictionEngine : public AgentEventSink {
   /// Turns the auxiliary mechanism on or off for an environment (cache refreshed); an
   /// environment in automatic mode switches to manual mode.
   void on_auxiliary_command(const AuxiliaryCommand& command);
+  /// An AuxiliaryCommand refused before it reached on_auxiliary_command() (commands are off:
+  /// `reason`), from `sender`: counted as rejected (under its environment when known, else
+  /// kUnattributed); a warning when `log` (the caller rate-limits per sender), else debug.
+  void on_refused_command(const AuxiliaryCommand& command, const std::string& sender,
+                          const std::string& reason, bool log);
   /// Replies with the route's statistics (count 0 when the route has no history). An empty
   /// route.obstacle_signature means a route without known obstacles.
   void on_estimate_request(const EstimateRequest& request);
@@ -211,6 +216,12 @@ class PredictionEngine : public AgentEventSink {
   /// Applies the events held for a task whose predecessor has now come.
   void replay_held(const std::string& task_id);
 
+  /// True when events may name `environment` (configured, or unknown ones accepted).
+  bool environment_allowed(const std::string& environment) const;
+  /// Rejects `event` (once per reusing start) when it is not a replay of `earlier`, the
+  /// task that has its id ("in flight" or "ended": `state`); false when it is a replay.
+  bool reject_reused_locked(const TaskStarted& event, const TaskStarted& earlier,
+                            const char* state);
   /// Logs and counts a rejected event; returns the summary it is counted in.
   std::string reject(const std::string& environment, const char* kind, const std::string& task_id,
                      const std::string& field, const std::string& reason);
@@ -229,6 +240,7 @@ class PredictionEngine : public AgentEventSink {
   std::unique_ptr<engine_detail::TasksInFlight> tasks_;
   std::unique_ptr<engine_detail::EndedTasks> ended_;
   std::unique_ptr<engine_detail::HeldEvents> held_;
+  std::unique_ptr<engine_detail::EndedTasks> reused_;  ///< reusing starts already rejected
   std::map<std::string, std::uint64_t> rejected_;
   std::set<std::string> environments_;
 };
