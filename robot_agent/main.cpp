@@ -34,6 +34,18 @@ const CLI::Validator kSeconds(
     },
     "SECONDS");
 
+// Not CLI::PositiveNumber: its message prints the largest double in full (309 digits).
+const CLI::Validator kPositiveSeconds(
+    [](std::string& text) -> std::string {
+      char* end = nullptr;
+      const double v = std::strtod(text.c_str(), &end);
+      if (end == text.c_str() || *end != '\0' || !std::isfinite(v) || v <= 0.0) {
+        return "must be a finite number of seconds > 0, got '" + text + "'";
+      }
+      return std::string();
+    },
+    "SECONDS");
+
 int main(int argc, char** argv) {
   CLI::App cli{"punctual-agent: turns a robot's task stream (JSON Lines) into Punctual events"};
   std::string robot_id;
@@ -60,7 +72,7 @@ int main(int argc, char** argv) {
   cli.add_option("--back-pressure-limit", back_pressure_s,
                  "longest wait in seconds for room to publish one event while the service has "
                  "not acknowledged earlier ones; then the event is reported undelivered")
-      ->check(CLI::PositiveNumber & kSeconds)
+      ->check(kPositiveSeconds)
       ->capture_default_str();
   std::string security_dir, security_identity;
   cli.add_option("--security-dir", security_dir, "DDS Security: a deploy/security/make-pki.sh directory");

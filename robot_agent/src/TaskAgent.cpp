@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <utility>
 
@@ -13,9 +14,16 @@ namespace {
 
 bool finite_nonnegative(double v) { return std::isfinite(v) && v >= 0.0; }
 
+// A number for an error message: 15 significant digits, never 300 (std::to_string(1e300)).
+std::string shown(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.15g", v);
+  return text;
+}
+
 void require_finite_time(double now_s) {
   if (!std::isfinite(now_s) || now_s < 0.0) {
-    throw std::invalid_argument("now_s: must be finite and >= 0, got " + std::to_string(now_s));
+    throw std::invalid_argument("now_s: must be finite and >= 0, got " + shown(now_s));
   }
 }
 
@@ -28,7 +36,7 @@ void validate_assignment(const TaskAssignment& a) {
   validate_station(a.route.goal, "route.goal");
   if (!std::isfinite(a.deadline_s) || a.deadline_s <= 0.0) {
     throw std::invalid_argument("deadline_s: must be finite and > 0, got " +
-                                std::to_string(a.deadline_s));
+                                shown(a.deadline_s));
   }
   for (const Point& p : a.known_obstacles) {
     if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m)) {
@@ -65,8 +73,8 @@ void TaskAgent::require(bool allowed, const char* action) const {
 void TaskAgent::advance_clock(double now_s) {
   require_finite_time(now_s);
   if (now_s < last_now_s_) {
-    throw std::invalid_argument("now_s: time went backwards (" + std::to_string(now_s) +
-                                " < " + std::to_string(last_now_s_) + ")");
+    throw std::invalid_argument("now_s: time went backwards (" + shown(now_s) +
+                                " < " + shown(last_now_s_) + ")");
   }
   last_now_s_ = now_s;
   account_.elapsed_s = now_s - account_.started_at_s;
