@@ -3,12 +3,15 @@
 # Every flag of `punctual-service --help` overrides the matching value here (database,
 # domain, QoS profiles, min history, tolerance, TMO policy, predictor, risk thresholds,
 # early warnings, log level). Unknown keys are
-# errors, so a misspelt setting never falls back to its default silently. Relative paths
-# are relative to this file's folder.
+# errors, so a misspelt setting never falls back to its default silently, and so is a key
+# given twice in one mapping (an override appended at the end would otherwise be ignored).
+# Relative paths are relative to this file's folder. `punctual-service --config FILE
+# --check-config` runs every check of the start short of connecting to PostgreSQL and DDS.
 
 database:
   # libpq connection string or postgresql:// URI. Empty: libpq defaults and the PG*
-  # environment variables (PGHOST, PGPORT, PGDATABASE, PGUSER, PGPASSWORD).
+  # environment variables (PGHOST, PGPORT, PGDATABASE, PGUSER, PGPASSWORD). Its syntax is
+  # checked at start and by --check-config (PQconninfoParse), before any connection.
   conninfo: ""
   connect_timeout_s: 5
   application_name: punctual-service
@@ -51,6 +54,13 @@ dds:
   # security:
   #   directory: /etc/punctual/pki
   #   identity: service
+
+# The fleet manager's AuxiliaryCommand topic, which switches an environment's auxiliary
+# mechanism at run time. Off by default: without DDS Security any participant on the domain
+# could publish one. When off, a command is refused, counted in rejected_messages and logged
+# (once a minute per sender). Estimate requests are answered either way (they change nothing).
+commands:
+  enabled: false
 
 prediction:
   # Matching main-history records needed before PREDICTION mode (LEARNING below it).
@@ -148,9 +158,14 @@ environments:
           - criterion: all
 
 engine:
-  max_string_length: 64   # longest id or name accepted (the IDL bound)
+  max_string_length: 64   # longest id or name accepted, 1..64 (the IDL bound of every string)
   remembered_tasks: 4096  # ended tasks kept in memory to recognise replays cheaply
   held_events: 256        # out-of-order events kept in case their predecessor arrives
   # Robot-clock seconds a task waits for its finish once the robot's next task started
   # (the finish may still be repaired on its topic); then it is abandoned. 0: at once.
   replaced_grace_s: 5.0
+  # false (the default): a TaskStarted or AuxiliaryCommand naming an environment that is not
+  # listed under environments is refused (logged, counted under environment "*"), so that a
+  # typo in an agent's configuration never creates an environment with a history of its own.
+  # true: such an environment is created on first use with default settings.
+  accept_unknown_environments: false

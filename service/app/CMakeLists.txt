@@ -3,13 +3,14 @@
 add_library(punctual_service_app
   src/ServiceApp.cpp
   src/ServiceConfig.cpp
+  src/YamlKeys.cpp
 )
 add_library(punctual::service_app ALIAS punctual_service_app)
 target_include_directories(punctual_service_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(punctual_service_app PUBLIC cxx_std_17)
 target_link_libraries(punctual_service_app
-  PUBLIC punctual::engine punctual::store punctual::dds
-  PRIVATE yaml-cpp CLI11::CLI11 spdlog::spdlog Threads::Threads punctual::warnings
+  PUBLIC punctual::engine punctual::store punctual::dds yaml-cpp
+  PRIVATE CLI11::CLI11 spdlog::spdlog Threads::Threads punctual::warnings
 )
 
 add_executable(punctual_service main.cpp)

@@ -94,7 +94,8 @@ class AgentDelivery : public ::testing::Test {
 
   void start_service() {
     service = std::make_unique<Child>(with(
-        {PUNCTUAL_SERVICE_BIN, "--database", db->conninfo(), "--log-level", "info"},
+        {PUNCTUAL_SERVICE_BIN, "--config", test::environments_config({"wh-delivery"}),
+         "--database", db->conninfo(), "--log-level", "info"},
         dds_args(partition)));
     ASSERT_TRUE(service->wait_for_line("event=ready", 30s));
   }

@@ -16,6 +16,8 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <spdlog/sinks/ringbuffer_sink.h>
+#include <spdlog/spdlog.h>
 
 #include <punctual/agent/TaskAgent.hpp>
 #include <punctual/app/ServiceApp.hpp>
@@ -341,7 +343,7 @@ class EndToEnd : public ::testing::Test {
 };
 
 TEST_F(EndToEnd, ScriptedAgentsLearnThenPredictAsTheCoreComputes) {
-  start_service(3);
+  start_service(3, test::test_domain(), [](ServiceConfig& c) { c.commands_enabled = true; });
   connect();
   // Learning: three clean runs of the route.
   EXPECT_EQ(run({"r1", 40.0, 60.0}, "t01").mode, Mode::Learning);
@@ -393,6 +395,39 @@ TEST_F(EndToEnd, ScriptedAgentsLearnThenPredictAsTheCoreComputes) {
   EXPECT_EQ(db->scalar("SELECT count(*) FROM auxiliary"),
             static_cast<long long>(model.records.size()));
   EXPECT_EQ(app->engine().stats().rejected, 0u);
+}
+
+// Without DDS Security anyone on the domain may publish a command: off unless configured.
+TEST_F(EndToEnd, CommandsAreRefusedUnlessEnabledAndLoggedOncePerSender) {
+  auto ring = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(4096);
+  ring->set_pattern("%v");
+  auto logger = std::make_shared<spdlog::logger>("app-test", ring);
+  config = test::service_config(db->conninfo(), partition, 1, test::test_domain());
+  config.environments.push_back(Environment{kEnv, "UTC", 1000});
+  ASSERT_FALSE(config.commands_enabled);
+  app = std::make_unique<ServiceApp>(config, logger);
+  connect();
+  AuxiliaryCommand on;
+  on.environment = kEnv;
+  on.enabled = true;
+  on.criterion.kind = CriterionKind::All;
+  for (std::uint64_t i = 1; i <= 3; ++i) {
+    fleet->commands.send_auxiliary(on);
+    ASSERT_TRUE(eventually([&] { return app->engine().stats().rejected == i; })) << i;
+  }
+  EXPECT_FALSE(app->engine().auxiliary_setting(kEnv).enabled);
+  EXPECT_EQ(app->engine().rejected(kEnv), 3u);
+  ASSERT_TRUE(observer->summary_where(kEnv, [](const EnvironmentSummary& s) {
+    return s.rejected_messages == 3;
+  }));
+  std::size_t logged = 0;
+  for (const std::string& l : ring->last_formatted()) {
+    if (l.find("event=rejected kind=auxiliary_command sender=") != std::string::npos &&
+        l.find("commands.enabled") != std::string::npos) {
+      ++logged;
+    }
+  }
+  EXPECT_EQ(logged, 1u) << "one line per sender and minute";
 }
 
 TEST_F(EndToEnd, ALateJoiningReaderGetsTheCurrentPredictions) {
@@ -713,7 +748,8 @@ TEST_F(EndToEnd, APostgresOutageAndAKillDuringItLoseAndDuplicateNothing) {
   test::OwnCluster pg;
   const std::string journal = ::testing::TempDir() + "punctual-outage-" + partition;
   const std::vector<std::string> argv = {
-      PUNCTUAL_SERVICE_BIN, "--database", pg.conninfo(), "--journal-dir", journal,
+      PUNCTUAL_SERVICE_BIN, "--config", test::environments_config({kEnv}),
+      "--database", pg.conninfo(), "--journal-dir", journal,
       "--database-start-wait", "60", "--domain", std::to_string(test::test_domain()),
       "--partition", partition, "--qos-profiles", test::profiles_file(),
       "--participant-profile", "punctual_participant_local", "--min-history", "2",
@@ -781,7 +817,8 @@ TEST_F(EndToEnd, APostgresOutageAndAKillDuringItLoseAndDuplicateNothing) {
 
 TEST_F(EndToEnd, AKilledServiceResumesAndLosesOrDuplicatesNoHistoryRow) {
   const std::vector<std::string> argv = {
-      PUNCTUAL_SERVICE_BIN, "--database", db->conninfo(), "--domain",
+      PUNCTUAL_SERVICE_BIN, "--config", test::environments_config({kEnv}),
+      "--database", db->conninfo(), "--domain",
       std::to_string(test::test_domain()), "--partition", partition, "--qos-profiles",
       test::profiles_file(), "--participant-profile", "punctual_participant_local",
       "--min-history", "2", "--log-level", "info"};

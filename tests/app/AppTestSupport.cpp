@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <iostream>
 #include <random>
 #include <stdexcept>
@@ -196,6 +197,14 @@ std::string unique_partition() {
 
 std::string profiles_file() { return PUNCTUAL_QOS_FILE; }
 
+std::string environments_config(const std::vector<std::string>& environments) {
+  const std::string path = ::testing::TempDir() + "punctual-service-" + unique_partition() + ".yaml";
+  std::ofstream out(path);
+  out << "environments:\n";
+  for (const std::string& id : environments) out << "  - id: " << id << "\n";
+  return path;
+}
+
 DdsConfig local_dds(const std::string& partition, const std::string& name, int domain) {
   DdsConfig c;
   c.domain_id = domain;
@@ -287,6 +296,11 @@ void Child::read_stderr() {
       changed_.notify_all();
     }
   }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stderr_closed_ = true;
+  }
+  changed_.notify_all();
 }
 
 void Child::write_stdin(const std::string& text) {
@@ -343,6 +357,8 @@ int Child::wait_exit(std::chrono::milliseconds timeout) {
         timeout);
     if (!done) return -1;
     exited_ = true;
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait_for(lock, std::chrono::seconds(5), [&] { return stderr_closed_; });
   }
   return WIFEXITED(status_) ? WEXITSTATUS(status_) : -1;
 }

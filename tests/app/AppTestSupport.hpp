@@ -92,6 +92,10 @@ int isolated_domain();
 std::string unique_partition();
 /// The QoS profiles file of the source tree.
 std::string profiles_file();
+
+/// A service configuration file (in the test's temporary folder) that lists these
+/// environments, for a punctual-service child (events of other environments are refused).
+std::string environments_config(const std::vector<std::string>& environments);
 /// A loopback participant on `domain` in `partition`.
 DdsConfig local_dds(const std::string& partition, const std::string& name,
                     int domain = test_domain());
@@ -126,7 +130,8 @@ class Child {
   void kill_now();
   /// SIGTERM; the exit code, or -1 when it did not exit within `timeout`.
   int terminate(std::chrono::milliseconds timeout = std::chrono::seconds(10));
-  /// Waits for exit; the exit code, or -1 on timeout or death by signal.
+  /// Waits for exit, then (up to 5 s) for the end of its stderr, so that lines() has every
+  /// line it wrote; the exit code, or -1 on timeout or death by signal.
   int wait_exit(std::chrono::milliseconds timeout = std::chrono::seconds(10));
 
  private:
@@ -139,6 +144,7 @@ class Child {
   mutable std::mutex mutex_;
   std::condition_variable changed_;
   std::vector<std::string> lines_;
+  bool stderr_closed_ = false;  ///< the reader saw the end of the pipe
   bool exited_ = false;
   int status_ = 0;
 };

@@ -27,7 +27,7 @@ punctual_app_add_test(punctual_app_unit_tests "app."
 punctual_app_add_test(punctual_app_integration_tests "app."
   SOURCES AppTest.cpp AgentAcceptanceTest.cpp AgentDeliveryTest.cpp CommandLineTest.cpp
     SecureServiceTest.cpp AppTestSupport.cpp
-  LIBS punctual::service_app punctual::agent punctual::dds PostgreSQL::PostgreSQL
+  LIBS punctual::service_app punctual::agent punctual::dds PostgreSQL::PostgreSQL spdlog::spdlog
   LABELS integration
 )
 # The end-to-end tests start these as child processes.

@@ -432,6 +432,81 @@ TEST(ServiceConfigTest, TheCommandLineReadsTheFileAndOverridesIt) {
   EXPECT_EQ(m.exit_code, 2);
 }
 
+TEST(ServiceConfigTest, ADuplicateKeyIsAnErrorNamingItsPathAndBothLines) {
+  EXPECT_EQ(error_of("prediction:\n  min_history: 3\nprediction:\n  min_history: 7\n"),
+            "prediction: duplicate key at lines 1 and 3 (give each key once; the first would "
+            "win)");
+  EXPECT_NE(error_of("engine:\n  held_events: 1\n  remembered_tasks: 9\n  held_events: 2\n")
+                .find("engine.held_events: duplicate key at lines 2 and 4"),
+            std::string::npos);
+  EXPECT_NE(error_of("environments:\n  - id: a\n  - id: b\n    time_zone: UTC\n"
+                     "    time_zone: Europe/Lisbon\n")
+                .find("environments[1].time_zone: duplicate key at lines 4 and 5"),
+            std::string::npos);
+  // The same key in two different mappings is no duplicate.
+  EXPECT_EQ(error_of("environments:\n  - id: a\n  - id: b\n"), "");
+}
+
+TEST(ServiceConfigTest, CommandsAndUnknownEnvironmentsAreOffUnlessConfigured) {
+  const ServiceConfig d = parse_service_config("");
+  EXPECT_FALSE(d.commands_enabled);
+  EXPECT_FALSE(d.engine.accept_unknown_environments);
+  const ServiceConfig example = load_service_config(PUNCTUAL_EXAMPLE_CONFIG);
+  EXPECT_FALSE(example.commands_enabled);
+  EXPECT_FALSE(example.engine.accept_unknown_environments);
+  const ServiceConfig on =
+      parse_service_config("commands: {enabled: true}\nengine: {accept_unknown_environments: true}");
+  EXPECT_TRUE(on.commands_enabled);
+  EXPECT_TRUE(on.engine.accept_unknown_environments);
+  EXPECT_NE(error_of("commands: {enabled: 2}").find("commands.enabled"), std::string::npos);
+  EXPECT_NE(error_of("commands: {enable: true}").find("commands.enable: unknown key"),
+            std::string::npos);
+}
+
+TEST(ServiceConfigTest, EveryAuxiliaryFieldIsValidatedWhetherEnabledOrNot) {
+  for (const char* yaml :
+       {"environments: [{id: a, auxiliary: {enabled: false, criterion: latest_n, latest_n: -5}}]",
+        "environments: [{id: a, auxiliary: {enabled: false, latest_n: 0}}]"}) {
+    SCOPED_TRACE(yaml);
+    EXPECT_NE(error_of(yaml).find("latest_n"), std::string::npos) << error_of(yaml);
+  }
+  EXPECT_EQ(error_of("environments: [{id: a, auxiliary: {enabled: false, criterion: latest_n, "
+                     "latest_n: 5}}]"),
+            "");
+}
+
+TEST(ServiceConfigTest, MaxStringLengthIsBoundedByTheWire) {
+  EXPECT_NE(error_of("engine: {max_string_length: 100000}")
+                .find("engine.max_string_length: must be within 1..64"),
+            std::string::npos);
+  EXPECT_NE(error_of("engine: {max_string_length: 65}").find("engine.max_string_length"),
+            std::string::npos);
+  EXPECT_EQ(error_of("engine: {max_string_length: 64}"), "");
+}
+
+TEST(ServiceConfigTest, CheckStartableRefusesABadConninfoAndMissingProfiles) {
+  auto startable_error = [](const std::string& yaml) {
+    try {
+      check_startable(parse_service_config(yaml));
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(startable_error("database: {conninfo: \"host=localhost port\"}")
+                .find("database.conninfo: not a libpq connection string"),
+            std::string::npos);
+  EXPECT_NE(startable_error("database: {conninfo: \"postgresql://[::1\"}").find("database.conninfo"),
+            std::string::npos);
+  const std::string qos = PUNCTUAL_QOS_FILE;
+  EXPECT_NE(startable_error("dds: {profiles_file: " + qos + ", participant_profile: nope}")
+                .find("dds.participant_profile: no profile 'nope'"),
+            std::string::npos);
+  EXPECT_EQ(startable_error("database: {conninfo: \"host=localhost port=5432 dbname=x\"}\n"
+                            "dds: {profiles_file: " + qos + "}"),
+            "");
+}
+
 }  // namespace
 }  // namespace punctual
 

@@ -77,7 +77,8 @@ TEST(SecureService, CredentialedPiecesTalkAndAnOutsiderHearsNothing) {
                                         "--qos-profiles", test::profiles_file(),
                                         "--participant-profile", "punctual_participant_local"};
   // One secure participant at a time: each handshake is done before the next one starts.
-  Child service(with({PUNCTUAL_SERVICE_BIN, "--database", db.conninfo(), "--security-dir", pki.dir(),
+  Child service(with({PUNCTUAL_SERVICE_BIN, "--config", test::environments_config({"warehouse-a"}),
+                      "--database", db.conninfo(), "--security-dir", pki.dir(),
                       "--log-level", "info"},
                      dds));
   ASSERT_TRUE(service.wait_for_line("event=ready", 30s));

@@ -3,6 +3,9 @@
 #include <chrono>
 #include <csignal>
 #include <exception>
+#include <map>
+#include <mutex>
+#include <string>
 #include <stdexcept>
 #include <thread>
 #include <utility>
@@ -47,16 +50,42 @@ std::shared_ptr<spdlog::logger> make_service_logger(const std::string& level) {
   return logger;
 }
 
+namespace {
+
+// At most one log line per sender and interval; remembers a bounded number of senders.
+class SenderLogLimit {
+ public:
+  explicit SenderLogLimit(std::chrono::steady_clock::duration interval) : interval_(interval) {}
+
+  bool should_log(const std::string& sender, std::chrono::steady_clock::time_point now) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = last_.find(sender);
+    if (it != last_.end() && now - it->second < interval_) return false;
+    if (last_.size() >= 1024) last_.clear();  // a sender flood: start over, still bounded
+    last_[sender] = now;
+    return true;
+  }
+
+ private:
+  std::chrono::steady_clock::duration interval_;
+  std::mutex mutex_;
+  std::map<std::string, std::chrono::steady_clock::time_point> last_;
+};
+
+}  // namespace
+
 class ServiceApp::Impl {
  public:
   Impl(const ServiceConfig& config, std::shared_ptr<spdlog::logger> logger) : log(std::move(logger)) {
     log->info("event=starting domain={} partition=\"{}\" min_history={} tolerance_m={} "
-              "tmo_policy={} predictor={} risk_threshold={} early_warning={}",
+              "tmo_policy={} predictor={} risk_threshold={} early_warning={} commands={} "
+              "accept_unknown_environments={}",
               config.dds.domain_id, config.dds.partition, config.engine.prediction.min_history,
               config.engine.matching.tolerance_m,
               config.engine.prediction.tmo_policy == TmoPolicy::Fixed ? "fixed" : "observed",
               to_string(config.engine.predictor), config.engine.probability.risk_threshold,
-              config.engine.early_warning.enabled);
+              config.engine.early_warning.enabled, config.commands_enabled,
+              config.engine.accept_unknown_environments);
     database = connect(config);
     if (config.write_behind) {
       WriteBehindConfig journal = config.journal;
@@ -73,7 +102,9 @@ class ServiceApp::Impl {
     DdsServiceOutputOptions topics;
     topics.early_warning = config.engine.early_warning.enabled;
     output = std::make_unique<DdsServiceOutputWriter>(*participant, topics);
-    engine = std::make_unique<PredictionEngine>(*store, *output, config.engine, log);
+    EngineConfig engine_config = config.engine;
+    for (const Environment& env : config.environments) engine_config.environments.insert(env.id);
+    engine = std::make_unique<PredictionEngine>(*store, *output, engine_config, log);
     dispatcher = std::make_unique<DdsDispatcher>(config.delivery, [this](const std::string& what) {
       log->error("event=callback_failed error=\"{}\"", what);
     });
@@ -86,7 +117,18 @@ class ServiceApp::Impl {
         },
         rejected);
     CommandCallbacks callbacks;
-    callbacks.on_auxiliary = [this](const AuxiliaryCommand& c) { engine->on_auxiliary_command(c); };
+    if (config.commands_enabled) {
+      callbacks.on_auxiliary = [this](const AuxiliaryCommand& c) {
+        engine->on_auxiliary_command(c);
+      };
+    } else {
+      // Refused, counted, and logged at most once a minute per sender (a flood of commands
+      // must not flood the log).
+      callbacks.on_auxiliary_from = [this](const AuxiliaryCommand& c, const std::string& sender) {
+        engine->on_refused_command(c, sender, "commands are off (commands.enabled: false)",
+                                   refusals.should_log(sender, std::chrono::steady_clock::now()));
+      };
+    }
     callbacks.on_estimate_request = [this](const EstimateRequest& r) {
       engine->on_estimate_request(r);
     };
@@ -144,6 +186,7 @@ class ServiceApp::Impl {
   }
 
   std::shared_ptr<spdlog::logger> log;
+  SenderLogLimit refusals{std::chrono::seconds(60)};
   std::unique_ptr<PgHistoryStore> database;
   std::unique_ptr<WriteBehindStore> write_behind;
   HistoryStore* store = nullptr;  ///< write_behind, or database when writes are synchronous
@@ -156,7 +199,7 @@ class ServiceApp::Impl {
 };
 
 ServiceApp::ServiceApp(const ServiceConfig& config, std::shared_ptr<spdlog::logger> logger) {
-  validate_config(config);
+  check_startable(config);
   if (!logger) logger = make_service_logger(config.log_level);
   impl_ = std::make_unique<Impl>(config, std::move(logger));
 }

@@ -16,6 +16,7 @@
 #include <punctual/core/Formula.hpp>
 #include <punctual/core/Matching.hpp>
 #include <punctual/core/Predictors.hpp>
+#include <punctual/app/YamlKeys.hpp>
 
 namespace punctual {
 
@@ -233,13 +234,16 @@ ServiceConfig parse_checked(const std::string& yaml_text, const std::string& bas
   } catch (const YAML::Exception& e) {
     fail("config", std::string("not valid YAML: ") + e.what());
   }
+  if (const std::optional<DuplicateKey> twice = find_duplicate_key(root)) {
+    throw std::invalid_argument(twice->message());
+  }
   ServiceConfig c;
   c.database.application_name = "punctual-service";
   c.dds.name = "punctual-service";
   if (!root || root.IsNull()) return c;
   check_keys(root, "",
              {"database", "store", "dds", "prediction", "probability", "early_warning",
-              "matching", "environments", "logging", "engine"});
+              "matching", "environments", "logging", "engine", "commands"});
 
   if (const YAML::Node db = root["database"]) {
     check_keys(db, "database",
@@ -362,13 +366,20 @@ ServiceConfig parse_checked(const std::string& yaml_text, const std::string& bas
   }
   if (const YAML::Node e = root["engine"]) {
     check_keys(e, "engine",
-               {"max_string_length", "remembered_tasks", "held_events", "replaced_grace_s"});
+               {"max_string_length", "remembered_tasks", "held_events", "replaced_grace_s",
+                "accept_unknown_environments"});
     c.engine.max_string_length =
         read_count(e, "max_string_length", "engine", c.engine.max_string_length, 1);
     c.engine.remembered_tasks =
         read_count(e, "remembered_tasks", "engine", c.engine.remembered_tasks, 1);
     c.engine.held_events = read_count(e, "held_events", "engine", c.engine.held_events, 0);
     read(e, "replaced_grace_s", "engine", c.engine.replaced_grace_s, "a number of seconds");
+    read(e, "accept_unknown_environments", "engine", c.engine.accept_unknown_environments,
+         "true or false");
+  }
+  if (const YAML::Node cm = root["commands"]) {
+    check_keys(cm, "commands", {"enabled"});
+    read(cm, "enabled", "commands", c.commands_enabled, "true or false");
   }
   if (const YAML::Node envs = root["environments"]) {
     if (!envs.IsSequence()) fail("environments", "must be a list");
@@ -529,17 +540,33 @@ void validate_config(const ServiceConfig& c) {
   }
 }
 
+void check_startable(const ServiceConfig& c) {
+  validate_config(c);  // with the conninfo's syntax (validate_config(PgStoreConfig))
+  try {
+    check_profiles(c.dds);
+  } catch (const std::runtime_error& e) {
+    throw std::invalid_argument(e.what());
+  }
+}
+
 CommandLine parse_command_line(int argc, const char* const* argv) {
   CLI::App app{"punctual-service: predicts whether warehouse robots will miss their task "
                "deadlines, from the history of earlier runs of the same route."};
+  // Each flag's variable starts at the built-in default, so that --help shows it.
+  const ServiceConfig d = parse_service_config("");
   std::string config_file;
-  std::string database, qos, profile, partition, policy, level, journal_dir;
-  int domain = 0;
-  long long min_history = 0;
-  double tolerance = 0.0, tmo_each = 0.0;
-  std::string predictor;
-  double risk = 0.0, warning_risk = 0.0;
-  bool early_warning = false;
+  std::string database = d.database.conninfo, qos = d.dds.profiles_file,
+              profile = d.dds.participant_profile, partition = d.dds.partition,
+              policy = d.engine.prediction.tmo_policy == TmoPolicy::Fixed ? "fixed" : "observed",
+              level = d.log_level, journal_dir = d.journal.journal_dir;
+  int domain = d.dds.domain_id;
+  long long min_history = static_cast<long long>(d.engine.prediction.min_history);
+  double tolerance = d.engine.matching.tolerance_m,
+         tmo_each = d.engine.prediction.tmo_per_moving_obstacle_s;
+  std::string predictor = to_string(d.engine.predictor);
+  double risk = d.engine.probability.risk_threshold,
+         warning_risk = d.engine.early_warning.risk_threshold;
+  bool early_warning = d.engine.early_warning.enabled;
   bool check = false;
   app.add_option("-c,--config", config_file, "YAML configuration (see deploy/service.yaml)");
   auto* o_db = app.add_option("--database", database,
@@ -547,7 +574,7 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
   auto* o_journal = app.add_option(
       "--journal-dir", journal_dir,
       "write-behind journal directory (store.journal_dir); one service per directory");
-  double start_wait = 0.0;
+  double start_wait = d.database_start_wait_s;
   auto* o_start_wait = app.add_option(
       "--database-start-wait", start_wait,
       "seconds to wait for PostgreSQL at start (database.start_wait_s)");
@@ -577,7 +604,14 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
                                  "publish early warnings while tasks run (or not)");
   auto* o_warning_risk = app.add_option("--early-warning-threshold", warning_risk,
                                         "early warning: warning when P(miss) >= this, in (0, 1)");
-  app.add_flag("--check-config", check, "validate the configuration and exit");
+  app.add_flag("--check-config", check,
+               "run every check of the start short of connecting to PostgreSQL and DDS, and "
+               "exit (0: it would start)");
+  for (CLI::Option* o : {o_db, o_journal, o_start_wait, o_domain, o_qos, o_profile, o_partition,
+                         o_min, o_tol, o_policy, o_each, o_level, o_predictor, o_risk,
+                         o_warning_risk}) {
+    o->capture_default_str();
+  }
 
   CommandLine result;
   try {
@@ -609,7 +643,11 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
     if (o_warning->count() > 0) o.early_warning = early_warning;
     if (o_warning_risk->count() > 0) o.early_warning_threshold = warning_risk;
     apply_overrides(config, o);
-    validate_config(config);
+    if (check) {
+      check_startable(config);
+    } else {
+      validate_config(config);
+    }
     result.config = std::move(config);
     result.check_only = check;
   } catch (const std::invalid_argument& e) {

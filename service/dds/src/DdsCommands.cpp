@@ -1,5 +1,10 @@
 #include <punctual/dds/DdsCommands.hpp>
 
+#include <exception>
+#include <sstream>
+#include <string>
+#include <utility>
+
 #include <punctual/dds/Converters.hpp>
 #include <punctual/dds/Names.hpp>
 #include <punctual/idl/PunctualPubSubTypes.h>
@@ -44,13 +49,40 @@ bool DdsCommandWriter::wait_for_readers(std::size_t readers,
       timeout);
 }
 
+namespace {
+
+// kTopicAuxiliaryCommand delivered with its sender: the participant part of the writer's GUID.
+std::unique_ptr<TypedReader<msg::AuxiliaryCommand, msg::AuxiliaryCommandPubSubType>>
+auxiliary_reader(DdsParticipant::Impl& p, const CommandCallbacks& cb, DdsDispatcher& d,
+                 const RejectedCallback& rejected) {
+  if (!cb.on_auxiliary_from) {
+    return detail::make_reader<msg::AuxiliaryCommand, msg::AuxiliaryCommandPubSubType>(
+        p, dds::kTopicAuxiliaryCommand, dds::kProfileStateReader, d, cb.on_auxiliary, rejected);
+  }
+  auto handler = [&d, callback = cb.on_auxiliary_from, rejected](
+                     const msg::AuxiliaryCommand& wire, const eprosima::fastdds::dds::SampleInfo& info) {
+    std::ostringstream sender;
+    sender << info.sample_identity.writer_guid().guidPrefix;
+    AuxiliaryCommand plain;
+    try {
+      plain = dds::from_idl(wire);
+    } catch (const std::exception& e) {
+      if (rejected) d.post([rejected, reason = std::string(e.what())] { rejected(reason); });
+      return;
+    }
+    d.post([callback, p = std::move(plain), s = sender.str()] { callback(p, s); });
+  };
+  return std::make_unique<TypedReader<msg::AuxiliaryCommand, msg::AuxiliaryCommandPubSubType>>(
+      p, dds::kTopicAuxiliaryCommand, dds::kProfileStateReader, std::move(handler));
+}
+
+}  // namespace
+
 class DdsCommandReader::Impl {
  public:
   Impl(DdsParticipant::Impl& p, const CommandCallbacks& cb, DdsDispatcher& d,
        const RejectedCallback& rejected)
-      : auxiliary(detail::make_reader<msg::AuxiliaryCommand, msg::AuxiliaryCommandPubSubType>(
-            p, dds::kTopicAuxiliaryCommand, dds::kProfileStateReader, d, cb.on_auxiliary,
-            rejected)),
+      : auxiliary(auxiliary_reader(p, cb, d, rejected)),
         estimate(detail::make_reader<msg::EstimateRequest, msg::EstimateRequestPubSubType>(
             p, dds::kTopicEstimateRequest, dds::kProfileRequestReader, d, cb.on_estimate_request,
             rejected)) {}

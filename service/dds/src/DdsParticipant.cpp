@@ -252,6 +252,30 @@ void validate_config(const DdsConfig& config) {
   if (config.security) resolve_security(*config.security);
 }
 
+void check_profiles(const DdsConfig& given) {
+  DdsConfig config = given;
+  validate_config(config);
+  if (config.security) config.security = resolve_security(*config.security);
+  if (config.profiles_file.empty()) config.profiles_file = default_profiles_file();
+  const std::set<std::string> defined = ProfileRegistry::instance().load(config.profiles_file);
+  if (defined.count(config.participant_profile) == 0) {
+    throw std::runtime_error("dds.participant_profile: no profile '" +
+                             config.participant_profile + "' in '" + config.profiles_file + "'");
+  }
+  for (const char* profile : dds::kEndpointProfiles) {
+    if (defined.count(profile) == 0) {
+      throw std::runtime_error("dds.profiles_file: no profile '" + std::string(profile) +
+                               "' in '" + config.profiles_file + "'");
+    }
+  }
+  fdds::DomainParticipantQos pqos;
+  if (fdds::DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(
+          config.participant_profile, pqos) != ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error("dds.participant_profile: no participant profile '" +
+                             config.participant_profile + "' in '" + config.profiles_file + "'");
+  }
+}
+
 DdsParticipant::Impl::Impl(const DdsConfig& cfg) : config(cfg) {
   validate_config(config);
   if (config.security) config.security = resolve_security(*config.security);

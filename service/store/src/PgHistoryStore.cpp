@@ -381,6 +381,18 @@ void validate_config(const PgStoreConfig& config) {
   if (config.application_name.empty()) {
     throw std::invalid_argument("store.application_name must not be empty");
   }
+  // The syntax only, without connecting: what PQconnectdb would refuse before trying.
+  char* error = nullptr;
+  PQconninfoOption* options = PQconninfoParse(config.conninfo.c_str(), &error);
+  if (options == nullptr) {
+    std::string why = error != nullptr ? error : "out of memory";
+    PQfreemem(error);
+    while (!why.empty() && (why.back() == '\n' || why.back() == ' ')) why.pop_back();
+    std::replace(why.begin(), why.end(), '\n', ' ');
+    std::replace(why.begin(), why.end(), '"', '\'');
+    throw std::invalid_argument("database.conninfo: not a libpq connection string: " + why);
+  }
+  PQconninfoFree(options);
 }
 
 class PgHistoryStore::Impl {

@@ -24,7 +24,7 @@ class PredictionEngine;
 /// before the participant.
 class ServiceApp {
  public:
-  /// @param config validated with validate_config() first (throws std::invalid_argument)
+  /// @param config checked with check_startable() first (throws std::invalid_argument)
   /// @param logger nullptr: make_service_logger(config.log_level)
   explicit ServiceApp(const ServiceConfig& config, std::shared_ptr<spdlog::logger> logger = nullptr);
   ~ServiceApp();

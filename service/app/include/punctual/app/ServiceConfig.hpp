@@ -34,6 +34,10 @@ struct ServiceConfig {
   EngineConfig engine;
   /// YAML "environments": created or updated in the store at start.
   std::vector<Environment> environments;
+  /// YAML "commands.enabled": apply AuxiliaryCommand samples from the fleet manager. Off by
+  /// default: without DDS Security any participant could switch the auxiliary mechanism, so
+  /// a command is then refused (logged once per sender and minute, counted as rejected).
+  bool commands_enabled = false;
   std::string log_level = "info";  ///< trace, debug, info, warn, error
   DeliveryMode delivery = DeliveryMode::DispatchThread;  ///< YAML "dds.delivery"
 };
@@ -81,6 +85,12 @@ std::string journal_dir_for(const ServiceConfig& config);
 
 /// Throws std::invalid_argument naming the field when the config cannot run.
 void validate_config(const ServiceConfig& config);
+
+/// Everything starting the service checks short of connecting to PostgreSQL and DDS:
+/// validate_config(), the conninfo's syntax (PQconninfoParse), the security files, and
+/// that the QoS profiles file loads and defines the participant and endpoint profiles.
+/// Throws std::invalid_argument naming the field. Run by --check-config and at start.
+void check_startable(const ServiceConfig& config);
 
 /// "fixed" / "observed"; throws std::invalid_argument for anything else.
 TmoPolicy parse_tmo_policy(const std::string& name);

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstddef>
 #include <functional>
+#include <string>
 #include <memory>
 
 #include <punctual/core/Messages.hpp>
@@ -43,6 +44,9 @@ class DdsCommandWriter {
 /// What a DdsCommandReader delivers. A reader is created only for the callbacks set.
 struct CommandCallbacks {
   std::function<void(const AuxiliaryCommand&)> on_auxiliary;       ///< kTopicAuxiliaryCommand
+  /// kTopicAuxiliaryCommand with its sender (the GUID prefix of the writer's participant,
+  /// "01.0f.a2..."); used instead of on_auxiliary when set.
+  std::function<void(const AuxiliaryCommand&, const std::string& sender)> on_auxiliary_from;
   std::function<void(const EstimateRequest&)> on_estimate_request;  ///< kTopicEstimateRequest
 };
 

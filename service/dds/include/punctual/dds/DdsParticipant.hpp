@@ -76,6 +76,11 @@ std::string default_profiles_file();
 /// naming the field and the file when a security file is missing (see resolve_security).
 void validate_config(const DdsConfig& config);
 
+/// What creating a participant checks before it touches the network: validate_config(), the
+/// security files, and that the profiles file loads and defines the participant profile and
+/// every endpoint profile. Throws std::invalid_argument or std::runtime_error naming the field.
+void check_profiles(const DdsConfig& config);
+
 /// A DDS domain participant for the Punctual data space.
 class DdsParticipant {
  public:
