@@ -10,6 +10,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <punctual/app/YamlKeys.hpp>
 #include <punctual/core/Matching.hpp>
 
 namespace punctual::sim {
@@ -477,6 +478,7 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
   if (!root || root.IsNull()) {
     throw ScenarioError(source + ": (file): empty scenario");
   }
+  if (auto d = find_duplicate_key(root)) throw ScenarioError(source + ":" + std::to_string(d->second_line) + ": " + d->message());
   try {
     check_keys(ctx, root, "",
                {"name", "environment", "time_zone", "start", "utc_offset", "time_step_s",

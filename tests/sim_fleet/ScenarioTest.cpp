@@ -71,6 +71,12 @@ TEST(Scenario, RejectsMisspelledField) {
                   "robots[0].nav_sped_mps", "unknown field");
 }
 
+TEST(Scenario, RejectsADuplicateKeyWithBothLines) {
+  expect_rejected(replace_line(10, "  - {name: r1, home: a, home: b}"), 10, "robots[0].home",
+                  "duplicate key at lines 10 and 10");
+  expect_rejected(kValid + std::string("name: again\n"), 15, "name", "duplicate key at lines 1 and 15");
+}
+
 TEST(Scenario, RejectsOutOfRangeNumbers) {
   expect_rejected(replace_line(10, "  - {name: r1, home: a, nav_speed_mps: -1}"), 10,
                   "robots[0].nav_speed_mps", "must be > 0");
