@@ -390,10 +390,15 @@ TEST_F(EndToEnd, ScriptedAgentsLearnThenPredictAsTheCoreComputes) {
   EXPECT_EQ(s.learning, 3u);
   EXPECT_EQ(s.predictions, 6u);
   EXPECT_EQ(s.rejected_messages, 0u);
-  EXPECT_EQ(db->scalar("SELECT count(*) FROM history"),
-            static_cast<long long>(model.history.size()));
-  EXPECT_EQ(db->scalar("SELECT count(*) FROM auxiliary"),
-            static_cast<long long>(model.records.size()));
+  // Written behind the event path (store.write_behind): PostgreSQL has them soon after.
+  EXPECT_TRUE(eventually([&] {
+    return db->scalar("SELECT count(*) FROM history") ==
+           static_cast<long long>(model.history.size());
+  }));
+  EXPECT_TRUE(eventually([&] {
+    return db->scalar("SELECT count(*) FROM auxiliary") ==
+           static_cast<long long>(model.records.size());
+  })) << db->scalar("SELECT count(*) FROM auxiliary") << " of " << model.records.size();
   EXPECT_EQ(app->engine().stats().rejected, 0u);
 }
 

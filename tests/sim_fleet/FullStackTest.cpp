@@ -6,6 +6,9 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -22,6 +25,23 @@ using namespace std::chrono_literals;
 
 /// Our own DDS domain, away from the other suites' participants.
 int fleet_domain() { return (test::test_domain() + 3) % 233; }
+
+// The example configuration with the scenario's environment added (the service refuses
+// events of environments it is not configured with); the flags give its paths.
+std::string service_config_file() {
+  std::ifstream in(PUNCTUAL_EXAMPLE_CONFIG);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string yaml = text.str();
+  const std::string head = "\nenvironments:\n";
+  const std::size_t at = yaml.find(head);
+  if (at == std::string::npos) throw std::runtime_error("no environments in the example");
+  yaml.insert(at + head.size(), "  - id: paper-room-c1\n");
+  const std::string path =
+      ::testing::TempDir() + "punctual-fullstack-" + std::to_string(::getpid()) + ".yaml";
+  std::ofstream(path) << yaml;
+  return path;
+}
 
 RunConfig paper_c1(ServiceMode mode, const std::string& partition) {
   RunConfig c;
@@ -55,7 +75,7 @@ TEST(FullStack, PredictionsAreTheSameAsInProcess) {
   PUNCTUAL_NEED_PG();
   test::FreshDatabase db;
   const std::string partition = test::unique_partition();
-  test::Child service({PUNCTUAL_SERVICE_BIN, "--config", PUNCTUAL_EXAMPLE_CONFIG, "--database",
+  test::Child service({PUNCTUAL_SERVICE_BIN, "--config", service_config_file(), "--database",
                        db.conninfo(), "--domain", std::to_string(fleet_domain()), "--partition",
                        partition, "--qos-profiles", test::profiles_file(), "--participant-profile",
                        dds::kProfileParticipantLocal, "--min-history", "5", "--log-level", "warn"});
@@ -135,7 +155,7 @@ TEST(FullStack, AServiceThatStopsAnsweringStopsTheRunWithAClearError) {
   PUNCTUAL_NEED_PG();
   test::FreshDatabase db;
   const std::string partition = test::unique_partition();
-  test::Child service({PUNCTUAL_SERVICE_BIN, "--config", PUNCTUAL_EXAMPLE_CONFIG, "--database",
+  test::Child service({PUNCTUAL_SERVICE_BIN, "--config", service_config_file(), "--database",
                        db.conninfo(), "--domain", std::to_string(fleet_domain()), "--partition",
                        partition, "--qos-profiles", test::profiles_file(), "--participant-profile",
                        dds::kProfileParticipantLocal, "--min-history", "5", "--log-level", "warn"});
@@ -176,7 +196,7 @@ TEST(FullStack, ASecureFleetTalksToASecureService) {
   test::FreshDatabase db;
   const std::string partition = test::unique_partition();
   // The service's file names its own identity; punctual-sim never takes it from there.
-  test::Child service({PUNCTUAL_SERVICE_BIN, "--config", PUNCTUAL_EXAMPLE_CONFIG, "--database",
+  test::Child service({PUNCTUAL_SERVICE_BIN, "--config", service_config_file(), "--database",
                        db.conninfo(), "--domain", std::to_string(fleet_domain()), "--partition",
                        partition, "--qos-profiles", test::profiles_file(), "--participant-profile",
                        dds::kProfileParticipantLocal, "--min-history", "5", "--log-level", "info",
