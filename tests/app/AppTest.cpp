@@ -528,7 +528,9 @@ TEST_F(EndToEnd, BadInputOverDdsIsRejectedCountedAndTheServiceGoesOn) {
 }
 
 TEST_F(EndToEnd, TheExampleStreamRunsThroughPunctualAgent) {
-  start_service(10);
+  start_service(10, test::test_domain(), [](ServiceConfig& c) {
+    c.environments.push_back(Environment{"warehouse-a", "UTC", 1000});  // the example's
+  });
   observer = std::make_unique<Observer>(partition);
   ASSERT_TRUE(observer->reader.wait_for_writers(1, 10s));
   ASSERT_TRUE(app->wait_for_output_readers(1, 10s));  // outcomes are not kept for later
