@@ -147,6 +147,8 @@ TEST(CommandLine, CheckConfigRefusesWhatTheStartWouldRefuse) {
       {"accept_unknown_environments", "engine:\n  accept_unknown_environments: maybe\n",
        "engine.accept_unknown_environments"},
       {"commands.enabled", "commands:\n  enabled: sometimes\n", "commands.enabled"},
+      {"journal under a file", "store:\n  journal_dir: " + partial_qos + "/journal\n",
+       "store.journal_dir: '" + partial_qos + "' is not a folder"},
   };
   for (std::size_t i = 0; i < cases.size(); ++i) {
     const Case& k = cases[i];

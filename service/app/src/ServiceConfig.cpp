@@ -3,11 +3,14 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <yaml-cpp/yaml.h>
@@ -542,6 +545,22 @@ void validate_config(const ServiceConfig& c) {
 
 void check_startable(const ServiceConfig& c) {
   validate_config(c);  // with the conninfo's syntax (validate_config(PgStoreConfig))
+  if (c.write_behind) {
+    // The journal's folder as the write-behind store makes it: the nearest existing part of
+    // the path must be a folder this process may write in.
+    namespace fs = std::filesystem;
+    const std::string dir = journal_dir_for(c);
+    fs::path probe = dir;
+    std::error_code ec;
+    while (!probe.empty() && !fs::exists(probe, ec)) probe = probe.parent_path();
+    if (probe.empty()) probe = ".";
+    if (!fs::is_directory(probe, ec)) {
+      fail("store.journal_dir", "'" + probe.string() + "' is not a folder (journal '" + dir + "')");
+    }
+    if (::access(probe.c_str(), W_OK | X_OK) != 0) {
+      fail("store.journal_dir", "'" + probe.string() + "' is not writable (journal '" + dir + "')");
+    }
+  }
   try {
     check_profiles(c.dds);
   } catch (const std::runtime_error& e) {
