@@ -1,6 +1,7 @@
 // punctual-history: seeds, inspects and exports the fleet's histories in PostgreSQL.
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <stdexcept>
 
 #include <CLI/CLI.hpp>
@@ -11,6 +12,9 @@
 #include "HistoryTool.hpp"
 
 namespace {
+
+// Not CLI::PositiveNumber: its message prints the largest double in full (309 digits).
+const CLI::Range kCount(1, std::numeric_limits<int>::max());
 
 /// The route filter options shared by inspect and export.
 struct RouteOptions {
@@ -26,7 +30,7 @@ struct RouteOptions {
     cmd.add_option("--goal", goal, "only routes to this goal: NAME, X,Y (metres) or NAME@X,Y");
     cmd.add_option("--signature", signature, "only routes of this known-obstacle signature");
     cmd.add_option("--tolerance", tolerance_m, "station matching by coordinates, metres")
-        ->check(CLI::PositiveNumber)
+        ->check(CLI::Range(0.001, 1000.0))
         ->capture_default_str();
   }
 
@@ -56,10 +60,10 @@ int main(int argc, char** argv) {
   demo_cmd->add_option("--time-zone", demo.time_zone, "the environment's IANA time zone")
       ->capture_default_str();
   demo_cmd->add_option("--records", demo.records_per_route, "records per route")
-      ->check(CLI::PositiveNumber)
+      ->check(kCount)
       ->capture_default_str();
   demo_cmd->add_option("--min-history", demo.min_history, "records needed to predict")
-      ->check(CLI::PositiveNumber)
+      ->check(kCount)
       ->capture_default_str();
   demo_cmd->add_option("--seed", demo.seed, "random seed")->capture_default_str();
 
