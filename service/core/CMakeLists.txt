@@ -8,6 +8,8 @@ add_library(punctual_core
   src/Messages.cpp
   src/Outcome.cpp
   src/Predictors.cpp
+  src/Printable.cpp
+  src/RateLimit.cpp
   src/Statistics.cpp
 )
 add_library(punctual::core ALIAS punctual_core)

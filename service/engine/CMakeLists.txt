@@ -6,6 +6,7 @@ add_library(punctual_engine
   src/HeldEvents.cpp
   src/InputChecks.cpp
   src/PredictionEngine.cpp
+  src/OutputThrottle.cpp
   src/RouteCache.cpp
   src/TasksInFlight.cpp
 )

@@ -6,6 +6,8 @@ punctual_add_test(punctual_core_tests
     MatchingTest.cpp
     OutcomeTest.cpp
     PredictorsTest.cpp
+    PrintableTest.cpp
+    RateLimitTest.cpp
     StatisticsTest.cpp
   LIBS punctual::core
 )

@@ -1,11 +1,14 @@
 #include <punctual/engine/PredictionEngine.hpp>
 
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -115,6 +118,7 @@ class EngineTest : public ::testing::Test {
     logger->set_level(spdlog::level::debug);
     config.prediction.min_history = 3;
     config.prediction.tmo_per_moving_obstacle_s = 2.0;
+    config.summary_min_interval_s = 0.0;  // these tests read each summary at once
     make_engine();
   }
 
@@ -1096,6 +1100,128 @@ TEST_F(EngineTest, EachBadInputIsRejectedLoggedAndCounted) {
   const EnvironmentSummary s = out.last_summary("wh-a");
   EXPECT_EQ(s.rejected_messages, engine->rejected("wh-a"));
   EXPECT_EQ(s.tasks_finished, 1u);
+}
+
+}  // namespace
+}  // namespace punctual
+
+namespace punctual {
+namespace {
+
+// True when `line` is one line with no control character (no terminal escape, no line break).
+bool plain_line(const std::string& line) {
+  for (unsigned char c : line) {
+    if (c < 0x20 || c == 0x7f) return false;
+  }
+  return true;
+}
+
+std::size_t count_containing(const std::vector<std::string>& lines, const std::string& what) {
+  std::size_t n = 0;
+  for (const std::string& l : lines) n += l.find(what) != std::string::npos ? 1 : 0;
+  return n;
+}
+
+// Sums the counts of "event=rejected_suppressed ... count=K" lines.
+std::uint64_t suppressed_total(const std::vector<std::string>& lines) {
+  std::uint64_t total = 0;
+  for (const std::string& l : lines) {
+    if (l.find("event=rejected_suppressed") == std::string::npos) continue;
+    const auto at = l.find(" count=");
+    if (at != std::string::npos) total += std::stoull(l.substr(at + 7));
+  }
+  return total;
+}
+
+class EngineFloodTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ring = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(200000);
+    ring->set_pattern("%v");
+    logger = std::make_shared<spdlog::logger>("engine-flood", ring);
+    logger->set_level(spdlog::level::info);
+    config.prediction.min_history = 3;
+  }
+
+  // The lines logged, each without the sink's end of line.
+  std::vector<std::string> lines() {
+    std::vector<std::string> l = ring->last_formatted();
+    for (std::string& line : l) {
+      if (!line.empty() && line.back() == '\n') line.pop_back();
+    }
+    return l;
+  }
+
+  MemoryHistoryStore memory;
+  RecordingOutputSink out;
+  EngineConfig config;
+  std::shared_ptr<spdlog::sinks::ringbuffer_sink_mt> ring;
+  std::shared_ptr<spdlog::logger> logger;
+};
+
+TEST_F(EngineFloodTest, AFloodOfRejectionsLogsAndPublishesABoundedAmountWithExactCounts) {
+  config.summary_min_interval_s = 0.2;
+  config.rejection_log_per_s = 5;
+  PredictionEngine engine(memory, out, config, logger);
+  engine.add_environment("wh-a");
+  const std::size_t flood = 20000;
+  const auto start = std::chrono::steady_clock::now();
+  for (std::size_t i = 0; i < flood; ++i) {
+    engine.on_task_started(started("bad-" + std::to_string(i), "robot-1", kNaN));
+  }
+  const double elapsed_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_EQ(engine.rejected("wh-a"), flood);
+  // The last summary after the burst carries the exact count, and comes by itself.
+  ASSERT_TRUE(out.wait_for([&] {
+    return !out.summaries.empty() && out.summaries.back().rejected_messages == flood;
+  })) << "no final summary with every rejection counted";
+  // Every suppressed warning is reported in a "suppressed" line once its second is over.
+  const std::uint64_t want = flood;
+  for (int i = 0; i < 400; ++i) {
+    const auto l = lines();
+    if (count_containing(l, "event=rejected ") + suppressed_total(l) >= want) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const auto l = lines();
+  const std::size_t warned = count_containing(l, "event=rejected ");
+  EXPECT_EQ(warned + suppressed_total(l), flood) << "every rejection logged or counted as suppressed";
+  const double seconds = elapsed_s + 2.0;
+  EXPECT_LE(warned, static_cast<std::size_t>(5 * (seconds + 1))) << warned << " warning lines";
+  EXPECT_LE(l.size(), static_cast<std::size_t>(10 * (seconds + 1) + 10)) << l.size() << " lines";
+  std::size_t summaries = 0;
+  {
+    std::lock_guard<std::mutex> lock(out.mutex);
+    summaries = out.summaries.size();
+  }
+  EXPECT_LE(summaries, static_cast<std::size_t>(seconds / 0.2 + 3)) << summaries << " summaries";
+  for (const std::string& line : l) {
+    if (line.find("event=rejected_suppressed") == std::string::npos) continue;
+    EXPECT_NE(line.find("field=deadline_s"), std::string::npos) << line;
+  }
+}
+
+TEST_F(EngineFloodTest, ATaskIdWithControlCharactersNeverBreaksALogLine) {
+  config.summary_min_interval_s = 0.0;
+  logger->set_level(spdlog::level::debug);
+  PredictionEngine engine(memory, out, config, logger);
+  const std::string id = "t\"1\nevent=forged \x1b[2J\x1b]0;x\x07\xff";
+  const std::string robot = "r\x1b[2J\"";
+  RouteKey r = route();
+  r.environment = "wh\n\x1b[2J";
+  engine.on_task_started(started(id, robot, 110.0, r));
+  engine.on_goal_reached(goal(id, robot, 40.0));
+  engine.on_task_finished(finished(id, robot, 40.0, 100.0));
+  engine.on_task_finished(finished(id, robot, 40.0, 100.0));     // a replay
+  engine.on_goal_reached(goal(id + "\n", robot, kNaN));          // rejected
+  engine.on_task_started(started(id + "\r", robot, -1.0, r));     // rejected
+  engine.on_agent_lost(robot);
+  EXPECT_EQ(engine.stats().finished, 1u);
+  const auto l = lines();
+  ASSERT_GE(l.size(), 4u);
+  for (const std::string& line : l) EXPECT_TRUE(plain_line(line)) << line;
+  EXPECT_EQ(count_containing(l, "event=forged"), count_containing(l, "\\nevent=forged"));
+  EXPECT_GE(count_containing(l, "t\\\"1\\nevent=forged \\x1b[2J"), 2u);
 }
 
 }  // namespace

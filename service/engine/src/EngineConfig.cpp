@@ -141,6 +141,13 @@ void validate_config(const EngineConfig& config) {
     throw std::invalid_argument("engine.replaced_grace_s: must be finite and >= 0, got " +
                                 fmt::format("{}", config.replaced_grace_s));
   }
+  if (!std::isfinite(config.summary_min_interval_s) || config.summary_min_interval_s < 0.0) {
+    throw std::invalid_argument("engine.summary_min_interval_s: must be finite and >= 0, got " +
+                                fmt::format("{}", config.summary_min_interval_s));
+  }
+  if (config.rejection_log_per_s == 0) {
+    throw std::invalid_argument("engine.rejection_log_per_s: must be >= 1");
+  }
 }
 
 }  // namespace punctual

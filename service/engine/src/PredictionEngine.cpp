@@ -14,8 +14,10 @@
 #include <punctual/core/Statistics.hpp>
 
 #include "EndedTasks.hpp"
+#include "EscapedLog.hpp"
 #include "HeldEvents.hpp"
 #include "InputChecks.hpp"
+#include "OutputThrottle.hpp"
 #include "RouteCache.hpp"
 #include "TasksInFlight.hpp"
 
@@ -28,11 +30,19 @@ using engine_detail::Held;
 using engine_detail::HeldEvent;
 using engine_detail::HeldEvents;
 using engine_detail::InFlight;
+using engine_detail::Log;
+using engine_detail::OutputThrottle;
 using engine_detail::RouteCache;
 using engine_detail::TasksInFlight;
 using engine_detail::usable_id;
 
 namespace {
+
+// Rejections are rate-limited per kind and field: the key joins the two.
+constexpr char kWarningKeySeparator = '\x1f';
+std::string warning_key(const char* kind, const std::string& field) {
+  return std::string(kind) + kWarningKeySeparator + field;
+}
 
 // The store keeps times to the microsecond: a replayed event is "the same" within that.
 bool same_time(double a, double b) { return std::fabs(a - b) <= 1e-5; }
@@ -127,8 +137,16 @@ PredictionEngine::PredictionEngine(HistoryStore& store, ServiceOutputSink& outpu
     : store_(store),
       output_(output),
       config_(std::move(config)),
-      log_(logger ? std::move(logger) : spdlog::default_logger()) {
+      log_(std::make_unique<Log>(logger ? std::move(logger) : spdlog::default_logger())) {
   validate_config(config_);
+  throttle_ = std::make_unique<OutputThrottle>(
+      config_.summary_min_interval_s, config_.rejection_log_per_s,
+      [this](const std::vector<std::string>& due,
+             const std::vector<RateLimiter::Suppressed>& suppressed) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        for (const RateLimiter::Suppressed& s : suppressed) log_suppressed(s.key, s.count, s.window_s);
+        for (const std::string& env : due) publish_summary_locked(env, false);
+      });
   cache_ = std::make_unique<RouteCache>(store_, config_.matching, config_.auxiliary, automatic_,
                                         stats_.store_errors, *log_);
   tasks_ = std::make_unique<TasksInFlight>();
@@ -340,13 +358,27 @@ std::string PredictionEngine::reject(const std::string& environment, const char*
       task_id.size() > config_.max_string_length
           ? task_id.substr(0, config_.max_string_length) + "..."
           : task_id;
-  log_->warn("event=rejected kind={} task=\"{}\" field={} environment={} reason=\"{}\"", kind,
-             shown, field, env, reason);
+  const RateLimiter::Admission a = throttle_->admit_warning(warning_key(kind, field));
+  if (a.suppressed > 0) log_suppressed(warning_key(kind, field), a.suppressed, a.window_s);
+  if (a.pass) {
+    log_->warn("event=rejected kind={} task=\"{}\" field={} environment={} reason=\"{}\"", kind,
+               shown, field, env, reason);
+  }
   publish_summary_locked(env);
   return env;
 }
 
-void PredictionEngine::publish_summary_locked(const std::string& environment) {
+void PredictionEngine::log_suppressed(const std::string& key, std::uint64_t count,
+                                      double window_s) {
+  const auto at = key.find(kWarningKeySeparator);
+  log_->warn("event=rejected_suppressed kind={} field={} count={} window_s={} "
+             "reason=\"similar rejections not logged\"",
+             key.substr(0, at), at == std::string::npos ? std::string() : key.substr(at + 1),
+             count, window_s);
+}
+
+void PredictionEngine::publish_summary_locked(const std::string& environment, bool coalesce) {
+  if (coalesce && !throttle_->summary_now(environment)) return;  // the throttle publishes it
   EnvironmentSummary s;
   if (environment == kUnattributed) {
     s.environment = environment;

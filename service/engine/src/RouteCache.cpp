@@ -6,6 +6,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include "EscapedLog.hpp"
+
 #include "InputChecks.hpp"
 
 namespace punctual::engine_detail {
@@ -13,7 +15,7 @@ namespace punctual::engine_detail {
 RouteCache::RouteCache(HistoryStore& store, const MatchingRule& matching,
                        const std::map<std::string, AuxiliarySetting>& settings,
                        const std::map<std::string, AutoAuxiliary>& automatic,
-                       std::uint64_t& store_errors, spdlog::logger& log)
+                       std::uint64_t& store_errors, Log& log)
     : store_(store),
       matching_(matching),
       settings_(settings),

@@ -17,11 +17,10 @@
 #include <punctual/engine/EngineConfig.hpp>
 #include <punctual/store/HistoryStore.hpp>
 
-namespace spdlog {
-class logger;
-}
 
 namespace punctual::engine_detail {
+
+class Log;
 
 /// One cached route.
 struct CacheEntry {
@@ -44,7 +43,7 @@ class RouteCache {
   RouteCache(HistoryStore& store, const MatchingRule& matching,
              const std::map<std::string, AuxiliarySetting>& settings,
              const std::map<std::string, AutoAuxiliary>& automatic,
-             std::uint64_t& store_errors, spdlog::logger& log);
+             std::uint64_t& store_errors, Log& log);
 
   /// Takes a use of the route's entry, reading it from the store when new or not loaded
   /// (a failed read is logged and counted; the entry stays unloaded). Returns its key.
@@ -80,7 +79,7 @@ class RouteCache {
   const std::map<std::string, AuxiliarySetting>& settings_;
   const std::map<std::string, AutoAuxiliary>& automatic_;
   std::uint64_t& store_errors_;
-  spdlog::logger& log_;
+  Log& log_;
   std::map<std::string, CacheEntry> entries_;
 };
 

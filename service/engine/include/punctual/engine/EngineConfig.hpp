@@ -85,6 +85,13 @@ struct EngineConfig {
   /// robot (starts, progress, goals, finishes); the robot's later task finishing ends the
   /// wait too (one writer's samples arrive in order, so that finish is lost).
   double replaced_grace_s = 5.0;
+  /// Seconds between two summaries of one environment at the most (a flood of events is
+  /// summarised a few times a second, and once more when it ends, with exact counts);
+  /// finite, >= 0; 0 publishes a summary after every event that changes one.
+  double summary_min_interval_s = 0.25;
+  /// Warning lines per second for rejections of one kind and field at the most; the others
+  /// are counted and reported in one line per second ("event=rejected_suppressed"); >= 1.
+  std::size_t rejection_log_per_s = 10;
 };
 
 /// Throws std::invalid_argument naming the field ("engine.prediction.min_history") when

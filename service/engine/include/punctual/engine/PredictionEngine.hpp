@@ -92,6 +92,8 @@ struct Ended;
 class EndedTasks;
 class HeldEvents;
 struct InFlight;
+class Log;
+class OutputThrottle;
 class RouteCache;
 class TasksInFlight;
 }  // namespace engine_detail
@@ -214,13 +216,17 @@ class PredictionEngine : public AgentEventSink {
   /// Logs and counts a rejected event; returns the summary it is counted in.
   std::string reject(const std::string& environment, const char* kind, const std::string& task_id,
                      const std::string& field, const std::string& reason);
-  void publish_summary_locked(const std::string& environment);
+  /// Logs one line for `count` rejections of a kind and field that were not logged.
+  void log_suppressed(const std::string& key, std::uint64_t count, double window_s);
+  /// Publishes the environment's summary, or (with `coalesce`, and one published less than
+  /// EngineConfig::summary_min_interval_s ago) leaves it to the throttle's thread.
+  void publish_summary_locked(const std::string& environment, bool coalesce = true);
   AuxiliarySetting setting_locked(const std::string& environment) const;
 
   HistoryStore& store_;
   ServiceOutputSink& output_;
   EngineConfig config_;
-  std::shared_ptr<spdlog::logger> log_;
+  std::unique_ptr<engine_detail::Log> log_;  ///< escapes every string it is given
 
   mutable std::mutex mutex_;
   std::map<std::string, AutoAuxiliary> automatic_;  ///< environments in automatic mode
@@ -231,6 +237,8 @@ class PredictionEngine : public AgentEventSink {
   std::unique_ptr<engine_detail::HeldEvents> held_;
   std::map<std::string, std::uint64_t> rejected_;
   std::set<std::string> environments_;
+  /// Last: destroyed (its thread joined) before what its thread uses.
+  std::unique_ptr<engine_detail::OutputThrottle> throttle_;
 };
 
 }  // namespace punctual
