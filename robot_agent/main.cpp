@@ -15,6 +15,7 @@
 #include <punctual/agent/StreamProtocol.hpp>
 #include <punctual/agent/TaskAcceptance.hpp>
 #include <punctual/agent/TaskAgent.hpp>
+#include <punctual/core/Printable.hpp>
 #include <punctual/dds/DdsAgentEvents.hpp>
 #include <punctual/dds/DdsDispatcher.hpp>
 #include <punctual/dds/DdsParticipant.hpp>
@@ -94,21 +95,23 @@ int main(int argc, char** argv) {
     punctual::ServiceOutputCallbacks acknowledgements;
     acknowledgements.on_task_accepted = [&watch](const punctual::TaskAcceptedMessage& m) {
       if (const auto line = watch.on_task_accepted(m)) {
-        std::fprintf(stderr, "punctual-agent: %s\n", line->c_str());
+        std::fprintf(stderr, "punctual-agent: %s\n", line->c_str());  // escaped by describe_acceptance
       }
     };
     punctual::DdsServiceOutputReader reader(
         participant, acknowledgements, dispatcher, [](const std::string& why) {
-          std::fprintf(stderr, "punctual-agent: rejected acknowledgement: %s\n", why.c_str());
+          std::fprintf(stderr, "punctual-agent: rejected acknowledgement: %s\n",
+                       punctual::printable(why).c_str());
         });
     if (!writer.wait_for_readers(1, std::chrono::milliseconds(static_cast<long>(wait_s * 1000)))) {
       std::fprintf(stderr, "punctual-agent: no service matched within %.1f s; going on\n", wait_s);
     }
-    std::fprintf(stderr, "punctual-agent: ready robot=%s input=%s\n", robot_id.c_str(),
-                 input.socket_path.empty() ? "stdin" : input.socket_path.c_str());
+    std::fprintf(stderr, "punctual-agent: ready robot=%s input=%s\n",
+                 punctual::printable(robot_id).c_str(),
+                 input.socket_path.empty() ? "stdin" : punctual::printable(input.socket_path).c_str());
     punctual::TaskAgent agent(robot_id, watch);
     punctual::StreamAgent stream(agent, [](const std::string& message) {
-      std::fprintf(stderr, "punctual-agent: %s\n", message.c_str());
+      std::fprintf(stderr, "punctual-agent: %s\n", punctual::printable(message).c_str());
     });
     const punctual::InputEnd end = punctual::run_agent_input(input, stream);
     if (agent.in_flight()) {
@@ -116,11 +119,12 @@ int main(int argc, char** argv) {
       const std::string task = agent.account().task_id;
       try {
         agent.abandon();
-        std::fprintf(stderr, "punctual-agent: abandoned task=%s reason=%s\n", task.c_str(),
+        std::fprintf(stderr, "punctual-agent: abandoned task=%s reason=%s\n",
+                     punctual::printable(task).c_str(),
                      end == punctual::InputEnd::EndOfInput ? "end_of_input" : "stopped");
       } catch (const std::exception& e) {
-        std::fprintf(stderr, "punctual-agent: could not abandon task=%s: %s\n", task.c_str(),
-                     e.what());
+        std::fprintf(stderr, "punctual-agent: could not abandon task=%s: %s\n",
+                     punctual::printable(task).c_str(), punctual::printable(e.what()).c_str());
       }
     }
     const std::vector<std::string> unacknowledged = writer.unacknowledged(
@@ -144,7 +148,7 @@ int main(int argc, char** argv) {
       return 3;
     }
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "punctual-agent: %s\n", e.what());
+    std::fprintf(stderr, "punctual-agent: %s\n", punctual::printable(e.what()).c_str());
     return 1;
   }
   return 0;

@@ -5,6 +5,7 @@
 #include <utility>
 
 #include <punctual/core/Formula.hpp>
+#include <punctual/core/Printable.hpp>
 
 namespace punctual {
 namespace {
@@ -64,11 +65,11 @@ bool AcceptanceWatch::is_accepted(const std::string& task_id) const {
 }
 
 std::string describe_acceptance(const TaskAcceptedMessage& m) {
-  char line[512];
+  char line[1024];  // the id escaped: up to 4 bytes each
   std::snprintf(line, sizeof line,
                 "accepted task=%s mode=%s records=%zu needed=%zu PAT=%s TAT=%s "
                 "expected_total=%s DL=%.2fs",
-                m.task_id.c_str(), to_string(m.mode), m.history_count, m.min_history,
+                printable(m.task_id).c_str(), to_string(m.mode), m.history_count, m.min_history,
                 seconds_or_unknown(m.pat_s).c_str(), seconds_or_unknown(m.tat_s).c_str(),
                 seconds_or_unknown(m.expected_total_s).c_str(), m.deadline_s);
   return line;

@@ -16,6 +16,8 @@
 #include <punctual/dds/DdsParticipant.hpp>
 #include <punctual/dds/DdsServiceOutput.hpp>
 
+#include <punctual/core/Printable.hpp>
+
 #include "Monitor.hpp"
 
 namespace {
@@ -83,7 +85,7 @@ int main(int argc, char** argv) {
     punctual::DdsServiceOutputReader reader(participant, callbacks, dispatcher,
                                             [](const std::string& why) {
                                               std::cerr << "punctual-monitor: rejected sample: "
-                                                        << why << '\n';
+                                                        << punctual::printable(why) << '\n';
                                             });
     const auto start = std::chrono::steady_clock::now();
     while (!g_stop) {

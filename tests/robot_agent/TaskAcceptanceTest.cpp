@@ -102,3 +102,16 @@ TEST(TaskAcceptance, UnknownTimesAreNamedUnknown) {
 
 }  // namespace
 }  // namespace punctual
+
+namespace punctual {
+namespace {
+
+TEST(TaskAcceptance, ATaskIdWithControlCharactersLogsAsOneLine) {
+  const TaskAcceptedMessage m = accepted("robot-1", "t\"1\nforged \x1b[2J");
+  const std::string line = describe_acceptance(m);
+  for (unsigned char c : line) EXPECT_FALSE(c < 0x20 || c == 0x7f) << line;
+  EXPECT_NE(line.find("task=t\\\"1\\nforged \\x1b[2J mode="), std::string::npos) << line;
+}
+
+}  // namespace
+}  // namespace punctual

@@ -167,3 +167,80 @@ TEST(Monitor, PrintsTheAcknowledgementOfATask) {
 
 }  // namespace
 }  // namespace punctual
+
+namespace punctual {
+namespace {
+
+// Every line of `text` (split at '\n') holds no control character, and the text ends
+// with a newline.
+void expect_plain_lines(const std::string& text, std::size_t lines) {
+  ASSERT_FALSE(text.empty());
+  EXPECT_EQ(text.back(), '\n');
+  std::size_t count = 0;
+  std::size_t start = 0;
+  while (start < text.size()) {
+    const std::size_t end = text.find('\n', start);
+    const std::string line = text.substr(start, end - start);
+    for (unsigned char c : line) {
+      EXPECT_FALSE(c < 0x20 || c == 0x7f) << "control byte " << int(c) << " in: " << line;
+    }
+    ++count;
+    start = end == std::string::npos ? text.size() : end + 1;
+  }
+  EXPECT_EQ(count, lines) << text;
+}
+
+TEST(Monitor, AnIdWithANewlineAQuoteAndAnEscapeSequencePrintsAsOneLine) {
+  const std::string task = "t\"1\nforged line \x1b[2J\x1b[H";
+  const std::string robot = "r\x1b[2J\r";
+  std::ostringstream out;
+  MonitorPrinter printer(out);
+  PredictionMessage p;
+  p.robot_id = robot;
+  p.task_id = task;
+  printer.on_prediction(p);
+  p.prediction.mode = Mode::Learning;
+  printer.on_prediction(p);
+  OutcomeMessage o;
+  o.robot_id = robot;
+  o.task_id = task;
+  printer.on_outcome(o);
+  EarlyWarningMessage w;
+  w.robot_id = robot;
+  w.task_id = task;
+  w.warning = true;
+  printer.on_early_warning(w);
+  TaskAcceptedMessage a;
+  a.robot_id = robot;
+  a.task_id = task;
+  printer.on_task_accepted(a);
+  EnvironmentSummary s;
+  s.environment = "wh\n\x1b[2J";
+  printer.on_summary(s);
+  expect_plain_lines(out.str(), 6);
+  EXPECT_NE(out.str().find("t\\\"1\\nforged line \\x1b[2J\\x1b[H"), std::string::npos) << out.str();
+}
+
+TEST(HistoryDemo, StationNamesFromTheStorePrintAsOneLine) {
+  MemoryHistoryStore store;
+  Environment env;
+  env.id = "lab\x1b[2J";
+  store.put_environment(env);
+  RouteKey route;
+  route.environment = env.id;
+  route.home = Station{"home\nforged", Point{0.0, 0.0}};
+  route.goal = Station{"goal\x1b]0;t\x07", Point{5.0, 0.0}};
+  HistoryRecord r;
+  r.task_id = "t1";
+  r.route = route;
+  r.partial_time_s = 10.0;
+  r.total_time_s = 20.0;
+  r.mean_velocity_mps = 1.0;
+  ASSERT_TRUE(store.add_history(r, MatchingRule{}));
+  std::ostringstream out;
+  ASSERT_TRUE(print_route_statistics(store, route, out));
+  expect_plain_lines(out.str(), 1);
+}
+
+}  // namespace
+}  // namespace punctual

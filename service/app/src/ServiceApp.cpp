@@ -12,6 +12,8 @@
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <punctual/core/Printable.hpp>
+
 #include <punctual/dds/DdsAgentEvents.hpp>
 #include <punctual/dds/DdsCommands.hpp>
 #include <punctual/dds/DdsDispatcher.hpp>
@@ -52,7 +54,7 @@ class ServiceApp::Impl {
   Impl(const ServiceConfig& config, std::shared_ptr<spdlog::logger> logger) : log(std::move(logger)) {
     log->info("event=starting domain={} partition=\"{}\" min_history={} tolerance_m={} "
               "tmo_policy={} predictor={} risk_threshold={} early_warning={}",
-              config.dds.domain_id, config.dds.partition, config.engine.prediction.min_history,
+              config.dds.domain_id, printable(config.dds.partition), config.engine.prediction.min_history,
               config.engine.matching.tolerance_m,
               config.engine.prediction.tmo_policy == TmoPolicy::Fixed ? "fixed" : "observed",
               to_string(config.engine.predictor), config.engine.probability.risk_threshold,
@@ -61,7 +63,7 @@ class ServiceApp::Impl {
     if (config.write_behind) {
       WriteBehindConfig journal = config.journal;
       journal.journal_dir = journal_dir_for(config);
-      log->info("event=write_behind journal_dir=\"{}\"", journal.journal_dir);
+      log->info("event=write_behind journal_dir=\"{}\"", printable(journal.journal_dir));
       write_behind =
           std::make_unique<WriteBehindStore>(*database, config.engine.matching, journal, log);
       store = write_behind.get();
@@ -75,13 +77,13 @@ class ServiceApp::Impl {
     output = std::make_unique<DdsServiceOutputWriter>(*participant, topics);
     engine = std::make_unique<PredictionEngine>(*store, *output, config.engine, log);
     dispatcher = std::make_unique<DdsDispatcher>(config.delivery, [this](const std::string& what) {
-      log->error("event=callback_failed error=\"{}\"", what);
+      log->error("event=callback_failed error=\"{}\"", printable(what));
     });
     auto rejected = [this](const std::string& reason) { engine->on_undecodable(reason); };
     events = std::make_unique<DdsAgentEventReader>(
         *participant, *engine, *dispatcher,
         [this](const std::string& robot_id) {
-          log->warn("event=agent_lost robot={}", robot_id);
+          log->warn("event=agent_lost robot={}", printable(robot_id));
           engine->on_agent_lost(robot_id);
         },
         rejected);
@@ -137,7 +139,8 @@ class ServiceApp::Impl {
         return std::make_unique<PgHistoryStore>(config.database);
       } catch (const StoreError& e) {
         if (std::chrono::steady_clock::now() >= deadline) throw;
-        log->warn("event=store_unavailable op=connect retry_in_s=1 error=\"{}\"", e.what());
+        log->warn("event=store_unavailable op=connect retry_in_s=1 error=\"{}\"",
+                  printable(e.what()));
         std::this_thread::sleep_for(std::chrono::seconds(1));
       }
     }

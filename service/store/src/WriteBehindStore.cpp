@@ -20,6 +20,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <punctual/core/Printable.hpp>
 #include <punctual/store/MemoryHistoryStore.hpp>
 
 #include "Journal.hpp"
@@ -211,7 +212,7 @@ class WriteBehindStore::Impl {
         }
       } catch (const std::invalid_argument& e) {
         log_->error("event=journal_entry_refused seq={} op={} error=\"{}\"", entry.seq,
-                    store_detail::to_string(entry.op), e.what());
+                    store_detail::to_string(entry.op), printable(e.what()));
       }
       last_seq_ = std::max(last_seq_, entry.seq);
       ++stats_.replayed;
@@ -330,7 +331,7 @@ class WriteBehindStore::Impl {
         ++stats_.retries;
         if (stats_.durable_up) {
           log_->error("event=store_unavailable op={} seq={} pending={} error=\"{}\"",
-                      store_detail::to_string(entry.op), entry.seq, pending_, error);
+                      store_detail::to_string(entry.op), entry.seq, pending_, printable(error));
         }
         stats_.durable_up = false;
         next_attempt = Clock::now() + backoff;
@@ -345,8 +346,8 @@ class WriteBehindStore::Impl {
       if (refused) {
         ++stats_.failed;
         log_->error("event=store_refused op={} seq={} task={} error=\"{}\"",
-                    store_detail::to_string(entry.op), entry.seq, store_detail::task_of(entry),
-                    error);
+                    store_detail::to_string(entry.op), entry.seq,
+                    printable(store_detail::task_of(entry)), printable(error));
         std::ofstream(rejected_path_, std::ios::app) << store_detail::encode(entry) << '\n';
       } else {
         ++stats_.written;
