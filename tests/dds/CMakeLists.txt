@@ -64,3 +64,12 @@ punctual_add_dds_test(punctual_dds_security_tests
     PUNCTUAL_QOS_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/punctual_profiles.xml"
 )
 add_dependencies(punctual_dds_security_tests punctual_dds_secure_peer)
+
+# Its own process: it loads a copy of the profiles with small instance limits.
+punctual_add_dds_test(punctual_dds_flood_tests
+  SOURCES FloodTest.cpp TestSupport.cpp
+  LIBS punctual::dds punctual::engine punctual::store spdlog::spdlog
+  LABELS integration
+  DEFINITIONS
+    PUNCTUAL_QOS_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/punctual_profiles.xml"
+)

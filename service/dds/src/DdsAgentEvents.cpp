@@ -210,13 +210,23 @@ class DdsAgentEventReader::Impl {
         on_lost_(std::move(on_lost)),
         on_rejected_(std::move(on_rejected)),
         started(p, dds::kTopicTaskStarted, dds::kProfileLifecycleReader,
-                handler<msg::TaskStarted>(&AgentEventSink::on_task_started), liveliness()),
+                handler<msg::TaskStarted>(&AgentEventSink::on_task_started), liveliness(),
+                refused()),
         progress(p, dds::kTopicTaskProgress, dds::kProfileProgressReader,
-                 handler<msg::TaskProgress>(&AgentEventSink::on_progress), liveliness()),
+                 handler<msg::TaskProgress>(&AgentEventSink::on_progress), liveliness(),
+                 refused()),
         goal(p, dds::kTopicGoalReached, dds::kProfileLifecycleReader,
-             handler<msg::GoalReached>(&AgentEventSink::on_goal_reached), liveliness()),
+             handler<msg::GoalReached>(&AgentEventSink::on_goal_reached), liveliness(),
+             refused()),
         finished(p, dds::kTopicTaskFinished, dds::kProfileLifecycleReader,
-                 handler<msg::TaskFinished>(&AgentEventSink::on_task_finished), liveliness()) {}
+                 handler<msg::TaskFinished>(&AgentEventSink::on_task_finished), liveliness(),
+                 refused()) {}
+
+  // A sample refused by the reader's resource limits is rejected like a malformed one:
+  // logged and counted (the writer may repair it later, when there is room again).
+  std::function<void(const std::string&)> refused() {
+    return [this](const std::string& why) { reject(why); };
+  }
 
   // Converts on the DDS thread (short), delivers through the dispatcher.
   template <typename Wire, typename Plain>

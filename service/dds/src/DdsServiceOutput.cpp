@@ -43,12 +43,12 @@ DdsServiceOutputWriter::~DdsServiceOutputWriter() = default;
 
 void DdsServiceOutputWriter::publish_prediction(const PredictionMessage& message) {
   msg::Prediction wire = dds::to_idl(message);
-  impl_->prediction.write(wire);
+  impl_->prediction.write_keyed(wire, message.robot_id);
 }
 
 void DdsServiceOutputWriter::publish_outcome(const OutcomeMessage& message) {
   msg::Outcome wire = dds::to_idl(message);
-  impl_->outcome.write(wire);
+  impl_->outcome.write_keyed(wire, message.robot_id);
 }
 
 void DdsServiceOutputWriter::publish_summary(const EnvironmentSummary& summary) {
@@ -64,12 +64,12 @@ void DdsServiceOutputWriter::publish_estimate(const EstimateReply& reply) {
 void DdsServiceOutputWriter::publish_early_warning(const EarlyWarningMessage& message) {
   if (!impl_->early_warning) return;
   msg::EarlyWarning wire = dds::to_idl(message);
-  impl_->early_warning->write(wire);
+  impl_->early_warning->write_keyed(wire, message.robot_id);
 }
 
 void DdsServiceOutputWriter::publish_task_accepted(const TaskAcceptedMessage& message) {
   msg::TaskAccepted wire = dds::to_idl(message);
-  impl_->task_accepted.write(wire);
+  impl_->task_accepted.write_keyed(wire, message.robot_id);
 }
 
 bool DdsServiceOutputWriter::wait_for_readers(std::size_t readers,

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <chrono>
 #include <functional>
+#include <list>
+#include <map>
 #include <mutex>
 #include <stdexcept>
 #include <string>
@@ -72,6 +74,38 @@ class TypedWriter {
     }
   }
 
+  /// Writes `sample` of instance `key` (the sample's key field, e.g. its robot id); throws
+  /// std::runtime_error when DDS refuses it. Fast DDS 2.9 never gives back a writer's
+  /// instance unless it is unregistered, so that ids seen once (a fleet larger than
+  /// max_instances over time, or a flood of fake ids) would make every later new id
+  /// refused: the instances least recently written are unregistered to keep room for new
+  /// ones (a late-joining reader then no longer receives their last sample).
+  void write_keyed(Wire& sample, const std::string& key) {
+    std::lock_guard<std::mutex> lock(keys_mutex_);
+    auto it = keys_.find(key);
+    if (it != keys_.end()) {
+      order_.splice(order_.end(), order_, it->second.second);
+      it->second.first = sample;
+    } else {
+      while (!order_.empty() && keys_.size() >= instance_budget()) {
+        auto oldest = keys_.find(order_.front());
+        writer_->unregister_instance(&oldest->second.first, fdds::HANDLE_NIL);
+        keys_.erase(oldest);
+        order_.pop_front();
+        ++unregistered_;
+      }
+      order_.push_back(key);
+      keys_.emplace(key, std::make_pair(sample, std::prev(order_.end())));
+    }
+    write(sample);
+  }
+
+  /// Instances unregistered by write_keyed() to make room.
+  std::size_t unregistered() const {
+    std::lock_guard<std::mutex> lock(keys_mutex_);
+    return unregistered_;
+  }
+
   /// Writes `sample`; false when DDS refuses it (for a KEEP_ALL writer: its history is full
   /// of unacknowledged samples for longer than max_blocking_time).
   bool try_write(Wire& sample) { return writer_->write(&sample); }
@@ -92,9 +126,22 @@ class TypedWriter {
   }
 
  private:
+  // Instances write_keyed() keeps registered: max_instances less a tenth (at least 1), so
+  // that unregistered instances still waiting for acknowledgements leave room.
+  std::size_t instance_budget() const {
+    const auto max = writer_->get_qos().resource_limits().max_instances;
+    if (max <= 0) return static_cast<std::size_t>(-1);
+    const auto m = static_cast<std::size_t>(max);
+    return std::max<std::size_t>(1, m - std::max<std::size_t>(1, m / 10));
+  }
+
   DdsParticipant::Impl& participant_;
   std::string topic_name_;
   fdds::DataWriter* writer_ = nullptr;
+  mutable std::mutex keys_mutex_;
+  std::list<std::string> order_;  // least recently written first
+  std::map<std::string, std::pair<Wire, std::list<std::string>::iterator>> keys_;
+  std::size_t unregistered_ = 0;
 };
 
 /// A DataReader of IDL type `Wire` whose listener hands each valid sample (with its info)
@@ -104,12 +151,17 @@ class TypedReader : public fdds::DataReaderListener {
  public:
   using SampleHandler = std::function<void(const Wire&, const fdds::SampleInfo&)>;
   using LivelinessHandler = std::function<void(const fdds::LivelinessChangedStatus&)>;
+  /// Told why a sample was refused by the reader's resource limits (one call per sample).
+  using RefusedHandler = std::function<void(const std::string& reason)>;
 
   TypedReader(DdsParticipant::Impl& participant, const char* topic, const char* profile,
-              SampleHandler on_sample, LivelinessHandler on_liveliness = {})
+              SampleHandler on_sample, LivelinessHandler on_liveliness = {},
+              RefusedHandler on_refused = {})
       : participant_(participant),
+        topic_name_(topic),
         on_sample_(std::move(on_sample)),
-        on_liveliness_(std::move(on_liveliness)) {
+        on_liveliness_(std::move(on_liveliness)),
+        on_refused_(std::move(on_refused)) {
     fdds::Topic& t = participant.topic(topic, fdds::TypeSupport(new Support()));
     reader_ = participant.subscriber->create_datareader(&t, participant.reader_qos(profile), this,
                                                         fdds::StatusMask::all());
@@ -156,10 +208,37 @@ class TypedReader : public fdds::DataReaderListener {
     on_liveliness_(status);
   }
 
+  // A sample the reader's history refused (KEEP_ALL with max_instances reached, or
+  // max_samples_per_instance): reported, since the writer may never repair it.
+  void on_sample_rejected(fdds::DataReader* /*reader*/,
+                          const fdds::SampleRejectedStatus& status) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (detached_ || !on_refused_ || status.total_count_change == 0) return;
+    const char* why = status.last_reason == fdds::REJECTED_BY_INSTANCES_LIMIT
+                          ? "REJECTED_BY_INSTANCES_LIMIT (max_instances reached)"
+                      : status.last_reason == fdds::REJECTED_BY_SAMPLES_PER_INSTANCE_LIMIT
+                          ? "REJECTED_BY_SAMPLES_PER_INSTANCE_LIMIT"
+                      : status.last_reason == fdds::REJECTED_BY_SAMPLES_LIMIT
+                          ? "REJECTED_BY_SAMPLES_LIMIT"
+                          : "not rejected";
+    for (std::uint32_t i = 0; i < status.total_count_change; ++i) {
+      on_refused_("dds: a sample on '" + topic_name_ + "' was refused by the reader: " + why);
+    }
+  }
+
+  /// Samples refused by the reader's resource limits so far.
+  std::size_t refused() const {
+    fdds::SampleRejectedStatus status;
+    reader_->get_sample_rejected_status(status);
+    return static_cast<std::size_t>(status.total_count);
+  }
+
  private:
   DdsParticipant::Impl& participant_;
+  std::string topic_name_;
   SampleHandler on_sample_;
   LivelinessHandler on_liveliness_;
+  RefusedHandler on_refused_;
   std::mutex mutex_;
   bool detached_ = false;
   fdds::DataReader* reader_ = nullptr;

@@ -1,0 +1,202 @@
+// A flood of fake robot ids over DDS: the readers' and writers' instance limits are reached
+// (a small max_instances here, 40, in a copy of the profiles file, so that the flood is
+// quick), the attacker leaves, and a new legitimate robot still gets its acknowledgement
+// and its prediction; the refused samples are counted and logged.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <memory>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <spdlog/sinks/ringbuffer_sink.h>
+#include <spdlog/spdlog.h>
+
+#include <punctual/dds/DdsAgentEvents.hpp>
+#include <punctual/dds/DdsDispatcher.hpp>
+#include <punctual/dds/DdsParticipant.hpp>
+#include <punctual/dds/DdsServiceOutput.hpp>
+#include <punctual/engine/PredictionEngine.hpp>
+#include <punctual/store/MemoryHistoryStore.hpp>
+
+#include "TestSupport.hpp"
+
+namespace punctual {
+namespace {
+
+constexpr int kMaxInstances = 40;
+
+// Polls `done` every 10 ms until it holds or `timeout` passes.
+bool wait_until(const std::function<bool()>& done, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!done()) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return true;
+}
+
+// The project's profiles with max_instances (and max_samples to match) lowered.
+std::string small_profiles() {
+  std::ifstream in(PUNCTUAL_QOS_FILE);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string xml = std::regex_replace(text.str(), std::regex("<max_instances>5000</max_instances>"),
+                                       "<max_instances>" + std::to_string(kMaxInstances) +
+                                           "</max_instances>");
+  const std::string path = testing::TempDir() + "punctual_flood_profiles.xml";
+  std::ofstream(path) << xml;
+  return path;
+}
+
+DdsConfig config_for(const std::string& partition, const std::string& name,
+                     const std::string& profiles) {
+  DdsConfig c = test::local_config(partition, name);
+  c.profiles_file = profiles;
+  return c;
+}
+
+RouteKey flood_route() {
+  RouteKey r;
+  r.environment = "wh-flood";
+  r.home = Station{"dock", Point{0.0, 0.0}};
+  r.goal = Station{"shelf", Point{20.0, 0.0}};
+  return r;
+}
+
+TaskStarted start_of(const std::string& task, const std::string& robot) {
+  TaskStarted e;
+  e.task_id = task;
+  e.robot_id = robot;
+  e.route = flood_route();
+  e.deadline_s = 100.0;
+  e.started_at_s = 1.7e9;
+  return e;
+}
+
+GoalReached goal_of(const std::string& task, const std::string& robot) {
+  GoalReached e;
+  e.task_id = task;
+  e.robot_id = robot;
+  e.cet_s = 30.0;
+  e.mean_velocity_outbound_mps = 0.8;
+  return e;
+}
+
+// The service: the engine over an in-memory store, its DDS reader and writer.
+struct Service {
+  Service(const std::string& partition, const std::string& profiles,
+          std::shared_ptr<spdlog::logger> log)
+      : participant(config_for(partition, "flood-service", profiles)),
+        output(participant),
+        engine(store, output, engine_config(), std::move(log)),
+        reader(participant, engine, dispatcher,
+               [this](const std::string& robot) { engine.on_agent_lost(robot); },
+               [this](const std::string& why) { engine.on_undecodable(why); }) {
+    engine.add_environment("wh-flood");
+  }
+  static EngineConfig engine_config() {
+    EngineConfig c;
+    c.summary_min_interval_s = 0.0;
+    return c;
+  }
+  MemoryHistoryStore store;
+  DdsParticipant participant;
+  DdsServiceOutputWriter output;
+  DdsDispatcher dispatcher;
+  PredictionEngine engine;
+  DdsAgentEventReader reader;
+};
+
+TEST(Flood, ANewRobotIsServedAfterAFloodOfFakeRobotIdsAndTheRefusalsAreCounted) {
+  const std::string profiles = small_profiles();
+  const std::string partition = test::unique_partition();
+  auto ring = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(4096);
+  ring->set_pattern("%v");
+  auto log = std::make_shared<spdlog::logger>("flood", ring);
+  Service service(partition, profiles, log);
+
+  DdsParticipant observer_participant(config_for(partition, "flood-observer", profiles));
+  DdsDispatcher observer_dispatcher;
+  test::Collector<PredictionMessage> predictions;
+  test::Collector<TaskAcceptedMessage> accepted;
+  ServiceOutputCallbacks callbacks;
+  callbacks.on_prediction = predictions.sink();
+  callbacks.on_task_accepted = accepted.sink();
+  DdsServiceOutputReader observer(observer_participant, callbacks, observer_dispatcher);
+
+  {
+    // Two raw writers, each within its own writer limit, together past the reader's.
+    AgentWriterOptions options;
+    options.ordered = false;
+    options.back_pressure_limit = std::chrono::milliseconds(2000);
+    std::vector<std::unique_ptr<DdsParticipant>> attackers;
+    std::vector<std::unique_ptr<DdsAgentEventWriter>> writers;
+    for (int a = 0; a < 2; ++a) {
+      attackers.push_back(std::make_unique<DdsParticipant>(
+          config_for(partition, "flood-attacker-" + std::to_string(a), profiles)));
+      writers.push_back(std::make_unique<DdsAgentEventWriter>(*attackers.back(), options));
+      ASSERT_TRUE(writers.back()->wait_for_readers(1, std::chrono::seconds(10)));
+    }
+    const int per_writer = kMaxInstances * 3 / 4;  // 30 each, 60 in all
+    for (int i = 0; i < per_writer; ++i) {
+      for (int a = 0; a < 2; ++a) {
+        const std::string robot = "fake-" + std::to_string(a) + "-" + std::to_string(i);
+        writers[a]->on_task_started(start_of("task-" + robot, robot));
+        writers[a]->on_goal_reached(goal_of("task-" + robot, robot));
+      }
+    }
+    // The service takes what its limits let in, and refuses the rest.
+    wait_until([&] { return service.engine.stats().predictions >= kMaxInstances / 2; },
+                     std::chrono::seconds(15));
+    wait_until([&] { return service.engine.rejected(kUnattributed) > 0; },
+                     std::chrono::seconds(10));
+  }  // the attacker leaves
+
+  DdsParticipant robot_participant(config_for(partition, "flood-robot", profiles));
+  DdsAgentEventWriter robot(robot_participant);
+  ASSERT_TRUE(robot.wait_for_readers(1, std::chrono::seconds(10)));
+  const auto start = std::chrono::steady_clock::now();
+  robot.on_task_started(start_of("legit-task", "legit-robot"));
+  robot.on_goal_reached(goal_of("legit-task", "legit-robot"));
+  const bool predicted = predictions.wait(
+      [](const std::vector<PredictionMessage>& v) {
+        for (const auto& p : v) {
+          if (p.task_id == "legit-task") return true;
+        }
+        return false;
+      },
+      std::chrono::seconds(15));
+  const double waited_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_TRUE(predicted) << "the legitimate robot got no prediction within 15 s";
+  EXPECT_TRUE(accepted.wait(
+      [](const std::vector<TaskAcceptedMessage>& v) {
+        for (const auto& m : v) {
+          if (m.task_id == "legit-task") return true;
+        }
+        return false;
+      },
+      std::chrono::seconds(5)))
+      << "the legitimate robot's task was not acknowledged";
+  std::printf("legitimate prediction after %.2f s; %llu samples refused by the readers\n",
+              waited_s,
+              static_cast<unsigned long long>(service.engine.rejected(kUnattributed)));
+  EXPECT_GT(service.engine.rejected(kUnattributed), 0u);
+  bool logged = false;
+  for (const std::string& line : ring->last_formatted()) {
+    logged = logged || line.find("REJECTED_BY_INSTANCES_LIMIT") != std::string::npos;
+  }
+  EXPECT_TRUE(logged) << "no refusal logged";
+  service.dispatcher.stop();
+  observer_dispatcher.stop();
+}
+
+}  // namespace
+}  // namespace punctual
