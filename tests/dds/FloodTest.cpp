@@ -198,5 +198,45 @@ TEST(Flood, ANewRobotIsServedAfterAFloodOfFakeRobotIdsAndTheRefusalsAreCounted) 
   observer_dispatcher.stop();
 }
 
+TaskFinished finish_of(const std::string& task, const std::string& robot) {
+  TaskFinished e;
+  e.task_id = task;
+  e.robot_id = robot;
+  e.partial_time_s = 30.0;
+  e.total_time_s = 70.0;
+  e.mean_velocity_mps = 0.8;
+  e.end = EndReason::Completed;
+  return e;
+}
+
+TEST(Flood, MoreRobotsOverTimeThanInstancesAreServedByOneLiveWriter) {
+  const std::string profiles = small_profiles();
+  const std::string partition = test::unique_partition();
+  Service service(partition, profiles, spdlog::default_logger());
+  DdsParticipant agent_participant(config_for(partition, "flood-fleet", profiles));
+  AgentWriterOptions options;
+  options.back_pressure_limit = std::chrono::milliseconds(1000);
+  DdsAgentEventWriter agent(agent_participant, options);
+  ASSERT_TRUE(agent.wait_for_readers(1, std::chrono::seconds(10)));
+  const int robots = kMaxInstances * 3 / 2;  // 60 robots, one task each, one after the other
+  for (int i = 0; i < robots; ++i) {
+    const std::string robot = "robot-" + std::to_string(i);
+    const std::string task = "task-" + std::to_string(i);
+    try {
+      agent.on_task_started(start_of(task, robot));
+      agent.on_goal_reached(goal_of(task, robot));
+      agent.on_task_finished(finish_of(task, robot));
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << "robot " << i << ": " << e.what();
+      break;
+    }
+  }
+  EXPECT_TRUE(wait_until([&] { return service.engine.stats().finished >= std::uint64_t(robots); },
+                         std::chrono::seconds(20)))
+      << service.engine.stats().finished << " of " << robots << " tasks finished at the service";
+  EXPECT_EQ(service.engine.rejected(kUnattributed), 0u);
+  service.dispatcher.stop();
+}
+
 }  // namespace
 }  // namespace punctual

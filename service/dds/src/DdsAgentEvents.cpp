@@ -141,6 +141,20 @@ void DdsAgentEventWriter::on_goal_reached(const GoalReached& event) {
 void DdsAgentEventWriter::on_task_finished(const TaskFinished& event) {
   msg::TaskFinished wire = dds::to_idl(event);
   impl_->write_lifecycle(impl_->finished, wire, dds::kTopicTaskFinished, impl_->finished_written);
+  // The task has ended: give the robot's instances back, so that neither this writer nor
+  // the readers keep one per robot ever seen (Fast DDS 2.9 reuses a reader's instance only
+  // once it is not alive, and a writer's only once it is unregistered). The next task of
+  // the robot registers them again.
+  msg::TaskStarted started_key;
+  started_key.robot_id(event.robot_id);
+  msg::TaskProgress progress_key;
+  progress_key.robot_id(event.robot_id);
+  msg::GoalReached goal_key;
+  goal_key.robot_id(event.robot_id);
+  impl_->started.unregister(started_key);
+  impl_->progress.unregister(progress_key);
+  impl_->goal.unregister(goal_key);
+  impl_->finished.unregister(wire);
 }
 
 bool DdsAgentEventWriter::wait_for_readers(std::size_t readers,

@@ -100,6 +100,10 @@ class TypedWriter {
     write(sample);
   }
 
+  /// Unregisters the instance of `key_sample` (only its key fields are read): the writer
+  /// gives the instance back once every reader has acknowledged, and readers may reuse it.
+  void unregister(Wire& key_sample) { writer_->unregister_instance(&key_sample, fdds::HANDLE_NIL); }
+
   /// Instances unregistered by write_keyed() to make room.
   std::size_t unregistered() const {
     std::lock_guard<std::mutex> lock(keys_mutex_);
