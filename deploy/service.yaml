@@ -154,3 +154,9 @@ engine:
   # Robot-clock seconds a task waits for its finish once the robot's next task started
   # (the finish may still be repaired on its topic); then it is abandoned. 0: at once.
   replaced_grace_s: 5.0
+  # At most one summary per environment per this many seconds (a flood of events gives a
+  # few summaries a second and a last one when it ends, its counts exact). 0: after every event.
+  summary_min_interval_s: 0.25
+  # Warning lines per second for rejections of one kind and field; the others are counted
+  # in one "event=rejected_suppressed ... count=K" line per second.
+  rejection_log_per_s: 10

@@ -95,7 +95,8 @@ int main(int argc, char** argv) {
     punctual::ServiceOutputCallbacks acknowledgements;
     acknowledgements.on_task_accepted = [&watch](const punctual::TaskAcceptedMessage& m) {
       if (const auto line = watch.on_task_accepted(m)) {
-        std::fprintf(stderr, "punctual-agent: %s\n", line->c_str());  // escaped by describe_acceptance
+        // describe_acceptance() escapes the task id.
+        std::fprintf(stderr, "punctual-agent: %s\n", line->c_str());
       }
     };
     punctual::DdsServiceOutputReader reader(
@@ -108,7 +109,8 @@ int main(int argc, char** argv) {
     }
     std::fprintf(stderr, "punctual-agent: ready robot=%s input=%s\n",
                  punctual::printable(robot_id).c_str(),
-                 input.socket_path.empty() ? "stdin" : punctual::printable(input.socket_path).c_str());
+                 input.socket_path.empty() ? "stdin"
+                                           : punctual::printable(input.socket_path).c_str());
     punctual::TaskAgent agent(robot_id, watch);
     punctual::StreamAgent stream(agent, [](const std::string& message) {
       std::fprintf(stderr, "punctual-agent: %s\n", punctual::printable(message).c_str());

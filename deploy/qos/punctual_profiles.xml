@@ -8,10 +8,10 @@
   Sizing: a fleet has hundreds of robots and thousands of tasks. Robot-keyed topics hold
   one instance per robot, environment-keyed topics one per environment, so max_instances
   5000 on writers and readers leaves a wide margin over the Fast DDS default of 10.
-  That is robots at once: agents unregister a robot's instances when its task ends, a
-  departed writer's instances are reused, the service's writers unregister the robots they
-  wrote to least recently, and refused samples are logged and counted
-  (idl/README.md, "Fleet size and instance limits").
+  That is robots at once: agent writers unregister the robots whose task ended longest ago
+  when they reach it, a departed writer's instances are reused, the service's writers
+  unregister the robots they wrote to least recently, and refused samples are logged and
+  counted (idl/README.md, "Fleet size and instance limits").
   Reliable writers send a heartbeat every 100 ms so a lost last sample is repaired well
   under a second (the default is 3 s). Writers assert liveliness automatically with a 2 s
   lease: the service learns that an agent died about 2 s after its last assertion.

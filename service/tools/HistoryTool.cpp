@@ -97,7 +97,8 @@ void run_history_demo(HistoryStore& store, const HistoryDemoOptions& o, std::ost
       store.add_auxiliary(a, rule);
     }
   }
-  out << "environment " << printable(o.environment) << " (" << printable(o.time_zone) << "): " << inserted
+  out << "environment " << printable(o.environment) << " (" << printable(o.time_zone)
+      << "): " << inserted
       << " new main-history records, " << store.history_size(o.environment) << " kept\n\n";
 
   for (const DemoRoute& r : routes) print_route_statistics(store, key_of(o.environment, r), out);
@@ -161,7 +162,8 @@ bool print_route_statistics(HistoryStore& store, const RouteKey& route, std::ost
   std::snprintf(line, sizeof line,
                 "%s -> %s: n=%zu  PAT %.2f s (sd %.2f, %.2f..%.2f)  TAT %.2f s (sd %.2f, "
                 "%.2f..%.2f)  v %.3f m/s\n",
-                printable(route.home.name).c_str(), printable(route.goal.name).c_str(), s->count, s->pat_s,
+                printable(route.home.name).c_str(), printable(route.goal.name).c_str(), s->count,
+                s->pat_s,
                 s->pt_stddev_s, s->pt_min_s, s->pt_max_s, s->tat_s, s->tt_stddev_s, s->tt_min_s,
                 s->tt_max_s, s->mean_velocity_mps);
   out << line;

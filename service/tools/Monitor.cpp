@@ -25,7 +25,8 @@ void MonitorPrinter::on_prediction(const PredictionMessage& m) {
   if (p.mode == Mode::Learning) {
     std::snprintf(line, sizeof line,
                   "predict %-10s %-14s LEARNING   %zu of %zu records  slack %s s = %s%s\n",
-                  printable(m.robot_id).c_str(), printable(m.task_id).c_str(), p.history_count, p.min_history,
+                  printable(m.robot_id).c_str(), printable(m.task_id).c_str(), p.history_count,
+                  p.min_history,
                   slack.c_str(), terms.c_str(), p.criterion == CriterionKind::None ? "" : " [aux]");
   } else {
     std::snprintf(line, sizeof line, "predict %-10s %-14s %-10s slack %s s = %s%s  n=%zu\n",
@@ -46,7 +47,8 @@ void MonitorPrinter::on_outcome(const OutcomeMessage& m) {
   const double rate = judged_ == 0 ? 0.0 : 100.0 * static_cast<double>(correct_) / static_cast<double>(judged_);
   std::snprintf(line, sizeof line,
                 "outcome %-10s %-14s %-9s TT %6.1f s vs DL %6.1f s: %-6s %s   running %zu/%zu = %.1f %%\n",
-                printable(m.robot_id).c_str(), printable(m.task_id).c_str(), to_string(m.end), m.total_time_s, m.deadline_s,
+                printable(m.robot_id).c_str(), printable(m.task_id).c_str(), to_string(m.end),
+                m.total_time_s, m.deadline_s,
                 m.deadline_met ? "met" : "missed",
                 !m.has_correctness ? "(not judged)" : (m.prediction_correct ? "right" : "WRONG"),
                 correct_, judged_, rate);
@@ -59,7 +61,8 @@ void MonitorPrinter::on_early_warning(const EarlyWarningMessage& m) {
   std::snprintf(line, sizeof line,
                 "warning %-10s %-14s P(miss) %.2f at %.1f s on the %s leg: expected TT %.1f s "
                 "(sd %.1f) vs DL %.1f s\n",
-                printable(m.robot_id).c_str(), printable(m.task_id).c_str(), m.miss_probability, m.elapsed_s,
+                printable(m.robot_id).c_str(), printable(m.task_id).c_str(), m.miss_probability,
+                m.elapsed_s,
                 to_string(m.leg), m.expected_total_s, m.sigma_s, m.deadline_s);
   out_ << line << std::flush;
 }

@@ -27,6 +27,8 @@ TEST(ServiceConfigTest, TheExampleFileLoadsAndValidates) {
   EXPECT_EQ(c.engine.prediction.min_history, 10u);
   EXPECT_EQ(c.engine.prediction.tmo_policy, TmoPolicy::Fixed);
   EXPECT_DOUBLE_EQ(c.engine.matching.tolerance_m, 0.25);
+  EXPECT_DOUBLE_EQ(c.engine.summary_min_interval_s, 0.25);
+  EXPECT_EQ(c.engine.rejection_log_per_s, 10u);
   ASSERT_EQ(c.environments.size(), 3u);
   EXPECT_EQ(c.environments[0].id, "warehouse-a");
   EXPECT_EQ(c.environments[0].time_zone, "Europe/Lisbon");
@@ -186,6 +188,10 @@ TEST(ServiceConfigTest, ErrorsNameTheField) {
   EXPECT_NE(error_of("database: {connect_timeout_s: 0}").find("database.connect_timeout_s"),
             std::string::npos);
   EXPECT_NE(error_of("logging: {level: loud}").find("logging.level"), std::string::npos);
+  EXPECT_NE(error_of("engine: {summary_min_interval_s: -1}").find("engine.summary_min_interval_s"),
+            std::string::npos);
+  EXPECT_NE(error_of("engine: {rejection_log_per_s: 0}").find("engine.rejection_log_per_s"),
+            std::string::npos);
   EXPECT_NE(error_of("environments: [{time_zone: UTC}]").find("environments[0].id"),
             std::string::npos);
   EXPECT_NE(error_of("environments: [{id: a, time_zone: Mars/Olympus}]")

@@ -47,7 +47,8 @@ std::string small_profiles() {
   std::ifstream in(PUNCTUAL_QOS_FILE);
   std::stringstream text;
   text << in.rdbuf();
-  std::string xml = std::regex_replace(text.str(), std::regex("<max_instances>5000</max_instances>"),
+  std::string xml = std::regex_replace(text.str(),
+                                       std::regex("<max_instances>5000</max_instances>"),
                                        "<max_instances>" + std::to_string(kMaxInstances) +
                                            "</max_instances>");
   const std::string path = testing::TempDir() + "punctual_flood_profiles.xml";

@@ -1185,7 +1185,8 @@ TEST_F(EngineFloodTest, AFloodOfRejectionsLogsAndPublishesABoundedAmountWithExac
   }
   const auto l = lines();
   const std::size_t warned = count_containing(l, "event=rejected ");
-  EXPECT_EQ(warned + suppressed_total(l), flood) << "every rejection logged or counted as suppressed";
+  EXPECT_EQ(warned + suppressed_total(l), flood)
+      << "every rejection logged or counted as suppressed";
   const double seconds = elapsed_s + 2.0;
   EXPECT_LE(warned, static_cast<std::size_t>(5 * (seconds + 1))) << warned << " warning lines";
   EXPECT_LE(l.size(), static_cast<std::size_t>(10 * (seconds + 1) + 10)) << l.size() << " lines";

@@ -54,7 +54,8 @@ class ServiceApp::Impl {
   Impl(const ServiceConfig& config, std::shared_ptr<spdlog::logger> logger) : log(std::move(logger)) {
     log->info("event=starting domain={} partition=\"{}\" min_history={} tolerance_m={} "
               "tmo_policy={} predictor={} risk_threshold={} early_warning={}",
-              config.dds.domain_id, printable(config.dds.partition), config.engine.prediction.min_history,
+              config.dds.domain_id, printable(config.dds.partition),
+              config.engine.prediction.min_history,
               config.engine.matching.tolerance_m,
               config.engine.prediction.tmo_policy == TmoPolicy::Fixed ? "fixed" : "observed",
               to_string(config.engine.predictor), config.engine.probability.risk_threshold,

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cstring>
+#include <list>
 #include <map>
 #include <mutex>
 #include <set>
@@ -106,7 +107,56 @@ class DdsAgentEventWriter::Impl {
     settle(finished, &finished_written, dds::kTopicTaskFinished);
   }
 
+  // Fast DDS 2.9 gives a writer's instance back only once it is unregistered, and a
+  // reader's only once it is not alive: a writer for many robots over time (a simulator,
+  // a gateway) would end up refused for every new robot. Robots whose task has ended are
+  // unregistered, least recently ended first, when the writer's budget is reached; the
+  // others keep their latest events for a restarted service (TRANSIENT_LOCAL).
+  void make_room(const std::string& robot, bool starting = false) {
+    std::lock_guard<std::mutex> lock(instances_mutex);
+    if (starting) {
+      auto e = ended_at.find(robot);
+      if (e != ended_at.end()) {
+        ended_order.erase(e->second);
+        ended_at.erase(e);
+      }
+    }
+    if (registered.count(robot) != 0) return;
+    const std::size_t budget = started.instance_budget();
+    while (registered.size() >= budget && !ended_order.empty()) {
+      const std::string oldest = ended_order.front();
+      ended_order.pop_front();
+      ended_at.erase(oldest);
+      registered.erase(oldest);
+      msg::TaskStarted s;
+      s.robot_id(oldest);
+      msg::TaskProgress p;
+      p.robot_id(oldest);
+      msg::GoalReached g;
+      g.robot_id(oldest);
+      msg::TaskFinished f;
+      f.robot_id(oldest);
+      started.unregister(s);
+      progress.unregister(p);
+      goal.unregister(g);
+      finished.unregister(f);
+    }
+    registered.insert(robot);
+  }
+
+  void ended(const std::string& robot) {
+    std::lock_guard<std::mutex> lock(instances_mutex);
+    auto e = ended_at.find(robot);
+    if (e != ended_at.end()) ended_order.erase(e->second);
+    ended_order.push_back(robot);
+    ended_at[robot] = std::prev(ended_order.end());
+  }
+
   AgentWriterOptions options;
+  std::mutex instances_mutex;
+  std::set<std::string> registered;
+  std::list<std::string> ended_order;  // least recently ended first
+  std::map<std::string, std::list<std::string>::iterator> ended_at;
   mutable std::mutex mutex;
   AgentDelivery delivery;
   std::size_t started_written = 0;
@@ -125,36 +175,27 @@ DdsAgentEventWriter::~DdsAgentEventWriter() = default;
 
 void DdsAgentEventWriter::on_task_started(const TaskStarted& event) {
   msg::TaskStarted wire = dds::to_idl(event);
+  impl_->make_room(event.robot_id, true);
   impl_->write_lifecycle(impl_->started, wire, dds::kTopicTaskStarted, impl_->started_written);
 }
 
 void DdsAgentEventWriter::on_progress(const TaskProgress& event) {
   msg::TaskProgress wire = dds::to_idl(event);
+  impl_->make_room(event.robot_id);
   impl_->progress.write(wire);
 }
 
 void DdsAgentEventWriter::on_goal_reached(const GoalReached& event) {
   msg::GoalReached wire = dds::to_idl(event);
+  impl_->make_room(event.robot_id);
   impl_->write_lifecycle(impl_->goal, wire, dds::kTopicGoalReached, impl_->goal_written);
 }
 
 void DdsAgentEventWriter::on_task_finished(const TaskFinished& event) {
   msg::TaskFinished wire = dds::to_idl(event);
+  impl_->make_room(event.robot_id);
   impl_->write_lifecycle(impl_->finished, wire, dds::kTopicTaskFinished, impl_->finished_written);
-  // The task has ended: give the robot's instances back, so that neither this writer nor
-  // the readers keep one per robot ever seen (Fast DDS 2.9 reuses a reader's instance only
-  // once it is not alive, and a writer's only once it is unregistered). The next task of
-  // the robot registers them again.
-  msg::TaskStarted started_key;
-  started_key.robot_id(event.robot_id);
-  msg::TaskProgress progress_key;
-  progress_key.robot_id(event.robot_id);
-  msg::GoalReached goal_key;
-  goal_key.robot_id(event.robot_id);
-  impl_->started.unregister(started_key);
-  impl_->progress.unregister(progress_key);
-  impl_->goal.unregister(goal_key);
-  impl_->finished.unregister(wire);
+  impl_->ended(event.robot_id);
 }
 
 bool DdsAgentEventWriter::wait_for_readers(std::size_t readers,

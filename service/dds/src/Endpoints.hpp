@@ -129,15 +129,16 @@ class TypedWriter {
     return writer_->wait_for_acknowledgments(d) == ReturnCode_t::RETCODE_OK;
   }
 
- private:
-  // Instances write_keyed() keeps registered: max_instances less a tenth (at least 1), so
-  // that unregistered instances still waiting for acknowledgements leave room.
+  /// Instances to keep registered at the most: max_instances less a tenth (at least 1), so
+  /// that unregistered instances still waiting for acknowledgements leave room.
   std::size_t instance_budget() const {
     const auto max = writer_->get_qos().resource_limits().max_instances;
     if (max <= 0) return static_cast<std::size_t>(-1);
     const auto m = static_cast<std::size_t>(max);
     return std::max<std::size_t>(1, m - std::max<std::size_t>(1, m / 10));
   }
+
+ private:
 
   DdsParticipant::Impl& participant_;
   std::string topic_name_;

@@ -51,7 +51,9 @@ void OutputThrottle::run() {
   std::unique_lock<std::mutex> lock(mutex_);
   while (!stop_) {
     std::optional<double> next = summaries_.next_due();
-    if (const std::optional<double> w = warnings_.next_expiry()) next = next ? std::min(*next, *w) : *w;
+    if (const std::optional<double> w = warnings_.next_expiry()) {
+      next = next ? std::min(*next, *w) : *w;
+    }
     if (!next) {
       wake_.wait(lock);
       continue;

@@ -144,7 +144,9 @@ PredictionEngine::PredictionEngine(HistoryStore& store, ServiceOutputSink& outpu
       [this](const std::vector<std::string>& due,
              const std::vector<RateLimiter::Suppressed>& suppressed) {
         std::lock_guard<std::mutex> lock(mutex_);
-        for (const RateLimiter::Suppressed& s : suppressed) log_suppressed(s.key, s.count, s.window_s);
+        for (const RateLimiter::Suppressed& s : suppressed) {
+          log_suppressed(s.key, s.count, s.window_s);
+        }
         for (const std::string& env : due) publish_summary_locked(env, false);
       });
   cache_ = std::make_unique<RouteCache>(store_, config_.matching, config_.auxiliary, automatic_,
