@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <limits>
 #include <memory>
@@ -1196,6 +1197,8 @@ TEST_F(EngineFloodTest, AFloodOfRejectionsLogsAndPublishesABoundedAmountWithExac
     summaries = out.summaries.size();
   }
   EXPECT_LE(summaries, static_cast<std::size_t>(seconds / 0.2 + 3)) << summaries << " summaries";
+  std::printf("%zu rejections in %.2f s: %zu warning lines, %zu lines in all, %zu summaries\n",
+              flood, elapsed_s, warned, l.size(), summaries);
   for (const std::string& line : l) {
     if (line.find("event=rejected_suppressed") == std::string::npos) continue;
     EXPECT_NE(line.find("field=deadline_s"), std::string::npos) << line;
