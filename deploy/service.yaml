@@ -172,3 +172,9 @@ engine:
   # typo in an agent's configuration never creates an environment with a history of its own.
   # true: such an environment is created on first use with default settings.
   accept_unknown_environments: false
+  # At most one summary per environment per this many seconds (a flood of events gives a
+  # few summaries a second and a last one when it ends, its counts exact). 0: after every event.
+  summary_min_interval_s: 0.25
+  # Warning lines per second for rejections of one kind and field; the others are counted
+  # in one "event=rejected_suppressed ... count=K" line per second.
+  rejection_log_per_s: 10

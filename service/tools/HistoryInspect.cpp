@@ -13,27 +13,11 @@
 
 #include <punctual/core/Auxiliary.hpp>
 #include <punctual/core/Matching.hpp>
+#include <punctual/core/Printable.hpp>
 
 namespace punctual {
 
 namespace {
-
-/// Control characters and backslashes escaped, so that a name never breaks a line.
-std::string printable(const std::string& text) {
-  std::string out;
-  for (unsigned char c : text) {
-    if (c == '\\') {
-      out += "\\\\";
-    } else if (c < 0x20 || c == 0x7f) {
-      char hex[8];
-      std::snprintf(hex, sizeof hex, "\\x%02x", c);
-      out += hex;
-    } else {
-      out += static_cast<char>(c);
-    }
-  }
-  return out;
-}
 
 bool parse_number(const std::string& text, double& value) {
   if (text.empty()) return false;

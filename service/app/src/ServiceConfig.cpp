@@ -370,7 +370,7 @@ ServiceConfig parse_checked(const std::string& yaml_text, const std::string& bas
   if (const YAML::Node e = root["engine"]) {
     check_keys(e, "engine",
                {"max_string_length", "remembered_tasks", "held_events", "replaced_grace_s",
-                "accept_unknown_environments"});
+                "accept_unknown_environments", "summary_min_interval_s", "rejection_log_per_s"});
     c.engine.max_string_length =
         read_count(e, "max_string_length", "engine", c.engine.max_string_length, 1);
     c.engine.remembered_tasks =
@@ -379,6 +379,10 @@ ServiceConfig parse_checked(const std::string& yaml_text, const std::string& bas
     read(e, "replaced_grace_s", "engine", c.engine.replaced_grace_s, "a number of seconds");
     read(e, "accept_unknown_environments", "engine", c.engine.accept_unknown_environments,
          "true or false");
+    read(e, "summary_min_interval_s", "engine", c.engine.summary_min_interval_s,
+         "a number of seconds");
+    c.engine.rejection_log_per_s =
+        read_count(e, "rejection_log_per_s", "engine", c.engine.rejection_log_per_s, 1);
   }
   if (const YAML::Node cm = root["commands"]) {
     check_keys(cm, "commands", {"enabled"});
