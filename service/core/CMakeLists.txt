@@ -7,6 +7,7 @@ add_library(punctual_core
   src/Matching.cpp
   src/Messages.cpp
   src/Outcome.cpp
+  src/Plausibility.cpp
   src/Predictors.cpp
   src/Statistics.cpp
 )

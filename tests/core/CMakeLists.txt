@@ -5,6 +5,7 @@ punctual_add_test(punctual_core_tests
     FormulaTest.cpp
     MatchingTest.cpp
     OutcomeTest.cpp
+    PlausibilityTest.cpp
     PredictorsTest.cpp
     StatisticsTest.cpp
   LIBS punctual::core

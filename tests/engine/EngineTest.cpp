@@ -1098,5 +1098,122 @@ TEST_F(EngineTest, EachBadInputIsRejectedLoggedAndCounted) {
   EXPECT_EQ(s.tasks_finished, 1u);
 }
 
+
+// Finite but impossible values: each is refused at the wire with what was wrong and counted,
+// never handed to the store (where 1e308 overflowed the route's statistics for good).
+struct ImplausibleCase {
+  const char* name;
+  std::function<void(PredictionEngine&)> send;
+  const char* task;
+  const char* field;
+  const char* reason;  // part of the log line's reason
+};
+
+TEST_F(EngineTest, ImplausibleValuesAreRejectedWithWhatWasWrongAndCounted) {
+  engine->on_task_started(started("open", "robot-1"));
+  engine->on_task_started(started("at-goal", "robot-2"));
+  engine->on_goal_reached(goal("at-goal", "robot-2", 40.0));
+  const std::vector<ImplausibleCase> cases = {
+      {"total time 1e308",
+       [](PredictionEngine& e) { e.on_task_finished(finished("at-goal", "robot-2", 40.0, 1e308)); },
+       "at-goal", "total_time_s", "must be <= 1000000 s, got 1e+308"},
+      {"partial time 1e13",
+       [](PredictionEngine& e) { e.on_task_finished(finished("at-goal", "robot-2", 1e13, 1e13)); },
+       "at-goal", "partial_time_s", "must be <= 1000000 s, got 1e+13"},
+      {"start time 1e13 (milliseconds)",
+       [](PredictionEngine& e) { e.on_task_started(started("ms", "robot-3", 110.0, route(), 1e13)); },
+       "ms", "started_at_s", "must be <= 1e+11 s since the Unix epoch, got 1e+13"},
+      {"deadline 1e13",
+       [](PredictionEngine& e) { e.on_task_started(started("dl", "robot-3", 1e13)); }, "dl",
+       "deadline_s", "must be <= 1000000 s, got 1e+13"},
+      {"station at 1e300",
+       [](PredictionEngine& e) {
+         RouteKey r = route();
+         r.goal.position = Point{1e300, 0.0};
+         e.on_task_started(started("far", "robot-3", 110.0, r));
+       },
+       "far", "route.goal", "coordinates must be within +-100000 m, got (1e+300, 0)"},
+      {"known obstacle at 1e300",
+       [](PredictionEngine& e) {
+         TaskStarted s = started("ko", "robot-3");
+         s.known_obstacles.push_back(Point{0.0, -1e300});
+         e.on_task_started(s);
+       },
+       "ko", "known_obstacles", "coordinates must be within +-100000 m"},
+      {"300 known obstacles",
+       [](PredictionEngine& e) {
+         TaskStarted s = started("many", "robot-3");
+         s.known_obstacles.assign(300, Point{1.0, 1.0});
+         e.on_task_started(s);
+       },
+       "many", "known_obstacles", "must be <= 256, got 300"},
+      {"cet 1e13", [](PredictionEngine& e) { e.on_goal_reached(goal("open", "robot-1", 1e13)); },
+       "open", "cet_s", "must be <= 1000000 s, got 1e+13"},
+      {"10000 obstacles met",
+       [](PredictionEngine& e) { e.on_goal_reached(goal("open", "robot-1", 40.0, 10000)); }, "open",
+       "fixed_unknown_outbound", "must be <= 256, got 10000"},
+      {"velocity 1000 m/s",
+       [](PredictionEngine& e) {
+         TaskFinished f = finished("at-goal", "robot-2", 40.0, 100.0);
+         f.mean_velocity_mps = 1000.0;
+         e.on_task_finished(f);
+       },
+       "at-goal", "mean_velocity_mps", "must be <= 20 m/s, got 1000"},
+      {"pose at 1e300",
+       [](PredictionEngine& e) {
+         TaskProgress p;
+         p.task_id = "open";
+         p.robot_id = "robot-1";
+         p.pose = Point{1e300, 1e300};
+         e.on_progress(p);
+       },
+       "open", "pose", "coordinates must be within +-100000 m"},
+      {"elapsed 1e13",
+       [](PredictionEngine& e) {
+         TaskProgress p;
+         p.task_id = "open";
+         p.robot_id = "robot-1";
+         p.elapsed_s = 1e13;
+         e.on_progress(p);
+       },
+       "open", "elapsed_s", "must be <= 1000000 s, got 1e+13"},
+      {"estimate for a station at 1e300",
+       [](PredictionEngine& e) {
+         EstimateRequest r;
+         r.request_id = "q1";
+         r.route = route();
+         r.route.home.position = Point{0.0, 1e300};
+         e.on_estimate_request(r);
+       },
+       "q1", "route.home", "coordinates must be within +-100000 m"},
+  };
+  for (const ImplausibleCase& c : cases) {
+    SCOPED_TRACE(c.name);
+    const std::uint64_t total = engine->stats().rejected;
+    c.send(*engine);
+    EXPECT_EQ(engine->stats().rejected, total + 1);
+    const std::string line = last_log();
+    EXPECT_NE(line.find("event=rejected"), std::string::npos) << line;
+    EXPECT_NE(line.find(std::string("task=\"") + c.task + "\""), std::string::npos) << line;
+    EXPECT_NE(line.find(std::string("field=") + c.field + " "), std::string::npos) << line;
+    EXPECT_NE(line.find(c.reason), std::string::npos) << line;
+  }
+  EXPECT_EQ(out.last_summary("wh-a").rejected_messages, engine->rejected("wh-a"));
+  EXPECT_EQ(memory.history_size("wh-a"), 0);
+  // The task stays usable, and a plausible finish is taken.
+  engine->on_task_finished(finished("at-goal", "robot-2", 40.0, 100.0));
+  EXPECT_EQ(memory.history_size("wh-a"), 1);
+}
+
+
+TEST_F(EngineTest, PlausibilityBoundsAreConfigurable) {
+  config.plausibility.max_time_s = 1e8;
+  make_engine();
+  engine->on_task_started(started("long", "robot-1", 5e7));
+  EXPECT_EQ(engine->stats().rejected, 0u);
+  config.plausibility.max_time_s = 0.0;
+  EXPECT_THROW(validate_config(config), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace punctual

@@ -131,6 +131,7 @@ void validate_config(const EngineConfig& config) {
     }
     validate_setting(setting, "engine.auxiliary." + environment);
   }
+  validate_bounds(config.plausibility, "engine.plausibility.");
   if (config.max_string_length == 0) {
     throw std::invalid_argument("engine.max_string_length: must be >= 1");
   }

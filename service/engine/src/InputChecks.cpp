@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -74,13 +75,22 @@ std::optional<Problem> route(const RouteKey& r, std::size_t max_length) {
     if (auto p_ = (expr)) return p_; \
   } while (false)
 
+// Finite values out of their physical range (core Plausibility.hpp), after the checks above
+// have told NaN, infinities and negative values apart.
+template <typename Event>
+std::optional<Problem> plausible(const Event& e, const PlausibilityBounds& bounds) {
+  if (auto f = check_plausible(e, bounds)) return Problem{std::move(f->field), std::move(f->reason)};
+  return std::nullopt;
+}
+
 }  // namespace
 
 bool usable_id(const std::string& name, std::size_t max_length) {
   return !name.empty() && name.size() <= max_length;
 }
 
-std::optional<Problem> check(const TaskStarted& e, std::size_t max_length) {
+std::optional<Problem> check(const TaskStarted& e, std::size_t max_length,
+                             const PlausibilityBounds& bounds) {
   PUNCTUAL_CHECK(id(e.task_id, "task_id", max_length));
   PUNCTUAL_CHECK(id(e.robot_id, "robot_id", max_length));
   PUNCTUAL_CHECK(route(e.route, max_length));
@@ -90,10 +100,12 @@ std::optional<Problem> check(const TaskStarted& e, std::size_t max_length) {
     return Problem{"deadline_s", fmt::format("must be > 0, got {}", e.deadline_s)};
   }
   PUNCTUAL_CHECK(non_negative(e.started_at_s, "started_at_s"));
+  PUNCTUAL_CHECK(plausible(e, bounds));
   return std::nullopt;
 }
 
-std::optional<Problem> check(const TaskProgress& e, std::size_t max_length) {
+std::optional<Problem> check(const TaskProgress& e, std::size_t max_length,
+                             const PlausibilityBounds& bounds) {
   PUNCTUAL_CHECK(id(e.task_id, "task_id", max_length));
   PUNCTUAL_CHECK(id(e.robot_id, "robot_id", max_length));
   PUNCTUAL_CHECK(point(e.pose, "pose"));
@@ -107,10 +119,12 @@ std::optional<Problem> check(const TaskProgress& e, std::size_t max_length) {
     PUNCTUAL_CHECK(point(o.position, "obstacles.position"));
     PUNCTUAL_CHECK(non_negative(o.avoidance_time_s, "obstacles.avoidance_time_s"));
   }
+  PUNCTUAL_CHECK(plausible(e, bounds));
   return std::nullopt;
 }
 
-std::optional<Problem> check(const GoalReached& e, std::size_t max_length) {
+std::optional<Problem> check(const GoalReached& e, std::size_t max_length,
+                             const PlausibilityBounds& bounds) {
   PUNCTUAL_CHECK(id(e.task_id, "task_id", max_length));
   PUNCTUAL_CHECK(id(e.robot_id, "robot_id", max_length));
   PUNCTUAL_CHECK(non_negative(e.cet_s, "cet_s"));
@@ -119,10 +133,12 @@ std::optional<Problem> check(const GoalReached& e, std::size_t max_length) {
   PUNCTUAL_CHECK(non_negative(e.fixed_avoidance_outbound_s, "fixed_avoidance_outbound_s"));
   PUNCTUAL_CHECK(non_negative(e.moving_avoidance_outbound_s, "moving_avoidance_outbound_s"));
   PUNCTUAL_CHECK(non_negative(e.mean_velocity_outbound_mps, "mean_velocity_outbound_mps"));
+  PUNCTUAL_CHECK(plausible(e, bounds));
   return std::nullopt;
 }
 
-std::optional<Problem> check(const TaskFinished& e, std::size_t max_length) {
+std::optional<Problem> check(const TaskFinished& e, std::size_t max_length,
+                             const PlausibilityBounds& bounds) {
   PUNCTUAL_CHECK(id(e.task_id, "task_id", max_length));
   PUNCTUAL_CHECK(id(e.robot_id, "robot_id", max_length));
   PUNCTUAL_CHECK(non_negative(e.partial_time_s, "partial_time_s"));
@@ -137,6 +153,7 @@ std::optional<Problem> check(const TaskFinished& e, std::size_t max_length) {
   PUNCTUAL_CHECK(count(e.moving_unknown_return, "moving_unknown_return"));
   PUNCTUAL_CHECK(non_negative(e.mean_velocity_mps, "mean_velocity_mps"));
   if (e.end > EndReason::Abandoned) return Problem{"end", "unknown value"};
+  PUNCTUAL_CHECK(plausible(e, bounds));
   return std::nullopt;
 }
 
@@ -155,9 +172,11 @@ std::optional<Problem> check(const AuxiliaryCommand& c, std::size_t max_length) 
   return std::nullopt;
 }
 
-std::optional<Problem> check(const EstimateRequest& r, std::size_t max_length) {
+std::optional<Problem> check(const EstimateRequest& r, std::size_t max_length,
+                             const PlausibilityBounds& bounds) {
   PUNCTUAL_CHECK(id(r.request_id, "request_id", max_length));
   PUNCTUAL_CHECK(route(r.route, max_length));
+  PUNCTUAL_CHECK(plausible(r.route, bounds));
   return std::nullopt;
 }
 

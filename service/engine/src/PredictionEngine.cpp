@@ -390,7 +390,7 @@ void PredictionEngine::on_task_started(const TaskStarted& event) {
   const std::string env =
       usable_id(event.route.environment, config_.max_string_length) ? event.route.environment
                                                                     : std::string();
-  if (auto problem = check(event, config_.max_string_length)) {
+  if (auto problem = check(event, config_.max_string_length, config_.plausibility)) {
     reject(env, "task_started", event.task_id, problem->field, problem->reason);
     return;
   }
@@ -511,7 +511,7 @@ void PredictionEngine::on_progress(const TaskProgress& event) {
   std::lock_guard<std::mutex> lock(mutex_);
   ++stats_.events;
   InFlight* task = tasks_->find(event.task_id);
-  if (auto problem = check(event, config_.max_string_length)) {
+  if (auto problem = check(event, config_.max_string_length, config_.plausibility)) {
     const std::string env = task == nullptr ? std::string() : task->started.route.environment;
     reject(env, "task_progress", event.task_id, problem->field, problem->reason);
     return;
@@ -603,7 +603,7 @@ void PredictionEngine::on_goal_reached(const GoalReached& event) {
 void PredictionEngine::goal_locked(const GoalReached& event) {
   const std::string& id = event.task_id;
   InFlight* found = tasks_->find(id);
-  if (auto problem = check(event, config_.max_string_length)) {
+  if (auto problem = check(event, config_.max_string_length, config_.plausibility)) {
     const std::string env = found == nullptr ? std::string() : found->started.route.environment;
     reject(env, "goal_reached", id, problem->field, problem->reason);
     return;
@@ -773,7 +773,7 @@ void PredictionEngine::expire_replaced_locked(const std::string& robot_id, doubl
 void PredictionEngine::finish_locked(const TaskFinished& event) {
   const std::string& id = event.task_id;
   InFlight* found = tasks_->find(id);
-  if (auto problem = check(event, config_.max_string_length)) {
+  if (auto problem = check(event, config_.max_string_length, config_.plausibility)) {
     const std::string env = found == nullptr ? std::string() : found->started.route.environment;
     reject(env, "task_finished", id, problem->field, problem->reason);
     return;
@@ -1044,7 +1044,7 @@ void PredictionEngine::on_estimate_request(const EstimateRequest& request) {
   const std::string env = usable_id(request.route.environment, config_.max_string_length)
                               ? request.route.environment
                               : std::string();
-  if (auto problem = check(request, config_.max_string_length)) {
+  if (auto problem = check(request, config_.max_string_length, config_.plausibility)) {
     reject(env, "estimate_request", request.request_id, problem->field, problem->reason);
     return;
   }

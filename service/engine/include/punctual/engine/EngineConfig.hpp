@@ -9,6 +9,7 @@
 #include <punctual/core/Auxiliary.hpp>
 #include <punctual/core/Formula.hpp>
 #include <punctual/core/Matching.hpp>
+#include <punctual/core/Plausibility.hpp>
 #include <punctual/core/Predictors.hpp>
 
 namespace punctual {
@@ -73,6 +74,9 @@ struct EngineConfig {
   EarlyWarningConfig early_warning;
   /// Auxiliary setting per environment id; an environment not listed has the mechanism off.
   std::map<std::string, AuxiliarySetting> auxiliary;
+  /// Physical bounds of reported times (s), coordinates (m), speeds (m/s) and obstacle
+  /// counts; a finite value beyond them is rejected at the wire like a NaN.
+  PlausibilityBounds plausibility;
   /// Longest accepted id or name, characters (mirrors the wire bound of the IDL).
   std::size_t max_string_length = 64;
   /// Ended task ids kept in memory to recognise replays without a store lookup.
