@@ -147,6 +147,23 @@ environments:
             latest_n: 5
           - criterion: all
 
+# Physical plausibility of what robots report. A finite value beyond a bound is rejected
+# at the wire like a NaN (logged with the field and what was wrong, counted in the summary's
+# rejected_messages); robot agents refuse such a line before publishing it. Each bound may
+# be raised up to its ceiling (times 1e9 s, coordinates 1e8 m, speeds 1e4 m/s, counts
+# 1000000), which is what the store accepts.
+plausibility:
+  # Longest duration: deadlines, CET, PT, TT, elapsed and avoidance times, seconds.
+  # 11.6 days: no task runs that long, and a clock in milliseconds gives 1000x too much.
+  max_time_s: 1000000
+  # Largest |x| and |y| of a position in a map frame, metres: 100 km covers any site.
+  max_abs_coordinate_m: 100000
+  # Highest speed, m/s (72 km/h; warehouse robots and forklifts move at 1 to 5 m/s).
+  max_speed_mps: 20
+  # Most obstacles in one count or list: the wire's 256 known obstacles per task (and at
+  # most 128 unknown-obstacle entries, so a leg cannot count more from a complete report).
+  max_obstacle_count: 256
+
 engine:
   max_string_length: 64   # longest id or name accepted (the IDL bound)
   remembered_tasks: 4096  # ended tasks kept in memory to recognise replays cheaply

@@ -164,6 +164,35 @@ TEST(ServiceConfigTest, BadPredictorSettingsNameTheField) {
   }
 }
 
+TEST(ServiceConfigTest, PlausibilityBoundsAreReadAndCheckedAgainstTheirCeilings) {
+  const ServiceConfig example = load_service_config(PUNCTUAL_EXAMPLE_CONFIG);
+  EXPECT_DOUBLE_EQ(example.engine.plausibility.max_time_s, 1e6);
+  EXPECT_DOUBLE_EQ(example.engine.plausibility.max_abs_coordinate_m, 1e5);
+  EXPECT_DOUBLE_EQ(example.engine.plausibility.max_speed_mps, 20.0);
+  EXPECT_EQ(example.engine.plausibility.max_obstacle_count, 256);
+  const ServiceConfig c = parse_service_config(
+      "plausibility: {max_time_s: 2e6, max_abs_coordinate_m: 5000, max_speed_mps: 3, "
+      "max_obstacle_count: 100}");
+  validate_config(c);
+  EXPECT_DOUBLE_EQ(c.engine.plausibility.max_time_s, 2e6);
+  EXPECT_DOUBLE_EQ(c.engine.plausibility.max_abs_coordinate_m, 5000.0);
+  EXPECT_DOUBLE_EQ(c.engine.plausibility.max_speed_mps, 3.0);
+  EXPECT_EQ(c.engine.plausibility.max_obstacle_count, 100);
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"plausibility: {max_time_s: 1e12}", "plausibility.max_time_s: must be > 0 and <= 1e+09, got 1e+12"},
+      {"plausibility: {max_time_s: 0}", "plausibility.max_time_s"},
+      {"plausibility: {max_speed_mps: fast}", "plausibility.max_speed_mps"},
+      {"plausibility: {max_abs_coordinate_m: -1}", "plausibility.max_abs_coordinate_m"},
+      {"plausibility: {max_obstacle_count: 0}", "plausibility.max_obstacle_count"},
+      {"plausibility: {max_time: 3}", "plausibility.max_time"},
+  };
+  for (const auto& [yaml, field] : cases) {
+    SCOPED_TRACE(yaml);
+    const std::string error = error_of(yaml);
+    EXPECT_NE(error.find(field), std::string::npos) << error;
+  }
+}
+
 TEST(ServiceConfigTest, ErrorsNameTheField) {
   EXPECT_NE(error_of("prediction: {min_history: 0}").find("prediction.min_history"),
             std::string::npos);

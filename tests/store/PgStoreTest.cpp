@@ -14,6 +14,7 @@
 
 #include <gtest/gtest.h>
 
+#include <punctual/core/Plausibility.hpp>
 #include <punctual/store/PgHistoryStore.hpp>
 
 #include "PgTestSupport.hpp"
@@ -263,12 +264,45 @@ TYPED_TEST_P(PgStoreTest, CountsStayEqualToTheRows) {
   EXPECT_EQ(store.route_records(a, this->rule_).size(), 3u);
 }
 
+// A row that holds values beyond the ceilings (written before the store checked them, or by
+// hand) never makes a load fail: not its route's statistics or records (it is left out of
+// both), and a station at 1e300 m does not break the distance match of the other routes.
+TYPED_TEST_P(PgStoreTest, AnOutOfRangeRowAlreadyStoredNeverBreaksALoad) {
+  PUNCTUAL_NEED_PG(shared);
+  reset_shared_database();
+  PgHistoryStore store(this->config_for(*shared));
+  const RouteKey r = route("w", at(0, 0), at(10, 0));
+  ASSERT_TRUE(store.add_history(history("good-1", r, 50, 100, 1e9), this->rule_));
+  ASSERT_TRUE(store.add_history(history("good-2", r, 60, 120, 1e9 + 1), this->rule_));
+  shared->query(
+      "INSERT INTO history (task_id, environment_id, route_id, partial_time_s, total_time_s, "
+      "known_obstacle_count, mean_velocity_mps, known_obstacles, started_at) "
+      "SELECT 'poison', environment_id, id, 1e308, 1e308, 0, 1e308, '{}', now() FROM routes");
+  shared->query("UPDATE routes SET record_count = record_count + 1");
+  shared->query(
+      "INSERT INTO routes (environment_id, obstacle_signature, home_name, home_x, home_y, "
+      "goal_name, goal_x, goal_y) VALUES ('w', 'sig-a', '', 1e300, -1e300, '', 1.7e308, 0)");
+
+  const std::optional<RouteStatistics> st = store.route_statistics(r, this->rule_);
+  ASSERT_TRUE(st.has_value());
+  EXPECT_EQ(st->count, 2u);
+  EXPECT_DOUBLE_EQ(st->tat_s, 110.0);
+  EXPECT_EQ(ids(store.route_records(r, this->rule_)),
+            (std::vector<std::string>{"good-1", "good-2"}));
+  // Other routes are still found and made (the distance to 1e300 is never squared).
+  const RouteKey other = route("w", at(-kCeilingCoordinateM, 0), at(kCeilingCoordinateM, 5));
+  ASSERT_TRUE(store.add_history(history("other-1", other, 5, 9, 1e9 + 2), this->rule_));
+  EXPECT_EQ(store.route_statistics(other, this->rule_)->count, 1u);
+  EXPECT_FALSE(store.route_statistics(route("w", at(5, 5), at(6, 6)), this->rule_).has_value());
+}
+
 REGISTER_TYPED_TEST_SUITE_P(PgStoreTest, MigrationsAppliedTwiceAreANoOp,
                             ConcurrentFirstConnectsMigrateOnce,
                             NewerSchemaIsRefusedNamingBothVersions, UnreachableServerIsAStoreError,
                             ReconnectsAndPreparesAgainAfterTheBackendIsKilled,
                             FailedReconnectIsAStoreErrorAndALaterCallRecovers,
-                            FinishTaskRollsBackWhenAStatementFails, CountsStayEqualToTheRows);
+                            FinishTaskRollsBackWhenAStatementFails, CountsStayEqualToTheRows,
+                            AnOutOfRangeRowAlreadyStoredNeverBreaksALoad);
 
 INSTANTIATE_TYPED_TEST_SUITE_P(store_pg, PgStoreTest, ::testing::Types<PgHistoryStore>);
 

@@ -12,6 +12,8 @@
 
 #include <gtest/gtest.h>
 
+#include <punctual/core/Plausibility.hpp>
+
 #include <punctual/core/Auxiliary.hpp>
 #include <punctual/core/Formula.hpp>
 #include <punctual/core/Statistics.hpp>
@@ -1094,6 +1096,59 @@ TYPED_TEST_P(StoreContract, TaskStateNamesRoundTrip) {
   EXPECT_THROW(parse_task_state("done"), std::invalid_argument);
 }
 
+// Whatever passes the store's checks must never make a later load fail: values up to the
+// plausibility ceilings (core Plausibility.hpp) are stored and their statistics computed;
+// beyond them (1e308 s, stations at 1e300 m) they are refused with the field.
+TYPED_TEST_P(StoreContract, ValuesBeyondTheCeilingsAreRefusedAndNeverBreakALoad) {
+  HistoryStore& s = this->store();
+  const MatchingRule& rule = this->rule_;
+  const RouteKey r = base_route();
+  ASSERT_TRUE(s.add_history(history("c1", r, kCeilingTimeS / 2, kCeilingTimeS, 1e9, 2.0), rule));
+  ASSERT_TRUE(s.add_history(history("c2", r, 1.0, kCeilingTimeS, 1e9 + 1, kCeilingSpeedMps), rule));
+  const RouteKey edge = route("w", at(kCeilingCoordinateM, -kCeilingCoordinateM),
+                              at(-kCeilingCoordinateM, kCeilingCoordinateM));
+  ASSERT_TRUE(s.add_history(history("c3", edge, 10, 20, 1e9 + 2), rule));
+  std::optional<RouteStatistics> st = s.route_statistics(r, rule);
+  ASSERT_TRUE(st.has_value());
+  EXPECT_EQ(st->count, 2u);
+  EXPECT_DOUBLE_EQ(st->tat_s, kCeilingTimeS);
+  EXPECT_DOUBLE_EQ(st->pat_s, (kCeilingTimeS / 2 + 1.0) / 2);
+  ASSERT_TRUE(s.route_statistics(edge, rule).has_value());
+
+  auto refused = [&](const HistoryRecord& h, const char* field) {
+    try {
+      s.add_history(h, rule);
+      ADD_FAILURE() << "accepted: " << field;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  };
+  refused(history("t1", r, 50, 1e308, 1e9), "history.total_time_s");
+  refused(history("t2", r, 1e13, 1e13, 1e9), "history.partial_time_s");
+  refused(history("t3", r, 50, 100, 1e9, 1e6), "history.mean_velocity_mps");
+  const RouteKey far = route("w", at(1e300, 0), at(1, 1));
+  refused(history("t4", far, 50, 100, 1e9), "history.route.home");
+  HistoryRecord obstacle = history("t5", r, 50, 100, 1e9);
+  obstacle.known_obstacles.push_back(Point{0.0, 1e300});
+  refused(obstacle, "history.known_obstacles");
+  EXPECT_THROW(s.route_statistics(far, rule), std::invalid_argument);
+  EXPECT_THROW(s.route_records(far, rule), std::invalid_argument);
+  EXPECT_THROW(s.start_task(started("t6", r, 1e9, 1e308)), std::invalid_argument);
+  EXPECT_THROW(s.start_task(started("t7", far, 1e9)), std::invalid_argument);
+  AuxiliaryRecord a = auxiliary("a1", "w", r.home, r.goal, 1e9, 1, 1e308);
+  EXPECT_THROW(s.add_auxiliary(a, rule), std::invalid_argument);
+  TaskResult res = result_of(started("t8", r, 1e9), 50, 100);
+  res.total_time_s = 1e308;
+  EXPECT_THROW(s.finish_task(res, Bookkeeping{}, rule), std::invalid_argument);
+
+  // The route still loads, unchanged.
+  st = s.route_statistics(r, rule);
+  ASSERT_TRUE(st.has_value());
+  EXPECT_EQ(st->count, 2u);
+  EXPECT_EQ(s.route_records(r, rule).size(), 2u);
+  EXPECT_EQ(s.history_size("w"), 3);
+}
+
 REGISTER_TYPED_TEST_SUITE_P(StoreContract, UnknownEnvironmentIsMadeOnFirstUseWithDefaults,
                             PutEnvironmentCreatesAndUpdates, StatisticsAgreeWithCore,
                             StatisticsOfOneRecordHaveZeroDeviation, NamedStationsMatchByNameOnly,
@@ -1114,7 +1169,8 @@ REGISTER_TYPED_TEST_SUITE_P(StoreContract, UnknownEnvironmentIsMadeOnFirstUseWit
                             FinishTaskWritesRecordAndStateTogether, FinishingAnUnknownTaskRecordsIt,
                             OpenTasksAbandonAndSummary, ConcurrentWritersAreSerialised,
                             MalformedInputIsRejected, ATaskKeepsTheHistorySnapshotItStartedWith,
-                            TaskStateNamesRoundTrip);
+                            TaskStateNamesRoundTrip,
+                            ValuesBeyondTheCeilingsAreRefusedAndNeverBreakALoad);
 
 #ifdef PUNCTUAL_STORE_CONTRACT_PG
 INSTANTIATE_TYPED_TEST_SUITE_P(store_pg, StoreContract, ::testing::Types<PgFactory>);

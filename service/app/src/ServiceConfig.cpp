@@ -15,6 +15,7 @@
 #include <punctual/core/Auxiliary.hpp>
 #include <punctual/core/Formula.hpp>
 #include <punctual/core/Matching.hpp>
+#include <punctual/core/Plausibility.hpp>
 #include <punctual/core/Predictors.hpp>
 
 namespace punctual {
@@ -239,7 +240,7 @@ ServiceConfig parse_checked(const std::string& yaml_text, const std::string& bas
   if (!root || root.IsNull()) return c;
   check_keys(root, "",
              {"database", "store", "dds", "prediction", "probability", "early_warning",
-              "matching", "environments", "logging", "engine"});
+              "matching", "plausibility", "environments", "logging", "engine"});
 
   if (const YAML::Node db = root["database"]) {
     check_keys(db, "database",
@@ -355,6 +356,15 @@ ServiceConfig parse_checked(const std::string& yaml_text, const std::string& bas
   if (const YAML::Node m = root["matching"]) {
     check_keys(m, "matching", {"tolerance_m"});
     read(m, "tolerance_m", "matching", c.engine.matching.tolerance_m, "a number of metres");
+  }
+  if (const YAML::Node pl = root["plausibility"]) {
+    check_keys(pl, "plausibility",
+               {"max_time_s", "max_abs_coordinate_m", "max_speed_mps", "max_obstacle_count"});
+    PlausibilityBounds& b = c.engine.plausibility;
+    read(pl, "max_time_s", "plausibility", b.max_time_s, "a number of seconds");
+    read(pl, "max_abs_coordinate_m", "plausibility", b.max_abs_coordinate_m, "a number of metres");
+    read(pl, "max_speed_mps", "plausibility", b.max_speed_mps, "a number of m/s");
+    read(pl, "max_obstacle_count", "plausibility", b.max_obstacle_count, "a whole number");
   }
   if (const YAML::Node l = root["logging"]) {
     check_keys(l, "logging", {"level"});
@@ -498,6 +508,7 @@ void validate_config(const ServiceConfig& c) {
   validate_rule(c.engine.matching);      // names its field "matching.tolerance_m"
   validate_probability_config(c.engine.probability);  // names "probability.*"
   validate_early_warning(c.engine.early_warning);     // names "early_warning.*"
+  validate_bounds(c.engine.plausibility, "plausibility.");
   if (c.engine.predictor == PredictorKind::MissProbability &&
       c.engine.prediction.min_history < 2) {
     fail("prediction.min_history",

@@ -21,12 +21,28 @@ using namespace store_detail;
 
 namespace {
 
+// The plausibility ceilings (core Plausibility.hpp) as SQL literals.
+const std::string kSqlCeilingCoordinate = "1e8::float8";
+const std::string kSqlCeilingTime = "1e9::float8";
+const std::string kSqlCeilingSpeed = "1e4::float8";
+
+// Main-history rows whose values are within the ceilings: every row the store writes. A
+// row beyond them (written before the store checked them, or by hand) is left out of the
+// statistics and the records, so that it can never overflow the aggregates (float8
+// overflow is an error in PostgreSQL) and fail every later load of its route.
+const std::string kHistoryInRange =
+    "h.partial_time_s BETWEEN 0 AND " + kSqlCeilingTime + " AND h.total_time_s BETWEEN 0 AND " +
+    kSqlCeilingTime + " AND h.mean_velocity_mps BETWEEN 0 AND " + kSqlCeilingSpeed;
+
 // pg_advisory_xact_lock key that serialises migrations of one database ("punct" + 1).
 constexpr std::int64_t kMigrationLockKey = 0x70756e637401;
 
 // Station matching (Matching.hpp) in SQL: both named, the names decide; otherwise both
 // need coordinates (a name-only station has NaN ones, and 'NaN' = 'NaN' holds in
-// PostgreSQL) within the tolerance.
+// PostgreSQL) within the tolerance. A stored coordinate beyond the ceiling (a row written
+// before the store checked them) never matches and is never squared: float8 arithmetic
+// that overflows is an error in PostgreSQL (SQLSTATE 22003), which would fail every lookup
+// of the environment. The query's own coordinates are within the ceiling (validated).
 std::string station_match(const std::string& column, const std::string& name,
                           const std::string& x, const std::string& y,
                           const std::string& tolerance) {
@@ -36,6 +52,8 @@ std::string station_match(const std::string& column, const std::string& name,
          "_name = " + name + "::text\n"
          "           WHEN " + x + "::float8 = 'NaN'::float8 OR " + cx +
          " = 'NaN'::float8 THEN false\n"
+         "           WHEN NOT (abs(" + cx + ") <= " + kSqlCeilingCoordinate + " AND abs(" + cy +
+         ") <= " + kSqlCeilingCoordinate + ") THEN false\n"
          "           ELSE sqrt((" + cx + " - " + x + "::float8) * (" + cx + " - " + x +
          "::float8)\n"
          "                   + (" + cy + " - " + y + "::float8) * (" + cy + " - " + y +
@@ -115,10 +133,11 @@ std::vector<Statement> make_statements() {
            avg(mean_velocity_mps),
            coalesce(stddev_samp(total_time_s - partial_time_s), 0),
            coalesce(covar_samp(partial_time_s, total_time_s - partial_time_s), 0)
-         FROM history h WHERE h.route_id = ANY($1::int8[]))"},
+         FROM history h WHERE h.route_id = ANY($1::int8[]) AND )" + kHistoryInRange},
       {"route_records", "SELECT " + kHistoryColumns +
                             " FROM history h JOIN routes r ON r.id = h.route_id"
-                            " WHERE h.route_id = ANY($1::int8[]) ORDER BY h.seq"},
+                            " WHERE h.route_id = ANY($1::int8[]) AND " + kHistoryInRange +
+                            " ORDER BY h.seq"},
 
       // Capacity: delete the oldest $2 records and keep the route counts in step.
       {"route_trim", R"(WITH gone AS (

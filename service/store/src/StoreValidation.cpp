@@ -1,49 +1,73 @@
 #include "StoreValidation.hpp"
 
+#include <punctual/core/Plausibility.hpp>
+
 #include <cmath>
 #include <stdexcept>
+#include <optional>
 #include <string>
 
 namespace punctual::store_detail {
 
 namespace {
 
-// Start times beyond this (about the year 5138) cannot be kept to the microsecond in 64 bits
-// comfortably and are surely a unit mistake (milliseconds given as seconds).
-constexpr double kMaxEpochS = 1e11;
+// Values are bounded by the plausibility ceilings (core Plausibility.hpp): the largest any
+// configuration of the service accepts. Within them no aggregate or distance the store
+// computes can overflow (a sum of squares of 1e9 s over a billion rows stays below 1e27).
+const PlausibilityBounds& ceilings() {
+  static const PlausibilityBounds bounds = ceiling_bounds();
+  return bounds;
+}
 
-[[noreturn]] void fail(const std::string& field, const char* what) {
+[[noreturn]] void fail(const std::string& field, const std::string& what) {
   throw std::invalid_argument(field + " " + what);
+}
+
+void check(const std::optional<std::string>& why, const std::string& field) {
+  if (why) fail(field, *why);
 }
 
 void require_finite(double v, const std::string& field) {
   if (!std::isfinite(v)) fail(field, "must be finite");
 }
 
+// A duration in [0, ceiling], seconds.
 void require_non_negative(double v, const std::string& field) {
-  if (!std::isfinite(v) || v < 0.0) fail(field, "must be finite and >= 0");
+  check(check_duration(v, ceilings()), field);
+}
+
+void require_speed(double v, const std::string& field) {
+  check(check_speed(v, ceilings()), field);
 }
 
 void require_count(int v, const std::string& field) {
   if (v < 0) fail(field, "must be >= 0");
+  check(check_count(v, ceilings()), field);
 }
 
 void require_epoch(double v, const std::string& field) {
   if (!std::isfinite(v) || std::fabs(v) > kMaxEpochS) {
-    fail(field, "must be finite seconds since the Unix epoch");
+    fail(field, "must be finite seconds since the Unix epoch, within +-" +
+                    format_number(kMaxEpochS) + ", got " + format_number(v));
   }
 }
 
 void require_points(const std::vector<Point>& points, const std::string& field) {
   for (const Point& p : points) {
     if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m)) fail(field, "must hold finite positions");
+    check(check_position(p, ceilings()), field);
   }
+}
+
+void require_station(const Station& station, const std::string& field) {
+  validate_station(station, field.c_str());
+  if (station.has_position) check(check_position(station.position, ceilings()), field);
 }
 
 void require_route(const RouteKey& route, const std::string& prefix) {
   require_id(route.environment, (prefix + "environment").c_str());
-  validate_station(route.home, (prefix + "home").c_str());
-  validate_station(route.goal, (prefix + "goal").c_str());
+  require_station(route.home, prefix + "home");
+  require_station(route.goal, prefix + "goal");
 }
 
 }  // namespace
@@ -81,7 +105,7 @@ void validate_history_record(const HistoryRecord& record) {
     fail("history.partial_time_s", "must not exceed total_time_s");
   }
   require_count(record.known_obstacle_count, "history.known_obstacle_count");
-  require_non_negative(record.mean_velocity_mps, "history.mean_velocity_mps");
+  require_speed(record.mean_velocity_mps, "history.mean_velocity_mps");
   require_points(record.known_obstacles, "history.known_obstacles");
   require_epoch(record.started_at_s, "history.started_at_s");
 }
@@ -89,10 +113,17 @@ void validate_history_record(const HistoryRecord& record) {
 void validate_auxiliary_record(const AuxiliaryRecord& record) {
   require_id(record.task_id, "auxiliary.task_id");
   require_id(record.environment, "auxiliary.environment");
-  validate_station(record.home, "auxiliary.home");
-  validate_station(record.goal, "auxiliary.goal");
+  require_station(record.home, "auxiliary.home");
+  require_station(record.goal, "auxiliary.goal");
   require_epoch(record.started_at_s, "auxiliary.started_at_s");
   require_finite(record.dif_time_s, "auxiliary.dif_time_s");
+  if (std::fabs(record.dif_time_s) > kCeilingTimeS) {
+    fail("auxiliary.dif_time_s", "must be within +-" + format_number(kCeilingTimeS) +
+                                     " s, got " + format_number(record.dif_time_s));
+  }
+  if (record.dif_obstacles < -kCeilingCount || record.dif_obstacles > kCeilingCount) {
+    fail("auxiliary.dif_obstacles", "must be within +-" + std::to_string(kCeilingCount));
+  }
 }
 
 void validate_started(const TaskStarted& started) {
@@ -103,6 +134,7 @@ void validate_started(const TaskStarted& started) {
   if (!std::isfinite(started.deadline_s) || !(started.deadline_s > 0.0)) {
     fail("task.deadline_s", "must be finite and > 0");
   }
+  require_non_negative(started.deadline_s, "task.deadline_s");
   require_epoch(started.started_at_s, "task.started_at_s");
 }
 
@@ -113,7 +145,7 @@ void validate_goal(const GoalReached& goal) {
   require_count(goal.moving_unknown_outbound, "goal.moving_unknown_outbound");
   require_non_negative(goal.fixed_avoidance_outbound_s, "goal.fixed_avoidance_outbound_s");
   require_non_negative(goal.moving_avoidance_outbound_s, "goal.moving_avoidance_outbound_s");
-  require_non_negative(goal.mean_velocity_outbound_mps, "goal.mean_velocity_outbound_mps");
+  require_speed(goal.mean_velocity_outbound_mps, "goal.mean_velocity_outbound_mps");
 }
 
 void validate_prediction(const Prediction& p) {
@@ -179,6 +211,16 @@ void validate_snapshot(const HistorySnapshot& snapshot) {
 void validate_booking(const TaskResult& result, const Bookkeeping& booking) {
   validate_result(result);
   require_epoch(result.started_at_s, "result.started_at_s");
+  require_route(result.route, "result.route.");
+  require_non_negative(result.deadline_s, "result.deadline_s");
+  require_non_negative(result.partial_time_s, "result.partial_time_s");
+  require_non_negative(result.total_time_s, "result.total_time_s");
+  require_speed(result.mean_velocity_mps, "result.mean_velocity_mps");
+  require_count(result.fixed_unknown_outbound, "result.fixed_unknown_outbound");
+  require_count(result.fixed_unknown_return, "result.fixed_unknown_return");
+  require_count(result.moving_unknown_outbound, "result.moving_unknown_outbound");
+  require_count(result.moving_unknown_return, "result.moving_unknown_return");
+  require_points(result.known_obstacles, "result.known_obstacles");
   if (booking.main_record) {
     validate_history_record(*booking.main_record);
     if (booking.main_record->task_id != result.task_id) {
