@@ -2,6 +2,8 @@
 
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -190,6 +192,152 @@ TEST(StreamAgentTest, BadLinesAreReportedWithTheirNumberAndTheAgentGoesOn) {
   stream.run(more);
   ASSERT_EQ(errors.size(), 4u);
   EXPECT_EQ(errors[3].rfind("line 9: ", 0), 0u) << errors[3];
+}
+
+// A sink that refuses what the wire refuses (as DdsAgentEventWriter does when a value does
+// not fit, or when an event stays undelivered under back-pressure).
+class RefusingSink : public RecordingAgentSink {
+ public:
+  void on_task_started(const TaskStarted& e) override {
+    if (refuse_starts) throw std::runtime_error("dds: write refused; undelivered");
+    RecordingAgentSink::on_task_started(e);
+  }
+  bool refuse_starts = false;
+};
+
+std::string task_line(const std::string& id, const std::string& extra = "") {
+  return R"({"type":"task","time":100.0,"task_id":")" + id +
+         R"(","environment":"wh","home":{"name":"dock-1","x":0,"y":0},)"
+         R"("goal":{"x":30.5,"y":12},"deadline_s":95)" + extra + "}";
+}
+
+TEST(StreamAgentTest, ARejectedTaskLineLeavesTheAgentAsItWas) {
+  RefusingSink sink;
+  TaskAgent agent("robot-1", sink);
+  std::vector<std::string> errors;
+  StreamAgent stream(agent, [&](const std::string& m) { errors.push_back(m); });
+  const std::string long_id(100, 'a');
+
+  // Refused by the agent itself: a task id longer than the wire's 64 characters, a
+  // deadline of 1e13 s, a start time in milliseconds, a station at 1e300 m, 300 known
+  // obstacles (the wire carries 256), an over-long signature.
+  std::string many;
+  for (int i = 0; i < 300; ++i) many += std::string(i ? "," : "") + R"({"x":1,"y":2})";
+  const std::vector<std::pair<std::string, std::string>> refused = {
+      {task_line(long_id), "task_id: is 100 characters long, more than 64"},
+      {R"({"type":"task","time":100.0,"task_id":"t","environment":"wh","home":{"x":0,"y":0},)"
+       R"("goal":{"x":1,"y":1},"deadline_s":1e13})",
+       "deadline_s: must be <= 1000000 s, got 1e+13"},
+      {R"({"type":"task","time":1.7e12,"task_id":"t","environment":"wh","home":{"x":0,"y":0},)"
+       R"("goal":{"x":1,"y":1},"deadline_s":10})",
+       "started_at_s: must be <= 1e+11 s since the Unix epoch, got 1.7e+12"},
+      {R"({"type":"task","time":100.0,"task_id":"t","environment":"wh","home":{"x":0,"y":0},)"
+       R"("goal":{"x":1e300,"y":1},"deadline_s":10})",
+       "route.goal: coordinates must be within +-100000 m, got (1e+300, 1)"},
+      {task_line("t", R"(,"known_obstacles":[)" + many + "]"),
+       "known_obstacles: must be <= 256, got 300"},
+      {task_line("t", R"(,"obstacle_signature":")" + std::string(40, 's') + "\""),
+       "route.obstacle_signature: is 40 characters long, more than 32"},
+  };
+  std::size_t n = 0;
+  for (const auto& [line, reason] : refused) {
+    SCOPED_TRACE(line.substr(0, 80));
+    EXPECT_FALSE(stream.apply_line(line, ++n));
+    ASSERT_EQ(errors.size(), n);
+    EXPECT_NE(errors.back().find(reason), std::string::npos) << errors.back();
+    EXPECT_EQ(agent.state(), TaskAgent::State::Idle);
+    EXPECT_FALSE(agent.assignment().has_value());
+  }
+  // Refused by the sink (the wire): nothing changes either.
+  sink.refuse_starts = true;
+  EXPECT_FALSE(stream.apply_line(task_line("t-2"), ++n));
+  EXPECT_EQ(agent.state(), TaskAgent::State::Idle);
+  EXPECT_FALSE(agent.assignment().has_value());
+
+  // A valid pose, goal and finish after the refused lines publish nothing for them.
+  EXPECT_FALSE(stream.apply_line(R"({"type":"pose","time":110,"x":5,"y":0})", ++n));
+  EXPECT_FALSE(stream.apply_line(R"({"type":"status","time":130,"status":"goal_reached"})", ++n));
+  EXPECT_FALSE(stream.apply_line(R"({"type":"status","time":160,"status":"home_reached"})", ++n));
+  EXPECT_TRUE(sink.events.empty());
+  EXPECT_EQ(stream.stats().errors, n);
+
+  // And the next good task runs.
+  sink.refuse_starts = false;
+  EXPECT_TRUE(stream.apply_line(task_line("t-3"), ++n));
+  EXPECT_TRUE(stream.apply_line(R"({"type":"pose","time":110,"x":5,"y":0})", ++n));
+  ASSERT_EQ(sink.all<TaskStarted>().size(), 1u);
+  EXPECT_EQ(sink.all<TaskStarted>()[0].task_id, "t-3");
+  ASSERT_EQ(sink.all<TaskProgress>().size(), 1u);
+  EXPECT_EQ(sink.all<TaskProgress>()[0].task_id, "t-3");
+}
+
+TEST(StreamAgentTest, ImplausibleLinesInATaskAreRefusedAndTheTaskGoesOn) {
+  RecordingAgentSink sink;
+  TaskAgent agent("robot-1", sink);
+  std::vector<std::string> errors;
+  StreamAgent stream(agent, [&](const std::string& m) { errors.push_back(m); });
+  std::size_t n = 0;
+  ASSERT_TRUE(stream.apply_line(task_line("t-1"), ++n));
+  const std::vector<std::pair<std::string, std::string>> refused = {
+      {R"({"type":"pose","time":110,"x":1e300,"y":0})", "pose: coordinates must be within"},
+      {R"({"type":"pose","time":110,"x":1,"y":0,"velocity":300})",
+       "velocity_mps: must be <= 20 m/s, got 300"},
+      {R"({"type":"obstacle","time":110,"id":1,"moving":false,"x":0,"y":-1e200})",
+       "position: coordinates must be within"},
+      {R"({"type":"obstacle","time":110,"id":1,"moving":false,"avoidance_time_s":1e13})",
+       "avoidance_time_s: must be <= 1000000 s, got 1e+13"},
+      {R"({"type":"status","time":1e13,"status":"goal_reached"})",
+       "cet_s: must be <= 1000000 s"},
+  };
+  for (const auto& [line, reason] : refused) {
+    SCOPED_TRACE(line);
+    EXPECT_FALSE(stream.apply_line(line, ++n));
+    EXPECT_NE(errors.back().find(reason), std::string::npos) << errors.back();
+    EXPECT_EQ(agent.state(), TaskAgent::State::Outbound);
+  }
+  EXPECT_EQ(sink.events.size(), 1u);  // the start only
+  EXPECT_TRUE(agent.account().obstacles.empty());
+  EXPECT_TRUE(stream.apply_line(R"({"type":"pose","time":110,"x":5,"y":0})", ++n));
+  EXPECT_TRUE(stream.apply_line(R"({"type":"status","time":130,"status":"goal_reached"})", ++n));
+  EXPECT_TRUE(stream.apply_line(R"({"type":"status","time":160,"status":"home_reached"})", ++n));
+  const auto f = sink.all<TaskFinished>();
+  ASSERT_EQ(f.size(), 1u);
+  EXPECT_DOUBLE_EQ(f[0].total_time_s, 60.0);
+}
+
+TEST(StreamAgentTest, TheObstacleOverTheWireLimitIsRefusedAndTheTaskStaysUsable) {
+  RecordingAgentSink sink;
+  TaskAgent agent("robot-1", sink);
+  std::vector<std::string> errors;
+  StreamAgent stream(agent, [&](const std::string& m) { errors.push_back(m); });
+  std::size_t n = 0;
+  ASSERT_TRUE(stream.apply_line(task_line("t-1"), ++n));
+  auto obstacle = [](int id, double avoidance_s) {
+    return R"({"type":"obstacle","time":110,"id":)" + std::to_string(id) +
+           R"(,"moving":false,"x":1,"y":1,"avoidance_time_s":)" + std::to_string(avoidance_s) +
+           "}";
+  };
+  for (int id = 0; id < 128; ++id) ASSERT_TRUE(stream.apply_line(obstacle(id, 1.0), ++n));
+  EXPECT_FALSE(stream.apply_line(obstacle(500, 1.0), ++n));
+  EXPECT_NE(errors.back().find("obstacle id 500: the task already has 128 unknown-obstacle "
+                               "entries, the wire limit"),
+            std::string::npos)
+      << errors.back();
+  EXPECT_EQ(agent.account().obstacles.size(), 128u);
+  // An obstacle already counted is still updated, and poses still go out.
+  EXPECT_TRUE(stream.apply_line(obstacle(5, 3.0), ++n));
+  EXPECT_TRUE(stream.apply_line(R"({"type":"pose","time":111,"x":5,"y":0})", ++n));
+  ASSERT_EQ(sink.all<TaskProgress>().size(), 1u);
+  EXPECT_EQ(sink.all<TaskProgress>()[0].obstacles.size(), 128u);
+  EXPECT_TRUE(stream.apply_line(R"({"type":"status","time":130,"status":"goal_reached"})", ++n));
+  // At the goal the way back has its own entries, within the same limit per task.
+  EXPECT_FALSE(stream.apply_line(obstacle(1, 1.0), ++n));
+  EXPECT_TRUE(stream.apply_line(R"({"type":"status","time":160,"status":"home_reached"})", ++n));
+  const auto f = sink.all<TaskFinished>();
+  ASSERT_EQ(f.size(), 1u);
+  EXPECT_EQ(f[0].fixed_unknown_outbound, 128);
+  EXPECT_EQ(f[0].fixed_unknown_return, 0);
+  EXPECT_EQ(errors.size(), 2u);
 }
 
 TEST(StreamAgentTest, ExampleFileRunsCleanly) {

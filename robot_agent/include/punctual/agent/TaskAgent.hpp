@@ -27,6 +27,11 @@
 /// carried over from the way out). Entries of the way out no longer change after
 /// goal_reached, so TaskFinished repeats what GoalReached said about the way out.
 ///
+/// A rejected call changes nothing: a malformed or implausible value (core
+/// Plausibility.hpp), a value over a wire limit (ids and names 64 characters, the signature
+/// 32, 256 known obstacles, 128 unknown-obstacle entries per task), an invalid transition,
+/// or a sink that refuses the event (the wire) all leave the agent as it was.
+///
 /// Not thread-safe: call it from one thread (the robot's control loop).
 
 #include <cstdint>
@@ -36,6 +41,7 @@
 #include <vector>
 
 #include <punctual/core/Messages.hpp>
+#include <punctual/core/Plausibility.hpp>
 #include <punctual/core/Types.hpp>
 
 namespace punctual {
@@ -82,9 +88,10 @@ class TaskAgent {
   /// Where the agent is.
   enum class State : std::uint8_t { Idle, Outbound, AtGoal, Return, Done };
 
-  /// @param robot_id the robot's id, non-empty; sent with every event
+  /// @param robot_id the robot's id, non-empty, at most 64 characters (the wire's limit)
   /// @param sink receives the events; must outlive the agent
-  TaskAgent(std::string robot_id, AgentEventSink& sink);
+  /// @param bounds physical plausibility of what it publishes (core Plausibility.hpp)
+  TaskAgent(std::string robot_id, AgentEventSink& sink, PlausibilityBounds bounds = {});
 
   /// Starts a task: emits TaskStarted. Allowed when Idle or Done.
   /// An empty route.obstacle_signature is filled from known_obstacles.
@@ -141,6 +148,13 @@ class TaskAgent {
   const std::optional<TaskAssignment>& assignment() const { return assignment_; }
 
  private:
+  // Runs `body`; when it throws (a refused value, a refused publication), the agent is put
+  // back as it was, so a rejected call changes nothing.
+  template <typename Body>
+  void atomically(Body&& body);
+  // Refuses an event with an implausible value (field: reason), then hands it to the sink.
+  template <typename Event, typename Publish>
+  void publish(const Event& event, Publish&& to_sink);
   void require(bool allowed, const char* action) const;
   void advance_clock(double now_s);
   void finish(EndReason end, double now_s);
@@ -149,6 +163,7 @@ class TaskAgent {
 
   std::string robot_id_;
   AgentEventSink& sink_;
+  PlausibilityBounds bounds_;
   State state_ = State::Idle;
   std::optional<TaskAssignment> assignment_;
   TaskAccount account_;
