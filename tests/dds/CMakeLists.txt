@@ -35,6 +35,13 @@ punctual_add_dds_test(punctual_dds_unit_tests
   LABELS unit
 )
 
+punctual_add_dds_test(punctual_dds_wire_limits_tests
+  SOURCES WireLimitsTest.cpp TestSupport.cpp
+  LIBS punctual::dds punctual::engine punctual::store
+  LABELS integration
+  DEFINITIONS PUNCTUAL_QOS_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/punctual_profiles.xml"
+)
+
 punctual_add_dds_test(punctual_dds_integration_tests
   SOURCES LoopbackTest.cpp LossyWireTest.cpp ProfilesTest.cpp InteropTest.cpp TestSupport.cpp
   LIBS punctual::dds

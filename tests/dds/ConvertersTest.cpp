@@ -22,11 +22,12 @@ namespace {
 
 using namespace punctual::test;
 
-// Serialises with the generated type support, as the DataWriter does, and back.
+// Serialises with the generated type support, as the DataWriter does (a payload of the
+// sample's own size: the IDL's strings and sequences are unbounded), and back.
 template <typename Support, typename Wire>
 Wire through_cdr(Wire& wire) {
   Support support;
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(support.m_typeSize);
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(support.getSerializedSizeProvider(&wire)());
   EXPECT_TRUE(support.serialize(&wire, &payload));
   Wire out;
   EXPECT_TRUE(support.deserialize(&payload, &out));
@@ -51,7 +52,7 @@ TEST(Converters, ANameOnlyStationTravelsWithNaNCoordinates) {
   const msg::TaskStarted wire = dds::to_idl(in);
   EXPECT_TRUE(std::isnan(wire.route().home_station().position().x_m()));
   EXPECT_TRUE(std::isnan(wire.route().home_station().position().y_m()));
-  EXPECT_EQ(wire.route().home_station().name().to_string(), "dock-1");
+  EXPECT_EQ(wire.route().home_station().name(), "dock-1");
   const TaskStarted back = round_trip<msg::TaskStartedPubSubType>(in);
   EXPECT_FALSE(back.route.home.has_position);
   EXPECT_EQ(back.route.home.name, "dock-1");
@@ -140,7 +141,7 @@ TEST(Converters, EveryEnumeratorRoundTrips) {
   }
 }
 
-TEST(Converters, LargestSampleFitsTheTypeSize) {
+TEST(Converters, TheLargestSampleWithinTheWireLimitsRoundTrips) {
   TaskStarted in = sample_task_started(std::string(dds::kMaxIdLength, 'r'),
                                        std::string(dds::kMaxIdLength, 't'));
   in.route.environment = std::string(dds::kMaxNameLength, 'e');
@@ -201,6 +202,44 @@ TEST(Converters, StringAtTheBoundIsAccepted) {
 TEST(Converters, EmbeddedNulIsRejected) {
   TaskFinished finished = sample_finished(std::string("robot\0-7", 8));
   expect_rejected(finished, "TaskFinished.robot_id");
+}
+
+// What another vendor's writer may send over the limits arrives whole (the IDL is
+// unbounded: nothing is cut), and from_idl rejects it naming the field, never truncating.
+TEST(Converters, OverTheLimitFromTheWireIsRejectedNotCut) {
+  auto rejected = [](auto wire, const std::string& text) {
+    try {
+      (void)dds::from_idl(wire);
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
+    }
+  };
+  msg::TaskStarted started = dds::to_idl(sample_task_started());
+  started.task_id(std::string(100, 'a'));
+  msg::TaskStarted back = through_cdr<msg::TaskStartedPubSubType>(started);
+  EXPECT_EQ(back.task_id().size(), 100u);
+  rejected(back, "TaskStarted.task_id: 100 characters, the wire limit is 64");
+  started = dds::to_idl(sample_task_started());
+  started.route().obstacle_signature(std::string(33, 's'));
+  rejected(started, "TaskStarted.route.obstacle_signature: 33 characters, the wire limit is 32");
+  started = dds::to_idl(sample_task_started());
+  started.route().goal_station().name(std::string(65, 'g'));
+  rejected(started, "TaskStarted.route.goal.name: 65 characters");
+  started = dds::to_idl(sample_task_started());
+  started.known_obstacles().assign(300, msg::Point{});
+  back = through_cdr<msg::TaskStartedPubSubType>(started);
+  EXPECT_EQ(back.known_obstacles().size(), 300u);
+  rejected(back, "TaskStarted.known_obstacles: 300 elements, the wire limit is 256");
+  msg::TaskProgress progress = dds::to_idl(sample_progress());
+  progress.obstacles().assign(129, progress.obstacles().at(0));
+  rejected(progress, "TaskProgress.obstacles: 129 elements, the wire limit is 128");
+  msg::TaskFinished finished = dds::to_idl(sample_finished());
+  finished.robot_id(std::string(65, 'r'));
+  rejected(finished, "TaskFinished.robot_id: 65 characters");
+  msg::EstimateRequest request;
+  request.request_id(std::string(70, 'q'));
+  rejected(request, "EstimateRequest.request_id: 70 characters");
 }
 
 TEST(Converters, SequencesOverTheBoundAreRejected) {

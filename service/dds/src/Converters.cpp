@@ -12,23 +12,29 @@
 namespace punctual::dds {
 namespace {
 
-// The generated fixed strings truncate silently: check first and name the field.
-template <std::size_t N>
-void put_string(eprosima::fastrtps::fixed_string<N>& out, const std::string& in,
-                const char* field) {
-  if (in.size() > N) {
-    throw std::invalid_argument(std::string(field) + ": " + std::to_string(in.size()) +
-                                " characters, the wire limit is " + std::to_string(N));
+// The IDL's strings are unbounded so that a reader sees a sample's real length (a bounded
+// string is cut silently by the generated code); the wire limit is checked here, on both
+// sides, naming the field.
+void check_string(const std::string& value, const char* field, std::size_t limit) {
+  if (value.size() > limit) {
+    throw std::invalid_argument(std::string(field) + ": " + std::to_string(value.size()) +
+                                " characters, the wire limit is " + std::to_string(limit));
   }
-  if (in.find('\0') != std::string::npos) {
+  if (value.find('\0') != std::string::npos) {
     throw std::invalid_argument(std::string(field) + ": contains a NUL character");
   }
+}
+
+void put_string(std::string& out, const std::string& in, const char* field,
+                std::size_t limit = kMaxIdLength) {
+  check_string(in, field, limit);
   out = in;
 }
 
-template <std::size_t N>
-std::string get_string(const eprosima::fastrtps::fixed_string<N>& in) {
-  return in.to_string();
+std::string get_string(const std::string& in, const std::string& field,
+                       std::size_t limit = kMaxIdLength) {
+  check_string(in, field.c_str(), limit);
+  return in;
 }
 
 void check_length(std::size_t size, std::size_t bound, const char* field) {
@@ -72,9 +78,9 @@ msg::Station to_idl_station(const Station& s, const char* field) {
   return out;
 }
 
-Station from_idl_station(const msg::Station& s) {
+Station from_idl_station(const msg::Station& s, const std::string& field) {
   Station out;
-  out.name = get_string(s.name());
+  out.name = get_string(s.name(), field);
   const Point p = from_idl_point(s.position());
   if (std::isnan(p.x_m) && std::isnan(p.y_m)) {
     // Name only (a station without a name either is refused by the input checks).
@@ -91,16 +97,17 @@ msg::RouteKey to_idl_route(const RouteKey& r, const std::string& owner) {
   out.home_station(to_idl_station(r.home, (owner + ".route.home.name").c_str()));
   out.goal_station(to_idl_station(r.goal, (owner + ".route.goal.name").c_str()));
   put_string(out.obstacle_signature(), r.obstacle_signature,
-             (owner + ".route.obstacle_signature").c_str());
+             (owner + ".route.obstacle_signature").c_str(), kMaxSignatureLength);
   return out;
 }
 
-RouteKey from_idl_route(const msg::RouteKey& r) {
+RouteKey from_idl_route(const msg::RouteKey& r, const std::string& owner) {
   RouteKey out;
-  out.environment = get_string(r.environment());
-  out.home = from_idl_station(r.home_station());
-  out.goal = from_idl_station(r.goal_station());
-  out.obstacle_signature = get_string(r.obstacle_signature());
+  out.environment = get_string(r.environment(), owner + ".route.environment");
+  out.home = from_idl_station(r.home_station(), owner + ".route.home.name");
+  out.goal = from_idl_station(r.goal_station(), owner + ".route.goal.name");
+  out.obstacle_signature = get_string(r.obstacle_signature(), owner + ".route.obstacle_signature",
+                                      kMaxSignatureLength);
   return out;
 }
 
@@ -258,9 +265,10 @@ msg::TaskStarted to_idl(const TaskStarted& event) {
 
 TaskStarted from_idl(const msg::TaskStarted& event) {
   TaskStarted out;
-  out.robot_id = get_string(event.robot_id());
-  out.task_id = get_string(event.task_id());
-  out.route = from_idl_route(event.route());
+  out.robot_id = get_string(event.robot_id(), "TaskStarted.robot_id");
+  out.task_id = get_string(event.task_id(), "TaskStarted.task_id");
+  out.route = from_idl_route(event.route(), "TaskStarted");
+  check_length(event.known_obstacles().size(), kMaxKnownObstacles, "TaskStarted.known_obstacles");
   out.known_obstacles.reserve(event.known_obstacles().size());
   for (const msg::Point& p : event.known_obstacles()) out.known_obstacles.push_back(from_idl_point(p));
   out.deadline_s = event.deadline_s();
@@ -294,14 +302,15 @@ msg::TaskProgress to_idl(const TaskProgress& event) {
 
 TaskProgress from_idl(const msg::TaskProgress& event) {
   TaskProgress out;
-  out.robot_id = get_string(event.robot_id());
-  out.task_id = get_string(event.task_id());
+  out.robot_id = get_string(event.robot_id(), "TaskProgress.robot_id");
+  out.task_id = get_string(event.task_id(), "TaskProgress.task_id");
   out.pose = from_idl_point(event.pose());
   out.heading_rad = event.heading_rad();
   out.velocity_mps = event.velocity_mps();
   out.leg = from_idl_leg(event.leg(), "TaskProgress.leg");
   out.elapsed_s = event.elapsed_s();
   out.leg_progress = event.leg_progress();
+  check_length(event.obstacles().size(), kMaxUnknownObstacles, "TaskProgress.obstacles");
   out.obstacles.reserve(event.obstacles().size());
   for (const msg::UnknownObstacle& w : event.obstacles()) {
     UnknownObstacle o;
@@ -330,8 +339,8 @@ msg::GoalReached to_idl(const GoalReached& event) {
 
 GoalReached from_idl(const msg::GoalReached& event) {
   GoalReached out;
-  out.robot_id = get_string(event.robot_id());
-  out.task_id = get_string(event.task_id());
+  out.robot_id = get_string(event.robot_id(), "GoalReached.robot_id");
+  out.task_id = get_string(event.task_id(), "GoalReached.task_id");
   out.cet_s = event.cet_s();
   out.fixed_unknown_outbound = event.fixed_unknown_outbound();
   out.moving_unknown_outbound = event.moving_unknown_outbound();
@@ -358,8 +367,8 @@ msg::TaskFinished to_idl(const TaskFinished& event) {
 
 TaskFinished from_idl(const msg::TaskFinished& event) {
   TaskFinished out;
-  out.robot_id = get_string(event.robot_id());
-  out.task_id = get_string(event.task_id());
+  out.robot_id = get_string(event.robot_id(), "TaskFinished.robot_id");
+  out.task_id = get_string(event.task_id(), "TaskFinished.task_id");
   out.partial_time_s = event.partial_time_s();
   out.total_time_s = event.total_time_s();
   out.fixed_unknown_outbound = event.fixed_unknown_outbound();
@@ -408,9 +417,9 @@ msg::Prediction to_idl(const PredictionMessage& message) {
 
 PredictionMessage from_idl(const msg::Prediction& message) {
   PredictionMessage out;
-  out.robot_id = get_string(message.robot_id());
-  out.task_id = get_string(message.task_id());
-  out.environment = get_string(message.environment());
+  out.robot_id = get_string(message.robot_id(), "Prediction.robot_id");
+  out.task_id = get_string(message.task_id(), "Prediction.task_id");
+  out.environment = get_string(message.environment(), "Prediction.environment");
   Prediction& p = out.prediction;
   p.mode = from_idl_mode(message.mode(), "Prediction.mode");
   p.verdict = from_idl_verdict(message.verdict(), "Prediction.verdict");
@@ -457,9 +466,9 @@ msg::EarlyWarning to_idl(const EarlyWarningMessage& message) {
 
 EarlyWarningMessage from_idl(const msg::EarlyWarning& message) {
   EarlyWarningMessage out;
-  out.robot_id = get_string(message.robot_id());
-  out.task_id = get_string(message.task_id());
-  out.environment = get_string(message.environment());
+  out.robot_id = get_string(message.robot_id(), "EarlyWarning.robot_id");
+  out.task_id = get_string(message.task_id(), "EarlyWarning.task_id");
+  out.environment = get_string(message.environment(), "EarlyWarning.environment");
   out.leg = from_idl_leg(message.leg(), "EarlyWarning.leg");
   out.elapsed_s = message.elapsed_s();
   out.deadline_s = message.deadline_s();
@@ -491,9 +500,9 @@ msg::TaskAccepted to_idl(const TaskAcceptedMessage& message) {
 
 TaskAcceptedMessage from_idl(const msg::TaskAccepted& message) {
   TaskAcceptedMessage out;
-  out.robot_id = get_string(message.robot_id());
-  out.task_id = get_string(message.task_id());
-  out.environment = get_string(message.environment());
+  out.robot_id = get_string(message.robot_id(), "TaskAccepted.robot_id");
+  out.task_id = get_string(message.task_id(), "TaskAccepted.task_id");
+  out.environment = get_string(message.environment(), "TaskAccepted.environment");
   out.mode = from_idl_mode(message.mode(), "TaskAccepted.mode");
   out.history_count = message.history_count();
   out.min_history = message.min_history();
@@ -527,9 +536,9 @@ msg::Outcome to_idl(const OutcomeMessage& message) {
 
 OutcomeMessage from_idl(const msg::Outcome& message) {
   OutcomeMessage out;
-  out.robot_id = get_string(message.robot_id());
-  out.task_id = get_string(message.task_id());
-  out.environment = get_string(message.environment());
+  out.robot_id = get_string(message.robot_id(), "Outcome.robot_id");
+  out.task_id = get_string(message.task_id(), "Outcome.task_id");
+  out.environment = get_string(message.environment(), "Outcome.environment");
   out.mode = from_idl_mode(message.mode(), "Outcome.mode");
   out.verdict = from_idl_verdict(message.verdict(), "Outcome.verdict");
   out.deadline_met = message.deadline_met();
@@ -560,7 +569,7 @@ msg::EnvironmentSummary to_idl(const EnvironmentSummary& summary) {
 
 EnvironmentSummary from_idl(const msg::EnvironmentSummary& summary) {
   EnvironmentSummary out;
-  out.environment = get_string(summary.environment());
+  out.environment = get_string(summary.environment(), "EnvironmentSummary.environment");
   out.tasks_started = summary.tasks_started();
   out.tasks_finished = summary.tasks_finished();
   out.predictions = summary.predictions();
@@ -594,7 +603,7 @@ msg::AuxiliaryCommand to_idl(const AuxiliaryCommand& command) {
 
 AuxiliaryCommand from_idl(const msg::AuxiliaryCommand& command) {
   AuxiliaryCommand out;
-  out.environment = get_string(command.environment());
+  out.environment = get_string(command.environment(), "AuxiliaryCommand.environment");
   out.enabled = command.enabled();
   const msg::AuxiliaryCriterion& c = command.criterion();
   out.criterion.kind = from_idl_criterion(c.kind(), "AuxiliaryCommand.criterion.kind");
@@ -615,8 +624,8 @@ msg::EstimateRequest to_idl(const EstimateRequest& request) {
 
 EstimateRequest from_idl(const msg::EstimateRequest& request) {
   EstimateRequest out;
-  out.request_id = get_string(request.request_id());
-  out.route = from_idl_route(request.route());
+  out.request_id = get_string(request.request_id(), "EstimateRequest.request_id");
+  out.route = from_idl_route(request.route(), "EstimateRequest");
   return out;
 }
 
@@ -644,8 +653,8 @@ msg::EstimateReply to_idl(const EstimateReply& reply) {
 
 EstimateReply from_idl(const msg::EstimateReply& reply) {
   EstimateReply out;
-  out.request_id = get_string(reply.request_id());
-  out.route = from_idl_route(reply.route());
+  out.request_id = get_string(reply.request_id(), "EstimateReply.request_id");
+  out.route = from_idl_route(reply.route(), "EstimateReply");
   const msg::RouteStatistics& w = reply.statistics();
   RouteStatistics& s = out.statistics;
   s.count = w.count();

@@ -5,6 +5,8 @@
 
 #include <cstddef>
 
+#include <punctual/core/Plausibility.hpp>
+
 namespace punctual::dds {
 
 // ---- topic names ----------------------------------------------------------------------
@@ -91,16 +93,20 @@ inline constexpr const char* kEndpointProfiles[] = {
     kProfileRequestWriter,   kProfileRequestReader,
 };
 
-// ---- wire bounds (idl/Punctual.idl) ----------------------------------------------------
+// ---- wire limits (idl/README.md) -------------------------------------------------------
+// The IDL's strings and sequences are unbounded so that a reader sees the real length of
+// what arrives; these limits are checked by the converters on both sides (a longer value is
+// refused when written, and rejected with its field when read). They are the core's
+// (Plausibility.hpp), which the robot agent checks before publishing.
 /// Longest task, robot or request id, characters.
-inline constexpr std::size_t kMaxIdLength = 64;
+inline constexpr std::size_t kMaxIdLength = kWireMaxIdLength;
 /// Longest environment id or station name, characters.
-inline constexpr std::size_t kMaxNameLength = 64;
+inline constexpr std::size_t kMaxNameLength = kWireMaxIdLength;
 /// Longest known-obstacle signature, characters.
-inline constexpr std::size_t kMaxSignatureLength = 32;
+inline constexpr std::size_t kMaxSignatureLength = kWireMaxSignatureLength;
 /// Most known obstacles in a TaskStarted.
-inline constexpr std::size_t kMaxKnownObstacles = 256;
+inline constexpr std::size_t kMaxKnownObstacles = kWireMaxKnownObstacles;
 /// Most unknown-obstacle entries (one per obstacle and leg) in a TaskProgress.
-inline constexpr std::size_t kMaxUnknownObstacles = 128;
+inline constexpr std::size_t kMaxUnknownObstacles = kWireMaxUnknownObstacles;
 
 }  // namespace punctual::dds
