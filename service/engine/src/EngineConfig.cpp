@@ -136,10 +136,11 @@ void validate_config(const EngineConfig& config) {
     }
     validate_setting(setting, "engine.auxiliary." + environment);
   }
+  validate_bounds(config.plausibility, "engine.plausibility.");
   if (config.max_string_length == 0 || config.max_string_length > kWireStringBound) {
     throw std::invalid_argument("engine.max_string_length: must be within 1.." +
                                 std::to_string(kWireStringBound) +
-                                " (the wire's string bound, idl/Punctual.idl), got " +
+                                " (the wire limit of ids, idl/README.md), got " +
                                 std::to_string(config.max_string_length));
   }
   if (config.remembered_tasks == 0) {

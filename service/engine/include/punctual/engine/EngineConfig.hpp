@@ -10,6 +10,7 @@
 #include <punctual/core/Auxiliary.hpp>
 #include <punctual/core/Formula.hpp>
 #include <punctual/core/Matching.hpp>
+#include <punctual/core/Plausibility.hpp>
 #include <punctual/core/Predictors.hpp>
 
 namespace punctual {
@@ -58,9 +59,9 @@ struct EarlyWarningConfig {
   double min_interval_s = 1.0;
 };
 
-/// Longest string the wire carries (the bound of every id and name in idl/Punctual.idl),
-/// characters.
-inline constexpr std::size_t kWireStringBound = 64;
+/// Longest id or name the wire accepts (checked by the DDS converters; idl/README.md,
+/// "Wire limits"), characters.
+inline constexpr std::size_t kWireStringBound = kWireMaxIdLength;
 
 /// Everything the engine needs besides its store and its output.
 struct EngineConfig {
@@ -78,6 +79,9 @@ struct EngineConfig {
   EarlyWarningConfig early_warning;
   /// Auxiliary setting per environment id; an environment not listed has the mechanism off.
   std::map<std::string, AuxiliarySetting> auxiliary;
+  /// Physical bounds of reported times (s), coordinates (m), speeds (m/s) and obstacle
+  /// counts; a finite value beyond them is rejected at the wire like a NaN.
+  PlausibilityBounds plausibility;
   /// Longest accepted id or name, characters; at most kWireStringBound.
   std::size_t max_string_length = 64;
   /// Ids of the configured environments. A TaskStarted or AuxiliaryCommand naming another
