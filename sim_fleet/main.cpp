@@ -17,12 +17,25 @@ int main(int argc, char** argv) {
   punctual::sim::RunConfig config;
   CLI::App app{"punctual-sim: the simulated warehouse (Box2D) for Punctual"};
   app.add_option("scenario", config.scenario, "scenario file, or a shipped name (paper_c1, ...)")->required();
-  app.add_option("-n,--tasks", config.tasks, "tasks to run in total");
-  app.add_option("-s,--seed", config.seed, "random seed");
+  // A signed type: CLI11 would wrap "-n -5" into an unsigned count of 2^64 - 5.
+  long long tasks = static_cast<long long>(config.tasks);
+  app.add_option("-n,--tasks", tasks, "tasks to run in total")
+      ->check(CLI::Range(1LL, static_cast<long long>(punctual::sim::kMaxTasks)))
+      ->capture_default_str();
+  app.add_option("-s,--seed", config.seed, "random seed (0 to 2^64 - 1)")->capture_default_str();
   app.add_option("-o,--output", config.output, "results file (default: standard output)");
-  app.add_option("-f,--format", config.format, "csv or jsonl");
+  app.add_option("-f,--format", config.format,
+                 "auto (text lines on a terminal, CSV into a file or a pipe), csv, jsonl or text")
+      ->check(CLI::IsMember({"auto", "csv", "jsonl", "text"}))
+      ->capture_default_str();
   app.add_option("--svg", config.svg, "write an SVG picture of the world here");
-  app.add_option("--max-sim-hours", config.max_sim_hours, "stop after this much simulated time");
+  app.add_option("--max-sim-hours", config.max_sim_hours, "stop after this much simulated time")
+      ->check(CLI::Range(1e-6, 1e6))
+      ->capture_default_str();
+  app.add_option("--stuck-after", config.stuck_after_s,
+                 "stop the run when a robot comes no closer to its goal or home for this many "
+                 "simulated seconds (default: the scenario's tasks.stuck_after_s, 1800)")
+      ->check(CLI::Range(1.0, 864000.0));
   app.add_flag("!--no-progress", config.progress, "no progress line");
   app.add_flag("--fleet-known", config.fleet_known,
                "robots share their poses: fleet-mates are not counted as unknown obstacles");
@@ -34,7 +47,8 @@ int main(int argc, char** argv) {
       ->excludes(f_in);
   app.add_option("--service-config", config.service_config,
                  "punctual-service YAML: where the service is (dds), the in-process engine's settings");
-  app.add_option("--domain", config.domain, "DDS domain id of the service")->check(CLI::Range(0, 232));
+  app.add_option("--domain", config.domain, "DDS domain id of the service (default: the service config's, 0)")
+      ->check(CLI::Range(0, 232));
   app.add_option("--partition", config.partition, "DDS partition of the service");
   app.add_option("--qos-profiles", config.qos_profiles, "Fast DDS QoS profiles XML file");
   app.add_option("--participant-profile", config.participant_profile, "DDS participant profile");
@@ -42,17 +56,24 @@ int main(int argc, char** argv) {
   app.add_option("--security-identity", config.security_identity, "DDS Security: this participant's name in it")
       ->capture_default_str();
   app.add_option("--min-history", config.min_history, "in-process engine: records before PREDICTION mode");
-  app.add_option("--action", config.action, "on a predicted MISS: log, cancel or reassign");
+  app.add_option("--action", config.action, "on a predicted MISS: log, cancel or reassign")
+      ->check(CLI::IsMember({"log", "cancel", "reassign"}))
+      ->capture_default_str();
   app.add_option("--deadline", config.deadline,
                  "deadline policy: fixed:S, uniform:MIN:MAX or tat:OFF_MIN:OFF_MAX[:MIN_HISTORY[:FALLBACK]] "
                  "(default: the scenario's)");
   app.add_option("--run-id", config.run_id,
                  "prefix of every task id (default over the full stack: a wall-clock stamp)");
   app.add_option("--service-timeout", config.service_timeout_s,
-                 "longest wait for one answer of the service, seconds");
+                 "longest wait for one answer of the service, seconds")
+      ->check(CLI::Range(0.001, 86400.0))
+      ->capture_default_str();
   app.add_option("--connect-timeout", config.connect_timeout_s,
-                 "longest wait to find the service at start, seconds");
+                 "longest wait to find the service at start, seconds")
+      ->check(CLI::Range(0.001, 86400.0))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  config.tasks = static_cast<std::size_t>(tasks);
   config.service = no_service   ? punctual::sim::ServiceMode::None
                    : in_process ? punctual::sim::ServiceMode::InProcess
                                 : punctual::sim::ServiceMode::FullStack;

@@ -11,21 +11,38 @@ int main(int argc, char** argv) {
   punctual::experiments::ExperimentsConfig config;
   CLI::App app{"punctual-experiments: reproduces the paper's evaluation on the simulator and compares predictors"};
   app.add_option("--out", config.out_dir, "folder for report.md, tasks.csv and the plots")->required();
-  app.add_option("--seed", config.seed, "seed of every simulation run");
+  app.add_option("--seed", config.seed, "seed of every simulation run")->capture_default_str();
   app.add_flag("--quick", config.quick, "small sizes (for the test)");
-  app.add_option("-j,--jobs", config.parallel, "simulation processes at once");
-  app.add_option("--only", config.only, "run only these runs (e.g. corridor static-c1-1000)");
+  app.add_option("-j,--jobs", config.parallel, "simulation processes at once")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{64}))
+      ->capture_default_str();
+  std::string names;
+  std::string quick_names;
+  try {
+    names = punctual::experiments::run_names_text(false);
+    quick_names = punctual::experiments::run_names_text(true);
+  } catch (const std::exception& e) {
+    names = quick_names = std::string("(unavailable: ") + e.what() + ")";
+  }
+  app.add_option("--only", config.only,
+                 "run only these runs: " + names + " (with --quick: " + quick_names + ")");
   app.add_flag("!--no-progress", config.progress, "no progress on the terminal");
   app.add_flag("--report-only", config.report_only, "rewrite the report from the runs already in --out");
   app.add_flag("--full-stack", config.full_stack,
                "also run the corridor over DDS to a punctual-service child with PostgreSQL behind it");
   app.add_option("--database", config.database, "--full-stack: libpq conninfo of an empty database (default: PG* variables)");
-  app.add_option("--domain", config.domain_id, "--full-stack: DDS domain id (loopback)");
+  app.add_option("--domain", config.domain_id, "--full-stack: DDS domain id (loopback)")
+      ->check(CLI::Range(0, 232))
+      ->capture_default_str();
   app.add_option("--service-bin", config.service_bin, "--full-stack: punctual-service executable (default: next to this one)");
   CLI11_PARSE(app, argc, argv);
   config.command = "punctual-experiments --out " + config.out_dir + " --seed " + std::to_string(config.seed) +
                    (config.quick ? " --quick" : "") +
                    (config.full_stack ? " --full-stack" : "");
+  if (!config.only.empty()) {
+    config.command += " --only";
+    for (const std::string& name : config.only) config.command += " " + name;
+  }
   try {
     return punctual::experiments::run_experiments(config, std::cerr);
   } catch (const std::exception& e) {

@@ -71,6 +71,50 @@ void write_csv_row(std::ostream& out, const TaskRecord& r, const TaskFleetInfo* 
   out << '\n';
 }
 
+void write_text_line(std::ostream& out, const TaskRecord& r, const TaskFleetInfo* fleet) {
+  std::ostringstream line;
+  line << std::fixed << std::setprecision(1) << r.task_id << "  " << r.robot << " " << r.home
+       << " -> " << r.goal << "  ";
+  if (r.end == EndReason::Completed) {
+    line << "TT " << r.total_time_s << " s (PT " << r.partial_time_s << ") DL " << r.deadline_s << " s "
+         << (r.deadline_met ? "met" : "MISSED");
+  } else {
+    line << to_string(r.end) << " after " << r.total_time_s << " s";
+  }
+  const int fixed = r.fixed_unknown_outbound + r.fixed_unknown_return;
+  const int moving = r.moving_unknown_outbound + r.moving_unknown_return;
+  if (fixed + moving > 0) {
+    line << ", obstacles " << fixed << " fixed " << moving << " moving";
+  }
+  line << "  |  ";
+  if (fleet == nullptr || !fleet->prediction) {
+    line << "no prediction";
+  } else {
+    const Prediction& p = *fleet->prediction;
+    if (p.mode == Mode::Prediction) {
+      line << "PREDICTION " << to_string(p.verdict) << " (slack " << std::showpos << p.slack_s
+           << std::noshowpos << " s, " << p.history_count << " records)";
+      if (fleet->outcome && fleet->outcome->has_correctness) {
+        line << (fleet->outcome->prediction_correct ? " right" : " WRONG");
+      }
+    } else {
+      line << "LEARNING (" << p.history_count << " records of the route)";
+    }
+  }
+  if (!fleet || fleet->action.empty()) {
+    out << line.str() << '\n';
+    return;
+  }
+  out << line.str() << "  action " << fleet->action << '\n';
+}
+
+std::string resolve_format(const std::string& format, bool to_terminal) {
+  if (format == "auto") {
+    return to_terminal ? "text" : "csv";
+  }
+  return format;
+}
+
 void write_json_line(std::ostream& out, const TaskRecord& r, const TaskFleetInfo* fleet) {
   nlohmann::json j;
   j["task_id"] = r.task_id;

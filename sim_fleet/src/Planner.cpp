@@ -135,6 +135,47 @@ int GridPlanner::escape(int start) const {
   return -1;
 }
 
+std::vector<int> GridPlanner::static_regions() const {
+  // Without corner cutting, a diagonal step needs both of its side cells free, so 4-connected
+  // regions are what A* can join.
+  std::vector<int> label(grid_.size(), -1);
+  std::vector<int> frontier;
+  int next = 0;
+  for (std::size_t seed = 0; seed < grid_.size(); ++seed) {
+    if (label[seed] >= 0 || static_cost_[seed] < 0.0F) {
+      continue;
+    }
+    label[seed] = next;
+    frontier.assign(1, static_cast<int>(seed));
+    while (!frontier.empty()) {
+      const int i = frontier.back();
+      frontier.pop_back();
+      const int x = i % grid_.width;
+      const int y = i / grid_.width;
+      const int nx[4] = {x + 1, x - 1, x, x};
+      const int ny[4] = {y, y, y + 1, y - 1};
+      for (int d = 0; d < 4; ++d) {
+        if (nx[d] < 0 || ny[d] < 0 || nx[d] >= grid_.width || ny[d] >= grid_.height) {
+          continue;
+        }
+        const auto j = static_cast<std::size_t>(ny[d] * grid_.width + nx[d]);
+        if (label[j] < 0 && static_cost_[j] >= 0.0F) {
+          label[j] = next;
+          frontier.push_back(static_cast<int>(j));
+        }
+      }
+    }
+    ++next;
+  }
+  return label;
+}
+
+int GridPlanner::region_of(const std::vector<int>& regions, const Vec2& p) const {
+  const int i = grid_.index(p);
+  return i < 0 || static_cast<std::size_t>(i) >= regions.size() ? -1
+                                                                 : regions[static_cast<std::size_t>(i)];
+}
+
 bool GridPlanner::line_ok(const Vec2& a, const Vec2& b, float max_cost) const {
   const double len = (b - a).norm();
   const int steps = std::max(1, static_cast<int>(std::ceil(len / (0.5 * grid_.resolution_m))));

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
 #include <limits>
+#include <sstream>
 
 namespace punctual::sim {
 namespace {
@@ -785,7 +787,8 @@ void SimRobot::begin_task(const TaskOrder& order, double t_s) {
   a.known_obstacles = scenario_.known_obstacle_points();
   a.deadline_s = order.deadline_s;
   drive_.draw_speed_factor();
-  nav_.start(scenario_.station(order.goal).position, def_.nav_speed_mps, pose(), perception_, t_s);
+  last_task_id_ = order.task_id;
+  navigate(order.goal, def_.nav_speed_mps, pose(), t_s);
   phase_ = Phase::Outbound;
   next_progress_s_ = t_s;
   agent_.start(a, epoch(t_s));  // last: a sink sees the robot on its task
@@ -898,13 +901,49 @@ void SimRobot::finish_task(EndReason end, double t_s, Phase next) {
   }
 }
 
+void SimRobot::navigate(const std::string& station, double speed_mps, const Pose& pose,
+                        double t_s) {
+  nav_station_ = station;
+  const Vec2 goal = scenario_.station(station).position;
+  best_distance_m_ = (goal - pose.position).norm();
+  stall_since_s_ = t_s;
+  nav_.start(goal, speed_mps, pose, perception_, t_s);
+}
+
+void SimRobot::check_progress(const Pose& pose, double t_s) {
+  const double d = (scenario_.station(nav_station_).position - pose.position).norm();
+  if (d < best_distance_m_ - kStuckProgressM) {
+    best_distance_m_ = d;
+    stall_since_s_ = t_s;
+  }
+  const double stalled = t_s - stall_since_s_;
+  longest_stall_s_ = std::max(longest_stall_s_, stalled);
+  if (stalled <= scenario_.tasks.stuck_after_s) {
+    return;
+  }
+  const bool home = phase_ != Phase::Outbound;
+  std::ostringstream what;
+  what << std::fixed << std::setprecision(1) << "robot '" << def_.name << "' is stuck: no progress towards its "
+       << (home ? "home" : "goal") << " '" << nav_station_ << "' for " << stalled
+       << " s of simulated time (tasks.stuck_after_s " << scenario_.tasks.stuck_after_s << "); ";
+  if (order_) {
+    what << "task " << order_->task_id << " (" << to_string(phase_) << ")";
+  } else {
+    what << "no task (driving home after task " << (last_task_id_.empty() ? "-" : last_task_id_)
+         << " was aborted or cancelled)";
+  }
+  what << ", at (" << pose.position.x() << ", " << pose.position.y() << "), " << d << " m from '"
+       << nav_station_ << "', simulated time " << t_s << " s";
+  throw StuckRobot(what.str());
+}
+
 bool SimRobot::cancel(double t_s) {
   if (!in_task()) {
     return false;
   }
   const std::string home = order_->home;
   finish_task(EndReason::Cancelled, t_s, Phase::Recover);
-  nav_.start(scenario_.station(home).position, def_.nav_speed_mps, pose(), perception_, t_s);
+  navigate(home, def_.nav_speed_mps, pose(), t_s);
   cmd_v_ = 0.0;
   cmd_w_ = 0.0;
   return true;
@@ -963,7 +1002,7 @@ void SimRobot::think(double t_s, double dt_s, TaskSource& tasks) {
         agent_.leave_goal(epoch(t_s));
         const double speed = def_.loaded_speed_mps > 0.0 ? def_.loaded_speed_mps : def_.nav_speed_mps;
         drive_.draw_speed_factor();  // floor, load and battery differ from leg to leg
-        nav_.start(scenario_.station(order_->home).position, speed, p, perception_, t_s);
+        navigate(order_->home, speed, p, t_s);
         phase_ = Phase::Return;
       }
       break;
@@ -988,8 +1027,11 @@ void SimRobot::think(double t_s, double dt_s, TaskSource& tasks) {
   if (in_task && t_s - task_start_s_ > scenario_.tasks.abort_after_s) {
     const std::string home = order_->home;
     finish_task(EndReason::Aborted, t_s, Phase::Recover);
-    nav_.start(scenario_.station(home).position, def_.nav_speed_mps, p, perception_, t_s);
+    navigate(home, def_.nav_speed_mps, p, t_s);
     cmd = NavOutput{};
+  }
+  if (phase_ == Phase::Outbound || phase_ == Phase::Return || phase_ == Phase::Recover) {
+    check_progress(p, t_s);
   }
   if (phase_ == Phase::Outbound || phase_ == Phase::Return) {
     // Avoidance time: slowed or stopped by an unknown obstacle, or off the nominal path on a

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -73,8 +74,15 @@ void validate_run_config(const RunConfig& c) {
   if (c.tasks == 0) {
     throw std::invalid_argument("tasks: must be > 0");
   }
-  if (c.format != "csv" && c.format != "jsonl") {
-    throw std::invalid_argument("format: must be csv or jsonl, got '" + c.format + "'");
+  if (c.format != "auto" && c.format != "csv" && c.format != "jsonl" && c.format != "text") {
+    throw std::invalid_argument("format: must be auto, csv, jsonl or text, got '" + c.format + "'");
+  }
+  if (c.tasks > kMaxTasks) {
+    throw std::invalid_argument("tasks: at most " + std::to_string(kMaxTasks) + ", got " +
+                                std::to_string(c.tasks));
+  }
+  if (c.stuck_after_s && (!(*c.stuck_after_s >= 1.0) || !std::isfinite(*c.stuck_after_s))) {
+    throw std::invalid_argument("stuck_after: must be a finite number of seconds >= 1");
   }
   if (!(c.max_sim_hours > 0.0) || !std::isfinite(c.max_sim_hours)) {
     throw std::invalid_argument("max_sim_hours: must be finite and > 0");
@@ -123,6 +131,9 @@ FleetRun::FleetRun(const RunConfig& config, Scenario scenario) {
   }
   if (config.fleet_known) {
     scenario.perception.fleet_known = true;
+  }
+  if (config.stuck_after_s) {
+    scenario.tasks.stuck_after_s = *config.stuck_after_s;
   }
   SimulationOptions options;
   options.seed = config.seed;
@@ -206,7 +217,40 @@ std::optional<TaskFleetInfo> FleetRun::info(const std::string& task_id) const {
   return fleet_->info(task_id);
 }
 
+void check_writable(const std::string& path, const std::string& field) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) {
+    throw std::invalid_argument(field + ": '" + path + "' is a folder, not a file");
+  }
+  const fs::path parent = fs::path(path).parent_path();
+  const fs::path folder = parent.empty() ? fs::path(".") : parent;
+  if (!fs::is_directory(folder, ec)) {
+    throw std::invalid_argument(field + ": folder '" + folder.string() + "' of '" + path +
+                                "' does not exist");
+  }
+  if (::access(folder.c_str(), W_OK) != 0 || (fs::exists(path, ec) && ::access(path.c_str(), W_OK) != 0)) {
+    throw std::invalid_argument(field + ": cannot write '" + path + "'");
+  }
+}
+
 int run_simulation(const RunConfig& config, std::ostream& log, const std::atomic<bool>* stop) {
+  const bool to_stdout = config.output.empty() || config.output == "-";
+  // Files are checked before the run (which may take hours), not after it.
+  if (!to_stdout) {
+    check_writable(config.output, "output");
+  }
+  if (!config.svg.empty()) {
+    check_writable(config.svg, "svg");
+  }
+  if (config.service == ServiceMode::FullStack) {
+    validate_run_config(config);
+    const ServiceConfig sc = service_settings(config);
+    log << "punctual-sim: waiting up to " << config.connect_timeout_s
+        << " s for punctual-service on DDS domain " << sc.dds.domain_id << ", partition '"
+        << sc.dds.partition << "' (start one, e.g. build/bin/punctual-service --config "
+           "deploy/service.yaml, or run without a service: --in-process)" << std::endl;
+  }
   FleetRun run(config);
   Simulation& sim = run.simulation();
   if (run.link() != nullptr) {
@@ -215,14 +259,17 @@ int run_simulation(const RunConfig& config, std::ostream& log, const std::atomic
 
   std::ofstream file;
   std::ostream* out = &std::cout;
-  if (!config.output.empty() && config.output != "-") {
+  if (!to_stdout) {
     file.open(config.output);
     if (!file) {
       throw std::invalid_argument("output: cannot write '" + config.output + "'");
     }
     out = &file;
   }
-  if (config.format == "csv") {
+  const std::string format = resolve_format(config.format, to_stdout && ::isatty(STDOUT_FILENO) == 1);
+  // Text lines share the terminal with the progress line: clear it before each.
+  const bool clear_progress = format == "text" && config.progress && ::isatty(STDERR_FILENO) == 1;
+  if (format == "csv") {
     write_csv_header(*out);
   }
   std::size_t written = 0;
@@ -230,8 +277,13 @@ int run_simulation(const RunConfig& config, std::ostream& log, const std::atomic
     for (; written < sim.results().size(); ++written) {
       const TaskRecord& r = sim.results()[written];
       const std::optional<TaskFleetInfo> info = run.info(r.task_id);
-      if (config.format == "csv") {
+      if (format == "csv") {
         write_csv_row(*out, r, info ? &*info : nullptr);
+      } else if (format == "text") {
+        if (clear_progress) {
+          log << "\r\033[K" << std::flush;
+        }
+        write_text_line(*out, r, info ? &*info : nullptr);
       } else {
         write_json_line(*out, r, info ? &*info : nullptr);
       }
@@ -271,6 +323,7 @@ int run_simulation(const RunConfig& config, std::ostream& log, const std::atomic
     log << "   " << (final ? "\n" : "") << std::flush;
   };
   const double max_sim_s = config.max_sim_hours * 3600.0;
+  int stuck_code = 0;
   try {
     while (!sim.done() && sim.time_s() < max_sim_s && (stop == nullptr || !stop->load())) {
       for (int i = 0; i < 200 && !sim.done(); ++i) {
@@ -279,6 +332,11 @@ int run_simulation(const RunConfig& config, std::ostream& log, const std::atomic
       flush_rows();
       show(false);
     }
+  } catch (const StuckRobot& e) {
+    flush_rows();
+    show(true);
+    log << "punctual-sim: stopped: " << e.what() << '\n';
+    stuck_code = 3;
   } catch (...) {
     flush_rows();  // keep what finished before the failure
     log << '\n';
@@ -315,6 +373,18 @@ int run_simulation(const RunConfig& config, std::ostream& log, const std::atomic
       log << " (correct rate " << std::setprecision(3) << fs.correct_rate() << ")";
     }
     log << "; cancelled " << fs.cancelled << ", reassigned " << fs.reassigned << '\n';
+    if (fs.prediction_mode == 0 && fs.predictions > 0) {
+      log << "no prediction reached PREDICTION mode: each route needs min_history clean records "
+             "(tasks that met no unknown obstacle) first; see sim_fleet/README.md, \"First run\"\n";
+    }
+  }
+  const auto [stall_robot, stall_s] = sim.longest_stall();
+  if (!stall_robot.empty()) {
+    log << "longest drive without progress " << std::setprecision(1) << stall_s << " s (" << stall_robot
+        << "; a robot is stuck past " << sim.scenario().tasks.stuck_after_s << " s)\n";
+  }
+  if (stuck_code != 0) {
+    return stuck_code;
   }
   return sim.results().size() >= config.tasks ? 0 : 2;
 }

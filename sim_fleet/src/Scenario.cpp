@@ -5,12 +5,19 @@
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
+#include <iomanip>
+#include <limits>
+#include <memory>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 #include <yaml-cpp/yaml.h>
 
+#include <punctual/core/Auxiliary.hpp>
 #include <punctual/core/Matching.hpp>
+#include <punctual/sim/KnownMap.hpp>
+#include <punctual/sim/Planner.hpp>
 
 namespace punctual::sim {
 namespace {
@@ -216,6 +223,17 @@ double as_utc_instant(const Ctx& ctx, const YAML::Node& node, const std::string&
       mi > 59 || se < 0 || se > 59) {
     fail(ctx, node, field, "must be a UTC instant \"YYYY-MM-DDTHH:MM:SSZ\", got '" + s + "'");
   }
+  const bool leap = (y % 4 == 0 && y % 100 != 0) || y % 400 == 0;
+  static constexpr int kDays[12] = {31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
+  const int month_days = kDays[mo - 1] + (mo == 2 && leap ? 1 : 0);
+  if (d > month_days) {
+    fail(ctx, node, field,
+         "no such date: " + std::to_string(y) + "-" + (mo < 10 ? "0" : "") + std::to_string(mo) +
+             " has " + std::to_string(month_days) + " days, got '" + s + "'");
+  }
+  if (y < 1970 || y > 9999) {
+    fail(ctx, node, field, "year must be in 1970..9999, got '" + s + "'");
+  }
   const std::int64_t days =
       days_from_civil(y, static_cast<unsigned>(mo), static_cast<unsigned>(d));
   return static_cast<double>(days * 86400 + h * 3600 + mi * 60 + se);
@@ -408,9 +426,93 @@ double rect_distance(const OrientedRect& r, const Vec2& p) {
   return d;
 }
 
+/// True when two rectangles overlap (separating axis test).
+bool rects_overlap(const OrientedRect& a, const OrientedRect& b) {
+  if ((a.center - b.center).norm() > a.bounding_radius() + b.bounding_radius()) {
+    return false;
+  }
+  const auto ca = a.corners();
+  const auto cb = b.corners();
+  for (const double yaw : {a.yaw_rad, a.yaw_rad + 0.5 * M_PI, b.yaw_rad, b.yaw_rad + 0.5 * M_PI}) {
+    const Vec2 axis = unit(yaw);
+    double amin = 1e300, amax = -1e300, bmin = 1e300, bmax = -1e300;
+    for (std::size_t k = 0; k < 4; ++k) {
+      amin = std::min(amin, ca[k].dot(axis));
+      amax = std::max(amax, ca[k].dot(axis));
+      bmin = std::min(bmin, cb[k].dot(axis));
+      bmax = std::max(bmax, cb[k].dot(axis));
+    }
+    if (amax <= bmin || bmax <= amin) {
+      return false;
+    }
+  }
+  return true;
+}
+
 }  // namespace
 
+std::vector<RouteProblem> unreachable_routes(const Scenario& sc) {
+  std::vector<RouteProblem> out;
+  std::vector<KnownShape> shapes;
+  for (const auto* rects : {&sc.walls, &sc.shelves}) {
+    for (const KnownRect& r : *rects) {
+      shapes.push_back(KnownShape{r.rect, 0});
+    }
+  }
+  const KnownMap map(std::move(shapes), sc.bounds_min, sc.bounds_max, sc.navigation.map_resolution_m);
+  // One planner grid per robot radius, as the simulation builds them.
+  std::vector<std::pair<double, std::unique_ptr<GridPlanner>>> planners;
+  std::vector<std::vector<int>> regions;
+  for (std::size_t i = 0; i < sc.tasks.routes.size(); ++i) {
+    const RouteDef& route = sc.tasks.routes[i];
+    const RobotDef* robot = nullptr;
+    for (const RobotDef& r : sc.robots) {
+      robot = r.home == route.home ? &r : robot;
+    }
+    if (robot == nullptr) {
+      continue;  // no robot lives there: the route is never run
+    }
+    std::size_t k = 0;
+    while (k < planners.size() && planners[k].first != robot->radius_m) {
+      ++k;
+    }
+    if (k == planners.size()) {
+      PlannerConfig pc;
+      pc.resolution_m = sc.navigation.planner_resolution_m;
+      pc.radius_m = robot->radius_m + sc.navigation.inflation_margin_m;
+      planners.emplace_back(robot->radius_m,
+                            std::make_unique<GridPlanner>(map, sc.bounds_min, sc.bounds_max, pc));
+      regions.push_back(planners.back().second->static_regions());
+    }
+    const GridPlanner& planner = *planners[k].second;
+    const int home = planner.region_of(regions[k], sc.station(route.home).position);
+    const int goal = planner.region_of(regions[k], sc.station(route.goal).position);
+    if (home < 0 || goal < 0 || home != goal) {
+      std::ostringstream what;
+      what << "station '" << route.goal << "' cannot be reached from home '" << route.home
+           << "' by robot '" << robot->name << "' (radius " << robot->radius_m << " m + "
+           << sc.navigation.inflation_margin_m << " m margin): walls or shelves close every way "
+              "between them";
+      out.push_back(RouteProblem{i, what.str()});
+    }
+  }
+  return out;
+}
+
 // ---------------------------------------------------------------------------------------
+
+std::size_t grid_cells(const Vec2& bounds_min, const Vec2& bounds_max, double resolution_m) {
+  const double w = std::ceil((bounds_max.x() - bounds_min.x()) / resolution_m);
+  const double h = std::ceil((bounds_max.y() - bounds_min.y()) / resolution_m);
+  const double cells = w * h;
+  if (!(cells >= 0.0)) {
+    return 0;
+  }
+  if (cells >= 1.8e19) {
+    return std::numeric_limits<std::size_t>::max();
+  }
+  return static_cast<std::size_t>(cells);
+}
 
 const StationDef& Scenario::station(const std::string& station_name) const {
   for (const auto& s : stations) {
@@ -492,6 +594,12 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     }
     if (root["time_zone"]) {
       sc.time_zone = as_string(ctx, root["time_zone"], "time_zone");
+      try {
+        (void)to_local_time(0.0, sc.time_zone);
+      } catch (const std::invalid_argument&) {
+        fail(ctx, root["time_zone"], "time_zone",
+             "unknown time zone '" + sc.time_zone + "' (an IANA name such as Europe/Lisbon or UTC)");
+      }
     }
     if (root["start"]) {
       sc.start_epoch_s = as_utc_instant(ctx, root["start"], "start");
@@ -511,6 +619,18 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     const double area = (sc.bounds_max - sc.bounds_min).prod();
     if (area > 250000.0) {
       fail(ctx, bounds, "bounds", "area above 250000 m^2 is not supported");
+    }
+    {
+      const double far = std::max({std::abs(sc.bounds_min.x()), std::abs(sc.bounds_min.y()),
+                                   std::abs(sc.bounds_max.x()), std::abs(sc.bounds_max.y())});
+      if (far > kMaxCoordinateM) {
+        std::ostringstream what;
+        what << "the map reaches " << far << " m from the origin; at most " << kMaxCoordinateM
+             << " m is supported (Box2D computes in float32 and loses a robot's motion far from "
+                "the origin): give coordinates relative to a local origin, e.g. subtract ("
+             << sc.bounds_min.x() << ", " << sc.bounds_min.y() << ") from every position";
+        fail(ctx, bounds, "bounds", what.str());
+      }
     }
 
     auto parse_rects = [&](const char* key, std::vector<KnownRect>& out) {
@@ -551,6 +671,26 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
       opt_double(ctx, n, f, "recovery_after_s", c.recovery_after_s, 1.0, 3600.0);
       opt_double(ctx, n, f, "deviation_m", c.deviation_m, 0.01, 5.0);
       opt_double(ctx, n, f, "progress_period_s", c.progress_period_s, 0.01, 60.0);
+    }
+    // The grids are allocated when the world is built: refuse what would not fit first.
+    for (const auto& [key, resolution, bytes] :
+         {std::tuple<const char*, double, double>{"map_resolution_m", sc.navigation.map_resolution_m, 13.0},
+          std::tuple<const char*, double, double>{"planner_resolution_m",
+                                                  sc.navigation.planner_resolution_m, 18.0}}) {
+      // The known map's distance field has a margin of 1 m around the bounds.
+      const Vec2 margin = std::string(key) == "map_resolution_m" ? Vec2(1.0, 1.0) : Vec2(0.0, 0.0);
+      const std::size_t cells = grid_cells(sc.bounds_min - margin, sc.bounds_max + margin, resolution);
+      if (cells > kMaxGridCells) {
+        const double side = std::sqrt(area / static_cast<double>(kMaxGridCells));
+        std::ostringstream what;
+        what << resolution << " m cells over the " << (sc.bounds_max - sc.bounds_min).x() << " x "
+             << (sc.bounds_max - sc.bounds_min).y() << " m bounds make " << static_cast<double>(cells)
+             << " cells (about " << std::setprecision(3)
+             << static_cast<double>(cells) * bytes / 1e9 << " GB); at most " << kMaxGridCells
+             << " are supported: use cells of at least " << std::ceil(side * 1000.0) / 1000.0 << " m";
+        const YAML::Node nav = root["navigation"];
+        fail(ctx, nav && nav[key] ? nav[key] : bounds, join("navigation", key), what.str());
+      }
     }
     if (root["perception"]) {
       const YAML::Node n = root["perception"];
@@ -620,6 +760,12 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     if (robots.size() == 0) {
       fail(ctx, robots, "robots", "at least one robot is needed");
     }
+    if (robots.size() > kMaxRobots) {
+      fail(ctx, robots, "robots",
+           std::to_string(robots.size()) + " robots; at most " + std::to_string(kMaxRobots) +
+               " are supported (a fleet of 1000 runs at about 4x real time on one core: see "
+               "sim_fleet/README.md, Limits)");
+    }
     std::set<std::string> robot_names;
     double max_radius = 0.0;
     for (std::size_t i = 0; i < robots.size(); ++i) {
@@ -666,6 +812,34 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
       }
     }
 
+    // Two robots docked on top of one another would push each other off their homes.
+    for (std::size_t i = 0; i < sc.robots.size(); ++i) {
+      const StationDef& hi = sc.station(sc.robots[i].home);
+      const OrientedRect ri{hi.position, sc.robots[i].footprint_m, hi.heading_rad};
+      for (std::size_t j = 0; j < i; ++j) {
+        const StationDef& hj = sc.station(sc.robots[j].home);
+        const OrientedRect rj{hj.position, sc.robots[j].footprint_m, hj.heading_rad};
+        if (rects_overlap(ri, rj)) {
+          std::ostringstream what;
+          what << "robot '" << sc.robots[i].name << "' docked at '" << hi.name
+               << "' overlaps robot '" << sc.robots[j].name << "' docked at '" << hj.name << "' ("
+               << (hi.position - hj.position).norm() << " m apart): their homes must be further apart";
+          fail(ctx, robots[i]["home"], index_field("robots", i) + ".home", what.str());
+        }
+      }
+    }
+
+    auto inside_bounds = [&](const Vec2& p) {
+      return p.x() >= sc.bounds_min.x() && p.y() >= sc.bounds_min.y() && p.x() <= sc.bounds_max.x() &&
+             p.y() <= sc.bounds_max.y();
+    };
+    auto outside_text = [&](const Vec2& p) {
+      std::ostringstream what;
+      what << "(" << p.x() << ", " << p.y() << ") lies outside the bounds [" << sc.bounds_min.x() << ", "
+           << sc.bounds_max.x() << "] x [" << sc.bounds_min.y() << ", " << sc.bounds_max.y() << "]";
+      return what.str();
+    };
+
     if (root["fixed_obstacles"]) {
       const YAML::Node list = root["fixed_obstacles"];
       require_sequence(ctx, list, "fixed_obstacles");
@@ -687,6 +861,10 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
         }
         for (std::size_t k = 0; k < cands.size(); ++k) {
           o.candidates.push_back(as_candidate(ctx, cands[k], index_field(join(f, "candidates"), k)));
+          if (!inside_bounds(o.candidates.back().position)) {
+            fail(ctx, cands[k], index_field(join(f, "candidates"), k),
+                 outside_text(o.candidates.back().position));
+          }
         }
         opt_double(ctx, n, f, "probability", o.probability, 0.0, 1.0);
         if (n["appear_at"]) {
@@ -749,6 +927,20 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
         }
         for (std::size_t k = 0; k < pts.size(); ++k) {
           o.points.push_back(as_vec2(ctx, pts[k], index_field(join(f, "points"), k)));
+          const Vec2& p = o.points.back();
+          if (!inside_bounds(p)) {
+            fail(ctx, pts[k], index_field(join(f, "points"), k), outside_text(p));
+          }
+          for (const auto* rects : {&sc.walls, &sc.shelves}) {
+            for (const KnownRect& r : *rects) {
+              if (r.rect.contains(p)) {
+                std::ostringstream what;
+                what << "(" << p.x() << ", " << p.y() << ") lies inside a wall or shelf"
+                     << (r.name.empty() ? "" : " ('" + r.name + "')") << ": nobody can walk there";
+                fail(ctx, pts[k], index_field(join(f, "points"), k), what.str());
+              }
+            }
+          }
         }
         if (n["loop"]) {
           o.loop = as_bool(ctx, n["loop"], join(f, "loop"));
@@ -792,12 +984,15 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     }
 
     const YAML::Node tasks = required(ctx, root, "", "tasks");
-    check_keys(ctx, tasks, "tasks", {"routes", "idle_s", "goal_dwell_s", "deadline", "abort_after_s"});
+    check_keys(ctx, tasks, "tasks",
+               {"routes", "idle_s", "goal_dwell_s", "deadline", "abort_after_s", "stuck_after_s"});
     const YAML::Node routes = required(ctx, tasks, "tasks", "routes");
     require_sequence(ctx, routes, "tasks.routes");
     if (routes.size() == 0) {
       fail(ctx, routes, "tasks.routes", "at least one route is needed");
     }
+    std::vector<std::string> route_fields;  // parallel to sc.tasks.routes, for messages
+    std::vector<YAML::Node> route_nodes;
     for (std::size_t i = 0; i < routes.size(); ++i) {
       const std::string f = index_field("tasks.routes", i);
       const YAML::Node n = routes[i];
@@ -833,6 +1028,8 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
             fail(ctx, g.second, join(f, "goal"), "must differ from home ('" + h.first + "')");
           }
           sc.tasks.routes.push_back(RouteDef{h.first, g.first, weight});
+          route_fields.push_back(join(f, "goal"));
+          route_nodes.push_back(g.second);
         }
       }
     }
@@ -848,6 +1045,7 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     opt_range(ctx, tasks, "tasks", "idle_s", sc.tasks.idle_min_s, sc.tasks.idle_max_s, 0.0);
     opt_range(ctx, tasks, "tasks", "goal_dwell_s", sc.tasks.dwell_min_s, sc.tasks.dwell_max_s, 0.0);
     opt_double(ctx, tasks, "tasks", "abort_after_s", sc.tasks.abort_after_s, 1.0, 86400.0);
+    opt_double(ctx, tasks, "tasks", "stuck_after_s", sc.tasks.stuck_after_s, 1.0, 864000.0);
     const YAML::Node dl = required(ctx, tasks, "tasks", "deadline");
     {
       const std::string f = "tasks.deadline";
@@ -885,6 +1083,9 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
         fail(ctx, dl["policy"], f + ".policy",
              "must be fixed, relative_to_tat or uniform, got '" + policy + "'");
       }
+    }
+    for (const RouteProblem& p : unreachable_routes(sc)) {
+      fail(ctx, route_nodes[p.route], route_fields[p.route], p.what);
     }
     return sc;
   } catch (const ScenarioError&) {

@@ -38,6 +38,21 @@ Simulation::Simulation(Scenario scenario, SimulationOptions options)
       }
     }
   }
+  for (const double resolution :
+       {scenario_.navigation.map_resolution_m, scenario_.navigation.planner_resolution_m}) {
+    // The same limit parse_scenario() applies, for scenarios built in code.
+    const std::size_t cells = grid_cells(scenario_.bounds_min - Vec2(1.0, 1.0),
+                                         scenario_.bounds_max + Vec2(1.0, 1.0), resolution);
+    if (cells > kMaxGridCells) {
+      throw std::invalid_argument("navigation: " + std::to_string(resolution) + " m cells over the bounds make " +
+                                  std::to_string(cells) + " cells; at most " +
+                                  std::to_string(kMaxGridCells) + " are supported");
+    }
+  }
+  if (scenario_.robots.size() > kMaxRobots) {
+    throw std::invalid_argument("robots: " + std::to_string(scenario_.robots.size()) +
+                                " robots; at most " + std::to_string(kMaxRobots) + " are supported");
+  }
   world_ = std::make_unique<World>(scenario_);
   AgentEventSink& sink = options_.sink != nullptr ? *options_.sink : *null_sink_;
   std::vector<double> radii;
@@ -182,6 +197,16 @@ SimRobot* Simulation::find_robot(const std::string& name) {
     }
   }
   return nullptr;
+}
+
+std::pair<std::string, double> Simulation::longest_stall() const {
+  std::pair<std::string, double> out{"", 0.0};
+  for (const auto& r : robots_) {
+    if (r->longest_stall_s() > out.second) {
+      out = {r->name(), r->longest_stall_s()};
+    }
+  }
+  return out;
 }
 
 ClassifierStats Simulation::classifier() const {

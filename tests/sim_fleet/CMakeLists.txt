@@ -10,10 +10,15 @@ punctual_add_test(punctual_sim_tests
     SimulationTest.cpp
     SeamsTest.cpp
     FleetManagerTest.cpp
+    ScenarioLimitsTest.cpp
+    StuckRobotTest.cpp
+    SimCommandLineTest.cpp
   LIBS punctual::sim punctual::engine punctual::store
 )
 target_compile_definitions(punctual_sim_tests PRIVATE
-  PUNCTUAL_SIM_TEST_SCENARIOS="${PROJECT_SOURCE_DIR}/sim_fleet/scenarios")
+  PUNCTUAL_SIM_TEST_SCENARIOS="${PROJECT_SOURCE_DIR}/sim_fleet/scenarios"
+  PUNCTUAL_SIM_BIN="$<TARGET_FILE:punctual_sim_app>")
+add_dependencies(punctual_sim_tests punctual_sim_app)
 
 # The fleet over the full stack against punctual-service and PostgreSQL (skipped without a
 # server unless PUNCTUAL_REQUIRE_PG=1). Reuses the service suite's child-process and

@@ -233,6 +233,18 @@ std::string clock_text(double s) {
 int write_from_runs(const ExperimentsConfig& config, const std::vector<JobSpec>& plan, const fs::path& runs,
                     const std::vector<bool>& ok, double wall_s, std::size_t parallel, std::ostream& log);
 
+std::vector<std::string> run_names(bool quick) {
+  std::vector<std::string> names;
+  for (const JobSpec& j : make_plan(quick ? quick_sizes() : full_sizes(), 1)) names.push_back(j.name);
+  return names;
+}
+
+std::string run_names_text(bool quick) {
+  std::string text;
+  for (const std::string& n : run_names(quick)) text += (text.empty() ? "" : ", ") + n;
+  return text;
+}
+
 void validate_config(const ExperimentsConfig& c) {
   if (c.out_dir.empty()) throw std::invalid_argument("out: must be given");
   if (c.parallel < 1 || c.parallel > 64) throw std::invalid_argument("jobs: must be in 1..64");
@@ -250,7 +262,12 @@ int run_experiments(const ExperimentsConfig& config, std::ostream& log) {
         if (j.name == name) kept.push_back(j);
       }
     }
-    if (kept.size() != config.only.size()) throw std::invalid_argument("only: unknown job name");
+    for (const std::string& name : config.only) {
+      if (std::none_of(plan.begin(), plan.end(), [&name](const JobSpec& j) { return j.name == name; })) {
+        throw std::invalid_argument("only: unknown run '" + name + "'; the runs" +
+                                    (config.quick ? " (--quick)" : "") + " are: " + run_names_text(config.quick));
+      }
+    }
     plan = kept;
   }
   if (config.full_stack) {
@@ -263,7 +280,17 @@ int run_experiments(const ExperimentsConfig& config, std::ostream& log) {
   }
   const fs::path out(config.out_dir);
   const fs::path runs = out / "runs";
-  fs::create_directories(runs);
+  {
+    // Checked before any run: a report folder that cannot be written fails now, not hours later.
+    std::error_code ec;
+    fs::create_directories(runs, ec);
+    if (ec) throw std::invalid_argument("out: cannot create '" + runs.string() + "': " + ec.message());
+    const fs::path probe = out / ".punctual-write-test";
+    std::ofstream(probe) << "x";
+    const bool writable = fs::exists(probe, ec) && ::access(runs.c_str(), W_OK) == 0;
+    fs::remove(probe, ec);
+    if (!writable) throw std::invalid_argument("out: cannot write into '" + out.string() + "'");
+  }
   log << "punctual-experiments: " << plan.size() << " runs (" << (config.quick ? "quick" : "full") << " size), "
       << config.parallel << " at a time, seed " << config.seed << "\n";
   std::cout.flush();

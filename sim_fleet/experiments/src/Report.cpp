@@ -237,8 +237,25 @@ void run_gnuplot(const fs::path& dir, const std::string& name, const std::string
       << "set output '" << (dir / (name + ".png")).string() << "'\n"
       << script;
   }
+  const fs::path png = dir / (name + ".png");
+  std::error_code ec;
+  fs::remove(png, ec);  // never leave the picture of an earlier run beside this report
   const std::string cmd = "gnuplot '" + gp.string() + "' 2>'" + (dir / "plots" / (name + ".log")).string() + "'";
-  if (std::system(cmd.c_str()) != 0) log << "report: gnuplot failed for " << name << " (see plots/" << name << ".log)\n";
+  const bool ok = std::system(cmd.c_str()) == 0;
+  if (fs::exists(png, ec) && fs::file_size(png, ec) == 0) fs::remove(png, ec);  // no empty pictures
+  if (!ok) log << "report: gnuplot failed for " << name << " (see plots/" << name << ".log)\n";
+}
+
+/// Removes a picture this report does not draw (left by an earlier run in the folder).
+void remove_picture(const fs::path& dir, const std::string& name) {
+  std::error_code ec;
+  fs::remove(dir / (name + ".png"), ec);
+}
+
+/// The markdown of a picture, or a note that it was not drawn (no run of its experiment).
+std::string picture(bool drawn, const std::string& alt, const std::string& file) {
+  if (drawn) return "![" + alt + "](" + file + ")\n\n";
+  return "(" + file + " not drawn: this report has no run of its experiment)\n\n";
 }
 
 /// Grouped bars with 95 % intervals: one group per `groups` entry, one bar per `series`.
@@ -390,6 +407,14 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
   const std::vector<std::string> goal_predictors = {"paper", "pmiss", "early", "limit"};
   const std::vector<std::string> aux_predictors = {"paper", "off", "latest5", "all", "window", "autoaux", "pmiss", "pmissv", "limit"};
 
+  auto ran = [&rows](const char* experiment) {
+    return std::any_of(rows.begin(), rows.end(), [experiment](const ExperimentRow& r) { return r.experiment == experiment; });
+  };
+  const bool have_static = ran("static") && !sizes.empty() && !configs.empty();
+  const bool have_corridor = ran("corridor");
+  const bool have_aux = ran("aux-return");
+  const bool have_warehouse = ran("warehouse");
+  const bool have_rows = !rows.empty();
   const double risk = info.jobs.empty() ? 0.5 : info.jobs.front().first.risk_level;
   const double early_risk = info.jobs.empty() ? 0.7 : info.jobs.front().first.early_risk_level;
   std::ostringstream md;
@@ -467,7 +492,8 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
   }
   md << "| paper (C1–C3) |";
   for (const std::string& s : sizes) md << " " << (paper_static(s).empty() ? "—" : paper_static(s)) << " |";
-  md << "\n\n![Fig. 5](fig5_static_rate_per_config.png)\n\n![Fig. 6](fig6_rate_vs_history.png)\n\n";
+  md << "\n\n" << picture(have_static, "Fig. 5", "fig5_static_rate_per_config.png")
+     << picture(have_static, "Fig. 6", "fig6_rate_vs_history.png");
 
   // Table III
   md << "### Table III: execution times at history size " << top_size << "\n\n";
@@ -562,7 +588,7 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
     for (const std::string& p : predictor_columns()) sel.push_back({"corridor", "corridor", "all", "predict", p, p == "paper" ? "> 90 %" : ""});
     write_rate_table(md, rows, sel);
   }
-  md << "![corridor](corridor_predictors.png)\n\n";
+  md << picture(have_corridor, "corridor", "corridor_predictors.png");
   if (!info.full_stack_rows.empty()) write_full_stack(md, rows, info);
 
   // ---- IV ----
@@ -595,7 +621,7 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
     md << "Fixed unknown obstacles on the way back against the way out (DifObstacles sign), per phase:\n\n"
        << "| phase | more | same | fewer |\n|---|---:|---:|---:|\n";
     for (auto& [ph, m] : dif) md << "| " << ph << " | " << m["more"] << " | " << m["same"] << " | " << m["fewer"] << " |\n";
-    md << "\n![aux](aux_phases.png)\n\n";
+    md << "\n" << picture(have_aux, "aux", "aux_phases.png");
   }
   md << "### Time-window criterion in the warehouse\n\n";
   md << "The warehouse scenario (its racks, pickers, forklift, pallets and boxes redrawn every 10–15 min, "
@@ -612,7 +638,7 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
     }
     write_rate_table(md, rows, sel);
   }
-  md << "![warehouse](warehouse_criteria.png)\n\n";
+  md << picture(have_warehouse, "warehouse", "warehouse_criteria.png");
   {
     std::map<std::string, std::map<std::string, std::size_t>> choice;
     for (const ExperimentRow& r : rows) {
@@ -679,7 +705,7 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
         if (b.count > 0) f << "limit " << b.mean_predicted << " " << b.observed << " " << b.count << "\n";
       }
     }
-    md << "\n![reliability](reliability.png)\n\n";
+    md << "\n" << picture(have_rows, "reliability", "reliability.png");
   }
   {
     md << "### Early warning against the single check at the goal\n\n"
@@ -716,7 +742,7 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
     for (std::size_t i = 0; i < all_paper.size(); ++i) f << all_paper[i] << " " << all_paper.size() - i << "\n";
     f << "\n\n";
     for (std::size_t i = 0; i < all_early.size(); ++i) f << all_early[i] << " " << all_early.size() - i << "\n";
-    md << "\n![lead time](lead_time.png)\n\n";
+    md << "\n" << picture(have_rows, "lead time", "lead_time.png");
   }
   {
     md << "### The limit\n\n"
@@ -930,12 +956,31 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
     log << "report: gnuplot not found; plots skipped\n";
     return;
   }
+  {
+    std::vector<std::string> skipped;
+    const std::pair<bool, const char*> pictures[] = {
+        {have_static, "fig5_static_rate_per_config"}, {have_static, "fig6_rate_vs_history"},
+        {have_corridor, "corridor_predictors"},       {have_aux, "aux_phases"},
+        {have_warehouse, "warehouse_criteria"},       {have_rows, "reliability"},
+        {have_rows, "lead_time"}};
+    for (const auto& [drawn, name] : pictures) {
+      if (!drawn) {
+        remove_picture(dir, name);
+        skipped.push_back(std::string(name) + ".png");
+      }
+    }
+    if (!skipped.empty()) {
+      log << "report: not drawn (no run of their experiment in this report):";
+      for (const std::string& n : skipped) log << " " << n;
+      log << "\n";
+    }
+  }
   std::vector<std::string> size_titles;
   for (const std::string& s : sizes) size_titles.push_back("history " + s);
-  bar_plot(dir, "fig5_static_rate_per_config", "Static environment: correct prediction rate (paper formula)", configs, sizes,
+  if (have_static) bar_plot(dir, "fig5_static_rate_per_config", "Static environment: correct prediction rate (paper formula)", configs, sizes,
            size_titles, [&](const std::string& g, const std::string& s) { return rate_of(rows, "static", g, s, "predict", "paper"); },
            log, "set arrow from graph 0, first 90 to graph 1, first 90 nohead dt 2 lc rgb 'gray40'\n");
-  {
+  if (have_static) {
     const fs::path dat = dir / "plots" / "fig6.dat";
     std::ofstream f(dat);  // closed before gnuplot reads it (below)
     f << "# size paper_mid then per config: rate low high\n";
@@ -966,16 +1011,16 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
     s << "\n";
     run_gnuplot(dir, "fig6_rate_vs_history", s.str(), log);
   }
-  bar_plot(dir, "corridor_predictors", "Corridor: correct prediction rate per predictor", predictor_columns(), {"x"}, {"corridor"},
+  if (have_corridor) bar_plot(dir, "corridor_predictors", "Corridor: correct prediction rate per predictor", predictor_columns(), {"x"}, {"corridor"},
            [&](const std::string& g, const std::string&) { return rate_of(rows, "corridor", "corridor", "all", "predict", g); }, log,
            "set key off\nset arrow from graph 0, first 90 to graph 1, first 90 nohead dt 2 lc rgb 'gray40'\n");
-  bar_plot(dir, "aux_phases", "Return-leg obstacles: rate per phase", {"A", "B", "C"}, {"paper", "off", "latest5", "autoaux", "limit"},
+  if (have_aux) bar_plot(dir, "aux_phases", "Return-leg obstacles: rate per phase", {"A", "B", "C"}, {"paper", "off", "latest5", "autoaux", "limit"},
            {"engine (paper)", "off", "latest 5", "automatic", "limit"},
            [&](const std::string& g, const std::string& s) { return rate_of(rows, "aux-return", "corridor_return", "all", g, s); }, log);
-  bar_plot(dir, "warehouse_criteria", "Warehouse: auxiliary criteria by time of day", {"peak", "normal", "quiet", "all"},
+  if (have_warehouse) bar_plot(dir, "warehouse_criteria", "Warehouse: auxiliary criteria by time of day", {"peak", "normal", "quiet", "all"},
            {"off", "latest5", "all", "window", "autoaux"}, {"off", "latest 5", "all", "time window", "automatic"},
            [&](const std::string& g, const std::string& s) { return rate_of(rows, "warehouse", "warehouse", "all", g, s); }, log);
-  {
+  if (have_rows) {
     const fs::path dat = dir / "plots" / "reliability.dat";
     std::ostringstream s;
     s << "set title 'Reliability of P(miss)'\nset xlabel 'predicted P(miss)'\nset ylabel 'observed share missed'\n"
@@ -985,7 +1030,7 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
          "title 'half way (early)', '' index 2 using 2:3 with linespoints lw 2 pt 9 title 'limit'\n";
     run_gnuplot(dir, "reliability", s.str(), log);
   }
-  {
+  if (have_rows) {
     const fs::path dat = dir / "plots" / "lead.dat";
     std::ostringstream s;
     s << "set title 'Lead time on the misses caught (all experiments)'\nset xlabel 'seconds before the deadline'\n"

@@ -4,6 +4,7 @@ punctual_add_test(punctual_experiments_tests
   SOURCES
     ReportCheck.cpp
     ExperimentsTest.cpp
+    ExperimentsCommandLineTest.cpp
   LIBS punctual::experiments
 )
 add_dependencies(punctual_experiments_tests punctual_experiments_app)

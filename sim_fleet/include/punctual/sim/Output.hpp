@@ -23,6 +23,14 @@ void write_csv_row(std::ostream& out, const TaskRecord& record, const TaskFleetI
 /// "outcome" and the fields "action" and "deadline_source" are added.
 void write_json_line(std::ostream& out, const TaskRecord& record,
                      const TaskFleetInfo* fleet = nullptr);
+/// Writes one task as one human-readable line (what a terminal shows when no -o is given):
+/// robot, route, TT against DL, obstacles met, and the prediction (mode, verdict, slack,
+/// records) with its judgement; "no prediction" without a service.
+void write_text_line(std::ostream& out, const TaskRecord& record,
+                     const TaskFleetInfo* fleet = nullptr);
+/// The output format to use: `format` as given ("csv", "jsonl", "text"), or for "auto" text
+/// when the rows go to a terminal (`to_terminal`) and CSV otherwise.
+std::string resolve_format(const std::string& format, bool to_terminal);
 /// Writes an SVG picture: the known map, stations, where unknown fixed obstacles stood,
 /// the moving obstacles' tracks, each robot's path and the obstacles it met.
 void write_svg(std::ostream& out, const Simulation& sim);

@@ -43,6 +43,12 @@ class GridPlanner {
   /// True when the straight segment a-b stays out of the lethal zone of the known map and
   /// of the last plan's dynamic layer.
   bool segment_free(const Vec2& a, const Vec2& b) const;
+  /// Labels of the connected regions of the known map's free cells (no dynamic layer), one
+  /// per cell; -1 for lethal cells. plan() finds a path between two cells of one label only.
+  std::vector<int> static_regions() const;
+  /// The label in `regions` (from static_regions()) of the cell of `p`; -1 when lethal or off
+  /// the grid.
+  int region_of(const std::vector<int>& regions, const Vec2& p) const;
   /// Cells expanded by the last plan().
   std::size_t last_expansions() const { return expansions_; }
   /// The grid.

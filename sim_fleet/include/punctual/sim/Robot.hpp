@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -146,6 +147,14 @@ class Navigator {
   int replans_ = 0;
   std::vector<Vec2> scratch_pts_;
   std::vector<std::uint32_t> scratch_ids_;
+};
+
+/// A robot that came no closer to its goal or home for Scenario::tasks.stuck_after_s: the run
+/// cannot go on (it would wait for that robot for ever). The message names the robot, its
+/// task, where it stands and where it was going.
+class StuckRobot : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 /// A task the fleet gives a robot.
@@ -302,9 +311,14 @@ class SimRobot {
   const DiffDrive& drive() const { return drive_; }
   /// The agent.
   const TaskAgent& agent() const { return agent_; }
+  /// Longest time so far the robot drove without coming kStuckProgressM closer to where it
+  /// was going (see Scenario::tasks.stuck_after_s), seconds.
+  double longest_stall_s() const { return longest_stall_s_; }
 
  private:
   void begin_task(const TaskOrder& order, double t_s);
+  void navigate(const std::string& station, double speed_mps, const Pose& pose, double t_s);
+  void check_progress(const Pose& pose, double t_s);
   void end_leg(Leg leg, double t_s);
   void finish_task(EndReason end, double t_s, Phase next);
   void note_encounters(double t_s);
@@ -357,6 +371,11 @@ class SimRobot {
   std::vector<EntityId> mate_ids_;
   double cmd_v_ = 0.0;
   double cmd_w_ = 0.0;
+  std::string nav_station_;        // where the navigator is driving to
+  std::string last_task_id_;       // the latest task, for messages
+  double best_distance_m_ = 0.0;   // closest the robot came to nav_station_ so far
+  double stall_since_s_ = 0.0;     // when it last came kStuckProgressM closer
+  double longest_stall_s_ = 0.0;
 };
 
 /// "idle" / "outbound" / "at_goal" / "return" / "recover".

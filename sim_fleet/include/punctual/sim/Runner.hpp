@@ -26,13 +26,17 @@ enum class ServiceMode : std::uint8_t {
 /// "full-stack" / "in-process" / "none".
 const char* to_string(ServiceMode mode);
 
+/// Most tasks one run may ask for.
+constexpr std::size_t kMaxTasks = 100'000'000;
+
 /// What to run, filled from the command line.
 struct RunConfig {
   std::string scenario;           ///< scenario path or shipped name
-  std::size_t tasks = 10;         ///< tasks to run in total; > 0
+  std::size_t tasks = 10;         ///< tasks to run in total; 1..kMaxTasks
   std::uint64_t seed = 1;         ///< random seed
   std::string output;             ///< results file ("-" or empty: standard output)
-  std::string format = "csv";     ///< "csv" or "jsonl"
+  /// "auto" (text on a terminal, CSV into a file or a pipe), "csv", "jsonl" or "text".
+  std::string format = "auto";
   std::string svg;                ///< SVG picture path (empty: none)
   double max_sim_hours = 1000.0;  ///< stop after this much simulated time, hours; > 0
   bool progress = true;           ///< progress line on the terminal
@@ -64,6 +68,8 @@ struct RunConfig {
   std::optional<std::string> run_id;
   double service_timeout_s = 10.0;  ///< longest wait for one answer of the service, s; > 0
   double connect_timeout_s = 30.0;  ///< longest wait to discover the service, s; > 0
+  /// Overrides the scenario's tasks.stuck_after_s, seconds; >= 1.
+  std::optional<double> stuck_after_s;
 };
 
 /// Throws std::invalid_argument naming the field when the config is malformed.
@@ -101,7 +107,9 @@ class FleetRun {
   std::unique_ptr<Simulation> sim_;
 };
 
-/// Runs the simulation; returns the process exit code. Progress and a summary go to `log`.
+/// Runs the simulation; returns the process exit code: 0 all tasks done, 2 stopped early
+/// (--max-sim-hours, a signal), 3 a robot was stuck (StuckRobot; the rows so far are
+/// written). Progress and a summary go to `log`.
 /// `stop` (may be nullptr) ends the run early when set; results so far are written.
 int run_simulation(const RunConfig& config, std::ostream& log, const std::atomic<bool>* stop);
 

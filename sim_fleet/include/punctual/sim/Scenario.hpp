@@ -24,6 +24,21 @@ class ScenarioError : public std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
 
+/// Limits a scenario is checked against at load (sim_fleet/README.md, "Limits").
+/// Box2D computes in float32: beyond this distance from the origin, metres, a robot's motion
+/// in one step is no longer resolved well (at 5e6 m a float's step is 0.5 m).
+constexpr double kMaxCoordinateM = 1000.0;
+/// Most cells of one grid (the known map's distance field, a planner's grid): a distance-field
+/// cell costs about 13 bytes while it is built, a planner cell about 18.
+constexpr std::size_t kMaxGridCells = 25'000'000;
+/// Most robots in one scenario (measured real-time factors in sim_fleet/README.md).
+constexpr std::size_t kMaxRobots = 1000;
+/// Progress that resets a robot's stuck timer: it came this much closer to its goal, metres.
+constexpr double kStuckProgressM = 0.25;
+
+/// Cells of a grid of `resolution_m` over the bounds (rounded up per axis; saturates).
+std::size_t grid_cells(const Vec2& bounds_min, const Vec2& bounds_max, double resolution_m);
+
 /// A known rectangle of the map (a wall or a shelf).
 struct KnownRect {
   std::string name;     ///< optional name
@@ -148,6 +163,9 @@ struct TaskGenDef {
   double dwell_max_s = 4.0;       ///< seconds
   DeadlinePolicy deadline;
   double abort_after_s = 900.0;   ///< a task not done by then is aborted, seconds
+  /// A robot driving towards its goal or home that comes no closer to it (by
+  /// kStuckProgressM) for this long stops the run with a StuckRobot error, seconds; > 0.
+  double stuck_after_s = 1800.0;
 };
 
 /// Perception (laser-based unknown obstacle detection and tracking).
@@ -231,6 +249,16 @@ struct Scenario {
   /// A core route key for a route between two stations.
   RouteKey route_key(const std::string& home, const std::string& goal) const;
 };
+
+/// A route of a scenario that its robot can never drive.
+struct RouteProblem {
+  std::size_t route = 0;  ///< index in Scenario::tasks.routes
+  std::string what;       ///< why, naming the stations and the robot
+};
+
+/// Routes whose goal cannot be reached from their home on the known map by the robot docked
+/// at that home (the planner's inflated grid); parse_scenario() refuses them.
+std::vector<RouteProblem> unreachable_routes(const Scenario& scenario);
 
 /// Parses a scenario from YAML text. `source` names it in error messages.
 /// Throws ScenarioError ("source:line:column: field: what") on any problem.

@@ -89,6 +89,9 @@ class Simulation : public TaskSource {
   const std::vector<TaskRecord>& results() const { return results_; }
   /// True when max_tasks tasks have finished.
   bool done() const { return options_.max_tasks > 0 && results_.size() >= options_.max_tasks; }
+  /// The robot that drove longest without progress towards where it was going, and that
+  /// time, seconds (see Scenario::tasks.stuck_after_s); {"", 0} before any drive.
+  std::pair<std::string, double> longest_stall() const;
   /// Classifier figures over all robots (counted obstacles).
   ClassifierStats classifier() const;
   /// The scenario.

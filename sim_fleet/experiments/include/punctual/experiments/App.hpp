@@ -27,6 +27,11 @@ struct ExperimentsConfig {
   std::string command;            ///< the command line, printed as the way to regenerate
 };
 
+/// The names of the runs of the plan (what --only takes), full or quick size.
+std::vector<std::string> run_names(bool quick);
+/// The same, comma-separated.
+std::string run_names_text(bool quick);
+
 /// Throws std::invalid_argument naming the field when the config is malformed.
 void validate_config(const ExperimentsConfig& config);
 
