@@ -34,7 +34,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--stuck-after", config.stuck_after_s,
                  "stop the run when a robot comes no closer to its goal or home for this many "
-                 "simulated seconds (default: the scenario's tasks.stuck_after_s, 1800)")
+                 "simulated seconds (default: the scenario's tasks.stuck_after_s, twice its abort_after_s)")
       ->check(CLI::Range(1.0, 864000.0));
   app.add_flag("!--no-progress", config.progress, "no progress line");
   app.add_flag("--fleet-known", config.fleet_known,

@@ -253,6 +253,10 @@ int run_simulation(const RunConfig& config, std::ostream& log, const std::atomic
   }
   FleetRun run(config);
   Simulation& sim = run.simulation();
+  if (sim.robots().size() > kWarnRobots) {
+    log << "punctual-sim: " << sim.robots().size() << " robots: expect the run near or below real time (100 "
+           "robots ran at about 1.5x real time, 300 at 0.3x; sim_fleet/README.md, Limits)\n";
+  }
   if (run.link() != nullptr) {
     log << "service: " << run.link()->describe() << ", action on MISS: " << config.action << '\n';
   }

@@ -763,8 +763,8 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     if (robots.size() > kMaxRobots) {
       fail(ctx, robots, "robots",
            std::to_string(robots.size()) + " robots; at most " + std::to_string(kMaxRobots) +
-               " are supported (a fleet of 1000 runs at about 4x real time on one core: see "
-               "sim_fleet/README.md, Limits)");
+               " are supported (the cost grows with the square of the fleet: 100 robots ran at "
+               "about 1.5x real time, 300 at 0.3x; see sim_fleet/README.md, Limits)");
     }
     std::set<std::string> robot_names;
     double max_radius = 0.0;
@@ -1045,6 +1045,9 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     opt_range(ctx, tasks, "tasks", "idle_s", sc.tasks.idle_min_s, sc.tasks.idle_max_s, 0.0);
     opt_range(ctx, tasks, "tasks", "goal_dwell_s", sc.tasks.dwell_min_s, sc.tasks.dwell_max_s, 0.0);
     opt_double(ctx, tasks, "tasks", "abort_after_s", sc.tasks.abort_after_s, 1.0, 86400.0);
+    // By default twice the abort time: a task's own drives end at abort_after_s, so what this
+    // catches is a robot that cannot get home even after its task was aborted.
+    sc.tasks.stuck_after_s = 2.0 * sc.tasks.abort_after_s;
     opt_double(ctx, tasks, "tasks", "stuck_after_s", sc.tasks.stuck_after_s, 1.0, 864000.0);
     const YAML::Node dl = required(ctx, tasks, "tasks", "deadline");
     {

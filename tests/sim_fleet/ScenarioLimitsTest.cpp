@@ -209,7 +209,10 @@ TEST(ScenarioLimits, StuckAfterIsReadAndChecked) {
   const std::string key = "  deadline:";
   s.insert(s.find(key), "  stuck_after_s: 120\n");
   EXPECT_DOUBLE_EQ(parse_scenario(s, "ok.yaml").tasks.stuck_after_s, 120.0);
-  EXPECT_DOUBLE_EQ(parse_scenario(text(Fill{}), "ok.yaml").tasks.stuck_after_s, 1800.0);
+  EXPECT_DOUBLE_EQ(parse_scenario(text(Fill{}), "ok.yaml").tasks.stuck_after_s, 1800.0);  // 2 x 900
+  std::string aborting = text(Fill{});
+  aborting.insert(aborting.find(key), "  abort_after_s: 1200\n");
+  EXPECT_DOUBLE_EQ(parse_scenario(aborting, "ok.yaml").tasks.stuck_after_s, 2400.0);
   std::string bad = text(Fill{});
   bad.insert(bad.find(key), "  stuck_after_s: 0\n");
   EXPECT_THROW((void)parse_scenario(bad, "bad.yaml"), ScenarioError);

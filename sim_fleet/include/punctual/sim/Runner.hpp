@@ -29,6 +29,9 @@ const char* to_string(ServiceMode mode);
 /// Most tasks one run may ask for.
 constexpr std::size_t kMaxTasks = 100'000'000;
 
+/// Above this many robots a run warns that it will be slow (near or below real time).
+constexpr std::size_t kWarnRobots = 100;
+
 /// What to run, filled from the command line.
 struct RunConfig {
   std::string scenario;           ///< scenario path or shipped name

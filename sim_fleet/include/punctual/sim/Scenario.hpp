@@ -165,6 +165,7 @@ struct TaskGenDef {
   double abort_after_s = 900.0;   ///< a task not done by then is aborted, seconds
   /// A robot driving towards its goal or home that comes no closer to it (by
   /// kStuckProgressM) for this long stops the run with a StuckRobot error, seconds; > 0.
+  /// In a file it defaults to twice abort_after_s.
   double stuck_after_s = 1800.0;
 };
 
