@@ -42,6 +42,18 @@ TEST(SimCommandLine, ANegativeTaskCountIsRefusedNotWrapped) {
   EXPECT_NE(r.err.find("not in range 1 to 100000000"), std::string::npos) << r.err;
 }
 
+TEST(SimCommandLine, ARangeErrorShowsReadableLimits) {
+  for (const char* flag : {"--max-sim-hours", "--service-timeout", "--stuck-after"}) {
+    SCOPED_TRACE(flag);
+    const RunResult r = run_binary({kSim, scenario("paper_c1"), flag, "1e300", "--no-service"}, 10s);
+    ASSERT_NE(r.exit_code, -1);
+    EXPECT_NE(r.exit_code, 0);
+    const std::string first = r.err.substr(0, r.err.find('\n'));
+    EXPECT_NE(first.find(std::string(flag) + ": Value 1e300 not in range"), std::string::npos) << r.err;
+    EXPECT_LT(first.size(), 100U) << first;
+  }
+}
+
 TEST(SimCommandLine, HelpShowsTheDefaults) {
   const RunResult r = run_binary({kSim, "--help"}, 10s);
   ASSERT_EQ(r.exit_code, 0);
