@@ -8,6 +8,12 @@ endif()
 
 option(PUNCTUAL_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(PUNCTUAL_BUILD_TESTS "Build the test suites" ON)
+# Only the libFuzzer targets of tests/fuzz and what they link, instrumented with libFuzzer,
+# AddressSanitizer and UndefinedBehaviorSanitizer; use a separate build tree (build-fuzz).
+option(PUNCTUAL_FUZZ "Build only the fuzz targets (tests/fuzz); needs clang" OFF)
+# Everything (tests included) with AddressSanitizer and UndefinedBehaviorSanitizer, any
+# recoverable report fatal; use a separate build tree (build-asan).
+option(PUNCTUAL_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -24,6 +30,21 @@ if(PUNCTUAL_WERROR)
 endif()
 add_library(punctual::warnings ALIAS punctual_warnings)
 
+if(PUNCTUAL_FUZZ OR PUNCTUAL_SANITIZE)
+  # Only our code is instrumented: the Debian libraries (Fast DDS, yaml-cpp, ...) are not.
+  set(punctual_sanitizers address,undefined)
+  if(PUNCTUAL_FUZZ)
+    if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+      message(FATAL_ERROR "PUNCTUAL_FUZZ: libFuzzer needs clang (-DCMAKE_CXX_COMPILER=clang++ "
+                          "-DCMAKE_C_COMPILER=clang), got ${CMAKE_CXX_COMPILER_ID}")
+    endif()
+    set(punctual_sanitizers fuzzer-no-link,${punctual_sanitizers})
+  endif()
+  add_compile_options(-fsanitize=${punctual_sanitizers} -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(PostgreSQL REQUIRED)
@@ -34,6 +55,15 @@ find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(nlohmann_json REQUIRED)
+
+if(PUNCTUAL_FUZZ)
+  # The libraries are built only as far as the fuzz targets need them.
+  add_subdirectory(idl)
+  add_subdirectory(service EXCLUDE_FROM_ALL)
+  add_subdirectory(robot_agent EXCLUDE_FROM_ALL)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 
 add_subdirectory(idl)
 add_subdirectory(service)

@@ -6,7 +6,10 @@
 # across a machine crash is not what they check; a service kill -9 is, and that survives
 # without fsync because the server itself keeps running).
 #
-# Environment: BUILD_DIR (default build), JOBS (default nproc), CTEST_ARGS (extra ctest flags).
+# Environment: BUILD_DIR (default build), JOBS (default nproc), CTEST_ARGS (extra ctest flags),
+# PUNCTUAL_FUZZ (default 1: then the fuzz targets run for a bounded time, tests/fuzz/run.sh;
+# 0 skips them), PUNCTUAL_SANITIZE (default 0; 1: the suites are built once more with
+# AddressSanitizer and UndefinedBehaviorSanitizer in build-asan and run again).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$here"
@@ -28,3 +31,19 @@ export PUNCTUAL_TEST_DOMAIN="${PUNCTUAL_TEST_DOMAIN:-$(( (RANDOM % 100) + 100 ))
 
 # shellcheck disable=SC2086
 PGPORT="$(deploy/free-pg-port.sh)" pg_virtualenv -t -v 15 -- ctest --test-dir "$build_dir" --output-on-failure -j "$jobs" ${CTEST_ARGS:-}
+
+# The parsers of untrusted input under libFuzzer, a bounded time each (tests/fuzz/README.md).
+if [ "${PUNCTUAL_FUZZ:-1}" != "0" ]; then
+  JOBS="$jobs" tests/fuzz/run.sh
+fi
+
+# Every suite again under AddressSanitizer and UndefinedBehaviorSanitizer (gcc).
+if [ "${PUNCTUAL_SANITIZE:-0}" = "1" ]; then
+  asan_dir="${ASAN_BUILD_DIR:-build-asan}"
+  cmake -S . -B "$asan_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPUNCTUAL_SANITIZE=ON
+  cmake --build "$asan_dir" -j "$jobs"
+  export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1}"
+  export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
+  # shellcheck disable=SC2086
+  PGPORT="$(deploy/free-pg-port.sh)" pg_virtualenv -t -v 15 -- ctest --test-dir "$asan_dir" --output-on-failure -j "$jobs" ${CTEST_ARGS:-}
+fi
