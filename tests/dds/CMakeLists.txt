@@ -37,6 +37,7 @@ punctual_add_dds_test(punctual_dds_unit_tests
 
 punctual_add_dds_test(punctual_dds_integration_tests
   SOURCES LoopbackTest.cpp LossyWireTest.cpp ProfilesTest.cpp InteropTest.cpp TestSupport.cpp
+          MalformedSampleTest.cpp
   LIBS punctual::dds
   LABELS integration
   DEFINITIONS
@@ -46,6 +47,8 @@ punctual_add_dds_test(punctual_dds_integration_tests
     PUNCTUAL_QOS_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/punctual_profiles.xml"
 )
 add_dependencies(punctual_dds_integration_tests punctual_dds_test_agent punctual_dds_cyclone_reader)
+# MalformedSampleTest writes raw bytes through the participant's own publisher.
+target_include_directories(punctual_dds_integration_tests PRIVATE ${PROJECT_SOURCE_DIR}/service/dds/src)
 
 # DDS Security: a secure dashboard in its own process (exit checks), and the tests, which
 # make a PKI with deploy/security/make-pki.sh in a temporary directory at test time.

@@ -210,13 +210,21 @@ class DdsAgentEventReader::Impl {
         on_lost_(std::move(on_lost)),
         on_rejected_(std::move(on_rejected)),
         started(p, dds::kTopicTaskStarted, dds::kProfileLifecycleReader,
-                handler<msg::TaskStarted>(&AgentEventSink::on_task_started), liveliness()),
+                handler<msg::TaskStarted>(&AgentEventSink::on_task_started), liveliness(),
+                undecodable()),
         progress(p, dds::kTopicTaskProgress, dds::kProfileProgressReader,
-                 handler<msg::TaskProgress>(&AgentEventSink::on_progress), liveliness()),
+                 handler<msg::TaskProgress>(&AgentEventSink::on_progress), liveliness(),
+                 undecodable()),
         goal(p, dds::kTopicGoalReached, dds::kProfileLifecycleReader,
-             handler<msg::GoalReached>(&AgentEventSink::on_goal_reached), liveliness()),
+             handler<msg::GoalReached>(&AgentEventSink::on_goal_reached), liveliness(),
+             undecodable()),
         finished(p, dds::kTopicTaskFinished, dds::kProfileLifecycleReader,
-                 handler<msg::TaskFinished>(&AgentEventSink::on_task_finished), liveliness()) {}
+                 handler<msg::TaskFinished>(&AgentEventSink::on_task_finished), liveliness(),
+                 undecodable()) {}
+
+  std::function<void(const std::string&)> undecodable() {
+    return [this](const std::string& reason) { reject(reason); };
+  }
 
   // Converts on the DDS thread (short), delivers through the dispatcher.
   template <typename Wire, typename Plain>

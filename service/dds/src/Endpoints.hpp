@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <exception>
 #include <functional>
 #include <mutex>
 #include <stdexcept>
@@ -44,13 +45,40 @@ inline std::string permission_hint(const DdsParticipant::Impl& participant, cons
          participant.config.partition + "')";
 }
 
+/// The generated type support `Support`, safe for bytes from the wire: fastcdr throws
+/// BadParamException for a boolean byte other than 0 or 1 or an unknown encapsulation, which
+/// the generated deserialize() does not catch, and an exception there ends the process
+/// (it is thrown on a middleware thread). Here any failure makes deserialize() return false
+/// and is noted for the taking thread (undecodable()), since Fast DDS may still hand out
+/// such a sample, half decoded, from take.
+template <typename Support>
+class CheckedSupport : public Support {
+ public:
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    bool ok = false;
+    try {
+      ok = Support::deserialize(payload, data);
+    } catch (const std::exception&) {
+      ok = false;
+    }
+    if (!ok) undecodable() = true;
+    return ok;
+  }
+  /// Set when a deserialize() on this thread failed; the reader clears it before a take.
+  static bool& undecodable() {
+    thread_local bool failed = false;
+    return failed;
+  }
+};
+
 /// A DataWriter of IDL type `Wire` (PubSubType `Support`) on one topic.
 template <typename Wire, typename Support>
 class TypedWriter {
  public:
   TypedWriter(DdsParticipant::Impl& participant, const char* topic, const char* profile)
       : participant_(participant), topic_name_(topic) {
-    fdds::Topic& t = participant.topic(topic, fdds::TypeSupport(new Support()));
+    // The checked support: a reader of this topic in this participant shares the type.
+    fdds::Topic& t = participant.topic(topic, fdds::TypeSupport(new CheckedSupport<Support>()));
     writer_ = participant.publisher->create_datawriter(&t, participant.writer_qos(profile));
     if (writer_ == nullptr) {
       throw std::runtime_error(std::string("dds: could not create a writer on '") + topic +
@@ -104,13 +132,18 @@ class TypedReader : public fdds::DataReaderListener {
  public:
   using SampleHandler = std::function<void(const Wire&, const fdds::SampleInfo&)>;
   using LivelinessHandler = std::function<void(const fdds::LivelinessChangedStatus&)>;
+  /// Receives the reason for a sample that could not be decoded (it is dropped).
+  using UndecodableHandler = std::function<void(const std::string& reason)>;
 
   TypedReader(DdsParticipant::Impl& participant, const char* topic, const char* profile,
-              SampleHandler on_sample, LivelinessHandler on_liveliness = {})
+              SampleHandler on_sample, LivelinessHandler on_liveliness = {},
+              UndecodableHandler on_undecodable = {})
       : participant_(participant),
+        topic_name_(topic),
         on_sample_(std::move(on_sample)),
-        on_liveliness_(std::move(on_liveliness)) {
-    fdds::Topic& t = participant.topic(topic, fdds::TypeSupport(new Support()));
+        on_liveliness_(std::move(on_liveliness)),
+        on_undecodable_(std::move(on_undecodable)) {
+    fdds::Topic& t = participant.topic(topic, fdds::TypeSupport(new CheckedSupport<Support>()));
     reader_ = participant.subscriber->create_datareader(&t, participant.reader_qos(profile), this,
                                                         fdds::StatusMask::all());
     if (reader_ == nullptr) {
@@ -144,7 +177,15 @@ class TypedReader : public fdds::DataReaderListener {
     if (detached_) return;
     Wire sample;
     fdds::SampleInfo info;
+    CheckedSupport<Support>::undecodable() = false;
     while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+      if (CheckedSupport<Support>::undecodable()) {
+        CheckedSupport<Support>::undecodable() = false;
+        if (on_undecodable_) {
+          on_undecodable_(topic_name_ + ": a sample that cannot be decoded (malformed CDR), dropped");
+        }
+        continue;
+      }
       if (info.valid_data) on_sample_(sample, info);
     }
   }
@@ -158,8 +199,10 @@ class TypedReader : public fdds::DataReaderListener {
 
  private:
   DdsParticipant::Impl& participant_;
+  std::string topic_name_;
   SampleHandler on_sample_;
   LivelinessHandler on_liveliness_;
+  UndecodableHandler on_undecodable_;
   std::mutex mutex_;
   bool detached_ = false;
   fdds::DataReader* reader_ = nullptr;

@@ -44,8 +44,12 @@ std::unique_ptr<TypedReader<Wire, Support>> make_reader(
     DdsDispatcher& dispatcher, const std::function<void(const Plain&)>& callback,
     const RejectedCallback& on_rejected) {
   if (!callback) return nullptr;
+  auto undecodable = [&dispatcher, on_rejected](const std::string& reason) {
+    if (on_rejected) dispatcher.post([on_rejected, reason] { on_rejected(reason); });
+  };
   return std::make_unique<TypedReader<Wire, Support>>(
-      participant, topic, profile, deliver_to<Wire, Plain>(dispatcher, callback, on_rejected));
+      participant, topic, profile, deliver_to<Wire, Plain>(dispatcher, callback, on_rejected),
+      typename TypedReader<Wire, Support>::LivelinessHandler{}, undecodable);
 }
 
 /// True when `reader` is absent or has at least `writers` matched writers.
