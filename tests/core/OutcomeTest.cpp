@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace punctual {
@@ -68,6 +69,18 @@ TEST(Outcome, MovingObstaclesAloneKeepATaskOutOfTheMainHistory) {
   EXPECT_FALSE(b.main_record.has_value());
   ASSERT_TRUE(b.auxiliary_record.has_value());
   EXPECT_EQ(b.auxiliary_record->dif_obstacles, 0);
+}
+
+// Counts at the top of their range (a wire `long` can carry them): their sum overflowed and
+// such a task entered the main history as if it had met no obstacle (found by fuzz_engine).
+TEST(Outcome, HugeObstacleCountsKeepATaskOutOfTheMainHistory) {
+  TaskResult r = result(44.0, 104.0, 110.0);
+  r.fixed_unknown_outbound = std::numeric_limits<int>::max();
+  r.moving_unknown_return = 1;
+  const Bookkeeping b = book_outcome(r, prediction(Verdict::Meet, 20, 60.0));
+  EXPECT_FALSE(b.main_record.has_value());
+  ASSERT_TRUE(b.auxiliary_record.has_value());
+  EXPECT_EQ(b.auxiliary_record->dif_obstacles, -std::numeric_limits<int>::max());
 }
 
 TEST(Outcome, NoAuxiliaryRecordWithoutAnEstimate) {

@@ -72,9 +72,9 @@ Bookkeeping book_outcome(const TaskResult& result, const std::optional<Predictio
   if (result.end != EndReason::Completed) return b;
 
   b.deadline_met = result.total_time_s <= result.deadline_s;
-  const bool unknown_met = result.fixed_unknown_outbound + result.fixed_unknown_return +
-                               result.moving_unknown_outbound + result.moving_unknown_return >
-                           0;
+  // Each count on its own (validated >= 0): their sum can overflow.
+  const bool unknown_met = result.fixed_unknown_outbound > 0 || result.fixed_unknown_return > 0 ||
+                           result.moving_unknown_outbound > 0 || result.moving_unknown_return > 0;
   if (!unknown_met) {
     HistoryRecord rec;
     rec.task_id = result.task_id;
