@@ -159,6 +159,15 @@ TEST(Auxiliary, LocalTimeFollowsTheZone) {
   EXPECT_THROW(to_local_time(t, "../../etc/passwd"), std::invalid_argument);
 }
 
+// A finite time outside what time_t and the calendar hold was cast to time_t (undefined
+// behaviour; found by fuzz_engine through a task started at 1e300): now refused.
+TEST(Auxiliary, LocalTimeRefusesATimeBeyondTheCalendar) {
+  EXPECT_THROW(to_local_time(1e300, "UTC"), std::invalid_argument);
+  EXPECT_THROW(to_local_time(-1e300, "UTC"), std::invalid_argument);
+  EXPECT_THROW(to_local_time(1e17, "UTC"), std::invalid_argument);
+  EXPECT_NO_THROW(to_local_time(4102444800.0, "UTC"));  // 2100-01-01
+}
+
 TEST(Auxiliary, TimeWindowRangeWeekdayMonth) {
   TimeWindow w;
   w.start_minute = 21 * 60;

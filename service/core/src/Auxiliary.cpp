@@ -32,6 +32,11 @@ bool zone_exists(const std::string& zone) {
 
 LocalTime to_local_time(double epoch_s, const std::string& time_zone) {
   if (!std::isfinite(epoch_s)) throw std::invalid_argument("to_local_time: time is not finite");
+  // Beyond time_t the cast below is undefined behaviour; 1e15 s (about 31.7 million years)
+  // is far beyond any robot's clock and well inside time_t and the calendar.
+  if (std::fabs(epoch_s) > 1e15) {
+    throw std::invalid_argument("to_local_time: time out of range, got " + std::to_string(epoch_s));
+  }
   if (!zone_exists(time_zone)) {
     throw std::invalid_argument("unknown time zone '" + time_zone + "'");
   }

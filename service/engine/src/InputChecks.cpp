@@ -90,6 +90,10 @@ std::optional<Problem> check(const TaskStarted& e, std::size_t max_length) {
     return Problem{"deadline_s", fmt::format("must be > 0, got {}", e.deadline_s)};
   }
   PUNCTUAL_CHECK(non_negative(e.started_at_s, "started_at_s"));
+  if (e.started_at_s > 1e15) {  // to_local_time()'s limit: auxiliary windows need a local time
+    return Problem{"started_at_s", fmt::format("must be <= 1e15 (epoch seconds), got {}",
+                                               e.started_at_s)};
+  }
   return std::nullopt;
 }
 
