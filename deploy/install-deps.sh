@@ -15,6 +15,7 @@ packages=(
   libbenchmark-dev
   cyclonedds-dev cyclonedds-tools
   gnuplot-nox tzdata openssl
+  clang libclang-rt-14-dev
 )
 
 missing=()

@@ -40,7 +40,8 @@ fi
 # Every suite again under AddressSanitizer and UndefinedBehaviorSanitizer (gcc).
 if [ "${PUNCTUAL_SANITIZE:-0}" = "1" ]; then
   asan_dir="${ASAN_BUILD_DIR:-build-asan}"
-  cmake -S . -B "$asan_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPUNCTUAL_SANITIZE=ON
+  cmake -S . -B "$asan_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPUNCTUAL_SANITIZE=ON \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1"
   cmake --build "$asan_dir" -j "$jobs"
   export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1}"
   export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"

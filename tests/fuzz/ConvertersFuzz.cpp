@@ -1,8 +1,8 @@
 // Fuzz target: what a DDS reader of ours does with a received sample. The first byte picks
 // one of the twelve wire types (idl/Punctual.idl); the rest is the serialized payload
 // (encapsulation and CDR), deserialized by the type support our readers register (the
-// generated one behind CheckedSupport, service/dds/src/Endpoints.hpp), then converted to the plain message (from_idl) and back
-// (to_idl). A malformed sample must be refused (false, or std::invalid_argument from the
+// generated one behind CheckedSupport, service/dds/src/Endpoints.hpp), then converted to
+// the plain message (from_idl) and back (to_idl). A malformed sample must be refused (false, or std::invalid_argument from the
 // converter), never crash or throw anything else into the middleware's thread.
 #include <cstddef>
 #include <cstdint>

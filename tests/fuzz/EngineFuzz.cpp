@@ -211,7 +211,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         e.robot_id = in.pick(kRobots);
         e.route = route(in);
         const std::size_t known = in.u8() % 3;
-        for (std::size_t i = 0; i < known; ++i) e.known_obstacles.push_back(Point{in.number(), 2.0});
+        for (std::size_t i = 0; i < known; ++i) {
+          e.known_obstacles.push_back(Point{in.number(), 2.0});
+        }
         e.deadline_s = in.number();
         e.started_at_s = epoch(in);
         engine->on_task_started(e);

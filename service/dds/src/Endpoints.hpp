@@ -182,7 +182,7 @@ class TypedReader : public fdds::DataReaderListener {
       if (CheckedSupport<Support>::undecodable()) {
         CheckedSupport<Support>::undecodable() = false;
         if (on_undecodable_) {
-          on_undecodable_(topic_name_ + ": a sample that cannot be decoded (malformed CDR), dropped");
+          on_undecodable_(topic_name_ + ": a sample that cannot be decoded (malformed CDR)");
         }
         continue;
       }
