@@ -160,7 +160,7 @@ TEST(Auxiliary, LocalTimeFollowsTheZone) {
 }
 
 // A finite time outside what time_t and the calendar hold was cast to time_t (undefined
-// behaviour; found by fuzz_engine through a task started at 1e300): now refused.
+// behaviour, reported by UBSan for a task started at 1e300): now refused.
 TEST(Auxiliary, LocalTimeRefusesATimeBeyondTheCalendar) {
   EXPECT_THROW(to_local_time(1e300, "UTC"), std::invalid_argument);
   EXPECT_THROW(to_local_time(-1e300, "UTC"), std::invalid_argument);

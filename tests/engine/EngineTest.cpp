@@ -960,7 +960,7 @@ TEST_F(EngineTest, EachBadInputIsRejectedLoggedAndCounted) {
       {"NaN start time",
        [](PredictionEngine& e) { e.on_task_started(started("sn", "robot-3", 100.0, route(), kNaN)); },
        "sn", "started_at_s", "wh-a"},
-      {"start time beyond any calendar (found by fuzz_engine)",
+      {"start time beyond any calendar (UB in to_local_time)",
        [](PredictionEngine& e) { e.on_task_started(started("sb", "robot-3", 100.0, route(), 1e300)); },
        "sb", "started_at_s", "wh-a"},
       {"empty task id", [](PredictionEngine& e) { e.on_task_started(started("", "robot-3")); }, "",
