@@ -16,6 +16,7 @@ packages=(
   cyclonedds-dev cyclonedds-tools
   gnuplot-nox tzdata openssl
   iproute2 iptables
+  clang libclang-rt-14-dev
 )
 
 missing=()

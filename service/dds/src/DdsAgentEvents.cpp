@@ -277,8 +277,9 @@ class DdsAgentEventReader::Impl {
                  handler<msg::TaskFinished>(&AgentEventSink::on_task_finished), liveliness(),
                  refused()) {}
 
-  // A sample refused by the reader's resource limits is rejected like a malformed one:
-  // logged and counted (the writer may repair it later, when there is room again).
+  // A sample refused by the reader's resource limits, or one that cannot be decoded, is
+  // rejected like a malformed one: logged and counted (a refused one may be repaired later,
+  // when there is room again).
   std::function<void(const std::string&)> refused() {
     return [this](const std::string& why) { reject(why); };
   }

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <exception>
 #include <functional>
 #include <list>
 #include <map>
@@ -46,13 +47,40 @@ inline std::string permission_hint(const DdsParticipant::Impl& participant, cons
          participant.config.partition + "')";
 }
 
+/// The generated type support `Support`, safe for bytes from the wire: fastcdr throws
+/// BadParamException for a boolean byte other than 0 or 1 or an unknown encapsulation, which
+/// the generated deserialize() does not catch, and an exception there ends the process
+/// (it is thrown on a middleware thread). Here any failure makes deserialize() return false
+/// and is noted for the taking thread (undecodable()), since Fast DDS may still hand out
+/// such a sample, half decoded, from take.
+template <typename Support>
+class CheckedSupport : public Support {
+ public:
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    bool ok = false;
+    try {
+      ok = Support::deserialize(payload, data);
+    } catch (const std::exception&) {
+      ok = false;
+    }
+    if (!ok) undecodable() = true;
+    return ok;
+  }
+  /// Set when a deserialize() on this thread failed; the reader clears it before a take.
+  static bool& undecodable() {
+    thread_local bool failed = false;
+    return failed;
+  }
+};
+
 /// A DataWriter of IDL type `Wire` (PubSubType `Support`) on one topic.
 template <typename Wire, typename Support>
 class TypedWriter {
  public:
   TypedWriter(DdsParticipant::Impl& participant, const char* topic, const char* profile)
       : participant_(participant), topic_name_(topic) {
-    fdds::Topic& t = participant.topic(topic, fdds::TypeSupport(new Support()));
+    // The checked support: a reader of this topic in this participant shares the type.
+    fdds::Topic& t = participant.topic(topic, fdds::TypeSupport(new CheckedSupport<Support>()));
     writer_ = participant.publisher->create_datawriter(&t, participant.writer_qos(profile));
     if (writer_ == nullptr) {
       throw std::runtime_error(std::string("dds: could not create a writer on '") + topic +
@@ -156,7 +184,8 @@ class TypedReader : public fdds::DataReaderListener {
  public:
   using SampleHandler = std::function<void(const Wire&, const fdds::SampleInfo&)>;
   using LivelinessHandler = std::function<void(const fdds::LivelinessChangedStatus&)>;
-  /// Told why a sample was refused by the reader's resource limits (one call per sample).
+  /// Told why a sample was refused by the reader's resource limits, or could not be decoded
+  /// (it is dropped); one call per sample.
   using RefusedHandler = std::function<void(const std::string& reason)>;
 
   TypedReader(DdsParticipant::Impl& participant, const char* topic, const char* profile,
@@ -167,7 +196,7 @@ class TypedReader : public fdds::DataReaderListener {
         on_sample_(std::move(on_sample)),
         on_liveliness_(std::move(on_liveliness)),
         on_refused_(std::move(on_refused)) {
-    fdds::Topic& t = participant.topic(topic, fdds::TypeSupport(new Support()));
+    fdds::Topic& t = participant.topic(topic, fdds::TypeSupport(new CheckedSupport<Support>()));
     reader_ = participant.subscriber->create_datareader(&t, participant.reader_qos(profile), this,
                                                         fdds::StatusMask::all());
     if (reader_ == nullptr) {
@@ -201,7 +230,15 @@ class TypedReader : public fdds::DataReaderListener {
     if (detached_) return;
     Wire sample;
     fdds::SampleInfo info;
+    CheckedSupport<Support>::undecodable() = false;
     while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+      if (CheckedSupport<Support>::undecodable()) {
+        CheckedSupport<Support>::undecodable() = false;
+        if (on_refused_) {
+          on_refused_(topic_name_ + ": a sample that cannot be decoded (malformed CDR)");
+        }
+        continue;
+      }
       if (info.valid_data) on_sample_(sample, info);
     }
   }
