@@ -191,7 +191,9 @@ TEST(LossyNetwork, AgentsThatDoNotWaitLoseNoTaskAcrossALossyLinkBetweenNamespace
   }
   const std::string conninfo = db.conninfo() + " host=/var/run/postgresql user=root";
   Child service(link.in_service_ns(
-      with({PUNCTUAL_SERVICE_BIN, "--database", conninfo, "--log-level", "info"}, dds)));
+      with({PUNCTUAL_SERVICE_BIN, "--config", test::environments_config({"wh-lossy"}),
+            "--database", conninfo, "--log-level", "info"},
+           dds)));
   ASSERT_TRUE(service.wait_for_line("event=ready", 30s));
   const std::vector<std::string> robots = {"robot-l1", "robot-l2"};
   std::vector<std::string> files;

@@ -73,7 +73,9 @@ TEST(WireLimits, OverLongIdsAndOversizedSequencesFromABareWriterAreRejectedAndCo
   auto logger = std::make_shared<spdlog::logger>("wire-limits", ring);
   MemoryHistoryStore store;
   NullOutput output;
-  PredictionEngine engine(store, output, EngineConfig{}, logger);
+  EngineConfig config;
+  config.environments = {"wh"};
+  PredictionEngine engine(store, output, config, logger);
   DdsDispatcher dispatcher;
   DdsAgentEventReader reader(service_side, engine, dispatcher, {},
                              [&](const std::string& reason) { engine.on_undecodable(reason); });

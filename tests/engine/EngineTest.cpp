@@ -1328,6 +1328,7 @@ TEST_F(EngineFloodTest, AFloodOfRejectionsLogsAndPublishesABoundedAmountWithExac
 
 TEST_F(EngineFloodTest, ATaskIdWithControlCharactersNeverBreaksALogLine) {
   config.summary_min_interval_s = 0.0;
+  config.accept_unknown_environments = true;  // the environment's name is hostile too
   logger->set_level(spdlog::level::debug);
   PredictionEngine engine(memory, out, config, logger);
   const std::string id = "t\"1\nevent=forged \x1b[2J\x1b]0;x\x07\xff";

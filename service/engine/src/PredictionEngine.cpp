@@ -423,6 +423,7 @@ void PredictionEngine::publish_summaries() {
 void PredictionEngine::add_environment(const std::string& environment) {
   std::lock_guard<std::mutex> lock(mutex_);
   environments_.insert(environment);
+  config_.environments.insert(environment);  // configured from now on
 }
 
 // ---- task started ----------------------------------------------------------------------

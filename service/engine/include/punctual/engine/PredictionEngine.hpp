@@ -164,7 +164,8 @@ class PredictionEngine : public AgentEventSink {
   /// late-joining dashboards).
   void publish_summaries();
   /// Makes an environment known (e.g. one configured but not used yet): its rejections
-  /// are counted under its id and publish_summaries() includes it. Until then, rejections
+  /// are counted under its id and publish_summaries() includes it, and its events are
+  /// accepted as those of a configured environment. Until then, rejections
   /// naming an environment that no accepted task or command has used count under
   /// kUnattributed, so that malformed input cannot create environments.
   void add_environment(const std::string& environment);
