@@ -123,6 +123,14 @@ void TaskAgent::advance_clock(double now_s) {
     throw std::invalid_argument("now_s: time went backwards (" + shown(now_s) +
                                 " < " + shown(last_now_s_) + ")");
   }
+  const bool running = state_ == State::Outbound || state_ == State::AtGoal || state_ == State::Return;
+  if (running && now_s - account_.started_at_s > bounds_.max_time_s) {
+    // The task's events would carry an elapsed time no service accepts: refuse the line
+    // that says so, not the end of the task later.
+    throw std::invalid_argument("now_s: the task would have run " +
+                                shown(now_s - account_.started_at_s) + " s, more than " +
+                                shown(bounds_.max_time_s) + " s");
+  }
   last_now_s_ = now_s;
   account_.elapsed_s = now_s - account_.started_at_s;
 }
@@ -182,10 +190,16 @@ void TaskAgent::pose(const Point& pose, double heading_rad, double velocity_mps,
     if (std::isnan(leg_progress) || leg_progress > 1.0) {
       throw std::invalid_argument("leg_progress: must be in 0..1 (or negative: not known)");
     }
+    const double previous_s = last_now_s_;
     advance_clock(now_s);
 
     if (last_pose_) {
-      const double step = std::hypot(pose.x_m - last_pose_->x_m, pose.y_m - last_pose_->y_m);
+      // Counted travel is at most what the top speed allows since the last pose: a longer
+      // jump is the localisation's, not the robot's, and would make the task's mean speed
+      // one that no service accepts.
+      const double step =
+          std::min(std::hypot(pose.x_m - last_pose_->x_m, pose.y_m - last_pose_->y_m),
+                   bounds_.max_speed_mps * std::max(0.0, now_s - previous_s));
       account_.total_distance_m += step;
       if (state_ == State::Outbound) account_.outbound_distance_m += step;
     }

@@ -21,15 +21,19 @@ punctual_add_fuzzer(fuzz_agent_stream
   INCLUDES ${PROJECT_SOURCE_DIR}/robot_agent
   LIBS punctual::agent)
 
-# The scenario parser alone, not the simulation around it (no Box2D world is built).
+# The scenario parser and its load-time checks (the planner grid finds walled-in stations),
+# not the simulation around it (no Box2D world is built).
 punctual_add_fuzzer(fuzz_scenario
   SOURCES ScenarioFuzz.cpp ${PROJECT_SOURCE_DIR}/sim_fleet/src/Scenario.cpp
-  INCLUDES ${PROJECT_SOURCE_DIR}/sim_fleet/include
+    ${PROJECT_SOURCE_DIR}/sim_fleet/src/KnownMap.cpp ${PROJECT_SOURCE_DIR}/sim_fleet/src/Planner.cpp
+    ${PROJECT_SOURCE_DIR}/service/app/src/YamlKeys.cpp
+  INCLUDES ${PROJECT_SOURCE_DIR}/sim_fleet/include ${PROJECT_SOURCE_DIR}/service/app/include
   LIBS punctual::core yaml-cpp Eigen3::Eigen)
 
 # The configuration parser and its validation, not the service around it.
 punctual_add_fuzzer(fuzz_service_config
   SOURCES ServiceConfigFuzz.cpp ${PROJECT_SOURCE_DIR}/service/app/src/ServiceConfig.cpp
+    ${PROJECT_SOURCE_DIR}/service/app/src/YamlKeys.cpp
   INCLUDES ${PROJECT_SOURCE_DIR}/service/app/include
   LIBS punctual::engine punctual::store punctual::dds yaml-cpp CLI11::CLI11)
 

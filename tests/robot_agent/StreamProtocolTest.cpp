@@ -287,7 +287,7 @@ TEST(StreamAgentTest, ImplausibleLinesInATaskAreRefusedAndTheTaskGoesOn) {
       {R"({"type":"obstacle","time":110,"id":1,"moving":false,"avoidance_time_s":1e13})",
        "avoidance_time_s: must be <= 1000000 s, got 1e+13"},
       {R"({"type":"status","time":1e13,"status":"goal_reached"})",
-       "cet_s: must be <= 1000000 s"},
+       "now_s: the task would have run 9999999999900 s, more than 1000000 s"},
   };
   for (const auto& [line, reason] : refused) {
     SCOPED_TRACE(line);

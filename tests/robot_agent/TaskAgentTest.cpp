@@ -86,6 +86,34 @@ TEST_F(TaskAgentTest, RunsATaskFromAssignmentToHome) {
   EXPECT_TRUE(std::holds_alternative<TaskFinished>(sink.events[5]));
 }
 
+// Found by fuzz_agent_stream: leaving the goal a year after the start was taken (nothing is
+// published then), and the task's end could never be published after it.
+TEST_F(TaskAgentTest, ALineThatWouldMakeTheTaskImplausiblyLongIsRefusedAndTheTaskCanStillEnd) {
+  agent.start(assignment(), 1000.0);
+  agent.pose(Point{1.0, 0.0}, 0.0, 1.0, 1010.0);
+  agent.goal_reached(1010.0);
+  EXPECT_THROW(agent.leave_goal(1000.0 + 3.2e7), std::invalid_argument);  // publishes nothing
+  EXPECT_EQ(agent.state(), TaskAgent::State::AtGoal);
+  EXPECT_NO_THROW(agent.abandon());
+  const auto finished = sink.all<TaskFinished>();
+  ASSERT_EQ(finished.size(), 1u);
+  EXPECT_DOUBLE_EQ(finished[0].total_time_s, 10.0);
+  EXPECT_EQ(finished[0].end, EndReason::Abandoned);
+}
+
+// Found by fuzz_agent_stream: a pose 3 km away one second later made the task's mean speed
+// 300 m/s, and its end could never be published.
+TEST_F(TaskAgentTest, APoseJumpCountsNoFartherThanTheTopSpeedAllows) {
+  agent.start(assignment(), 1000.0);
+  agent.pose(Point{0.0, 0.0}, 0.0, 1.0, 1000.0);
+  agent.pose(Point{3000.0, 0.0}, 0.0, 1.0, 1001.0);  // a localisation jump
+  agent.pose(Point{3000.0, 5.0}, 0.0, 1.0, 1006.0);  // 1 m/s
+  EXPECT_NO_THROW(agent.abandon());
+  const auto finished = sink.all<TaskFinished>();
+  ASSERT_EQ(finished.size(), 1u);
+  EXPECT_NEAR(finished[0].mean_velocity_mps, (20.0 + 5.0) / 6.0, 1e-9);
+}
+
 TEST_F(TaskAgentTest, KeepsAGivenSignature) {
   TaskAssignment a = assignment();
   a.route.obstacle_signature = "given";
