@@ -3,15 +3,20 @@
 # `ctest -R dds` selects them. Environment: PUNCTUAL_TEST_DOMAIN (default 142).
 find_package(CycloneDDS REQUIRED)
 
-# Like punctual_add_test, plus a "dds." prefix on each discovered test name.
+# Like punctual_add_test, plus a "dds." prefix on each discovered test name. SERIAL: its
+# tests run alone, with no other test beside them.
 function(punctual_add_dds_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS;DEFINITIONS" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL" "" "SOURCES;LIBS;LABELS;DEFINITIONS" ${ARGN})
+  set(serial FALSE)
+  if(ARG_SERIAL)
+    set(serial TRUE)
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main punctual::warnings)
   target_compile_definitions(${name} PRIVATE ${ARG_DEFINITIONS})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   gtest_discover_tests(${name} TEST_PREFIX "dds." DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT 60)
+    PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT 60 RUN_SERIAL ${serial})
 endfunction()
 
 # A robot agent in its own process, so that the tests can kill it (liveliness loss).
@@ -76,7 +81,10 @@ punctual_add_dds_test(punctual_dds_security_tests
 add_dependencies(punctual_dds_security_tests punctual_dds_secure_peer)
 
 # Its own process: it loads a copy of the profiles with small instance limits.
-punctual_add_dds_test(punctual_dds_flood_tests
+# Alone: under the load of other tests beside it, the new robot after the flood was
+# sometimes not served within 15 s (not understood yet; see the note of the fleet-size
+# limits in idl/README.md).
+punctual_add_dds_test(punctual_dds_flood_tests SERIAL
   SOURCES FloodTest.cpp TestSupport.cpp
   LIBS punctual::dds punctual::engine punctual::store spdlog::spdlog
   LABELS integration
