@@ -37,3 +37,8 @@ environments:
       enabled: false
       criterion: latest_n
       latest_n: 5
+  # The simulator's paper room (sim_fleet/scenarios/paper_c1.yaml), for trying the pieces:
+  # punctual-sim paper_c1 --service-config with this file.
+  - id: paper-room-c1
+    time_zone: UTC
+    history_capacity: 1000

@@ -159,6 +159,11 @@ environments:
           - criterion: latest_n
             latest_n: 5
           - criterion: all
+  # The simulator's paper room (sim_fleet/scenarios/paper_c1.yaml), for trying the pieces:
+  # punctual-sim paper_c1 --service-config with this file.
+  - id: paper-room-c1
+    time_zone: UTC
+    history_capacity: 1000
 
 # Physical plausibility of what robots report. A finite value beyond a bound is rejected
 # at the wire like a NaN (logged with the field and what was wrong, counted in the summary's

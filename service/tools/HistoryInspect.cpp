@@ -139,11 +139,12 @@ void run_history_inspect(HistoryStore& store, const RouteQuery& q, std::size_t l
   char line[512];
   std::snprintf(line, sizeof line,
                 "environment %s (%s): capacity %lld (per %s), %lld main-history records on %zu "
-                "routes\n",
+                "route%s\n",
                 printable(env.id).c_str(), printable(env.time_zone).c_str(),
                 static_cast<long long>(env.history_capacity),
                 to_string(env.history_capacity_scope),
-                static_cast<long long>(store.history_size(q.environment)), all_routes);
+                static_cast<long long>(store.history_size(q.environment)), all_routes,
+                all_routes == 1 ? "" : "s");
   out << line;
   std::snprintf(line, sizeof line,
                 "tasks: %llu started, %llu finished, %llu abandoned; at goal %llu predicted, "
