@@ -29,7 +29,8 @@ TEST(ServiceConfigTest, TheExampleFileLoadsAndValidates) {
   EXPECT_DOUBLE_EQ(c.engine.matching.tolerance_m, 0.25);
   EXPECT_DOUBLE_EQ(c.engine.summary_min_interval_s, 0.25);
   EXPECT_EQ(c.engine.rejection_log_per_s, 10u);
-  ASSERT_EQ(c.environments.size(), 3u);
+  ASSERT_EQ(c.environments.size(), 4u);
+  EXPECT_EQ(c.environments[3].id, "paper-room-c1");  // the simulator's room, for first runs
   EXPECT_EQ(c.environments[0].id, "warehouse-a");
   EXPECT_EQ(c.environments[0].time_zone, "Europe/Lisbon");
   EXPECT_FALSE(c.engine.auxiliary.at("warehouse-a").enabled);
@@ -312,7 +313,7 @@ TEST(ServiceConfigTest, TheShippedFileDocumentsItsSettings) {
   EXPECT_EQ(yaml.find("# none, latest_n, all, time_window"), std::string::npos);
   const ServiceConfig c = load_service_config(PUNCTUAL_EXAMPLE_CONFIG);
   EXPECT_EQ(c.engine.history_read, HistoryRead::TaskStart);
-  ASSERT_EQ(c.environments.size(), 3u);
+  ASSERT_EQ(c.environments.size(), 4u);
   EXPECT_EQ(c.environments[0].history_capacity_scope, HistoryCapacityScope::Route);
   EXPECT_EQ(c.environments[1].history_capacity_scope, HistoryCapacityScope::Environment);
 }
@@ -421,7 +422,7 @@ TEST(ServiceConfigTest, TheCommandLineReadsTheFileAndOverridesIt) {
   EXPECT_EQ(cl.config->dds.domain_id, 12);
   EXPECT_EQ(cl.config->database.conninfo, "dbname=x");
   EXPECT_EQ(cl.config->log_level, "warn");
-  EXPECT_EQ(cl.config->environments.size(), 3u);  // from the file
+  EXPECT_EQ(cl.config->environments.size(), 4u);  // from the file
 
   std::vector<const char*> predictors = {
       "punctual-service", "--config",         file.c_str(),          "--predictor",

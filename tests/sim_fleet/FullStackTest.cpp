@@ -26,21 +26,16 @@ using namespace std::chrono_literals;
 /// Our own DDS domain, away from the other suites' participants.
 int fleet_domain() { return (test::test_domain() + 3) % 233; }
 
-// The example configuration with the scenario's environment added (the service refuses
+// The example configuration, which lists the scenario's environment (the service refuses
 // events of environments it is not configured with); the flags give its paths.
 std::string service_config_file() {
   std::ifstream in(PUNCTUAL_EXAMPLE_CONFIG);
   std::stringstream text;
   text << in.rdbuf();
-  std::string yaml = text.str();
-  const std::string head = "\nenvironments:\n";
-  const std::size_t at = yaml.find(head);
-  if (at == std::string::npos) throw std::runtime_error("no environments in the example");
-  yaml.insert(at + head.size(), "  - id: paper-room-c1\n");
-  const std::string path =
-      ::testing::TempDir() + "punctual-fullstack-" + std::to_string(::getpid()) + ".yaml";
-  std::ofstream(path) << yaml;
-  return path;
+  if (text.str().find("  - id: paper-room-c1\n") == std::string::npos) {
+    throw std::runtime_error("the example configuration does not list paper-room-c1");
+  }
+  return PUNCTUAL_EXAMPLE_CONFIG;
 }
 
 RunConfig paper_c1(ServiceMode mode, const std::string& partition) {
