@@ -81,9 +81,7 @@ punctual_add_dds_test(punctual_dds_security_tests
 add_dependencies(punctual_dds_security_tests punctual_dds_secure_peer)
 
 # Its own process: it loads a copy of the profiles with small instance limits.
-# Alone: under the load of other tests beside it, the new robot after the flood was
-# sometimes not served within 15 s (not understood yet; see the note of the fleet-size
-# limits in idl/README.md).
+# Alone: each test fills the service's instance limits.
 punctual_add_dds_test(punctual_dds_flood_tests SERIAL
   SOURCES FloodTest.cpp TestSupport.cpp
   LIBS punctual::dds punctual::engine punctual::store spdlog::spdlog
