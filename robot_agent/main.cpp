@@ -99,6 +99,8 @@ int main(int argc, char** argv) {
     punctual::AgentWriterOptions writer_options;
     writer_options.back_pressure_limit =
         std::chrono::milliseconds(static_cast<long>(back_pressure_s * 1000));
+    // The robot's own partition: a DDS Security grant binds it to this agent's identity.
+    writer_options.robot_id = robot_id;
     writer_options.on_back_pressure = [](const std::string& topic, std::chrono::milliseconds w) {
       std::fprintf(stderr,
                    "punctual-agent: back-pressure on %s: the service has not acknowledged "

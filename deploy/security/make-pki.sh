@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# make-pki.sh OUTDIR [--agents N] [--partition PATTERN] [--domains MIN-MAX] [--days D]
-#                    [--rtps-protection NONE|SIGN|ENCRYPT] [--force]
+# make-pki.sh OUTDIR [--agents N | --robots ID,ID,...] [--partition PATTERN] [--domains MIN-MAX]
+#                    [--days D] [--rtps-protection NONE|SIGN|ENCRYPT] [--force]
 #
 # Creates a DDS Security PKI for the Punctual data space (README.md in this folder):
 # an identity CA and a permissions CA (ECDSA prime256v1), one identity certificate per
@@ -15,7 +15,10 @@
 #   OUTDIR/private/                  the CA keys: keep them off the robots and hosts
 #
 # Options:
-#   --agents N          agent identities agent-1 .. agent-N (default 3)
+#   --agents N          agent identities agent-1 .. agent-N (default 3), agent-<n> bound to
+#                       robot id robot-<n>: its grant allows publishing the agent topics only
+#                       in that robot's partition, <partition>/robot/robot-<n>
+#   --robots ID,...     the robot ids of agent-1, agent-2, ... instead (their number is N)
 #   --partition PATTERN DDS partitions the grants allow, fnmatch pattern (default '*'; the
 #                       default partition is the empty string, which '*' matches)
 #   --domains MIN-MAX   DDS domain ids the documents cover (default 0-232)
@@ -29,6 +32,7 @@ usage() { sed -n '2,3p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 
 outdir=""
 agents=3
+robots=""
 partition='*'
 domains="0-232"
 days=3650
@@ -37,6 +41,7 @@ force=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --agents) agents="${2:?--agents needs a value}"; shift 2 ;;
+    --robots) robots="${2:?--robots needs a value}"; shift 2 ;;
     --partition) partition="${2?--partition needs a value}"; shift 2 ;;
     --domains) domains="${2:?--domains needs a value}"; shift 2 ;;
     --days) days="${2:?--days needs a value}"; shift 2 ;;
@@ -49,6 +54,19 @@ while [ $# -gt 0 ]; do
 done
 [ -n "$outdir" ] || usage
 case "$agents" in ''|*[!0-9]*) echo "make-pki: --agents: not a number: $agents" >&2; exit 2 ;; esac
+robot_ids=()
+if [ -n "$robots" ]; then
+  IFS=',' read -r -a robot_ids <<<"$robots"
+  for r in "${robot_ids[@]}"; do
+    # A robot id becomes a DDS partition name and XML text: no wildcard, no markup, no space.
+    case "$r" in ''|*[!A-Za-z0-9._-]*)
+      echo "make-pki: --robots: want ids of letters, digits, '.', '_' and '-', got '$r'" >&2; exit 2 ;;
+    esac
+  done
+  agents=${#robot_ids[@]}
+else
+  for ((n = 1; n <= agents; n++)); do robot_ids+=("robot-$n"); done
+fi
 case "$rtps_protection" in NONE|SIGN|ENCRYPT) ;; *)
   echo "make-pki: --rtps-protection: want NONE, SIGN or ENCRYPT, got $rtps_protection" >&2; exit 2 ;;
 esac
@@ -163,23 +181,34 @@ fleet_sub="punctual_prediction punctual_outcome punctual_environment_summary pun
 not_before="$(date -u -d '-1 day' +%Y-%m-%dT%H:%M:%S)"
 not_after="$(date -u -d "+$days days" +%Y-%m-%dT%H:%M:%S)"
 
-# criteria <publish|subscribe> <topics...>
+# The partitions of one robot's own events (service/dds: robot_partition()), and of all.
+robot_partitions() {
+  echo "$partition/robot/$1"
+  # '*' also stands for the default partition "", under which a robot's is robot/<id>.
+  if [ "$partition" = '*' ]; then echo "robot/$1"; fi
+}
+all_robots="$partition/robot/*"
+
+# criteria <publish|subscribe> <partitions, space-separated> <topics...>
 criteria() {
-  local kind="$1"; shift
+  local kind="$1" parts="$2"; shift 2
   [ $# -gt 0 ] || return 0
   echo "        <$kind>"
   echo "          <topics>"
   for t in "$@"; do echo "            <topic>$t</topic>"; done
   echo "          </topics>"
   echo "          <partitions>"
-  echo "            <partition>$partition</partition>"
+  local -a list
+  read -r -a list <<<"$parts"  # split on spaces, no pathname expansion of the patterns
+  for p in "${list[@]}"; do echo "            <partition>$p</partition>"; done
   echo "          </partitions>"
   echo "        </$kind>"
 }
 
-# grant <name> <publish topics> <subscribe topics>
+# grant <name> <publish topics> <subscribe topics> [publish partitions] [subscribe partitions]
 grant() {
-  local name="$1" pub="$2" sub="$3" subject
+  local name="$1" pub="$2" sub="$3" pub_parts="${4:-$partition}" sub_parts="${5:-$partition}"
+  local subject
   # The subject exactly as the certificate carries it (RFC 2253), which Fast DDS compares.
   subject="$(openssl x509 -in "$outdir/$name/cert.pem" -noout -subject -nameopt RFC2253 |
              sed 's/^subject=//')"
@@ -199,9 +228,9 @@ grant() {
         </domains>
 EOF
   # shellcheck disable=SC2086
-  criteria publish $pub
+  criteria publish "$pub_parts" $pub
   # shellcheck disable=SC2086
-  criteria subscribe $sub
+  criteria subscribe "$sub_parts" $sub
   cat <<EOF
       </allow_rule>
       <default>DENY</default>
@@ -218,12 +247,18 @@ EOF
      xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">
   <permissions>
 EOF
-  grant service "$service_pub" "$service_sub"
-  grant dashboard "" "$dashboard_sub"
+  # The service and dashboards read the agents' topics in every robot's partition too.
+  grant service "$service_pub" "$service_sub" "$partition" "$partition $all_robots"
+  grant dashboard "" "$dashboard_sub" "$partition" "$partition $all_robots"
   grant fleet-manager "$fleet_pub" "$fleet_sub"
-  # punctual-sim over the full stack: its robots' agents and its fleet manager on one participant.
+  # punctual-sim over the full stack: its robots' agents and its fleet manager on one
+  # participant; it speaks for every simulated robot.
   grant simulator "$agent_pub $fleet_pub" "$fleet_sub"
-  for ((n = 1; n <= agents; n++)); do grant "agent-$n" "$agent_pub" "$agent_sub"; done
+  # An agent publishes only in its own robot's partition: the service then refuses, from
+  # it, events of any other robot.
+  for ((n = 1; n <= agents; n++)); do
+    grant "agent-$n" "$agent_pub" "$agent_sub" "$(robot_partitions "${robot_ids[$((n - 1))]}" | tr '\n' ' ')"
+  done
   cat <<'EOF'
   </permissions>
 </dds>

@@ -167,12 +167,7 @@ std::string write_tasks(const std::string& robot, int tasks) {
   return path;
 }
 
-// Disabled: it passed in three runs by hand (120 of 120), but in a full run of tests/run.sh
-// the first two tasks of one agent were abandoned as "replaced" (118 of 120): at the start,
-// under loss, the agent's wait of at most 1 s for its earlier events to be acknowledged did
-// not cover the discovery of the three lifecycle topics. Run it with
-// --gtest_also_run_disabled_tests (as root).
-TEST(LossyNetwork, DISABLED_AgentsThatDoNotWaitLoseNoTaskAcrossALossyLinkBetweenNamespaces) {
+TEST(LossyNetwork, AgentsThatDoNotWaitLoseNoTaskAcrossALossyLinkBetweenNamespaces) {
   PUNCTUAL_NEED_PG();
   std::string why;
   if (!netns_usable(&why)) {

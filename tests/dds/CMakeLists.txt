@@ -49,7 +49,7 @@ punctual_add_dds_test(punctual_dds_wire_limits_tests
 
 punctual_add_dds_test(punctual_dds_integration_tests
   SOURCES LoopbackTest.cpp LossyWireTest.cpp ProfilesTest.cpp InteropTest.cpp TestSupport.cpp
-          MalformedSampleTest.cpp
+          MalformedSampleTest.cpp RobotPartitionTest.cpp
   LIBS punctual::dds
   LABELS integration
   DEFINITIONS
@@ -79,6 +79,8 @@ punctual_add_dds_test(punctual_dds_security_tests
     PUNCTUAL_QOS_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/punctual_profiles.xml"
 )
 add_dependencies(punctual_dds_security_tests punctual_dds_secure_peer)
+# PartitionWriter.hpp writes through the participant's internals, as a hacked agent could.
+target_include_directories(punctual_dds_security_tests PRIVATE ${PROJECT_SOURCE_DIR}/service/dds/src)
 
 # Its own process: it loads a copy of the profiles with small instance limits.
 # Alone: each test fills the service's instance limits.

@@ -10,6 +10,7 @@
 #include <memory>
 #include <regex>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -42,15 +43,31 @@ bool wait_until(const std::function<bool()>& done, std::chrono::milliseconds tim
   return true;
 }
 
-// The project's profiles with max_instances (and max_samples to match) lowered.
+// The project's profiles with max_instances lowered on the service's intake and on every
+// writer, so that the service itself is flooded. The state readers (the observer's, as a
+// dashboard's: predictions, acknowledgements) keep theirs: a client reader flooded too would
+// hold on to the fake robots' acknowledgements, which is not what these tests are about.
 std::string small_profiles() {
   std::ifstream in(PUNCTUAL_QOS_FILE);
   std::stringstream text;
   text << in.rdbuf();
-  std::string xml = std::regex_replace(text.str(),
+  const std::string original = text.str();
+  std::string xml = std::regex_replace(original,
                                        std::regex("<max_instances>5000</max_instances>"),
                                        "<max_instances>" + std::to_string(kMaxInstances) +
                                            "</max_instances>");
+  const auto block = [](const std::string& s) {
+    const std::string open = "<data_reader profile_name=\"punctual_state_reader\">";
+    const auto begin = s.find(open);
+    const auto end = s.find("</data_reader>", begin);
+    if (begin == std::string::npos || end == std::string::npos) {
+      throw std::runtime_error("no punctual_state_reader profile in " PUNCTUAL_QOS_FILE);
+    }
+    return std::make_pair(begin, end - begin);
+  };
+  const auto [from, length] = block(xml);
+  const auto [orig_from, orig_length] = block(original);
+  xml.replace(from, length, original.substr(orig_from, orig_length));
   const std::string path = testing::TempDir() + "punctual_flood_profiles.xml";
   std::ofstream(path) << xml;
   return path;
@@ -115,11 +132,7 @@ struct Service {
   DdsAgentEventReader reader;
 };
 
-// Disabled: it passes when run by hand (the new robot is served 0.01 s after the attacker
-// leaves) but failed in two of three full runs of tests/run.sh, the new robot then not served
-// within 15 s; the cause is not found (idl/README.md, "Fleet size and instance limits").
-// Run it with --gtest_also_run_disabled_tests.
-TEST(Flood, DISABLED_ANewRobotIsServedAfterAFloodOfFakeRobotIdsAndTheRefusalsAreCounted) {
+TEST(Flood, ANewRobotIsServedAfterAFloodOfFakeRobotIdsAndTheRefusalsAreCounted) {
   const std::string profiles = small_profiles();
   const std::string partition = test::unique_partition();
   auto ring = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(4096);

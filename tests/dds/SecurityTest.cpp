@@ -30,6 +30,7 @@
 
 #include "Equality.hpp"
 #include "Samples.hpp"
+#include "PartitionWriter.hpp"
 #include "TestSupport.hpp"
 
 namespace punctual {
@@ -151,11 +152,65 @@ TEST(Security, AgentEventsReachTheSecureService) {
   } sink(goals);
   DdsDispatcher dispatcher;
   DdsAgentEventReader reader(service, sink, dispatcher);
-  DdsAgentEventWriter writer(agent);
+  AgentWriterOptions options;
+  options.robot_id = "robot-1";  // agent-1's robot (make-pki.sh)
+  DdsAgentEventWriter writer(agent, options);
   ASSERT_TRUE(writer.wait_for_readers(1, kMatch));
-  writer.on_goal_reached(sample_goal());
+  writer.on_goal_reached(sample_goal("robot-1"));
   ASSERT_TRUE(goals.wait_count(1, kDeliver));
-  expect_eq(sample_goal(), goals.values().at(0));
+  expect_eq(sample_goal("robot-1"), goals.values().at(0));
+  dispatcher.stop();
+}
+
+TEST(Security, AnAgentIdentityPublishesOnlyInItsOwnRobotsPartition) {
+  const std::string partition = unique_partition();
+  DdsParticipant agent(secure_config(partition, "agent-1"));
+  AgentWriterOptions options;
+  options.robot_id = "robot-2";  // agent-2's robot
+  try {
+    DdsAgentEventWriter writer(agent, options);
+    FAIL() << "agent-1 created writers in robot-2's partition";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(robot_partition(partition, "robot-2")),
+              std::string::npos)
+        << e.what();
+  }
+  // Nor in the common partition, where a writer may speak for any robot.
+  EXPECT_THROW(DdsAgentEventWriter common(agent), std::runtime_error);
+  PartitionGoalWriter raw_common(agent, partition);
+  EXPECT_FALSE(raw_common.ok());
+  options.robot_id = "robot-1";
+  EXPECT_NO_THROW(DdsAgentEventWriter own(agent, options));
+}
+
+TEST(Security, TheServiceRefusesAnotherRobotsEventsFromAnAgentIdentity) {
+  // A hacked agent-1: in robot-1's partition (all its grant allows), claiming robot-2.
+  const std::string partition = unique_partition();
+  DdsParticipant service(secure_config(partition, "service"));
+  DdsParticipant agent(secure_config(partition, "agent-1"));
+  class GoalSink : public AgentEventSink {
+   public:
+    void on_task_started(const TaskStarted&) override {}
+    void on_progress(const TaskProgress&) override {}
+    void on_goal_reached(const GoalReached& e) override { goals.add(e); }
+    void on_task_finished(const TaskFinished&) override {}
+    Collector<GoalReached> goals;
+  } sink;
+  Collector<std::string> rejected;
+  DdsDispatcher dispatcher;
+  DdsAgentEventReader reader(service, sink, dispatcher, {}, rejected.sink());
+  PartitionGoalWriter hacked(agent, robot_partition(partition, "robot-1"));
+  ASSERT_TRUE(hacked.ok());
+  ASSERT_TRUE(hacked.wait_matched(kMatch));
+  ASSERT_TRUE(hacked.write(sample_goal("robot-2")));
+  ASSERT_TRUE(hacked.write(sample_goal("robot-1")));
+  ASSERT_TRUE(sink.goals.wait_count(1, kDeliver));
+  ASSERT_TRUE(rejected.wait_count(1, kDeliver));
+  EXPECT_EQ(sink.goals.values().size(), 1u);
+  EXPECT_EQ(sink.goals.values().at(0).robot_id, "robot-1");
+  EXPECT_NE(rejected.values().at(0).find("'robot-2' from the writer of robot 'robot-1'"),
+            std::string::npos)
+      << rejected.values().at(0);
   dispatcher.stop();
 }
 
@@ -263,8 +318,10 @@ TEST(Security, EveryRoleIsHeldToItsGrant) {
     void on_task_finished(const TaskFinished&) override {}
   } sink;
 
-  // Agents publish their events and read only the acknowledgement of their tasks.
-  EXPECT_NO_THROW(DdsAgentEventWriter w(agent));
+  // Agents publish their robot's events and read only the acknowledgement of their tasks.
+  AgentWriterOptions own_robot;
+  own_robot.robot_id = "robot-2";
+  EXPECT_NO_THROW(DdsAgentEventWriter w(agent, own_robot));
   EXPECT_NO_THROW(DdsServiceOutputReader r(agent, acceptances, dispatcher));
   EXPECT_THROW(DdsServiceOutputReader r(agent, predictions, dispatcher), std::runtime_error);
   EXPECT_THROW(DdsCommandWriter w(agent), std::runtime_error);

@@ -121,6 +121,7 @@ class EngineTest : public ::testing::Test {
     config.prediction.tmo_per_moving_obstacle_s = 2.0;
     config.environments = {"wh-a"};
     config.summary_min_interval_s = 0.0;  // these tests read each summary at once
+    config.clock_s = [this] { return service_clock_s; };
     make_engine();
   }
 
@@ -151,6 +152,7 @@ class EngineTest : public ::testing::Test {
   std::shared_ptr<spdlog::logger> logger;
   std::unique_ptr<PredictionEngine> engine;
   double at_s = 1.7e9;
+  double service_clock_s = 500.0;  ///< the engine's clock (EngineConfig::clock_s)
 };
 
 TEST_F(EngineTest, RejectsAMalformedConfig) {
@@ -702,6 +704,7 @@ TEST_F(EngineTest, AReplacedTaskWhoseFinishNeverComesIsAbandonedAfterTheGrace) {
   engine->on_progress(progress("t1", "robot-1", 101.0 + grace + 1.0));
   EXPECT_EQ(engine->tasks_in_flight(), 2u);
 
+  service_clock_s += grace;  // the service's clock: grace over as well
   engine->on_progress(progress("t2", "robot-1", grace));  // the robot's clock: grace over
   EXPECT_EQ(engine->tasks_in_flight(), 1u);
   EXPECT_EQ(memory.task("t1")->state, TaskState::Abandoned);
@@ -716,6 +719,40 @@ TEST_F(EngineTest, AReplacedTaskWhoseFinishNeverComesIsAbandonedAfterTheGrace) {
   engine->on_task_finished(finished("t1", "robot-1", 40.0, 100.0));
   EXPECT_EQ(memory.history_size("wh-a"), 0);
   EXPECT_EQ(out.outcomes.size(), 1u);
+}
+
+TEST_F(EngineTest, AReplacedTaskWaitsTheGraceOnTheServicesClockTooWhenTheRobotsClockRunsAhead) {
+  // A robot fed from a file: its clock runs 100 s per task while the events arrive within
+  // milliseconds, and the previous task's finish is still being repaired on its topic.
+  const double t0 = 1.7e9;
+  engine->on_task_started(started("t1", "robot-1", 110.0, route(), t0));
+  engine->on_goal_reached(goal("t1", "robot-1", 40.0));
+  engine->on_task_started(started("t2", "robot-1", 110.0, route(), t0 + 100.0));
+  engine->on_progress(progress("t2", "robot-1", 50.0));  // far past the grace, robot time
+  engine->on_goal_reached(goal("t2", "robot-1", 40.0));
+  EXPECT_EQ(engine->tasks_in_flight(), 2u);
+  EXPECT_EQ(memory.task("t1")->state, TaskState::AtGoal);
+  engine->expire_replaced();
+  EXPECT_EQ(memory.task("t1")->state, TaskState::AtGoal);
+  service_clock_s += config.replaced_grace_s / 2;
+  engine->on_task_finished(finished("t1", "robot-1", 40.0, 100.0));  // repaired, in time
+  EXPECT_EQ(memory.task("t1")->state, TaskState::Finished);
+  EXPECT_EQ(engine->stats().abandoned, 0u);
+  EXPECT_EQ(memory.history_size("wh-a"), 1);
+}
+
+TEST_F(EngineTest, AReplacedTaskOfARobotThatSendsNothingMoreEndsWhenTheServicesGraceIsOver) {
+  const double t0 = 1.7e9;
+  engine->on_task_started(started("t1", "robot-1", 110.0, route(), t0));
+  engine->on_task_started(started("t2", "robot-1", 110.0, route(), t0 + 100.0));
+  engine->on_progress(progress("t2", "robot-1", 50.0));
+  engine->expire_replaced();
+  EXPECT_EQ(memory.task("t1")->state, TaskState::Started);
+  service_clock_s += config.replaced_grace_s;
+  engine->expire_replaced();  // nothing came from the robot: the sweep ends it
+  EXPECT_EQ(memory.task("t1")->state, TaskState::Abandoned);
+  EXPECT_EQ(memory.task("t2")->state, TaskState::Started);
+  EXPECT_EQ(engine->tasks_in_flight(), 1u);
 }
 
 TEST_F(EngineTest, TheNextTaskFinishingEndsTheWaitForTheReplacedOne) {
@@ -757,6 +794,7 @@ TEST_F(EngineTest, ARestartedEngineStillWaitsForAReplacedTasksFinish) {
   EXPECT_EQ(memory.history_size("wh-a"), 1);
   // And the grace still runs: a third task of the robot is the last one left.
   engine->on_task_started(started("t3", "robot-1", 110.0, route(), t0 + 200.0));
+  service_clock_s += config.replaced_grace_s;
   engine->on_progress(progress("t3", "robot-1", config.replaced_grace_s));
   EXPECT_EQ(memory.task("t2")->state, TaskState::Abandoned);
   EXPECT_EQ(engine->tasks_in_flight(), 1u);

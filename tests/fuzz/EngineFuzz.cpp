@@ -112,6 +112,8 @@ EngineConfig config(Bytes& in) {
   c.early_warning.enabled = (a & 32) != 0;
   c.early_warning.min_interval_s = (a & 64) ? 0.0 : 1.0;
   c.replaced_grace_s = (b & 1) ? 0.0 : 5.0;
+  // The service's clock: a second per reading, so that runs are reproducible.
+  c.clock_s = [t = 0.0]() mutable { return t += 1.0; };
   c.held_events = (b & 2) ? 2 : 256;
   c.remembered_tasks = (b & 4) ? 2 : 4096;
   AuxiliarySetting aux;
@@ -294,6 +296,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
           engine = std::make_unique<PredictionEngine>(store, output, cfg, logger);
         } else if (what % 4 == 1) {
           engine->publish_summaries();
+        } else if (what % 8 == 2) {
+          engine->expire_replaced();
         } else {
           engine->on_undecodable(in.text(20));
         }

@@ -1,7 +1,10 @@
 #include <punctual/app/ServiceApp.hpp>
 
 #include <chrono>
+#include <condition_variable>
 #include <csignal>
+#include <functional>
+#include <memory>
 #include <exception>
 #include <map>
 #include <mutex>
@@ -27,6 +30,43 @@
 #include <punctual/store/WriteBehindStore.hpp>
 
 namespace punctual {
+
+namespace {
+
+// Runs a job every `period` on its own thread, until destroyed.
+class Ticker {
+ public:
+  Ticker(std::chrono::milliseconds period, std::function<void()> job)
+      : period_(period), job_(std::move(job)), thread_([this] { run(); }) {}
+  ~Ticker() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stopping_ = true;
+    }
+    wake_.notify_all();
+    thread_.join();
+  }
+  Ticker(const Ticker&) = delete;
+  Ticker& operator=(const Ticker&) = delete;
+
+ private:
+  void run() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    while (!wake_.wait_for(lock, period_, [this] { return stopping_; })) {
+      lock.unlock();
+      job_();
+      lock.lock();
+    }
+  }
+  std::chrono::milliseconds period_;
+  std::function<void()> job_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool stopping_ = false;
+  std::thread thread_;  ///< last: starts once the rest is set
+};
+
+}  // namespace
 
 std::shared_ptr<spdlog::logger> make_service_logger(const std::string& level) {
   spdlog::level::level_enum lvl = spdlog::level::info;
@@ -139,6 +179,14 @@ class ServiceApp::Impl {
     // Dashboards that join later get these from the TRANSIENT_LOCAL summary topic.
     for (const Environment& env : config.environments) engine->add_environment(env.id);
     engine->publish_summaries();
+    // A replaced task of a robot that sends nothing more still ends after its grace.
+    ticker = std::make_unique<Ticker>(std::chrono::seconds(1), [this] {
+      try {
+        engine->expire_replaced();
+      } catch (const std::exception& e) {
+        log->error("event=callback_failed error=\"{}\"", printable(e.what()));
+      }
+    });
     log->info("event=ready tasks_in_flight={}", engine->tasks_in_flight());
   }
 
@@ -146,6 +194,7 @@ class ServiceApp::Impl {
     // Readers first (no new deliveries), then the dispatcher (no queued ones), then the
     // engine and the writer, and the participant last: every DDS entity is deleted
     // explicitly before the participant.
+    ticker.reset();
     commands.reset();
     events.reset();
     if (dispatcher) dispatcher->stop();
@@ -200,6 +249,7 @@ class ServiceApp::Impl {
   std::unique_ptr<DdsDispatcher> dispatcher;
   std::unique_ptr<DdsAgentEventReader> events;
   std::unique_ptr<DdsCommandReader> commands;
+  std::unique_ptr<Ticker> ticker;
 };
 
 ServiceApp::ServiceApp(const ServiceConfig& config, std::shared_ptr<spdlog::logger> logger) {

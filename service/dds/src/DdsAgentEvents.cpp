@@ -6,6 +6,7 @@
 #include <list>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -13,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include <punctual/core/Printable.hpp>
 #include <punctual/dds/Converters.hpp>
 #include <punctual/dds/Names.hpp>
 #include <punctual/idl/PunctualPubSubTypes.h>
@@ -31,12 +33,20 @@ class DdsAgentEventWriter::Impl {
  public:
   Impl(DdsParticipant::Impl& p, AgentWriterOptions o)
       : options(std::move(o)),
-        started(p, dds::kTopicTaskStarted, dds::kProfileLifecycleWriter),
-        progress(p, dds::kTopicTaskProgress, dds::kProfileProgressWriter),
-        goal(p, dds::kTopicGoalReached, dds::kProfileLifecycleWriter),
-        finished(p, dds::kTopicTaskFinished, dds::kProfileLifecycleWriter) {
+        publisher(options.robot_id.empty() ? nullptr : p.robot_publisher(options.robot_id)),
+        started(p, dds::kTopicTaskStarted, dds::kProfileLifecycleWriter, publisher),
+        progress(p, dds::kTopicTaskProgress, dds::kProfileProgressWriter, publisher),
+        goal(p, dds::kTopicGoalReached, dds::kProfileLifecycleWriter, publisher),
+        finished(p, dds::kTopicTaskFinished, dds::kProfileLifecycleWriter, publisher) {
     if (options.back_pressure_limit.count() <= 0) {
       throw std::invalid_argument("back_pressure_limit: must be > 0 ms");
+    }
+  }
+
+  void check_robot(const std::string& robot_id) const {
+    if (!options.robot_id.empty() && robot_id != options.robot_id) {
+      throw std::invalid_argument("robot_id: this writer publishes for robot '" +
+                                  options.robot_id + "' only, got '" + robot_id + "'");
     }
   }
 
@@ -80,19 +90,27 @@ class DdsAgentEventWriter::Impl {
   // topics are acknowledged (hence received) keeps a robot's events in the order written.
   // A wait past order_wait goes on with the write: late, never dropped.
   void wait_for_other_topics(const std::size_t* self, std::chrono::steady_clock::time_point start) {
-    const auto limit = std::min(options.order_wait, options.back_pressure_limit);
-    auto left = [&] {
-      return std::max(std::chrono::milliseconds(0),
-                      std::chrono::duration_cast<std::chrono::milliseconds>(
-                          start + limit - std::chrono::steady_clock::now()));
-    };
-    auto settle = [&](const auto& other, const std::size_t* count, const char* other_topic) {
+    auto settle = [&](const auto& other, const std::size_t* count, bool* acked_once,
+                      const char* other_topic) {
       if (count == self) return;
+      bool first = false;
       {
         std::lock_guard<std::mutex> lock(mutex);
         if (*count == 0) return;
+        first = !*acked_once;
       }
-      if (other.wait_acked(left())) return;
+      const auto limit =
+          std::min(first ? options.first_order_wait : options.order_wait,
+                   options.back_pressure_limit);
+      const auto left = std::max(std::chrono::milliseconds(0),
+                                 std::chrono::duration_cast<std::chrono::milliseconds>(
+                                     start + limit - std::chrono::steady_clock::now()));
+      if (other.matched() > 0 && other.wait_acked(left)) {
+        std::lock_guard<std::mutex> lock(mutex);
+        *acked_once = true;
+        return;
+      }
+      if (other.matched() == 0) return;  // nobody to wait for
       {
         std::lock_guard<std::mutex> lock(mutex);
         ++delivery.retries;
@@ -102,9 +120,9 @@ class DdsAgentEventWriter::Impl {
                                                   std::chrono::steady_clock::now() - start));
       }
     };
-    settle(started, &started_written, dds::kTopicTaskStarted);
-    settle(goal, &goal_written, dds::kTopicGoalReached);
-    settle(finished, &finished_written, dds::kTopicTaskFinished);
+    settle(started, &started_written, &started_acked, dds::kTopicTaskStarted);
+    settle(goal, &goal_written, &goal_acked, dds::kTopicGoalReached);
+    settle(finished, &finished_written, &finished_acked, dds::kTopicTaskFinished);
   }
 
   // Fast DDS 2.9 gives a writer's instance back only once it is unregistered, and a
@@ -162,6 +180,10 @@ class DdsAgentEventWriter::Impl {
   std::size_t started_written = 0;
   std::size_t goal_written = 0;
   std::size_t finished_written = 0;
+  bool started_acked = false;  ///< a reader acknowledged this topic's events once
+  bool goal_acked = false;
+  bool finished_acked = false;
+  fdds::Publisher* publisher;  ///< the robot's partition, or nullptr: the participant's
   TypedWriter<msg::TaskStarted, msg::TaskStartedPubSubType> started;
   TypedWriter<msg::TaskProgress, msg::TaskProgressPubSubType> progress;
   TypedWriter<msg::GoalReached, msg::GoalReachedPubSubType> goal;
@@ -174,24 +196,28 @@ DdsAgentEventWriter::DdsAgentEventWriter(DdsParticipant& participant, AgentWrite
 DdsAgentEventWriter::~DdsAgentEventWriter() = default;
 
 void DdsAgentEventWriter::on_task_started(const TaskStarted& event) {
+  impl_->check_robot(event.robot_id);
   msg::TaskStarted wire = dds::to_idl(event);
   impl_->make_room(event.robot_id, true);
   impl_->write_lifecycle(impl_->started, wire, dds::kTopicTaskStarted, impl_->started_written);
 }
 
 void DdsAgentEventWriter::on_progress(const TaskProgress& event) {
+  impl_->check_robot(event.robot_id);
   msg::TaskProgress wire = dds::to_idl(event);
   impl_->make_room(event.robot_id);
   impl_->progress.write(wire);
 }
 
 void DdsAgentEventWriter::on_goal_reached(const GoalReached& event) {
+  impl_->check_robot(event.robot_id);
   msg::GoalReached wire = dds::to_idl(event);
   impl_->make_room(event.robot_id);
   impl_->write_lifecycle(impl_->goal, wire, dds::kTopicGoalReached, impl_->goal_written);
 }
 
 void DdsAgentEventWriter::on_task_finished(const TaskFinished& event) {
+  impl_->check_robot(event.robot_id);
   msg::TaskFinished wire = dds::to_idl(event);
   impl_->make_room(event.robot_id);
   impl_->write_lifecycle(impl_->finished, wire, dds::kTopicTaskFinished, impl_->finished_written);
@@ -262,20 +288,21 @@ class DdsAgentEventReader::Impl {
        AgentLostCallback on_lost, RejectedCallback on_rejected)
       : sink_(sink),
         dispatcher_(dispatcher),
+        participant_(p),
         on_lost_(std::move(on_lost)),
         on_rejected_(std::move(on_rejected)),
         started(p, dds::kTopicTaskStarted, dds::kProfileLifecycleReader,
                 handler<msg::TaskStarted>(&AgentEventSink::on_task_started), liveliness(),
-                refused()),
+                refused(), p.robots_subscriber()),
         progress(p, dds::kTopicTaskProgress, dds::kProfileProgressReader,
                  handler<msg::TaskProgress>(&AgentEventSink::on_progress), liveliness(),
-                 refused()),
+                 refused(), p.robots_subscriber()),
         goal(p, dds::kTopicGoalReached, dds::kProfileLifecycleReader,
              handler<msg::GoalReached>(&AgentEventSink::on_goal_reached), liveliness(),
-             refused()),
+             refused(), p.robots_subscriber()),
         finished(p, dds::kTopicTaskFinished, dds::kProfileLifecycleReader,
                  handler<msg::TaskFinished>(&AgentEventSink::on_task_finished), liveliness(),
-                 refused()) {}
+                 refused(), p.robots_subscriber()) {}
 
   // A sample refused by the reader's resource limits, or one that cannot be decoded, is
   // rejected like a malformed one: logged and counted (a refused one may be repaired later,
@@ -296,6 +323,10 @@ class DdsAgentEventReader::Impl {
         reject(e.what());
         return;
       }
+      if (auto problem = impersonation(info.publication_handle, event.robot_id)) {
+        reject(*problem);
+        return;
+      }
       seen(info.publication_handle, event.robot_id);
       // Queued jobs hold no pointer to this reader, only to the sink (which outlives it).
       dispatcher_.post([sink = &sink_, method, ev = std::move(event)] { (sink->*method)(ev); });
@@ -304,6 +335,22 @@ class DdsAgentEventReader::Impl {
 
   std::function<void(const fdds::LivelinessChangedStatus&)> liveliness() {
     return [this](const fdds::LivelinessChangedStatus& status) { on_liveliness(status); };
+  }
+
+  // A writer in a robot's own partition (robot_partition()) speaks for that robot only:
+  // with DDS Security, only the identity granted that partition can publish there.
+  std::optional<std::string> impersonation(const fdds::InstanceHandle_t& writer,
+                                           const std::string& robot_id) const {
+    detail::WriterDirectory::WriterKey key{};
+    std::memcpy(key.data(), writer.value, key.size());
+    const auto partitions = participant_.directory.partitions_of(key);
+    if (!partitions) return std::nullopt;
+    const auto bound = robot_of_partitions(participant_.config.partition, *partitions);
+    if (!bound || *bound == robot_id) return std::nullopt;
+    return "robot_id: '" + printable(robot_id) + "' from the writer of robot '" +
+           printable(*bound) + "' (partition '" +
+           printable(robot_partition(participant_.config.partition, *bound)) +
+           "'): a writer in a robot's partition speaks for that robot only";
   }
 
   void reject(const std::string& reason) {
@@ -345,6 +392,7 @@ class DdsAgentEventReader::Impl {
 
   AgentEventSink& sink_;
   DdsDispatcher& dispatcher_;
+  DdsParticipant::Impl& participant_;
   AgentLostCallback on_lost_;
   RejectedCallback on_rejected_;
   std::mutex mutex_;

@@ -1,6 +1,8 @@
 #include <punctual/dds/DdsParticipant.hpp>
 
 #include <cstdlib>
+#include <cstring>
+#include <optional>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -220,6 +222,62 @@ DdsSecurityConfig resolve_security(const DdsSecurityConfig& security) {
   return r;
 }
 
+std::string robot_partition(const std::string& partition, const std::string& robot_id) {
+  if (robot_id.empty() || robot_id.find_first_of("*?[]\\") != std::string::npos) {
+    throw std::invalid_argument("robot id '" + robot_id +
+                                "': not a DDS partition name (empty, or one of * ? [ ] \\)");
+  }
+  return (partition.empty() ? std::string() : partition + "/") + dds::kRobotPartitionInfix +
+         robot_id;
+}
+
+std::optional<std::string> robot_of_partitions(const std::string& partition,
+                                               const std::vector<std::string>& partitions) {
+  const std::string prefix =
+      (partition.empty() ? std::string() : partition + "/") + dds::kRobotPartitionInfix;
+  std::optional<std::string> robot;
+  for (const std::string& p : partitions) {
+    if (p.size() <= prefix.size() || p.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string id = p.substr(prefix.size());
+    if (id.find_first_of("*?[]\\") != std::string::npos) return std::nullopt;
+    if (robot && *robot != id) return std::nullopt;
+    robot = id;
+  }
+  return robot;
+}
+
+namespace detail {
+
+void WriterDirectory::on_publisher_discovery(fdds::DomainParticipant* /*participant*/,
+                                             eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) {
+  using Status = eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERY_STATUS;
+  WriterKey key{};
+  const auto& guid = info.info.guid();
+  std::memcpy(key.data(), guid.guidPrefix.value, 12);
+  std::memcpy(key.data() + 12, guid.entityId.value, 4);
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (info.status == Status::REMOVED_WRITER) {
+    partitions_.erase(key);
+    return;
+  }
+  std::vector<std::string> names;
+  for (auto it = info.info.m_qos.m_partition.begin(); it != info.info.m_qos.m_partition.end();
+       ++it) {
+    names.emplace_back(it->name());
+  }
+  partitions_[key] = std::move(names);
+}
+
+std::optional<std::vector<std::string>> WriterDirectory::partitions_of(
+    const WriterKey& writer) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = partitions_.find(writer);
+  if (it == partitions_.end()) return std::nullopt;
+  return it->second;
+}
+
+}  // namespace detail
+
 std::string default_profiles_file() {
   if (const char* env = std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE"); env != nullptr && *env) {
     return env;
@@ -316,7 +374,8 @@ DdsParticipant::Impl::Impl(const DdsConfig& cfg) : config(cfg) {
     set(std::string(kAccessPrefix) + "permissions", file_uri(sec.permissions));
     set("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
   }
-  participant = factory->create_participant(static_cast<fdds::DomainId_t>(config.domain_id), pqos);
+  participant = factory->create_participant(static_cast<fdds::DomainId_t>(config.domain_id), pqos,
+                                            &directory, fdds::StatusMask::none());
   if (participant == nullptr) {
     if (config.security) {
       throw std::runtime_error(
@@ -372,7 +431,47 @@ void DdsParticipant::Impl::destroy() {
   participant = nullptr;
   publisher = nullptr;
   subscriber = nullptr;
+  robot_publishers_.clear();
+  robots_subscriber_ = nullptr;
   topics_.clear();
+}
+
+fdds::Publisher* DdsParticipant::Impl::robot_publisher(const std::string& robot_id) {
+  const std::string name = robot_partition(config.partition, robot_id);
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = robot_publishers_.find(name);
+  if (it != robot_publishers_.end()) return it->second;
+  fdds::PublisherQos qos = fdds::PUBLISHER_QOS_DEFAULT;
+  qos.partition().push_back(name.c_str());
+  fdds::Publisher* p = participant->create_publisher(qos);
+  if (p == nullptr) {
+    throw std::runtime_error("dds: could not create a publisher in partition '" + name + "'" +
+                             (config.security ? " (DDS Security: the grant of this identity "
+                                                "must allow publishing in it)"
+                                              : ""));
+  }
+  robot_publishers_.emplace(name, p);
+  return p;
+}
+
+fdds::Subscriber* DdsParticipant::Impl::robots_subscriber() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (robots_subscriber_ != nullptr) return robots_subscriber_;
+  fdds::SubscriberQos qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+  qos.partition().push_back(config.partition.c_str());
+  const std::string robots =
+      (config.partition.empty() ? std::string() : config.partition + "/") +
+      dds::kRobotPartitionInfix + "*";
+  qos.partition().push_back(robots.c_str());
+  robots_subscriber_ = participant->create_subscriber(qos);
+  if (robots_subscriber_ == nullptr) {
+    throw std::runtime_error("dds: could not create a subscriber in partitions '" +
+                             config.partition + "' and '" + robots + "'" +
+                             (config.security ? " (DDS Security: the grant of this identity "
+                                                "must allow subscribing in both)"
+                                              : ""));
+  }
+  return robots_subscriber_;
 }
 
 fdds::Topic& DdsParticipant::Impl::topic(const char* name, fdds::TypeSupport type) {

@@ -38,13 +38,22 @@ inline bool poll_until(const std::function<bool()>& done, std::chrono::milliseco
 /// With DDS Security on, the likely cause of a refused endpoint: the grant of this
 /// participant's identity does not allow `action` on `topic` in our partition.
 inline std::string permission_hint(const DdsParticipant::Impl& participant, const char* action,
-                                   const char* topic) {
+                                   const char* topic, const std::string& partition) {
   if (!participant.config.security) return "";
   const DdsSecurityConfig& sec = *participant.config.security;
   const std::string who = sec.identity.empty() ? sec.identity_certificate : sec.identity;
   return std::string(" (DDS Security: the permissions of '") + who + "' in '" + sec.permissions +
-         "' must allow it to " + action + " '" + topic + "' in partition '" +
-         participant.config.partition + "')";
+         "' must allow it to " + action + " '" + topic + "' in partition '" + partition + "')";
+}
+
+/// The partitions of a publisher's or subscriber's QoS, comma-separated.
+template <typename Qos>
+std::string partitions_of(const Qos& qos) {
+  std::string names;
+  for (const std::string& name : qos.partition().names()) {
+    names += (names.empty() ? "" : "', '") + name;
+  }
+  return names;
 }
 
 /// The generated type support `Support`, safe for bytes from the wire: fastcdr throws
@@ -77,19 +86,25 @@ class CheckedSupport : public Support {
 template <typename Wire, typename Support>
 class TypedWriter {
  public:
-  TypedWriter(DdsParticipant::Impl& participant, const char* topic, const char* profile)
-      : participant_(participant), topic_name_(topic) {
+  /// @param publisher where the writer goes; nullptr: the participant's publisher
+  TypedWriter(DdsParticipant::Impl& participant, const char* topic, const char* profile,
+              fdds::Publisher* publisher = nullptr)
+      : participant_(participant),
+        topic_name_(topic),
+        publisher_(publisher != nullptr ? publisher : participant.publisher) {
     // The checked support: a reader of this topic in this participant shares the type.
     fdds::Topic& t = participant.topic(topic, fdds::TypeSupport(new CheckedSupport<Support>()));
-    writer_ = participant.publisher->create_datawriter(&t, participant.writer_qos(profile));
+    writer_ = publisher_->create_datawriter(&t, participant.writer_qos(profile));
     if (writer_ == nullptr) {
       throw std::runtime_error(std::string("dds: could not create a writer on '") + topic +
                                "' with profile '" + profile + "'" +
-                               permission_hint(participant, "publish", topic));
+                               permission_hint(participant, "publish", topic,
+                                               partitions_of(publisher_->get_qos())));
     }
   }
   ~TypedWriter() {
-    if (participant_.publisher != nullptr) participant_.publisher->delete_datawriter(writer_);
+    // The participant's publisher is reset once the participant destroyed everything.
+    if (participant_.publisher != nullptr) publisher_->delete_datawriter(writer_);
   }
   TypedWriter(const TypedWriter&) = delete;
   TypedWriter& operator=(const TypedWriter&) = delete;
@@ -124,6 +139,13 @@ class TypedWriter {
       }
       order_.push_back(key);
       keys_.emplace(key, std::make_pair(sample, std::prev(order_.end())));
+    }
+    // An unregistered instance comes back only once every reader acknowledged its
+    // unregistration: under packet loss that can lag, and the write of a new key is refused
+    // meanwhile. Give the acknowledgements a moment (bounded) rather than drop the sample.
+    for (int attempt = 0; attempt < 10; ++attempt) {
+      if (writer_->write(&sample)) return;
+      wait_acked(std::chrono::milliseconds(50));
     }
     write(sample);
   }
@@ -170,6 +192,7 @@ class TypedWriter {
 
   DdsParticipant::Impl& participant_;
   std::string topic_name_;
+  fdds::Publisher* publisher_ = nullptr;
   fdds::DataWriter* writer_ = nullptr;
   mutable std::mutex keys_mutex_;
   std::list<std::string> order_;  // least recently written first
@@ -188,21 +211,24 @@ class TypedReader : public fdds::DataReaderListener {
   /// (it is dropped); one call per sample.
   using RefusedHandler = std::function<void(const std::string& reason)>;
 
+  /// @param subscriber where the reader goes; nullptr: the participant's subscriber
   TypedReader(DdsParticipant::Impl& participant, const char* topic, const char* profile,
               SampleHandler on_sample, LivelinessHandler on_liveliness = {},
-              RefusedHandler on_refused = {})
+              RefusedHandler on_refused = {}, fdds::Subscriber* subscriber = nullptr)
       : participant_(participant),
         topic_name_(topic),
+        subscriber_(subscriber != nullptr ? subscriber : participant.subscriber),
         on_sample_(std::move(on_sample)),
         on_liveliness_(std::move(on_liveliness)),
         on_refused_(std::move(on_refused)) {
     fdds::Topic& t = participant.topic(topic, fdds::TypeSupport(new CheckedSupport<Support>()));
-    reader_ = participant.subscriber->create_datareader(&t, participant.reader_qos(profile), this,
-                                                        fdds::StatusMask::all());
+    reader_ = subscriber_->create_datareader(&t, participant.reader_qos(profile), this,
+                                             fdds::StatusMask::all());
     if (reader_ == nullptr) {
       throw std::runtime_error(std::string("dds: could not create a reader on '") + topic +
                                "' with profile '" + profile + "'" +
-                               permission_hint(participant, "subscribe to", topic));
+                               permission_hint(participant, "subscribe to", topic,
+                                               partitions_of(subscriber_->get_qos())));
     }
   }
   ~TypedReader() override {
@@ -212,7 +238,7 @@ class TypedReader : public fdds::DataReaderListener {
     }
     if (participant_.subscriber != nullptr) {
       reader_->set_listener(nullptr);
-      participant_.subscriber->delete_datareader(reader_);
+      subscriber_->delete_datareader(reader_);
     }
   }
   TypedReader(const TypedReader&) = delete;
@@ -278,6 +304,7 @@ class TypedReader : public fdds::DataReaderListener {
  private:
   DdsParticipant::Impl& participant_;
   std::string topic_name_;
+  fdds::Subscriber* subscriber_ = nullptr;
   SampleHandler on_sample_;
   LivelinessHandler on_liveliness_;
   RefusedHandler on_refused_;

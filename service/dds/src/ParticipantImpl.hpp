@@ -1,9 +1,14 @@
 #pragma once
 // Internals of DdsParticipant shared by the writers and readers of this library.
 
+#include <array>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <string>
+#include <vector>
+
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -16,6 +21,27 @@
 #include <punctual/dds/DdsParticipant.hpp>
 
 namespace punctual {
+
+namespace detail {
+
+/// The partitions of the remote writers this participant discovered, by writer GUID. Fast
+/// DDS 2.9 reports a writer here before it matches any local reader to it
+/// (PDP::addWriterProxyData), so a sample's writer is always known when the sample comes.
+class WriterDirectory : public eprosima::fastdds::dds::DomainParticipantListener {
+ public:
+  using WriterKey = std::array<unsigned char, 16>;
+  void on_publisher_discovery(eprosima::fastdds::dds::DomainParticipant* participant,
+                              eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override;
+  /// The partitions of writer `writer` (its instance handle, which is its GUID); nullopt
+  /// when it is not known.
+  std::optional<std::vector<std::string>> partitions_of(const WriterKey& writer) const;
+
+ private:
+  mutable std::mutex mutex_;
+  std::map<WriterKey, std::vector<std::string>> partitions_;
+};
+
+}  // namespace detail
 
 class DdsParticipant::Impl {
  public:
@@ -39,10 +65,20 @@ class DdsParticipant::Impl {
   /// Deletes every contained entity, then the participant (idempotent).
   void destroy();
 
+  /// A publisher in robot_partition(config.partition, robot_id), created on first use.
+  eprosima::fastdds::dds::Publisher* robot_publisher(const std::string& robot_id);
+  /// A subscriber in config.partition and every robot partition under it, created on first
+  /// use (the agent events' readers).
+  eprosima::fastdds::dds::Subscriber* robots_subscriber();
+  /// What discovery said of the remote writers.
+  detail::WriterDirectory directory;
+
  private:
 
   std::mutex mutex_;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+  std::map<std::string, eprosima::fastdds::dds::Publisher*> robot_publishers_;
+  eprosima::fastdds::dds::Subscriber* robots_subscriber_ = nullptr;
 };
 
 }  // namespace punctual

@@ -1,6 +1,7 @@
 #include <punctual/engine/PredictionEngine.hpp>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <exception>
 #include <limits>
@@ -146,6 +147,12 @@ PredictionEngine::PredictionEngine(HistoryStore& store, ServiceOutputSink& outpu
       config_(std::move(config)),
       log_(std::make_unique<Log>(logger ? std::move(logger) : spdlog::default_logger())) {
   validate_config(config_);
+  if (!config_.clock_s) {
+    config_.clock_s = [] {
+      return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+          .count();
+    };
+  }
   throttle_ = std::make_unique<OutputThrottle>(
       config_.summary_min_interval_s, config_.rejection_log_per_s,
       [this](const std::vector<std::string>& due,
@@ -228,7 +235,8 @@ void PredictionEngine::resume() {
         latest = row.started.started_at_s;
       }
     }
-    tasks_->mark_replaced(robot, latest, current);
+    tasks_->mark_replaced(robot, latest, current, clock_now_s());
+    tasks_->note_robot_time(robot, latest);
   }
   log_->info("event=resumed tasks_in_flight={} routes_cached={}", tasks_->size(),
              cache_->size());
@@ -555,7 +563,7 @@ void PredictionEngine::start_locked(const TaskStarted& given) {
     log_->info("event=task_replaced task={} robot={} by={} grace_s={}", other_id,
                event.robot_id, id, config_.replaced_grace_s);
   }
-  tasks_->mark_replaced(event.robot_id, event.started_at_s, id);
+  tasks_->mark_replaced(event.robot_id, event.started_at_s, id, clock_now_s());
   expire_replaced_locked(event.robot_id, event.started_at_s, id);
   // A start that came after a later task's (a late replay): this one is the replaced one.
   const std::optional<double> latest = tasks_->latest_start(event.robot_id);
@@ -569,7 +577,10 @@ void PredictionEngine::start_locked(const TaskStarted& given) {
     t.goal = existing->goal;
     t.prediction = existing->prediction;
   }
-  if (latest && *latest > event.started_at_s) t.replaced_at_s = *latest;
+  if (latest && *latest > event.started_at_s) {
+    t.replaced_at_s = *latest;
+    t.replaced_seen_s = clock_now_s();
+  }
   const AuxiliarySetting setting = setting_locked(env);
   log_->info("event=task_started task={} robot={} environment={} deadline_s={} history={} "
              "auxiliary={} auxiliary_mode={} history_read={}",
@@ -842,11 +853,27 @@ std::optional<double> PredictionEngine::robot_time_locked(const std::string& tas
 
 void PredictionEngine::expire_replaced_locked(const std::string& robot_id, double now_s,
                                               const std::string& except_id) {
-  std::vector<std::string> due =
-      tasks_->replaced_due(robot_id, now_s, config_.replaced_grace_s, except_id);
+  tasks_->note_robot_time(robot_id, now_s);
+  const double robot_now_s = tasks_->robot_time(robot_id).value_or(now_s);
+  std::vector<std::string> due = tasks_->replaced_due(robot_id, robot_now_s, clock_now_s(),
+                                                      config_.replaced_grace_s, except_id);
   std::sort(due.begin(), due.end());
   for (const std::string& id : due) abandon_locked(id, "replaced");
 }
+
+void PredictionEngine::expire_replaced() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (const std::string& robot : tasks_->robots_with_replaced()) {
+    const std::optional<double> robot_now_s = tasks_->robot_time(robot);
+    if (!robot_now_s) continue;
+    std::vector<std::string> due =
+        tasks_->replaced_due(robot, *robot_now_s, clock_now_s(), config_.replaced_grace_s, "");
+    std::sort(due.begin(), due.end());
+    for (const std::string& id : due) abandon_locked(id, "replaced");
+  }
+}
+
+double PredictionEngine::clock_now_s() const { return config_.clock_s(); }
 
 void PredictionEngine::finish_locked(const TaskFinished& event) {
   const std::string& id = event.task_id;

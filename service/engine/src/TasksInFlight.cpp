@@ -1,5 +1,6 @@
 #include "TasksInFlight.hpp"
 
+#include <algorithm>
 #include <utility>
 
 namespace punctual::engine_detail {
@@ -18,7 +19,37 @@ InFlight& TasksInFlight::put(const std::string& task_id, InFlight task) {
   return tasks_[task_id] = std::move(task);
 }
 
-void TasksInFlight::erase(const std::string& task_id) { tasks_.erase(task_id); }
+void TasksInFlight::erase(const std::string& task_id) {
+  auto it = tasks_.find(task_id);
+  if (it == tasks_.end()) return;
+  const std::string robot = it->second.started.robot_id;
+  tasks_.erase(it);
+  for (const auto& [id, task] : tasks_) {
+    if (task.started.robot_id == robot) return;
+  }
+  robot_clock_.erase(robot);
+}
+
+void TasksInFlight::note_robot_time(const std::string& robot_id, double at_s) {
+  auto [it, fresh] = robot_clock_.emplace(robot_id, at_s);
+  if (!fresh && at_s > it->second) it->second = at_s;
+}
+
+std::optional<double> TasksInFlight::robot_time(const std::string& robot_id) const {
+  auto it = robot_clock_.find(robot_id);
+  if (it == robot_clock_.end()) return std::nullopt;
+  return it->second;
+}
+
+std::vector<std::string> TasksInFlight::robots_with_replaced() const {
+  std::vector<std::string> robots;
+  for (const auto& [id, task] : tasks_) {
+    if (task.replaced_at_s) robots.push_back(task.started.robot_id);
+  }
+  std::sort(robots.begin(), robots.end());
+  robots.erase(std::unique(robots.begin(), robots.end()), robots.end());
+  return robots;
+}
 
 std::vector<std::string> TasksInFlight::of_robot(const std::string& robot_id) const {
   std::vector<std::string> ids;
@@ -29,11 +60,12 @@ std::vector<std::string> TasksInFlight::of_robot(const std::string& robot_id) co
 }
 
 void TasksInFlight::mark_replaced(const std::string& robot_id, double at_s,
-                                  const std::string& current_id) {
+                                  const std::string& current_id, double seen_s) {
   for (auto& [id, task] : tasks_) {
     if (id == current_id || task.started.robot_id != robot_id) continue;
     if (task.started.started_at_s > at_s) continue;
     if (!task.replaced_at_s || *task.replaced_at_s > at_s) task.replaced_at_s = at_s;
+    if (!task.replaced_seen_s) task.replaced_seen_s = seen_s;
   }
 }
 
@@ -47,12 +79,14 @@ std::optional<double> TasksInFlight::latest_start(const std::string& robot_id) c
 }
 
 std::vector<std::string> TasksInFlight::replaced_due(const std::string& robot_id, double now_s,
-                                                     double grace_s,
+                                                     double seen_now_s, double grace_s,
                                                      const std::string& except_id) const {
   std::vector<std::string> ids;
   for (const auto& [id, task] : tasks_) {
     if (id == except_id || task.started.robot_id != robot_id || !task.replaced_at_s) continue;
-    if (now_s >= *task.replaced_at_s + grace_s) ids.push_back(id);
+    const bool robot_due = now_s >= *task.replaced_at_s + grace_s;
+    const bool service_due = !task.replaced_seen_s || seen_now_s >= *task.replaced_seen_s + grace_s;
+    if (robot_due && service_due) ids.push_back(id);
   }
   return ids;
 }

@@ -36,6 +36,10 @@ struct InFlight {
   /// on this one only waits for its finish, which may still be on its way (the topics are
   /// separate), for EngineConfig::replaced_grace_s of robot time.
   std::optional<double> replaced_at_s;
+  /// Service-clock seconds (EngineConfig::clock_s) at which the engine learnt that this
+  /// task was replaced: it also waits replaced_grace_s of the service's own time, as a
+  /// robot's clock can run far ahead of the wire (events replayed from a file, a burst).
+  std::optional<double> replaced_seen_s;
 };
 
 /// The tasks in flight by id. Not thread-safe: the engine's mutex guards it.
@@ -47,21 +51,32 @@ class TasksInFlight {
   const InFlight* find(const std::string& task_id) const;
   /// Adds (or replaces) a task; returns it.
   InFlight& put(const std::string& task_id, InFlight task);
-  /// Removes a task (no-op when absent).
+  /// Removes a task (no-op when absent); the robot's clock is forgotten with its last task.
   void erase(const std::string& task_id);
   /// Ids of the robot's tasks in flight.
   std::vector<std::string> of_robot(const std::string& robot_id) const;
   /// Marks every task of the robot but `current_id` that started no later than `at_s` as
   /// replaced at `at_s` (an earlier mark is kept).
   /// @param at_s robot-clock epoch seconds, the start of the task that replaced them
-  void mark_replaced(const std::string& robot_id, double at_s, const std::string& current_id);
+  /// @param seen_s service-clock seconds now (kept from the first mark)
+  void mark_replaced(const std::string& robot_id, double at_s, const std::string& current_id,
+                     double seen_s);
+  /// Notes robot-clock time `at_s` (epoch seconds) seen on one of the robot's events; the
+  /// robot's clock is the latest time noted.
+  void note_robot_time(const std::string& robot_id, double at_s);
+  /// The latest robot-clock time noted for the robot (epoch seconds); nullopt when none.
+  std::optional<double> robot_time(const std::string& robot_id) const;
+  /// Robots with at least one replaced task in flight.
+  std::vector<std::string> robots_with_replaced() const;
   /// The latest start among the robot's tasks in flight, robot-clock epoch seconds;
   /// nullopt when it has none.
   std::optional<double> latest_start(const std::string& robot_id) const;
-  /// Ids of the robot's replaced tasks whose grace has run out at robot-clock time `now_s`
-  /// (epoch seconds), `except_id` excluded.
+  /// Ids of the robot's replaced tasks whose grace has run out on both clocks: robot-clock
+  /// time `now_s` (epoch seconds) and service-clock time `seen_now_s` (seconds), each at
+  /// least `grace_s` after the replacement; `except_id` excluded.
   std::vector<std::string> replaced_due(const std::string& robot_id, double now_s,
-                                        double grace_s, const std::string& except_id) const;
+                                        double seen_now_s, double grace_s,
+                                        const std::string& except_id) const;
   /// Ids of the robot's replaced tasks that started before `started_at_s` (epoch seconds).
   std::vector<std::string> replaced_before(const std::string& robot_id,
                                            double started_at_s) const;
@@ -70,6 +85,7 @@ class TasksInFlight {
 
  private:
   std::unordered_map<std::string, InFlight> tasks_;
+  std::unordered_map<std::string, double> robot_clock_;  ///< latest robot time per robot
 };
 
 }  // namespace punctual::engine_detail

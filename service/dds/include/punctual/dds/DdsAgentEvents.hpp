@@ -29,10 +29,21 @@ struct AgentWriterOptions {
   /// Longest such wait per event, milliseconds; then the event is written anyway. Bounds the
   /// stall while a reader that died is still matched (until its participant's lease ends).
   std::chrono::milliseconds order_wait{1000};
+  /// The wait on a topic whose events no reader has acknowledged yet, milliseconds: at the
+  /// start the service's reader of that topic may not have discovered this writer (each
+  /// topic is discovered on its own, slowly under packet loss), and the events written
+  /// there would reach it only after the ones written on the other topics.
+  std::chrono::milliseconds first_order_wait{10000};
   /// Called on the writing thread when a lifecycle write is refused and retried, with the
   /// topic and the time waited so far for that event.
   std::function<void(const std::string& topic, std::chrono::milliseconds waited)>
       on_back_pressure;
+  /// The one robot this writer publishes for, in that robot's own partition
+  /// (robot_partition(); a DDS Security grant can then bind the robot id to the agent's
+  /// identity, and the service refuses samples of another robot from it); an event of
+  /// another robot throws std::invalid_argument. Empty: any robot, in the participant's
+  /// partition (a simulator, a gateway).
+  std::string robot_id;
 };
 
 /// What a DdsAgentEventWriter did with the lifecycle events (started, goal, finished).

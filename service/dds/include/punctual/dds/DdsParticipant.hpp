@@ -17,6 +17,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <punctual/dds/Names.hpp>
 
@@ -71,6 +72,15 @@ struct DdsConfig {
 /// share/punctual/qos/punctual_profiles.xml if it exists, else the source tree's
 /// deploy/qos/punctual_profiles.xml.
 std::string default_profiles_file();
+
+/// The partition in which an agent publishes the events of `robot_id`:
+/// `<partition>/robot/<robot_id>` ("robot/<robot_id>" under the default partition ""). A
+/// DDS Security grant for that partition binds the robot id to one identity.
+std::string robot_partition(const std::string& partition, const std::string& robot_id);
+/// The robot id of a writer's partitions: the one `<partition>/robot/<id>` among them
+/// (`id` without fnmatch wildcards); nullopt when there is none, or more than one.
+std::optional<std::string> robot_of_partitions(const std::string& partition,
+                                               const std::vector<std::string>& partitions);
 
 /// Throws std::invalid_argument naming the field ("dds.domain_id") when malformed, or
 /// naming the field and the file when a security file is missing (see resolve_security).

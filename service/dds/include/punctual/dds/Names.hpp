@@ -14,6 +14,10 @@ namespace punctual::dds {
 /// The DDS partition every piece uses unless configured otherwise: not the empty default
 /// partition, so that Punctual's pieces never talk to other DDS applications by accident.
 inline constexpr const char* kDefaultPartition = "punctual";
+/// Infix of a robot's own partition: an agent publishes its robot's events in
+/// `<partition>/robot/<robot id>` (robot_partition()), where DDS Security grants can bind a
+/// robot id to one identity; the service reads `<partition>` and `<partition>/robot/*`.
+inline constexpr const char* kRobotPartitionInfix = "robot/";
 inline constexpr const char* kTopicTaskStarted = "punctual_task_started";
 /// Robot agent -> service: periodic progress (keyed by robot id, best effort).
 inline constexpr const char* kTopicTaskProgress = "punctual_task_progress";

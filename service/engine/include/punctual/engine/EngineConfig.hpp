@@ -3,6 +3,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <set>
 #include <string>
@@ -95,12 +96,17 @@ struct EngineConfig {
   std::size_t remembered_tasks = 4096;
   /// Out-of-order events held in case their missing predecessor still arrives.
   std::size_t held_events = 256;
-  /// Robot-clock seconds a task still waits for its finish once a later TaskStarted of
-  /// the same robot came (the finish may be repaired on its topic while the start overtook
-  /// it); finite, >= 0; 0 abandons the earlier task at once. Measured on the events of the
-  /// robot (starts, progress, goals, finishes); the robot's later task finishing ends the
-  /// wait too (one writer's samples arrive in order, so that finish is lost).
+  /// Seconds a task still waits for its finish once a later TaskStarted of the same robot
+  /// came (the finish may be repaired on its topic while the start overtook it); finite,
+  /// >= 0; 0 abandons the earlier task at once. The wait is over when this much has passed
+  /// on both clocks: the robot's (the times its events carry: starts, progress, goals,
+  /// finishes) and the service's own (clock_s), since a robot's clock can run far ahead of
+  /// the wire (events replayed from a file, a burst after a reconnect). The robot's later
+  /// task finishing ends the wait too (one writer's samples arrive in order, so that finish
+  /// is lost).
   double replaced_grace_s = 5.0;
+  /// The service's monotonic clock, seconds (steady_clock by default; tests set their own).
+  std::function<double()> clock_s;
   /// Seconds between two summaries of one environment at the most (a flood of events is
   /// summarised a few times a second, and once more when it ends, with exact counts);
   /// finite, >= 0; 0 publishes a summary after every event that changes one.

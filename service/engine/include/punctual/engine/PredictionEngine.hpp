@@ -40,9 +40,11 @@
 /// - A robot runs one task at a time, but its next TaskStarted may overtake the previous
 ///   task's TaskFinished (another topic, still being repaired). The previous task is then
 ///   not abandoned at once: both are in flight, and the previous one is abandoned
-///   ("replaced", outcome END_ABANDONED) only once EngineConfig::replaced_grace_s of the
-///   robot's clock (the times its events carry) has passed since the new task's start, or
-///   when a later task of the robot finishes (one writer's finishes arrive in order).
+///   ("replaced", outcome END_ABANDONED) only once EngineConfig::replaced_grace_s has
+///   passed on the robot's clock (the times its events carry) since the new task's start
+///   and on the service's clock since the engine saw it, or when a later task of the robot
+///   finishes (one writer's finishes arrive in order). expire_replaced() checks the
+///   service's clock for robots that send nothing more.
 ///
 /// Replays are harmless: an event already applied (same task, same content) is ignored,
 /// a task is stored once, and a task gets at most one prediction. A new engine over the
@@ -145,6 +147,9 @@ class PredictionEngine : public AgentEventSink {
   void on_task_finished(const TaskFinished& event) override;
   /// The robot's agent is gone (liveliness lost): its tasks in flight are abandoned.
   void on_agent_lost(const std::string& robot_id);
+  /// Abandons the replaced tasks whose grace has run out (EngineConfig::replaced_grace_s)
+  /// of robots that sent nothing since; call it about once a second.
+  void expire_replaced();
   /// Turns the auxiliary mechanism on or off for an environment (cache refreshed); an
   /// environment in automatic mode switches to manual mode.
   void on_auxiliary_command(const AuxiliaryCommand& command);
@@ -195,10 +200,13 @@ class PredictionEngine : public AgentEventSink {
   /// the task is not in flight for that robot or the offset is not a time.
   std::optional<double> robot_time_locked(const std::string& task_id, const std::string& robot_id,
                                           double offset_s) const;
-  /// Abandons the robot's replaced tasks whose grace has run out at robot-clock `now_s`
-  /// (epoch seconds), but `except_id` (whose event shows it is still alive).
+  /// Notes robot-clock `now_s` (epoch seconds) for the robot and abandons its replaced
+  /// tasks whose grace has run out on both clocks, but `except_id` (whose event shows it
+  /// is still alive).
   void expire_replaced_locked(const std::string& robot_id, double now_s,
                               const std::string& except_id);
+  /// Service-clock seconds now.
+  double clock_now_s() const;
 
   /// What a task is predicted from at its goal (or judged from by the early warning): its
   /// start snapshot with HistoryRead::TaskStart, else the cache; nullptr when neither is
