@@ -3,3 +3,9 @@
 add_executable(punctual_bench_store StoreBench.cpp)
 set_target_properties(punctual_bench_store PROPERTIES OUTPUT_NAME punctual-bench-store)
 target_link_libraries(punctual_bench_store PRIVATE punctual::store PostgreSQL::PostgreSQL CLI11::CLI11 punctual::warnings)
+
+# punctual-bench-writer: the write-behind writer's drain rate into PostgreSQL. Run by hand.
+add_executable(punctual_bench_writer WriterBench.cpp)
+set_target_properties(punctual_bench_writer PROPERTIES OUTPUT_NAME punctual-bench-writer)
+target_link_libraries(punctual_bench_writer PRIVATE punctual::store punctual::core PostgreSQL::PostgreSQL
+                      CLI11::CLI11 spdlog::spdlog punctual::warnings)
