@@ -45,9 +45,11 @@ std::string utc_text(double epoch_s) {
   return text;
 }
 
-/// The routes of the query, in the order the store made them.
+/// The routes of the query, in the order the store made them; `all_routes`, when given,
+/// is set to the number of the environment's routes (one listing for both).
 std::vector<RouteSummary> selected_routes(HistoryStore& store, const RouteQuery& q,
-                                          const MatchingRule& rule) {
+                                          const MatchingRule& rule,
+                                          std::size_t* all_routes = nullptr) {
   if (q.environment.empty()) throw std::invalid_argument("--environment: must be given");
   validate_rule(rule);
   if (!store.environment(q.environment)) {
@@ -55,7 +57,9 @@ std::vector<RouteSummary> selected_routes(HistoryStore& store, const RouteQuery&
                                 "' is not in the store");
   }
   std::vector<RouteSummary> out;
-  for (RouteSummary& r : store.routes(q.environment)) {
+  std::vector<RouteSummary> listed = store.routes(q.environment);
+  if (all_routes != nullptr) *all_routes = listed.size();
+  for (RouteSummary& r : listed) {
     if (q.home && !station_matches(*q.home, r.route.home, rule)) continue;
     if (q.goal && !station_matches(*q.goal, r.route.goal, rule)) continue;
     if (!q.obstacle_signature.empty() && r.route.obstacle_signature != q.obstacle_signature) {
@@ -132,10 +136,10 @@ Station parse_station_spec(const std::string& text, const char* field) {
 void run_history_inspect(HistoryStore& store, const RouteQuery& q, std::size_t latest,
                          std::ostream& out) {
   const MatchingRule rule{q.tolerance_m};
-  const std::vector<RouteSummary> routes = selected_routes(store, q, rule);
+  std::size_t all_routes = 0;
+  const std::vector<RouteSummary> routes = selected_routes(store, q, rule, &all_routes);
   const Environment env = *store.environment(q.environment);
   const EnvironmentSummary s = store.summary(q.environment);
-  const std::size_t all_routes = store.routes(q.environment).size();
   char line[512];
   std::snprintf(line, sizeof line,
                 "environment %s (%s): capacity %lld (per %s), %lld main-history records on %zu "
