@@ -17,6 +17,7 @@ packages=(
   gnuplot-nox tzdata openssl
   iproute2 iptables
   clang libclang-rt-14-dev
+  podman runc debootstrap netavark aardvark-dns catatonit
 )
 
 missing=()

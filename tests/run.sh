@@ -21,6 +21,10 @@ jobs="${JOBS:-$(nproc)}"
 werror=OFF
 if [ "${CI:-}" = "true" ] || [ "${PUNCTUAL_WERROR:-}" = "ON" ]; then werror=ON; fi
 
+# The container images that do not depend on this build (the Debian base, PostgreSQL), made
+# while it compiles; tests/containers adds the executables (a failure here shows there).
+deploy/containers/build-images.sh --prepare > /tmp/punctual-images-prepare.log 2>&1 &
+
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DPUNCTUAL_WERROR="$werror"
 cmake --build "$build_dir" -j "$jobs"
 

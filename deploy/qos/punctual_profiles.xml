@@ -62,6 +62,34 @@
       </rtps>
     </participant>
 
+    <!-- Containers (deploy/containers): UDPv4 on every interface, no shared memory, as above,
+         and a participant that stops announcing itself is forgotten after 4 s (the default
+         is 20 s). A killed service's readers stay matched until then, and the agents'
+         KEEP_ALL lifecycle writers wait for their acknowledgements: with the default lease a
+         busy fleet filled its 64 samples per robot, stalled, and its tasks were abandoned
+         before the restarted service could serve them. -->
+    <participant profile_name="punctual_participant_container">
+      <rtps>
+        <name>punctual_container</name>
+        <builtin>
+          <discovery_config>
+            <leaseDuration>
+              <sec>4</sec>
+              <nanosec>0</nanosec>
+            </leaseDuration>
+            <leaseAnnouncement>
+              <sec>1</sec>
+              <nanosec>0</nanosec>
+            </leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+        <userTransports>
+          <transport_id>punctual_udp</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+
     <!-- One host (tests, single-machine demo): loopback UDPv4 only, no shared memory. -->
     <participant profile_name="punctual_participant_local">
       <rtps>

@@ -1,0 +1,216 @@
+#!/usr/bin/env bash
+# The integration test in containers: PostgreSQL, punctual-service, a Fast DDS discovery
+# server, two simulated fleets and a monitor, each in its own container with its own address
+# on a podman network of this run, so DDS goes between network namespaces. Images are built
+# once, from the build under test (deploy/containers/build-images.sh).
+#   1. both fleets run; every task gets a prediction and an outcome, the rows in PostgreSQL
+#      match the fleets' outputs, the monitor saw every prediction and outcome;
+#   2. the same with the service's container killed (SIGKILL) and started again mid-run:
+#      nothing lost, nothing twice;
+#   3. the same with PostgreSQL's container stopped mid-run (the fleets end their tasks while
+#      it is away) and started again.
+# Every container, volume and the network carry this run's prefix and are removed on exit,
+# whatever the outcome. Fails (never skips) when podman or root is missing.
+# Usage: containers_test.sh BUILD_DIR
+# Environment: PUNCTUAL_TEST_DOMAIN (DDS domain inside the containers, default 63),
+# CONTAINERS_TEST_TASKS (tasks per fleet and phase, default 40), KEEP (1: keep the folder
+# with the outputs).
+set -euo pipefail
+repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+build="$(cd "${1:?usage: containers_test.sh BUILD_DIR}" && pwd)"
+fail() { echo "containers_test: FAIL: $*" >&2; exit 1; }
+say() { echo "containers_test: [$((SECONDS - t0)) s] $*"; }
+t0=$SECONDS
+
+command -v podman >/dev/null ||
+  fail "podman is not installed; deploy/install-deps.sh installs podman, runc, netavark, debootstrap"
+[ "$(id -u)" -eq 0 ] || fail "needs root (debootstrap for the base image, rootful podman networks)"
+command -v runc >/dev/null || fail "runc is not installed (deploy/install-deps.sh installs it)"
+export CONTAINERS_CONF="$repo/deploy/containers/containers.conf"
+
+domain="${PUNCTUAL_TEST_DOMAIN:-63}"
+tasks="${CONTAINERS_TEST_TASKS:-40}"
+run="pct-$(date +%H%M%S)-$$"
+work="$(mktemp -d "/tmp/$run-XXXX")"
+net="$run-net"
+ds="$run-discovery:11811"
+password="pw-$RANDOM$RANDOM"
+
+cleanup() {
+  local rc=$?
+  for c in $(podman ps -a --filter "name=^$run-" --format '{{.Names}}' 2>/dev/null); do
+    podman logs "$c" > "$work/${c#"$run-"}.podman.log" 2>&1 || true
+    if [ "$rc" -ne 0 ]; then
+      echo "--- podman logs $c (last 25 lines)" >&2
+      tail -n 25 "$work/${c#"$run-"}.podman.log" >&2
+    fi
+  done
+  podman ps -a --filter "name=^$run-" --format '{{.Names}}' 2>/dev/null |
+    xargs -r podman rm -f -t 0 > /dev/null 2>&1 || true
+  podman volume ls --filter "name=^$run-" --format '{{.Name}}' 2>/dev/null |
+    xargs -r podman volume rm -f > /dev/null 2>&1 || true
+  podman network rm -f "$net" > /dev/null 2>&1 || true
+  if [ "${KEEP:-0}" = "1" ]; then echo "containers_test: outputs kept in $work"; else rm -rf "$work"; fi
+  exit "$rc"
+}
+trap cleanup EXIT
+trap 'exit 130' INT TERM
+
+# podman without systemd logs that it cannot add health-check timers; the checks are run
+# here with `podman healthcheck run`.
+quiet() { grep -v 'unable to get systemd connection\|failed to connect to syslog' >&2 || true; }
+
+say "building the images from $build"
+PUNCTUAL_IMAGE_TAG=test "$repo/deploy/containers/build-images.sh" "$build" > "$work/images.log" 2>&1 ||
+  { cat "$work/images.log" >&2; fail "building the images failed"; }
+grep 'build-images:\|base-image:' "$work/images.log" | grep -v 'runtime packages' || true
+# By id: another run retagging :test meanwhile changes nothing here.
+image="$(podman image inspect --format '{{.Id}}' localhost/punctual:test)"
+pg_image="$(podman image inspect --format '{{.Id}}' localhost/punctual-postgres:test)"
+say "images built"
+
+podman network create "$net" > /dev/null
+# PostgreSQL at a fixed address of the network, named in the service's /etc/hosts: a stopped
+# container's name leaves podman's DNS, and the service's reconnects would wait out DNS
+# timeouts (about 40 s here) instead of its backoff.
+subnet="$(podman network inspect "$net" --format '{{range .Subnets}}{{.Subnet}}{{end}}')"
+pg_ip="$(/usr/bin/python3 -c 'import ipaddress, sys; print(list(ipaddress.ip_network(sys.argv[1]).hosts())[-5])' "$subnet")"
+podman volume create "$run-pgdata" > /dev/null
+podman volume create "$run-journal" > /dev/null
+
+wait_healthy() {  # NAME SECONDS
+  local i
+  for ((i = 0; i < $2 * 5; i++)); do
+    if podman healthcheck run "$1" > /dev/null 2>&1; then return 0; fi
+    [ "$(podman inspect --format '{{.State.Running}}' "$1" 2>/dev/null)" = "true" ] ||
+      fail "container $1 stopped: $(podman logs --tail 20 "$1" 2>&1)"
+    sleep 0.2
+  done
+  fail "container $1 not healthy within $2 s"
+}
+wait_log() {  # NAME TEXT SECONDS [COUNT]
+  local i
+  for ((i = 0; i < $3 * 5; i++)); do
+    [ "$(podman logs "$1" 2>&1 | grep -c -- "$2")" -ge "${4:-1}" ] && return 0
+    sleep 0.2
+  done
+  fail "no '$2' (x${4:-1}) in the log of $1 within $3 s"
+}
+
+podman run -d --name "$run-postgres" --network "$net" --ip "$pg_ip" -v "$run-pgdata:/var/lib/postgresql/data" \
+  -e POSTGRES_PASSWORD="$password" "$pg_image" -c fsync=on > /dev/null 2> >(quiet)
+podman run -d --name "$run-discovery" --network "$net" "$image" \
+  fast-discovery-server -i 0 -p 11811 > /dev/null 2> >(quiet)
+wait_healthy "$run-postgres" 60
+wait_healthy "$run-discovery" 30
+say "PostgreSQL and the discovery server are up"
+
+# The project's service configuration and QoS profiles, mounted read-only.
+dds_flags=(--domain "$domain" --participant-profile punctual_participant_container)
+podman run -d --name "$run-service" --network "$net" --add-host "$run-postgres:$pg_ip" -e ROS_DISCOVERY_SERVER="$ds" \
+  -e PGPASSWORD="$password" -v "$repo/deploy/service.yaml:/etc/punctual/service.yaml:ro" \
+  -v "$repo/deploy/qos:/etc/punctual/qos:ro" -v "$run-journal:/var/lib/punctual/journal" "$image" \
+  punctual-service --config /etc/punctual/service.yaml --qos-profiles /etc/punctual/qos/punctual_profiles.xml \
+  --journal-dir /var/lib/punctual/journal --database "host=$run-postgres dbname=punctual user=punctual" \
+  --database-start-wait 60 "${dds_flags[@]}" > /dev/null 2> >(quiet)
+wait_healthy "$run-service" 60
+wait_log "$run-service" "event=ready" 30
+say "punctual-service is ready"
+
+podman run -d --name "$run-monitor" --network "$net" -e ROS_DISCOVERY_SERVER="$ds" "$image" \
+  punctual-monitor --no-summaries "${dds_flags[@]}" > /dev/null 2> >(quiet)
+wait_healthy "$run-monitor" 30
+
+# Fleet B is the same room with a robot of its own name (robot ids are DDS instance keys).
+sed 's/pioneer-1/pioneer-2/' "$repo/sim_fleet/scenarios/paper_c1.yaml" > "$work/paper_c1_b.yaml"
+chmod 0644 "$work/paper_c1_b.yaml"
+
+# start_fleet NAME PHASE SCENARIO [MOUNT]: a fleet in its own container; CSV rows to
+# $work/NAME-PHASE.csv (stdout), its log to .log.
+start_fleet() {
+  local name="$1" phase="$2" scenario="$3"
+  shift 3
+  podman run --rm --name "$run-$name-$phase" --network "$net" -e ROS_DISCOVERY_SERVER="$ds" "$@" \
+    "$image" punctual-sim "$scenario" -n "$tasks" -s "$((phase * 10 + ${#name}))" -f csv --no-progress \
+    --run-id "$phase$name" --service-timeout 90 --connect-timeout 60 "${dds_flags[@]}" \
+    > "$work/$name-$phase.csv" 2> "$work/$name-$phase.log" &
+  pids+=($!)
+}
+rows() { local n=0; [ -f "$1" ] && n=$(wc -l < "$1"); echo $((n > 0 ? n - 1 : 0)); }
+wait_rows() {  # FILE ROWS SECONDS
+  local i
+  for ((i = 0; i < $3 * 20; i++)); do
+    [ "$(rows "$1")" -ge "$2" ] && return 0
+    sleep 0.05
+  done
+  fail "$1: fewer than $2 rows within $3 s"
+}
+finish_fleets() {  # PHASE
+  local p rc=0
+  for p in "${pids[@]}"; do wait "$p" || rc=1; done
+  pids=()
+  if [ "$rc" -ne 0 ]; then
+    tail -n 5 "$work"/*-"$1".log >&2
+    fail "phase $1: a fleet failed (a task without prediction or outcome stops the run)"
+  fi
+}
+# check PHASE...: PostgreSQL's rows against every fleet output of these phases, and the monitor.
+check() {
+  local i
+  podman logs "$run-monitor" > "$work/monitor.log" 2>&1
+  for ((i = 0; i < 150; i++)); do
+    podman exec "$run-postgres" psql -U punctual -d punctual -AtX -F $'\t' -c \
+      "SELECT t.task_id, t.robot_id, t.state, t.end_reason, t.deadline_s, t.partial_time_s,
+              t.total_time_s, t.prediction_mode, t.prediction->>'verdict', t.prediction->>'slack_s',
+              t.prediction->>'history_count', t.prediction_correct,
+              (SELECT count(*) FROM history h WHERE h.task_id = t.task_id)
+         FROM tasks t ORDER BY t.task_id" > "$work/tasks.tsv"
+    podman logs "$run-monitor" > "$work/monitor.log" 2>&1
+    if /usr/bin/python3 "$repo/tests/containers/compare.py" --quiet "$work" "$@" 2>/dev/null; then break; fi
+    sleep 0.2  # the service's writer may still be draining its queue into PostgreSQL
+  done
+  /usr/bin/python3 "$repo/tests/containers/compare.py" "$work" "$@" || fail "phase $*: see above"
+}
+
+pids=()
+say "phase 1: two fleets of $tasks tasks each"
+start_fleet a 1 paper_c1
+start_fleet b 1 /scenarios/paper_c1_b.yaml -v "$work/paper_c1_b.yaml:/scenarios/paper_c1_b.yaml:ro"
+finish_fleets 1
+check 1
+say "phase 1 passed"
+
+say "phase 2: the service's container killed mid-run and started again"
+start_fleet a 2 paper_c1
+start_fleet b 2 /scenarios/paper_c1_b.yaml -v "$work/paper_c1_b.yaml:/scenarios/paper_c1_b.yaml:ro"
+wait_rows "$work/a-2.csv" 5 60
+podman kill -s KILL "$run-service" > /dev/null
+at_kill="$(rows "$work/a-2.csv") $(rows "$work/b-2.csv")"
+[ "$(rows "$work/a-2.csv")" -lt "$tasks" ] || fail "phase 2: fleet a had ended before the kill"
+podman wait "$run-service" > /dev/null 2>&1 || true
+say "service killed with fleets at $at_kill of $tasks tasks; starting it again"
+podman start "$run-service" > /dev/null 2> >(quiet)
+wait_log "$run-service" "event=ready" 60 2
+say "service ready again: $(podman logs "$run-service" 2>&1 | grep 'event=resumed' | tail -1 | sed 's/.*event=resumed //')"
+finish_fleets 2
+check 1 2
+say "phase 2 passed"
+
+say "phase 3: PostgreSQL's container stopped mid-run, then started again"
+start_fleet a 3 paper_c1
+start_fleet b 3 /scenarios/paper_c1_b.yaml -v "$work/paper_c1_b.yaml:/scenarios/paper_c1_b.yaml:ro"
+wait_rows "$work/a-3.csv" 5 60
+podman stop -t 10 "$run-postgres" > /dev/null 2> >(quiet)
+at_stop="$(rows "$work/a-3.csv") $(rows "$work/b-3.csv")"
+[ "$(rows "$work/a-3.csv")" -lt "$tasks" ] || fail "phase 3: fleet a had ended before PostgreSQL stopped"
+say "PostgreSQL stopped with fleets at $at_stop of $tasks tasks; they go on without it"
+finish_fleets 3
+podman start "$run-postgres" > /dev/null 2> >(quiet)
+wait_healthy "$run-postgres" 60
+say "PostgreSQL started again"
+check 1 2 3
+away="$(podman logs "$run-service" 2>&1 | grep -c 'event=store_unavailable' || true)"
+[ "$away" -ge 1 ] || fail "phase 3: the service never found PostgreSQL away (the outage came too late)"
+say "the service's writer found PostgreSQL away $away time(s) and caught up"
+say "phase 3 passed"
+say "ok: $((SECONDS - t0)) s in total"
