@@ -46,7 +46,7 @@ cleanup() {
     fi
   done
   podman ps -a --filter "name=^$run-" --format '{{.Names}}' 2>/dev/null |
-    xargs -r podman rm -f -t 0 > /dev/null 2>&1 || true
+    xargs -r podman rm -f -v -t 0 > /dev/null 2>&1 || true
   podman volume ls --filter "name=^$run-" --format '{{.Name}}' 2>/dev/null |
     xargs -r podman volume rm -f > /dev/null 2>&1 || true
   podman network rm -f "$net" > /dev/null 2>&1 || true
