@@ -33,7 +33,6 @@ tasks="${CONTAINERS_TEST_TASKS:-40}"
 run="pct-$(date +%H%M%S)-$$"
 work="$(mktemp -d "/tmp/$run-XXXX")"
 net="$run-net"
-ds="$run-discovery:11811"
 password="pw-$RANDOM$RANDOM"
 
 cleanup() {
@@ -70,11 +69,18 @@ pg_image="$(podman image inspect --format '{{.Id}}' localhost/punctual-postgres:
 say "images built"
 
 podman network create "$net" > /dev/null
-# PostgreSQL at a fixed address of the network, named in the service's /etc/hosts: a stopped
-# container's name leaves podman's DNS, and the service's reconnects would wait out DNS
-# timeouts (about 40 s here) instead of its backoff.
+# PostgreSQL at a fixed address of the network, named in the service's /etc/hosts: no lookup
+# in podman's DNS, where a stopped container's name is gone and a dropped query once took
+# 40 s here.
 subnet="$(podman network inspect "$net" --format '{{range .Subnets}}{{.Subnet}}{{end}}')"
-pg_ip="$(/usr/bin/python3 -c 'import ipaddress, sys; print(list(ipaddress.ip_network(sys.argv[1]).hosts())[-5])' "$subnet")"
+address_at() { /usr/bin/python3 -c 'import ipaddress, sys; print(list(ipaddress.ip_network(sys.argv[1]).hosts())[int(sys.argv[2])])' "$subnet" "$1"; }
+pg_ip="$(address_at -5)"
+# The discovery server too: the participants resolve ROS_DISCOVERY_SERVER once, at start.
+ds_ip="$(address_at -6)"
+# And the same MAC address after a restart: the service's cached neighbour entry stays right
+# (with a new one, its reconnects went to the old address for about 20 s).
+pg_mac="$(printf '02:50:47:%02x:%02x:%02x' $((RANDOM % 256)) $((RANDOM % 256)) $((RANDOM % 256)))"
+ds="$ds_ip:11811"
 podman volume create "$run-pgdata" > /dev/null
 podman volume create "$run-journal" > /dev/null
 
@@ -97,9 +103,9 @@ wait_log() {  # NAME TEXT SECONDS [COUNT]
   fail "no '$2' (x${4:-1}) in the log of $1 within $3 s"
 }
 
-podman run -d --name "$run-postgres" --network "$net" --ip "$pg_ip" -v "$run-pgdata:/var/lib/postgresql/data" \
+podman run -d --name "$run-postgres" --network "$net" --ip "$pg_ip" --mac-address "$pg_mac" -v "$run-pgdata:/var/lib/postgresql/data" \
   -e POSTGRES_PASSWORD="$password" "$pg_image" -c fsync=on > /dev/null 2> >(quiet)
-podman run -d --name "$run-discovery" --network "$net" "$image" \
+podman run -d --name "$run-discovery" --network "$net" --ip "$ds_ip" "$image" \
   fast-discovery-server -i 0 -p 11811 > /dev/null 2> >(quiet)
 wait_healthy "$run-postgres" 60
 wait_healthy "$run-discovery" 30
@@ -131,7 +137,7 @@ start_fleet() {
   local name="$1" phase="$2" scenario="$3"
   shift 3
   podman run --rm --name "$run-$name-$phase" --network "$net" -e ROS_DISCOVERY_SERVER="$ds" "$@" \
-    "$image" punctual-sim "$scenario" -n "$tasks" -s "$((phase * 10 + ${#name}))" -f csv --no-progress \
+    "$image" punctual-sim "$scenario" -n "$n" -s "$((phase * 10 + ${#name}))" -f csv --no-progress \
     --run-id "$phase$name" --service-timeout 90 --connect-timeout 60 "${dds_flags[@]}" \
     > "$work/$name-$phase.csv" 2> "$work/$name-$phase.log" &
   pids+=($!)
@@ -173,7 +179,8 @@ check() {
 }
 
 pids=()
-say "phase 1: two fleets of $tasks tasks each"
+n="$tasks"
+say "phase 1: two fleets of $n tasks each"
 start_fleet a 1 paper_c1
 start_fleet b 1 /scenarios/paper_c1_b.yaml -v "$work/paper_c1_b.yaml:/scenarios/paper_c1_b.yaml:ro"
 finish_fleets 1
@@ -196,14 +203,16 @@ finish_fleets 2
 check 1 2
 say "phase 2 passed"
 
-say "phase 3: PostgreSQL's container stopped mid-run, then started again"
+# Three times as many tasks: stopping a container takes a few seconds, the fleets must still run.
+n=$((3 * tasks))
+say "phase 3: PostgreSQL's container stopped mid-run, then started again ($n tasks per fleet)"
 start_fleet a 3 paper_c1
 start_fleet b 3 /scenarios/paper_c1_b.yaml -v "$work/paper_c1_b.yaml:/scenarios/paper_c1_b.yaml:ro"
 wait_rows "$work/a-3.csv" 5 60
 podman stop -t 10 "$run-postgres" > /dev/null 2> >(quiet)
 at_stop="$(rows "$work/a-3.csv") $(rows "$work/b-3.csv")"
-[ "$(rows "$work/a-3.csv")" -lt "$tasks" ] || fail "phase 3: fleet a had ended before PostgreSQL stopped"
-say "PostgreSQL stopped with fleets at $at_stop of $tasks tasks; they go on without it"
+[ "$(rows "$work/a-3.csv")" -lt "$n" ] || fail "phase 3: fleet a had ended before PostgreSQL stopped"
+say "PostgreSQL stopped with fleets at $at_stop of $n tasks; they go on without it"
 finish_fleets 3
 podman start "$run-postgres" > /dev/null 2> >(quiet)
 wait_healthy "$run-postgres" 60
