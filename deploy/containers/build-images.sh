@@ -47,7 +47,17 @@ start=$SECONDS
 podman build --pull=never --format docker --layers -q --build-arg BASE="$base" \
   -f "$ctx/postgres/Containerfile.postgres" -t "localhost/punctual-postgres:$tag" "$ctx/postgres" > /dev/null
 echo "build-images: localhost/punctual-postgres:$tag in $((SECONDS - start)) s"
-[ "$prepare" = "0" ] || exit 0
+if [ "$prepare" = "1" ]; then
+  # The runtime image's first stage (its libraries), cached for the build that follows.
+  mkdir -p "$ctx/punctual"
+  cp "$here/Containerfile" "$ctx/punctual/"
+  start=$SECONDS
+  podman build --pull=never --format docker --layers -q --build-arg BASE="$base" \
+    --build-arg RUNTIME_PACKAGES= --target deps \
+    -f "$ctx/punctual/Containerfile" "$ctx/punctual" > /dev/null
+  echo "build-images: the runtime image's libraries in $((SECONDS - start)) s"
+  exit 0
+fi
 
 mkdir -p "$ctx/punctual"
 DESTDIR="$ctx/punctual/root" cmake --install "$build" --prefix /usr/local > "$ctx/install.log" 2>&1 ||
