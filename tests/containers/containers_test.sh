@@ -55,6 +55,25 @@ cleanup() {
 trap cleanup EXIT
 trap 'exit 130' INT TERM
 
+# What an earlier run killed outright (SIGKILL, e.g. a ctest timeout) could not remove: its
+# containers, volumes and network carry the process id of a run that is gone.
+for kind in container volume network; do
+  case "$kind" in
+    container) list=(podman ps -a --format '{{.Names}}') ;;
+    volume) list=(podman volume ls --format '{{.Name}}') ;;
+    network) list=(podman network ls --format '{{.Name}}') ;;
+  esac
+  for name in $("${list[@]}" 2>/dev/null | grep -E '^pct-[0-9]{6}-[0-9]+-' || true); do
+    pid="$(echo "$name" | cut -d- -f3)"
+    if ! kill -0 "$pid" 2>/dev/null; then
+      case "$kind" in
+        container) podman rm -f -v -t 0 "$name" > /dev/null 2>&1 || true ;;
+        *) podman "$kind" rm -f "$name" > /dev/null 2>&1 || true ;;
+      esac
+    fi
+  done
+done
+
 # podman without systemd logs that it cannot add health-check timers; the checks are run
 # here with `podman healthcheck run`.
 quiet() { grep -v 'unable to get systemd connection\|failed to connect to syslog' >&2 || true; }
