@@ -90,3 +90,5 @@ podman build --pull=never --format docker --layers -q --build-arg BASE="$base" \
   --build-arg RUNTIME_PACKAGES="$packages" -f "$ctx/punctual/Containerfile" \
   -t "localhost/punctual:$tag" "$ctx/punctual" > /dev/null
 echo "build-images: localhost/punctual:$tag in $((SECONDS - start)) s"
+# The runtime images this tag replaced, unless a container still uses them.
+podman image prune -f --filter label=io.punctual.image=runtime > /dev/null 2>&1 || true
