@@ -32,6 +32,10 @@ trap cleanup EXIT
 
 echo "base-image: debootstrap --variant=minbase bookworm from $mirror"
 start=$SECONDS
+# dpkg without an fsync per file, in debootstrap and in every image build after it (what
+# Debian's images for Docker do too): a crash mid-install means building the image again.
+mkdir -p "$root/etc/dpkg/dpkg.cfg.d"
+echo force-unsafe-io > "$root/etc/dpkg/dpkg.cfg.d/90punctual-unsafe-io"
 debootstrap --variant=minbase bookworm "$root" "$mirror" > "$root.log" 2>&1 ||
   { tail -n 30 "$root.log" >&2; rm -f "$root.log"; fail "debootstrap failed"; }
 rm -f "$root.log"
