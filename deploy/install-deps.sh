@@ -17,6 +17,7 @@ packages=(
   gnuplot-nox tzdata openssl
   iproute2 iptables
   clang libclang-rt-14-dev
+  libcpp-httplib-dev chromium chromium-driver python3-selenium
 )
 
 missing=()

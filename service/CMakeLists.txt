@@ -1,8 +1,10 @@
 # The central prediction service: a pure core, the PostgreSQL store, the DDS adapters,
-# the engine that ties them together, and the punctual-service executable.
+# the engine that ties them together, the punctual-service executable, the tools and the
+# web dashboard.
 add_subdirectory(core)
 add_subdirectory(store)
 add_subdirectory(dds)
 add_subdirectory(engine)
 add_subdirectory(app)
 add_subdirectory(tools)
+add_subdirectory(dashboard)

@@ -12,6 +12,7 @@ add_library(punctual_sim
   src/Robot.cpp
   src/Simulation.cpp
   src/Output.cpp
+  src/MapExport.cpp
   src/FleetManager.cpp
   src/InProcessLink.cpp
   src/DdsLink.cpp

@@ -6,6 +6,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <punctual/sim/MapExport.hpp>
 #include <punctual/sim/Runner.hpp>
 
 namespace {
@@ -72,7 +73,22 @@ int main(int argc, char** argv) {
                  "longest wait to find the service at start, seconds")
       ->check(CLI::Range(0.001, 86400.0))
       ->capture_default_str();
+  std::string export_map;
+  app.add_option("--export-map", export_map,
+                 "write the scenario's map for punctual-dashboard (ROS map_server PGM + YAML, "
+                 "DIR/<environment>.yaml) into DIR and exit without running");
   CLI11_PARSE(app, argc, argv);
+  if (!export_map.empty()) {
+    try {
+      for (const std::string& f : punctual::sim::export_map(punctual::sim::load_scenario(config.scenario), export_map)) {
+        std::cerr << "punctual-sim: wrote " << f << '\n';
+      }
+      return 0;
+    } catch (const std::exception& e) {
+      std::cerr << "punctual-sim: " << e.what() << '\n';
+      return 1;
+    }
+  }
   config.tasks = static_cast<std::size_t>(tasks);
   config.service = no_service   ? punctual::sim::ServiceMode::None
                    : in_process ? punctual::sim::ServiceMode::InProcess

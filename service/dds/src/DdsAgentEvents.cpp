@@ -18,6 +18,7 @@
 #include <punctual/idl/PunctualPubSubTypes.h>
 
 #include "Endpoints.hpp"
+#include "ReaderSupport.hpp"
 
 namespace punctual {
 
@@ -375,6 +376,31 @@ bool DdsAgentEventReader::wait_for_writers(std::size_t writers,
                impl_->goal.matched() >= writers && impl_->finished.matched() >= writers;
       },
       timeout);
+}
+
+// ---- progress only ---------------------------------------------------------------------
+
+class DdsProgressReader::Impl {
+ public:
+  Impl(DdsParticipant::Impl& p, const std::function<void(const TaskProgress&)>& on_progress,
+       DdsDispatcher& d, const RejectedCallback& rejected)
+      : progress(detail::make_reader<msg::TaskProgress, msg::TaskProgressPubSubType>(
+            p, dds::kTopicTaskProgress, dds::kProfileProgressReader, d, on_progress, rejected)) {
+    if (!progress) throw std::invalid_argument("DdsProgressReader: on_progress must be set");
+  }
+  std::unique_ptr<TypedReader<msg::TaskProgress, msg::TaskProgressPubSubType>> progress;
+};
+
+DdsProgressReader::DdsProgressReader(DdsParticipant& participant,
+                                     std::function<void(const TaskProgress&)> on_progress,
+                                     DdsDispatcher& dispatcher, RejectedCallback on_rejected)
+    : impl_(std::make_unique<Impl>(participant.impl(), on_progress, dispatcher, on_rejected)) {}
+
+DdsProgressReader::~DdsProgressReader() = default;
+
+bool DdsProgressReader::wait_for_writers(std::size_t writers,
+                                         std::chrono::milliseconds timeout) const {
+  return detail::poll_until([&] { return impl_->progress->matched() >= writers; }, timeout);
 }
 
 }  // namespace punctual

@@ -116,4 +116,26 @@ class DdsAgentEventReader {
   std::unique_ptr<Impl> impl_;
 };
 
+/// Receives only the agents' progress (kTopicTaskProgress: poses, legs, elapsed times) for
+/// clients that show where the robots are (dashboards) and whose DDS Security permissions
+/// grant that topic alone. Delivers through a DdsDispatcher like DdsAgentEventReader.
+class DdsProgressReader {
+ public:
+  /// Creates the progress reader. `participant` and `dispatcher` must outlive this.
+  DdsProgressReader(DdsParticipant& participant, std::function<void(const TaskProgress&)> on_progress,
+                    DdsDispatcher& dispatcher, RejectedCallback on_rejected = {});
+  /// Detaches the listener and deletes the reader.
+  ~DdsProgressReader();
+  DdsProgressReader(const DdsProgressReader&) = delete;
+  DdsProgressReader& operator=(const DdsProgressReader&) = delete;
+
+  /// Blocks until the topic has at least `writers` matched writers, at most `timeout`; true
+  /// when reached.
+  bool wait_for_writers(std::size_t writers, std::chrono::milliseconds timeout) const;
+
+ private:
+  class Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 }  // namespace punctual

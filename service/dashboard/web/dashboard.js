@@ -1,0 +1,575 @@
+// Punctual fleet dashboard: reads /api/v1/events (Server-Sent Events; a snapshot first, then
+// the latest state of each robot, environment and outcome) and draws the selected environment.
+// Plain JavaScript, no framework. Every id shown comes from the network: it is only ever set
+// as text (textContent, setAttribute), never as HTML.
+"use strict";
+
+const SVG = "http://www.w3.org/2000/svg";
+const RISK_ORDER = { miss: 4, warning: 3, ok: 2, learning: 1, idle: 0 };
+const RISK_LABEL = { miss: "MISS predicted", warning: "at risk (warning / P(miss))", ok: "on time",
+  learning: "learning", idle: "idle" };
+const STALE_MS = 30000;
+
+const state = {
+  environments: new Map(),  // id -> environment JSON (+ rate_history)
+  robots: new Map(),        // robot id -> robot JSON
+  outcomes: [],             // newest first
+  counters: {},
+  seq: 0,
+  serverOffsetMs: 0,        // server clock - local clock
+  selectedEnv: null,
+  selectedRobot: null,
+  expandedTask: null,
+  maxOutcomes: 100,
+};
+
+const $ = (id) => document.getElementById(id);
+function el(tag, attrs, text) {
+  const e = document.createElement(tag);
+  if (attrs) for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
+  if (text !== undefined) e.textContent = text;
+  return e;
+}
+function sel(tag, attrs) {
+  const e = document.createElementNS(SVG, tag);
+  if (attrs) for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
+  return e;
+}
+const isNum = (v) => typeof v === "number" && isFinite(v);
+const fmt = (v, d = 1) => (isNum(v) ? v.toFixed(d) : "–");
+const pct = (v, d = 1) => (isNum(v) ? (100 * v).toFixed(d) + " %" : "n/a");
+function secs(v) {
+  if (!isNum(v)) return "–";
+  if (Math.abs(v) < 600) return v.toFixed(1) + " s";
+  const m = Math.floor(v / 60);
+  return m + " m " + String(Math.round(v - 60 * m)).padStart(2, "0") + " s";
+}
+const cssVar = (name) => getComputedStyle(document.documentElement).getPropertyValue(name).trim();
+const riskColour = (risk) => cssVar("--" + (RISK_ORDER[risk] !== undefined ? risk : "idle"));
+
+// ---- the model ----------------------------------------------------------------------------
+
+function applySnapshot(s) {
+  state.environments.clear();
+  state.robots.clear();
+  for (const e of s.environments) state.environments.set(e.id, e);
+  for (const r of s.robots) state.robots.set(r.robot, r);
+  state.outcomes = s.outcomes.slice();
+  state.counters = s.counters || {};
+  state.serverOffsetMs = s.server_time_ms - Date.now();
+  for (const e of state.environments.values()) loadMap(e);
+}
+
+function applyEnvironment(e) {
+  const old = state.environments.get(e.id);
+  const history = old && old.rate_history ? old.rate_history : [];
+  if (e.point) {
+    const last = history[history.length - 1];
+    if (!last || last[2] !== e.point[2]) history.push(e.point);
+    if (history.length > 2000) history.splice(0, history.length - 2000);
+  }
+  e.rate_history = history;
+  if (old && old.mapImage) { e.mapImage = old.mapImage; e.mapImageFor = old.mapImageFor; }
+  state.environments.set(e.id, e);
+  loadMap(e);
+}
+
+function applyOutcome(o) {
+  state.outcomes = state.outcomes.filter((x) => x.task !== o.task);
+  state.outcomes.unshift(o);
+  if (state.outcomes.length > state.maxOutcomes) state.outcomes.length = state.maxOutcomes;
+}
+
+// The map image: the server's PGM (0 occupied, 205 unknown, 254 free) turned into a data URL.
+function loadMap(e) {
+  if (!e.map || e.mapImageFor === e.id || e.mapLoading) return;
+  e.mapLoading = true;
+  fetch("api/v1/maps/" + encodeURIComponent(e.id) + ".pgm").then((r) => {
+    if (!r.ok) throw new Error("map " + r.status);
+    return r.arrayBuffer();
+  }).then((buf) => {
+    const bytes = new Uint8Array(buf);
+    let pos = 0;
+    const token = () => {
+      while (bytes[pos] === 32 || bytes[pos] === 10 || bytes[pos] === 13 || bytes[pos] === 9) pos++;
+      let t = "";
+      while (pos < bytes.length && bytes[pos] > 32) t += String.fromCharCode(bytes[pos++]);
+      return t;
+    };
+    if (token() !== "P5") throw new Error("not P5");
+    const w = +token(), h = +token();
+    token();
+    pos++;
+    const canvas = document.createElement("canvas");
+    canvas.width = w; canvas.height = h;
+    const ctx = canvas.getContext("2d");
+    const img = ctx.createImageData(w, h);
+    const occ = hexRgb(cssVar("--occupied")), unk = hexRgb(cssVar("--unknown"));
+    for (let i = 0; i < w * h; i++) {
+      const v = bytes[pos + i];
+      const c = v === 0 ? occ : (v === 205 ? unk : [255, 255, 255]);
+      img.data[4 * i] = c[0]; img.data[4 * i + 1] = c[1]; img.data[4 * i + 2] = c[2]; img.data[4 * i + 3] = 255;
+    }
+    ctx.putImageData(img, 0, 0);
+    const target = state.environments.get(e.id) || e;
+    target.mapImage = canvas.toDataURL("image/png");
+    target.mapImageFor = e.id;
+    mapDirty = true;
+  }).catch(() => {}).finally(() => { e.mapLoading = false; });
+}
+function hexRgb(h) {
+  const m = /^#?([0-9a-f]{2})([0-9a-f]{2})([0-9a-f]{2})$/i.exec(h);
+  return m ? [parseInt(m[1], 16), parseInt(m[2], 16), parseInt(m[3], 16)] : [80, 80, 80];
+}
+
+// ---- the event stream -----------------------------------------------------------------------
+
+let mapDirty = true, tablesDirty = true, chartDirty = true;
+function connect() {
+  const source = new EventSource("api/v1/events");
+  source.onopen = () => { const c = $("conn"); c.textContent = "live"; c.className = "conn conn-on"; };
+  source.onerror = () => { const c = $("conn"); c.textContent = "reconnecting…"; c.className = "conn conn-off"; };
+  const on = (type, fn) => source.addEventListener(type, (ev) => {
+    state.seq = +ev.lastEventId || state.seq;
+    fn(JSON.parse(ev.data));
+  });
+  on("snapshot", (s) => { applySnapshot(s); mapDirty = tablesDirty = chartDirty = true; rebuildMap = true; });
+  on("robot", (r) => { state.robots.set(r.robot, r); mapDirty = true; tablesDirty = true; });
+  on("environment", (e) => { applyEnvironment(e); tablesDirty = chartDirty = true; });
+  on("outcome", (o) => { applyOutcome(o); tablesDirty = true; });
+  on("counters", (c) => { state.counters = c; tablesDirty = true; });
+}
+
+// ---- environment choice -------------------------------------------------------------------
+
+function robotsOf(envId) {
+  const out = [];
+  for (const r of state.robots.values()) if ((r.environment || "") === envId) out.push(r);
+  return out;
+}
+function environmentIds() {
+  const ids = new Set(state.environments.keys());
+  for (const r of state.robots.values()) ids.add(r.environment || "");
+  return [...ids].sort((a, b) => robotsOf(b).length - robotsOf(a).length || a.localeCompare(b));
+}
+function renderTabs() {
+  const ids = environmentIds();
+  if (state.selectedEnv === null || !ids.includes(state.selectedEnv)) {
+    state.selectedEnv = ids.length ? ids[0] : null;
+    rebuildMap = true;
+  }
+  const nav = $("env-tabs");
+  const want = ids.join("\u0000") + "|" + state.selectedEnv;
+  if (nav.dataset.key === want) return;
+  nav.dataset.key = want;
+  nav.replaceChildren();
+  for (const id of ids) {
+    const b = el("button", { type: "button" }, (id || "(environment not known yet)") + " · " + robotsOf(id).length);
+    if (id === state.selectedEnv) b.className = "active";
+    b.addEventListener("click", () => { state.selectedEnv = id; rebuildMap = true; mapDirty = tablesDirty = chartDirty = true; });
+    nav.appendChild(b);
+  }
+}
+
+// ---- figures ------------------------------------------------------------------------------
+
+function renderFigures(env, robots) {
+  const s = env && env.summary;
+  const inFlight = robots.filter((r) => r.task);
+  const miss = inFlight.filter((r) => r.risk === "miss").length;
+  const warn = inFlight.filter((r) => r.risk === "warning").length;
+  const figs = [
+    ["Robots", robots.length, ""],
+    ["Tasks in flight", inFlight.length, ""],
+    ["MISS predicted", miss, miss ? "miss" : ""],
+    ["At risk", warn, warn ? "warning" : ""],
+    ["Correct (all)", s && s.judged ? pct(s.correct_rate) : "n/a", ""],
+    ["Judged", s ? s.judged : 0, ""],
+    ["Correct (last " + (env && env.window_size ? env.window_size : 50) + ")", env && isNum(env.window_rate) ? pct(env.window_rate) : "n/a", ""],
+    ["Tasks done", s ? s.tasks_finished : 0, ""],
+    ["Rejected input", (s ? s.rejected_messages : 0) + (state.counters.rejected_samples || 0),
+      (s && s.rejected_messages) || state.counters.rejected_samples ? "bad" : ""],
+    ["Abandoned", s ? s.abandoned : 0, s && s.abandoned ? "bad" : ""],
+  ];
+  const box = $("figures");
+  box.replaceChildren();
+  for (const [k, v, cls] of figs) {
+    const d = el("div", { class: "fig " + cls });
+    d.appendChild(el("div", { class: "v" }, String(v)));
+    const label = el("div", { class: "k" }, k);
+    if (k === "Rejected input") {
+      label.title = "malformed or out-of-order input the service refused (its summaries)" +
+        (state.counters.rejected_samples ? ", and DDS samples the dashboard could not read: " + state.counters.rejected_samples +
+          (state.counters.last_rejected ? " (last: " + state.counters.last_rejected + ")" : "") : "");
+    }
+    d.appendChild(label);
+    box.appendChild(d);
+  }
+}
+
+// ---- the map ------------------------------------------------------------------------------
+
+let rebuildMap = true;
+const view = { x0: 0, y1: 0, w: 10, h: 10, zoom: 1, cx: null, cy: null };
+const glyphs = new Map();  // robot id -> <g>
+
+function worldBounds(env, robots) {
+  if (env && env.map) {
+    const m = env.map;
+    return { x0: m.origin[0], y0: m.origin[1], x1: m.origin[0] + m.width * m.resolution, y1: m.origin[1] + m.height * m.resolution };
+  }
+  let x0 = Infinity, y0 = Infinity, x1 = -Infinity, y1 = -Infinity;
+  for (const r of robots) if (r.pose) { x0 = Math.min(x0, r.pose.x); x1 = Math.max(x1, r.pose.x); y0 = Math.min(y0, r.pose.y); y1 = Math.max(y1, r.pose.y); }
+  if (!isFinite(x0)) return { x0: 0, y0: 0, x1: 20, y1: 12 };
+  const pad = Math.max(2, 0.1 * Math.max(x1 - x0, y1 - y0));
+  return { x0: x0 - pad, y0: y0 - pad, x1: x1 + pad, y1: y1 + pad };
+}
+
+function niceStep(span) {
+  const raw = span / 5, p = Math.pow(10, Math.floor(Math.log10(raw)));
+  for (const m of [1, 2, 5, 10]) if (m * p >= raw) return m * p;
+  return 10 * p;
+}
+
+function buildMap(env, robots) {
+  const svg = $("map");
+  svg.replaceChildren();
+  glyphs.clear();
+  const b = worldBounds(env, robots);
+  view.x0 = b.x0; view.y1 = b.y1; view.w = b.x1 - b.x0; view.h = b.y1 - b.y0;
+  const size = Math.max(view.w, view.h);
+  view.robotR = Math.max(0.35, size / 160);
+  view.font = Math.max(0.5, size / 75);
+  setViewBox();
+  const bg = sel("g", { class: "bg" });
+  if (env && env.map && env.mapImage) {
+    const img = sel("image", { x: 0, y: 0, width: view.w, height: view.h, preserveAspectRatio: "none" });
+    img.setAttribute("href", env.mapImage);
+    img.style.imageRendering = "pixelated";
+    bg.appendChild(img);
+  } else {
+    bg.appendChild(sel("rect", { x: 0, y: 0, width: view.w, height: view.h, fill: "#fbfcfd", stroke: "#dde2e8", "stroke-width": size / 500 }));
+    const step = niceStep(size);
+    for (let x = Math.ceil(b.x0 / step) * step; x <= b.x1; x += step) bg.appendChild(sel("line", { x1: x - b.x0, x2: x - b.x0, y1: 0, y2: view.h, stroke: "#eef1f4", "stroke-width": size / 800 }));
+    for (let y = Math.ceil(b.y0 / step) * step; y <= b.y1; y += step) bg.appendChild(sel("line", { y1: b.y1 - y, y2: b.y1 - y, x1: 0, x2: view.w, stroke: "#eef1f4", "stroke-width": size / 800 }));
+  }
+  svg.appendChild(bg);
+  const stations = sel("g", { class: "stations" });
+  if (env && env.map) {
+    for (const s of env.map.stations) {
+      const g = sel("g", { class: "station", transform: `translate(${s.x - b.x0},${b.y1 - s.y})` });
+      const q = view.robotR * 0.7;
+      g.appendChild(sel("rect", { x: -q, y: -q, width: 2 * q, height: 2 * q, rx: q * 0.2 }));
+      const t = sel("text", { x: q * 1.4, y: q * 0.5, "font-size": view.font * 0.8 });
+      t.textContent = s.name;
+      g.appendChild(t);
+      const title = sel("title"); title.textContent = "station " + s.name + " (" + s.x.toFixed(1) + ", " + s.y.toFixed(1) + ")";
+      g.appendChild(title);
+      stations.appendChild(g);
+    }
+  }
+  svg.appendChild(stations);
+  svg.appendChild(sel("g", { class: "robots", id: "robots" }));
+  // Scale bar, bottom left, in metres.
+  const step = niceStep(view.w / 1.5) / 2;
+  const sb = sel("g", { class: "scale", transform: `translate(${view.w * 0.02},${view.h - view.h * 0.03})` });
+  const sw = size / 300;
+  sb.appendChild(sel("rect", { x: -view.font * 0.4, y: -view.font * 1.6, width: step + view.font * 0.8, height: view.font * 2.1, fill: "#fff", "fill-opacity": 0.8 }));
+  sb.appendChild(sel("line", { x1: 0, x2: step, y1: 0, y2: 0, "stroke-width": sw * 1.5 }));
+  sb.appendChild(sel("line", { x1: 0, x2: 0, y1: -view.font * 0.4, y2: view.font * 0.2, "stroke-width": sw }));
+  sb.appendChild(sel("line", { x1: step, x2: step, y1: -view.font * 0.4, y2: view.font * 0.2, "stroke-width": sw }));
+  const st = sel("text", { x: step / 2, y: -view.font * 0.5, "font-size": view.font * 0.85, "text-anchor": "middle" });
+  st.textContent = step + " m";
+  sb.appendChild(st);
+  svg.appendChild(sb);
+  $("map-title").textContent = "Map · " + (env ? (env.id || "environment not known yet") : "");
+}
+
+function setViewBox() {
+  const svg = $("map");
+  const w = view.w / view.zoom, h = view.h / view.zoom;
+  const cx = view.cx === null ? view.w / 2 : view.cx, cy = view.cy === null ? view.h / 2 : view.cy;
+  svg.setAttribute("viewBox", `${cx - w / 2} ${cy - h / 2} ${w} ${h}`);
+}
+
+function updateRobots(robots) {
+  const layer = $("robots");
+  if (!layer) return;
+  const now = Date.now() + state.serverOffsetMs;
+  const allLabels = $("all-labels").checked;
+  const seen = new Set();
+  // Draw at-risk robots last, on top.
+  const sorted = robots.filter((r) => r.pose).sort((a, b) => RISK_ORDER[a.risk] - RISK_ORDER[b.risk]);
+  for (const r of sorted) {
+    seen.add(r.robot);
+    let g = glyphs.get(r.robot);
+    if (!g) {
+      g = sel("g", { class: "robot" });
+      g.dataset.robot = r.robot;
+      const R = view.robotR;
+      g.appendChild(sel("circle", { class: "ring", r: R * 1.7, fill: "none" }));
+      g.appendChild(sel("circle", { class: "body", r: R }));
+      g.appendChild(sel("path", { class: "nose", d: `M ${R * 0.95} 0 L ${-R * 0.35} ${R * 0.55} L ${-R * 0.35} ${-R * 0.55} Z` }));
+      const t = sel("text", { x: R * 1.3, y: -R * 1.1, "font-size": view.font * 0.85 });
+      g.appendChild(t);
+      g.appendChild(sel("title"));
+      g.addEventListener("click", () => { state.selectedRobot = state.selectedRobot === r.robot ? null : r.robot; tablesDirty = mapDirty = true; });
+      glyphs.set(r.robot, g);
+    }
+    layer.appendChild(g);  // keeps the order: the riskiest on top
+    const x = r.pose.x - view.x0, y = view.y1 - r.pose.y;
+    const deg = -(r.pose.heading || 0) * 180 / Math.PI;
+    g.setAttribute("transform", `translate(${x.toFixed(3)},${y.toFixed(3)})`);
+    g.dataset.x = r.pose.x; g.dataset.y = r.pose.y; g.dataset.risk = r.risk;
+    g.children[1].setAttribute("fill", riskColour(r.risk));
+    g.children[2].setAttribute("transform", `rotate(${deg.toFixed(1)})`);
+    const stale = now - r.seen_ms > STALE_MS;
+    g.classList.toggle("stale", stale);
+    g.classList.toggle("selected", state.selectedRobot === r.robot);
+    const label = allLabels || r.risk === "miss" || r.risk === "warning" || state.selectedRobot === r.robot;
+    g.children[3].textContent = label ? r.robot : "";
+    g.children[3].setAttribute("fill", r.risk === "miss" ? cssVar("--miss") : "#1d2530");
+    const t = r.task;
+    g.lastChild.textContent = r.robot + (t ? " · " + t.id + " · " + t.leg + " · P(miss) " + pct(t.p_miss, 0) +
+      (t.prediction ? " · " + t.prediction.verdict.toUpperCase() : "") : " · idle") + (stale ? " · no progress for " + Math.round((now - r.seen_ms) / 1000) + " s" : "");
+  }
+  for (const [id, g] of glyphs) if (!seen.has(id)) { g.remove(); glyphs.delete(id); }
+}
+
+function renderLegend() {
+  const box = $("legend");
+  if (box.childElementCount) return;
+  for (const k of ["miss", "warning", "ok", "learning", "idle"]) {
+    const s = el("span");
+    const i = el("i"); i.style.background = riskColour(k);
+    s.appendChild(i); s.appendChild(document.createTextNode(RISK_LABEL[k]));
+    box.appendChild(s);
+  }
+  const st = el("span");
+  const sq = el("i"); sq.style.background = "#1d2530"; sq.style.borderRadius = "1px";
+  st.appendChild(sq); st.appendChild(document.createTextNode("station"));
+  box.appendChild(st);
+}
+
+// Pan with the mouse, zoom with the wheel, double click resets.
+function setupMapControls() {
+  const svg = $("map");
+  let drag = null;
+  svg.addEventListener("wheel", (ev) => {
+    ev.preventDefault();
+    const pt = toWorld(ev);
+    view.zoom = Math.min(20, Math.max(1, view.zoom * (ev.deltaY < 0 ? 1.25 : 0.8)));
+    view.cx = pt.x; view.cy = pt.y;
+    if (view.zoom === 1) view.cx = view.cy = null;
+    setViewBox();
+  }, { passive: false });
+  svg.addEventListener("mousedown", (ev) => { drag = { x: ev.clientX, y: ev.clientY, cx: view.cx ?? view.w / 2, cy: view.cy ?? view.h / 2 }; });
+  window.addEventListener("mouseup", () => { drag = null; });
+  window.addEventListener("mousemove", (ev) => {
+    if (!drag) return;
+    const k = (view.w / view.zoom) / svg.clientWidth;
+    view.cx = drag.cx - (ev.clientX - drag.x) * k; view.cy = drag.cy - (ev.clientY - drag.y) * k;
+    setViewBox();
+  });
+  svg.addEventListener("dblclick", () => { view.zoom = 1; view.cx = view.cy = null; setViewBox(); });
+}
+function toWorld(ev) {
+  const svg = $("map");
+  const p = svg.createSVGPoint(); p.x = ev.clientX; p.y = ev.clientY;
+  const q = p.matrixTransform(svg.getScreenCTM().inverse());
+  return { x: q.x, y: q.y };
+}
+
+// ---- tasks in flight ----------------------------------------------------------------------
+
+function formulaText(p) {
+  if (!p) return "No prediction yet: it is made when the robot reaches its goal.";
+  const left = `DL − CET = ${fmt(p.dl)} − ${fmt(p.cet)} = ${fmt(p.remaining)} s`;
+  const right = `TAT − PAT + TAFO + TMO = ${fmt(p.tat)} − ${fmt(p.pat)} + ${fmt(p.tafo)} + ${fmt(p.tmo)} = ${fmt(p.estimated_return)} s`;
+  let verdict;
+  if (p.mode === "learning") verdict = `LEARNING: ${p.history_count} of ${p.min_history} records of the route`;
+  else verdict = `${p.verdict.toUpperCase()} (slack ${isNum(p.slack) ? (p.slack >= 0 ? "+" : "") + p.slack.toFixed(1) : "n/a"} s)`;
+  const extra = [];
+  if (isNum(p.aux) && p.aux !== 0) extra.push(`TAFO includes the auxiliary correction ${fmt(p.aux, 2)} s (${p.criterion})`);
+  if (p.reduced) extra.push("reduced form (3): no unknown obstacle on the way out");
+  if (isNum(p.p_miss)) extra.push(`P(miss) ${pct(p.p_miss)}`);
+  extra.push(`${p.history_count} records`);
+  return `${left}  ≥  ${right}  →  ${verdict}. ` + extra.join("; ") + ".";
+}
+
+function verdictBadge(t) {
+  const p = t.prediction;
+  if (p && p.mode === "prediction") return el("span", { class: "badge " + (p.verdict === "miss" ? "b-miss" : "b-meet") }, p.verdict.toUpperCase());
+  if (p) return el("span", { class: "badge b-learning" }, `LEARNING ${p.history_count}/${p.min_history}`);
+  if (t.mode === "learning") return el("span", { class: "badge b-learning" }, `learning ${t.history_count}/${t.min_history}`);
+  return el("span", { class: "badge b-none" }, "before goal");
+}
+
+function renderTasks(robots) {
+  const filter = $("filter").value.trim().toLowerCase();
+  const riskOnly = $("risk-only").checked;
+  const rows = robots.filter((r) => r.task).filter((r) => !filter || r.robot.toLowerCase().includes(filter) || r.task.id.toLowerCase().includes(filter))
+    .filter((r) => !riskOnly || r.risk === "miss" || r.risk === "warning");
+  rows.sort((a, b) => RISK_ORDER[b.risk] - RISK_ORDER[a.risk] || (b.task.p_miss ?? -1) - (a.task.p_miss ?? -1) || a.robot.localeCompare(b.robot, undefined, { numeric: true }));
+  const tbody = $("tasks").tBodies[0];
+  const frag = document.createDocumentFragment();
+  for (const r of rows) {
+    const t = r.task;
+    const tr = el("tr", { class: "task r-" + r.risk + (state.selectedRobot === r.robot ? " selected" : "") });
+    tr.dataset.robot = r.robot; tr.dataset.task = t.id; tr.dataset.risk = r.risk;
+    tr.dataset.verdict = t.prediction ? (t.prediction.mode === "prediction" ? t.prediction.verdict : "learning") : "none";
+    tr.appendChild(el("td", null, r.robot));
+    tr.appendChild(el("td", null, t.id));
+    tr.appendChild(el("td", null, t.leg.replace("_", " ")));
+    tr.appendChild(el("td", { class: "n" }, secs(t.elapsed_s)));
+    tr.appendChild(el("td", { class: "n" }, secs(t.deadline_s)));
+    const exp = el("td", { class: "n" }, secs(t.expected_total_s));
+    if (isNum(t.expected_total_s) && isNum(t.deadline_s) && t.expected_total_s > t.deadline_s) exp.style.color = cssVar("--miss");
+    if (isNum(t.sigma_s)) exp.title = "± " + t.sigma_s.toFixed(1) + " s (1 sd)";
+    tr.appendChild(exp);
+    const pm = el("td", { class: "n" }, isNum(t.p_miss) ? (100 * t.p_miss).toFixed(0) + " %" : "–");
+    if (isNum(t.p_miss)) {
+      const bar = el("span", { class: "pbar" }); const fill = el("b");
+      fill.style.width = Math.round(100 * t.p_miss) + "%"; fill.style.background = riskColour(r.risk === "idle" ? "ok" : r.risk);
+      bar.appendChild(fill); pm.appendChild(bar);
+    }
+    tr.appendChild(pm);
+    const v = el("td"); v.appendChild(verdictBadge(t)); v.title = formulaText(t.prediction);
+    tr.appendChild(v);
+    tr.addEventListener("click", () => {
+      state.expandedTask = state.expandedTask === t.id ? null : t.id;
+      state.selectedRobot = state.expandedTask ? r.robot : null;
+      tablesDirty = mapDirty = true;
+    });
+    frag.appendChild(tr);
+    if (state.expandedTask === t.id) {
+      const ex = el("tr", { class: "terms" });
+      const td = el("td", { colspan: 8 }, formulaText(t.prediction));
+      ex.appendChild(td);
+      frag.appendChild(ex);
+    }
+  }
+  tbody.replaceChildren(frag);
+  const total = robots.filter((r) => r.task).length;
+  $("task-count").textContent = rows.length === total ? String(total) : rows.length + " of " + total;
+}
+
+// ---- outcomes -----------------------------------------------------------------------------
+
+function renderOutcomes(envId) {
+  const rows = state.outcomes.filter((o) => (o.environment || "") === envId);
+  const tbody = $("outcomes").tBodies[0];
+  const frag = document.createDocumentFragment();
+  for (const o of rows) {
+    const tr = el("tr");
+    tr.dataset.task = o.task;
+    tr.appendChild(el("td", null, new Date(o.at_ms).toLocaleTimeString()));
+    tr.appendChild(el("td", null, o.robot));
+    tr.appendChild(el("td", null, o.task));
+    tr.appendChild(el("td", { class: "n" }, fmt(o.total_time_s) + " / " + fmt(o.deadline_s) + " s"));
+    const met = el("td");
+    met.appendChild(o.end !== "completed" ? el("span", { class: "b-none" }, o.end) : el("span", { class: o.deadline_met ? "b-met" : "b-missed" }, o.deadline_met ? "met" : "missed"));
+    tr.appendChild(met);
+    tr.appendChild(el("td", null, o.mode === "prediction" ? o.verdict.toUpperCase() : "learning"));
+    const j = el("td");
+    j.appendChild(o.judged ? el("span", { class: "badge " + (o.correct ? "b-right" : "b-wrong") }, o.correct ? "right" : "wrong") : el("span", { class: "b-none" }, "not judged"));
+    tr.appendChild(j);
+    frag.appendChild(tr);
+  }
+  tbody.replaceChildren(frag);
+  $("outcome-count").textContent = rows.length ? String(rows.length) : "";
+}
+
+// ---- correct rate chart -------------------------------------------------------------------
+
+function renderChart(env) {
+  const svg = $("chart");
+  const W = svg.clientWidth || 600, H = svg.clientHeight || 200;
+  svg.setAttribute("viewBox", `0 0 ${W} ${H}`);
+  svg.replaceChildren();
+  const L = 44, R = 12, T = 10, B = 24;
+  const pts = env && env.rate_history ? env.rate_history : [];
+  const grid = sel("g", { class: "grid" }), axis = sel("g", { class: "axis" });
+  for (const v of [0, 0.25, 0.5, 0.75, 1]) {
+    const y = T + (1 - v) * (H - T - B);
+    grid.appendChild(sel("line", { x1: L, x2: W - R, y1: y, y2: y }));
+    const t = sel("text", { x: L - 6, y: y + 4, "text-anchor": "end" }); t.textContent = (100 * v) + " %";
+    axis.appendChild(t);
+  }
+  svg.appendChild(grid); svg.appendChild(axis);
+  const legend = $("chart-legend");
+  if (!legend.childElementCount) {
+    for (const [c, label] of [["#1d2530", "all judged tasks"], [cssVar("--learning"), "last 50 judged"]]) {
+      const s = el("span"); const i = el("i", { class: "line" }); i.style.background = c;
+      s.appendChild(i); s.appendChild(document.createTextNode(label)); legend.appendChild(s);
+    }
+  }
+  if (pts.length < 1) {
+    const t = sel("text", { x: W / 2, y: H / 2, "text-anchor": "middle", fill: "#65707e" });
+    t.textContent = "n/a: no prediction judged yet";
+    svg.appendChild(t);
+    return;
+  }
+  const t0 = pts[0][0], t1 = Math.max(pts[pts.length - 1][0], t0 + 1000);
+  const X = (t) => L + (t - t0) / (t1 - t0) * (W - L - R);
+  const Y = (v) => T + (1 - v) * (H - T - B);
+  for (const frac of [0, 0.5, 1]) {
+    const t = t0 + frac * (t1 - t0);
+    const tx = sel("text", { x: X(t), y: H - 6, "text-anchor": frac === 0 ? "start" : frac === 1 ? "end" : "middle" });
+    tx.textContent = new Date(t).toLocaleTimeString();
+    axis.appendChild(tx);
+  }
+  const line = (idx, colour, width) => {
+    let d = "";
+    for (const p of pts) if (isNum(p[idx])) d += (d ? " L " : "M ") + X(p[0]).toFixed(1) + " " + Y(p[idx]).toFixed(1);
+    if (d) svg.appendChild(sel("path", { d, fill: "none", stroke: colour, "stroke-width": width, "stroke-linejoin": "round" }));
+  };
+  line(3, cssVar("--learning"), 1.5);
+  line(1, "#1d2530", 2.2);
+  const last = pts[pts.length - 1];
+  const lt = sel("text", { x: W - R, y: Y(last[1]) - 6, "text-anchor": "end", "font-size": 12, "font-weight": 650, fill: "#1d2530" });
+  lt.textContent = pct(last[1]) + " of " + last[2];
+  svg.appendChild(lt);
+}
+
+// ---- the render loop ----------------------------------------------------------------------
+
+let lastTables = 0;
+function frame(ts) {
+  renderTabs();
+  const envId = state.selectedEnv;
+  const hasAnything = envId !== null;
+  $("empty").hidden = hasAnything;
+  $("env").hidden = !hasAnything;
+  if (hasAnything) {
+    const env = state.environments.get(envId);
+    const robots = robotsOf(envId);
+    const mapKey = envId + "|" + (env && env.mapImage ? "img" : "") + "|" + (env && env.map ? env.map.stations.length : 0) +
+      "|" + (env && env.map ? "" : robots.length);
+    if (rebuildMap || $("map").dataset.key !== mapKey) {
+      $("map").dataset.key = mapKey;
+      buildMap(env, robots);
+      rebuildMap = false; mapDirty = true;
+    }
+    if (mapDirty) { updateRobots(robots); mapDirty = false; }
+    // Tables at most 4 times a second: 200 rows rebuilt stay cheap.
+    if (tablesDirty && ts - lastTables > 250) {
+      lastTables = ts; tablesDirty = false;
+      renderFigures(env, robots);
+      renderTasks(robots);
+      renderOutcomes(envId);
+    }
+    if (chartDirty) { renderChart(env); chartDirty = false; }
+  }
+  $("clock").textContent = new Date(Date.now() + state.serverOffsetMs).toLocaleTimeString();
+  requestAnimationFrame(frame);
+}
+
+window.addEventListener("resize", () => { chartDirty = true; });
+document.addEventListener("DOMContentLoaded", () => {
+  renderLegend();
+  setupMapControls();
+  for (const id of ["filter", "risk-only", "all-labels"]) $(id).addEventListener("input", () => { tablesDirty = mapDirty = true; });
+  connect();
+  requestAnimationFrame(frame);
+});
