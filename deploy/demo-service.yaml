@@ -23,6 +23,12 @@ prediction:
   tmo_policy: fixed
   tmo_per_moving_obstacle_s: 2.0
 
+# Early warnings: each running task's P(miss), shown by punctual-dashboard.
+early_warning:
+  enabled: true
+  risk_threshold: 0.7
+  min_interval_s: 1.0
+
 matching:
   tolerance_m: 0.25
 

@@ -73,6 +73,10 @@ int main(int argc, char** argv) {
                  "longest wait to find the service at start, seconds")
       ->check(CLI::Range(0.001, 86400.0))
       ->capture_default_str();
+  app.add_option("--pace", config.pace,
+                 "simulated seconds per second (1: real time, to watch on punctual-dashboard); 0: as fast as it runs")
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
   std::string export_map;
   app.add_option("--export-map", export_map,
                  "write the scenario's map for punctual-dashboard (ROS map_server PGM + YAML, "

@@ -13,6 +13,7 @@
 #include <iostream>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 #include <punctual/app/ServiceConfig.hpp>
 #include <punctual/sim/Output.hpp>
@@ -83,6 +84,9 @@ void validate_run_config(const RunConfig& c) {
   }
   if (c.stuck_after_s && (!(*c.stuck_after_s >= 1.0) || !std::isfinite(*c.stuck_after_s))) {
     throw std::invalid_argument("stuck_after: must be a finite number of seconds >= 1");
+  }
+  if (!(c.pace >= 0.0) || !std::isfinite(c.pace)) {
+    throw std::invalid_argument("pace: must be a finite number >= 0 (simulated seconds per second)");
   }
   if (!(c.max_sim_hours > 0.0) || !std::isfinite(c.max_sim_hours)) {
     throw std::invalid_argument("max_sim_hours: must be finite and > 0");
@@ -331,8 +335,14 @@ int run_simulation(const RunConfig& config, std::ostream& log, const std::atomic
   int stuck_code = 0;
   try {
     while (!sim.done() && sim.time_s() < max_sim_s && (stop == nullptr || !stop->load())) {
-      for (int i = 0; i < 200 && !sim.done(); ++i) {
+      // Paced: one step at a time, never ahead of the wall clock times the pace.
+      const int steps = config.pace > 0.0 ? 1 : 200;
+      for (int i = 0; i < steps && !sim.done(); ++i) {
         run.step();
+      }
+      if (config.pace > 0.0) {
+        const double ahead_s = sim.time_s() / config.pace - wall();
+        if (ahead_s > 0.0) std::this_thread::sleep_for(std::chrono::duration<double>(ahead_s));
       }
       flush_rows();
       show(false);

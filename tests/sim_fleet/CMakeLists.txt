@@ -13,7 +13,8 @@ punctual_add_test(punctual_sim_tests
     ScenarioLimitsTest.cpp
     StuckRobotTest.cpp
     SimCommandLineTest.cpp
-  LIBS punctual::sim punctual::engine punctual::store
+    MapExportTest.cpp
+  LIBS punctual::sim punctual::engine punctual::store yaml-cpp
 )
 target_compile_definitions(punctual_sim_tests PRIVATE
   PUNCTUAL_SIM_TEST_SCENARIOS="${PROJECT_SOURCE_DIR}/sim_fleet/scenarios"

@@ -410,7 +410,7 @@ std::string Dashboard::robot_json(const RobotView& r) const {
       risk = Risk::Miss;
     } else if (t.warning || (t.p_miss >= limits_.risk_probability)) {
       risk = Risk::Warning;
-    } else if (!predicted && std::isnan(t.p_miss)) {
+    } else if (t.mode == Mode::Learning) {
       risk = Risk::Learning;
     } else {
       risk = Risk::Ok;

@@ -60,7 +60,13 @@ void validate_config(const DashboardConfig& c) {
   if (::access(index.c_str(), R_OK) != 0) {
     throw std::invalid_argument("--web-root: '" + root + "' has no readable index.html");
   }
-  if (!c.maps.empty()) (void)load_maps(c.maps);
+  if (!c.maps.empty()) {
+    try {
+      (void)load_maps(c.maps);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("--") + e.what());  // "maps: ..."
+    }
+  }
   if (c.batch_interval_ms < 0 || c.batch_interval_ms > 10000) {
     throw std::invalid_argument("--batch-interval: must be 0..10000 ms");
   }

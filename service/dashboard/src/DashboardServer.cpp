@@ -66,8 +66,9 @@ class DashboardServer::Impl {
             std::string bytes = stream->session.next(std::chrono::milliseconds(250));
             const auto now = std::chrono::steady_clock::now();
             if (bytes.empty()) {
-              // Idle: a comment now and then keeps proxies and the browser from timing out.
-              if (now - stream->last_write < std::chrono::seconds(15)) return true;
+              // Idle: a comment every second keeps proxies from timing out, and finds a
+              // browser that left (the second write after it closed fails).
+              if (now - stream->last_write < std::chrono::seconds(1)) return true;
               bytes = sse_comment("keep-alive");
             }
             if (!sink.write(bytes.data(), bytes.size())) return false;  // gone or too slow

@@ -6,7 +6,10 @@ namespace punctual::dashboard {
 
 SseSession::SseSession(Dashboard& dashboard, std::optional<std::uint64_t> last_event_id)
     : dashboard_(dashboard), queue_(dashboard.subscribe(last_event_id)) {
-  if (last_event_id) last_sent_ = *last_event_id;
+  if (last_event_id) {
+    last_sent_ = *last_event_id;
+    first_snapshot_ = false;
+  }
 }
 
 SseSession::~SseSession() {
@@ -25,7 +28,8 @@ std::string SseSession::next(std::chrono::milliseconds wait) {
   if (batch.resync) {
     // Everything up to the snapshot's seq is in it; queued events up to there are skipped.
     const EventPtr snapshot = dashboard_.snapshot_event();
-    if (last_sent_ != 0) dashboard_.count_resync();
+    if (!first_snapshot_) dashboard_.count_resync();
+    first_snapshot_ = false;
     out += sse_event(snapshot->seq, snapshot->type, snapshot->data);
     last_sent_ = snapshot->seq;
   }

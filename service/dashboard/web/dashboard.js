@@ -44,6 +44,9 @@ function secs(v) {
   const m = Math.floor(v / 60);
   return m + " m " + String(Math.round(v - 60 * m)).padStart(2, "0") + " s";
 }
+// Long task ids (a run stamp, the scenario, the robot, a counter) keep their distinctive end.
+function shortId(id, keep = 18) { return id.length > keep + 2 ? "…" + id.slice(-keep) : id; }
+function idCell(id, keep) { const td = el("td", { class: "id" }, shortId(id, keep)); td.title = id; return td; }
 const cssVar = (name) => getComputedStyle(document.documentElement).getPropertyValue(name).trim();
 const riskColour = (risk) => cssVar("--" + (RISK_ORDER[risk] !== undefined ? risk : "idle"));
 
@@ -195,6 +198,7 @@ function renderFigures(env, robots) {
   box.replaceChildren();
   for (const [k, v, cls] of figs) {
     const d = el("div", { class: "fig " + cls });
+    d.dataset.key = k;
     d.appendChild(el("div", { class: "v" }, String(v)));
     const label = el("div", { class: "k" }, k);
     if (k === "Rejected input") {
@@ -238,7 +242,7 @@ function buildMap(env, robots) {
   const b = worldBounds(env, robots);
   view.x0 = b.x0; view.y1 = b.y1; view.w = b.x1 - b.x0; view.h = b.y1 - b.y0;
   const size = Math.max(view.w, view.h);
-  view.robotR = Math.max(0.35, size / 160);
+  view.robotR = Math.max(0.4, size / 110);
   view.font = Math.max(0.5, size / 75);
   setViewBox();
   const bg = sel("g", { class: "bg" });
@@ -255,14 +259,23 @@ function buildMap(env, robots) {
   }
   svg.appendChild(bg);
   const stations = sel("g", { class: "stations" });
+  const placed = [];  // label boxes drawn so far: a label that would overlap one is left out
+  const fits = (x, y, w, h) => {
+    for (const p of placed) if (x < p[0] + p[2] && p[0] < x + w && y < p[1] + p[3] && p[1] < y + h) return false;
+    placed.push([x, y, w, h]);
+    return true;
+  };
   if (env && env.map) {
     for (const s of env.map.stations) {
       const g = sel("g", { class: "station", transform: `translate(${s.x - b.x0},${b.y1 - s.y})` });
       const q = view.robotR * 0.7;
       g.appendChild(sel("rect", { x: -q, y: -q, width: 2 * q, height: 2 * q, rx: q * 0.2 }));
-      const t = sel("text", { x: q * 1.4, y: q * 0.5, "font-size": view.font * 0.8 });
-      t.textContent = s.name;
-      g.appendChild(t);
+      const fs = view.font * 0.8, tw = s.name.length * fs * 0.56;
+      if (fits(s.x - b.x0 + q * 1.2, b.y1 - s.y - fs * 0.8, tw + fs * 0.3, fs * 1.1)) {
+        const t = sel("text", { x: q * 1.4, y: q * 0.5, "font-size": fs });
+        t.textContent = s.name;
+        g.appendChild(t);
+      }
       const title = sel("title"); title.textContent = "station " + s.name + " (" + s.x.toFixed(1) + ", " + s.y.toFixed(1) + ")";
       g.appendChild(title);
       stations.appendChild(g);
@@ -272,13 +285,12 @@ function buildMap(env, robots) {
   svg.appendChild(sel("g", { class: "robots", id: "robots" }));
   // Scale bar, bottom left, in metres.
   const step = niceStep(view.w / 1.5) / 2;
-  const sb = sel("g", { class: "scale", transform: `translate(${view.w * 0.02},${view.h - view.h * 0.03})` });
+  const sb = sel("g", { class: "scale", transform: `translate(0,${view.h + view.font * 1.9})` });
   const sw = size / 300;
-  sb.appendChild(sel("rect", { x: -view.font * 0.4, y: -view.font * 1.6, width: step + view.font * 0.8, height: view.font * 2.1, fill: "#fff", "fill-opacity": 0.8 }));
   sb.appendChild(sel("line", { x1: 0, x2: step, y1: 0, y2: 0, "stroke-width": sw * 1.5 }));
   sb.appendChild(sel("line", { x1: 0, x2: 0, y1: -view.font * 0.4, y2: view.font * 0.2, "stroke-width": sw }));
   sb.appendChild(sel("line", { x1: step, x2: step, y1: -view.font * 0.4, y2: view.font * 0.2, "stroke-width": sw }));
-  const st = sel("text", { x: step / 2, y: -view.font * 0.5, "font-size": view.font * 0.85, "text-anchor": "middle" });
+  const st = sel("text", { x: step + view.font * 0.6, y: view.font * 0.3, "font-size": view.font * 0.85 });
   st.textContent = step + " m";
   sb.appendChild(st);
   svg.appendChild(sb);
@@ -287,8 +299,10 @@ function buildMap(env, robots) {
 
 function setViewBox() {
   const svg = $("map");
-  const w = view.w / view.zoom, h = view.h / view.zoom;
-  const cx = view.cx === null ? view.w / 2 : view.cx, cy = view.cy === null ? view.h / 2 : view.cy;
+  // Whole map plus a band below it for the scale bar.
+  const band = view.font * 2.4, fullH = view.h + band;
+  const w = (view.w + view.font) / view.zoom, h = fullH / view.zoom;
+  const cx = view.cx === null ? view.w / 2 : view.cx, cy = view.cy === null ? fullH / 2 : view.cy;
   svg.setAttribute("viewBox", `${cx - w / 2} ${cy - h / 2} ${w} ${h}`);
 }
 
@@ -419,7 +433,7 @@ function renderTasks(robots) {
     tr.dataset.robot = r.robot; tr.dataset.task = t.id; tr.dataset.risk = r.risk;
     tr.dataset.verdict = t.prediction ? (t.prediction.mode === "prediction" ? t.prediction.verdict : "learning") : "none";
     tr.appendChild(el("td", null, r.robot));
-    tr.appendChild(el("td", null, t.id));
+    tr.appendChild(idCell(t.id));
     tr.appendChild(el("td", null, t.leg.replace("_", " ")));
     tr.appendChild(el("td", { class: "n" }, secs(t.elapsed_s)));
     tr.appendChild(el("td", { class: "n" }, secs(t.deadline_s)));
@@ -465,7 +479,7 @@ function renderOutcomes(envId) {
     tr.dataset.task = o.task;
     tr.appendChild(el("td", null, new Date(o.at_ms).toLocaleTimeString()));
     tr.appendChild(el("td", null, o.robot));
-    tr.appendChild(el("td", null, o.task));
+    tr.appendChild(idCell(o.task, 16));
     tr.appendChild(el("td", { class: "n" }, fmt(o.total_time_s) + " / " + fmt(o.deadline_s) + " s"));
     const met = el("td");
     met.appendChild(o.end !== "completed" ? el("span", { class: "b-none" }, o.end) : el("span", { class: o.deadline_met ? "b-met" : "b-missed" }, o.deadline_met ? "met" : "missed"));

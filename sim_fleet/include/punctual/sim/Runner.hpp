@@ -73,6 +73,9 @@ struct RunConfig {
   double connect_timeout_s = 30.0;  ///< longest wait to discover the service, s; > 0
   /// Overrides the scenario's tasks.stuck_after_s, seconds; >= 1.
   std::optional<double> stuck_after_s;
+  /// Simulated seconds per wall-clock second (e.g. 1: real time, for watching the fleet on
+  /// punctual-dashboard); 0: as fast as it runs.
+  double pace = 0.0;
 };
 
 /// Throws std::invalid_argument naming the field when the config is malformed.

@@ -39,6 +39,7 @@ class SseSession {
   std::shared_ptr<ClientQueue> queue_;
   std::uint64_t last_sent_ = 0;
   bool started_ = false;
+  bool first_snapshot_ = true;  // a new client's first snapshot is not a resync
   bool closed_ = false;
 };
 
