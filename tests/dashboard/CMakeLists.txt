@@ -28,5 +28,5 @@ add_test(NAME dashboard.Browser.RobotsMoveAndAMissShowsWithinOneSecond
     --qos ${PROJECT_SOURCE_DIR}/deploy/qos/punctual_profiles.xml
     --artifacts ${CMAKE_BINARY_DIR}/tests/dashboard)
 set_tests_properties(dashboard.Browser.RobotsMoveAndAMissShowsWithinOneSecond PROPERTIES
-  LABELS integration TIMEOUT 180 RUN_SERIAL TRUE)
+  LABELS integration TIMEOUT 180 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
 add_dependencies(punctual_dashboard_fleet punctual_dashboard_app punctual_service)

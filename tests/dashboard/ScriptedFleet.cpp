@@ -1,6 +1,6 @@
 // punctual_dashboard_fleet: a scripted fleet for the dashboard's browser test. N robots on one
 // DDS participant publish their tasks to a running punctual-service, as punctual-agent would:
-// first a few tasks each in no wall time (the route's history), then live tasks paced on the
+// first a few tasks of their common route in no wall time (its history), then live tasks paced on the
 // wall clock, poses every --period ms, where every robot whose index ends in 3 is slow on the
 // way out (so its prediction at the goal is MISS). The same process reads the service's
 // predictions and prints one line per prediction with the wall-clock time it arrived:
@@ -56,8 +56,10 @@ punctual::TaskStarted started(const Robot& r, const std::string& task, const std
   s.task_id = task;
   s.robot_id = r.id;
   s.route.environment = env;
-  s.route.home = punctual::Station{"dock-" + r.id, r.home, true};
-  s.route.goal = punctual::Station{"bay-" + r.id, r.goal, true};
+  // Every robot drives "the same" route by name (names decide the match), each from its own
+  // place: the fleet learns it together.
+  s.route.home = punctual::Station{"dock", r.home, true};
+  s.route.goal = punctual::Station{"bay", r.goal, true};
   s.route.obstacle_signature = punctual::obstacle_signature({});
   s.deadline_s = kDeadlineS;
   s.started_at_s = t;
@@ -134,7 +136,7 @@ int main(int argc, char** argv) {
   app.add_option("--partition", dds.partition, "DDS partition");
   app.add_option("--qos-profiles", dds.profiles_file, "QoS profiles file");
   app.add_option("--robots", robots, "robots")->check(CLI::Range(1, 5000));
-  app.add_option("--history", history, "tasks per robot published at once first (its route's history)");
+  app.add_option("--history", history, "tasks of the fleet's route published at once first (its history)");
   app.add_option("--live", live, "live tasks per robot, paced on the wall clock");
   app.add_option("--speed", speed, "robot seconds per wall second in the live tasks")->check(CLI::Range(0.1, 1000.0));
   app.add_option("--period", period_ms, "poses every this many wall milliseconds")->check(CLI::Range(10, 10000));
@@ -168,9 +170,7 @@ int main(int argc, char** argv) {
                 << punctual::to_string(m.prediction.verdict) << ' ' << wall_ms() << std::endl;
     };
     punctual::DdsServiceOutputReader reader(participant, callbacks, dispatcher);
-    punctual::AgentWriterOptions options;
-    options.ordered = false;  // one task's events are written far apart; order is the caller's
-    punctual::DdsAgentEventWriter writer(participant, options);
+    punctual::DdsAgentEventWriter writer(participant);
     if (!writer.wait_for_readers(1, std::chrono::seconds(30))) {
       std::cerr << "punctual_dashboard_fleet: no punctual-service found in 30 s\n";
       return 1;
@@ -179,14 +179,12 @@ int main(int argc, char** argv) {
     const double epoch = static_cast<double>(wall_ms()) / 1000.0;
     double t = epoch - 100000.0;
     for (int k = 0; k < history && !g_stop; ++k) {
-      for (std::size_t i = 0; i < fleet.size(); ++i) {
-        const Robot& r = fleet[i];
-        const std::string task = run + "-h" + std::to_string(k) + "-" + r.id;
-        const double jitter = 0.3 * std::sin(static_cast<double>(i * 7 + static_cast<std::size_t>(k) * 3));
-        writer.on_task_started(started(r, task, environment, t));
-        writer.on_goal_reached(goal(r, task, kOutS + jitter));
-        writer.on_task_finished(finished(r, task, kOutS + jitter, kOutS + kDwellS + kBackS + 2.0 * jitter));
-      }
+      const Robot& r = fleet[static_cast<std::size_t>(k) % fleet.size()];
+      const std::string task = run + "-h" + std::to_string(k) + "-" + r.id;
+      const double jitter = 0.3 * std::sin(static_cast<double>(k * 7));
+      writer.on_task_started(started(r, task, environment, t));
+      writer.on_goal_reached(goal(r, task, kOutS + jitter));
+      writer.on_task_finished(finished(r, task, kOutS + jitter, kOutS + kDwellS + kBackS + 2.0 * jitter));
       t += 100.0;
     }
     (void)writer.unacknowledged(std::chrono::seconds(10));

@@ -45,9 +45,15 @@ function secs(v) {
   return m + " m " + String(Math.round(v - 60 * m)).padStart(2, "0") + " s";
 }
 // Long task ids (a run stamp, the scenario, the robot, a counter) keep their distinctive end.
-function shortId(id, keep = 18) { return id.length > keep + 2 ? "…" + id.slice(-keep) : id; }
+function shortId(id, keep = 16) { return id.length > keep + 2 ? "…" + id.slice(-keep) : id; }
 function idCell(id, keep) { const td = el("td", { class: "id" }, shortId(id, keep)); td.title = id; return td; }
-const cssVar = (name) => getComputedStyle(document.documentElement).getPropertyValue(name).trim();
+// Colours from the style sheet, read once: getComputedStyle after a DOM change forces a style
+// recalculation, which per robot and per row made the page fall behind at 200 robots.
+const cssCache = new Map();
+const cssVar = (name) => {
+  if (!cssCache.has(name)) cssCache.set(name, getComputedStyle(document.documentElement).getPropertyValue(name).trim());
+  return cssCache.get(name);
+};
 const riskColour = (risk) => cssVar("--" + (RISK_ORDER[risk] !== undefined ? risk : "idle"));
 
 // ---- the model ----------------------------------------------------------------------------
@@ -127,7 +133,8 @@ function hexRgb(h) {
 
 // ---- the event stream -----------------------------------------------------------------------
 
-let mapDirty = true, tablesDirty = true, chartDirty = true;
+let mapDirty = true, tablesDirty = true, chartDirty = true, outcomesDirty = true, urgent = false;
+const verdictOf = (r) => (r.task && r.task.prediction ? r.task.prediction.verdict : "");
 function connect() {
   const source = new EventSource("api/v1/events");
   source.onopen = () => { const c = $("conn"); c.textContent = "live"; c.className = "conn conn-on"; };
@@ -136,10 +143,15 @@ function connect() {
     state.seq = +ev.lastEventId || state.seq;
     fn(JSON.parse(ev.data));
   });
-  on("snapshot", (s) => { applySnapshot(s); mapDirty = tablesDirty = chartDirty = true; rebuildMap = true; });
-  on("robot", (r) => { state.robots.set(r.robot, r); mapDirty = true; tablesDirty = true; });
+  on("snapshot", (s) => { applySnapshot(s); mapDirty = tablesDirty = chartDirty = outcomesDirty = true; rebuildMap = true; });
+  on("robot", (r) => {
+    const before = state.robots.get(r.robot);
+    // A new verdict or risk is drawn at the next frame; other changes within 250 ms.
+    if (!before || before.risk !== r.risk || verdictOf(before) !== verdictOf(r)) urgent = true;
+    state.robots.set(r.robot, r); mapDirty = true; tablesDirty = true;
+  });
   on("environment", (e) => { applyEnvironment(e); tablesDirty = chartDirty = true; });
-  on("outcome", (o) => { applyOutcome(o); tablesDirty = true; });
+  on("outcome", (o) => { applyOutcome(o); tablesDirty = outcomesDirty = true; });
   on("counters", (c) => { state.counters = c; tablesDirty = true; });
 }
 
@@ -157,9 +169,10 @@ function environmentIds() {
 }
 function renderTabs() {
   const ids = environmentIds();
-  if (state.selectedEnv === null || !ids.includes(state.selectedEnv)) {
-    state.selectedEnv = ids.length ? ids[0] : null;
-    rebuildMap = true;
+  // The busiest environment, until the operator picks one.
+  if (!state.envChosen || !ids.includes(state.selectedEnv)) {
+    const busiest = ids.length ? ids[0] : null;
+    if (busiest !== state.selectedEnv) { state.selectedEnv = busiest; rebuildMap = true; mapDirty = tablesDirty = chartDirty = true; }
   }
   const nav = $("env-tabs");
   const want = ids.join("\u0000") + "|" + state.selectedEnv;
@@ -169,7 +182,7 @@ function renderTabs() {
   for (const id of ids) {
     const b = el("button", { type: "button" }, (id || "(environment not known yet)") + " · " + robotsOf(id).length);
     if (id === state.selectedEnv) b.className = "active";
-    b.addEventListener("click", () => { state.selectedEnv = id; rebuildMap = true; mapDirty = tablesDirty = chartDirty = true; });
+    b.addEventListener("click", () => { state.selectedEnv = id; state.envChosen = true; rebuildMap = true; mapDirty = tablesDirty = chartDirty = true; });
     nav.appendChild(b);
   }
 }
@@ -243,7 +256,7 @@ function buildMap(env, robots) {
   view.x0 = b.x0; view.y1 = b.y1; view.w = b.x1 - b.x0; view.h = b.y1 - b.y0;
   const size = Math.max(view.w, view.h);
   view.robotR = Math.max(0.4, size / 110);
-  view.font = Math.max(0.5, size / 75);
+  view.font = Math.max(0.5, size / 58);
   setViewBox();
   const bg = sel("g", { class: "bg" });
   if (env && env.map && env.mapImage) {
@@ -314,6 +327,10 @@ function updateRobots(robots) {
   const seen = new Set();
   // Draw at-risk robots last, on top.
   const sorted = robots.filter((r) => r.pose).sort((a, b) => RISK_ORDER[a.risk] - RISK_ORDER[b.risk]);
+  let order = "";
+  for (const r of sorted) order += r.robot + "\u0000";
+  const reorder = order !== layer.dataset.order;  // moving nodes is costly: only when the order changes
+  layer.dataset.order = order;
   for (const r of sorted) {
     seen.add(r.robot);
     let g = glyphs.get(r.robot);
@@ -330,20 +347,24 @@ function updateRobots(robots) {
       g.addEventListener("click", () => { state.selectedRobot = state.selectedRobot === r.robot ? null : r.robot; tablesDirty = mapDirty = true; });
       glyphs.set(r.robot, g);
     }
-    layer.appendChild(g);  // keeps the order: the riskiest on top
+    if (reorder || !g.parentNode) layer.appendChild(g);  // the riskiest on top
+    const stale = now - r.seen_ms > STALE_MS;
+    const label = allLabels || r.risk === "miss" || r.risk === "warning" || state.selectedRobot === r.robot;
+    const t = r.task;
+    const key = [r.pose.x, r.pose.y, r.pose.heading, r.risk, stale, label, state.selectedRobot === r.robot,
+      t ? t.id + t.leg + t.p_miss + (t.prediction ? t.prediction.verdict : "") : ""].join("|");
+    if (g.dataset.key === key) continue;  // unchanged: no DOM work
+    g.dataset.key = key;
     const x = r.pose.x - view.x0, y = view.y1 - r.pose.y;
     const deg = -(r.pose.heading || 0) * 180 / Math.PI;
     g.setAttribute("transform", `translate(${x.toFixed(3)},${y.toFixed(3)})`);
     g.dataset.x = r.pose.x; g.dataset.y = r.pose.y; g.dataset.risk = r.risk;
     g.children[1].setAttribute("fill", riskColour(r.risk));
     g.children[2].setAttribute("transform", `rotate(${deg.toFixed(1)})`);
-    const stale = now - r.seen_ms > STALE_MS;
     g.classList.toggle("stale", stale);
     g.classList.toggle("selected", state.selectedRobot === r.robot);
-    const label = allLabels || r.risk === "miss" || r.risk === "warning" || state.selectedRobot === r.robot;
     g.children[3].textContent = label ? r.robot : "";
     g.children[3].setAttribute("fill", r.risk === "miss" ? cssVar("--miss") : "#1d2530");
-    const t = r.task;
     g.lastChild.textContent = r.robot + (t ? " · " + t.id + " · " + t.leg + " · P(miss) " + pct(t.p_miss, 0) +
       (t.prediction ? " · " + t.prediction.verdict.toUpperCase() : "") : " · idle") + (stale ? " · no progress for " + Math.round((now - r.seen_ms) / 1000) + " s" : "");
   }
@@ -419,6 +440,60 @@ function verdictBadge(t) {
   return el("span", { class: "badge b-none" }, "before goal");
 }
 
+// Rows are kept per task and only their changed cells are rewritten, and moved only when the
+// order changes: rebuilding 200 rows a few times a second kept the page's thread too busy.
+const taskRows = new Map();  // task id -> { tr, cells, key }
+let termsRow = null;
+
+function taskRow(r) {
+  const t = r.task;
+  let row = taskRows.get(t.id);
+  if (!row) {
+    const tr = el("tr");
+    const cells = [];
+    for (let i = 0; i < 8; i++) {
+      const td = el("td", i >= 3 && i <= 6 ? { class: "n" } : null);
+      tr.appendChild(td);
+      cells.push(td);
+    }
+    cells[1].className = "id";
+    const id = t.id, robot = r.robot;
+    tr.addEventListener("click", () => {
+      state.expandedTask = state.expandedTask === id ? null : id;
+      state.selectedRobot = state.expandedTask ? robot : null;
+      tablesDirty = mapDirty = urgent = true;
+    });
+    row = { tr, cells, key: "" };
+    taskRows.set(t.id, row);
+  }
+  const p = t.prediction;
+  const key = [r.robot, r.risk, t.leg, t.elapsed_s, t.deadline_s, t.expected_total_s, t.sigma_s, t.p_miss, t.mode,
+    t.history_count, p ? p.verdict + p.mode + p.slack : "", state.selectedRobot === r.robot].join("|");
+  if (row.key === key) return row;
+  row.key = key;
+  const { tr, cells } = row;
+  tr.className = "task r-" + r.risk + (state.selectedRobot === r.robot ? " selected" : "");
+  tr.dataset.robot = r.robot; tr.dataset.task = t.id; tr.dataset.risk = r.risk;
+  tr.dataset.verdict = p ? (p.mode === "prediction" ? p.verdict : "learning") : "none";
+  cells[0].textContent = r.robot;
+  cells[1].textContent = shortId(t.id); cells[1].title = t.id;
+  cells[2].textContent = t.leg.replace("_", " ");
+  cells[3].textContent = secs(t.elapsed_s);
+  cells[4].textContent = secs(t.deadline_s);
+  cells[5].textContent = secs(t.expected_total_s);
+  cells[5].style.color = isNum(t.expected_total_s) && isNum(t.deadline_s) && t.expected_total_s > t.deadline_s ? cssVar("--miss") : "";
+  cells[5].title = isNum(t.sigma_s) ? "± " + t.sigma_s.toFixed(1) + " s (1 sd)" : "";
+  cells[6].replaceChildren(document.createTextNode(isNum(t.p_miss) ? (100 * t.p_miss).toFixed(0) + " %" : "–"));
+  if (isNum(t.p_miss)) {
+    const bar = el("span", { class: "pbar" }); const fill = el("b");
+    fill.style.width = Math.round(100 * t.p_miss) + "%"; fill.style.background = riskColour(r.risk === "idle" ? "ok" : r.risk);
+    bar.appendChild(fill); cells[6].appendChild(bar);
+  }
+  cells[7].replaceChildren(verdictBadge(t));
+  cells[7].title = formulaText(p);
+  return row;
+}
+
 function renderTasks(robots) {
   const filter = $("filter").value.trim().toLowerCase();
   const riskOnly = $("risk-only").checked;
@@ -426,44 +501,22 @@ function renderTasks(robots) {
     .filter((r) => !riskOnly || r.risk === "miss" || r.risk === "warning");
   rows.sort((a, b) => RISK_ORDER[b.risk] - RISK_ORDER[a.risk] || (b.task.p_miss ?? -1) - (a.task.p_miss ?? -1) || a.robot.localeCompare(b.robot, undefined, { numeric: true }));
   const tbody = $("tasks").tBodies[0];
-  const frag = document.createDocumentFragment();
+  const wanted = [];
   for (const r of rows) {
-    const t = r.task;
-    const tr = el("tr", { class: "task r-" + r.risk + (state.selectedRobot === r.robot ? " selected" : "") });
-    tr.dataset.robot = r.robot; tr.dataset.task = t.id; tr.dataset.risk = r.risk;
-    tr.dataset.verdict = t.prediction ? (t.prediction.mode === "prediction" ? t.prediction.verdict : "learning") : "none";
-    tr.appendChild(el("td", null, r.robot));
-    tr.appendChild(idCell(t.id));
-    tr.appendChild(el("td", null, t.leg.replace("_", " ")));
-    tr.appendChild(el("td", { class: "n" }, secs(t.elapsed_s)));
-    tr.appendChild(el("td", { class: "n" }, secs(t.deadline_s)));
-    const exp = el("td", { class: "n" }, secs(t.expected_total_s));
-    if (isNum(t.expected_total_s) && isNum(t.deadline_s) && t.expected_total_s > t.deadline_s) exp.style.color = cssVar("--miss");
-    if (isNum(t.sigma_s)) exp.title = "± " + t.sigma_s.toFixed(1) + " s (1 sd)";
-    tr.appendChild(exp);
-    const pm = el("td", { class: "n" }, isNum(t.p_miss) ? (100 * t.p_miss).toFixed(0) + " %" : "–");
-    if (isNum(t.p_miss)) {
-      const bar = el("span", { class: "pbar" }); const fill = el("b");
-      fill.style.width = Math.round(100 * t.p_miss) + "%"; fill.style.background = riskColour(r.risk === "idle" ? "ok" : r.risk);
-      bar.appendChild(fill); pm.appendChild(bar);
-    }
-    tr.appendChild(pm);
-    const v = el("td"); v.appendChild(verdictBadge(t)); v.title = formulaText(t.prediction);
-    tr.appendChild(v);
-    tr.addEventListener("click", () => {
-      state.expandedTask = state.expandedTask === t.id ? null : t.id;
-      state.selectedRobot = state.expandedTask ? r.robot : null;
-      tablesDirty = mapDirty = true;
-    });
-    frag.appendChild(tr);
-    if (state.expandedTask === t.id) {
-      const ex = el("tr", { class: "terms" });
-      const td = el("td", { colspan: 8 }, formulaText(t.prediction));
-      ex.appendChild(td);
-      frag.appendChild(ex);
+    wanted.push(taskRow(r).tr);
+    if (state.expandedTask === r.task.id) {
+      if (!termsRow) { termsRow = el("tr", { class: "terms" }); termsRow.appendChild(el("td", { colspan: 8 })); }
+      termsRow.firstChild.textContent = formulaText(r.task.prediction);
+      wanted.push(termsRow);
     }
   }
-  tbody.replaceChildren(frag);
+  const keep = new Set(rows.map((r) => r.task.id));
+  for (const [id, row] of taskRows) if (!keep.has(id)) { row.tr.remove(); taskRows.delete(id); }
+  if (termsRow && !wanted.includes(termsRow)) termsRow.remove();
+  for (let i = 0; i < wanted.length; i++) {
+    if (tbody.children[i] !== wanted[i]) tbody.insertBefore(wanted[i], tbody.children[i] || null);
+  }
+  while (tbody.children.length > wanted.length) tbody.lastChild.remove();
   const total = robots.filter((r) => r.task).length;
   $("task-count").textContent = rows.length === total ? String(total) : rows.length + " of " + total;
 }
@@ -541,14 +594,15 @@ function renderChart(env) {
   line(3, cssVar("--learning"), 1.5);
   line(1, "#1d2530", 2.2);
   const last = pts[pts.length - 1];
-  const lt = sel("text", { x: W - R, y: Y(last[1]) - 6, "text-anchor": "end", "font-size": 12, "font-weight": 650, fill: "#1d2530" });
+  const ly = Y(last[1]) < T + 16 ? Y(last[1]) + 16 : Y(last[1]) - 6;  // below the line near 100 %
+  const lt = sel("text", { x: W - R, y: ly, "text-anchor": "end", "font-size": 12, "font-weight": 650, fill: "#1d2530" });
   lt.textContent = pct(last[1]) + " of " + last[2];
   svg.appendChild(lt);
 }
 
 // ---- the render loop ----------------------------------------------------------------------
 
-let lastTables = 0;
+let lastTables = 0, lastMap = 0, lastOutcomesEnv = null;
 function frame(ts) {
   renderTabs();
   const envId = state.selectedEnv;
@@ -565,13 +619,14 @@ function frame(ts) {
       buildMap(env, robots);
       rebuildMap = false; mapDirty = true;
     }
-    if (mapDirty) { updateRobots(robots); mapDirty = false; }
-    // Tables at most 4 times a second: 200 rows rebuilt stay cheap.
-    if (tablesDirty && ts - lastTables > 250) {
-      lastTables = ts; tablesDirty = false;
+    // The map at most 5 times a second (progress comes a few times a second per robot).
+    if (mapDirty && (urgent || ts - lastMap > 200)) { lastMap = ts; updateRobots(robots); mapDirty = false; }
+    // Tables at most 2.5 times a second, at once when a verdict or a risk changed.
+    if (tablesDirty && (urgent || ts - lastTables > 400)) {
+      lastTables = ts; tablesDirty = false; urgent = false;
       renderFigures(env, robots);
       renderTasks(robots);
-      renderOutcomes(envId);
+      if (outcomesDirty || envId !== lastOutcomesEnv) { renderOutcomes(envId); outcomesDirty = false; lastOutcomesEnv = envId; }
     }
     if (chartDirty) { renderChart(env); chartDirty = false; }
   }
