@@ -4,12 +4,16 @@
 #
 # 1. Histories in PostgreSQL: a generated history, predictions with every term.
 # 2. punctual-service, punctual-monitor and four scripted punctual-agent robots over DDS.
-# 3. The simulated warehouse over the full stack: punctual-service (PostgreSQL behind it)
-#    and punctual-monitor in the background, punctual-sim's 20 robots publishing over DDS;
-#    the per-task CSV, the SVG picture and the logs go to a demo folder.
+# 3. The simulated warehouse over the full stack: punctual-service (PostgreSQL behind it),
+#    punctual-monitor and punctual-dashboard (the web page, with the warehouse's map from
+#    punctual-sim --export-map) in the background, punctual-sim's 20 robots publishing over
+#    DDS; the per-task CSV, the SVG picture, the map and the logs go to a demo folder.
 #
 # Environment: PUNCTUAL_BIN (binaries), PUNCTUAL_HERE (repository), DEMO_TASKS (default
-# 1000), DEMO_SEED (default 1), DEMO_OUT (default a new folder under /tmp).
+# 1000), DEMO_SEED (default 1), DEMO_OUT (default a new folder under /tmp),
+# DEMO_DASHBOARD (where the dashboard listens, default 127.0.0.1:8090; "off": none),
+# DEMO_PACE (simulated seconds per second, default 0: as fast as it runs; 4 is good to
+# watch), DEMO_HOLD_S (seconds the dashboard stays up after the run, default 0).
 set -euo pipefail
 bin="${PUNCTUAL_BIN:?run deploy/demo.sh}"
 here="${PUNCTUAL_HERE:-$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)}"
@@ -34,6 +38,7 @@ echo "   output folder: $out"
 
 service_pid=""
 monitor_pid=""
+dashboard_pid=""
 tail_pid=""
 # Stops a background process: SIGTERM, then wait for it (at most 15 s, then SIGKILL).
 stop() {
@@ -49,6 +54,8 @@ stop() {
   wait "$pid" 2>/dev/null || true
 }
 cleanup() {
+  stop "$dashboard_pid"
+  dashboard_pid=""
   stop "$monitor_pid"
   monitor_pid=""
   stop "$tail_pid"
@@ -90,6 +97,22 @@ monitor_pid=$!
 tail -n +1 -F --pid="$monitor_pid" "$out/monitor.log" 2>/dev/null &
 tail_pid=$!
 
+# The web dashboard, with the warehouse's map (a ROS map_server PGM + YAML).
+dashboard="${DEMO_DASHBOARD:-127.0.0.1:8090}"
+if [[ "$dashboard" != "off" ]]; then
+  "$bin/punctual-sim" warehouse --export-map "$out/maps" 2> "$out/export-map.log"
+  "$bin/punctual-dashboard" --listen "$dashboard" --maps "$out/maps" --domain 42 \
+    --partition punctual-demo --participant-profile punctual_participant_local \
+    --qos-profiles "$here/deploy/qos/punctual_profiles.xml" > "$out/dashboard.log" 2>&1 &
+  dashboard_pid=$!
+  if wait_for_line "$out/dashboard.log" "serving http" 20 "$dashboard_pid" "punctual-dashboard"; then
+    echo "   dashboard: $(grep -o 'http://[^ ]*' "$out/dashboard.log" | head -n 1) (open it in a browser)"
+  else
+    echo "   (the demo goes on without the dashboard)"
+    dashboard_pid=""
+  fi
+fi
+
 "$bin/punctual-service" --config "$config" --database "dbname=$database" \
   > "$out/service.log" 2>&1 &
 service_pid=$!
@@ -101,10 +124,16 @@ echo "   punctual-service ready (pid $service_pid, log $out/service.log)"
 status=0
 "$bin/punctual-sim" warehouse -n "$tasks" -s "$seed" --fleet-known \
   --service-config "$config" --deadline tat:-20:40:3:240 --action log \
-  --service-timeout 20 --connect-timeout 60 --no-progress \
+  --service-timeout 20 --connect-timeout 60 --no-progress --pace "${DEMO_PACE:-0}" \
   -o "$out/warehouse.csv" --svg "$out/warehouse.svg" 2> "$out/sim.log" || status=$?
 
 # Everything the simulation waited for has been published; stop the monitor, then the service.
+if [[ -n "$dashboard_pid" && "${DEMO_HOLD_S:-0}" != "0" ]]; then
+  echo "   the dashboard stays up ${DEMO_HOLD_S} s: $(grep -o 'http://[^ ]*' "$out/dashboard.log" | head -n 1)"
+  sleep "${DEMO_HOLD_S}"
+fi
+stop "$dashboard_pid"
+dashboard_pid=""
 stop "$monitor_pid"
 monitor_pid=""
 wait "$tail_pid" 2>/dev/null || true

@@ -3,7 +3,8 @@
 # installs what is missing, builds, starts a throwaway PostgreSQL (never the machine's own
 # cluster), loads a generated history and prints predictions with every formula term.
 #
-# Environment: BUILD_DIR (default build), JOBS (default nproc).
+# Environment: BUILD_DIR (default build), JOBS (default nproc); deploy/demo-inner.sh's
+# DEMO_* (e.g. DEMO_PACE=4 DEMO_HOLD_S=300 to watch the warehouse on the dashboard).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$here"

@@ -2,17 +2,20 @@
 # configuration), the HTTP edge over real sockets (SSE resume with Last-Event-ID, a client that
 # does not read), and a real browser (headless Chromium) on the page while a scripted fleet
 # runs through punctual-service.
-punctual_add_test(punctual_dashboard_tests
-  SOURCES
-    ClientQueueTest.cpp
-    DashboardTest.cpp
-    SseTest.cpp
-    MapFileTest.cpp
-    ConfigTest.cpp
-    HttpTest.cpp
-  LIBS punctual::dashboard nlohmann_json::nlohmann_json
+# Test names start with "dashboard." so that `ctest -R dashboard` selects them all.
+add_executable(punctual_dashboard_tests
+  ClientQueueTest.cpp
+  DashboardTest.cpp
+  SseTest.cpp
+  MapFileTest.cpp
+  ConfigTest.cpp
+  HttpTest.cpp
 )
-set_tests_properties(${punctual_dashboard_tests_TESTS} PROPERTIES TIMEOUT 60)
+target_link_libraries(punctual_dashboard_tests PRIVATE punctual::dashboard nlohmann_json::nlohmann_json
+  GTest::gtest GTest::gtest_main punctual::warnings)
+set_target_properties(punctual_dashboard_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+gtest_discover_tests(punctual_dashboard_tests TEST_PREFIX "dashboard." DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS unit TIMEOUT 60)
 
 # The scripted fleet of the browser test.
 add_executable(punctual_dashboard_fleet ScriptedFleet.cpp)

@@ -13,9 +13,10 @@ fail() { echo "install_test: $*" >&2; exit 1; }
 cmake --install "$build" --prefix "$prefix" > "$prefix/install.log" 2>&1 ||
   { cat "$prefix/install.log" >&2; fail "cmake --install failed"; }
 
-for f in bin/punctual-service bin/punctual-agent bin/punctual-monitor bin/punctual-sim \
+for f in bin/punctual-service bin/punctual-agent bin/punctual-monitor bin/punctual-sim bin/punctual-dashboard \
          bin/punctual-history etc/punctual/service.yaml etc/punctual/qos/punctual_profiles.xml \
          share/punctual/qos/punctual_profiles.xml share/punctual/scenarios/warehouse.yaml \
+         share/punctual/dashboard/index.html share/punctual/dashboard/dashboard.js \
          share/punctual/scenarios/paper_c1.yaml share/punctual/security/make-pki.sh share/punctual/interop/cyclonedds.xml \
          share/doc/punctual/README.md lib/systemd/system/punctual-service.service; do
   [ -e "$prefix/$f" ] || fail "not installed: $f"
@@ -36,4 +37,7 @@ cp "$prefix/share/punctual/scenarios/paper_c1.yaml" "$prefix/share/punctual/scen
    -o "$prefix/out.csv") > "$prefix/sim.log" 2>&1 ||
   { cat "$prefix/sim.log" >&2; fail "the installed punctual-sim did not find its installed scenario"; }
 [ "$(wc -l < "$prefix/out.csv")" -ge 3 ] || fail "punctual-sim wrote no task rows"
+# The installed dashboard finds its installed page (and says where it would listen).
+"$prefix/bin/punctual-dashboard" --listen 127.0.0.1:0 --help > /dev/null ||
+  fail "the installed punctual-dashboard does not start"
 echo "install_test: ok ($prefix)"
