@@ -37,7 +37,15 @@ cp "$prefix/share/punctual/scenarios/paper_c1.yaml" "$prefix/share/punctual/scen
    -o "$prefix/out.csv") > "$prefix/sim.log" 2>&1 ||
   { cat "$prefix/sim.log" >&2; fail "the installed punctual-sim did not find its installed scenario"; }
 [ "$(wc -l < "$prefix/out.csv")" -ge 3 ] || fail "punctual-sim wrote no task rows"
-# The installed dashboard finds its installed page (and says where it would listen).
-"$prefix/bin/punctual-dashboard" --listen 127.0.0.1:0 --help > /dev/null ||
-  fail "the installed punctual-dashboard does not start"
+# The installed dashboard serves the installed page (one marked here), not the source tree's.
+echo "<!-- installed-copy -->" >> "$prefix/share/punctual/dashboard/index.html"
+"$prefix/bin/punctual-dashboard" --listen 127.0.0.1:0 --domain "${PUNCTUAL_TEST_DOMAIN:-0}" \
+  --partition "install-test-$$" > "$prefix/dashboard.log" 2>&1 &
+dashboard=$!
+for _ in $(seq 100); do grep -q "serving http" "$prefix/dashboard.log" && break; sleep 0.1; done
+url="$(grep -o 'http://[^ ]*' "$prefix/dashboard.log" | head -n 1)"
+page="$(/usr/bin/python3 -c "import sys, urllib.request; print(urllib.request.urlopen(sys.argv[1]).read().decode())" "$url" || true)"
+kill "$dashboard"; wait "$dashboard" || true
+[ -n "$url" ] || { cat "$prefix/dashboard.log" >&2; fail "the installed punctual-dashboard did not start"; }
+grep -q "installed-copy" <<<"$page" || fail "the installed punctual-dashboard does not serve the installed page"
 echo "install_test: ok ($prefix)"

@@ -44,9 +44,21 @@ function secs(v) {
   const m = Math.floor(v / 60);
   return m + " m " + String(Math.round(v - 60 * m)).padStart(2, "0") + " s";
 }
-// Long task ids (a run stamp, the scenario, the robot, a counter) keep their distinctive end.
-function shortId(id, keep = 16) { return id.length > keep + 2 ? "…" + id.slice(-keep) : id; }
-function idCell(id, keep) { const td = el("td", { class: "id" }, shortId(id, keep)); td.title = id; return td; }
+// Task ids often share a long prefix (a run stamp, the scenario): it is left out (shown in
+// the column's title), and what remains keeps its distinctive end.
+let idPrefix = "";
+function commonPrefix(ids) {
+  if (ids.length < 2) return "";
+  let p = ids[0];
+  for (const id of ids) { let i = 0; while (i < p.length && i < id.length && p[i] === id[i]) i++; p = p.slice(0, i); if (!p) break; }
+  const cut = Math.max(p.lastIndexOf("-"), p.lastIndexOf("_"), p.lastIndexOf("."));
+  return cut >= 5 ? p.slice(0, cut + 1) : "";
+}
+function shortId(id, keep = 18, prefix = idPrefix) {
+  const rest = prefix && id.startsWith(prefix) ? id.slice(prefix.length) : id;
+  return rest.length > keep + 2 ? "…" + rest.slice(-keep) : rest;
+}
+function idCell(id, keep, prefix) { const td = el("td", { class: "id" }, shortId(id, keep, prefix)); td.title = id; return td; }
 // Colours from the style sheet, read once: getComputedStyle after a DOM change forces a style
 // recalculation, which per robot and per row made the page fall behind at 200 robots.
 const cssCache = new Map();
@@ -279,15 +291,24 @@ function buildMap(env, robots) {
     return true;
   };
   if (env && env.map) {
+    const q = view.robotR * 0.7, fs = view.font * 0.8;
+    // Every square first: a label may cover neither another station nor another label.
+    for (const s of env.map.stations) placed.push([s.x - b.x0 - q, b.y1 - s.y - q, 2 * q, 2 * q]);
     for (const s of env.map.stations) {
-      const g = sel("g", { class: "station", transform: `translate(${s.x - b.x0},${b.y1 - s.y})` });
-      const q = view.robotR * 0.7;
+      const sx = s.x - b.x0, sy = b.y1 - s.y;
+      const g = sel("g", { class: "station", transform: `translate(${sx},${sy})` });
       g.appendChild(sel("rect", { x: -q, y: -q, width: 2 * q, height: 2 * q, rx: q * 0.2 }));
-      const fs = view.font * 0.8, tw = s.name.length * fs * 0.56;
-      if (fits(s.x - b.x0 + q * 1.2, b.y1 - s.y - fs * 0.8, tw + fs * 0.3, fs * 1.1)) {
-        const t = sel("text", { x: q * 1.4, y: q * 0.5, "font-size": fs });
-        t.textContent = s.name;
-        g.appendChild(t);
+      const tw = s.name.length * fs * 0.58, th = fs * 1.05;
+      // Right, above, below, left of the square: the first place that is free.
+      const spots = [[q * 1.3, fs * 0.35, "start"], [0, -q - fs * 0.3, "middle"], [0, q + fs * 0.95, "middle"], [-q * 1.3, fs * 0.35, "end"]];
+      for (const [dx, dy, anchor] of spots) {
+        const x0 = anchor === "start" ? sx + dx : anchor === "end" ? sx + dx - tw : sx + dx - tw / 2;
+        if (fits(x0, sy + dy - fs * 0.8, tw, th)) {
+          const t = sel("text", { x: dx, y: dy, "font-size": fs, "text-anchor": anchor });
+          t.textContent = s.name;
+          g.appendChild(t);
+          break;
+        }
       }
       const title = sel("title"); title.textContent = "station " + s.name + " (" + s.x.toFixed(1) + ", " + s.y.toFixed(1) + ")";
       g.appendChild(title);
@@ -436,7 +457,7 @@ function verdictBadge(t) {
   const p = t.prediction;
   if (p && p.mode === "prediction") return el("span", { class: "badge " + (p.verdict === "miss" ? "b-miss" : "b-meet") }, p.verdict.toUpperCase());
   if (p) return el("span", { class: "badge b-learning" }, `LEARNING ${p.history_count}/${p.min_history}`);
-  if (t.mode === "learning") return el("span", { class: "badge b-learning" }, `learning ${t.history_count}/${t.min_history}`);
+  if (t.mode === "learning") return el("span", { class: "badge b-learning" }, `LEARNING ${t.history_count}/${t.min_history}`);
   return el("span", { class: "badge b-none" }, "before goal");
 }
 
@@ -500,6 +521,13 @@ function renderTasks(robots) {
   const rows = robots.filter((r) => r.task).filter((r) => !filter || r.robot.toLowerCase().includes(filter) || r.task.id.toLowerCase().includes(filter))
     .filter((r) => !riskOnly || r.risk === "miss" || r.risk === "warning");
   rows.sort((a, b) => RISK_ORDER[b.risk] - RISK_ORDER[a.risk] || (b.task.p_miss ?? -1) - (a.task.p_miss ?? -1) || a.robot.localeCompare(b.robot, undefined, { numeric: true }));
+  const prefix = commonPrefix(robots.filter((r) => r.task).map((r) => r.task.id));
+  if (prefix !== idPrefix) {
+    idPrefix = prefix;
+    for (const row of taskRows.values()) row.key = "";  // every id cell again
+    const th = document.querySelector("#tasks th.task-col");
+    th.title = prefix ? "every task id here starts with " + prefix + " (left out)" : "";
+  }
   const tbody = $("tasks").tBodies[0];
   const wanted = [];
   for (const r of rows) {
@@ -525,6 +553,9 @@ function renderTasks(robots) {
 
 function renderOutcomes(envId) {
   const rows = state.outcomes.filter((o) => (o.environment || "") === envId);
+  const prefix = commonPrefix(rows.map((o) => o.task));
+  const th = document.querySelector("#outcomes th.task-col");
+  th.title = prefix ? "every task id here starts with " + prefix + " (left out)" : "";
   const tbody = $("outcomes").tBodies[0];
   const frag = document.createDocumentFragment();
   for (const o of rows) {
@@ -532,7 +563,7 @@ function renderOutcomes(envId) {
     tr.dataset.task = o.task;
     tr.appendChild(el("td", null, new Date(o.at_ms).toLocaleTimeString()));
     tr.appendChild(el("td", null, o.robot));
-    tr.appendChild(idCell(o.task, 16));
+    tr.appendChild(idCell(o.task, 16, prefix));
     tr.appendChild(el("td", { class: "n" }, fmt(o.total_time_s) + " / " + fmt(o.deadline_s) + " s"));
     const met = el("td");
     met.appendChild(o.end !== "completed" ? el("span", { class: "b-none" }, o.end) : el("span", { class: o.deadline_met ? "b-met" : "b-missed" }, o.deadline_met ? "met" : "missed"));
