@@ -276,6 +276,20 @@ TEST_F(DashboardTest, ANewClientOrAnIdThisDashboardNeverIssuedStartsWithASnapsho
   EXPECT_EQ(dash.stats().clients, 0u);
 }
 
+TEST_F(DashboardTest, AnIdFromBeforeARestartResumesWithEveryKey) {
+  for (int i = 0; i < 50; ++i) dash.on_progress(progress("a", i, i));
+  const std::uint64_t before_restart = dash.seq();
+  clock.now += 2000;  // restarted two seconds later, with less state so far
+  Dashboard restarted(DashboardLimits{}, [this] { return clock.now; });
+  restarted.on_progress(progress("a", 1.0, 1.0));
+  restarted.on_progress(progress("b", 1.0, 1.0));
+  auto q = restarted.subscribe(before_restart);
+  const Batch b = q->take(std::chrono::milliseconds(0));
+  EXPECT_FALSE(b.resync);
+  ASSERT_EQ(b.events.size(), 2u) << "every key of the new process is newer than the old id";
+  restarted.unsubscribe(q);
+}
+
 TEST_F(DashboardTest, ClientsPastTheLimitAreRefused) {
   DashboardLimits limits;
   limits.max_clients = 2;

@@ -122,6 +122,11 @@ Dashboard::Dashboard(DashboardLimits limits, Clock clock)
     : limits_(limits), clock_(std::move(clock)) {
   validate_limits(limits_);
   if (!clock_) throw std::invalid_argument("clock: must be given");
+  // Sequence numbers start from the start time (a thousand a millisecond), so that every id
+  // of a restarted dashboard is above any id of the one before: a browser that resumes across
+  // a restart is sent the latest of every key.
+  seq_ = static_cast<std::uint64_t>(std::max<std::int64_t>(0, clock_())) * 1000;
+  first_seq_ = seq_;
 }
 
 Dashboard::~Dashboard() {
@@ -529,7 +534,7 @@ DashboardStats Dashboard::stats() const {
   std::lock_guard<std::mutex> lock(mutex_);
   DashboardStats s;
   s.clients = clients_.size();
-  s.events = seq_;
+  s.events = seq_ - first_seq_;
   s.dropped = dropped_;
   for (const auto& q : clients_) s.queued += q->size();
   s.resyncs = resyncs_;

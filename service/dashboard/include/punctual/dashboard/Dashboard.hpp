@@ -46,7 +46,7 @@ using Clock = std::function<std::int64_t()>;
 /// The dashboard's own figures (its /metrics).
 struct DashboardStats {
   std::size_t clients = 0;            ///< event-stream clients connected
-  std::uint64_t events = 0;           ///< events produced (the latest sequence number)
+  std::uint64_t events = 0;           ///< events produced
   std::uint64_t dropped = 0;          ///< events dropped from clients' queues (coalesced or overflowed)
   std::size_t queued = 0;             ///< events queued over all clients now
   std::uint64_t resyncs = 0;          ///< snapshots sent instead of events a client fell behind on
@@ -113,7 +113,7 @@ class Dashboard {
 
   /// The dashboard's own figures.
   DashboardStats stats() const;
-  /// The latest sequence number issued (0: none yet).
+  /// The latest sequence number issued (the first is the start time in ms x 1000, plus one).
   std::uint64_t seq() const;
 
  private:
@@ -136,6 +136,7 @@ class Dashboard {
   Clock clock_;
   mutable std::mutex mutex_;
   std::uint64_t seq_ = 0;
+  std::uint64_t first_seq_ = 0;
   std::map<std::string, std::unique_ptr<RobotView>> robots_;
   std::map<std::string, std::unique_ptr<EnvironmentView>> environments_;
   std::deque<std::pair<std::string, std::string>> outcomes_;  // key, JSON; newest first
