@@ -277,12 +277,12 @@ TEST_F(DashboardTest, ANewClientOrAnIdThisDashboardNeverIssuedStartsWithASnapsho
 }
 
 TEST_F(DashboardTest, AnIdFromBeforeARestartResumesWithEveryKey) {
-  for (int i = 0; i < 50; ++i) dash.on_progress(progress("a", i, i));
+  for (int i = 0; i < 50; ++i) dash.on_progress(progress("a", "ta", i, i));
   const std::uint64_t before_restart = dash.seq();
   clock.now += 2000;  // restarted two seconds later, with less state so far
   Dashboard restarted(DashboardLimits{}, [this] { return clock.now; });
-  restarted.on_progress(progress("a", 1.0, 1.0));
-  restarted.on_progress(progress("b", 1.0, 1.0));
+  restarted.on_progress(progress("a", "ta", 1.0, 1.0));
+  restarted.on_progress(progress("b", "tb", 1.0, 1.0));
   auto q = restarted.subscribe(before_restart);
   const Batch b = q->take(std::chrono::milliseconds(0));
   EXPECT_FALSE(b.resync);
