@@ -48,3 +48,7 @@ for (const tr of document.querySelectorAll('#tasks tbody tr.task')) {
   out[tr.dataset.task] = [tr.dataset.robot, tr.dataset.verdict, tr.dataset.risk];
 }
 return out;"""
+
+# The page's clock (Unix ms) when it looked, and the tasks the table shows as predicted MISS.
+MISS_ROWS_JS = """
+return [Date.now(), [...document.querySelectorAll('#tasks tbody tr.task[data-verdict="miss"]')].map(tr => tr.dataset.task)];"""

@@ -15,7 +15,7 @@ import threading
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from browser import ROBOTS_JS, TASKS_JS, chromium, wait_for  # noqa: E402
+from browser import MISS_ROWS_JS, ROBOTS_JS, chromium, wait_for  # noqa: E402
 
 ROBOTS = 200
 
@@ -97,6 +97,7 @@ try:
     url = m.group(1)
 
     driver = chromium(1600, 1000)
+    driver.execute_cdp_cmd("Performance.enable", {})
     driver.get(url)
     wait_for("the page connected", lambda: driver.execute_script("return document.getElementById('conn').textContent") == "live", 20)
 
@@ -152,10 +153,10 @@ try:
     deadline = time.monotonic() + 40
     shot = False
     while time.monotonic() < deadline:
-        rows = driver.execute_script(TASKS_JS)
-        now_ms = int(time.time() * 1000)
-        for task, (robot, verdict, risk) in rows.items():
-            if verdict == "miss" and task not in shown:
+        # The time is the page's own when it looked (same machine clock as the fleet's).
+        now_ms, rows = driver.execute_script(MISS_ROWS_JS)
+        for task in rows:
+            if task not in shown:
                 shown[task] = now_ms
         misses = [t for t, (v, mode, _) in predictions.items() if v == "miss" and mode == "prediction"]
         if not shot and len(shown) >= len(slow) // 2:
@@ -192,6 +193,9 @@ try:
     print(f"browser_test: {rows} outcomes listed; judged right {judged.count('right')}, wrong {judged.count('wrong')}")
     assert judged.count("right") > 0
     driver.save_screenshot(os.path.join(a.artifacts, "dashboard-browser-end.png"))
+    metrics = {m["name"]: m["value"] for m in driver.execute_cdp_cmd("Performance.getMetrics", {})["metrics"]}
+    print("browser_test: the page's main thread over the run: " + ", ".join(
+        f"{k} {metrics.get(k, 0):.2f} s" for k in ("TaskDuration", "ScriptDuration", "LayoutDuration", "RecalcStyleDuration")))
     ok = True
 finally:
     if driver is not None:

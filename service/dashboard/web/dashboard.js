@@ -194,7 +194,7 @@ function renderTabs() {
   for (const id of ids) {
     const b = el("button", { type: "button" }, (id || "(environment not known yet)") + " · " + robotsOf(id).length);
     if (id === state.selectedEnv) b.className = "active";
-    b.addEventListener("click", () => { state.selectedEnv = id; state.envChosen = true; rebuildMap = true; mapDirty = tablesDirty = chartDirty = true; });
+    b.addEventListener("click", () => { state.selectedEnv = id; state.envChosen = true; rebuildMap = true; lastTabs = -1e9; mapDirty = tablesDirty = chartDirty = true; });
     nav.appendChild(b);
   }
 }
@@ -261,8 +261,9 @@ function niceStep(span) {
 }
 
 function buildMap(env, robots) {
-  const svg = $("map");
+  const svg = $("map-bg");
   svg.replaceChildren();
+  $("map").replaceChildren();
   glyphs.clear();
   const b = worldBounds(env, robots);
   view.x0 = b.x0; view.y1 = b.y1; view.w = b.x1 - b.x0; view.h = b.y1 - b.y0;
@@ -316,7 +317,7 @@ function buildMap(env, robots) {
     }
   }
   svg.appendChild(stations);
-  svg.appendChild(sel("g", { class: "robots", id: "robots" }));
+  $("map").appendChild(sel("g", { class: "robots", id: "robots" }));
   // Scale bar, bottom left, in metres.
   const step = niceStep(view.w / 1.5) / 2;
   const sb = sel("g", { class: "scale", transform: `translate(0,${view.h + view.font * 1.9})` });
@@ -332,12 +333,11 @@ function buildMap(env, robots) {
 }
 
 function setViewBox() {
-  const svg = $("map");
   // Whole map plus a band below it for the scale bar.
   const band = view.font * 2.4, fullH = view.h + band;
   const w = (view.w + view.font) / view.zoom, h = fullH / view.zoom;
   const cx = view.cx === null ? view.w / 2 : view.cx, cy = view.cy === null ? fullH / 2 : view.cy;
-  svg.setAttribute("viewBox", `${cx - w / 2} ${cy - h / 2} ${w} ${h}`);
+  for (const svg of [$("map-bg"), $("map")]) svg.setAttribute("viewBox", `${cx - w / 2} ${cy - h / 2} ${w} ${h}`);
 }
 
 function updateRobots(robots) {
@@ -634,12 +634,18 @@ function renderChart(env) {
 // ---- the render loop ----------------------------------------------------------------------
 
 let lastTables = 0, lastMap = 0, lastOutcomesEnv = null;
+let lastTabs = -1e9, lastClock = "";
 function frame(ts) {
-  renderTabs();
+  // Only what changed is touched: any DOM write costs a style and layout pass of the page.
+  if (rebuildMap || ts - lastTabs > 500) {
+    lastTabs = ts;
+    renderTabs();
+    const has = state.selectedEnv !== null;
+    if ($("empty").hidden !== has) $("empty").hidden = has;
+    if ($("env").hidden !== !has) $("env").hidden = !has;
+  }
   const envId = state.selectedEnv;
   const hasAnything = envId !== null;
-  $("empty").hidden = hasAnything;
-  $("env").hidden = !hasAnything;
   if (hasAnything) {
     const env = state.environments.get(envId);
     const robots = robotsOf(envId);
@@ -661,7 +667,8 @@ function frame(ts) {
     }
     if (chartDirty) { renderChart(env); chartDirty = false; }
   }
-  $("clock").textContent = new Date(Date.now() + state.serverOffsetMs).toLocaleTimeString();
+  const clock = new Date(Date.now() + state.serverOffsetMs).toLocaleTimeString();
+  if (clock !== lastClock) { lastClock = clock; $("clock").textContent = clock; }
   requestAnimationFrame(frame);
 }
 
