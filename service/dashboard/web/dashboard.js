@@ -51,7 +51,10 @@ function commonPrefix(ids) {
   if (ids.length < 2) return "";
   let p = ids[0];
   for (const id of ids) { let i = 0; while (i < p.length && i < id.length && p[i] === id[i]) i++; p = p.slice(0, i); if (!p) break; }
-  const cut = Math.max(p.lastIndexOf("-"), p.lastIndexOf("_"), p.lastIndexOf("."));
+  // Up to a separator, less one more segment (often the robot's name: "amr-17-000002").
+  const sep = (str, end) => Math.max(str.lastIndexOf("-", end), str.lastIndexOf("_", end), str.lastIndexOf(".", end));
+  const last = sep(p, p.length - 1);
+  const cut = last > 0 ? sep(p, last - 1) : -1;
   return cut >= 5 ? p.slice(0, cut + 1) : "";
 }
 function shortId(id, keep = 18, prefix = idPrefix) {
