@@ -53,4 +53,4 @@ echo "dashboard-screenshot: the fleet at 8x real time, then the picture"
 "$bin/punctual-sim" "${sim[@]}" -n 200 -s 2 --pace 8 -o "$work/live.csv" 2> "$work/live.log" &
 pids+=($!)
 /usr/bin/python3 "$here/deploy/dashboard_screenshot.py" "$url" "$out" --robots 20 --judged 1 \
-  --timeout 90 --settle 25
+  --timeout 90 --settle 20 --miss

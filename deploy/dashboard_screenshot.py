@@ -17,6 +17,7 @@ p.add_argument("--robots", type=int, default=1)
 p.add_argument("--judged", type=int, default=0)
 p.add_argument("--timeout", type=float, default=60)
 p.add_argument("--settle", type=float, default=0)
+p.add_argument("--miss", action="store_true", help="after settling, wait (at most --timeout) for a task in flight predicted MISS")
 p.add_argument("--width", type=int, default=1600)
 p.add_argument("--height", type=int, default=1000)
 a = p.parse_args()
@@ -28,6 +29,12 @@ try:
     judged = "const e = document.querySelector('#figures .fig[data-key=\"Judged\"] .v'); return e ? +e.textContent : 0;"
     wait_for("judged predictions", lambda: driver.execute_script(judged) >= a.judged, a.timeout)
     time.sleep(a.settle)
+    if a.miss:
+        miss = "return document.querySelectorAll('#tasks tbody tr.task[data-verdict=\"miss\"]').length;"
+        try:
+            wait_for("a task predicted MISS in flight", lambda: driver.execute_script(miss) > 0, a.timeout)
+        except AssertionError as e:
+            print(f"dashboard_screenshot: {e}; taking the picture anyway")
     driver.save_screenshot(a.out)
     print(f"dashboard_screenshot: {a.out} ({len(driver.execute_script(ROBOTS_JS))} robots)")
 finally:
