@@ -18,6 +18,7 @@ packages=(
   iproute2 iptables
   clang libclang-rt-14-dev
   podman runc debootstrap netavark aardvark-dns catatonit
+  libcpp-httplib-dev chromium chromium-driver python3-selenium
 )
 
 missing=()
