@@ -105,5 +105,30 @@ TEST(RobotPartition, TheServiceReadsARobotsPartitionAndRefusesAnotherRobotFromIt
   dispatcher.stop();
 }
 
+TEST(RobotPartition, AProgressReaderSeesTheRobotsOfTheirOwnPartitions) {
+  // A dashboard's progress reader: agents publish in their robots' partitions.
+  const std::string partition = unique_partition();
+  DdsParticipant dashboard(local_config(partition, "robot-partition-dashboard"));
+  DdsParticipant agent(local_config(partition, "robot-partition-agent"));
+  Collector<TaskProgress> progress;
+  DdsDispatcher dispatcher;
+  DdsProgressReader reader(dashboard, progress.sink(), dispatcher);
+  AgentWriterOptions options;
+  options.robot_id = "robot-7";
+  DdsAgentEventWriter writer(agent, options);
+  ASSERT_TRUE(reader.wait_for_writers(1, kMatch));
+  TaskProgress p = sample_progress();
+  p.robot_id = "robot-7";
+  // Best effort: keep publishing until one arrives (bounded).
+  const auto deadline = std::chrono::steady_clock::now() + kDeliver;
+  while (!progress.wait_count(1, milliseconds(50)) &&
+         std::chrono::steady_clock::now() < deadline) {
+    writer.on_progress(p);
+  }
+  ASSERT_FALSE(progress.values().empty());
+  EXPECT_EQ(progress.values().at(0).robot_id, "robot-7");
+  dispatcher.stop();
+}
+
 }  // namespace
 }  // namespace punctual

@@ -433,7 +433,8 @@ class DdsProgressReader::Impl {
   Impl(DdsParticipant::Impl& p, const std::function<void(const TaskProgress&)>& on_progress,
        DdsDispatcher& d, const RejectedCallback& rejected)
       : progress(detail::make_reader<msg::TaskProgress, msg::TaskProgressPubSubType>(
-            p, dds::kTopicTaskProgress, dds::kProfileProgressReader, d, on_progress, rejected)) {
+            p, dds::kTopicTaskProgress, dds::kProfileProgressReader, d, on_progress, rejected,
+            p.robots_subscriber())) {  // agents publish in their robots' partitions
     if (!progress) throw std::invalid_argument("DdsProgressReader: on_progress must be set");
   }
   std::unique_ptr<TypedReader<msg::TaskProgress, msg::TaskProgressPubSubType>> progress;

@@ -37,19 +37,20 @@ std::function<void(const Wire&, const fdds::SampleInfo&)> deliver_to(
   };
 }
 
-/// A reader created only when `callback` is set.
+/// A reader created only when `callback` is set; in `subscriber` (nullptr: the
+/// participant's).
 template <typename Wire, typename Support, typename Plain>
 std::unique_ptr<TypedReader<Wire, Support>> make_reader(
     DdsParticipant::Impl& participant, const char* topic, const char* profile,
     DdsDispatcher& dispatcher, const std::function<void(const Plain&)>& callback,
-    const RejectedCallback& on_rejected) {
+    const RejectedCallback& on_rejected, fdds::Subscriber* subscriber = nullptr) {
   if (!callback) return nullptr;
   auto undecodable = [&dispatcher, on_rejected](const std::string& reason) {
     if (on_rejected) dispatcher.post([on_rejected, reason] { on_rejected(reason); });
   };
   return std::make_unique<TypedReader<Wire, Support>>(
       participant, topic, profile, deliver_to<Wire, Plain>(dispatcher, callback, on_rejected),
-      typename TypedReader<Wire, Support>::LivelinessHandler{}, undecodable);
+      typename TypedReader<Wire, Support>::LivelinessHandler{}, undecodable, subscriber);
 }
 
 /// True when `reader` is absent or has at least `writers` matched writers.
