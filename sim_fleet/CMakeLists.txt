@@ -9,6 +9,7 @@ add_library(punctual_sim
   src/Perception.cpp
   src/World.cpp
   src/Obstacles.cpp
+  src/NoiseModel.cpp
   src/Robot.cpp
   src/Simulation.cpp
   src/Output.cpp

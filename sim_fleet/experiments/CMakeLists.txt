@@ -3,6 +3,7 @@
 add_library(punctual_experiments
   src/ExperimentRow.cpp
   src/Plan.cpp
+  src/Calibration.cpp
   src/Harness.cpp
   src/Report.cpp
   src/App.cpp

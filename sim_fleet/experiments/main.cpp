@@ -28,6 +28,11 @@ int main(int argc, char** argv) {
                  "run only these runs: " + names + " (with --quick: " + quick_names + ")");
   app.add_flag("!--no-progress", config.progress, "no progress on the terminal");
   app.add_flag("--report-only", config.report_only, "rewrite the report from the runs already in --out");
+  app.add_flag("--calibrate", config.calibrate,
+               "fit the drive noise to the paper's Table III (writes calibration.md and calibration.csv in --out)");
+  app.add_option("--calibrate-tasks", config.calibrate_tasks, "--calibrate: base tasks per configuration")
+      ->check(CLI::Range(std::size_t{10}, std::size_t{100000}))
+      ->capture_default_str();
   app.add_flag("--full-stack", config.full_stack,
                "also run the corridor over DDS to a punctual-service child with PostgreSQL behind it");
   app.add_option("--database", config.database, "--full-stack: libpq conninfo of an empty database (default: PG* variables)");
@@ -44,6 +49,7 @@ int main(int argc, char** argv) {
     for (const std::string& name : config.only) config.command += " " + name;
   }
   try {
+    if (config.calibrate) return punctual::experiments::run_calibration(config, std::cerr);
     return punctual::experiments::run_experiments(config, std::cerr);
   } catch (const std::exception& e) {
     std::cerr << "punctual-experiments: " << e.what() << '\n';

@@ -25,7 +25,8 @@ Vec2 to_local(const Pose& pose, const Vec2& p) {
 DiffDrive::DiffDrive(const RobotDef& def, std::uint64_t seed) : def_(def), rng_(seed) {}
 
 void DiffDrive::draw_speed_factor() {
-  speed_factor_ = clamp(rng_.normal(1.0, def_.noise.leg_speed_sd), 0.5, 1.5);
+  // bias_ is exactly 1 in the legacy preset, so the product is the legacy factor bit for bit.
+  speed_factor_ = clamp(rng_.normal(1.0, def_.noise.leg_speed_sd), 0.5, 1.5) * bias_;
 }
 
 void DiffDrive::halt() {
@@ -464,6 +465,7 @@ SimRobot::SimRobot(const Scenario& scenario, std::size_t index, World& world, Gr
       def_(scenario.robots.at(index)),
       world_(world),
       drive_(def_, mix_seed(seed, 1)),
+      noise_(def_.noise, mix_seed(seed, 5), mix_seed(seed, 6)),
       laser_(def_.laser, mix_seed(seed, 2)),
       perception_(scenario.perception, world.known_map()),
       nav_(scenario.navigation, def_, planner, mix_seed(seed, 3)),
@@ -487,6 +489,7 @@ Pose SimRobot::pose() const { return world_.pose(entity_); }
 
 void SimRobot::reseed(std::uint64_t seed) {
   drive_.reseed(mix_seed(seed, 1));
+  noise_.reseed(mix_seed(seed, 6));
   laser_.reseed(mix_seed(seed, 2));
   nav_.reseed(mix_seed(seed, 3));
   rng_ = Rng(mix_seed(seed, 4));
@@ -786,6 +789,9 @@ void SimRobot::begin_task(const TaskOrder& order, double t_s) {
   a.route = scenario_.route_key(order.home, order.goal);
   a.known_obstacles = scenario_.known_obstacle_points();
   a.deadline_s = order.deadline_s;
+  noise_.begin_task(order.unit);
+  move_off_s_ = t_s + noise_.start_delay_s();
+  drive_.set_bias(noise_.outbound_bias(t_s));
   drive_.draw_speed_factor();
   last_task_id_ = order.task_id;
   navigate(order.goal, def_.nav_speed_mps, pose(), t_s);
@@ -983,6 +989,10 @@ void SimRobot::think(double t_s, double dt_s, TaskSource& tasks) {
       break;
     }
     case Phase::Outbound:
+      if (t_s < move_off_s_) {
+        cmd = NavOutput{};  // still localising and planning (NoiseModel::start_delay_s)
+        break;
+      }
       cmd = nav_.update(p, scan, perception_, t_s, dt_s);
       if (nav_.state() == Navigator::State::Arrived) {
         cmd = NavOutput{};
@@ -1001,6 +1011,8 @@ void SimRobot::think(double t_s, double dt_s, TaskSource& tasks) {
       if (t_s >= dwell_until_s_) {
         agent_.leave_goal(epoch(t_s));
         const double speed = def_.loaded_speed_mps > 0.0 ? def_.loaded_speed_mps : def_.nav_speed_mps;
+        noise_.begin_return();
+        drive_.set_bias(noise_.return_bias(t_s));
         drive_.draw_speed_factor();  // floor, load and battery differ from leg to leg
         navigate(order_->home, speed, p, t_s);
         phase_ = Phase::Return;

@@ -334,11 +334,33 @@ void parse_laser(const Ctx& ctx, const YAML::Node& n, const std::string& field, 
 }
 
 void parse_noise(const Ctx& ctx, const YAML::Node& n, const std::string& field, DriveNoise& d) {
-  check_keys(ctx, n, field, {"slip_sd", "slip_tau_s", "jitter_sd", "leg_speed_sd"});
+  check_keys(ctx, n, field,
+             {"preset", "slip_sd", "slip_tau_s", "jitter_sd", "leg_speed_sd", "robot_speed_sd",
+              "task_speed_sd", "drift_per_h", "shift_h", "payload_mean", "payload_sd",
+              "start_delay_mean_s", "start_delay_sd_s"});
+  // The preset first: the other keys then change single components of it.
+  if (n["preset"]) {
+    const std::string name = as_string(ctx, n["preset"], join(field, "preset"));
+    const std::optional<DriveNoise> preset = noise_preset(name);
+    if (!preset) {
+      std::string names;
+      for (const std::string& p : noise_preset_names()) names += (names.empty() ? "" : ", ") + p;
+      fail(ctx, n["preset"], join(field, "preset"), "unknown preset '" + name + "' (known: " + names + ")");
+    }
+    d = *preset;
+  }
   opt_double(ctx, n, field, "slip_sd", d.slip_sd, 0.0, 0.5);
   opt_double(ctx, n, field, "slip_tau_s", d.slip_tau_s, 0.0, 1e6, true);
   opt_double(ctx, n, field, "jitter_sd", d.jitter_sd, 0.0, 0.5);
   opt_double(ctx, n, field, "leg_speed_sd", d.leg_speed_sd, 0.0, 0.5);
+  opt_double(ctx, n, field, "robot_speed_sd", d.robot_speed_sd, 0.0, 0.5);
+  opt_double(ctx, n, field, "task_speed_sd", d.task_speed_sd, 0.0, 0.5);
+  opt_double(ctx, n, field, "drift_per_h", d.drift_per_h, 0.0, 0.1);
+  opt_double(ctx, n, field, "shift_h", d.shift_h, 0.0, 1000.0, true);
+  opt_double(ctx, n, field, "payload_mean", d.payload_mean, 0.0, 0.5);
+  opt_double(ctx, n, field, "payload_sd", d.payload_sd, 0.0, 0.5);
+  opt_double(ctx, n, field, "start_delay_mean_s", d.start_delay_mean_s, 0.0, 60.0);
+  opt_double(ctx, n, field, "start_delay_sd_s", d.start_delay_sd_s, 0.0, 60.0);
 }
 
 /// Robot fields (used both for robot_defaults and each robot).
@@ -1132,6 +1154,36 @@ Scenario load_scenario(const std::string& name_or_path) {
   std::ostringstream text;
   text << in.rdbuf();
   return parse_scenario(text.str(), path);
+}
+
+const std::vector<std::string>& noise_preset_names() {
+  static const std::vector<std::string> names{"legacy", "calibrated"};
+  return names;
+}
+
+std::optional<DriveNoise> noise_preset(const std::string& name) {
+  if (name == "legacy") return DriveNoise{};  // slip, jitter and a per-leg factor
+  if (name == "calibrated") {
+    // Fitted to the paper's Table III by `punctual-experiments --calibrate` (the fit and its
+    // residuals: sim_fleet/experiments/report/calibration.md). robot_speed_sd, drift and
+    // the payload cannot be told apart from one single-robot room's times: they are set, not
+    // fitted (see sim_fleet/README.md, "Drive noise").
+    DriveNoise d;
+    d.slip_sd = 0.02;
+    d.slip_tau_s = 2.0;
+    d.jitter_sd = 0.01;
+    d.leg_speed_sd = 0.004;
+    d.robot_speed_sd = 0.02;
+    d.task_speed_sd = 0.004;
+    d.drift_per_h = 0.002;
+    d.shift_h = 8.0;
+    d.payload_mean = 0.0;
+    d.payload_sd = 0.004;
+    d.start_delay_mean_s = 0.0;  // N(0, sd) cut at 0: half the tasks do not wait
+    d.start_delay_sd_s = 0.8;
+    return d;
+  }
+  return std::nullopt;
 }
 
 }  // namespace punctual::sim

@@ -2,6 +2,7 @@
 punctual_add_test(punctual_sim_tests
   SOURCES
     RandomTest.cpp
+    NoiseModelTest.cpp
     ScenarioTest.cpp
     KinematicsTest.cpp
     LaserTest.cpp

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
@@ -29,9 +30,11 @@
 
 #include <punctual/dds/DdsParticipant.hpp>
 #include <punctual/dds/Names.hpp>
+#include <punctual/experiments/Calibration.hpp>
 #include <punctual/experiments/Harness.hpp>
 #include <punctual/experiments/Plan.hpp>
 #include <punctual/experiments/Report.hpp>
+#include <punctual/sim/Random.hpp>
 #include <punctual/sim/Scenario.hpp>
 
 namespace punctual::experiments {
@@ -487,6 +490,219 @@ int write_from_runs(const ExperimentsConfig& config, const std::vector<JobSpec>&
   log << "punctual-experiments: " << rows.size() << " tasks in " << clock_text(info.wall_s) << " (m:s); report in "
       << (out / "report.md").string() << "\n";
   log << "regenerate with: " << config.command << "\n";
+  return 0;
+}
+
+
+namespace {
+
+/// The calibrated preset with the fitted components off: what the base runs drive with.
+sim::DriveNoise base_noise() {
+  sim::DriveNoise n = *sim::noise_preset("calibrated");
+  n.start_delay_mean_s = n.start_delay_sd_s = 0.0;
+  n.task_speed_sd = n.leg_speed_sd = n.payload_sd = 0.0;
+  return n;
+}
+
+std::string f2(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2f", v);
+  return buf;
+}
+
+std::string f4(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4f", v);
+  return buf;
+}
+
+double stddev_of(const std::vector<double>& v) {
+  if (v.size() < 2) return 0.0;
+  double m = 0.0;
+  for (double x : v) m += x;
+  m /= static_cast<double>(v.size());
+  double s = 0.0;
+  for (double x : v) s += (x - m) * (x - m);
+  return std::sqrt(s / static_cast<double>(v.size() - 1));
+}
+
+CalibrationGrid coarse_grid(bool with_delay) {
+  CalibrationGrid g;
+  for (int i = 0; i <= 15; ++i) g.start_delay_sd_s.push_back(with_delay ? 0.2 * i : 0.0);
+  if (!with_delay) g.start_delay_sd_s = {0.0};
+  for (int i = 0; i <= 8; ++i) g.task_speed_sd.push_back(0.003 * i);
+  for (int i = 0; i <= 8; ++i) g.leg_speed_sd.push_back(0.003 * i);
+  for (int i = 0; i <= 6; ++i) g.payload_sd.push_back(0.004 * i);
+  return g;
+}
+
+void write_fit_table(std::ostream& md, const CalibrationFit& fit, const std::vector<TableThreeRow>& targets) {
+  md << "| config | time | fit min | fit mean | fit max | paper min | paper mean | paper max | Δ(mean − min) | Δ(max − mean) |\n"
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (std::size_t i = 0; i < targets.size(); ++i) {
+    auto row = [&](const char* what, const TimeRange& o, const TimeRange& p) {
+      md << "| " << targets[i].config << " | " << what << " | " << f2(o.min_s) << " | " << f2(o.mean_s) << " | "
+         << f2(o.max_s) << " | " << f2(p.min_s) << " | " << f2(p.mean_s) << " | " << f2(p.max_s) << " | "
+         << f2((o.mean_s - o.min_s) - (p.mean_s - p.min_s)) << " | " << f2((o.max_s - o.mean_s) - (p.max_s - p.mean_s))
+         << " |\n";
+    };
+    row("PT", fit.per_config[i].pt, targets[i].pt);
+    row("TT", fit.per_config[i].tt, targets[i].tt);
+  }
+  md << "\n";
+}
+
+}  // namespace
+
+int run_calibration(const ExperimentsConfig& config, std::ostream& log) {
+  if (config.out_dir.empty()) throw std::invalid_argument("out: must be given");
+  if (config.calibrate_tasks < 10) throw std::invalid_argument("calibrate_tasks: must be >= 10");
+  const auto started = std::chrono::steady_clock::now();
+  const fs::path out(config.out_dir);
+  const fs::path runs = out / "runs-calibrate";
+  std::error_code ec;
+  fs::create_directories(runs, ec);
+  if (ec) throw std::invalid_argument("out: cannot create '" + runs.string() + "': " + ec.message());
+  const std::vector<TableThreeRow>& targets = paper_table_three();
+  std::vector<JobSpec> jobs;
+  for (const TableThreeRow& t : targets) {
+    JobSpec j;
+    j.name = "calibrate-base-" + t.config;
+    j.experiment = "calibrate";
+    j.config = t.config;
+    j.scenario = t.config;
+    j.seed = sim::mix_seed(config.seed, sim::hash_name(j.name));
+    j.history_capacity = 100000;
+    j.min_history = 100000;  // never predicts: only the times are wanted
+    j.learn_tasks = config.calibrate_tasks;
+    j.phases = {{"predict", 1, std::nullopt}};
+    j.noise = base_noise();
+    jobs.push_back(j);
+  }
+  log << "punctual-experiments --calibrate: " << jobs.size() << " base runs of " << config.calibrate_tasks
+      << " tasks, " << config.parallel << " at a time\n";
+  // Each base run in its own process, as the evaluation's runs.
+  std::vector<std::pair<pid_t, std::size_t>> running;
+  std::vector<bool> ok(jobs.size(), false);
+  std::size_t next = 0;
+  while (next < jobs.size() || !running.empty()) {
+    while (running.size() < config.parallel && next < jobs.size()) {
+      const int devnull = ::open("/dev/null", O_WRONLY);
+      log.flush();
+      const pid_t pid = ::fork();
+      if (pid < 0) throw std::runtime_error("fork() failed");
+      if (pid == 0) worker(jobs[next], runs, devnull, std::nullopt);
+      ::close(devnull);
+      running.emplace_back(pid, next++);
+    }
+    int status = 0;
+    const pid_t done = ::wait(&status);
+    if (done < 0) {
+      if (errno == EINTR) continue;
+      throw std::runtime_error("wait() failed");
+    }
+    for (std::size_t i = 0; i < running.size(); ++i) {
+      if (running[i].first != done) continue;
+      ok[running[i].second] = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+      log << "  " << jobs[running[i].second].name << (ok[running[i].second] ? " done" : " FAILED") << "\n";
+      running.erase(running.begin() + static_cast<std::ptrdiff_t>(i));
+      break;
+    }
+  }
+  if (std::find(ok.begin(), ok.end(), false) != ok.end()) {
+    log << "punctual-experiments --calibrate: a base run failed\n";
+    return 1;
+  }
+  std::vector<std::vector<BaseTask>> bases;
+  std::vector<double> base_pt_sd, base_rt_sd;
+  double cpu_s = 0.0;
+  for (const JobSpec& j : jobs) {
+    std::ifstream csv(runs / (j.name + ".csv"));
+    std::vector<BaseTask> base;
+    std::vector<double> pt, rt;
+    for (const ExperimentRow& r : read_csv(csv)) {
+      if (r.end != "completed") continue;
+      base.push_back({r.pt_s, r.tt_s - r.pt_s});
+      pt.push_back(r.pt_s);
+      rt.push_back(r.tt_s - r.pt_s);
+    }
+    bases.push_back(base);
+    base_pt_sd.push_back(stddev_of(pt));
+    base_rt_sd.push_back(stddev_of(rt));
+    cpu_s += read_summary(runs / (j.name + ".summary")).cpu_s;
+  }
+  const std::uint64_t fit_seed = sim::mix_seed(config.seed, sim::hash_name("calibration-fit"));
+  constexpr std::size_t kBlocks = 30;
+  constexpr std::size_t kBlock = 100;  // Table III: 100 runs per configuration
+  const CalibrationFit full = fit_noise(bases, targets, coarse_grid(true), fit_seed, kBlocks, kBlock);
+  const CalibrationFit speed_only = fit_noise(bases, targets, coarse_grid(false), fit_seed, kBlocks, kBlock);
+  const sim::DriveNoise preset = *sim::noise_preset("calibrated");
+  std::vector<TimeStats> at_preset;
+  for (std::size_t i = 0; i < bases.size(); ++i) {
+    at_preset.push_back(surrogate_stats(bases[i],
+                                        {preset.start_delay_sd_s, preset.task_speed_sd, preset.leg_speed_sd, preset.payload_sd},
+                                        sim::mix_seed(fit_seed, i), kBlocks, kBlock));
+  }
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+
+  std::ofstream md(out / "calibration.md");
+  md << "# Calibration of the drive noise to the paper's Table III\n\n"
+     << "Written by `punctual-experiments --calibrate --out " << config.out_dir << " --seed " << config.seed
+     << " --calibrate-tasks " << config.calibrate_tasks << "` (" << f2(wall_s) << " s wall, " << f2(cpu_s)
+     << " s CPU of simulation). The correct-prediction rates play no part in it.\n\n"
+     << "1. **Base runs.** Each paper room (C1–C3) runs " << config.calibrate_tasks
+     << " tasks with the calibrated preset's fixed components on (slip, jitter, a per-robot factor of s.d. "
+     << preset.robot_speed_sd << ", a battery drift of " << preset.drift_per_h << "/h over " << preset.shift_h
+     << " h shifts) and the fitted ones off.\n"
+     << "2. **Surrogate.** For candidate sizes of the fitted components, each base task gets fresh draws of them "
+        "as the robot draws them (NoiseModel, DiffDrive): its outbound driving time is divided by task × leg factor, "
+        "its return by task × leg × payload factor, and a start delay, N(0, s.d.) cut at 0, is added to PT. Min, mean and "
+        "max are taken over blocks of 100 tasks (Table III's runs per configuration), averaged over "
+     << kBlocks << " blocks; every candidate sees the same draws.\n"
+     << "3. **Fit.** A grid over the sizes (start delay s.d. 0–3 s, task and leg factor s.d. 0–0.024, payload s.d. "
+        "0–0.024), then a finer grid around the best point, minimising the RMS of the spread residuals: "
+        "(mean − min) and (max − mean) of PT and TT against the paper's, 12 numbers. The means are left out: "
+        "they are the rooms' geometry and speeds (sized to the paper with the legacy noise), not noise.\n"
+     << "4. **Check.** The calibrated preset in `sim_fleet/src/Scenario.cpp` takes the fitted sizes; the "
+        "evaluation's `static-cal` runs then simulate them for real, and the report compares those runs with "
+        "Table III.\n\n";
+  md << "## Base runs\n\n| config | tasks | PT s.d. s | return leg s.d. s |\n|---|---:|---:|---:|\n";
+  for (std::size_t i = 0; i < jobs.size(); ++i) {
+    md << "| " << targets[i].config << " | " << bases[i].size() << " | " << f2(base_pt_sd[i]) << " | "
+       << f2(base_rt_sd[i]) << " |\n";
+  }
+  md << "\n## Fit with every component\n\n"
+     << "start_delay_sd_s " << f2(full.sizes.start_delay_sd_s) << ", task_speed_sd " << f4(full.sizes.task_speed_sd)
+     << ", leg_speed_sd " << f4(full.sizes.leg_speed_sd) << ", payload_sd " << f4(full.sizes.payload_sd)
+     << "; RMS of the spread residuals " << f2(full.rms_s) << " s (" << full.evaluated << " grid points).\n\n";
+  write_fit_table(md, full, targets);
+  md << "## Fit with the speed factors only (no start delay)\n\n"
+     << "task_speed_sd " << f4(speed_only.sizes.task_speed_sd) << ", leg_speed_sd " << f4(speed_only.sizes.leg_speed_sd)
+     << ", payload_sd " << f4(speed_only.sizes.payload_sd) << "; RMS " << f2(speed_only.rms_s)
+     << " s. A speed factor stretches the return leg (about 1.4 times the outbound one) at least as much as PT, so "
+        "TT's spread can never come close to PT's as it does in Table III; only a component of PT alone (the wait "
+        "before moving off) can give that.\n\n";
+  write_fit_table(md, speed_only, targets);
+  CalibrationFit preset_fit;
+  preset_fit.per_config = at_preset;
+  md << "## The preset as committed\n\n"
+     << "`calibrated`: start_delay_sd_s " << f2(preset.start_delay_sd_s) << ", task_speed_sd " << f4(preset.task_speed_sd)
+     << ", leg_speed_sd " << f4(preset.leg_speed_sd) << ", payload_sd " << f4(preset.payload_sd)
+     << " (the fit above, rounded); surrogate RMS " << f2(spread_rms(at_preset, targets)) << " s.\n\n";
+  write_fit_table(md, preset_fit, targets);
+  md.close();
+  std::ofstream csv(out / "calibration.csv");
+  csv << "fit,start_delay_sd_s,task_speed_sd,leg_speed_sd,payload_sd,rms_s\n"
+      << "full," << full.sizes.start_delay_sd_s << "," << full.sizes.task_speed_sd << "," << full.sizes.leg_speed_sd << ","
+      << full.sizes.payload_sd << "," << full.rms_s << "\n"
+      << "speed_only," << speed_only.sizes.start_delay_sd_s << "," << speed_only.sizes.task_speed_sd << ","
+      << speed_only.sizes.leg_speed_sd << "," << speed_only.sizes.payload_sd << "," << speed_only.rms_s << "\n"
+      << "preset," << preset.start_delay_sd_s << "," << preset.task_speed_sd << "," << preset.leg_speed_sd << ","
+      << preset.payload_sd << "," << spread_rms(at_preset, targets) << "\n";
+  log << "punctual-experiments --calibrate: fit start_delay_sd_s " << f2(full.sizes.start_delay_sd_s) << " task_speed_sd "
+      << f4(full.sizes.task_speed_sd) << " leg_speed_sd " << f4(full.sizes.leg_speed_sd) << " payload_sd "
+      << f4(full.sizes.payload_sd) << " (RMS " << f2(full.rms_s) << " s; speed factors only: RMS " << f2(speed_only.rms_s)
+      << " s); written to " << (out / "calibration.md").string() << "\n";
   return 0;
 }
 

@@ -72,7 +72,7 @@ const std::vector<Field>& fields() {
       PX_INT(moving_out), PX_INT(fixed_ret),   PX_INT(moving_ret), PX_STR(paper),
       PX_STR(off),        PX_STR(latest5),     PX_STR(all),        PX_STR(window),
       PX_STR(autoaux),    PX_STR(auto_choice), PX_OPT(p_miss, 4),  PX_STR(pmiss),
-      PX_OPT(p_miss_v, 4), PX_STR(pmissv),
+      PX_OPT(p_miss_v, 4), PX_STR(pmissv),  PX_STR(perrobot),
       PX_OPT(p_start, 4), PX_OPT(p_mid, 4),    PX_STR(early),      PX_OPT(warn_s, 2),
       PX_STR(limit),      PX_OPT(limit_p, 4),  PX_INT(limit_n),    PX_STR(engine_correct),
       PX_STR(missed),
@@ -104,7 +104,7 @@ std::vector<std::string> split(const std::string& line) {
 
 const std::vector<std::string>& predictor_columns() {
   static const std::vector<std::string> p = {"paper",   "off",   "latest5", "all", "window",
-                                             "autoaux", "pmiss", "pmissv",  "early", "limit"};
+                                             "autoaux", "pmiss", "pmissv",  "perrobot", "early", "limit"};
   return p;
 }
 
@@ -117,6 +117,7 @@ const VerdictText& verdict_of(const ExperimentRow& row, const std::string& name)
   if (name == "autoaux") return row.autoaux;
   if (name == "pmiss") return row.pmiss;
   if (name == "pmissv") return row.pmissv;
+  if (name == "perrobot") return row.perrobot;
   if (name == "early") return row.early;
   if (name == "limit") return row.limit;
   throw std::invalid_argument("unknown predictor '" + name + "'");

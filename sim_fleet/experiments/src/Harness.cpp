@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -21,6 +22,7 @@
 #include <punctual/core/Auxiliary.hpp>
 #include <punctual/core/Formula.hpp>
 #include <punctual/core/Predictors.hpp>
+#include <punctual/core/Statistics.hpp>
 #include <punctual/engine/PredictionEngine.hpp>
 #include <punctual/sim/Random.hpp>
 #include <punctual/sim/Scenario.hpp>
@@ -135,7 +137,8 @@ class ExperimentSource final : public sim::TaskSource {
   ExperimentSource(const JobSpec& job, const sim::Scenario& scenario, HistoryStore& store,
                    const MatchingRule& rule, std::uint64_t seed)
       : job_(job), scenario_(scenario), store_(store), rule_(rule),
-        rng_(sim::mix_seed(seed, sim::hash_name("experiment-deadlines"))) {
+        rng_(sim::mix_seed(seed, sim::hash_name("experiment-deadlines"))),
+        unit_rng_(sim::mix_seed(seed, sim::hash_name("experiment-fleet-robots"))) {
     for (const sim::RobotDef& r : scenario_.robots) {
       std::vector<const sim::RouteDef*> mine;
       for (const sim::RouteDef& route : scenario_.tasks.routes) {
@@ -204,6 +207,10 @@ class ExperimentSource final : public sim::TaskSource {
     order.home = route.home;
     order.goal = route.goal;
     order.deadline_s = deadline;
+    if (job_.fleet_robots > 0) {
+      order.unit = static_cast<int>(unit_rng_.index(job_.fleet_robots));
+      units_[order.task_id] = order.unit;
+    }
     phases_[order.task_id] = {phase, static_cast<int>(started_)};
     ++started_;
     return order;
@@ -245,6 +252,11 @@ class ExperimentSource final : public sim::TaskSource {
     auto it = phases_.find(task_id);
     return it == phases_.end() ? std::pair<std::string, int>{"learning", -1} : it->second;
   }
+  /// The fleet robot that runs a task (JobSpec::fleet_robots); -1: the scenario's robot.
+  int unit_of(const std::string& task_id) const {
+    auto it = units_.find(task_id);
+    return it == units_.end() ? -1 : it->second;
+  }
   /// Tasks the run is expected to have (an estimate while learning by history size).
   std::size_t expected() const {
     std::size_t n = job_.learn_until_history > 0 ? std::max(job_.learn_until_history, learning_started_)
@@ -270,6 +282,8 @@ class ExperimentSource final : public sim::TaskSource {
   HistoryStore& store_;
   MatchingRule rule_;
   sim::Rng rng_;
+  sim::Rng unit_rng_;
+  std::map<std::string, int> units_;
   PredictionEngine* engine_ = nullptr;
   sim::Simulation* sim_ = nullptr;
   bool hold_goal_events_ = false;
@@ -319,6 +333,7 @@ class ExperimentSink final : public AgentEventSink {
     r.trial = trial;
     r.task_id = e.task_id;
     r.robot = e.robot_id;
+    if (const int unit = source_.unit_of(e.task_id); unit >= 0) r.robot += "#" + std::to_string(unit);
     r.home = e.route.home.name;
     r.goal = e.route.goal.name;
     r.start_tod_s = scenario_.time_of_day(e.started_at_s - scenario_.start_epoch_s);
@@ -395,6 +410,17 @@ class ExperimentSink final : public AgentEventSink {
     r.fixed_ret = e.fixed_unknown_return;
     r.moving_ret = e.moving_unknown_return;
     if (e.end == EndReason::Completed) r.missed = e.total_time_s > r.dl_s ? "1" : "0";
+    if (e.end == EndReason::Completed && r.fixed_out + r.moving_out + r.fixed_ret + r.moving_ret == 0) {
+      // What the engine keeps in the main history (Bookkeeping::main_record), per robot.
+      RobotHistory& h = robot_history_[robot_key(r)];
+      h.pt.push_back(r.pt_s);
+      h.tt.push_back(r.tt_s);
+      const auto cap = static_cast<std::size_t>(std::max<std::int64_t>(1, job_.history_capacity));
+      while (h.pt.size() > cap) {
+        h.pt.pop_front();
+        h.tt.pop_front();
+      }
+    }
     if (outcome && outcome->has_correctness) {
       r.engine_correct = outcome->prediction_correct ? "1" : "0";
     }
@@ -445,6 +471,7 @@ class ExperimentSink final : public AgentEventSink {
     ExperimentRow row;
     RouteKey route;
     std::optional<RouteStatistics> start_stats;
+    std::optional<RouteStatistics> start_robot_stats;  ///< the robot's own records of the route
     /// The history as read at the start (prediction.history_read: task_start, as the
     /// service): each candidate criterion's correction and the automatic mechanism's choice.
     AuxiliaryCorrection start_latest5, start_all, start_window;
@@ -453,6 +480,26 @@ class ExperimentSink final : public AgentEventSink {
     bool at_goal = false;  ///< its GoalReached has come (row.cet_s is set)
     PaceReference pace;
   };
+
+  /// The per-robot history's own minimum: a robot of a fleet has a share of the route's
+  /// records, so it predicts from fewer (paper's min_history is for the whole route).
+  static constexpr std::size_t kMinRobotHistory = 10;
+
+  /// Main-history records of one robot on one route (the `perrobot` column).
+  struct RobotHistory {
+    std::deque<double> pt;
+    std::deque<double> tt;
+  };
+
+  static std::string robot_key(const ExperimentRow& r) { return r.home + "|" + r.goal + "|" + r.robot; }
+
+  std::optional<RouteStatistics> robot_statistics(const ExperimentRow& r) const {
+    auto it = robot_history_.find(robot_key(r));
+    if (it == robot_history_.end() || it->second.pt.empty()) return std::nullopt;
+    const std::vector<double> pt(it->second.pt.begin(), it->second.pt.end());
+    const std::vector<double> tt(it->second.tt.begin(), it->second.tt.end());
+    return compute_statistics(pt, tt, std::vector<double>(pt.size(), 0.0));
+  }
 
   static bool same_prediction(const Prediction& a, const Prediction& b) {
     // The slack is NaN (not known) for both when there is no history.
@@ -482,6 +529,7 @@ class ExperimentSink final : public AgentEventSink {
   /// Reads the history for a task as the service does at its start.
   void read_at_start(Open& o) {
     o.start_stats = store_.route_statistics(o.route, config_.matching);
+    o.start_robot_stats = robot_statistics(o.row);
     o.start_latest5 = correction_now(o.route, candidates_.latest5);
     o.start_all = correction_now(o.route, candidates_.all);
     o.start_window = correction_now(o.route, window_at(o.row.start_tod_s));
@@ -517,6 +565,11 @@ class ExperimentSink final : public AgentEventSink {
     r.all = verdict_text(with_correction(gs, stats, o.start_all, CriterionKind::All).verdict);
     r.window =
         verdict_text(with_correction(gs, stats, o.start_window, CriterionKind::TimeWindow).verdict);
+    if (o.start_robot_stats && o.start_robot_stats->count >= kMinRobotHistory) {
+      PredictionConfig own = config_.prediction;
+      own.min_history = kMinRobotHistory;
+      r.perrobot = verdict_text(predict(gs, o.start_robot_stats, own).verdict);
+    }
     const AuxiliaryCriterion& choice = o.start_choice;
     r.auto_choice = to_string(choice.kind);
     switch (choice.kind) {
@@ -629,6 +682,7 @@ class ExperimentSink final : public AgentEventSink {
   std::size_t service_predictions_ = 0;
   std::size_t service_agree_ = 0;
   std::map<std::string, Open> open_;
+  std::map<std::string, RobotHistory> robot_history_;
   std::vector<ExperimentRow> rows_;
   std::size_t branches_ = 0;
   std::size_t branch_failures_ = 0;
@@ -642,6 +696,17 @@ class ExperimentSink final : public AgentEventSink {
 sim::Scenario prepare_scenario(const JobSpec& job) {
   sim::Scenario s = sim::load_scenario(job.scenario);
   if (job.robots > 0 && job.robots < s.robots.size()) s.robots.resize(job.robots);
+  if (!job.noise_preset.empty()) {
+    const std::optional<sim::DriveNoise> preset = sim::noise_preset(job.noise_preset);
+    if (!preset) throw std::invalid_argument("job " + job.name + ": noise_preset: unknown preset '" + job.noise_preset + "'");
+    for (sim::RobotDef& r : s.robots) r.noise = *preset;
+  }
+  if (job.noise) {
+    for (sim::RobotDef& r : s.robots) r.noise = *job.noise;
+  }
+  if (job.fleet_robots > 0 && s.robots.size() != 1) {
+    throw std::invalid_argument("job " + job.name + ": fleet_robots: needs a scenario with one robot");
+  }
   if (job.start_time_of_day_s >= 0.0) {
     // Move the clock to the same day at the requested local time.
     const double tod = s.time_of_day(0.0);

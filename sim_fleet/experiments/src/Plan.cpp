@@ -17,6 +17,16 @@ AuxiliarySetting latest_five() {
   return s;
 }
 
+/// The same job under the calibrated drive noise: experiment and name get "-cal".
+JobSpec calibrated(JobSpec j, std::size_t limit_branches) {
+  const std::string suffix = "-cal";
+  j.experiment += suffix;
+  j.name = j.name.rfind("static-", 0) == 0 ? "static-cal-" + j.name.substr(7) : j.name + suffix;
+  j.noise_preset = "calibrated";
+  j.limit_branches = limit_branches;
+  return j;
+}
+
 std::string short_config(const std::string& scenario) {
   return scenario.rfind("paper_", 0) == 0 ? scenario.substr(6) : scenario;
 }
@@ -49,6 +59,10 @@ void validate_job(const JobSpec& j) {
   if (!(j.early_risk_level > 0.0 && j.early_risk_level < 1.0)) {
     throw std::invalid_argument(where + "early_risk_level: must be in (0, 1)");
   }
+  if (!j.noise_preset.empty() && !sim::noise_preset(j.noise_preset)) {
+    throw std::invalid_argument(where + "noise_preset: unknown preset '" + j.noise_preset + "'");
+  }
+  if (j.fleet_robots > 1000) throw std::invalid_argument(where + "fleet_robots: must be <= 1000");
   if (j.run_for_s > 0.0 && j.limit_branches > 0) {
     throw std::invalid_argument(where + "limit_branches: not supported for time-based (fleet) runs");
   }
@@ -74,6 +88,10 @@ PlanSizes quick_sizes() {
   s.warehouse_run_s = 2700.0;
   s.limit_branches = 5;
   s.static_limit_branches = 5;
+  s.calibrated_limit_branches = 0;
+  s.shared_route_robots = 3;
+  s.shared_route_learning = 15;
+  s.shared_route_predictions = 12;
   return s;
 }
 
@@ -101,6 +119,8 @@ std::vector<JobSpec> make_plan(const PlanSizes& sizes, std::uint64_t seed) {
     j.start_time_of_day_s = sizes.warehouse_start_tod_s;
     j.deadline_offset_min_s = wh.tasks.deadline.offset_min_s;
     j.deadline_offset_max_s = wh.tasks.deadline.offset_max_s;
+    // Robots with distinct persistent factors, so that per-robot learning is measurable.
+    j.noise_preset = "calibrated";
     jobs.push_back(seeded(j));
   }
   // Return-leg obstacles: off, then the auxiliary mechanism with the latest 5.
@@ -125,6 +145,7 @@ std::vector<JobSpec> make_plan(const PlanSizes& sizes, std::uint64_t seed) {
     j.clear_return_obstacles = true;
     j.limit_branches = sizes.limit_branches;
     jobs.push_back(seeded(j));
+    jobs.push_back(seeded(calibrated(j, sizes.calibrated_limit_branches)));
   }
   // The real environment (paper V-B).
   {
@@ -144,8 +165,9 @@ std::vector<JobSpec> make_plan(const PlanSizes& sizes, std::uint64_t seed) {
     }
     j.limit_branches = sizes.limit_branches;
     jobs.push_back(seeded(j));
+    jobs.push_back(seeded(calibrated(j, sizes.calibrated_limit_branches)));
   }
-  // The static environment (paper V-A), largest histories first.
+  // The static environment (paper V-A), largest histories first, under both presets.
   std::vector<std::size_t> order = sizes.static_sizes;
   std::sort(order.rbegin(), order.rend());
   for (std::size_t size : order) {
@@ -161,7 +183,24 @@ std::vector<JobSpec> make_plan(const PlanSizes& sizes, std::uint64_t seed) {
       j.phases = {{"predict", sizes.static_predictions, std::nullopt}};
       j.limit_branches = size == order.front() ? sizes.static_limit_branches : 0;
       jobs.push_back(seeded(j));
+      jobs.push_back(seeded(calibrated(j, j.limit_branches)));
     }
+  }
+  // One route shared by a fleet of calibrated robots (distinct persistent factors), the
+  // paper's protocol otherwise (DL = TAT): the fleet-shared history against the per-robot one.
+  {
+    JobSpec j;
+    j.name = "shared-route";
+    j.experiment = "shared-route";
+    j.config = "paper_c1";
+    j.scenario = "paper_c1";
+    j.history_capacity = static_cast<std::int64_t>(sizes.shared_route_learning);
+    j.min_history = sizes.shared_route_learning;
+    j.learn_until_history = sizes.shared_route_learning;
+    j.phases = {{"predict", sizes.shared_route_predictions, std::nullopt}};
+    j.noise_preset = "calibrated";
+    j.fleet_robots = sizes.shared_route_robots;
+    jobs.push_back(seeded(j));
   }
   for (const JobSpec& j : jobs) validate_job(j);
   return jobs;

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <optional>
 #include <ostream>
@@ -14,6 +15,7 @@
 #include <stdexcept>
 
 #include <punctual/core/Evaluation.hpp>
+#include <punctual/sim/Random.hpp>
 
 namespace punctual::experiments {
 namespace {
@@ -225,6 +227,101 @@ double stddev(const std::vector<double>& v) {
   return std::sqrt(s / static_cast<double>(v.size() - 1));
 }
 
+/// What the paper's climb with history size would need, measured on our calibrated runs:
+/// the formula (DL = TAT, no obstacle: MEET iff PT ≤ PAT; met iff TT ≤ TAT) on histories
+/// resampled from each room's own clean tasks at the largest size, with every record's
+/// deviation from the room's mean scaled by k (k = 1: the runs as simulated).
+void write_climb(std::ostream& md, const std::vector<ExperimentRow>& rows, const std::vector<std::string>& configs,
+                 const std::vector<std::string>& sizes, std::uint64_t seed) {
+  if (sizes.empty()) return;
+  const std::string top = sizes.back();
+  const std::vector<double> ks = {1.0, 2.0, 4.0, 8.0, 16.0};
+  constexpr int kTrials = 1500;
+  sim::Rng rng(sim::mix_seed(seed, sim::hash_name("climb")));
+  // rate[k][size] pooled over the rooms
+  std::vector<std::vector<std::pair<std::size_t, std::size_t>>> hits(ks.size(), std::vector<std::pair<std::size_t, std::size_t>>(sizes.size()));
+  std::size_t pooled = 0;
+  for (const std::string& c : configs) {
+    std::vector<double> pt, tt;
+    for (const ExperimentRow& r : rows) {
+      if (r.experiment == "static-cal" && r.config == c && r.size == top && r.end == "completed" &&
+          r.fixed_out + r.fixed_ret + r.moving_out + r.moving_ret == 0) {
+        pt.push_back(r.pt_s);
+        tt.push_back(r.tt_s);
+      }
+    }
+    if (pt.size() < 3) continue;
+    pooled += pt.size();
+    const double mpt = min_mean_max(pt).mean, mtt = min_mean_max(tt).mean;
+    for (std::size_t ki = 0; ki < ks.size(); ++ki) {
+      for (std::size_t si = 0; si < sizes.size(); ++si) {
+        const std::size_t n = static_cast<std::size_t>(std::stol(sizes[si]));
+        for (int t = 0; t < kTrials; ++t) {
+          const std::size_t j = rng.index(pt.size());
+          double spt = 0.0, stt = 0.0;
+          for (std::size_t i = 0; i < n; ++i) {
+            std::size_t o = rng.index(pt.size() - 1);
+            if (o >= j) ++o;  // never the task itself
+            spt += mpt + ks[ki] * (pt[o] - mpt);
+            stt += mtt + ks[ki] * (tt[o] - mtt);
+          }
+          const bool meet_said = pt[j] <= spt / static_cast<double>(n);
+          const bool met = tt[j] <= stt / static_cast<double>(n);
+          ++hits[ki][si].first;
+          if (meet_said == met) ++hits[ki][si].second;
+        }
+      }
+    }
+  }
+  if (pooled == 0) return;
+  md << "#### What the climb with history size would need\n\n"
+     << "Measured on the calibrated runs themselves: the formula with DL = TAT on histories resampled from each room's "
+        "own " << pooled << " clean tasks at size " << top << " (a random task, and n other tasks as its history), with "
+        "every history record's deviation from the room's mean multiplied by k. k = 1 is the robot as simulated "
+        "(it should give the rates above); a larger k stands for history records that spread more than the runs "
+        "being predicted. " << kTrials << " draws per room, size and k, pooled over C1–C3.\n\n";
+  md << "| history records' spread |";
+  for (const std::string& sz : sizes) md << " " << sz << " |";
+  md << " rise from " << sizes.front() << " to " << top << " |\n|---|";
+  for (std::size_t i = 0; i <= sizes.size(); ++i) md << "---:|";
+  md << "\n";
+  std::size_t best = 0;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (std::size_t ki = 0; ki < ks.size(); ++ki) {
+    md << "| k = " << fixed(ks[ki], 0) << " |";
+    double d = 0.0;
+    bool any = false;
+    for (std::size_t si = 0; si < sizes.size(); ++si) {
+      const auto [n, ok] = hits[ki][si];
+      const double r = static_cast<double>(ok) / static_cast<double>(n);
+      md << " " << pct(r) << " |";
+      if (paper_static_mid(sizes[si]) >= 0.0) {
+        d += std::pow(100.0 * r - paper_static_mid(sizes[si]), 2);
+        any = true;
+      }
+    }
+    const double first = static_cast<double>(hits[ki].front().second) / static_cast<double>(hits[ki].front().first);
+    const double last = static_cast<double>(hits[ki].back().second) / static_cast<double>(hits[ki].back().first);
+    md << " " << (last >= first ? "+" : "") << fixed(100.0 * (last - first), 1) << " points |\n";
+    if (any && d < best_d) {
+      best_d = d;
+      best = ki;
+    }
+  }
+  md << "| paper (C1–C3) |";
+  for (const std::string& sz : sizes) md << " " << (paper_static(sz).empty() ? "—" : paper_static(sz)) << " |";
+  md << " about +33 points |\n\n";
+  if (std::isfinite(best_d)) {
+    md << "Closest to the paper's curve (midpoints of its ranges): k = " << fixed(ks[best], 0)
+       << ". A climb like the paper's needs the error of PAT and TAT at 50 records to be comparable with the legs' own "
+          "spread, i.e. history records that spread about " << fixed(ks[best], 0)
+       << " times as much as the runs being predicted (for example learning runs made under other conditions, or "
+          "rare very long runs in the history), while the runs being predicted keep TT's spread close to PT's as in "
+          "Table III. Neither preset has that: every record of a route is drawn like the task being predicted, so "
+          "PAT and TAT are already precise at 50 records.\n\n";
+  }
+}
+
 // ---- plots ------------------------------------------------------------------------------
 
 bool have_gnuplot() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
@@ -411,7 +508,11 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
     return std::any_of(rows.begin(), rows.end(), [experiment](const ExperimentRow& r) { return r.experiment == experiment; });
   };
   const bool have_static = ran("static") && !sizes.empty() && !configs.empty();
+  const bool have_static_cal = ran("static-cal") && !sizes.empty() && !configs.empty();
   const bool have_corridor = ran("corridor");
+  const bool have_corridor_cal = ran("corridor-cal");
+  const bool have_aux_cal = ran("aux-return-cal");
+  const bool have_shared = ran("shared-route");
   const bool have_aux = ran("aux-return");
   const bool have_warehouse = ran("warehouse");
   const bool have_rows = !rows.empty();
@@ -465,105 +566,164 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
     sel.push_back({"corridor", "corridor", "all", "predict", "limit", ""});
     sel.push_back({"aux-return", "corridor_return", "all", "B", "paper", "a few wrong (forced)"});
     sel.push_back({"aux-return", "corridor_return", "all", "C", "paper", "correct again"});
+    for (const std::string& s : sizes) sel.push_back({"static-cal", "all", s, "predict", "paper", paper_static(s)});
+    sel.push_back({"static", "all", top_size, "predict", "limit", ""});
+    sel.push_back({"static-cal", "all", top_size, "predict", "limit", ""});
+    sel.push_back({"corridor-cal", "corridor", "all", "predict", "paper", "> 90 %"});
+    sel.push_back({"aux-return-cal", "corridor_return", "all", "B", "paper", "a few wrong (forced)"});
+    sel.push_back({"aux-return-cal", "corridor_return", "all", "C", "paper", "correct again"});
     sel.push_back({"warehouse", "warehouse", "all", "peak", "window", ""});
     sel.push_back({"warehouse", "warehouse", "all", "peak", "off", ""});
+    sel.push_back({"shared-route", "paper_c1", "all", "predict", "paper", ""});
+    sel.push_back({"shared-route", "paper_c1", "all", "predict", "perrobot", ""});
     write_rate_table(md, rows, sel);
   }
+  md << "Experiments ending in `-cal` ran under the calibrated drive noise, the others under the legacy one; the "
+        "warehouse and the shared route run calibrated robots only (they need distinct persistent factors).\n\n";
 
   // ---- V-A ----
-  md << "## V-A: static environment\n\n";
-  md << "Per configuration and history size: learning mode until the history holds that many records (the "
-        "history's capacity is that size, so the oldest record is replaced), then prediction mode with "
-        "DL = the TAT read from the history right before each task. Correct prediction rate of the paper's "
-        "formula (engine), with its 95 % interval:\n\n";
-  md << "| configuration |";
-  for (const std::string& s : sizes) md << " " << s << " |";
-  md << "\n|---|";
-  for (std::size_t i = 0; i < sizes.size(); ++i) md << "---|";
-  md << "\n";
-  for (const std::string& c : configs) {
-    md << "| " << c << " |";
-    for (const std::string& s : sizes) {
-      const RateCell cell = rate_of(rows, "static", c, s, "predict", "paper");
-      md << " " << format_rate(cell.correct, cell.judged) << " "
-         << (cell.judged ? interval_text(wilson_interval(cell.correct, cell.judged)) : "") << " |";
-    }
-    md << "\n";
-  }
-  md << "| paper (C1–C3) |";
-  for (const std::string& s : sizes) md << " " << (paper_static(s).empty() ? "—" : paper_static(s)) << " |";
-  md << "\n\n" << picture(have_static, "Fig. 5", "fig5_static_rate_per_config.png")
-     << picture(have_static, "Fig. 6", "fig6_rate_vs_history.png");
-
-  // Table III
-  md << "### Table III: execution times at history size " << top_size << "\n\n";
-  md << "Over the prediction-mode tasks (seconds; the paper's figures beside ours).\n\n";
-  md << "| config | time | ours min | ours mean | ours max | paper min | paper mean | paper max |\n|---|---|---:|---:|---:|---:|---:|---:|\n";
   const std::map<std::string, std::vector<double>> paper3 = {
       {"paper_c1", {40.97, 42.56, 45.12, 99.95, 102.24, 104.73}},
       {"paper_c2", {41.22, 44.23, 45.78, 102.23, 104.32, 106.23}},
       {"paper_c3", {43.83, 46.33, 48.56, 105.34, 108.77, 110.97}}};
-  for (const std::string& c : configs) {
-    std::vector<double> pt, tt;
-    for (const ExperimentRow& r : rows) {
-      if (selects(r, "static", c, top_size, "predict") && r.end == "completed") {
-        pt.push_back(r.pt_s);
-        tt.push_back(r.tt_s);
-      }
-    }
-    const auto p = paper3.count(c) ? paper3.at(c) : std::vector<double>(6, std::nan(""));
-    const MinMeanMax a = min_mean_max(pt), b = min_mean_max(tt);
-    md << "| " << c << " | PT | " << fixed(a.min, 2) << " | " << fixed(a.mean, 2) << " | " << fixed(a.max, 2) << " | "
-       << fixed(p[0], 2) << " | " << fixed(p[1], 2) << " | " << fixed(p[2], 2) << " |\n";
-    md << "| " << c << " | TT | " << fixed(b.min, 2) << " | " << fixed(b.mean, 2) << " | " << fixed(b.max, 2) << " | "
-       << fixed(p[3], 2) << " | " << fixed(p[4], 2) << " | " << fixed(p[5], 2) << " |\n";
-  }
-  md << "\n";
-
-  // Why the size does (not) matter: the measured spread and correlation of the legs.
-  {
-    // Centred per configuration and size, so that the rooms' different means do not show up
-    // as a correlation.
+  // Spread of the legs and their correlation over the clean static tasks of an experiment,
+  // each centred on its run's mean (so that the rooms' different means do not show up as a
+  // correlation).
+  struct LegSpread {
+    std::size_t n = 0;
+    double pt_sd = 0.0, rt_sd = 0.0, tt_sd = 0.0, corr = 0.0;
+  };
+  auto leg_spread = [&rows](const std::string& experiment) {
     std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> groups;
     for (const ExperimentRow& r : rows) {
-      if (r.experiment == "static" && r.end == "completed" && r.fixed_out + r.fixed_ret + r.moving_out + r.moving_ret == 0) {
+      if (r.experiment == experiment && r.end == "completed" && r.fixed_out + r.fixed_ret + r.moving_out + r.moving_ret == 0) {
         auto& g = groups[r.config + "/" + r.size];
         g.first.push_back(r.pt_s);
         g.second.push_back(r.tt_s - r.pt_s);
       }
     }
-    std::vector<double> pt, rt;
+    std::vector<double> pt, rt, tt;
     for (auto& [key, g] : groups) {
       const double mp = min_mean_max(g.first).mean, mr = min_mean_max(g.second).mean;
       for (std::size_t i = 0; i < g.first.size(); ++i) {
         pt.push_back(g.first[i] - mp);
         rt.push_back(g.second[i] - mr);
+        tt.push_back(pt.back() + rt.back());
       }
     }
-    md << "Every static task met no unknown obstacle, so (3) applies and, with DL = TAT, the formula says MEET "
-          "exactly when CET = PT ≤ PAT, while the task meets its deadline when TT ≤ TAT. The verdict is right "
-          "when the outbound and the return leg are on the same side of their means. Measured over the "
-       << pt.size() << " clean static tasks (each centred on its run's mean): s.d. of PT " << fixed(stddev(pt), 2)
-       << " s, of the return leg " << fixed(stddev(rt), 2) << " s, correlation of PT and the return leg "
-       << fixed(correlation(pt, rt), 2)
-       << ". The error of PAT and TAT from n records is about s.d./√n (" << fixed(stddev(pt) / std::sqrt(50.0), 2)
-       << " s for PT at n = 50): a larger history barely moves the verdict, so the rate depends on how strongly "
-          "the two legs co-vary, not on the history size. The limit column below is the best any predictor "
+    return LegSpread{pt.size(), stddev(pt), stddev(rt), stddev(tt), correlation(pt, rt)};
+  };
+  auto write_va = [&](const std::string& experiment) {
+    const bool cal = experiment == "static-cal";
+    md << "Per configuration and history size: learning mode until the history holds that many records (the "
+          "history's capacity is that size, so the oldest record is replaced), then prediction mode with "
+          "DL = the TAT read from the history right before each task. Correct prediction rate of the paper's "
+          "formula (engine), with its 95 % interval:\n\n";
+    md << "| configuration" << (cal ? " (" + experiment + ")" : std::string()) << " |";
+    for (const std::string& s : sizes) md << " " << s << " |";
+    md << "\n|---|";
+    for (std::size_t i = 0; i < sizes.size(); ++i) md << "---|";
+    md << "\n";
+    for (const std::string& c : configs) {
+      md << "| " << c << " |";
+      for (const std::string& s : sizes) {
+        const RateCell cell = rate_of(rows, experiment, c, s, "predict", "paper");
+        md << " " << format_rate(cell.correct, cell.judged) << " "
+           << (cell.judged ? interval_text(wilson_interval(cell.correct, cell.judged)) : "") << " |";
+      }
+      md << "\n";
+    }
+    md << "| paper (C1–C3) |";
+    for (const std::string& s : sizes) md << " " << (paper_static(s).empty() ? "—" : paper_static(s)) << " |";
+    md << "\n\n";
+
+    // Table III
+    md << "### " << (cal ? "Calibration: the calibrated robot against Table III" : "Table III: execution times at history size " + top_size)
+       << "\n\n";
+    if (cal) {
+      md << "The calibrated preset's sizes were fitted to the spreads of Table III (mean − min and max − mean of PT "
+            "and TT, per configuration) by `punctual-experiments --calibrate`, without the correct-prediction "
+            "rates: the procedure, the fit and its residuals are in [calibration.md](calibration.md). Below, what "
+            "the simulation then does with them: the prediction-mode tasks at history size " << top_size
+         << " (seconds). Δ = ours − paper.\n\n";
+    } else {
+      md << "Over the prediction-mode tasks (seconds; the paper's figures beside ours).\n\n";
+    }
+    md << "| config | time | ours min | ours mean | ours max | paper min | paper mean | paper max |"
+       << (cal ? " Δ min | Δ mean | Δ max | Δ spread |" : "") << "\n|---|---|---:|---:|---:|---:|---:|---:|"
+       << (cal ? "---:|---:|---:|---:|" : "") << "\n";
+    double sq = 0.0;
+    std::size_t nsq = 0;
+    for (const std::string& c : configs) {
+      std::vector<double> pt, tt;
+      for (const ExperimentRow& r : rows) {
+        if (selects(r, experiment, c, top_size, "predict") && r.end == "completed") {
+          pt.push_back(r.pt_s);
+          tt.push_back(r.tt_s);
+        }
+      }
+      const auto p = paper3.count(c) ? paper3.at(c) : std::vector<double>(6, std::nan(""));
+      const MinMeanMax a = min_mean_max(pt), b = min_mean_max(tt);
+      auto line = [&](const char* what, const MinMeanMax& o, double pmin, double pmean, double pmax) {
+        md << "| " << c << " | " << what << " | " << fixed(o.min, 2) << " | " << fixed(o.mean, 2) << " | " << fixed(o.max, 2)
+           << " | " << fixed(pmin, 2) << " | " << fixed(pmean, 2) << " | " << fixed(pmax, 2) << " |";
+        if (cal) {
+          const double lo = (o.mean - o.min) - (pmean - pmin), hi = (o.max - o.mean) - (pmax - pmean);
+          sq += lo * lo + hi * hi;
+          nsq += 2;
+          md << " " << fixed(o.min - pmin, 2) << " | " << fixed(o.mean - pmean, 2) << " | " << fixed(o.max - pmax, 2) << " | "
+             << fixed((o.max - o.min) - (pmax - pmin), 2) << " |";
+        }
+        md << "\n";
+      };
+      line("PT", a, p[0], p[1], p[2]);
+      line("TT", b, p[3], p[4], p[5]);
+    }
+    md << "\n";
+    if (cal && nsq > 0) {
+      md << "RMS of the spread residuals (mean − min, max − mean) over the " << nsq << " numbers: "
+         << fixed(std::sqrt(sq / static_cast<double>(nsq)), 2)
+         << " s. The means are the rooms' geometry and speeds plus the start delay's mean (the fit leaves them out).\n\n";
+    }
+
+    const LegSpread ls = leg_spread(experiment);
+    if (!cal) {
+      md << "Every static task met no unknown obstacle, so (3) applies and, with DL = TAT, the formula says MEET "
+            "exactly when CET = PT ≤ PAT, while the task meets its deadline when TT ≤ TAT. The verdict is right "
+            "when the outbound and the return leg are on the same side of their means. ";
+    }
+    md << "Measured over the " << ls.n << " clean " << experiment << " tasks (each centred on its run's mean): s.d. of PT "
+       << fixed(ls.pt_sd, 2) << " s, of the return leg " << fixed(ls.rt_sd, 2) << " s, of TT " << fixed(ls.tt_sd, 2)
+       << " s, correlation of PT and the return leg " << fixed(ls.corr, 2)
+       << ". The error of PAT and TAT from n records is about s.d./√n (" << fixed(ls.pt_sd / std::sqrt(50.0), 2)
+       << " s for PT at n = 50): a larger history barely moves the verdict, so the rate depends on how much of TT's "
+          "spread PT already shows, not on the history size. The limit column below is the best any predictor "
           "could reach given the state at the goal.\n\n";
-  }
-  {
     std::vector<Selection> sel;
     for (const std::string& c : configs) {
       for (const std::string& s : sizes) {
         for (const std::string& p : goal_predictors) {
-          sel.push_back({"static", c, s, "predict", p, p == "paper" ? paper_static(s) : ""});
+          sel.push_back({experiment, c, s, "predict", p, p == "paper" ? paper_static(s) : ""});
         }
       }
     }
     for (const std::string& s : sizes) {
-      for (const std::string& p : goal_predictors) sel.push_back({"static", "all", s, "predict", p, p == "paper" ? paper_static(s) : ""});
+      for (const std::string& p : goal_predictors) sel.push_back({experiment, "all", s, "predict", p, p == "paper" ? paper_static(s) : ""});
     }
     write_rate_table(md, rows, sel);
+  };
+  md << "## V-A: static environment\n\n";
+  md << "Under two drive-noise presets (sim_fleet/README.md, \"Drive noise\"): **legacy** (each leg draws its own "
+        "speed factor; slip and jitter), the robot this report had before, and **calibrated** (the components "
+        "fitted to the paper's Table III). Both run the same rooms, sizes and protocol.\n\n";
+  md << "### V-A under the legacy preset\n\n";
+  write_va("static");
+  md << picture(have_static, "Fig. 5", "fig5_static_rate_per_config.png")
+     << picture(have_static, "Fig. 6", "fig6_rate_vs_history.png");
+  if (have_static_cal) {
+    md << "### V-A under the calibrated preset\n\n";
+    write_va("static-cal");
+    write_climb(md, rows, configs, sizes, info.seed);
   }
 
   // ---- V-B ----
@@ -623,6 +783,26 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
     for (auto& [ph, m] : dif) md << "| " << ph << " | " << m["more"] << " | " << m["same"] << " | " << m["fewer"] << " |\n";
     md << "\n" << picture(have_aux, "aux", "aux_phases.png");
   }
+  if (have_corridor_cal || have_aux_cal) {
+    md << "### V-B and IV under the calibrated preset\n\n"
+       << "The corridor and the return-leg obstacles again, same protocol and sizes, the robot driving with the "
+          "calibrated noise (no re-simulation limit for these two: it is the costliest part of the evaluation and "
+          "the legacy runs above have it).\n\n";
+    std::vector<Selection> sel;
+    for (const std::string& p : predictor_columns()) {
+      if (p != "limit") sel.push_back({"corridor-cal", "corridor", "all", "predict", p, p == "paper" ? "> 90 %" : ""});
+    }
+    for (const char* ph : {"A", "B", "C", "B+C"}) {
+      for (const std::string& p : aux_predictors) {
+        if (p == "limit") continue;
+        std::string paper;
+        if (p == "paper" && std::string(ph) == "B") paper = "a few wrong (forced)";
+        if (p == "paper" && std::string(ph) == "C") paper = "correct again";
+        sel.push_back({"aux-return-cal", "corridor_return", "all", ph, p, paper});
+      }
+    }
+    write_rate_table(md, rows, sel);
+  }
   md << "### Time-window criterion in the warehouse\n\n";
   md << "The warehouse scenario (its racks, pickers, forklift, pallets and boxes redrawn every 10–15 min, "
         "more of them in the 10:00–12:00 and 14:00–16:00 peaks and fewer over lunch), each robot on one route "
@@ -632,7 +812,7 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
   {
     std::vector<Selection> sel;
     for (const char* sub : {"peak", "normal", "quiet", "all"}) {
-      for (const char* p : {"off", "latest5", "all", "window", "autoaux", "pmiss", "pmissv", "early"}) {
+      for (const char* p : {"off", "latest5", "all", "window", "autoaux", "pmiss", "pmissv", "perrobot", "early"}) {
         sel.push_back({"warehouse", "warehouse", "all", sub, p, ""});
       }
     }
@@ -649,6 +829,47 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
       md << "| " << e << " | " << m["none"] << " | " << m["latest_n"] << " | " << m["all"] << " | " << m["time_window"] << " |\n";
     }
     md << "\n";
+  }
+
+  // ---- fleet: shared against per-robot history ----
+  md << "## A fleet on one route: fleet-shared against per-robot history\n\n";
+  {
+    std::map<std::string, std::size_t> per_robot;
+    for (const ExperimentRow& r : rows) {
+      if (r.experiment == "shared-route" && r.phase != "learning") per_robot[r.robot]++;
+    }
+    md << "The paper has one robot; a fleet shares a route's history between robots that are not alike. "
+          "`perrobot` keys the history by robot as well as by route (the formula, no auxiliary mechanism, once "
+          "the robot has " << 10 << " records of the route); `paper` and `off` use the route's history of the whole "
+          "fleet.\n\n"
+       << "- **Shared route** (`shared-route`): the calibrated robot in paper_c1 as a fleet of " << per_robot.size()
+       << " robots, each with its own persistent factor (s.d. " << fixed(sim::noise_preset("calibrated")->robot_speed_sd, 3)
+       << "), one of them drawn at random for each task; the paper's protocol otherwise (learning until the route's "
+          "history is full, then DL = TAT).\n"
+          "- **Warehouse**: each robot has its own dock and route, so the route's history is already that robot's: "
+          "`perrobot` equals `off` there by construction (a check, not a finding).\n\n";
+    std::vector<Selection> sel;
+    for (const char* p : {"paper", "off", "perrobot", "pmiss", "early"}) sel.push_back({"shared-route", "paper_c1", "all", "predict", p, ""});
+    for (const char* p : {"off", "perrobot"}) sel.push_back({"warehouse", "warehouse", "all", "all", p, ""});
+    write_rate_table(md, rows, sel);
+    if (have_shared) {
+      // Why: the robots' own mean times against the fleet's.
+      std::map<std::string, std::vector<double>> tt_of;
+      std::vector<double> all_tt;
+      for (const ExperimentRow& r : rows) {
+        if (r.experiment == "shared-route" && r.end == "completed") {
+          tt_of[r.robot].push_back(r.tt_s);
+          all_tt.push_back(r.tt_s);
+        }
+      }
+      md << "| robot | tasks | mean TT s | against the fleet's mean s |\n|---|---:|---:|---:|\n";
+      const double m = min_mean_max(all_tt).mean;
+      for (const auto& [robot, v] : tt_of) {
+        md << "| " << robot << " | " << v.size() << " | " << fixed(min_mean_max(v).mean, 2) << " | "
+           << (min_mean_max(v).mean >= m ? "+" : "") << fixed(min_mean_max(v).mean - m, 2) << " |\n";
+      }
+      md << "\n";
+    }
   }
 
   // ---- beyond: probabilities and early warning ----
@@ -718,7 +939,7 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
     const fs::path dat = dir / "plots" / "lead.dat";
     std::ofstream f(dat);
     std::vector<double> all_paper, all_early;
-    for (const char* e : {"static", "corridor", "aux-return", "warehouse"}) {
+    for (const char* e : {"static", "static-cal", "corridor", "corridor-cal", "aux-return", "aux-return-cal", "warehouse", "shared-route"}) {
       std::size_t misses = 0, before_goal = 0;
       std::vector<double> lp, le, gain;
       for (const ExperimentRow& r : rows) {
@@ -753,7 +974,7 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
           "max(p, 1 − p) over the children's miss share p, is what the best verdict scores on average.\n\n"
        << "| experiment | tasks | limit rate | limit expected rate | paper on the same tasks | pmiss on the same tasks |\n"
        << "|---|---:|---:|---:|---:|---:|\n";
-    for (const char* e : {"static", "corridor", "aux-return"}) {
+    for (const char* e : {"static", "static-cal", "corridor", "aux-return"}) {
       std::size_t n = 0, lim = 0, pap = 0, pm = 0;
       double expected = 0.0;
       for (const ExperimentRow& r : rows) {
@@ -777,8 +998,18 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
     for (const std::string& p : predictor_columns()) sel.push_back({"static", "all", "all", "predict", p, ""});
     for (const std::string& p : predictor_columns()) sel.push_back({"corridor", "corridor", "all", "predict", p, ""});
     for (const std::string& p : predictor_columns()) sel.push_back({"aux-return", "corridor_return", "all", "all", p, ""});
+    for (const std::string& p : predictor_columns()) sel.push_back({"static-cal", "all", "all", "predict", p, ""});
+    for (const std::string& p : predictor_columns()) {
+      if (p != "limit") sel.push_back({"corridor-cal", "corridor", "all", "predict", p, ""});
+    }
+    for (const std::string& p : predictor_columns()) {
+      if (p != "limit") sel.push_back({"aux-return-cal", "corridor_return", "all", "all", p, ""});
+    }
     for (const std::string& p : predictor_columns()) {
       if (p != "limit") sel.push_back({"warehouse", "warehouse", "all", "all", p, ""});
+    }
+    for (const std::string& p : predictor_columns()) {
+      if (p != "limit") sel.push_back({"shared-route", "paper_c1", "all", "predict", p, ""});
     }
     write_rate_table(md, rows, sel);
   }
@@ -798,25 +1029,36 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
       return "not distinguishable from";
     };
     if (!sizes.empty()) {
-      const RateCell lo = rate("static", "all", sizes.front(), "predict", "paper");
-      const RateCell hi = rate("static", "all", sizes.back(), "predict", "paper");
-      const RateCell lim = rate("static", "all", sizes.back(), "predict", "limit");
-      md << "- **Static rate against history size.** The paper's rate climbs from 52–62 % (50 records) to above 90 % "
-            "(1000). Ours, pooled over C1–C3: " << format_rate(lo.correct, lo.judged) << " at " << sizes.front()
-         << " and " << format_rate(hi.correct, hi.judged) << " at " << sizes.back() << ": the rate at the largest size is "
-         << compare(hi, lo) << " the rate at the smallest (95 % intervals). The best possible verdict (the limit, at " << sizes.back()
-         << ") scores " << format_rate(lim.correct, lim.judged)
-         << ", so the formula is close to what any predictor could do on these runs. With DL = TAT the question "
-            "at the goal is only whether the return leg will be faster or slower than its mean. Part of the return "
-            "leg's spread follows the outbound leg (the correlation above), the rest is drawn anew after the goal "
-            "(each leg's speed factor, the wheel slip): that part makes roughly one verdict in four a coin toss, "
-            "whatever the history size. More records only sharpen PAT and TAT, whose error at 50 records is already "
-            "a small fraction of the legs' spread. The paper's rise with history size would need a return leg that "
-            "the state at the goal predicts more and more precisely as the averages converge; the paper does not "
-            "report the spread of its times, so we cannot tell where its gain came from. We report what our runs "
-            "measure.\n";
+      auto climb = [&](const std::string& e) {
+        const RateCell lo = rate(e, "all", sizes.front(), "predict", "paper");
+        const RateCell hi = rate(e, "all", sizes.back(), "predict", "paper");
+        const RateCell lim = rate(e, "all", sizes.back(), "predict", "limit");
+        std::ostringstream o;
+        o << format_rate(lo.correct, lo.judged) << " at " << sizes.front() << " and " << format_rate(hi.correct, hi.judged)
+          << " at " << sizes.back() << " (" << compare(hi, lo) << " the smallest size's, 95 % intervals), limit at "
+          << sizes.back() << " " << format_rate(lim.correct, lim.judged);
+        return o.str();
+      };
+      const LegSpread legacy = leg_spread("static");
+      md << "- **Static rate against history size (Fig. 6).** The paper's rate climbs from 52–62 % (50 records) to "
+            "above 90 % (1000). Ours, pooled over C1–C3, legacy preset: " << climb("static") << ".";
+      if (have_static_cal) {
+        const LegSpread cal = leg_spread("static-cal");
+        md << " Calibrated preset: " << climb("static-cal") << ". With DL = TAT the verdict is right when TT falls on "
+              "the same side of its mean as PT, so the level of the curve is set by how much of TT's spread PT "
+              "already shows: legacy PT s.d. " << fixed(legacy.pt_sd, 2) << " s against TT s.d. " << fixed(legacy.tt_sd, 2)
+           << " s; calibrated " << fixed(cal.pt_sd, 2) << " s against " << fixed(cal.tt_sd, 2)
+           << " s (Table III's ranges say the paper's robot was like that: TT's range about PT's). So the calibrated "
+              "robot reproduces the **level** Fig. 6 reaches at 1000 records, and the limit shows no predictor could "
+              "do much better; it does not reproduce the **climb**: PAT and TAT are precise from 50 records on, on "
+              "either preset. The resampling above measures what the climb would need instead.";
+      } else {
+        md << " More records only sharpen PAT and TAT, whose error at 50 records is already a small fraction of "
+              "the legs' spread.";
+      }
+      md << "\n";
     }
-    {
+    if (!have_static_cal) {
       std::vector<std::string> diffs;
       for (const std::string& c : configs) {
         const auto it = paper3.find(c);
@@ -828,11 +1070,15 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
         if (tt.empty()) continue;
         diffs.push_back(c + " " + (min_mean_max(tt).mean >= it->second[4] ? "+" : "") + fixed(min_mean_max(tt).mean - it->second[4], 1) + " s");
       }
-      md << "- **Table III.** The rooms were sized to the paper's times (the return leg is a loaded, slower leg after "
-            "a stop at the goal); mean TT against the paper's:";
+      md << "- **Table III.** The rooms were sized to the paper's times; mean TT against the paper's:";
       for (std::size_t i = 0; i < diffs.size(); ++i) md << (i ? ", " : " ") << diffs[i];
-      md << ". Our spread (max − min) is narrower than the paper's in some rooms: MobileSim's noise model is not "
-            "ours.\n";
+      md << ".\n";
+    } else {
+      md << "- **Table III.** The rooms were sized to the paper's mean times; the calibrated preset's noise sizes "
+            "were fitted to its spreads (see the calibration table above and calibration.md). Under the legacy "
+            "preset TT's range is much wider than PT's, in the paper's table it is about the same: no speed factor "
+            "can give that (it stretches the longer return leg as much as PT), which is why the calibrated preset "
+            "needs a wait before moving off, a part of PT alone.\n";
     }
     {
       const RateCell c = rate("corridor", "corridor", "all", "predict", "paper");
@@ -911,7 +1157,8 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
       if (r.phase == "learning" || r.paper.empty()) continue;
       // With the engine's mechanism off (everywhere but aux-return phase C) the engine must
       // equal core predict() without it; in phase C it must equal the latest-5 verdict.
-      const std::string& mine = (r.experiment == "aux-return" && r.phase == "C") ? r.latest5 : r.off;
+      const bool aux_on = (r.experiment == "aux-return" || r.experiment == "aux-return-cal") && r.phase == "C";
+      const std::string& mine = aux_on ? r.latest5 : r.off;
       ++compared;
       if (mine == r.paper) ++agree;
       if (!r.missed.empty() && !r.engine_correct.empty()) {
@@ -924,6 +1171,16 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
     md << "| the engine's own outcome judgement equals the one recomputed from the row | " << engine_agree << " of " << judged << " tasks |\n";
     std::size_t aborted = 0;
     for (const ExperimentRow& r : rows) aborted += r.end == "completed" ? 0 : 1;
+    {
+      // One robot per route (every experiment but shared-route): its own history is the route's.
+      std::size_t single = 0, same = 0;
+      for (const ExperimentRow& r : rows) {
+        if (r.phase == "learning" || r.experiment == "shared-route" || r.perrobot.empty()) continue;
+        ++single;
+        if (r.perrobot == r.off) ++same;
+      }
+      md << "| `perrobot` equals `off` where each route has one robot | " << same << " of " << single << " tasks |\n";
+    }
     md << "| tasks not completed (aborted: not judged) | " << aborted << " of " << rows.size() << " |\n";
     std::size_t branches = 0, failures = 0;
     for (const auto& [job, s] : info.jobs) {
@@ -977,37 +1234,55 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
   }
   std::vector<std::string> size_titles;
   for (const std::string& s : sizes) size_titles.push_back("history " + s);
-  if (have_static) bar_plot(dir, "fig5_static_rate_per_config", "Static environment: correct prediction rate (paper formula)", configs, sizes,
-           size_titles, [&](const std::string& g, const std::string& s) { return rate_of(rows, "static", g, s, "predict", "paper"); },
-           log, "set arrow from graph 0, first 90 to graph 1, first 90 nohead dt 2 lc rgb 'gray40'\n");
+  if (have_static) {
+    // Groups: each room under each preset ran ("paper_c1" legacy, "paper_c1 cal" calibrated).
+    std::vector<std::string> groups;
+    for (const std::string& c : configs) {
+      groups.push_back(c);
+      if (have_static_cal) groups.push_back(c + " cal");
+    }
+    bar_plot(dir, "fig5_static_rate_per_config",
+             have_static_cal ? "Static environment: correct prediction rate (paper formula; cal = calibrated noise)"
+                             : "Static environment: correct prediction rate (paper formula)",
+             groups, sizes, size_titles,
+             [&](const std::string& g, const std::string& s) {
+               const bool cal = g.size() > 4 && g.compare(g.size() - 4, 4, " cal") == 0;
+               return rate_of(rows, cal ? "static-cal" : "static", cal ? g.substr(0, g.size() - 4) : g, s, "predict", "paper");
+             },
+             log, "set arrow from graph 0, first 90 to graph 1, first 90 nohead dt 2 lc rgb 'gray40'\nset xtics font ',9'\n");
+  }
   if (have_static) {
     const fs::path dat = dir / "plots" / "fig6.dat";
     std::ofstream f(dat);  // closed before gnuplot reads it (below)
-    f << "# size paper_mid then per config: rate low high\n";
+    f << "# size paper_mid, then legacy and calibrated pooled over the rooms: rate low high, then the limits\n";
     for (const std::string& s : sizes) {
       f << s << " " << (paper_static_mid(s) < 0 ? std::string("NaN") : fixed(paper_static_mid(s), 1));
-      for (const std::string& c : configs) {
-        const RateCell cell = rate_of(rows, "static", c, s, "predict", "paper");
-        const RateInterval ri = wilson_interval(cell.correct, cell.judged);
-        f << " " << fixed(100.0 * ri.rate, 2) << " " << fixed(100.0 * ri.low, 2) << " " << fixed(100.0 * ri.high, 2);
+      for (const char* e : {"static", "static-cal"}) {
+        for (const char* p : {"paper", "limit"}) {
+          const RateCell cell = rate_of(rows, e, "all", s, "predict", p);
+          if (cell.judged == 0) {
+            f << " NaN NaN NaN";
+            continue;
+          }
+          const RateInterval ri = wilson_interval(cell.correct, cell.judged);
+          f << " " << fixed(100.0 * ri.rate, 2) << " " << fixed(100.0 * ri.low, 2) << " " << fixed(100.0 * ri.high, 2);
+        }
       }
       f << "\n";
     }
     f.close();
     std::ostringstream s;
-    s << "set title 'Influence of the history size (paper formula)'\nset xlabel 'history size (records)'\n"
-      << "set ylabel 'correct predictions (%)'\nset yrange [0:105]\nset grid\nset key bottom right\nset logscale x\n"
-      << "plot ";
+    s << "set title 'Influence of the history size (paper formula, C1-C3 pooled)'\nset xlabel 'history size (records)'\n"
+      << "set ylabel 'correct predictions (%)'\nset yrange [40:105]\nset grid\nset key bottom right\nset logscale x\n"
+      << "set xtics (" ;
+    for (std::size_t i = 0; i < sizes.size(); ++i) s << (i ? ", " : "") << sizes[i];
+    s << ")\nplot '" << dat.string() << "' using 1:3:4:5 with yerrorlines lw 2 pt 7 lc rgb '#1f77b4' title 'legacy preset', "
+      << "'' using ($1*1.04):9:10:11 with yerrorlines lw 2 pt 5 lc rgb '#d62728' title 'calibrated preset', "
+      << "'' using ($1*0.96):6:7:8 with yerrorbars pt 6 ps 1.5 lc rgb '#1f77b4' title 'limit, legacy', "
+      << "'' using ($1*1.08):12:13:14 with yerrorbars pt 4 ps 1.5 lc rgb '#d62728' title 'limit, calibrated'";
     bool any_paper = false;
     for (const std::string& sz : sizes) any_paper = any_paper || paper_static_mid(sz) >= 0.0;
-    for (std::size_t i = 0; i < configs.size(); ++i) {
-      const std::size_t col = 3 + 3 * i;
-      s << (i ? ", " : "") << "'" << dat.string() << "' using ($1*" << fixed(1.0 + 0.03 * static_cast<double>(i), 2) << "):" << col
-        << ":" << col + 1 << ":" << col + 2 << " with yerrorlines lw 2 title '" << configs[i] << "'";
-    }
-    if (any_paper) {
-      s << ", '" << dat.string() << "' using 1:2 with linespoints dt 2 lw 2 lc rgb 'black' title 'paper (mid of its range)'";
-    }
+    if (any_paper) s << ", '' using 1:2 with linespoints dt 2 lw 2 pt 9 lc rgb 'black' title 'paper (mid of its range)'";
     s << "\n";
     run_gnuplot(dir, "fig6_rate_vs_history", s.str(), log);
   }

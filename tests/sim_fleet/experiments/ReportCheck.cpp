@@ -169,16 +169,20 @@ std::vector<std::string> compare_report(const std::string& markdown, const std::
         if (cells[4] != rate_text(pap, n)) problems.push_back("limit " + cells[0] + ": paper " + cells[4] + ", CSV " + rate_text(pap, n));
         if (cells[5] != rate_text(pm, n)) problems.push_back("limit " + cells[0] + ": pmiss " + cells[5] + ", CSV " + rate_text(pm, n));
       }
-    } else if (!t.header.empty() && t.header[0] == "configuration") {
-      // V-A: configurations down, history sizes across; cells "rate [low, high]".
+    } else if (!t.header.empty() && t.header[0].rfind("configuration", 0) == 0) {
+      // V-A: configurations down, history sizes across; cells "rate [low, high]". The
+      // experiment is "static" unless the header names it: "configuration (static-cal)".
+      std::string experiment = "static";
+      const std::size_t open = t.header[0].find('(');
+      if (open != std::string::npos) experiment = t.header[0].substr(open + 1, t.header[0].find(')') - open - 1);
       for (const auto& cells : t.rows) {
-        if (cells.empty() || cells[0].rfind("paper", 0) == 0) continue;
+        if (cells.empty() || cells[0].rfind("paper (", 0) == 0) continue;
         for (std::size_t i = 1; i < cells.size() && i < t.header.size(); ++i) {
-          const auto [judged, correct] = recount(rows, "static", cells[0], t.header[i], "predict", "paper");
+          const auto [judged, correct] = recount(rows, experiment, cells[0], t.header[i], "predict", "paper");
           const std::string want = rate_text(correct, judged);
           ++checked;
           if (cells[i].rfind(want, 0) != 0) {
-            problems.push_back("V-A " + cells[0] + "/" + t.header[i] + ": '" + cells[i] + "', CSV " + want);
+            problems.push_back("V-A " + experiment + " " + cells[0] + "/" + t.header[i] + ": '" + cells[i] + "', CSV " + want);
           }
         }
       }

@@ -14,6 +14,7 @@
 #include <punctual/agent/TaskAgent.hpp>
 #include <punctual/core/Messages.hpp>
 #include <punctual/sim/Laser.hpp>
+#include <punctual/sim/NoiseModel.hpp>
 #include <punctual/sim/Perception.hpp>
 #include <punctual/sim/Planner.hpp>
 
@@ -38,8 +39,13 @@ class DiffDrive {
   double body_w() const { return body_w_; }
   /// A factor on the wheels' effective speed (floor, battery, load).
   void set_speed_factor(double factor) { speed_factor_ = factor; }
-  /// Draws a new speed factor (one per leg) from the noise settings.
+  /// Draws a new speed factor (one per leg) from the noise settings, times the bias.
   void draw_speed_factor();
+  /// The factor the next draw_speed_factor() multiplies its per-leg draw by (robot, task,
+  /// drift and payload: NoiseModel); 1 in the legacy preset.
+  void set_bias(double bias) { bias_ = bias; }
+  /// The current leg's speed factor (per-leg draw times the bias).
+  double speed_factor() const { return speed_factor_; }
   /// Stops at once (v = w = 0), e.g. when a task is aborted.
   void halt();
   /// Replaces the slip/jitter/speed-factor stream with one seeded by `seed`; the current
@@ -56,6 +62,7 @@ class DiffDrive {
   double slip_l_ = 0.0;
   double slip_r_ = 0.0;
   double speed_factor_ = 1.0;
+  double bias_ = 1.0;
 };
 
 /// What the navigator asks of the drive.
@@ -163,6 +170,9 @@ struct TaskOrder {
   std::string home;     ///< station name
   std::string goal;     ///< station name
   double deadline_s = 0.0;  ///< DL, seconds from the start
+  /// Which robot of a fleet sharing this body runs the task (its persistent factor:
+  /// NoiseModel::robot_factor); -1: the robot itself.
+  int unit = -1;
 };
 
 /// Where a robot gets its next task from (the simulation's task generator, later a fleet
@@ -337,6 +347,8 @@ class SimRobot {
   World& world_;
   EntityId entity_ = 0;
   DiffDrive drive_;
+  NoiseModel noise_;
+  double move_off_s_ = 0.0;  ///< the outbound leg's start delay ends at this time, seconds
   Laser laser_;
   Perception perception_;
   Navigator nav_;

@@ -62,13 +62,32 @@ struct LaserConfig {
   bool use_world_raycast = false;  ///< true: every beam by b2World::RayCast (slow reference)
 };
 
-/// Drive noise: why two runs of one route never take the same time.
+/// Drive noise: why two runs of one route never take the same time. Each component is
+/// named after what it stands for on a real robot; sim_fleet/README.md ("Drive noise")
+/// describes them and the presets. The speed factors multiply: the wheels get
+/// command x robot x task x leg x drift x payload (return leg) x (1 + slip) x jitter.
+/// The defaults are the "legacy" preset (slip, jitter and the per-leg factor only).
 struct DriveNoise {
   double slip_sd = 0.02;        ///< wheel slip (fraction of wheel speed), stationary s.d.
   double slip_tau_s = 2.0;      ///< correlation time of the slip, seconds; > 0
   double jitter_sd = 0.01;      ///< per-step speed jitter, fraction of the command
-  double leg_speed_sd = 0.012;  ///< per-leg speed factor s.d. (floor, load, battery)
+  double leg_speed_sd = 0.012;  ///< per-leg speed factor s.d., drawn at each leg's start
+  /// Per-robot persistent factor s.d. (wheel radius, motor): drawn once per robot and seed.
+  double robot_speed_sd = 0.0;
+  double task_speed_sd = 0.0;   ///< per-task factor s.d., shared by both legs of a task
+  double drift_per_h = 0.0;     ///< speed lost per hour into the battery shift, fraction/h
+  double shift_h = 8.0;         ///< battery shift, hours: the drift starts again; > 0
+  double payload_mean = 0.0;    ///< return-leg slowdown by the payload, mean fraction
+  double payload_sd = 0.0;      ///< per-task s.d. of the return-leg slowdown
+  /// Wait before moving off (localisation, planning), mean seconds (outbound leg only).
+  double start_delay_mean_s = 0.0;
+  double start_delay_sd_s = 0.0;  ///< s.d. of that wait, seconds (cut at 0)
 };
+
+/// Names of the drive-noise presets ("legacy", "calibrated").
+const std::vector<std::string>& noise_preset_names();
+/// The preset called `name`; nullopt for an unknown name.
+std::optional<DriveNoise> noise_preset(const std::string& name);
 
 /// One robot (Pioneer 3-DX-like differential drive).
 struct RobotDef {

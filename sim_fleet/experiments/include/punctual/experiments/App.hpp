@@ -24,6 +24,9 @@ struct ExperimentsConfig {
   int domain_id = 0;              ///< full stack: DDS domain, 0..232 (loopback participants)
   std::string service_bin;        ///< full stack: punctual-service; "" = next to this executable
   bool report_only = false;       ///< rewrite the report from the runs already in out_dir
+  /// Fit the drive noise to the paper's Table III instead (calibration.md, calibration.csv).
+  bool calibrate = false;
+  std::size_t calibrate_tasks = 300;  ///< --calibrate: base tasks per configuration; >= 10
   std::string command;            ///< the command line, printed as the way to regenerate
 };
 
@@ -38,5 +41,10 @@ void validate_config(const ExperimentsConfig& config);
 /// Runs the evaluation and writes the report; returns the process exit code. Must be called
 /// from a single-threaded process (it forks).
 int run_experiments(const ExperimentsConfig& config, std::ostream& log);
+
+/// punctual-experiments --calibrate: base runs of the three paper rooms, the fit of the noise
+/// sizes to Table III (Calibration.hpp), written to out_dir/calibration.md and .csv; returns
+/// the process exit code.
+int run_calibration(const ExperimentsConfig& config, std::ostream& log);
 
 }  // namespace punctual::experiments

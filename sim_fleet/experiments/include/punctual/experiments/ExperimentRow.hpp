@@ -49,6 +49,9 @@ struct ExperimentRow {
   /// P(miss) at the goal with the outbound velocity (ProbabilityConfig::condition_on_velocity).
   double p_miss_v = -1.0;
   VerdictText pmissv;       ///< p_miss_v >= risk level
+  /// The formula (no auxiliary mechanism) over the robot's own records of the route (history
+  /// keyed by robot as well as route), once the robot has 10 of them.
+  VerdictText perrobot;
   double p_start = -1.0;    ///< early-warning P(miss) at the first progress report; -1: none
   double p_mid = -1.0;      ///< early-warning P(miss) half way to the goal; -1: none
   VerdictText early;        ///< early warning raised by the goal (on the way out or at it)

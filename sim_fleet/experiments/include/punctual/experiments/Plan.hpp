@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <punctual/engine/EngineConfig.hpp>
+#include <punctual/sim/Scenario.hpp>
 
 namespace punctual::experiments {
 
@@ -26,7 +27,9 @@ struct PhaseSpec {
 /// One simulation run of an experiment.
 struct JobSpec {
   std::string name;          ///< unique job name (file names)
-  std::string experiment;    ///< "static", "corridor", "aux-return", "warehouse"
+  /// "static", "corridor", "aux-return", "warehouse", "shared-route"; "-cal" appended
+  /// for a rerun under the calibrated drive noise ("static-cal", ...).
+  std::string experiment;
   std::string config;        ///< label of the configuration (scenario name)
   std::string scenario;      ///< scenario path, or a shipped name
   std::uint64_t seed = 1;    ///< simulation seed
@@ -62,6 +65,15 @@ struct JobSpec {
   /// Early warning: P(miss) at or above this on the way out raises the warning; in (0, 1).
   /// The service's default (EarlyWarningConfig::risk_threshold).
   double early_risk_level = EarlyWarningConfig{}.risk_threshold;
+  /// Drive-noise preset every robot of the scenario gets ("legacy", "calibrated"); "" keeps
+  /// the scenario's own noise.
+  std::string noise_preset;
+  /// When set, every robot gets exactly this noise (after the preset): the calibration's base runs.
+  std::optional<sim::DriveNoise> noise;
+  /// > 0: the scenario's (single) robot stands for a fleet of this many robots sharing its
+  /// route: each task is run by one of them, drawn at random, with that robot's own persistent
+  /// factor (DriveNoise::robot_speed_sd); the rows' robot column names it ("pioneer-1#3").
+  std::size_t fleet_robots = 0;
 };
 
 /// Throws std::invalid_argument naming the job and field when a spec is malformed.
@@ -84,6 +96,14 @@ struct PlanSizes {
   /// size only (the static return leg is pure drive noise; the limit is the same at every
   /// size and costs most there).
   std::size_t static_limit_branches = 11;
+  /// Re-simulated return legs of the corridor and aux-return runs under the calibrated
+  /// preset (the static ones get static_limit_branches under both presets).
+  std::size_t calibrated_limit_branches = 0;
+  /// Shared route (the calibrated robot as a fleet of `shared_route_robots` on paper_c1):
+  /// learning runs (the history's capacity) and predictions.
+  std::size_t shared_route_robots = 5;
+  std::size_t shared_route_learning = 200;
+  std::size_t shared_route_predictions = 300;
 };
 
 /// The full-size evaluation (the paper's sizes).
