@@ -1157,29 +1157,37 @@ Scenario load_scenario(const std::string& name_or_path) {
 }
 
 const std::vector<std::string>& noise_preset_names() {
-  static const std::vector<std::string> names{"legacy", "calibrated"};
+  static const std::vector<std::string> names{"legacy", "calibrated", "calibrated-fleet"};
   return names;
 }
 
 std::optional<DriveNoise> noise_preset(const std::string& name) {
   if (name == "legacy") return DriveNoise{};  // slip, jitter and a per-leg factor
+  if (name == "calibrated-fleet") {
+    // The calibrated robot as one of a fleet: robots differ by a persistent factor (wheel
+    // radius, motor) of 2 % s.d. Set, not fitted: Table III has one robot, whose factor is
+    // the rooms' nominal speed by construction.
+    DriveNoise d = *noise_preset("calibrated");
+    d.robot_speed_sd = 0.02;
+    return d;
+  }
   if (name == "calibrated") {
     // Fitted to the paper's Table III by `punctual-experiments --calibrate` (the fit and its
-    // residuals: sim_fleet/experiments/report/calibration.md). robot_speed_sd, drift and
-    // the payload cannot be told apart from one single-robot room's times: they are set, not
-    // fitted (see sim_fleet/README.md, "Drive noise").
+    // residuals: sim_fleet/experiments/report/calibration.md). The battery drift is set, not
+    // fitted (one room's times cannot tell it from the per-task factor); the per-robot factor
+    // is that of the paper's one robot, i.e. none (see "calibrated-fleet").
     DriveNoise d;
     d.slip_sd = 0.02;
     d.slip_tau_s = 2.0;
     d.jitter_sd = 0.01;
-    d.leg_speed_sd = 0.004;
-    d.robot_speed_sd = 0.02;
-    d.task_speed_sd = 0.004;
+    d.leg_speed_sd = 0.0045;
+    d.robot_speed_sd = 0.0;
+    d.task_speed_sd = 0.0;
     d.drift_per_h = 0.002;
     d.shift_h = 8.0;
     d.payload_mean = 0.0;
-    d.payload_sd = 0.004;
-    d.start_delay_mean_s = 0.0;  // N(0, sd) cut at 0: half the tasks do not wait
+    d.payload_sd = 0.0;
+    d.start_delay_mean_s = 2.4;
     d.start_delay_sd_s = 0.8;
     return d;
   }

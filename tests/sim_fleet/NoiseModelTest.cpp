@@ -76,6 +76,12 @@ TEST(NoiseModel, LegacyPresetIsTheOldDefaultAndAddsNothing) {
     EXPECT_EQ(a.speed_factor(), b.speed_factor());
   }
   EXPECT_FALSE(noise_preset("nonsense").has_value());
+  // The fleet variant is the calibrated robot with a persistent factor per robot.
+  const DriveNoise cal = *noise_preset("calibrated"), fleet = *noise_preset("calibrated-fleet");
+  EXPECT_EQ(cal.robot_speed_sd, 0.0);
+  EXPECT_GT(fleet.robot_speed_sd, 0.0);
+  EXPECT_EQ(fleet.start_delay_sd_s, cal.start_delay_sd_s);
+  EXPECT_EQ(fleet.leg_speed_sd, cal.leg_speed_sd);
 }
 
 TEST(NoiseModel, LegsAreUncorrelatedUnderLegacyAndCorrelatedWithATaskFactor) {
@@ -245,7 +251,7 @@ TEST(NoiseScenario, RejectsUnknownPresetsKeysAndOutOfRangeSizes) {
   const std::string unknown = rejection("{preset: wobbly}");
   EXPECT_NE(unknown.find("noise.yaml:8:"), std::string::npos) << unknown;
   EXPECT_NE(unknown.find("robot_defaults.noise.preset"), std::string::npos) << unknown;
-  EXPECT_NE(unknown.find("unknown preset 'wobbly' (known: legacy, calibrated)"), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find("unknown preset 'wobbly' (known: legacy, calibrated, calibrated-fleet)"), std::string::npos) << unknown;
   const std::string typo = rejection("{task_sped_sd: 0.01}");
   EXPECT_NE(typo.find("robot_defaults.noise.task_sped_sd: unknown field"), std::string::npos) << typo;
   for (const char* bad : {"{robot_speed_sd: -0.1}", "{task_speed_sd: 0.9}", "{drift_per_h: 0.5}", "{shift_h: 0}",

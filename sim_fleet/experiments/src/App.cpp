@@ -528,8 +528,9 @@ double stddev_of(const std::vector<double>& v) {
 
 CalibrationGrid coarse_grid(bool with_delay) {
   CalibrationGrid g;
-  for (int i = 0; i <= 15; ++i) g.start_delay_sd_s.push_back(with_delay ? 0.2 * i : 0.0);
+  for (int i = 0; i <= 15; ++i) g.start_delay_sd_s.push_back(0.2 * i);
   if (!with_delay) g.start_delay_sd_s = {0.0};
+  g.start_delay_mean_ratio = {0.0, 1.0, 2.0, 3.0};
   for (int i = 0; i <= 8; ++i) g.task_speed_sd.push_back(0.003 * i);
   for (int i = 0; i <= 8; ++i) g.leg_speed_sd.push_back(0.003 * i);
   for (int i = 0; i <= 6; ++i) g.payload_sd.push_back(0.004 * i);
@@ -640,7 +641,7 @@ int run_calibration(const ExperimentsConfig& config, std::ostream& log) {
   std::vector<TimeStats> at_preset;
   for (std::size_t i = 0; i < bases.size(); ++i) {
     at_preset.push_back(surrogate_stats(bases[i],
-                                        {preset.start_delay_sd_s, preset.task_speed_sd, preset.leg_speed_sd, preset.payload_sd},
+                                        {preset.start_delay_sd_s, preset.start_delay_mean_s, preset.task_speed_sd, preset.leg_speed_sd, preset.payload_sd},
                                         sim::mix_seed(fit_seed, i), kBlocks, kBlock));
   }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
@@ -651,15 +652,15 @@ int run_calibration(const ExperimentsConfig& config, std::ostream& log) {
      << " --calibrate-tasks " << config.calibrate_tasks << "` (" << f2(wall_s) << " s wall, " << f2(cpu_s)
      << " s CPU of simulation). The correct-prediction rates play no part in it.\n\n"
      << "1. **Base runs.** Each paper room (C1–C3) runs " << config.calibrate_tasks
-     << " tasks with the calibrated preset's fixed components on (slip, jitter, a per-robot factor of s.d. "
-     << preset.robot_speed_sd << ", a battery drift of " << preset.drift_per_h << "/h over " << preset.shift_h
-     << " h shifts) and the fitted ones off.\n"
+     << " tasks with the calibrated preset's fixed components on (slip and jitter as in the legacy preset, a "
+        "battery drift of " << preset.drift_per_h << "/h over " << preset.shift_h
+     << " h shifts) and the fitted ones off. Table III has one robot: no per-robot factor.\n"
      << "2. **Surrogate.** For candidate sizes of the fitted components, each base task gets fresh draws of them "
         "as the robot draws them (NoiseModel, DiffDrive): its outbound driving time is divided by task × leg factor, "
-        "its return by task × leg × payload factor, and a start delay, N(0, s.d.) cut at 0, is added to PT. Min, mean and "
+        "its return by task × leg × payload factor, and a start delay, N(mean, s.d.) cut at 0, is added to PT. Min, mean and "
         "max are taken over blocks of 100 tasks (Table III's runs per configuration), averaged over "
      << kBlocks << " blocks; every candidate sees the same draws.\n"
-     << "3. **Fit.** A grid over the sizes (start delay s.d. 0–3 s, task and leg factor s.d. 0–0.024, payload s.d. "
+     << "3. **Fit.** A grid over the sizes (start delay s.d. 0–3 s with its mean 0, 1, 2 or 3 s.d., task and leg factor s.d. 0–0.024, payload s.d. "
         "0–0.024), then a finer grid around the best point, minimising the RMS of the spread residuals: "
         "(mean − min) and (max − mean) of PT and TT against the paper's, 12 numbers. The means are left out: "
         "they are the rooms' geometry and speeds (sized to the paper with the legacy noise), not noise.\n"
@@ -672,7 +673,8 @@ int run_calibration(const ExperimentsConfig& config, std::ostream& log) {
        << f2(base_rt_sd[i]) << " |\n";
   }
   md << "\n## Fit with every component\n\n"
-     << "start_delay_sd_s " << f2(full.sizes.start_delay_sd_s) << ", task_speed_sd " << f4(full.sizes.task_speed_sd)
+     << "start_delay_sd_s " << f2(full.sizes.start_delay_sd_s) << ", start_delay_mean_s "
+     << f2(full.sizes.start_delay_mean_s) << ", task_speed_sd " << f4(full.sizes.task_speed_sd)
      << ", leg_speed_sd " << f4(full.sizes.leg_speed_sd) << ", payload_sd " << f4(full.sizes.payload_sd)
      << "; RMS of the spread residuals " << f2(full.rms_s) << " s (" << full.evaluated << " grid points).\n\n";
   write_fit_table(md, full, targets);
@@ -686,20 +688,22 @@ int run_calibration(const ExperimentsConfig& config, std::ostream& log) {
   CalibrationFit preset_fit;
   preset_fit.per_config = at_preset;
   md << "## The preset as committed\n\n"
-     << "`calibrated`: start_delay_sd_s " << f2(preset.start_delay_sd_s) << ", task_speed_sd " << f4(preset.task_speed_sd)
+     << "`calibrated`: start_delay_sd_s " << f2(preset.start_delay_sd_s) << ", start_delay_mean_s "
+     << f2(preset.start_delay_mean_s) << ", task_speed_sd " << f4(preset.task_speed_sd)
      << ", leg_speed_sd " << f4(preset.leg_speed_sd) << ", payload_sd " << f4(preset.payload_sd)
      << " (the fit above, rounded); surrogate RMS " << f2(spread_rms(at_preset, targets)) << " s.\n\n";
   write_fit_table(md, preset_fit, targets);
   md.close();
   std::ofstream csv(out / "calibration.csv");
-  csv << "fit,start_delay_sd_s,task_speed_sd,leg_speed_sd,payload_sd,rms_s\n"
-      << "full," << full.sizes.start_delay_sd_s << "," << full.sizes.task_speed_sd << "," << full.sizes.leg_speed_sd << ","
+  csv << "fit,start_delay_sd_s,start_delay_mean_s,task_speed_sd,leg_speed_sd,payload_sd,rms_s\n"
+      << "full," << full.sizes.start_delay_sd_s << "," << full.sizes.start_delay_mean_s << "," << full.sizes.task_speed_sd << "," << full.sizes.leg_speed_sd << ","
       << full.sizes.payload_sd << "," << full.rms_s << "\n"
-      << "speed_only," << speed_only.sizes.start_delay_sd_s << "," << speed_only.sizes.task_speed_sd << ","
+      << "speed_only," << speed_only.sizes.start_delay_sd_s << "," << speed_only.sizes.start_delay_mean_s << "," << speed_only.sizes.task_speed_sd << ","
       << speed_only.sizes.leg_speed_sd << "," << speed_only.sizes.payload_sd << "," << speed_only.rms_s << "\n"
-      << "preset," << preset.start_delay_sd_s << "," << preset.task_speed_sd << "," << preset.leg_speed_sd << ","
+      << "preset," << preset.start_delay_sd_s << "," << preset.start_delay_mean_s << "," << preset.task_speed_sd << "," << preset.leg_speed_sd << ","
       << preset.payload_sd << "," << spread_rms(at_preset, targets) << "\n";
-  log << "punctual-experiments --calibrate: fit start_delay_sd_s " << f2(full.sizes.start_delay_sd_s) << " task_speed_sd "
+  log << "punctual-experiments --calibrate: fit start_delay_sd_s " << f2(full.sizes.start_delay_sd_s) << " start_delay_mean_s "
+      << f2(full.sizes.start_delay_mean_s) << " task_speed_sd "
       << f4(full.sizes.task_speed_sd) << " leg_speed_sd " << f4(full.sizes.leg_speed_sd) << " payload_sd "
       << f4(full.sizes.payload_sd) << " (RMS " << f2(full.rms_s) << " s; speed factors only: RMS " << f2(speed_only.rms_s)
       << " s); written to " << (out / "calibration.md").string() << "\n";

@@ -43,7 +43,7 @@ TimeStats stats_from(const std::vector<BaseTask>& base, const NoiseSizes& s, con
       const double out_leg = clamp(1.0 + s.leg_speed_sd * d[1], 0.5, 1.5);
       const double ret_leg = clamp(1.0 + s.leg_speed_sd * d[2], 0.5, 1.5);
       const double payload = 1.0 - clamp(s.payload_sd * d[3], 0.0, 0.5);
-      const double delay = std::max(0.0, s.start_delay_sd_s * d[4]);
+      const double delay = std::max(0.0, s.start_delay_mean_s + s.start_delay_sd_s * d[4]);
       const double pt = t.pt_s / (task * out_leg) + delay;
       const double tt = pt + t.rt_s / (task * ret_leg * payload);
       pt_sum += pt;
@@ -136,6 +136,7 @@ CalibrationFit fit_noise(const std::vector<std::vector<BaseTask>>& bases, const 
   }
   if (blocks == 0 || block == 0) throw std::invalid_argument("fit_noise: blocks and block must be > 0");
   check_axis(grid.start_delay_sd_s, "start_delay_sd_s");
+  check_axis(grid.start_delay_mean_ratio, "start_delay_mean_ratio");
   check_axis(grid.task_speed_sd, "task_speed_sd");
   check_axis(grid.leg_speed_sd, "leg_speed_sd");
   check_axis(grid.payload_sd, "payload_sd");
@@ -143,13 +144,15 @@ CalibrationFit fit_noise(const std::vector<std::vector<BaseTask>>& bases, const 
   for (std::size_t i = 0; i < bases.size(); ++i) z.push_back(draws_for(sim::mix_seed(seed, i), blocks * block));
 
   CalibrationFit best;
+  double best_ratio = 0.0;
   best.rms_s = std::numeric_limits<double>::infinity();
   auto search = [&](const CalibrationGrid& g) {
     for (double d : g.start_delay_sd_s) {
+     for (double ratio : g.start_delay_mean_ratio) {
       for (double t : g.task_speed_sd) {
         for (double l : g.leg_speed_sd) {
           for (double p : g.payload_sd) {
-            const NoiseSizes s{d, t, l, p};
+            const NoiseSizes s{d, ratio * d, t, l, p};
             std::vector<TimeStats> stats;
             for (std::size_t i = 0; i < bases.size(); ++i) stats.push_back(stats_from(bases[i], s, z[i], blocks, block));
             const double rms = spread_rms(stats, targets);
@@ -158,15 +161,18 @@ CalibrationFit fit_noise(const std::vector<std::vector<BaseTask>>& bases, const 
               best.rms_s = rms;
               best.sizes = s;
               best.per_config = stats;
+              best_ratio = ratio;
             }
           }
         }
       }
+     }
     }
   };
   search(grid);
   const NoiseSizes coarse = best.sizes;
-  search({around(coarse.start_delay_sd_s, grid.start_delay_sd_s), around(coarse.task_speed_sd, grid.task_speed_sd),
+  search({around(coarse.start_delay_sd_s, grid.start_delay_sd_s), {best_ratio},
+          around(coarse.task_speed_sd, grid.task_speed_sd),
           around(coarse.leg_speed_sd, grid.leg_speed_sd), around(coarse.payload_sd, grid.payload_sd)});
   return best;
 }

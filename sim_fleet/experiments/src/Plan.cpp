@@ -120,7 +120,7 @@ std::vector<JobSpec> make_plan(const PlanSizes& sizes, std::uint64_t seed) {
     j.deadline_offset_min_s = wh.tasks.deadline.offset_min_s;
     j.deadline_offset_max_s = wh.tasks.deadline.offset_max_s;
     // Robots with distinct persistent factors, so that per-robot learning is measurable.
-    j.noise_preset = "calibrated";
+    j.noise_preset = "calibrated-fleet";
     jobs.push_back(seeded(j));
   }
   // Return-leg obstacles: off, then the auxiliary mechanism with the latest 5.
@@ -198,7 +198,7 @@ std::vector<JobSpec> make_plan(const PlanSizes& sizes, std::uint64_t seed) {
     j.min_history = sizes.shared_route_learning;
     j.learn_until_history = sizes.shared_route_learning;
     j.phases = {{"predict", sizes.shared_route_predictions, std::nullopt}};
-    j.noise_preset = "calibrated";
+    j.noise_preset = "calibrated-fleet";
     j.fleet_robots = sizes.shared_route_robots;
     jobs.push_back(seeded(j));
   }

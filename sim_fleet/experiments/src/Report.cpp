@@ -843,7 +843,7 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
           "the robot has " << 10 << " records of the route); `paper` and `off` use the route's history of the whole "
           "fleet.\n\n"
        << "- **Shared route** (`shared-route`): the calibrated robot in paper_c1 as a fleet of " << per_robot.size()
-       << " robots, each with its own persistent factor (s.d. " << fixed(sim::noise_preset("calibrated")->robot_speed_sd, 3)
+       << " robots, each with its own persistent factor (s.d. " << fixed(sim::noise_preset("calibrated-fleet")->robot_speed_sd, 3)
        << "), one of them drawn at random for each task; the paper's protocol otherwise (learning until the route's "
           "history is full, then DL = TAT).\n"
           "- **Warehouse**: each robot has its own dock and route, so the route's history is already that robot's: "

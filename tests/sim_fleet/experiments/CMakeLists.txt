@@ -5,6 +5,7 @@ punctual_add_test(punctual_experiments_tests
     ReportCheck.cpp
     ExperimentsTest.cpp
     ExperimentsCommandLineTest.cpp
+    CalibrationTest.cpp
   LIBS punctual::experiments
 )
 add_dependencies(punctual_experiments_tests punctual_experiments_app)

@@ -28,7 +28,7 @@ TEST(ExperimentsCommandLine, AnUnknownRunNameListsTheValidOnes) {
   const RunResult r = run_binary({kBin, "--out", scratch("unknown").string(), "--only", "corridorr"}, 30s);
   ASSERT_NE(r.exit_code, -1);
   EXPECT_NE(r.exit_code, 0);
-  EXPECT_NE(r.err.find("only: unknown run 'corridorr'; the runs are: warehouse, aux-return, corridor, static-c1-1000"),
+  EXPECT_NE(r.err.find("only: unknown run 'corridorr'; the runs are: warehouse, aux-return, aux-return-cal, corridor, corridor-cal, static-c1-1000, static-cal-c1-1000"),
             std::string::npos)
       << r.err;
   fs::remove_all(scratch("unknown"));
@@ -37,7 +37,7 @@ TEST(ExperimentsCommandLine, AnUnknownRunNameListsTheValidOnes) {
 TEST(ExperimentsCommandLine, HelpListsTheRunsAndShowsTheDefaults) {
   const RunResult r = run_binary({kBin, "--help"}, 30s);
   ASSERT_EQ(r.exit_code, 0);
-  for (const char* shown : {"corridor, static-c1-1000", "(with --quick: ", "-j,--jobs UINT:UINT in [1 - 64]=2",
+  for (const char* shown : {"corridor-cal, static-c1-1000", "shared-route", "--calibrate", "(with --quick: ", "-j,--jobs UINT:UINT in [1 - 64]=2",
                             "--seed UINT=1"}) {
     EXPECT_NE(r.out.find(shown), std::string::npos) << shown << "\n" << r.out;
   }

@@ -6,7 +6,7 @@
 /// Procedure: one base run per configuration with the fitted components off (the rest of the
 /// calibrated preset on); then, for each candidate size of the fitted components, every base
 /// task is given fresh draws of them — a leg's driving time scales with 1 / its speed factor,
-/// the start delay adds to PT — and the expected minimum, mean and maximum over blocks of
+/// the start delay, N(mean, s.d.) cut at 0, adds to PT — and the expected minimum, mean and maximum over blocks of
 /// 100 tasks (as in Table III) are compared with the paper's. The fit minimises the squared
 /// differences of the spreads (mean − min and max − mean of PT and TT; the means are set by
 /// the rooms' geometry, not by the noise). The correct-prediction rates play no part.
@@ -37,7 +37,8 @@ const std::vector<TableThreeRow>& paper_table_three();
 
 /// Sizes of the fitted drive-noise components (sim::DriveNoise fields of the same names).
 struct NoiseSizes {
-  double start_delay_sd_s = 0.0;  ///< s.d. of the wait before moving off, N(0, s.d.) cut at 0, seconds
+  double start_delay_sd_s = 0.0;    ///< s.d. of the wait before moving off, seconds
+  double start_delay_mean_s = 0.0;  ///< its mean before the cut at 0, seconds
   double task_speed_sd = 0.0;     ///< per-task factor shared by both legs
   double leg_speed_sd = 0.0;      ///< per-leg factor
   double payload_sd = 0.0;        ///< return-leg payload slowdown
@@ -67,6 +68,9 @@ TimeStats surrogate_stats(const std::vector<BaseTask>& base, const NoiseSizes& s
 /// Candidate values per component (each non-empty).
 struct CalibrationGrid {
   std::vector<double> start_delay_sd_s;  ///< seconds
+  /// The start delay's mean as a multiple of its s.d. (0: N(0, s.d.) cut at 0, half the
+  /// tasks do not wait; 2: nearly every task waits, symmetrically around the mean).
+  std::vector<double> start_delay_mean_ratio;
   std::vector<double> task_speed_sd;
   std::vector<double> leg_speed_sd;
   std::vector<double> payload_sd;
