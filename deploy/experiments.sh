@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates the evaluation report in sim_fleet/experiments/report/ (report.md, the task
-# rows as CSV, the PNG plots): installs what is missing, builds, starts a throwaway
+# rows as CSV, the PNG plots, and calibration.md: the drive noise fitted to the paper's
+# Table III, by punctual-experiments --calibrate): installs what is missing, builds, starts a throwaway
 # PostgreSQL (never the machine's own cluster) for the corridor's full-stack run, and runs
 # punctual-experiments at full size. About 6 minutes on 2 idle cores.
 #
@@ -17,6 +18,8 @@ cmake --build "$build_dir" -j "${JOBS:-$(nproc)}" --target punctual_experiments_
 
 out=(--out sim_fleet/experiments/report)
 for a in "$@"; do [ "$a" = "--out" ] && out=(); done
+# The calibration first (about 40 s): the report links its calibration.md.
+"$build_dir/bin/punctual-experiments" --calibrate "${out[@]}" "$@"
 # pg_virtualenv: a private cluster on a free port (fresh, so its database is empty), dropped
 # when the command ends. Loopback DDS on a domain of its own.
 PGPORT="$(deploy/free-pg-port.sh)" pg_virtualenv -t -v 15 -- \

@@ -12,16 +12,17 @@ double clamp(double v, double lo, double hi) { return std::min(hi, std::max(lo, 
 
 NoiseModel::NoiseModel(const DriveNoise& noise, std::uint64_t persistent_seed, std::uint64_t seed)
     : noise_(noise), rng_(seed), persistent_seed_(persistent_seed) {
+  robot_factor_ = clamp(noise_.robot_speed_mean, 0.5, 1.5);  // exactly 1 in the legacy preset
   if (noise_.robot_speed_sd > 0.0) {
     Rng persistent(persistent_seed);
-    robot_factor_ = clamp(persistent.normal(1.0, noise_.robot_speed_sd), 0.5, 1.5);
+    robot_factor_ = clamp(persistent.normal(noise_.robot_speed_mean, noise_.robot_speed_sd), 0.5, 1.5);
   }
 }
 
 double NoiseModel::unit_factor(int unit) const {
-  if (noise_.robot_speed_sd <= 0.0) return 1.0;
+  if (noise_.robot_speed_sd <= 0.0) return clamp(noise_.robot_speed_mean, 0.5, 1.5);
   Rng persistent(mix_seed(persistent_seed_, 1000 + static_cast<std::uint64_t>(unit)));
-  return clamp(persistent.normal(1.0, noise_.robot_speed_sd), 0.5, 1.5);
+  return clamp(persistent.normal(noise_.robot_speed_mean, noise_.robot_speed_sd), 0.5, 1.5);
 }
 
 void NoiseModel::begin_task(int unit) {

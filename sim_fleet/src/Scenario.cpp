@@ -335,7 +335,7 @@ void parse_laser(const Ctx& ctx, const YAML::Node& n, const std::string& field, 
 
 void parse_noise(const Ctx& ctx, const YAML::Node& n, const std::string& field, DriveNoise& d) {
   check_keys(ctx, n, field,
-             {"preset", "slip_sd", "slip_tau_s", "jitter_sd", "leg_speed_sd", "robot_speed_sd",
+             {"preset", "slip_sd", "slip_tau_s", "jitter_sd", "leg_speed_sd", "robot_speed_mean", "robot_speed_sd",
               "task_speed_sd", "drift_per_h", "shift_h", "payload_mean", "payload_sd",
               "start_delay_mean_s", "start_delay_sd_s"});
   // The preset first: the other keys then change single components of it.
@@ -353,6 +353,7 @@ void parse_noise(const Ctx& ctx, const YAML::Node& n, const std::string& field, 
   opt_double(ctx, n, field, "slip_tau_s", d.slip_tau_s, 0.0, 1e6, true);
   opt_double(ctx, n, field, "jitter_sd", d.jitter_sd, 0.0, 0.5);
   opt_double(ctx, n, field, "leg_speed_sd", d.leg_speed_sd, 0.0, 0.5);
+  opt_double(ctx, n, field, "robot_speed_mean", d.robot_speed_mean, 0.5, 1.5);
   opt_double(ctx, n, field, "robot_speed_sd", d.robot_speed_sd, 0.0, 0.5);
   opt_double(ctx, n, field, "task_speed_sd", d.task_speed_sd, 0.0, 0.5);
   opt_double(ctx, n, field, "drift_per_h", d.drift_per_h, 0.0, 0.1);
@@ -1175,12 +1176,14 @@ std::optional<DriveNoise> noise_preset(const std::string& name) {
     // Fitted to the paper's Table III by `punctual-experiments --calibrate` (the fit and its
     // residuals: sim_fleet/experiments/report/calibration.md). The battery drift is set, not
     // fitted (one room's times cannot tell it from the per-task factor); the per-robot factor
-    // is that of the paper's one robot, i.e. none (see "calibrated-fleet").
+    // is that of the paper's one robot, fitted to the means; no spread between robots (see
+    // "calibrated-fleet").
     DriveNoise d;
     d.slip_sd = 0.02;
     d.slip_tau_s = 2.0;
     d.jitter_sd = 0.01;
     d.leg_speed_sd = 0.0045;
+    d.robot_speed_mean = 1.04;  // the paper's robot's own factor, fitted to the means
     d.robot_speed_sd = 0.0;
     d.task_speed_sd = 0.0;
     d.drift_per_h = 0.002;

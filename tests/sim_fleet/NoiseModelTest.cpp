@@ -129,6 +129,11 @@ TEST(NoiseModel, RobotFactorIsFixedPerRobotAndDiffersBetweenRobots) {
   for (double x : f) v += (x - m) * (x - m);
   EXPECT_NEAR(std::sqrt(v / static_cast<double>(f.size())), 0.03, 0.003);
   EXPECT_EQ(NoiseModel(DriveNoise{}, 7, 0).robot_factor(), 1.0);
+  // Without a spread between robots every robot (and fleet unit) has the mean factor.
+  DriveNoise same;
+  same.robot_speed_mean = 1.04;
+  EXPECT_EQ(NoiseModel(same, 7, 0).robot_factor(), 1.04);
+  EXPECT_EQ(NoiseModel(same, 8, 0).unit_factor(3), 1.04);
 }
 
 TEST(NoiseModel, DriftFallsMonotonicallyOverAShiftAndStartsAgain) {
@@ -219,11 +224,12 @@ std::string rejection(const std::string& noise) {
 
 TEST(NoiseScenario, EveryComponentIsASettingAndAPresetIsAppliedFirst) {
   const DriveNoise d = with_noise(
-                           "{preset: calibrated, robot_speed_sd: 0.03, task_speed_sd: 0.01, leg_speed_sd: 0.002, "
+                           "{preset: calibrated, robot_speed_mean: 1.02, robot_speed_sd: 0.03, task_speed_sd: 0.01, leg_speed_sd: 0.002, "
                            "drift_per_h: 0.004, shift_h: 6, payload_mean: 0.02, payload_sd: 0.01, "
                            "start_delay_mean_s: 0.5, start_delay_sd_s: 0.7, slip_sd: 0.01, slip_tau_s: 3, jitter_sd: 0.005}")
                            .robots[0]
                            .noise;
+  EXPECT_EQ(d.robot_speed_mean, 1.02);
   EXPECT_EQ(d.robot_speed_sd, 0.03);
   EXPECT_EQ(d.task_speed_sd, 0.01);
   EXPECT_EQ(d.leg_speed_sd, 0.002);
@@ -255,7 +261,7 @@ TEST(NoiseScenario, RejectsUnknownPresetsKeysAndOutOfRangeSizes) {
   const std::string typo = rejection("{task_sped_sd: 0.01}");
   EXPECT_NE(typo.find("robot_defaults.noise.task_sped_sd: unknown field"), std::string::npos) << typo;
   for (const char* bad : {"{robot_speed_sd: -0.1}", "{task_speed_sd: 0.9}", "{drift_per_h: 0.5}", "{shift_h: 0}",
-                          "{payload_sd: -1}", "{payload_mean: 0.7}", "{start_delay_sd_s: -2}", "{start_delay_mean_s: 100}"}) {
+                          "{payload_sd: -1}", "{robot_speed_mean: 0.2}", "{payload_mean: 0.7}", "{start_delay_sd_s: -2}", "{start_delay_mean_s: 100}"}) {
     const std::string msg = rejection(bad);
     EXPECT_NE(msg.find("must be"), std::string::npos) << bad << ": " << msg;
   }

@@ -501,6 +501,7 @@ sim::DriveNoise base_noise() {
   sim::DriveNoise n = *sim::noise_preset("calibrated");
   n.start_delay_mean_s = n.start_delay_sd_s = 0.0;
   n.task_speed_sd = n.leg_speed_sd = n.payload_sd = 0.0;
+  n.robot_speed_mean = 1.0;  // fitted too: the surrogate applies it
   return n;
 }
 
@@ -641,7 +642,8 @@ int run_calibration(const ExperimentsConfig& config, std::ostream& log) {
   std::vector<TimeStats> at_preset;
   for (std::size_t i = 0; i < bases.size(); ++i) {
     at_preset.push_back(surrogate_stats(bases[i],
-                                        {preset.start_delay_sd_s, preset.start_delay_mean_s, preset.task_speed_sd, preset.leg_speed_sd, preset.payload_sd},
+                                        {preset.start_delay_sd_s, preset.start_delay_mean_s, preset.task_speed_sd, preset.leg_speed_sd, preset.payload_sd,
+                                         preset.robot_speed_mean},
                                         sim::mix_seed(fit_seed, i), kBlocks, kBlock));
   }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
@@ -662,8 +664,9 @@ int run_calibration(const ExperimentsConfig& config, std::ostream& log) {
      << kBlocks << " blocks; every candidate sees the same draws.\n"
      << "3. **Fit.** A grid over the sizes (start delay s.d. 0–3 s with its mean 0, 1, 2 or 3 s.d., task and leg factor s.d. 0–0.024, payload s.d. "
         "0–0.024), then a finer grid around the best point, minimising the RMS of the spread residuals: "
-        "(mean − min) and (max − mean) of PT and TT against the paper's, 12 numbers. The means are left out: "
-        "they are the rooms' geometry and speeds (sized to the paper with the legacy noise), not noise.\n"
+        "(mean − min) and (max − mean) of PT and TT against the paper's, 12 numbers; then the paper robot's own "
+        "persistent factor (robot_speed_mean, 0.90–1.10) that brings the 6 means closest (the start delay adds its "
+        "mean to PT and TT; the rooms were sized with the legacy robot).\n"
      << "4. **Check.** The calibrated preset in `sim_fleet/src/Scenario.cpp` takes the fitted sizes; the "
         "evaluation's `static-cal` runs then simulate them for real, and the report compares those runs with "
         "Table III.\n\n";
@@ -676,12 +679,14 @@ int run_calibration(const ExperimentsConfig& config, std::ostream& log) {
      << "start_delay_sd_s " << f2(full.sizes.start_delay_sd_s) << ", start_delay_mean_s "
      << f2(full.sizes.start_delay_mean_s) << ", task_speed_sd " << f4(full.sizes.task_speed_sd)
      << ", leg_speed_sd " << f4(full.sizes.leg_speed_sd) << ", payload_sd " << f4(full.sizes.payload_sd)
-     << "; RMS of the spread residuals " << f2(full.rms_s) << " s (" << full.evaluated << " grid points).\n\n";
+     << ", robot_speed_mean " << f4(full.sizes.robot_speed_mean) << "; RMS of the spread residuals " << f2(full.rms_s)
+     << " s, of the mean residuals " << f2(full.mean_rms_s) << " s (" << full.evaluated << " grid points).\n\n";
   write_fit_table(md, full, targets);
   md << "## Fit with the speed factors only (no start delay)\n\n"
      << "task_speed_sd " << f4(speed_only.sizes.task_speed_sd) << ", leg_speed_sd " << f4(speed_only.sizes.leg_speed_sd)
-     << ", payload_sd " << f4(speed_only.sizes.payload_sd) << "; RMS " << f2(speed_only.rms_s)
-     << " s. A speed factor stretches the return leg (about 1.4 times the outbound one) at least as much as PT, so "
+     << ", payload_sd " << f4(speed_only.sizes.payload_sd) << ", robot_speed_mean " << f4(speed_only.sizes.robot_speed_mean)
+     << "; RMS " << f2(speed_only.rms_s) << " s (means " << f2(speed_only.mean_rms_s)
+     << " s). A speed factor stretches the return leg (about 1.4 times the outbound one) at least as much as PT, so "
         "TT's spread can never come close to PT's as it does in Table III; only a component of PT alone (the wait "
         "before moving off) can give that.\n\n";
   write_fit_table(md, speed_only, targets);
@@ -691,21 +696,26 @@ int run_calibration(const ExperimentsConfig& config, std::ostream& log) {
      << "`calibrated`: start_delay_sd_s " << f2(preset.start_delay_sd_s) << ", start_delay_mean_s "
      << f2(preset.start_delay_mean_s) << ", task_speed_sd " << f4(preset.task_speed_sd)
      << ", leg_speed_sd " << f4(preset.leg_speed_sd) << ", payload_sd " << f4(preset.payload_sd)
-     << " (the fit above, rounded); surrogate RMS " << f2(spread_rms(at_preset, targets)) << " s.\n\n";
+     << ", robot_speed_mean " << f4(preset.robot_speed_mean) << " (the fit above, rounded); surrogate RMS "
+     << f2(spread_rms(at_preset, targets)) << " s, means " << f2(mean_rms(at_preset, targets)) << " s.\n\n";
   write_fit_table(md, preset_fit, targets);
   md.close();
   std::ofstream csv(out / "calibration.csv");
-  csv << "fit,start_delay_sd_s,start_delay_mean_s,task_speed_sd,leg_speed_sd,payload_sd,rms_s\n"
-      << "full," << full.sizes.start_delay_sd_s << "," << full.sizes.start_delay_mean_s << "," << full.sizes.task_speed_sd << "," << full.sizes.leg_speed_sd << ","
-      << full.sizes.payload_sd << "," << full.rms_s << "\n"
-      << "speed_only," << speed_only.sizes.start_delay_sd_s << "," << speed_only.sizes.start_delay_mean_s << "," << speed_only.sizes.task_speed_sd << ","
-      << speed_only.sizes.leg_speed_sd << "," << speed_only.sizes.payload_sd << "," << speed_only.rms_s << "\n"
-      << "preset," << preset.start_delay_sd_s << "," << preset.start_delay_mean_s << "," << preset.task_speed_sd << "," << preset.leg_speed_sd << ","
-      << preset.payload_sd << "," << spread_rms(at_preset, targets) << "\n";
+  csv << "fit,start_delay_sd_s,start_delay_mean_s,task_speed_sd,leg_speed_sd,payload_sd,robot_speed_mean,spread_rms_s,mean_rms_s\n";
+  auto csv_row = [&csv](const char* name, const NoiseSizes& z, double spread, double mean) {
+    csv << name << "," << z.start_delay_sd_s << "," << z.start_delay_mean_s << "," << z.task_speed_sd << "," << z.leg_speed_sd
+        << "," << z.payload_sd << "," << z.robot_speed_mean << "," << spread << "," << mean << "\n";
+  };
+  csv_row("full", full.sizes, full.rms_s, full.mean_rms_s);
+  csv_row("speed_only", speed_only.sizes, speed_only.rms_s, speed_only.mean_rms_s);
+  csv_row("preset",
+          {preset.start_delay_sd_s, preset.start_delay_mean_s, preset.task_speed_sd, preset.leg_speed_sd, preset.payload_sd,
+           preset.robot_speed_mean},
+          spread_rms(at_preset, targets), mean_rms(at_preset, targets));
   log << "punctual-experiments --calibrate: fit start_delay_sd_s " << f2(full.sizes.start_delay_sd_s) << " start_delay_mean_s "
       << f2(full.sizes.start_delay_mean_s) << " task_speed_sd "
       << f4(full.sizes.task_speed_sd) << " leg_speed_sd " << f4(full.sizes.leg_speed_sd) << " payload_sd "
-      << f4(full.sizes.payload_sd) << " (RMS " << f2(full.rms_s) << " s; speed factors only: RMS " << f2(speed_only.rms_s)
+      << f4(full.sizes.payload_sd) << " robot_speed_mean " << f4(full.sizes.robot_speed_mean) << " (RMS " << f2(full.rms_s) << " s; speed factors only: RMS " << f2(speed_only.rms_s)
       << " s); written to " << (out / "calibration.md").string() << "\n";
   return 0;
 }

@@ -44,8 +44,9 @@ TimeStats stats_from(const std::vector<BaseTask>& base, const NoiseSizes& s, con
       const double ret_leg = clamp(1.0 + s.leg_speed_sd * d[2], 0.5, 1.5);
       const double payload = 1.0 - clamp(s.payload_sd * d[3], 0.0, 0.5);
       const double delay = std::max(0.0, s.start_delay_mean_s + s.start_delay_sd_s * d[4]);
-      const double pt = t.pt_s / (task * out_leg) + delay;
-      const double tt = pt + t.rt_s / (task * ret_leg * payload);
+      const double robot = s.robot_speed_mean;
+      const double pt = t.pt_s / (robot * task * out_leg) + delay;
+      const double tt = pt + t.rt_s / (robot * task * ret_leg * payload);
       pt_sum += pt;
       tt_sum += tt;
       bmin_pt = std::min(bmin_pt, pt);
@@ -128,6 +129,15 @@ double spread_rms(const std::vector<TimeStats>& stats, const std::vector<TableTh
   return std::sqrt(sum / static_cast<double>(4 * stats.size()));
 }
 
+double mean_rms(const std::vector<TimeStats>& stats, const std::vector<TableThreeRow>& targets) {
+  if (stats.size() != targets.size() || stats.empty()) throw std::invalid_argument("mean_rms: lengths differ");
+  double sum = 0.0;
+  for (std::size_t i = 0; i < stats.size(); ++i) {
+    sum += std::pow(stats[i].pt.mean_s - targets[i].pt.mean_s, 2) + std::pow(stats[i].tt.mean_s - targets[i].tt.mean_s, 2);
+  }
+  return std::sqrt(sum / static_cast<double>(2 * stats.size()));
+}
+
 CalibrationFit fit_noise(const std::vector<std::vector<BaseTask>>& bases, const std::vector<TableThreeRow>& targets,
                          const CalibrationGrid& grid, std::uint64_t seed, std::size_t blocks, std::size_t block) {
   if (bases.size() != targets.size() || bases.empty()) throw std::invalid_argument("fit_noise: one base run per target");
@@ -161,6 +171,7 @@ CalibrationFit fit_noise(const std::vector<std::vector<BaseTask>>& bases, const 
               best.rms_s = rms;
               best.sizes = s;
               best.per_config = stats;
+              best.mean_rms_s = mean_rms(stats, targets);
               best_ratio = ratio;
             }
           }
@@ -174,6 +185,24 @@ CalibrationFit fit_noise(const std::vector<std::vector<BaseTask>>& bases, const 
   search({around(coarse.start_delay_sd_s, grid.start_delay_sd_s), {best_ratio},
           around(coarse.task_speed_sd, grid.task_speed_sd),
           around(coarse.leg_speed_sd, grid.leg_speed_sd), around(coarse.payload_sd, grid.payload_sd)});
+  // The robot's own factor: the means, the spreads kept (they scale with it only slightly).
+  double best_mean = best.mean_rms_s;
+  const NoiseSizes spread_fit = best.sizes;
+  for (int k = -50; k <= 50; ++k) {
+    NoiseSizes s = spread_fit;
+    s.robot_speed_mean = 1.0 + 0.002 * k;
+    std::vector<TimeStats> stats;
+    for (std::size_t i = 0; i < bases.size(); ++i) stats.push_back(stats_from(bases[i], s, z[i], blocks, block));
+    const double m = mean_rms(stats, targets);
+    ++best.evaluated;
+    if (m < best_mean) {
+      best_mean = m;
+      best.sizes = s;
+      best.per_config = stats;
+      best.rms_s = spread_rms(stats, targets);
+      best.mean_rms_s = m;
+    }
+  }
   return best;
 }
 

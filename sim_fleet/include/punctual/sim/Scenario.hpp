@@ -72,8 +72,10 @@ struct DriveNoise {
   double slip_tau_s = 2.0;      ///< correlation time of the slip, seconds; > 0
   double jitter_sd = 0.01;      ///< per-step speed jitter, fraction of the command
   double leg_speed_sd = 0.012;  ///< per-leg speed factor s.d., drawn at each leg's start
-  /// Per-robot persistent factor s.d. (wheel radius, motor): drawn once per robot and seed.
-  double robot_speed_sd = 0.0;
+  /// Per-robot persistent factor (wheel radius, motor): drawn once per robot and seed from
+  /// N(robot_speed_mean, robot_speed_sd); with s.d. 0 every robot has the mean.
+  double robot_speed_mean = 1.0;
+  double robot_speed_sd = 0.0;  ///< s.d. of the per-robot factor
   double task_speed_sd = 0.0;   ///< per-task factor s.d., shared by both legs of a task
   double drift_per_h = 0.0;     ///< speed lost per hour into the battery shift, fraction/h
   double shift_h = 8.0;         ///< battery shift, hours: the drift starts again; > 0

@@ -8,8 +8,9 @@
 /// task is given fresh draws of them — a leg's driving time scales with 1 / its speed factor,
 /// the start delay, N(mean, s.d.) cut at 0, adds to PT — and the expected minimum, mean and maximum over blocks of
 /// 100 tasks (as in Table III) are compared with the paper's. The fit minimises the squared
-/// differences of the spreads (mean − min and max − mean of PT and TT; the means are set by
-/// the rooms' geometry, not by the noise). The correct-prediction rates play no part.
+/// differences of the spreads (mean − min and max − mean of PT and TT), then picks the
+/// robot's persistent factor that brings the means closest (the start delay's mean adds to
+/// them). The correct-prediction rates play no part.
 
 #include <cstddef>
 #include <cstdint>
@@ -42,6 +43,9 @@ struct NoiseSizes {
   double task_speed_sd = 0.0;     ///< per-task factor shared by both legs
   double leg_speed_sd = 0.0;      ///< per-leg factor
   double payload_sd = 0.0;        ///< return-leg payload slowdown
+  /// The paper's robot's own persistent factor (robot_speed_mean): fitted to the means,
+  /// after the spreads.
+  double robot_speed_mean = 1.0;
 };
 
 /// One task of a base run (fitted components off).
@@ -80,6 +84,7 @@ struct CalibrationGrid {
 struct CalibrationFit {
   NoiseSizes sizes;
   double rms_s = 0.0;                 ///< RMS of the spread residuals, seconds
+  double mean_rms_s = 0.0;            ///< RMS of the mean residuals (PT, TT), seconds
   std::vector<TimeStats> per_config;  ///< surrogate stats at `sizes`, in the targets' order
   std::size_t evaluated = 0;          ///< grid points tried
 };
@@ -88,8 +93,11 @@ struct CalibrationFit {
 /// of `stats` against `targets` (same order and length), seconds.
 double spread_rms(const std::vector<TimeStats>& stats, const std::vector<TableThreeRow>& targets);
 
+/// The RMS over configurations of the mean residuals of PT and TT, seconds.
+double mean_rms(const std::vector<TimeStats>& stats, const std::vector<TableThreeRow>& targets);
+
 /// Grid search (then a finer grid around the best point) of the sizes whose surrogate stats
-/// fit the targets' spreads best. `bases[i]` is the base run of `targets[i]`. Throws
+/// fit the targets' spreads best; then the robot factor (0.90–1.10) that fits the means best. `bases[i]` is the base run of `targets[i]`. Throws
 /// std::invalid_argument on mismatched lengths, an empty base or an empty grid axis.
 CalibrationFit fit_noise(const std::vector<std::vector<BaseTask>>& bases, const std::vector<TableThreeRow>& targets,
                          const CalibrationGrid& grid, std::uint64_t seed, std::size_t blocks, std::size_t block);
