@@ -48,7 +48,7 @@ void write_summary(const fs::path& path, const JobSummary& s) {
     << s.branches << "\nbranch_failures " << s.branch_failures << "\nengine_predictions " << s.engine_predictions
     << "\nengine_rejected " << s.engine_rejected << "\ncpu_s " << s.cpu_s << "\nclassifier_accuracy " << s.classifier_accuracy
     << "\nfull_stack " << (s.full_stack ? 1 : 0) << "\nservice_predictions " << s.service_predictions
-    << "\nservice_agree " << s.service_agree << "\n";
+    << "\nservice_agree " << s.service_agree << "\nstuck_at_s " << s.stuck_at_s << "\n";
 }
 
 JobSummary read_summary(const fs::path& path) {
@@ -69,6 +69,7 @@ JobSummary read_summary(const fs::path& path) {
     if (key == "full_stack") s.full_stack = value != 0.0;
     if (key == "service_predictions") s.service_predictions = static_cast<std::size_t>(value);
     if (key == "service_agree") s.service_agree = static_cast<std::size_t>(value);
+    if (key == "stuck_at_s") s.stuck_at_s = value;
   }
   return s;
 }

@@ -812,7 +812,14 @@ std::vector<ExperimentRow> run_job(const JobSpec& job, JobSummary& summary, cons
       const bool all_done = source.exhausted() && sim.results().size() >= source.started();
       if (all_done || sim.time_s() > max_sim_s) break;
     }
-    sim.step();
+    try {
+      sim.step();
+    } catch (const sim::StuckRobot&) {
+      if (sink.in_branch()) ::_exit(3);  // a re-simulation that gets stuck does not report
+      // The run cannot go on; what finished so far stays (the report says the run ended early).
+      summary.stuck_at_s = std::max(sim.time_s(), 1e-3);
+      break;
+    }
     if (sink.in_branch()) {
       if (auto salt = sink.take_pending_salt()) {
         sim.reseed_noise(*salt);

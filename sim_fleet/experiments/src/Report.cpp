@@ -1044,14 +1044,22 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
             "above 90 % (1000). Ours, pooled over C1–C3, legacy preset: " << climb("static") << ".";
       if (have_static_cal) {
         const LegSpread cal = leg_spread("static-cal");
+        const RateCell clo = rate("static-cal", "all", sizes.front(), "predict", "paper");
+        const RateCell chi = rate("static-cal", "all", sizes.back(), "predict", "paper");
+        const bool level = chi.judged > 0 && ci(chi).high >= 0.90;
+        const bool climbs = compare(chi, clo) == "higher than";
         md << " Calibrated preset: " << climb("static-cal") << ". With DL = TAT the verdict is right when TT falls on "
               "the same side of its mean as PT, so the level of the curve is set by how much of TT's spread PT "
               "already shows: legacy PT s.d. " << fixed(legacy.pt_sd, 2) << " s against TT s.d. " << fixed(legacy.tt_sd, 2)
            << " s; calibrated " << fixed(cal.pt_sd, 2) << " s against " << fixed(cal.tt_sd, 2)
-           << " s (Table III's ranges say the paper's robot was like that: TT's range about PT's). So the calibrated "
-              "robot reproduces the **level** Fig. 6 reaches at 1000 records, and the limit shows no predictor could "
-              "do much better; it does not reproduce the **climb**: PAT and TAT are precise from 50 records on, on "
-              "either preset. The resampling above measures what the climb would need instead.";
+           << " s (Table III's ranges say the paper's robot was like that: TT's range about PT's). What of Fig. 6 the "
+              "calibrated robot reproduces: the rate at " << sizes.back() << " records "
+           << (level ? "reaches the paper's > 90 % within its 95 % interval" : "stays below the paper's > 90 % (95 % interval)")
+           << " and is " << (chi.judged ? pct(share(chi)) : "n/a") << " of the tasks, well above the legacy robot's; the climb "
+           << (climbs ? "from the smallest to the largest size is there (the intervals do not overlap)"
+                      : "from the smallest to the largest size is not: the rate is about as high at the smallest size")
+           << ", because PAT and TAT are precise from the smallest history on, on either preset. The resampling in "
+              "V-A measures what the climb would need instead.";
       } else {
         md << " More records only sharpen PAT and TAT, whose error at 50 records is already a small fraction of "
               "the legs' spread.";
@@ -1145,7 +1153,6 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
             "It stays off by default (`probability.condition_on_velocity`); a fleet whose robots keep their "
             "pace from leg to leg (load, battery, wear) is where it can help.\n";
     }
-    (void)share;
     md << "\n";
   }
 
@@ -1187,7 +1194,16 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
       branches += s.branches;
       failures += s.branch_failures;
     }
-    md << "| re-simulated return legs (limit) that did not report | " << failures << " of " << branches << " |\n\n";
+    md << "| re-simulated return legs (limit) that did not report | " << failures << " of " << branches << " |\n";
+    std::string stuck;
+    for (const auto& [job, s] : info.jobs) {
+      if (s.stuck_at_s > 0.0) {
+        stuck += (stuck.empty() ? "" : "; ") + job.name + " after " + std::to_string(s.tasks) + " tasks, at " +
+                 fixed(s.stuck_at_s / 3600.0, 1) + " h simulated";
+      }
+    }
+    md << "| runs that ended early because a robot got stuck (its rows up to then are kept) | "
+       << (stuck.empty() ? std::string("none") : stuck) << " |\n\n";
     double cpu = 0.0;
     for (const auto& [job, s] : info.jobs) cpu += s.cpu_s;
     md << "CPU time of all runs (re-simulations included): " << fixed(cpu, 0) << " s, i.e. about "

@@ -34,6 +34,9 @@ struct JobSummary {
   /// Full stack: of those, how many equal the in-process engine's run beside it (mode,
   /// verdict, history count, slack within 1e-6 s).
   std::size_t service_agree = 0;
+  /// > 0: the run ended early at this simulated time, seconds, because a robot got stuck
+  /// (sim::StuckRobot); the rows are those of the tasks finished by then.
+  double stuck_at_s = 0.0;
 };
 
 /// Called with (tasks finished, tasks expected) now and then; expected may be an estimate.
