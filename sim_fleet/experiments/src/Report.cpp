@@ -235,7 +235,9 @@ void write_climb(std::ostream& md, const std::vector<ExperimentRow>& rows, const
                  const std::vector<std::string>& sizes, std::uint64_t seed) {
   if (sizes.empty()) return;
   const std::string top = sizes.back();
-  const std::vector<double> ks = {1.0, 2.0, 4.0, 8.0, 16.0};
+  // Scale factors: the whole record (PT and TT alike), then the return leg only (TT − PT).
+  const std::vector<double> ks = {1.0, 4.0, 16.0, 4.0, 16.0, 64.0};
+  const std::size_t kReturnOnly = 3;  // rows from here scale the return leg only
   constexpr int kTrials = 1500;
   sim::Rng rng(sim::mix_seed(seed, sim::hash_name("climb")));
   // rate[k][size] pooled over the rooms
@@ -262,8 +264,13 @@ void write_climb(std::ostream& md, const std::vector<ExperimentRow>& rows, const
           for (std::size_t i = 0; i < n; ++i) {
             std::size_t o = rng.index(pt.size() - 1);
             if (o >= j) ++o;  // never the task itself
-            spt += mpt + ks[ki] * (pt[o] - mpt);
-            stt += mtt + ks[ki] * (tt[o] - mtt);
+            if (ki < kReturnOnly) {
+              spt += mpt + ks[ki] * (pt[o] - mpt);
+              stt += mtt + ks[ki] * (tt[o] - mtt);
+            } else {
+              spt += pt[o];
+              stt += pt[o] + (mtt - mpt) + ks[ki] * ((tt[o] - pt[o]) - (mtt - mpt));
+            }
           }
           const bool meet_said = pt[j] <= spt / static_cast<double>(n);
           const bool met = tt[j] <= stt / static_cast<double>(n);
@@ -277,9 +284,9 @@ void write_climb(std::ostream& md, const std::vector<ExperimentRow>& rows, const
   md << "#### What the climb with history size would need\n\n"
      << "Measured on the calibrated runs themselves: the formula with DL = TAT on histories resampled from each room's "
         "own " << pooled << " clean tasks at size " << top << " (a random task, and n other tasks as its history), with "
-        "every history record's deviation from the room's mean multiplied by k. k = 1 is the robot as simulated "
-        "(it should give the rates above); a larger k stands for history records that spread more than the runs "
-        "being predicted. " << kTrials << " draws per room, size and k, pooled over C1–C3.\n\n";
+        "every history record's deviation from the room's mean multiplied by k (whole record: PT and TT; return leg "
+        "only: TT − PT). k = 1 is the robot as simulated (it should give the rates above); a larger k stands for "
+        "history records that spread more than the runs being predicted. " << kTrials << " draws per room, size and k, pooled over C1–C3.\n\n";
   md << "| history records' spread |";
   for (const std::string& sz : sizes) md << " " << sz << " |";
   md << " rise from " << sizes.front() << " to " << top << " |\n|---|";
@@ -288,7 +295,7 @@ void write_climb(std::ostream& md, const std::vector<ExperimentRow>& rows, const
   std::size_t best = 0;
   double best_d = std::numeric_limits<double>::infinity();
   for (std::size_t ki = 0; ki < ks.size(); ++ki) {
-    md << "| k = " << fixed(ks[ki], 0) << " |";
+    md << "| " << (ki < kReturnOnly ? "whole record" : "return leg only") << ", k = " << fixed(ks[ki], 0) << " |";
     double d = 0.0;
     bool any = false;
     for (std::size_t si = 0; si < sizes.size(); ++si) {
@@ -311,15 +318,17 @@ void write_climb(std::ostream& md, const std::vector<ExperimentRow>& rows, const
   md << "| paper (C1–C3) |";
   for (const std::string& sz : sizes) md << " " << (paper_static(sz).empty() ? "—" : paper_static(sz)) << " |";
   md << " about +33 points |\n\n";
-  if (std::isfinite(best_d)) {
-    md << "Closest to the paper's curve (midpoints of its ranges): k = " << fixed(ks[best], 0)
-       << ". A climb like the paper's needs the error of PAT and TAT at 50 records to be comparable with the legs' own "
-          "spread, i.e. history records that spread about " << fixed(ks[best], 0)
-       << " times as much as the runs being predicted (for example learning runs made under other conditions, or "
-          "rare very long runs in the history), while the runs being predicted keep TT's spread close to PT's as in "
-          "Table III. Neither preset has that: every record of a route is drawn like the task being predicted, so "
-          "PAT and TAT are already precise at 50 records.\n\n";
-  }
+  const double rise_whole = static_cast<double>(hits[kReturnOnly - 1].back().second) / static_cast<double>(hits[kReturnOnly - 1].back().first) -
+                            static_cast<double>(hits[kReturnOnly - 1].front().second) / static_cast<double>(hits[kReturnOnly - 1].front().first);
+  md << "Closest to the paper's curve (midpoints of its ranges): " << (best < kReturnOnly ? "whole record" : "return leg only")
+     << ", k = " << fixed(ks[best], 0) << ". Noisier records as a whole do not make the rate climb (at k = "
+     << fixed(ks[kReturnOnly - 1], 0) << " the rise is " << fixed(100.0 * rise_whole, 1)
+     << " points): an error in PAT comes with the same error in TAT (the same records), and the verdict compares PT "
+        "with PAT as the outcome compares TT with TAT, so a shared error moves both thresholds together. What the "
+        "climb needs, measured here, is an error of TAT that PAT does not share and that shrinks with the history "
+        "size: history records whose return legs spread much more than those of the runs being predicted (the rows "
+        "\"return leg only\"), while the runs being predicted keep TT's spread close to PT's as Table III says. "
+        "Neither preset has that: every record of a route is drawn like the task being predicted.\n\n";
 }
 
 // ---- plots ------------------------------------------------------------------------------
