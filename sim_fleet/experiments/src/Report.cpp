@@ -692,7 +692,8 @@ void write_report(const std::string& dir_name, const std::vector<ExperimentRow>&
     if (cal && nsq > 0) {
       md << "RMS of the spread residuals (mean − min, max − mean) over the " << nsq << " numbers: "
          << fixed(std::sqrt(sq / static_cast<double>(nsq)), 2)
-         << " s. The means are the rooms' geometry and speeds plus the start delay's mean (the fit leaves them out).\n\n";
+         << " s. The means are the rooms' geometry and speeds, plus the start delay's mean, less what the paper robot's own "
+            "factor (fitted to the means after the spreads) takes off.\n\n";
     }
 
     const LegSpread ls = leg_spread(experiment);
