@@ -334,11 +334,34 @@ void parse_laser(const Ctx& ctx, const YAML::Node& n, const std::string& field, 
 }
 
 void parse_noise(const Ctx& ctx, const YAML::Node& n, const std::string& field, DriveNoise& d) {
-  check_keys(ctx, n, field, {"slip_sd", "slip_tau_s", "jitter_sd", "leg_speed_sd"});
+  check_keys(ctx, n, field,
+             {"preset", "slip_sd", "slip_tau_s", "jitter_sd", "leg_speed_sd", "robot_speed_mean", "robot_speed_sd",
+              "task_speed_sd", "drift_per_h", "shift_h", "payload_mean", "payload_sd",
+              "start_delay_mean_s", "start_delay_sd_s"});
+  // The preset first: the other keys then change single components of it.
+  if (n["preset"]) {
+    const std::string name = as_string(ctx, n["preset"], join(field, "preset"));
+    const std::optional<DriveNoise> preset = noise_preset(name);
+    if (!preset) {
+      std::string names;
+      for (const std::string& p : noise_preset_names()) names += (names.empty() ? "" : ", ") + p;
+      fail(ctx, n["preset"], join(field, "preset"), "unknown preset '" + name + "' (known: " + names + ")");
+    }
+    d = *preset;
+  }
   opt_double(ctx, n, field, "slip_sd", d.slip_sd, 0.0, 0.5);
   opt_double(ctx, n, field, "slip_tau_s", d.slip_tau_s, 0.0, 1e6, true);
   opt_double(ctx, n, field, "jitter_sd", d.jitter_sd, 0.0, 0.5);
   opt_double(ctx, n, field, "leg_speed_sd", d.leg_speed_sd, 0.0, 0.5);
+  opt_double(ctx, n, field, "robot_speed_mean", d.robot_speed_mean, 0.5, 1.5);
+  opt_double(ctx, n, field, "robot_speed_sd", d.robot_speed_sd, 0.0, 0.5);
+  opt_double(ctx, n, field, "task_speed_sd", d.task_speed_sd, 0.0, 0.5);
+  opt_double(ctx, n, field, "drift_per_h", d.drift_per_h, 0.0, 0.1);
+  opt_double(ctx, n, field, "shift_h", d.shift_h, 0.0, 1000.0, true);
+  opt_double(ctx, n, field, "payload_mean", d.payload_mean, 0.0, 0.5);
+  opt_double(ctx, n, field, "payload_sd", d.payload_sd, 0.0, 0.5);
+  opt_double(ctx, n, field, "start_delay_mean_s", d.start_delay_mean_s, 0.0, 60.0);
+  opt_double(ctx, n, field, "start_delay_sd_s", d.start_delay_sd_s, 0.0, 60.0);
 }
 
 /// Robot fields (used both for robot_defaults and each robot).
@@ -1132,6 +1155,46 @@ Scenario load_scenario(const std::string& name_or_path) {
   std::ostringstream text;
   text << in.rdbuf();
   return parse_scenario(text.str(), path);
+}
+
+const std::vector<std::string>& noise_preset_names() {
+  static const std::vector<std::string> names{"legacy", "calibrated", "calibrated-fleet"};
+  return names;
+}
+
+std::optional<DriveNoise> noise_preset(const std::string& name) {
+  if (name == "legacy") return DriveNoise{};  // slip, jitter and a per-leg factor
+  if (name == "calibrated-fleet") {
+    // The calibrated robot as one of a fleet: robots differ by a persistent factor (wheel
+    // radius, motor) of 2 % s.d. Set, not fitted: Table III has one robot, whose factor is
+    // the rooms' nominal speed by construction.
+    DriveNoise d = *noise_preset("calibrated");
+    d.robot_speed_sd = 0.02;
+    return d;
+  }
+  if (name == "calibrated") {
+    // Fitted to the paper's Table III by `punctual-experiments --calibrate` (the fit and its
+    // residuals: sim_fleet/experiments/report/calibration.md). The battery drift is set, not
+    // fitted (one room's times cannot tell it from the per-task factor); the per-robot factor
+    // is that of the paper's one robot, fitted to the means; no spread between robots (see
+    // "calibrated-fleet").
+    DriveNoise d;
+    d.slip_sd = 0.02;
+    d.slip_tau_s = 2.0;
+    d.jitter_sd = 0.01;
+    d.leg_speed_sd = 0.0045;
+    d.robot_speed_mean = 1.04;  // the paper's robot's own factor, fitted to the means
+    d.robot_speed_sd = 0.0;
+    d.task_speed_sd = 0.0;
+    d.drift_per_h = 0.002;
+    d.shift_h = 8.0;
+    d.payload_mean = 0.0;
+    d.payload_sd = 0.0;
+    d.start_delay_mean_s = 2.4;
+    d.start_delay_sd_s = 0.8;
+    return d;
+  }
+  return std::nullopt;
 }
 
 }  // namespace punctual::sim
