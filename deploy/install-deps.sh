@@ -19,6 +19,7 @@ packages=(
   clang libclang-rt-14-dev
   podman runc debootstrap netavark aardvark-dns catatonit
   libcpp-httplib-dev chromium chromium-driver python3-selenium
+  prometheus-cpp-dev libcivetweb-dev prometheus librsvg2-bin
 )
 
 missing=()

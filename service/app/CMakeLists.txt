@@ -9,7 +9,7 @@ add_library(punctual::service_app ALIAS punctual_service_app)
 target_include_directories(punctual_service_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(punctual_service_app PUBLIC cxx_std_17)
 target_link_libraries(punctual_service_app
-  PUBLIC punctual::engine punctual::store punctual::dds yaml-cpp
+  PUBLIC punctual::engine punctual::store punctual::dds punctual::metrics yaml-cpp
   PRIVATE CLI11::CLI11 spdlog::spdlog Threads::Threads punctual::warnings
 )
 

@@ -3,6 +3,7 @@
 add_library(punctual_engine
   src/EndedTasks.cpp
   src/EngineConfig.cpp
+  src/EngineMetrics.cpp
   src/HeldEvents.cpp
   src/InputChecks.cpp
   src/PredictionEngine.cpp

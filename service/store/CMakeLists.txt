@@ -28,6 +28,7 @@ add_library(punctual_store
   src/MemoryHistoryStore.cpp
   src/PgHistoryStore.cpp
   src/PgConnection.cpp
+  src/PgProbe.cpp
   src/StoreText.cpp
   src/StoreValidation.cpp
   src/WriteBehindStore.cpp

@@ -1,5 +1,6 @@
 #include <punctual/app/ServiceApp.hpp>
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <csignal>
@@ -26,6 +27,8 @@
 #include <punctual/dds/DdsParticipant.hpp>
 #include <punctual/dds/DdsServiceOutput.hpp>
 #include <punctual/engine/PredictionEngine.hpp>
+#include <punctual/metrics/MetricsServer.hpp>
+#include <punctual/metrics/PrometheusMetrics.hpp>
 #include <punctual/store/PgHistoryStore.hpp>
 #include <punctual/store/WriteBehindStore.hpp>
 
@@ -129,7 +132,10 @@ class ServiceApp::Impl {
               to_string(config.engine.predictor), config.engine.probability.risk_threshold,
               config.engine.early_warning.enabled, config.commands_enabled,
               config.engine.accept_unknown_environments);
+    if (!config.metrics_listen.empty()) start_metrics(config);
+    set_phase("waiting for PostgreSQL");
     database = connect(config);
+    set_phase("loading the histories");
     if (config.write_behind) {
       WriteBehindConfig journal = config.journal;
       journal.journal_dir = journal_dir_for(config);
@@ -140,14 +146,21 @@ class ServiceApp::Impl {
     } else {
       store = database.get();
     }
+    if (write_behind && metrics) {
+      write_behind->set_write_observer(
+          [m = metrics.get()](std::chrono::duration<double> took) { m->store_write(took); });
+    }
     for (const Environment& env : config.environments) store->put_environment(env);
+    set_phase("creating the DDS participant");
     participant = std::make_unique<DdsParticipant>(config.dds);
     DdsServiceOutputOptions topics;
     topics.early_warning = config.engine.early_warning.enabled;
     output = std::make_unique<DdsServiceOutputWriter>(*participant, topics);
     EngineConfig engine_config = config.engine;
     for (const Environment& env : config.environments) engine_config.environments.insert(env.id);
-    engine = std::make_unique<PredictionEngine>(*store, *output, engine_config, log);
+    set_phase("resuming the tasks in flight");
+    engine = std::make_unique<PredictionEngine>(*store, *output, engine_config, log,
+                                                metrics.get());
     dispatcher = std::make_unique<DdsDispatcher>(config.delivery, [this](const std::string& what) {
       log->error("event=callback_failed error=\"{}\"", printable(what));
     });
@@ -188,9 +201,59 @@ class ServiceApp::Impl {
       }
     });
     log->info("event=ready tasks_in_flight={}", engine->tasks_in_flight());
+    ready.store(true);
+  }
+
+  // The HTTP endpoints first, so that /livez answers and /readyz says what the start waits
+  // for; they read the engine and the stores only once `ready` is set.
+  void start_metrics(const ServiceConfig& config) {
+    metrics = std::make_unique<PrometheusMetrics>();
+    probe = std::make_unique<PgProbe>(config.database);
+    MetricsEndpoints endpoints;
+    endpoints.metrics = [this] {
+      if (ready.load()) metrics->update(figures());
+      return metrics->exposition();
+    };
+    endpoints.not_ready = [this]() -> std::optional<std::string> {
+      if (!ready.load()) {
+        std::lock_guard<std::mutex> lock(phase_mutex);
+        return "starting: " + phase;
+      }
+      if (auto why = probe->check()) return "database unreachable: " + *why;
+      if (write_behind) {
+        const WriteBehindStats w = write_behind->stats();
+        if (!w.durable_up) {
+          return "database unreachable: the last write failed (" + std::to_string(w.pending) +
+                 " writes pending)";
+        }
+      }
+      return std::nullopt;
+    };
+    server = std::make_unique<MetricsServer>(config.metrics_listen, std::move(endpoints));
+    log->info("event=metrics_listening address=\"{}\" port={} endpoints=/metrics,/livez,/readyz",
+              printable(config.metrics_listen), server->port());
+  }
+
+  ServiceFigures figures() const {
+    ServiceFigures f;
+    const EngineStats s = engine->stats();
+    f.store_errors = s.store_errors;
+    f.duplicates = s.duplicates;
+    f.early_warnings = s.early_warnings;
+    f.tasks_in_flight = engine->tasks_in_flight_by_environment();
+    if (write_behind) f.store = write_behind->stats();
+    return f;
+  }
+
+  void set_phase(const std::string& what) {
+    std::lock_guard<std::mutex> lock(phase_mutex);
+    phase = what;
   }
 
   ~Impl() {
+    // The endpoints first: no request reads what is torn down below.
+    ready.store(false);
+    server.reset();
     // Readers first (no new deliveries), then the dispatcher (no queued ones), then the
     // engine and the writer, and the participant last: every DDS entity is deleted
     // explicitly before the participant.
@@ -239,6 +302,12 @@ class ServiceApp::Impl {
   }
 
   std::shared_ptr<spdlog::logger> log;
+  std::atomic<bool> ready{false};  ///< every part below is up (set last in the constructor)
+  std::mutex phase_mutex;
+  std::string phase = "starting";  ///< what the start is doing, for /readyz
+  /// Outlives the engine and the write-behind store, which report to it.
+  std::unique_ptr<PrometheusMetrics> metrics;
+  std::unique_ptr<PgProbe> probe;
   SenderLogLimit refusals{std::chrono::seconds(60)};
   std::unique_ptr<PgHistoryStore> database;
   std::unique_ptr<WriteBehindStore> write_behind;
@@ -250,6 +319,8 @@ class ServiceApp::Impl {
   std::unique_ptr<DdsAgentEventReader> events;
   std::unique_ptr<DdsCommandReader> commands;
   std::unique_ptr<Ticker> ticker;
+  /// Last: destroyed first, also when the constructor throws.
+  std::unique_ptr<MetricsServer> server;
 };
 
 ServiceApp::ServiceApp(const ServiceConfig& config, std::shared_ptr<spdlog::logger> logger) {

@@ -21,6 +21,7 @@
 #include <punctual/core/Plausibility.hpp>
 #include <punctual/core/Predictors.hpp>
 #include <punctual/app/YamlKeys.hpp>
+#include <punctual/metrics/MetricsServer.hpp>
 
 namespace punctual {
 
@@ -247,7 +248,8 @@ ServiceConfig parse_checked(const std::string& yaml_text, const std::string& bas
   if (!root || root.IsNull()) return c;
   check_keys(root, "",
              {"database", "store", "dds", "prediction", "probability", "early_warning",
-              "matching", "plausibility", "environments", "logging", "engine", "commands"});
+              "matching", "plausibility", "environments", "logging", "engine", "commands",
+              "metrics"});
 
   if (const YAML::Node db = root["database"]) {
     check_keys(db, "database",
@@ -394,6 +396,10 @@ ServiceConfig parse_checked(const std::string& yaml_text, const std::string& bas
     c.engine.rejection_log_per_s =
         read_count(e, "rejection_log_per_s", "engine", c.engine.rejection_log_per_s, 1);
   }
+  if (const YAML::Node mx = root["metrics"]) {
+    check_keys(mx, "metrics", {"listen"});
+    read(mx, "listen", "metrics", c.metrics_listen, "HOST:PORT");
+  }
   if (const YAML::Node cm = root["commands"]) {
     check_keys(cm, "commands", {"enabled"});
     read(cm, "enabled", "commands", c.commands_enabled, "true or false");
@@ -487,6 +493,7 @@ void apply_overrides(ServiceConfig& c, const ConfigOverrides& o) {
   if (o.early_warning_threshold) {
     c.engine.early_warning.risk_threshold = *o.early_warning_threshold;
   }
+  if (o.metrics_listen) c.metrics_listen = *o.metrics_listen;
 }
 
 std::string journal_dir_for(const ServiceConfig& c) {
@@ -553,6 +560,13 @@ void validate_config(const ServiceConfig& c) {
     validate_setting(setting, "environments." + id + ".auxiliary");
   }
   validate_config(c.engine);
+  if (!c.metrics_listen.empty()) {
+    try {
+      parse_listen_address(c.metrics_listen);
+    } catch (const std::invalid_argument& e) {
+      fail("metrics.listen", e.what());
+    }
+  }
   if (!valid_log_level(c.log_level)) {
     fail("logging.level", "must be trace, debug, info, warn or error, got '" + c.log_level + "'");
   }
@@ -638,6 +652,11 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
                                  "publish early warnings while tasks run (or not)");
   auto* o_warning_risk = app.add_option("--early-warning-threshold", warning_risk,
                                         "early warning: warning when P(miss) >= this, in (0, 1)");
+  std::string metrics_listen;
+  auto* o_metrics = app.add_option(
+      "--metrics-listen", metrics_listen,
+      "HOST:PORT for /metrics, /livez and /readyz (metrics.listen; empty: off), e.g. "
+      "127.0.0.1:9464");
   app.add_flag("--check-config", check,
                "run every check of the start short of connecting to PostgreSQL and DDS, and "
                "exit (0: it would start)");
@@ -676,6 +695,7 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
     if (o_risk->count() > 0) o.risk_threshold = risk;
     if (o_warning->count() > 0) o.early_warning = early_warning;
     if (o_warning_risk->count() > 0) o.early_warning_threshold = warning_risk;
+    if (o_metrics->count() > 0) o.metrics_listen = metrics_listen;
     apply_overrides(config, o);
     if (check) {
       check_startable(config);

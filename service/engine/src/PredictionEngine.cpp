@@ -141,11 +141,13 @@ OutcomeMessage outcome_message(const std::string& robot_id, const std::string& e
 }  // namespace
 
 PredictionEngine::PredictionEngine(HistoryStore& store, ServiceOutputSink& output,
-                                   EngineConfig config, std::shared_ptr<spdlog::logger> logger)
+                                   EngineConfig config, std::shared_ptr<spdlog::logger> logger,
+                                   EngineMetrics* metrics)
     : store_(store),
       output_(output),
       config_(std::move(config)),
-      log_(std::make_unique<Log>(logger ? std::move(logger) : spdlog::default_logger())) {
+      log_(std::make_unique<Log>(logger ? std::move(logger) : spdlog::default_logger())),
+      metrics_(metrics != nullptr ? metrics : &no_metrics_) {
   validate_config(config_);
   if (!config_.clock_s) {
     config_.clock_s = [] {
@@ -352,6 +354,7 @@ void PredictionEngine::replay_held(const std::string& task_id) {
   for (Held& h : mine) {
     HeldEvent& e = h.event;
     ++stats_.recovered;
+    metrics_->held_event_applied(h.counted_in);
     log_->info("event=recovered task={} kind={}", task_id,
                is_goal(e) ? "goal_reached" : "task_finished");
     if (is_goal(e)) {
@@ -364,14 +367,13 @@ void PredictionEngine::replay_held(const std::string& task_id) {
 
 // ---- rejection and summaries -----------------------------------------------------------
 
-std::string PredictionEngine::reject(const std::string& environment, const char* kind,
-                              const std::string& task_id, const std::string& field,
-                              const std::string& reason) {
-  const std::string env = environment.empty() || environments_.count(environment) == 0
-                              ? std::string(kUnattributed)
-                              : environment;
+std::string PredictionEngine::reject(const std::string& environment, RejectReason why,
+                                     const char* kind, const std::string& task_id,
+                                     const std::string& field, const std::string& reason) {
+  const std::string env = label_locked(environment);
   ++stats_.rejected;
   ++rejected_[env];
+  metrics_->event_rejected(env, why);
   // The task id may itself be the bad field: print it bounded.
   const std::string shown =
       task_id.size() > config_.max_string_length
@@ -385,6 +387,17 @@ std::string PredictionEngine::reject(const std::string& environment, const char*
   }
   publish_summary_locked(env);
   return env;
+}
+
+std::string PredictionEngine::label_locked(const std::string& environment) const {
+  return environment.empty() || environments_.count(environment) == 0 ? std::string(kUnattributed)
+                                                                      : environment;
+}
+
+std::string PredictionEngine::environment_of_locked(const std::string& task_id) const {
+  if (const InFlight* task = tasks_->find(task_id)) return task->started.route.environment;
+  if (auto ended = ended_->find(task_id)) return ended->environment;
+  return std::string();
 }
 
 void PredictionEngine::log_suppressed(const std::string& key, std::uint64_t count,
@@ -414,6 +427,7 @@ void PredictionEngine::publish_summary_locked(const std::string& environment, bo
   }
   auto it = rejected_.find(environment);
   s.rejected_messages = it == rejected_.end() ? 0 : it->second;
+  metrics_->summary_published(s);
   try {
     output_.publish_summary(s);
   } catch (const std::exception& e) {
@@ -443,15 +457,16 @@ void PredictionEngine::on_task_started(const TaskStarted& event) {
       usable_id(event.route.environment, config_.max_string_length) ? event.route.environment
                                                                     : std::string();
   if (auto problem = check(event, config_.max_string_length, config_.plausibility)) {
-    reject(env, "task_started", event.task_id, problem->field, problem->reason);
-    return;
-  }
-  if (!environment_allowed(env)) {
-    reject("", "task_started", event.task_id, "route.environment",
+    reject(env, RejectReason::InvalidField, "task_started", event.task_id, problem->field,
+           problem->reason);
+  } else if (!environment_allowed(env)) {
+    reject("", RejectReason::UnknownEnvironment, "task_started", event.task_id,
+           "route.environment",
            "'" + env + "' is not configured (engine.accept_unknown_environments is false)");
-    return;
+  } else {
+    start_locked(event);
   }
-  start_locked(event);
+  metrics_->event_received(label_locked(env));
 }
 
 bool PredictionEngine::environment_allowed(const std::string& environment) const {
@@ -471,7 +486,7 @@ bool PredictionEngine::reject_reused_locked(const TaskStarted& event, const Task
     return true;
   }
   reused_->remember(key, Ended{});
-  reject(earlier.route.environment, "task_started", event.task_id, "task_id",
+  reject(earlier.route.environment, RejectReason::ReusedTaskId, "task_started", event.task_id, "task_id",
          fmt::format("already used by an earlier task ({}) of robot {} started at {:.3f}; this "
                      "start is of robot {} at {:.3f}",
                      state, earlier.robot_id, earlier.started_at_s, event.robot_id,
@@ -600,9 +615,12 @@ void PredictionEngine::on_progress(const TaskProgress& event) {
   std::lock_guard<std::mutex> lock(mutex_);
   ++stats_.events;
   InFlight* task = tasks_->find(event.task_id);
+  metrics_->event_received(
+      label_locked(task == nullptr ? std::string() : task->started.route.environment));
   if (auto problem = check(event, config_.max_string_length, config_.plausibility)) {
     const std::string env = task == nullptr ? std::string() : task->started.route.environment;
-    reject(env, "task_progress", event.task_id, problem->field, problem->reason);
+    reject(env, RejectReason::InvalidField, "task_progress", event.task_id, problem->field,
+           problem->reason);
     return;
   }
   if (task == nullptr) {
@@ -611,7 +629,8 @@ void PredictionEngine::on_progress(const TaskProgress& event) {
     return;
   }
   if (task->started.robot_id != event.robot_id) {
-    reject(task->started.route.environment, "task_progress", event.task_id, "robot_id",
+    reject(task->started.route.environment, RejectReason::WrongRobot, "task_progress",
+           event.task_id, "robot_id",
            "task belongs to robot " + task->started.robot_id);
     return;
   }
@@ -684,6 +703,8 @@ void PredictionEngine::early_warning_locked(InFlight& task, const TaskProgress& 
 void PredictionEngine::on_goal_reached(const GoalReached& event) {
   std::lock_guard<std::mutex> lock(mutex_);
   ++stats_.events;
+  metrics_->goal_received(event.task_id);
+  metrics_->event_received(label_locked(environment_of_locked(event.task_id)));
   const std::optional<double> at_s = robot_time_locked(event.task_id, event.robot_id, event.cet_s);
   goal_locked(event);
   if (at_s) expire_replaced_locked(event.robot_id, *at_s, event.task_id);
@@ -694,7 +715,8 @@ void PredictionEngine::goal_locked(const GoalReached& event) {
   InFlight* found = tasks_->find(id);
   if (auto problem = check(event, config_.max_string_length, config_.plausibility)) {
     const std::string env = found == nullptr ? std::string() : found->started.route.environment;
-    reject(env, "goal_reached", id, problem->field, problem->reason);
+    reject(env, RejectReason::InvalidField, "goal_reached", id, problem->field,
+           problem->reason);
     return;
   }
   if (found == nullptr) {
@@ -703,13 +725,13 @@ void PredictionEngine::goal_locked(const GoalReached& event) {
         ++stats_.duplicates;
         log_->debug("event=duplicate kind=goal_reached task={} (ended)", id);
       } else {
-        reject(ended->environment, "goal_reached", id, "order",
+        reject(ended->environment, RejectReason::OutOfOrder, "goal_reached", id, "order",
                "goal_reached after the task ended without reaching its goal");
       }
       return;
     }
     held_->hold(id, event,
-                reject("", "goal_reached", id, "task_id",
+                reject("", RejectReason::UnknownTask, "goal_reached", id, "task_id",
                 "unknown task (no task_started seen; applied if it comes)"));
     return;
   }
@@ -717,12 +739,14 @@ void PredictionEngine::goal_locked(const GoalReached& event) {
   InFlight& task = *found;
   const std::string& env = task.started.route.environment;
   if (task.started.robot_id != event.robot_id) {
-    reject(env, "goal_reached", id, "robot_id", "task belongs to robot " + task.started.robot_id);
+    reject(env, RejectReason::WrongRobot, "goal_reached", id, "robot_id",
+           "task belongs to robot " + task.started.robot_id);
     return;
   }
   if (task.prediction) {
     if (task.goal && !same_goal(*task.goal, event)) {
-      reject(env, "goal_reached", id, differing_goal_field(*task.goal, event),
+      reject(env, RejectReason::ConflictingGoal, "goal_reached", id,
+             differing_goal_field(*task.goal, event),
              "differs from the goal_reached already applied");
     } else {
       ++stats_.duplicates;
@@ -775,7 +799,7 @@ void PredictionEngine::goal_locked(const GoalReached& event) {
       prediction = decide(state, history->statistics, correction, criterion);
     }
   } catch (const std::invalid_argument& e) {
-    reject(env, "goal_reached", id, "goal_state", e.what());
+    reject(env, RejectReason::InvalidField, "goal_reached", id, "goal_state", e.what());
     return;
   }
 
@@ -795,6 +819,8 @@ void PredictionEngine::goal_locked(const GoalReached& event) {
   } catch (const std::exception& e) {
     log_->error("event=publish_failed what=prediction task={} error=\"{}\"", id, e.what());
   }
+  metrics_->prediction_published(label_locked(env), id, prediction.verdict,
+                                 static_cast<PredictorKind>(prediction.predictor));
   log_->info(
       "event=prediction task={} robot={} environment={} mode={} verdict={} predictor={} "
       "formula_verdict={} p_miss={:.4f} history={} cet_s={} deadline_s={} slack_s={:.3f} "
@@ -822,6 +848,7 @@ void PredictionEngine::goal_locked(const GoalReached& event) {
 void PredictionEngine::on_task_finished(const TaskFinished& event) {
   std::lock_guard<std::mutex> lock(mutex_);
   ++stats_.events;
+  metrics_->event_received(label_locked(environment_of_locked(event.task_id)));
   const std::optional<double> at_s =
       robot_time_locked(event.task_id, event.robot_id, event.total_time_s);
   // at_s is set only for a task in flight: its start is then known.
@@ -880,7 +907,8 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
   InFlight* found = tasks_->find(id);
   if (auto problem = check(event, config_.max_string_length, config_.plausibility)) {
     const std::string env = found == nullptr ? std::string() : found->started.route.environment;
-    reject(env, "task_finished", id, problem->field, problem->reason);
+    reject(env, RejectReason::InvalidField, "task_finished", id, problem->field,
+           problem->reason);
     return;
   }
   if (found == nullptr) {
@@ -892,7 +920,7 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
       return;
     }
     held_->hold(id, event,
-                reject("", "task_finished", id, "task_id",
+                reject("", RejectReason::UnknownTask, "task_finished", id, "task_id",
                        "unknown task (no task_started seen; applied if it comes)"));
     return;
   }
@@ -900,14 +928,14 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
   InFlight& task = *found;
   const std::string env = task.started.route.environment;
   if (task.started.robot_id != event.robot_id) {
-    reject(env, "task_finished", id, "robot_id",
+    reject(env, RejectReason::WrongRobot, "task_finished", id, "robot_id",
            "task belongs to robot " + task.started.robot_id);
     return;
   }
   if (event.end == EndReason::Completed && !task.prediction) {
     if (!task.resumed_before_goal) {
       held_->hold(id, event,
-                  reject(env, "task_finished", id, "order",
+                  reject(env, RejectReason::OutOfOrder, "task_finished", id, "order",
                          "completed before goal_reached (applied if it comes)"));
       return;
     }
@@ -936,7 +964,7 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
     validate_result(result);
     booking = book_outcome(result, task.prediction);
   } catch (const std::invalid_argument& e) {
-    reject(env, "task_finished", id, "result", e.what());
+    reject(env, RejectReason::InvalidField, "task_finished", id, "result", e.what());
     return;
   }
 
@@ -968,6 +996,8 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
     return;
   }
   ++stats_.finished;
+  metrics_->outcome_booked(label_locked(env), result.end, booking.deadline_met,
+                           booking.prediction_correct);
   cache_->refresh_after_booking(env, booking, history_grew);
   if (booking.prediction_correct && !replay.empty()) {
     learn_auxiliary(env, id, replay, booking.deadline_met);
@@ -1068,6 +1098,7 @@ void PredictionEngine::learn_auxiliary(
 void PredictionEngine::on_agent_lost(const std::string& robot_id) {
   std::lock_guard<std::mutex> lock(mutex_);
   ++stats_.events;
+  metrics_->event_received(kUnattributed);
   const std::vector<std::string> ids = tasks_->of_robot(robot_id);
   if (ids.empty()) {
     log_->info("event=agent_lost robot={} tasks_in_flight=0", robot_id);
@@ -1106,6 +1137,7 @@ void PredictionEngine::abandon_locked(const std::string& task_id, const char* wh
   cache_->release(cache_key);
   ended_->remember(task_id, Ended{env, had_goal, true});
   ++stats_.abandoned;
+  metrics_->outcome_booked(label_locked(env), EndReason::Abandoned, false, std::nullopt);
   try {
     output_.publish_outcome(outcome);
   } catch (const std::exception& e) {
@@ -1122,12 +1154,14 @@ void PredictionEngine::on_auxiliary_command(const AuxiliaryCommand& command) {
   const std::string env = usable_id(command.environment, config_.max_string_length)
                               ? command.environment
                               : std::string();
+  metrics_->event_received(label_locked(env));
   if (auto problem = check(command, config_.max_string_length)) {
-    reject(env, "auxiliary_command", "", problem->field, problem->reason);
+    reject(env, RejectReason::InvalidField, "auxiliary_command", "", problem->field,
+           problem->reason);
     return;
   }
   if (!environment_allowed(env)) {
-    reject("", "auxiliary_command", "", "environment",
+    reject("", RejectReason::UnknownEnvironment, "auxiliary_command", "", "environment",
            "'" + env + "' is not configured (engine.accept_unknown_environments is false)");
     return;
   }
@@ -1158,6 +1192,8 @@ void PredictionEngine::on_refused_command(const AuxiliaryCommand& command,
                               : std::string(kUnattributed);
   ++stats_.rejected;
   ++rejected_[env];
+  metrics_->event_received(env);
+  metrics_->event_rejected(env, RejectReason::CommandsOff);
   const std::string named = command.environment.substr(0, config_.max_string_length);
   if (log) {
     log_->warn("event=rejected kind=auxiliary_command sender={} field=commands.enabled "
@@ -1176,8 +1212,10 @@ void PredictionEngine::on_estimate_request(const EstimateRequest& request) {
   const std::string env = usable_id(request.route.environment, config_.max_string_length)
                               ? request.route.environment
                               : std::string();
+  metrics_->event_received(label_locked(env));
   if (auto problem = check(request, config_.max_string_length, config_.plausibility)) {
-    reject(env, "estimate_request", request.request_id, problem->field, problem->reason);
+    reject(env, RejectReason::InvalidField, "estimate_request", request.request_id,
+           problem->field, problem->reason);
     return;
   }
   EstimateReply reply;
@@ -1207,7 +1245,8 @@ void PredictionEngine::on_estimate_request(const EstimateRequest& request) {
 void PredictionEngine::on_undecodable(const std::string& reason) {
   std::lock_guard<std::mutex> lock(mutex_);
   ++stats_.events;
-  reject("", "sample", "", "sample", reason);
+  metrics_->event_received(kUnattributed);
+  reject("", RejectReason::Undecodable, "sample", "", "sample", reason);
 }
 
 // ---- queries ---------------------------------------------------------------------------
@@ -1231,6 +1270,11 @@ AuxiliarySetting PredictionEngine::auxiliary_setting(const std::string& environm
 std::size_t PredictionEngine::tasks_in_flight() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return tasks_->size();
+}
+
+std::map<std::string, std::size_t> PredictionEngine::tasks_in_flight_by_environment() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return tasks_->per_environment();
 }
 
 std::size_t PredictionEngine::cached_routes() const {

@@ -3,6 +3,7 @@
 // events (state, goal, prediction, snapshot, early-warning pacing).
 
 #include <cstddef>
+#include <map>
 #include <optional>
 #include <string>
 #include <unordered_map>
@@ -82,6 +83,12 @@ class TasksInFlight {
                                            double started_at_s) const;
   /// Tasks in flight.
   std::size_t size() const { return tasks_.size(); }
+  /// Tasks in flight per environment.
+  std::map<std::string, std::size_t> per_environment() const {
+    std::map<std::string, std::size_t> counts;
+    for (const auto& [id, task] : tasks_) ++counts[task.started.route.environment];
+    return counts;
+  }
 
  private:
   std::unordered_map<std::string, InFlight> tasks_;

@@ -146,6 +146,11 @@ class WriteBehindStore::Impl {
     return drained_.wait_for(lock, timeout, [this] { return pending_ == 0; });
   }
 
+  void set_write_observer(std::function<void(std::chrono::duration<double>)> observer) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    observer_ = std::move(observer);
+  }
+
   WriteBehindStats stats() const {
     std::lock_guard<std::mutex> lock(mutex_);
     WriteBehindStats s = stats_;
@@ -317,6 +322,7 @@ class WriteBehindStore::Impl {
       bool ok = true;
       bool refused = false;
       std::string error;
+      const Clock::time_point began = Clock::now();
       try {
         store_detail::apply(durable_, entry);
       } catch (const StoreError& e) {
@@ -351,6 +357,7 @@ class WriteBehindStore::Impl {
         std::ofstream(rejected_path_, std::ios::app) << store_detail::encode(entry) << '\n';
       } else {
         ++stats_.written;
+        if (observer_) observer_(Clock::now() - began);
       }
       queue_.pop_front();
       written_seq_ = entry.seq;
@@ -443,6 +450,7 @@ class WriteBehindStore::Impl {
   std::deque<JournalEntry> queue_;
   std::map<std::string, EnvironmentSummary> figures_;
   WriteBehindStats stats_;
+  std::function<void(std::chrono::duration<double>)> observer_;  ///< guarded by mutex_
   std::uint64_t last_seq_ = 0;     ///< of the last entry journaled
   std::uint64_t written_seq_ = 0;  ///< of the last entry the durable store took
   std::uint64_t pending_ = 0;      ///< journaled, not written
@@ -472,6 +480,11 @@ WriteBehindStore::~WriteBehindStore() = default;
 bool WriteBehindStore::flush(std::chrono::milliseconds timeout) { return impl_->flush(timeout); }
 
 WriteBehindStats WriteBehindStore::stats() const { return impl_->stats(); }
+
+void WriteBehindStore::set_write_observer(
+    std::function<void(std::chrono::duration<double>)> observer) {
+  impl_->set_write_observer(std::move(observer));
+}
 
 void WriteBehindStore::put_environment(const Environment& environment) {
   JournalEntry e;

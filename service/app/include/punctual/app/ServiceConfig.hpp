@@ -39,6 +39,9 @@ struct ServiceConfig {
   /// a command is then refused (logged once per sender and minute, counted as rejected).
   bool commands_enabled = false;
   std::string log_level = "info";  ///< trace, debug, info, warn, error
+  /// YAML "metrics.listen": HOST:PORT of the HTTP endpoints /metrics (Prometheus text),
+  /// /livez and /readyz (punctual/metrics/MetricsServer.hpp); empty: none (the default).
+  std::string metrics_listen;
   DeliveryMode delivery = DeliveryMode::DispatchThread;  ///< YAML "dds.delivery"
 };
 
@@ -62,6 +65,7 @@ struct ConfigOverrides {
   std::optional<double> risk_threshold;     ///< --risk-threshold: probability.risk_threshold
   std::optional<bool> early_warning;        ///< --early-warning / --no-early-warning
   std::optional<double> early_warning_threshold;  ///< --early-warning-threshold
+  std::optional<std::string> metrics_listen;  ///< --metrics-listen: metrics.listen
 };
 
 /// Parses YAML text. Relative file paths in it are taken relative to `base_dir`.

@@ -81,6 +81,7 @@
 #include <punctual/core/Predictors.hpp>
 #include <punctual/core/Snapshot.hpp>
 #include <punctual/engine/EngineConfig.hpp>
+#include <punctual/engine/EngineMetrics.hpp>
 #include <punctual/store/HistoryStore.hpp>
 
 namespace spdlog {
@@ -100,8 +101,8 @@ class RouteCache;
 class TasksInFlight;
 }  // namespace engine_detail
 
-/// Environment id under which rejections that name no known environment are counted.
-inline constexpr const char* kUnattributed = "*";
+// kUnattributed (EngineMetrics.hpp): the environment id under which rejections that name no
+// known environment are counted.
 
 /// Running counts of the engine, for tests and logs.
 struct EngineStats {
@@ -129,8 +130,11 @@ class PredictionEngine : public AgentEventSink {
   /// @param store the histories and tasks; must outlive the engine
   /// @param output where predictions, outcomes, summaries and replies go; must outlive it
   /// @param logger where to log; nullptr: spdlog's default logger
+  /// @param metrics told of events, rejections, predictions and outcomes (EngineMetrics.hpp);
+  ///        nullptr: none; must outlive the engine
   PredictionEngine(HistoryStore& store, ServiceOutputSink& output, EngineConfig config,
-                   std::shared_ptr<spdlog::logger> logger = nullptr);
+                   std::shared_ptr<spdlog::logger> logger = nullptr,
+                   EngineMetrics* metrics = nullptr);
   ~PredictionEngine() override;
   PredictionEngine(const PredictionEngine&) = delete;
   PredictionEngine& operator=(const PredictionEngine&) = delete;
@@ -184,6 +188,8 @@ class PredictionEngine : public AgentEventSink {
   AuxiliarySetting auxiliary_setting(const std::string& environment) const;
   /// Tasks in flight (started, not ended).
   std::size_t tasks_in_flight() const;
+  /// Tasks in flight per environment (environments without any omitted).
+  std::map<std::string, std::size_t> tasks_in_flight_by_environment() const;
   /// Routes in the cache.
   std::size_t cached_routes() const;
 
@@ -234,8 +240,13 @@ class PredictionEngine : public AgentEventSink {
   bool reject_reused_locked(const TaskStarted& event, const TaskStarted& earlier,
                             const char* state);
   /// Logs and counts a rejected event; returns the summary it is counted in.
-  std::string reject(const std::string& environment, const char* kind, const std::string& task_id,
-                     const std::string& field, const std::string& reason);
+  std::string reject(const std::string& environment, RejectReason why, const char* kind,
+                     const std::string& task_id, const std::string& field,
+                     const std::string& reason);
+  /// The environment as a metric label: itself when known, else kUnattributed.
+  std::string label_locked(const std::string& environment) const;
+  /// The environment of a task in flight or remembered as ended; empty when unknown.
+  std::string environment_of_locked(const std::string& task_id) const;
   /// Logs one line for `count` rejections of a kind and field that were not logged.
   void log_suppressed(const std::string& key, std::uint64_t count, double window_s);
   /// Publishes the environment's summary, or (with `coalesce`, and one published less than
@@ -247,6 +258,8 @@ class PredictionEngine : public AgentEventSink {
   ServiceOutputSink& output_;
   EngineConfig config_;
   std::unique_ptr<engine_detail::Log> log_;  ///< escapes every string it is given
+  NoEngineMetrics no_metrics_;
+  EngineMetrics* metrics_;  ///< the caller's, or no_metrics_
 
   mutable std::mutex mutex_;
   std::map<std::string, AutoAuxiliary> automatic_;  ///< environments in automatic mode

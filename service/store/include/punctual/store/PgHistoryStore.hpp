@@ -3,6 +3,8 @@
 
 #include <cstdint>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <string>
 
 #include <punctual/store/HistoryStore.hpp>
@@ -70,6 +72,28 @@ class PgHistoryStore final : public HistoryStore {
  private:
   class Impl;
   std::unique_ptr<Impl> impl_;
+};
+
+/// Whether the PostgreSQL server answers, for a health check: one connection of its own
+/// (opened on the first check), a `SELECT 1` per check, a new connection after a failure.
+/// Thread-safe (checks are serialised).
+class PgProbe {
+ public:
+  /// Does not connect yet. @param config as for PgHistoryStore (validated by the caller)
+  explicit PgProbe(PgStoreConfig config);
+  ~PgProbe();
+  PgProbe(const PgProbe&) = delete;
+  PgProbe& operator=(const PgProbe&) = delete;
+
+  /// nullopt when the server answered; else libpq's reason on one line. Blocks at most
+  /// about config.connect_timeout_s when the server does not answer at all.
+  std::optional<std::string> check();
+
+ private:
+  struct Connection;
+  PgStoreConfig config_;
+  std::mutex mutex_;
+  std::unique_ptr<Connection> connection_;
 };
 
 }  // namespace punctual

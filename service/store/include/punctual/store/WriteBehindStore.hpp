@@ -25,6 +25,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -89,6 +90,9 @@ class WriteBehindStore final : public HistoryStore {
   bool flush(std::chrono::milliseconds timeout);
   /// Running figures.
   WriteBehindStats stats() const;
+  /// Called on the writer thread with the time each entry the durable store took took
+  /// (one successful attempt), e.g. for a latency histogram; must be quick. Empty: none.
+  void set_write_observer(std::function<void(std::chrono::duration<double>)> observer);
 
   // HistoryStore, documented in HistoryStore.hpp.
   void put_environment(const Environment& environment) override;
