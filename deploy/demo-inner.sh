@@ -118,6 +118,7 @@ fi
 service_pid=$!
 wait_for_line "$out/service.log" "event=ready" 60 "$service_pid" "punctual-service"
 echo "   punctual-service ready (pid $service_pid, log $out/service.log)"
+echo "   its metrics: http://127.0.0.1:9464/metrics (health: /livez, /readyz)"
 
 # The simulation finds the service itself (it waits for discovery and one answered request,
 # at most --connect-timeout) and waits for every prediction and outcome it causes.

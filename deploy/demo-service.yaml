@@ -35,6 +35,9 @@ matching:
 logging:
   level: info
 
+metrics:
+  listen: 127.0.0.1:9464   # /metrics, /livez, /readyz (deploy/prometheus/ scrapes it)
+
 environments:
   - id: warehouse-a
     time_zone: Europe/Lisbon

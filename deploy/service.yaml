@@ -112,6 +112,13 @@ matching:
 logging:
   level: info   # trace, debug, info, warn, error
 
+# HTTP endpoints for operators: /metrics (Prometheus text; deploy/prometheus/ has a scrape
+# configuration and alert rules), /livez and /readyz (503 with the reason while starting,
+# or while PostgreSQL does not answer). HOST:PORT (IPv4, localhost or [IPv6]); empty or
+# absent: off. --metrics-listen overrides it.
+metrics:
+  listen: ""    # e.g. 127.0.0.1:9464
+
 environments:
   - id: warehouse-a
     time_zone: Europe/Lisbon     # peak-hour windows are local times

@@ -6,12 +6,15 @@
 #include <utility>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <map>
+#include <fstream>
 #include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -33,6 +36,7 @@
 #include <punctual/engine/PredictionEngine.hpp>
 
 #include "../engine/EngineTestSupport.hpp"
+#include "../metrics/HttpGet.hpp"
 #include "AppTestSupport.hpp"
 
 namespace punctual {
@@ -923,6 +927,156 @@ TEST_F(EndToEnd, AKilledServiceResumesAndLosesOrDuplicatesNoHistoryRow) {
   EXPECT_EQ(first.size(), 8u);  // f4 was cancelled before its goal
   EXPECT_EQ(service->terminate(), 0);
   EXPECT_TRUE(service->wait_for_line("event=stopped", 1s));
+}
+
+// The sum of every sample of `family` in an exposition whose labels contain `having`.
+double sum_of(const std::string& exposition, const std::string& family,
+              const std::string& having = "") {
+  double total = 0.0;
+  std::istringstream lines(exposition);
+  std::string line;
+  while (std::getline(lines, line)) {
+    if (line.rfind(family + "{", 0) != 0 && line.rfind(family + " ", 0) != 0) continue;
+    const auto space = line.rfind(' ');
+    if (line.substr(0, space).find(having) == std::string::npos) continue;
+    total += std::strtod(line.c_str() + space + 1, nullptr);
+  }
+  return total;
+}
+
+TEST_F(EndToEnd, MetricsCountWhatWasSentAndReadinessFollowsPostgres) {
+  if (auto why = test::OwnCluster::unavailable()) {
+    FAIL() << "a stoppable PostgreSQL is needed: " << *why;
+  }
+  ASSERT_STRNE(PUNCTUAL_PROMTOOL, "") << "promtool not found (Debian package prometheus)";
+  test::OwnCluster pg;
+  const int port = test::free_port();
+  const std::string journal = ::testing::TempDir() + "punctual-metrics-" + partition;
+  Child service({PUNCTUAL_SERVICE_BIN, "--config", test::environments_config({kEnv}),
+                 "--database", pg.conninfo(), "--journal-dir", journal, "--domain",
+                 std::to_string(test::test_domain()), "--partition", partition,
+                 "--qos-profiles", test::profiles_file(), "--participant-profile",
+                 "punctual_participant_local", "--min-history", "2", "--log-level", "info",
+                 "--metrics-listen", "127.0.0.1:" + std::to_string(port)});
+  model.config.min_history = 2;
+  ASSERT_TRUE(service.wait_for_line("event=metrics_listening"));
+  auto get = [&](const std::string& path) { return test::http_get(port, path); };
+  auto status_of = [&](const std::string& path) {
+    const auto r = get(path);
+    return r ? r->status : 0;
+  };
+  EXPECT_EQ(status_of("/livez"), 200);
+  ASSERT_TRUE(service.wait_for_line("event=ready"));
+  ASSERT_TRUE(eventually([&] { return status_of("/readyz") == 200; }, 10s));
+  connect();
+
+  // Two tasks in LEARNING mode, a MEET and a MISS, and two bad events.
+  run({"r0", 40.0, 60.0}, "m1");
+  run({"r1", 42.0, 61.0}, "m2");
+  run({"r0", 41.0, 60.0, 0, 0, 0, 110.0}, "m3");
+  run({"r1", 41.0, 60.0, 0, 0, 0, 80.0}, "m4");
+  AgentEventSink& wire = fleet->writer;
+  GoalReached ghost;
+  ghost.task_id = "ghost";
+  ghost.robot_id = "r9";
+  ghost.cet_s = 40.0;
+  wire.on_goal_reached(ghost);  // unknown task
+  TaskStarted bad;
+  bad.task_id = "bad-deadline";
+  bad.robot_id = "r9";
+  bad.route = e2e_route();
+  bad.known_obstacles = kKnown;
+  bad.deadline_s = 0.0;  // deadline <= 0
+  bad.started_at_s = 1.75e9;
+  wire.on_task_started(bad);
+  const std::size_t sent = 4 * 3 + 2;
+
+  std::string text;
+  ASSERT_TRUE(eventually([&] {
+    const auto r = get("/metrics");
+    text = r ? r->body : std::string();
+    return sum_of(text, "punctual_events_received_total") >= static_cast<double>(sent);
+  }, 10s)) << text;
+  const std::string env = "environment=\"" + std::string(kEnv) + "\"";
+  EXPECT_EQ(sum_of(text, "punctual_events_received_total"), static_cast<double>(sent));
+  EXPECT_EQ(sum_of(text, "punctual_events_rejected_total"), 2.0);
+  EXPECT_EQ(sum_of(text, "punctual_events_rejected_total", "reason=\"unknown_task\""), 1.0);
+  EXPECT_EQ(sum_of(text, "punctual_events_rejected_total", env + ",reason=\"invalid_field\""),
+            1.0);
+  // The predictions as the observer received them, by verdict.
+  std::map<Verdict, double> verdicts;
+  for (const auto& p : observer->out.predictions_copy()) verdicts[p.prediction.verdict] += 1.0;
+  EXPECT_EQ(verdicts[Verdict::Unknown], 2.0);
+  EXPECT_EQ(verdicts[Verdict::Meet], 1.0);
+  EXPECT_EQ(verdicts[Verdict::Miss], 1.0);
+  for (const auto& [verdict, n] : verdicts) {
+    EXPECT_EQ(sum_of(text, "punctual_predictions_total",
+                     env + ",predictor=\"paper\",verdict=\"" + to_string(verdict) + "\""),
+              n)
+        << to_string(verdict);
+  }
+  EXPECT_EQ(sum_of(text, "punctual_prediction_latency_seconds_count", env), 4.0);
+  // The outcomes as the observer received them.
+  double judged = 0.0, correct = 0.0, missed = 0.0;
+  {
+    std::lock_guard<std::mutex> lock(observer->out.mutex);
+    ASSERT_EQ(observer->out.outcomes.size(), 4u);
+    for (const auto& o : observer->out.outcomes) {
+      judged += o.has_correctness ? 1.0 : 0.0;
+      correct += o.has_correctness && o.prediction_correct ? 1.0 : 0.0;
+      missed += o.deadline_met ? 0.0 : 1.0;
+    }
+  }
+  EXPECT_EQ(judged, 2.0);
+  EXPECT_EQ(missed, 1.0);
+  EXPECT_EQ(sum_of(text, "punctual_tasks_ended_total", env + ",reason=\"completed\""), 4.0);
+  EXPECT_EQ(sum_of(text, "punctual_predictions_judged_total", env), judged);
+  EXPECT_EQ(sum_of(text, "punctual_predictions_correct_total", env), correct);
+  EXPECT_EQ(sum_of(text, "punctual_deadlines_missed_total", env), missed);
+  // The rate is the environment's summary's, which may come up to
+  // engine.summary_min_interval_s after the outcome.
+  EXPECT_TRUE(eventually([&] {
+    const auto r = get("/metrics");
+    return r && sum_of(r->body, "punctual_correct_rate", env) == correct / judged;
+  }, 5s));
+  EXPECT_EQ(sum_of(text, "punctual_tasks_in_flight", env), 0.0);
+  EXPECT_EQ(text.find("\"r0\""), std::string::npos) << "a robot id as a label value";
+  EXPECT_EQ(text.find("\"m1\""), std::string::npos) << "a task id as a label value";
+  // The live exposition passes promtool's check.
+  const std::string file = ::testing::TempDir() + "punctual-live-" + partition + ".prom";
+  std::ofstream(file) << text;
+  EXPECT_EQ(std::system((std::string(PUNCTUAL_PROMTOOL) + " check metrics < " + file).c_str()),
+            0);
+
+  // PostgreSQL stops: not ready, with the reason; a task goes on, its writes queue up.
+  pg.stop();
+  std::string why;
+  ASSERT_TRUE(eventually([&] {
+    const auto r = get("/readyz");
+    why = r ? r->body : std::string();
+    return r && r->status == 503;
+  }, 15s));
+  EXPECT_NE(why.find("not ready: database unreachable"), std::string::npos) << why;
+  run({"r0", 40.0, 60.0}, "during");
+  ASSERT_TRUE(eventually([&] {
+    const auto r = get("/metrics");
+    text = r ? r->body : std::string();
+    return sum_of(text, "punctual_store_queue_depth") > 0.0 &&
+           sum_of(text, "punctual_store_up") == 0.0 &&
+           sum_of(text, "punctual_store_retries_total") > 0.0;
+  }, 15s)) << text;
+  EXPECT_EQ(status_of("/livez"), 200);
+
+  // It is back: ready again, the queue drained.
+  pg.start();
+  ASSERT_TRUE(eventually([&] { return status_of("/readyz") == 200; }, 30s));
+  ASSERT_TRUE(eventually([&] {
+    const auto r = get("/metrics");
+    text = r ? r->body : std::string();
+    return sum_of(text, "punctual_store_queue_depth") == 0.0 &&
+           sum_of(text, "punctual_store_up") == 1.0;
+  }, 30s)) << text;
+  EXPECT_EQ(service.terminate(), 0);
 }
 
 }  // namespace

@@ -1,6 +1,10 @@
 # punctual-service tests: configuration (unit) and end to end with real DDS on loopback and
 # a real PostgreSQL (integration; skipped without a server unless PUNCTUAL_REQUIRE_PG=1).
 # Test names start with "app." so that `ctest -R app` selects them.
+find_program(PUNCTUAL_APP_PROMTOOL promtool)
+if(NOT PUNCTUAL_APP_PROMTOOL)
+  set(PUNCTUAL_APP_PROMTOOL "")
+endif()
 function(punctual_app_add_test name prefix)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -13,7 +17,8 @@ function(punctual_app_add_test name prefix)
     PUNCTUAL_SERVICE_BIN="$<TARGET_FILE:punctual_service>"
     PUNCTUAL_AGENT_BIN="$<TARGET_FILE:punctual_agent_app>"
     PUNCTUAL_MONITOR_BIN="$<TARGET_FILE:punctual_monitor>"
-    PUNCTUAL_MAKE_PKI="${PROJECT_SOURCE_DIR}/deploy/security/make-pki.sh")
+    PUNCTUAL_MAKE_PKI="${PROJECT_SOURCE_DIR}/deploy/security/make-pki.sh"
+    PUNCTUAL_PROMTOOL="${PUNCTUAL_APP_PROMTOOL}")
   gtest_discover_tests(${name} TEST_PREFIX "${prefix}" DISCOVERY_TIMEOUT 60
     PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT 120)
 endfunction()

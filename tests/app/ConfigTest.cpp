@@ -551,6 +551,31 @@ namespace {
 
 // Values of a shape no field check foresaw were uncaught YAML conversions: the process
 // aborted (also the systemd pre-start --check-config). Each is now an error with its field.
+TEST(ServiceConfigTest, TheMetricsEndpointIsOffUnlessGivenAValidAddress) {
+  EXPECT_EQ(parse_service_config("").metrics_listen, "");
+  EXPECT_EQ(load_service_config(PUNCTUAL_EXAMPLE_CONFIG).metrics_listen, "");
+  EXPECT_EQ(parse_service_config("metrics:\n  listen: 127.0.0.1:9464\n").metrics_listen,
+            "127.0.0.1:9464");
+  EXPECT_NE(error_of("metrics:\n  listen: nowhere\n").find("metrics.listen: must be HOST:PORT"),
+            std::string::npos)
+      << error_of("metrics:\n  listen: nowhere\n");
+  EXPECT_NE(error_of("metrics:\n  listen: 127.0.0.1:99999\n").find("metrics.listen: port"),
+            std::string::npos);
+  EXPECT_NE(error_of("metrics:\n  listen: example.org:9464\n").find("metrics.listen: host"),
+            std::string::npos);
+  EXPECT_NE(error_of("metrics:\n  port: 9464\n").find("metrics.port: unknown key"),
+            std::string::npos);
+  EXPECT_NE(error_of("metrics:\n  listen: 127.0.0.1:1\n  listen: 127.0.0.1:2\n")
+                .find("metrics.listen: duplicate key"),
+            std::string::npos);
+  std::vector<const char*> argv = {"punctual-service", "--metrics-listen", "[::1]:9000"};
+  const CommandLine cl = parse_command_line(static_cast<int>(argv.size()), argv.data());
+  ASSERT_TRUE(cl.config);
+  EXPECT_EQ(cl.config->metrics_listen, "[::1]:9000");
+  std::vector<const char*> bad = {"punctual-service", "--metrics-listen", "9000"};
+  EXPECT_EQ(parse_command_line(static_cast<int>(bad.size()), bad.data()).exit_code, 2);
+}
+
 TEST(ServiceConfigTest, ValuesOfAnUnforeseenShapeAreErrorsNotAborts) {
   const std::string env_head =
       "environments:\n  - id: wh\n    auxiliary:\n      enabled: true\n"

@@ -12,7 +12,8 @@
 ///   abandoned), deadlines_missed_total{environment} (completed late),
 ///   predictions_judged_total{environment}, predictions_correct_total{environment},
 ///   correct_rate{environment} (correct / judged over the environment's whole history, as
-///   its summary says; NaN before anything is judged)
+///   its latest summary says, at most engine.summary_min_interval_s late; NaN before
+///   anything is judged)
 /// - tasks_in_flight{environment}, engine_store_errors_total, events_duplicate_total,
 ///   early_warnings_total
 /// - store_queue_depth, store_retries_total, store_written_total, store_refused_total,
