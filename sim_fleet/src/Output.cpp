@@ -1,7 +1,12 @@
 #include <punctual/sim/Output.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <iomanip>
+#include <limits>
+#include <map>
+#include <optional>
 #include <ostream>
 #include <sstream>
 
@@ -191,12 +196,70 @@ void write_json_line(std::ostream& out, const TaskRecord& r, const TaskFleetInfo
   out << j.dump() << '\n';
 }
 
-void write_svg(std::ostream& out, const Simulation& sim) {
+const std::vector<std::string>& robot_palette() {
+  // Twenty distinct colours (after Trubetskoy's list), the pale ones darkened for the light
+  // floor: 20 robots, 20 colours.
+  static const std::vector<std::string> palette = {
+      "#e6194b", "#3cb44b", "#4363d8", "#f58231", "#911eb4", "#1fb5c9", "#f032e6",
+      "#8fbf1f", "#469990", "#9a6324", "#800000", "#808000", "#000075", "#7f7f7f",
+      "#c9a800", "#e58fb0", "#a47fd8", "#00d084", "#2f4f4f", "#000000"};
+  return palette;
+}
+
+std::vector<double> trajectory_sample_times(double time_step_s, std::size_t samples) {
+  // SimRobot::think() keeps a sample when t >= next and sets next = t + 0.5, with t the
+  // simulation time steps * time_step_s of every step from 0.
+  std::vector<double> times;
+  times.reserve(samples);
+  double next = 0.0;
+  for (std::uint64_t step = 0; times.size() < samples; ++step) {
+    const double t = static_cast<double>(step) * time_step_s;
+    if (t >= next) {
+      times.push_back(t);
+      next = t + 0.5;
+    }
+  }
+  return times;
+}
+
+namespace {
+
+// Text for SVG content and attribute values.
+std::string escaped(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+// A length of 1, 2 or 5 times a power of ten near a fifth of `extent`, metres.
+double scale_bar_length(double extent_m) {
+  const double target = extent_m / 5.0;
+  double best = 1.0;
+  for (double p = 0.01; p <= 1e6; p *= 10.0) {
+    for (double m : {1.0, 2.0, 5.0}) {
+      if (m * p <= target) best = m * p;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+void write_svg(std::ostream& out, const Simulation& sim, const FleetLookup& fleet) {
   const Scenario& sc = sim.scenario();
-  const double scale = std::min(60.0, 1600.0 / std::max(sc.bounds_max.x() - sc.bounds_min.x(),
-                                                        sc.bounds_max.y() - sc.bounds_min.y()));
-  const double w = (sc.bounds_max.x() - sc.bounds_min.x()) * scale;
-  const double h = (sc.bounds_max.y() - sc.bounds_min.y()) * scale;
+  const double extent_x = sc.bounds_max.x() - sc.bounds_min.x();
+  const double extent_y = sc.bounds_max.y() - sc.bounds_min.y();
+  const double scale = std::min(60.0, 1600.0 / std::max(extent_x, extent_y));
+  const double w = extent_x * scale;
+  const double h = extent_y * scale;
   auto X = [&](double x) { return num((x - sc.bounds_min.x()) * scale, 1); };
   auto Y = [&](double y) { return num((sc.bounds_max.y() - y) * scale, 1); };
   auto polygon = [&](const OrientedRect& r, const std::string& style) {
@@ -206,34 +269,86 @@ void write_svg(std::ostream& out, const Simulation& sim) {
     }
     out << "\" " << style << "/>\n";
   };
-  out << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << num(w + 20, 0) << "\" height=\""
-      << num(h + 40, 0) << "\" viewBox=\"-10 -10 " << num(w + 20, 0) << ' ' << num(h + 40, 0)
-      << "\" font-family=\"sans-serif\" font-size=\"11\">\n";
-  out << "<title>" << sc.name << " (" << sim.results().size() << " tasks, "
-      << num(sim.time_s(), 0) << " s simulated)</title>\n";
-  out << "<rect x=\"0\" y=\"0\" width=\"" << num(w, 1) << "\" height=\"" << num(h, 1)
-      << "\" fill=\"#fafafa\" stroke=\"#ccc\"/>\n";
-  for (const auto& wall : sc.walls) {
-    polygon(wall.rect, "fill=\"#333\"");
+
+  // Which robot is which colour; robots past the palette's size get a dash pattern.
+  const std::vector<std::string>& palette = robot_palette();
+  std::map<std::string, std::size_t> robot_index;
+  for (std::size_t i = 0; i < sim.robots().size(); ++i) robot_index[sim.robots()[i]->name()] = i;
+  auto colour = [&](std::size_t i) { return palette[i % palette.size()]; };
+  auto dash = [&](std::size_t i) {
+    const std::size_t cycle = i / palette.size();
+    return cycle == 0 ? std::string() : " stroke-dasharray=\"" + std::to_string(2 + 2 * cycle) + ",3\"";
+  };
+
+  // The tasks: late ones (completed past their deadline) and MISS predictions per goal.
+  struct Late {
+    std::size_t robot;
+    double from_s, to_s, deadline_at_s;
+  };
+  std::vector<Late> late;
+  std::map<std::size_t, std::size_t> late_of_robot;
+  std::map<std::string, std::size_t> miss_at_goal;
+  std::map<std::string, std::size_t> late_at_goal;
+  std::size_t predicted = 0;
+  std::size_t predicted_miss = 0;
+  for (const TaskRecord& r : sim.results()) {
+    auto robot = robot_index.find(r.robot);
+    if (fleet) {
+      if (const std::optional<TaskFleetInfo> info = fleet(r.task_id)) {
+        if (info->prediction && info->prediction->mode == Mode::Prediction) {
+          ++predicted;
+          if (info->prediction->verdict == Verdict::Miss) {
+            ++predicted_miss;
+            ++miss_at_goal[r.goal];
+          }
+        }
+      }
+    }
+    if (r.end == EndReason::Completed && !r.deadline_met && robot != robot_index.end()) {
+      late.push_back({robot->second, r.start_sim_s, r.start_sim_s + r.total_time_s,
+                      r.start_sim_s + r.deadline_s});
+      ++late_of_robot[robot->second];
+      ++late_at_goal[r.goal];
+    }
   }
-  for (const auto& s : sc.shelves) {
-    polygon(s.rect, "fill=\"#8d8d8d\" stroke=\"#555\"");
+
+  // Legend geometry below the map.
+  const std::size_t robots = sim.robots().size();
+  const std::size_t columns = std::max<std::size_t>(1, static_cast<std::size_t>(w / 190.0));
+  const std::size_t rows = (robots + columns - 1) / columns;
+  const double legend_top = h + 16.0;
+  const double legend_h = 46.0 + 4.0 * 18.0 + 20.0 + static_cast<double>(rows) * 18.0;
+
+  out << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << num(w + 20, 0) << "\" height=\""
+      << num(h + legend_h + 30, 0) << "\" viewBox=\"-10 -10 " << num(w + 20, 0) << ' '
+      << num(h + legend_h + 30, 0) << "\" font-family=\"sans-serif\" font-size=\"12\">\n";
+  out << "<title>" << escaped(sc.name) << " (" << sim.results().size() << " tasks, "
+      << num(sim.time_s(), 0) << " s simulated)</title>\n";
+  out << "<rect x=\"-10\" y=\"-10\" width=\"" << num(w + 20, 0) << "\" height=\""
+      << num(h + legend_h + 30, 0) << "\" fill=\"#ffffff\"/>\n";
+  out << "<rect x=\"0\" y=\"0\" width=\"" << num(w, 1) << "\" height=\"" << num(h, 1)
+      << "\" fill=\"#f6f6f4\" stroke=\"#bbb\"/>\n";
+  for (const auto& wall : sc.walls) {
+    polygon(wall.rect, "fill=\"#444\"");
+  }
+  for (const auto& sh : sc.shelves) {
+    polygon(sh.rect, "fill=\"#d4d4d0\" stroke=\"#a8a8a4\"");
   }
   // Candidate places of unknown fixed obstacles, and where they stood.
   for (const auto& f : sc.fixed_obstacles) {
     for (const Pose& c : f.candidates) {
       OrientedRect r{c.position, f.size_m, c.heading_rad};
-      polygon(r, "fill=\"none\" stroke=\"#e08000\" stroke-dasharray=\"3,2\"");
+      polygon(r, "fill=\"none\" stroke=\"#e0a060\" stroke-opacity=\"0.6\" stroke-dasharray=\"3,2\"");
     }
   }
-  for (const Placement& p : sim.obstacles().placements()) {
-    polygon(p.rect, "fill=\"#e08000\" fill-opacity=\"0.15\" stroke=\"none\"");
+  for (const Placement& pl : sim.obstacles().placements()) {
+    polygon(pl.rect, "fill=\"#e08000\" fill-opacity=\"0.12\" stroke=\"none\"");
   }
-  // Moving obstacles' tracks.
+  // People's and forklifts' tracks, faint.
   for (const auto& track : sim.obstacles().walker_tracks()) {
     bool open = false;
-    for (const Vec2& p : track) {
-      if (std::isnan(p.x())) {
+    for (const Vec2& pt : track) {
+      if (std::isnan(pt.x())) {
         if (open) {
           out << "\"/>\n";
         }
@@ -241,48 +356,176 @@ void write_svg(std::ostream& out, const Simulation& sim) {
         continue;
       }
       if (!open) {
-        out << "<polyline fill=\"none\" stroke=\"#3070d0\" stroke-opacity=\"0.25\" points=\"";
+        out << "<polyline fill=\"none\" stroke=\"#3070d0\" stroke-opacity=\"0.12\" points=\"";
         open = true;
       }
-      out << X(p.x()) << ',' << Y(p.y()) << ' ';
+      out << X(pt.x()) << ',' << Y(pt.y()) << ' ';
     }
     if (open) {
       out << "\"/>\n";
     }
   }
-  static const char* colours[] = {"#d62728", "#2ca02c", "#9467bd", "#8c564b", "#e377c2",
-                                  "#17becf", "#bcbd22", "#1f77b4", "#ff7f0e", "#7f7f7f"};
-  std::size_t k = 0;
-  for (const auto& r : sim.robots()) {
-    const char* colour = colours[k++ % 10];
-    out << "<polyline fill=\"none\" stroke=\"" << colour << "\" stroke-width=\"1\" stroke-opacity=\"0.6\" points=\"";
-    for (const Vec2& p : r->trajectory()) {
-      out << X(p.x()) << ',' << Y(p.y()) << ' ';
+  // Every path, faint; obstacles met, small.
+  for (std::size_t i = 0; i < robots; ++i) {
+    const SimRobot& r = *sim.robots()[i];
+    out << "<polyline class=\"path\" fill=\"none\" stroke=\"" << colour(i)
+        << "\" stroke-width=\"1\" stroke-opacity=\"0.10\"" << dash(i) << " points=\"";
+    for (const Vec2& pt : r.trajectory()) {
+      out << X(pt.x()) << ',' << Y(pt.y()) << ' ';
     }
     out << "\"/>\n";
-    for (const auto& [p, moving] : r->met_obstacles()) {
+  }
+  for (std::size_t i = 0; i < robots; ++i) {
+    for (const auto& [pt, moving] : sim.robots()[i]->met_obstacles()) {
       if (moving) {
-        out << "<circle cx=\"" << X(p.x()) << "\" cy=\"" << Y(p.y())
-            << "\" r=\"3\" fill=\"none\" stroke=\"#3070d0\"/>\n";
+        out << "<circle cx=\"" << X(pt.x()) << "\" cy=\"" << Y(pt.y())
+            << "\" r=\"2.5\" fill=\"none\" stroke=\"#3070d0\" stroke-opacity=\"0.5\"/>\n";
       } else {
-        out << "<path d=\"M" << X(p.x() - 0.1) << ',' << Y(p.y() - 0.1) << " L" << X(p.x() + 0.1)
-            << ',' << Y(p.y() + 0.1) << " M" << X(p.x() - 0.1) << ',' << Y(p.y() + 0.1) << " L"
-            << X(p.x() + 0.1) << ',' << Y(p.y() - 0.1) << "\" stroke=\"#c00000\"/>\n";
+        out << "<rect x=\"" << num((pt.x() - sc.bounds_min.x()) * scale - 2.0, 1) << "\" y=\""
+            << num((sc.bounds_max.y() - pt.y()) * scale - 2.0, 1)
+            << "\" width=\"4\" height=\"4\" fill=\"#c06000\" fill-opacity=\"0.6\"/>\n";
       }
     }
-    const Pose pose = r->pose();
-    out << "<circle cx=\"" << X(pose.position.x()) << "\" cy=\"" << Y(pose.position.y()) << "\" r=\""
-        << num(0.26 * scale, 1) << "\" fill=\"" << colour << "\"/>\n";
   }
-  for (const auto& s : sc.stations) {
-    out << "<circle cx=\"" << X(s.position.x()) << "\" cy=\"" << Y(s.position.y())
-        << "\" r=\"4\" fill=\"#000\"/>\n<text x=\"" << X(s.position.x() + 0.15) << "\" y=\""
-        << Y(s.position.y() + 0.15) << "\">" << s.name << "</text>\n";
+  // Late tasks: their path, bold, in the robot's colour; a red cross where the deadline
+  // passed.
+  const std::vector<double> times =
+      trajectory_sample_times(sc.time_step_s, kMaxPictureSamples);
+  auto sample_at = [&](const SimRobot& r, double t_s) -> std::optional<Vec2> {
+    const std::vector<Vec2>& path = r.trajectory();
+    const auto it = std::lower_bound(times.begin(), times.begin() + static_cast<std::ptrdiff_t>(path.size()), t_s);
+    const auto k = static_cast<std::size_t>(it - times.begin());
+    if (k >= path.size()) return std::nullopt;  // past the picture's samples
+    return path[k];
+  };
+  for (const Late& l : late) {
+    const SimRobot& r = *sim.robots()[l.robot];
+    const std::vector<Vec2>& path = r.trajectory();
+    std::ostringstream points;
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < path.size() && k < times.size(); ++k) {
+      if (times[k] < l.from_s || times[k] > l.to_s) continue;
+      points << X(path[k].x()) << ',' << Y(path[k].y()) << ' ';
+      ++n;
+    }
+    if (n >= 2) {
+      out << "<polyline class=\"late\" fill=\"none\" stroke=\"" << colour(l.robot)
+          << "\" stroke-width=\"2.5\" stroke-opacity=\"0.85\" stroke-linejoin=\"round\""
+          << dash(l.robot) << " points=\"" << points.str() << "\"/>\n";
+    }
   }
-  out << "<text x=\"0\" y=\"" << num(h + 18, 0) << "\">" << sc.name
-      << ": robots' paths (colours), unknown fixed obstacles met (red x), moving met (blue o), "
-         "obstacle places (orange), people (blue lines)</text>\n";
-  out << "</svg>\n";
+  for (const Late& l : late) {
+    if (const auto at = sample_at(*sim.robots()[l.robot], l.deadline_at_s)) {
+      const std::string x = X(at->x()), y = Y(at->y());
+      out << "<g class=\"deadline\" transform=\"translate(" << x << ',' << y
+          << ")\"><path d=\"M-5,-5 L5,5 M-5,5 L5,-5\" stroke=\"#fff\" stroke-width=\"5\"/>"
+          << "<path d=\"M-5,-5 L5,5 M-5,5 L5,-5\" stroke=\"#d00000\" stroke-width=\"2.5\"/></g>\n";
+    }
+  }
+  // Robots where they are now.
+  for (std::size_t i = 0; i < robots; ++i) {
+    const Pose pose = sim.robots()[i]->pose();
+    out << "<circle cx=\"" << X(pose.position.x()) << "\" cy=\"" << Y(pose.position.y())
+        << "\" r=\"" << num(std::max(4.0, 0.26 * scale), 1) << "\" fill=\"" << colour(i)
+        << "\" stroke=\"#fff\" stroke-width=\"1.5\"/>\n";
+  }
+  // Stations; labels below them, turned when the stations stand closer than a label.
+  double spacing = std::numeric_limits<double>::infinity();
+  std::size_t longest = 0;
+  for (std::size_t a = 0; a < sc.stations.size(); ++a) {
+    longest = std::max(longest, sc.stations[a].name.size());
+    for (std::size_t b = a + 1; b < sc.stations.size(); ++b) {
+      const Vec2 d = sc.stations[a].position - sc.stations[b].position;
+      if (std::fabs(d.y()) * scale < 14.0) spacing = std::min(spacing, std::fabs(d.x()) * scale);
+    }
+  }
+  const bool turned = spacing < 6.5 * static_cast<double>(longest);
+  for (const auto& st : sc.stations) {
+    const std::string x = X(st.position.x()), y = Y(st.position.y());
+    out << "<circle cx=\"" << x << "\" cy=\"" << y << "\" r=\"3\" fill=\"#000\"/>\n";
+    std::string label = st.name;
+    const std::size_t misses = miss_at_goal.count(st.name) ? miss_at_goal.at(st.name) : 0;
+    const std::size_t lates = late_at_goal.count(st.name) ? late_at_goal.at(st.name) : 0;
+    out << "<text class=\"station\" x=\"" << x << "\" y=\"" << y << "\" font-size=\"11\" "
+        << "stroke=\"#fff\" stroke-width=\"3\" paint-order=\"stroke\" ";
+    if (turned) {
+      out << "text-anchor=\"end\" transform=\"rotate(-50 " << x << ' ' << y
+          << ") translate(-6 4)\">";
+    } else {
+      out << "text-anchor=\"middle\" dy=\"15\">";
+    }
+    out << escaped(label) << "</text>\n";
+    if (misses + lates > 0) {
+      std::ostringstream badge;
+      if (lates > 0) badge << lates << " late";
+      if (misses > 0) badge << (lates > 0 ? ", " : "") << misses << " MISS";
+      out << "<text class=\"badge\" x=\"" << x << "\" y=\"" << y
+          << "\" dx=\"7\" dy=\"-7\" font-size=\"12\" font-weight=\"bold\" fill=\"#b00000\" "
+             "stroke=\"#fff\" stroke-width=\"3\" paint-order=\"stroke\">"
+          << badge.str() << "</text>\n";
+    }
+  }
+
+  // Legend: scale bar, what the marks mean, one entry per robot.
+  const double bar_m = scale_bar_length(extent_x);
+  double y = legend_top + 14.0;
+  out << "<g class=\"legend\">\n";
+  out << "<path d=\"M0," << num(y, 1) << " h" << num(bar_m * scale, 1)
+      << "\" stroke=\"#000\" stroke-width=\"3\"/>\n";
+  out << "<path d=\"M0," << num(y - 5, 1) << " v10 M" << num(bar_m * scale, 1) << ','
+      << num(y - 5, 1) << " v10\" stroke=\"#000\" stroke-width=\"1.5\"/>\n";
+  out << "<text x=\"" << num(bar_m * scale + 8, 1) << "\" y=\"" << num(y + 4, 1) << "\">"
+      << num(bar_m, bar_m < 1.0 ? 2 : 0) << " m</text>\n";
+  out << "<text x=\"" << num(bar_m * scale + 60, 1) << "\" y=\"" << num(y + 4, 1)
+      << "\" font-weight=\"bold\">" << escaped(sc.name) << ": " << sim.results().size()
+      << " tasks in " << num(sim.time_s(), 0) << " s simulated; " << late.size()
+      << " late (completed past the deadline)";
+  if (fleet) {
+    out << "; " << predicted << " predicted, " << predicted_miss << " MISS";
+  } else {
+    out << "; no service, no predictions";
+  }
+  out << "</text>\n";
+  y += 26.0;
+  auto item = [&](double x, const std::string& mark, const std::string& text) {
+    out << "<g transform=\"translate(" << num(x, 1) << ',' << num(y, 1) << ")\">" << mark
+        << "<text x=\"26\" y=\"4\">" << text << "</text></g>\n";
+  };
+  const double col = std::max(w / 2.0, 300.0);
+  item(0, "<path d=\"M0,0 h20\" stroke=\"#555\" stroke-opacity=\"0.3\"/>",
+       "every path driven (faint, in the robot's colour)");
+  item(col, "<path d=\"M0,0 h20\" stroke=\"#555\" stroke-width=\"2.5\"/>",
+       "path of a late task (bold, in the robot's colour)");
+  y += 18.0;
+  item(0, "<path d=\"M5,-5 L15,5 M5,5 L15,-5\" stroke=\"#d00000\" stroke-width=\"2.5\"/>",
+       "where a late task's robot was when its deadline passed");
+  item(col, "<text x=\"0\" y=\"4\" font-weight=\"bold\" fill=\"#b00000\">n</text>",
+       "at a goal: its late tasks and MISS predictions");
+  y += 18.0;
+  item(0, "<rect x=\"8\" y=\"-2\" width=\"4\" height=\"4\" fill=\"#c06000\"/>",
+       "unknown fixed obstacle met");
+  item(col, "<circle cx=\"10\" cy=\"0\" r=\"2.5\" fill=\"none\" stroke=\"#3070d0\"/>",
+       "moving obstacle met");
+  y += 18.0;
+  item(0, "<rect x=\"2\" y=\"-5\" width=\"16\" height=\"10\" fill=\"none\" stroke=\"#e0a060\" "
+          "stroke-dasharray=\"3,2\"/>",
+       "places where unknown obstacles may stand (filled: stood there)");
+  item(col, "<path d=\"M0,0 h20\" stroke=\"#3070d0\" stroke-opacity=\"0.4\"/>",
+       "people and forklifts");
+  y += 24.0;
+  const double entry_w = w / static_cast<double>(columns);
+  for (std::size_t i = 0; i < robots; ++i) {
+    const double ex = static_cast<double>(i % columns) * entry_w;
+    const double ey = y + static_cast<double>(i / columns) * 18.0;
+    const std::size_t n = late_of_robot.count(i) ? late_of_robot.at(i) : 0;
+    out << "<g class=\"robot\" transform=\"translate(" << num(ex, 1) << ',' << num(ey, 1)
+        << ")\"><path d=\"M0,0 h20\" stroke=\"" << colour(i) << "\" stroke-width=\"3\""
+        << dash(i) << "/><circle cx=\"10\" cy=\"0\" r=\"4\" fill=\"" << colour(i)
+        << "\"/><text x=\"26\" y=\"4\">" << escaped(sim.robots()[i]->name());
+    if (n > 0) out << " (" << n << " late)";
+    out << "</text></g>\n";
+  }
+  out << "</g>\n</svg>\n";
 }
 
 }  // namespace punctual::sim

@@ -365,7 +365,9 @@ int run_simulation(const RunConfig& config, std::ostream& log, const std::atomic
     if (!svg) {
       throw std::invalid_argument("svg: cannot write '" + config.svg + "'");
     }
-    write_svg(svg, sim);
+    FleetLookup fleet;
+    if (run.fleet() != nullptr) fleet = [&run](const std::string& id) { return run.info(id); };
+    write_svg(svg, sim, fleet);
   }
   const double w = wall();
   const ClassifierStats cs = sim.classifier();

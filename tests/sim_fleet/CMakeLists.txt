@@ -8,6 +8,7 @@ punctual_add_test(punctual_sim_tests
     PlannerTest.cpp
     PerceptionTest.cpp
     SimulationTest.cpp
+    OutputTest.cpp
     SeamsTest.cpp
     FleetManagerTest.cpp
     ScenarioLimitsTest.cpp

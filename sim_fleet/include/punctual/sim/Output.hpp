@@ -1,7 +1,10 @@
 #pragma once
 /// Output of a run: one row per task (CSV or JSON Lines) and an SVG picture of the world.
 
+#include <cstddef>
+#include <functional>
 #include <iosfwd>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -31,8 +34,21 @@ void write_text_line(std::ostream& out, const TaskRecord& record,
 /// The output format to use: `format` as given ("csv", "jsonl", "text"), or for "auto" text
 /// when the rows go to a terminal (`to_terminal`) and CSV otherwise.
 std::string resolve_format(const std::string& format, bool to_terminal);
-/// Writes an SVG picture: the known map, stations, where unknown fixed obstacles stood,
-/// the moving obstacles' tracks, each robot's path and the obstacles it met.
-void write_svg(std::ostream& out, const Simulation& sim);
+/// What the fleet manager knows of a task (nullopt: nothing), for the picture.
+using FleetLookup = std::function<std::optional<TaskFleetInfo>(const std::string& task_id)>;
+/// Writes an SVG picture readable at fleet size: the known map, stations (each goal with
+/// its count of late tasks and MISS predictions), where unknown fixed obstacles may stand
+/// and stood, people's tracks, every robot's path faint and the paths of late tasks
+/// (completed past their deadline) bold, a red cross where each late task's robot was when
+/// its deadline passed, the robots where they are; below the map a scale bar, a legend of
+/// the marks and one entry per robot. One colour per robot from robot_palette() (robots
+/// beyond its size are dashed).
+/// @param fleet the fleet manager's view of each task (MISS predictions); empty: none
+void write_svg(std::ostream& out, const Simulation& sim, const FleetLookup& fleet = {});
+/// The robots' colours: 20 distinct ones.
+const std::vector<std::string>& robot_palette();
+/// Simulation times, seconds, of a robot's first `samples` trajectory samples (a sample is
+/// kept every 0.5 s of simulation time, on the first step at or past it).
+std::vector<double> trajectory_sample_times(double time_step_s, std::size_t samples);
 
 }  // namespace punctual::sim
