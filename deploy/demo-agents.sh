@@ -18,7 +18,7 @@ trap cleanup EXIT
   --min-history 10 --log-level warn &
 service=$!
 pids+=("$service")
-"$bin/punctual-monitor" --domain "$domain" --until-outcomes "$total" --no-summaries &
+"$bin/punctual-monitor" --log --domain "$domain" --until-outcomes "$total" --no-summaries &
 monitor=$!
 pids+=("$monitor")
 

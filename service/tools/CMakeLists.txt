@@ -1,7 +1,8 @@
 # Command-line tools around the service:
 # - punctual-history: seed, inspect and export the histories in PostgreSQL;
-# - punctual-monitor: a terminal dashboard of predictions, outcomes and summaries over DDS.
-add_library(punctual_tools STATIC HistoryInspect.cpp HistoryTool.cpp Monitor.cpp)
+# - punctual-monitor: a terminal dashboard over DDS: a table of the tasks in flight, or
+#   (--log, or when stdout is not a terminal) a line per prediction, outcome and summary.
+add_library(punctual_tools STATIC HistoryInspect.cpp HistoryTool.cpp Monitor.cpp MonitorTable.cpp)
 add_library(punctual::tools ALIAS punctual_tools)
 target_include_directories(punctual_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(punctual_tools PUBLIC punctual::core punctual::store

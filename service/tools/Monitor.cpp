@@ -7,6 +7,7 @@
 
 #include <punctual/core/Printable.hpp>
 
+#include "MonitorTable.hpp"
 #include "Terms.hpp"
 
 namespace punctual {
@@ -44,14 +45,13 @@ void MonitorPrinter::on_outcome(const OutcomeMessage& m) {
     correct_ += m.prediction_correct ? 1 : 0;
   }
   char line[2048];  // ids are escaped: up to 4 bytes each
-  const double rate = judged_ == 0 ? 0.0 : 100.0 * static_cast<double>(correct_) / static_cast<double>(judged_);
   std::snprintf(line, sizeof line,
-                "outcome %-10s %-14s %-9s TT %6.1f s vs DL %6.1f s: %-6s %s   running %zu/%zu = %.1f %%\n",
+                "outcome %-10s %-14s %-9s TT %6.1f s vs DL %6.1f s: %-6s %s   running %s\n",
                 printable(m.robot_id).c_str(), printable(m.task_id).c_str(), to_string(m.end),
                 m.total_time_s, m.deadline_s,
                 m.deadline_met ? "met" : "missed",
                 !m.has_correctness ? "(not judged)" : (m.prediction_correct ? "right" : "WRONG"),
-                correct_, judged_, rate);
+                format_rate(correct_, judged_).c_str());
   out_ << line << std::flush;
 }
 
@@ -91,13 +91,12 @@ void MonitorPrinter::on_summary(const EnvironmentSummary& s) {
   char line[2048];  // ids are escaped: up to 4 bytes each
   std::snprintf(line, sizeof line,
                 "summary %-12s started %llu finished %llu predictions %llu learning %llu correct "
-                "%llu/%llu (%.1f %%) rejected %llu abandoned %llu\n",
+                "%s rejected %llu abandoned %llu\n",
                 printable(s.environment).c_str(), static_cast<unsigned long long>(s.tasks_started),
                 static_cast<unsigned long long>(s.tasks_finished),
                 static_cast<unsigned long long>(s.predictions),
                 static_cast<unsigned long long>(s.learning),
-                static_cast<unsigned long long>(s.correct),
-                static_cast<unsigned long long>(s.judged), 100.0 * s.correct_rate,
+                format_rate(s.correct, s.judged).c_str(),
                 static_cast<unsigned long long>(s.rejected_messages),
                 static_cast<unsigned long long>(s.abandoned));
   out_ << line << std::flush;

@@ -929,6 +929,63 @@ TEST_F(EndToEnd, AKilledServiceResumesAndLosesOrDuplicatesNoHistoryRow) {
   EXPECT_TRUE(service->wait_for_line("event=stopped", 1s));
 }
 
+// punctual-monitor on a terminal draws the table of tasks in flight in place; with its
+// stdout in a pipe it prints the log lines, as scripts read them.
+TEST_F(EndToEnd, TheMonitorDrawsATableOnATerminalAndLinesIntoAPipe) {
+  start_service(2);
+  const std::string dds = "--domain " + std::to_string(test::test_domain()) + " --partition " +
+                          partition + " --qos-profiles " + test::profiles_file() +
+                          " --participant-profile punctual_participant_local";
+  // script(1) gives the monitor a pseudo-terminal; its copy of the screen goes to stderr.
+  Child on_tty({"/bin/sh", "-c",
+                "exec script -qec \"$0\" /dev/null 1>&2",
+                std::string(PUNCTUAL_MONITOR_BIN) + " --refresh 0.2 --duration 60 " + dds});
+  Child in_pipe({"/bin/sh", "-c", "exec \"$0\" \"$@\" 1>&2", PUNCTUAL_MONITOR_BIN,
+                 "--duration", "60", "--domain", std::to_string(test::test_domain()),
+                 "--partition", partition, "--qos-profiles", test::profiles_file(),
+                 "--participant-profile", "punctual_participant_local"});
+  connect();
+  auto has = [](const Child& c, const std::string& text) {
+    for (const std::string& l : c.lines()) {
+      if (l.find(text) != std::string::npos) return true;
+    }
+    return false;
+  };
+  // Both matched (the monitors read no estimate replies, so wait_for_output_readers() does
+  // not apply): each has the environment's summary, which the service publishes at start.
+  ASSERT_TRUE(eventually([&] { return has(on_tty, "wh-e2e") && has(in_pipe, "summary wh-e2e"); },
+                         20s));
+  run({"r0", 40.0, 60.0}, "tty-1");
+  run({"r0", 42.0, 61.0}, "tty-2");
+  to_goal({"r1", 41.0, 60.0, 0, 0, 0, 60.0}, "tty-3");  // predicted MISS, still in flight
+  ASSERT_TRUE(observer->prediction("tty-3"));
+  // The table: redrawn (ANSI home and clear), the task in flight with its MISS verdict,
+  // the two outcomes, and no rate yet (both were LEARNING, so nothing is judged).
+  EXPECT_TRUE(eventually([&] {
+    for (const std::string& l : on_tty.lines()) {
+      if (l.find("tty-3") != std::string::npos && l.find("MISS") != std::string::npos &&
+          l.find("goal") != std::string::npos) {
+        return true;
+      }
+    }
+    return false;
+  }, 10s));
+  EXPECT_TRUE(has(on_tty, "\x1b[H\x1b[2J"));
+  EXPECT_TRUE(eventually([&] { return has(on_tty, "1 tasks in flight, 2 outcomes, correct n/a"); },
+                         5s));
+  EXPECT_FALSE(has(on_tty, "predict "));
+  // The pipe: one line per message, no control sequence.
+  EXPECT_TRUE(eventually([&] { return has(in_pipe, "predict r1"); }, 10s));
+  EXPECT_TRUE(has(in_pipe, "outcome r0"));
+  EXPECT_TRUE(has(in_pipe, "running n/a"));
+  EXPECT_FALSE(has(in_pipe, "\x1b["));
+  EXPECT_FALSE(has(in_pipe, "ENVIRONMENT"));
+  // script(1) passes SIGTERM on to the monitor, which stops cleanly either way.
+  EXPECT_EQ(on_tty.terminate(), 0);
+  EXPECT_EQ(in_pipe.terminate(), 0);
+  EXPECT_TRUE(has(in_pipe, "monitor: 0 of 0 judged predictions right, 2 outcomes"));
+}
+
 // The sum of every sample of `family` in an exposition whose labels contain `having`.
 double sum_of(const std::string& exposition, const std::string& family,
               const std::string& having = "") {
