@@ -398,6 +398,11 @@ void write_svg(std::ostream& out, const Simulation& sim, const FleetLookup& flee
     if (k >= path.size()) return std::nullopt;  // past the picture's samples
     return path[k];
   };
+  // Many late tasks: thinner lines and smaller marks, so that the map stays visible.
+  const bool crowded = late.size() > 30;
+  const char* late_width = crowded ? "1.6" : "2.5";
+  const char* late_opacity = crowded ? "0.6" : "0.85";
+  const std::string cross = crowded ? "M-4,-4 L4,4 M-4,4 L4,-4" : "M-5,-5 L5,5 M-5,5 L5,-5";
   for (const Late& l : late) {
     const SimRobot& r = *sim.robots()[l.robot];
     const std::vector<Vec2>& path = r.trajectory();
@@ -410,7 +415,8 @@ void write_svg(std::ostream& out, const Simulation& sim, const FleetLookup& flee
     }
     if (n >= 2) {
       out << "<polyline class=\"late\" fill=\"none\" stroke=\"" << colour(l.robot)
-          << "\" stroke-width=\"2.5\" stroke-opacity=\"0.85\" stroke-linejoin=\"round\""
+          << "\" stroke-width=\"" << late_width << "\" stroke-opacity=\"" << late_opacity
+          << "\" stroke-linejoin=\"round\""
           << dash(l.robot) << " points=\"" << points.str() << "\"/>\n";
     }
   }
@@ -418,8 +424,8 @@ void write_svg(std::ostream& out, const Simulation& sim, const FleetLookup& flee
     if (const auto at = sample_at(*sim.robots()[l.robot], l.deadline_at_s)) {
       const std::string x = X(at->x()), y = Y(at->y());
       out << "<g class=\"deadline\" transform=\"translate(" << x << ',' << y
-          << ")\"><path d=\"M-5,-5 L5,5 M-5,5 L5,-5\" stroke=\"#fff\" stroke-width=\"5\"/>"
-          << "<path d=\"M-5,-5 L5,5 M-5,5 L5,-5\" stroke=\"#d00000\" stroke-width=\"2.5\"/></g>\n";
+          << ")\"><path d=\"" << cross << "\" stroke=\"#fff\" stroke-width=\"4.5\"/><path d=\""
+          << cross << "\" stroke=\"#d00000\" stroke-width=\"2.2\"/></g>\n";
     }
   }
   // Robots where they are now.
@@ -459,8 +465,11 @@ void write_svg(std::ostream& out, const Simulation& sim, const FleetLookup& flee
       std::ostringstream badge;
       if (lates > 0) badge << lates << " late";
       if (misses > 0) badge << (lates > 0 ? ", " : "") << misses << " MISS";
-      out << "<text class=\"badge\" x=\"" << x << "\" y=\"" << y
-          << "\" dx=\"7\" dy=\"-7\" font-size=\"12\" font-weight=\"bold\" fill=\"#b00000\" "
+      // Near the east edge the badge stands to the left of its station.
+      const bool east = (st.position.x() - sc.bounds_min.x()) * scale > w - 160.0;
+      out << "<text class=\"badge\" x=\"" << x << "\" y=\"" << y << "\" dx=\""
+          << (east ? "-7" : "7") << "\" dy=\"-7\"" << (east ? " text-anchor=\"end\"" : "")
+          << " font-size=\"12\" font-weight=\"bold\" fill=\"#b00000\" "
              "stroke=\"#fff\" stroke-width=\"3\" paint-order=\"stroke\">"
           << badge.str() << "</text>\n";
     }
