@@ -35,7 +35,7 @@ punctual_add_fuzzer(fuzz_service_config
   SOURCES ServiceConfigFuzz.cpp ${PROJECT_SOURCE_DIR}/service/app/src/ServiceConfig.cpp
     ${PROJECT_SOURCE_DIR}/service/app/src/YamlKeys.cpp
   INCLUDES ${PROJECT_SOURCE_DIR}/service/app/include
-  LIBS punctual::engine punctual::store punctual::dds yaml-cpp CLI11::CLI11)
+  LIBS punctual::engine punctual::store punctual::dds punctual::metrics yaml-cpp CLI11::CLI11)
 
 punctual_add_fuzzer(fuzz_converters
   SOURCES ConvertersFuzz.cpp
