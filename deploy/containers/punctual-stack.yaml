@@ -123,7 +123,7 @@ spec:
   containers:
     - name: monitor
       image: localhost/punctual:latest
-      command: ["punctual-monitor", "--participant-profile=punctual_participant_container"]
+      command: ["punctual-monitor", "--log", "--participant-profile=punctual_participant_container"]
       env:
         - name: ROS_DISCOVERY_SERVER
           value: punctual-discovery:11811
