@@ -127,3 +127,26 @@ spec:
       env:
         - name: ROS_DISCOVERY_SERVER
           value: punctual-discovery:11811
+---
+apiVersion: v1
+kind: Pod
+metadata:
+  name: punctual-dashboard
+  labels:
+    app: punctual
+spec:
+  restartPolicy: Always
+  containers:
+    - name: dashboard
+      image: localhost/punctual:latest
+      # The web page on port 8090 of the pod (published on the host's 127.0.0.1 only).
+      command: ["punctual-dashboard", "--listen=0.0.0.0:8090",
+                "--participant-profile=punctual_participant_container"]
+      env:
+        - name: ROS_DISCOVERY_SERVER
+          value: punctual-discovery:11811
+      ports:
+        - containerPort: 8090
+          hostIP: 127.0.0.1
+          hostPort: 8090
+          protocol: TCP
