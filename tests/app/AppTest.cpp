@@ -927,6 +927,10 @@ TEST_F(EndToEnd, AKilledServiceResumesAndLosesOrDuplicatesNoHistoryRow) {
   EXPECT_EQ(first.size(), 8u);  // f4 was cancelled before its goal
   EXPECT_EQ(service->terminate(), 0);
   EXPECT_TRUE(service->wait_for_line("event=stopped", 1s));
+  // Fast DDS 2.9 can deadlock deleting endpoints while it ends a remote participant's lease
+  // (the killed service's, 20 s after the kill; eProsima/Fast-DDS#6502 describes the same
+  // pair of locks): one full run hung here in teardown. Let the lease end first.
+  EXPECT_TRUE(eventually([&] { return fleet->writer.matched_readers() == 0; }, 30s));
 }
 
 // punctual-monitor on a terminal draws the table of tasks in flight in place; with its

@@ -225,6 +225,11 @@ void DdsAgentEventWriter::on_task_finished(const TaskFinished& event) {
   impl_->ended(event.robot_id);
 }
 
+std::size_t DdsAgentEventWriter::matched_readers() const {
+  return std::min({impl_->started.matched(), impl_->progress.matched(), impl_->goal.matched(),
+                   impl_->finished.matched()});
+}
+
 bool DdsAgentEventWriter::wait_for_readers(std::size_t readers,
                                            std::chrono::milliseconds timeout) const {
   return detail::poll_until(

@@ -76,6 +76,9 @@ class DdsAgentEventWriter : public AgentEventSink {
   /// Blocks until each of the four topics has at least `readers` matched readers, at most
   /// `timeout`; true when reached.
   bool wait_for_readers(std::size_t readers, std::chrono::milliseconds timeout) const;
+  /// Readers matched now: the fewest over the four topics (a service that died stays
+  /// matched until its participant's lease ends).
+  std::size_t matched_readers() const;
 
   /// Waits, at most `timeout` in all, until every matched reader has acknowledged every
   /// lifecycle sample written; returns the lifecycle topics where that was not reached, or
