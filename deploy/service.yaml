@@ -35,6 +35,9 @@ store:
   # Journal entries held in memory while PostgreSQL is away; beyond, the journal file on
   # disk is the queue (bounded only by the disk: a full disk fails the write, logged).
   max_queued: 200000
+  # Most journal entries written to PostgreSQL at once: one pipeline (one round trip, one
+  # transaction). 1: each entry on its own.
+  batch_max: 64
 
 dds:
   domain_id: 0

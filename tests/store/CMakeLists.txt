@@ -18,3 +18,5 @@ punctual_add_test(punctual_store_pg_tests
   LABELS integration
 )
 target_compile_definitions(punctual_store_pg_tests PRIVATE PUNCTUAL_STORE_CONTRACT_PG)
+# The batch tests build journal entries, a type internal to the store library.
+target_include_directories(punctual_store_pg_tests PRIVATE ${PROJECT_SOURCE_DIR}/service/store/src)

@@ -1,5 +1,6 @@
 // PostgreSQL-only behaviour of PgHistoryStore: migrations, refusal of a newer schema,
-// unreachable servers, reconnecting, and rollback when a statement fails mid-transaction.
+// unreachable servers, reconnecting, rollback when a statement fails mid-transaction, and
+// the pipelined batches of the write-behind writer.
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -17,6 +18,7 @@
 #include <punctual/core/Plausibility.hpp>
 #include <punctual/store/PgHistoryStore.hpp>
 
+#include "Journal.hpp"
 #include "PgTestSupport.hpp"
 #include "StoreTestData.hpp"
 
@@ -296,13 +298,162 @@ TYPED_TEST_P(PgStoreTest, AnOutOfRangeRowAlreadyStoredNeverBreaksALoad) {
   EXPECT_FALSE(store.route_statistics(route("w", at(5, 5), at(6, 6)), this->rule_).has_value());
 }
 
+
+// ---- batches (HistoryStore::apply_batch, as the write-behind writer calls it) ----
+
+using store_detail::BatchOutcome;
+using store_detail::JournalEntry;
+using store_detail::JournalOp;
+
+JournalEntry start_entry(const TaskStarted& s) {
+  JournalEntry e;
+  e.op = JournalOp::StartTask;
+  e.started = s;
+  return e;
+}
+
+JournalEntry finish_entry(const TaskResult& r, const MatchingRule& rule) {
+  JournalEntry e;
+  e.op = JournalOp::FinishTask;
+  e.result = r;
+  e.booking = book_outcome(r, std::nullopt);
+  e.rule = rule;
+  return e;
+}
+
+std::vector<BatchOutcome::Kind> kinds(const std::vector<BatchOutcome>& outcomes) {
+  std::vector<BatchOutcome::Kind> out;
+  for (const BatchOutcome& o : outcomes) out.push_back(o.kind);
+  return out;
+}
+
+// 59 task writes, an auxiliary record and an abandonment: one pipeline, so one transaction
+// (every row written carries the same transaction id, xmin), where one call per entry
+// takes one each.
+TYPED_TEST_P(PgStoreTest, ABatchOfTaskWritesIsOneTransaction) {
+  PUNCTUAL_NEED_PG(shared);
+  reset_shared_database();
+  PgHistoryStore store(this->config_for(*shared));
+  const RouteKey r = route("w", at(0, 0), at(10, 0));
+  std::vector<JournalEntry> batch;
+  for (int i = 0; i < 30; ++i) {
+    const TaskStarted st = started("task-" + std::to_string(i), r, 1.7e9 + 100 * i);
+    batch.push_back(start_entry(st));
+    if (i < 29) batch.push_back(finish_entry(result_of(st, 50 + i, 100 + i), this->rule_));
+  }
+  JournalEntry aux;
+  aux.op = JournalOp::AddAuxiliary;
+  aux.auxiliary = auxiliary("aux-1", "w", at(0, 0), at(10, 0), 1.7e9, 1, 3.5);
+  aux.rule = this->rule_;
+  batch.push_back(aux);
+  JournalEntry abandon;
+  abandon.op = JournalOp::AbandonTask;
+  abandon.task_id = "task-29";
+  batch.push_back(abandon);
+
+  const std::vector<BatchOutcome> outcomes = store.apply_batch(batch);
+  EXPECT_EQ(kinds(outcomes),
+            std::vector<BatchOutcome::Kind>(batch.size(), BatchOutcome::Kind::Written));
+  EXPECT_EQ(shared->query("SELECT count(DISTINCT xmin::text) FROM (SELECT xmin FROM tasks "
+                          "UNION ALL SELECT xmin FROM history UNION ALL SELECT xmin FROM "
+                          "auxiliary UNION ALL SELECT xmin FROM routes) AS written"),
+            std::vector<std::string>{"1"});
+  EXPECT_EQ(store.history_size("w"), 29);
+  EXPECT_EQ(store.summary("w").tasks_finished, 29u);
+  EXPECT_EQ(store.task("task-29")->state, TaskState::Abandoned);
+  const AuxiliaryCriterion all{CriterionKind::All, 5, {}};
+  EXPECT_EQ(store.auxiliary_records(r, this->rule_, all).size(), 1u);
+  EXPECT_EQ(store.reconnect_count(), 0u);
+
+  // A replay of the same batch is harmless: every entry is taken, nothing changes.
+  const std::vector<BatchOutcome> again = store.apply_batch(batch);
+  EXPECT_EQ(kinds(again), kinds(outcomes));
+  EXPECT_EQ(store.history_size("w"), 29);
+  EXPECT_EQ(shared->query("SELECT count(*) FROM tasks"), std::vector<std::string>{"30"});
+}
+
+// The pipeline is all or nothing: when the database refuses one entry (here a constraint
+// added by the test), the batch is tried one by one; what comes before the entry is
+// written, the entry is reported unavailable (to be retried), nothing after it is written.
+TYPED_TEST_P(PgStoreTest, ABatchStopsAtTheEntryTheDatabaseDoesNotTake) {
+  PUNCTUAL_NEED_PG(shared);
+  TestDatabase db;  // its own database: the test alters a table
+  PgHistoryStore store(this->config_for(db));
+  db.query("ALTER TABLE tasks ADD CONSTRAINT test_no_poison CHECK (task_id <> 'poison')");
+  const RouteKey r = route("w", at(0, 0), at(10, 0));
+  const std::vector<JournalEntry> batch = {start_entry(started("before", r, 1.7e9)),
+                                           start_entry(started("poison", r, 1.7e9 + 1)),
+                                           start_entry(started("after", r, 1.7e9 + 2))};
+  const std::vector<BatchOutcome> outcomes = store.apply_batch(batch);
+  ASSERT_EQ(kinds(outcomes), (std::vector<BatchOutcome::Kind>{BatchOutcome::Kind::Written,
+                                                              BatchOutcome::Kind::Unavailable}));
+  EXPECT_NE(outcomes[1].error.find("test_no_poison"), std::string::npos) << outcomes[1].error;
+  EXPECT_TRUE(store.task("before").has_value());
+  EXPECT_FALSE(store.task("poison").has_value());
+  EXPECT_FALSE(store.task("after").has_value());
+
+  // Once the database takes it, the rest follows.
+  db.query("ALTER TABLE tasks DROP CONSTRAINT test_no_poison");
+  const std::vector<JournalEntry> rest(batch.begin() + 1, batch.end());
+  EXPECT_EQ(kinds(store.apply_batch(rest)),
+            std::vector<BatchOutcome::Kind>(2, BatchOutcome::Kind::Written));
+  EXPECT_TRUE(store.task("after").has_value());
+}
+
+// A malformed entry is refused on its own (it would never be taken); the entries around it
+// are written, in the same pipeline; settings between task writes are written in order.
+TYPED_TEST_P(PgStoreTest, ABatchRefusesAMalformedEntryAndWritesTheOthers) {
+  PUNCTUAL_NEED_PG(shared);
+  reset_shared_database();
+  PgHistoryStore store(this->config_for(*shared));
+  const RouteKey r = route("w", at(0, 0), at(10, 0));
+  TaskStarted bad = started("bad", r, 1.7e9);
+  bad.task_id.clear();
+  JournalEntry env;
+  env.op = JournalOp::PutEnvironment;
+  env.environment = Environment{"w", "UTC", 5};
+  const std::vector<JournalEntry> batch = {start_entry(started("a", r, 1.7e9)),
+                                           start_entry(bad), env,
+                                           start_entry(started("b", r, 1.7e9 + 1))};
+  const std::vector<BatchOutcome> outcomes = store.apply_batch(batch);
+  EXPECT_EQ(kinds(outcomes),
+            (std::vector<BatchOutcome::Kind>{BatchOutcome::Kind::Written,
+                                             BatchOutcome::Kind::Refused,
+                                             BatchOutcome::Kind::Written,
+                                             BatchOutcome::Kind::Written}));
+  EXPECT_TRUE(store.task("a").has_value());
+  EXPECT_TRUE(store.task("b").has_value());
+  EXPECT_EQ(store.environment("w")->history_capacity, 5);
+}
+
+// A batch sent on a connection the server has dropped is sent again once reconnected.
+TYPED_TEST_P(PgStoreTest, ABatchIsSentAgainAfterTheBackendIsKilled) {
+  PUNCTUAL_NEED_PG(shared);
+  reset_shared_database();
+  const std::string app = "punctual-batch-" + std::to_string(::getpid());
+  PgHistoryStore store(this->config_for(*shared, app));
+  const RouteKey r = route("w", at(0, 0), at(10, 0));
+  ASSERT_TRUE(store.start_task(started("first", r, 1.7e9)));
+  kill_backends(*shared, app);
+  const TaskStarted st = started("second", r, 1.7e9 + 1);
+  const std::vector<BatchOutcome> outcomes =
+      store.apply_batch({start_entry(st), finish_entry(result_of(st, 40, 90), this->rule_)});
+  EXPECT_EQ(kinds(outcomes), std::vector<BatchOutcome::Kind>(2, BatchOutcome::Kind::Written));
+  EXPECT_EQ(store.task("second")->state, TaskState::Finished);
+  EXPECT_EQ(store.reconnect_count(), 1u);
+}
+
 REGISTER_TYPED_TEST_SUITE_P(PgStoreTest, MigrationsAppliedTwiceAreANoOp,
                             ConcurrentFirstConnectsMigrateOnce,
                             NewerSchemaIsRefusedNamingBothVersions, UnreachableServerIsAStoreError,
                             ReconnectsAndPreparesAgainAfterTheBackendIsKilled,
                             FailedReconnectIsAStoreErrorAndALaterCallRecovers,
                             FinishTaskRollsBackWhenAStatementFails, CountsStayEqualToTheRows,
-                            AnOutOfRangeRowAlreadyStoredNeverBreaksALoad);
+                            AnOutOfRangeRowAlreadyStoredNeverBreaksALoad,
+                            ABatchOfTaskWritesIsOneTransaction,
+                            ABatchStopsAtTheEntryTheDatabaseDoesNotTake,
+                            ABatchRefusesAMalformedEntryAndWritesTheOthers,
+                            ABatchIsSentAgainAfterTheBackendIsKilled);
 
 INSTANTIATE_TYPED_TEST_SUITE_P(store_pg, PgStoreTest, ::testing::Types<PgHistoryStore>);
 

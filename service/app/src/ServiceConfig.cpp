@@ -260,13 +260,15 @@ ServiceConfig parse_checked(const std::string& yaml_text, const std::string& bas
     read(db, "application_name", "database", c.database.application_name, "a string");
   }
   if (const YAML::Node st = root["store"]) {
-    check_keys(st, "store", {"write_behind", "journal_dir", "remembered_tasks", "max_queued"});
+    check_keys(st, "store",
+               {"write_behind", "journal_dir", "remembered_tasks", "max_queued", "batch_max"});
     read(st, "write_behind", "store", c.write_behind, "true or false");
     if (read(st, "journal_dir", "store", c.journal.journal_dir, "a path")) {
       c.journal.journal_dir = resolve(c.journal.journal_dir, base_dir);
     }
     read(st, "remembered_tasks", "store", c.journal.remembered_tasks, "a count");
     read(st, "max_queued", "store", c.journal.max_queued, "a count");
+    read(st, "batch_max", "store", c.journal.batch_max, "a count");
   }
   if (const YAML::Node d = root["dds"]) {
     check_keys(d, "dds",

@@ -338,4 +338,29 @@ bool apply(HistoryStore& store, const JournalEntry& e) {
   return false;
 }
 
+BatchOutcome apply_one(HistoryStore& store, const JournalEntry& entry) {
+  try {
+    apply(store, entry);
+    return {};
+  } catch (const StoreError& e) {
+    return {BatchOutcome::Kind::Unavailable, e.what()};
+  } catch (const std::exception& e) {
+    return {BatchOutcome::Kind::Refused, e.what()};
+  }
+}
+
 }  // namespace punctual::store_detail
+
+namespace punctual {
+
+std::vector<store_detail::BatchOutcome> HistoryStore::apply_batch(
+    const std::vector<store_detail::JournalEntry>& entries) {
+  std::vector<store_detail::BatchOutcome> outcomes;
+  for (const store_detail::JournalEntry& entry : entries) {
+    outcomes.push_back(store_detail::apply_one(*this, entry));
+    if (outcomes.back().kind == store_detail::BatchOutcome::Kind::Unavailable) break;
+  }
+  return outcomes;
+}
+
+}  // namespace punctual

@@ -59,4 +59,18 @@ std::string task_of(const JournalEntry& entry);
 /// calls that return nothing). Throws what the store throws.
 bool apply(HistoryStore& store, const JournalEntry& entry);
 
+/// What became of one entry handed to HistoryStore::apply_batch().
+struct BatchOutcome {
+  enum class Kind {
+    Written,      ///< the store has it (or had it: a replay)
+    Refused,      ///< malformed (std::invalid_argument); will never be taken
+    Unavailable,  ///< not taken for now (StoreError); neither it nor the rest were
+  };
+  Kind kind = Kind::Written;
+  std::string error;  ///< why, for Refused and Unavailable
+};
+
+/// The outcome of one call of apply(): Written, or what the exception says.
+BatchOutcome apply_one(HistoryStore& store, const JournalEntry& entry);
+
 }  // namespace punctual::store_detail

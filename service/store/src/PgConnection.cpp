@@ -159,4 +159,81 @@ PgResult PgConnection::exec_sql(const char* sql, const char* what) {
   return check(PQexec(conn_, sql), what);
 }
 
+std::vector<PgResult> PgConnection::pipeline(
+    const std::vector<std::pair<const char*, PgParams>>& steps) {
+  auto lost = [this](const std::string& what) {
+    const std::string message = trimmed(PQerrorMessage(conn_));
+    if (PQstatus(conn_) != CONNECTION_OK) {
+      throw ConnectionLost("PostgreSQL: connection lost during " + what + ": " + message);
+    }
+    throw StoreError("PostgreSQL: " + what + " failed: " + message);
+  };
+  if (PQenterPipelineMode(conn_) != 1) lost("entering pipeline mode");
+  // Leaves pipeline mode on every path; a connection left inside it would refuse PQexec.
+  struct Leave {
+    PGconn* conn;
+    ~Leave() {
+      if (PQpipelineStatus(conn) == PQ_PIPELINE_OFF) return;
+      // Reads what is left up to the sync (a null only ends one statement's results; two
+      // in a row: nothing more is coming).
+      for (int nulls = 0; nulls < 2 && PQstatus(conn) == CONNECTION_OK;) {
+        PGresult* r = PQgetResult(conn);
+        if (r == nullptr) {
+          ++nulls;
+          continue;
+        }
+        nulls = 0;
+        const bool sync = PQresultStatus(r) == PGRES_PIPELINE_SYNC;
+        PQclear(r);
+        if (sync) break;
+      }
+      if (PQexitPipelineMode(conn) != 1) PQreset(conn);
+    }
+  } leave{conn_};
+  for (const auto& [name, params] : steps) {
+    const std::vector<const char*> values = params.pointers();
+    if (PQsendQueryPrepared(conn_, name, params.size(), values.data(), nullptr, nullptr, 0) != 1) {
+      lost(std::string("sending ") + name);
+    }
+  }
+  if (PQpipelineSync(conn_) != 1) lost("sending the pipeline's sync");
+
+  std::vector<PgResult> results;
+  results.reserve(steps.size());
+  std::string first_error;
+  for (const auto& step : steps) {
+    PgResult result(PQgetResult(conn_));
+    PGresult* raw = result.raw();
+    if (raw == nullptr) lost(std::string("reading the result of ") + step.first);
+    const ExecStatusType status = PQresultStatus(raw);
+    if (status == PGRES_FATAL_ERROR && first_error.empty()) {
+      first_error = std::string(step.first) + " failed: " + trimmed(PQresultErrorMessage(raw));
+      if (const char* state = PQresultErrorField(raw, PG_DIAG_SQLSTATE)) {
+        first_error += std::string(" (SQLSTATE ") + state + ")";
+      }
+    } else if (status != PGRES_COMMAND_OK && status != PGRES_TUPLES_OK &&
+               status != PGRES_PIPELINE_ABORTED && status != PGRES_FATAL_ERROR) {
+      lost(std::string("reading the result of ") + step.first);
+    }
+    results.push_back(std::move(result));
+    // Each statement's results end with a null.
+    if (PGresult* end = PQgetResult(conn_)) {
+      PQclear(end);
+      lost(std::string("reading the end of ") + step.first);
+    }
+  }
+  PgResult sync(PQgetResult(conn_));
+  if (sync.raw() == nullptr || PQresultStatus(sync.raw()) != PGRES_PIPELINE_SYNC) {
+    lost("reading the pipeline's sync");
+  }
+  if (PQexitPipelineMode(conn_) != 1) lost("leaving pipeline mode");
+  if (!first_error.empty()) {
+    if (PQstatus(conn_) != CONNECTION_OK) {
+      throw ConnectionLost("PostgreSQL: connection lost during a pipeline: " + first_error);
+    }
+    throw StoreError("PostgreSQL: " + first_error);
+  }
+  return results;
+}
+
 }  // namespace punctual::store_detail

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <libpq-fe.h>
@@ -62,6 +63,8 @@ class PgResult {
   double real(int row, int column) const;
   std::int64_t integer(int row, int column) const;
   bool boolean(int row, int column) const;
+  /// The libpq result (null when there is none); still owned by this object.
+  PGresult* raw() const { return result_; }
 
  private:
   PGresult* result_;
@@ -84,6 +87,11 @@ class PgConnection {
   PgResult exec_params(const char* sql, const PgParams& params);
   /// Runs fixed SQL text without parameters (BEGIN, COMMIT, a migration file).
   PgResult exec_sql(const char* sql, const char* what);
+  /// Runs prepared statements in libpq's pipeline mode, all sent before any result is read,
+  /// followed by one Sync: one round trip, one implicit transaction (all or nothing).
+  /// Returns each statement's result in order; throws ConnectionLost when the connection
+  /// breaks, StoreError naming the first failed statement otherwise (nothing committed).
+  std::vector<PgResult> pipeline(const std::vector<std::pair<const char*, PgParams>>& steps);
   /// True while the connection is usable.
   bool ok() const;
   /// PQreset(); throws StoreError when the server cannot be reached again.

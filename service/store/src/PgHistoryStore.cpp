@@ -10,6 +10,7 @@
 #include <string>
 #include <utility>
 
+#include "Journal.hpp"
 #include "Migrations.hpp"
 #include "PgConnection.hpp"
 #include "StoreText.hpp"
@@ -73,6 +74,148 @@ const std::string kTripMatch = "t.environment_id = $1::text\n  AND " +
                                station_match("t.home", "$2", "$3", "$4", "$8") + "\n  AND " +
                                station_match("t.goal", "$5", "$6", "$7", "$8");
 
+// The writes of one task's history, done in the server in one call each, so that the
+// write-behind writer can pipeline many of them (PgConnection::pipeline). They are
+// created in every session's pg_temp (from the same matching text as the lookups, so the
+// two cannot drift apart), before the statements that call them are prepared.
+std::vector<std::string> make_session_functions() {
+  const std::string route_match =
+      "r.environment_id = p_env AND r.obstacle_signature = p_sig\n  AND " +
+      station_match("r.home", "p_hn", "p_hx", "p_hy", "p_tol") + "\n  AND " +
+      station_match("r.goal", "p_gn", "p_gx", "p_gy", "p_tol");
+  const std::string trip_match = "t.environment_id = p_env\n  AND " +
+                                 station_match("t.home", "p_hn", "p_hx", "p_hy", "p_tol") +
+                                 "\n  AND " +
+                                 station_match("t.goal", "p_gn", "p_gx", "p_gy", "p_tol");
+  return {
+      // A main-history record: the route's capacity first (replacing its own oldest
+      // record), then the environment's; with the scope "route" the environment's capacity
+      // bounds each route instead. False when a record of this task is kept already.
+      R"(CREATE FUNCTION pg_temp.punctual_add_history(p_task text, p_env text, p_sig text,
+    p_hn text, p_hx float8, p_hy float8, p_gn text, p_gx float8, p_gy float8, p_tol float8,
+    p_partial float8, p_total float8, p_count int8, p_vel float8, p_known float8[],
+    p_started int8) RETURNS boolean LANGUAGE plpgsql AS $f$
+DECLARE
+  v_env_capacity int8; v_scope text; v_route int8; v_capacity int8; v_count int8;
+  v_removed int8 := 0; v_env_count int8; v_more int8;
+BEGIN
+  IF EXISTS (SELECT 1 FROM history WHERE task_id = p_task) THEN RETURN false; END IF;
+  INSERT INTO environments (id) VALUES (p_env) ON CONFLICT (id) DO NOTHING;
+  SELECT history_capacity, history_capacity_scope INTO v_env_capacity, v_scope
+    FROM environments WHERE id = p_env FOR UPDATE;
+  SELECT r.id INTO v_route FROM routes r WHERE )" + route_match + R"( ORDER BY r.id LIMIT 1;
+  IF v_route IS NULL THEN
+    INSERT INTO routes (environment_id, obstacle_signature, home_name, home_x, home_y,
+        goal_name, goal_x, goal_y)
+      VALUES (p_env, p_sig, p_hn, p_hx, p_hy, p_gn, p_gx, p_gy) RETURNING id INTO v_route;
+  END IF;
+  INSERT INTO history (task_id, environment_id, route_id, partial_time_s, total_time_s,
+      known_obstacle_count, mean_velocity_mps, known_obstacles, started_at)
+    VALUES (p_task, p_env, v_route, p_partial, p_total, p_count, p_vel, p_known,
+            timestamptz 'epoch' + p_started * interval '1 microsecond')
+    ON CONFLICT (task_id) DO NOTHING;
+  IF NOT FOUND THEN RETURN false; END IF;
+  UPDATE routes SET record_count = record_count + 1 WHERE id = v_route
+    RETURNING capacity, record_count INTO v_capacity, v_count;
+  IF v_scope = 'route' THEN v_capacity := least(v_capacity, v_env_capacity); END IF;
+  IF v_capacity IS NOT NULL AND v_count > v_capacity THEN
+    WITH gone AS (
+      DELETE FROM history WHERE seq IN (
+        SELECT seq FROM history WHERE route_id = v_route ORDER BY seq
+        LIMIT v_count - v_capacity)
+      RETURNING 1)
+    SELECT count(*) INTO v_removed FROM gone;
+    UPDATE routes SET record_count = record_count - v_removed WHERE id = v_route;
+  END IF;
+  UPDATE environments SET record_count = record_count + 1 - v_removed WHERE id = p_env
+    RETURNING history_capacity, record_count INTO v_env_capacity, v_env_count;
+  IF v_scope = 'environment' AND v_env_count > v_env_capacity THEN
+    WITH gone AS (
+      DELETE FROM history WHERE seq IN (
+        SELECT seq FROM history WHERE environment_id = p_env ORDER BY seq
+        LIMIT v_env_count - v_env_capacity)
+      RETURNING route_id),
+    per_route AS (SELECT route_id, count(*) AS n FROM gone GROUP BY route_id),
+    fixed AS (UPDATE routes r SET record_count = r.record_count - p.n FROM per_route p
+              WHERE r.id = p.route_id RETURNING p.n)
+    SELECT coalesce(sum(n), 0)::int8 INTO v_more FROM fixed;
+    IF v_more > 0 THEN
+      UPDATE environments SET record_count = record_count - v_more WHERE id = p_env;
+    END IF;
+  END IF;
+  RETURN true;
+END $f$)",
+      // An auxiliary record; the environment's lock keeps two writers from making the same
+      // trip twice. False when a record of this task is kept already.
+      R"(CREATE FUNCTION pg_temp.punctual_add_auxiliary(p_task text, p_env text,
+    p_hn text, p_hx float8, p_hy float8, p_gn text, p_gx float8, p_gy float8, p_tol float8,
+    p_started int8, p_dif_obstacles int8, p_dif_time float8)
+    RETURNS boolean LANGUAGE plpgsql AS $f$
+DECLARE
+  v_trip int8;
+BEGIN
+  IF EXISTS (SELECT 1 FROM auxiliary WHERE task_id = p_task) THEN RETURN false; END IF;
+  INSERT INTO environments (id) VALUES (p_env) ON CONFLICT (id) DO NOTHING;
+  PERFORM 1 FROM environments WHERE id = p_env FOR UPDATE;
+  SELECT t.id INTO v_trip FROM trips t WHERE )" + trip_match + R"( ORDER BY t.id LIMIT 1;
+  IF v_trip IS NULL THEN
+    INSERT INTO trips (environment_id, home_name, home_x, home_y, goal_name, goal_x, goal_y)
+      VALUES (p_env, p_hn, p_hx, p_hy, p_gn, p_gx, p_gy) RETURNING id INTO v_trip;
+  END IF;
+  INSERT INTO auxiliary (task_id, environment_id, trip_id, started_at, dif_obstacles,
+      dif_time_s)
+    VALUES (p_task, p_env, v_trip, timestamptz 'epoch' + p_started * interval '1 microsecond',
+            p_dif_obstacles, p_dif_time)
+    ON CONFLICT (task_id) DO NOTHING;
+  RETURN FOUND;
+END $f$)",
+      // A task's end with its records, atomically. A task whose start was lost is recorded
+      // as it ends, with what the result knows; a task finished already stays as it is
+      // (false).
+      R"(CREATE FUNCTION pg_temp.punctual_finish_task(p_task text, p_partial float8,
+    p_total float8, p_fixed_out int8, p_fixed_ret int8, p_moving_out int8, p_moving_ret int8,
+    p_vel float8, p_end text, p_correct boolean,
+    p_env text, p_sig text, p_hn text, p_hx float8, p_hy float8, p_gn text, p_gx float8,
+    p_gy float8, p_known float8[], p_deadline float8, p_started int8,
+    h_task text, h_env text, h_sig text, h_hn text, h_hx float8, h_hy float8, h_gn text,
+    h_gx float8, h_gy float8, h_partial float8, h_total float8, h_count int8, h_vel float8,
+    h_known float8[], h_started int8,
+    a_task text, a_env text, a_hn text, a_hx float8, a_hy float8, a_gn text, a_gx float8,
+    a_gy float8, a_started int8, a_dif_obstacles int8, a_dif_time float8, p_tol float8)
+    RETURNS boolean LANGUAGE plpgsql AS $f$
+DECLARE
+  v_state text;
+BEGIN
+  SELECT state INTO v_state FROM tasks WHERE task_id = p_task FOR UPDATE;
+  IF NOT FOUND THEN
+    INSERT INTO environments (id) VALUES (p_env) ON CONFLICT (id) DO NOTHING;
+    INSERT INTO tasks (task_id, robot_id, environment_id, home_name, home_x, home_y,
+        goal_name, goal_x, goal_y, obstacle_signature, known_obstacles, deadline_s,
+        started_at, state, snapshot)
+      VALUES (p_task, '', p_env, p_hn, p_hx, p_hy, p_gn, p_gx, p_gy, p_sig, p_known,
+              p_deadline, timestamptz 'epoch' + p_started * interval '1 microsecond',
+              'started', NULL);
+    v_state := 'started';
+  END IF;
+  IF v_state = 'finished' THEN RETURN false; END IF;
+  UPDATE tasks SET state = 'finished', partial_time_s = p_partial, total_time_s = p_total,
+      fixed_unknown_outbound = p_fixed_out, fixed_unknown_return = p_fixed_ret,
+      moving_unknown_outbound = p_moving_out, moving_unknown_return = p_moving_ret,
+      mean_velocity_mps = p_vel, end_reason = p_end, prediction_correct = p_correct
+    WHERE task_id = p_task;
+  IF h_task IS NOT NULL THEN
+    PERFORM pg_temp.punctual_add_history(h_task, h_env, h_sig, h_hn, h_hx, h_hy, h_gn, h_gx,
+        h_gy, p_tol, h_partial, h_total, h_count, h_vel, h_known, h_started);
+  END IF;
+  IF a_task IS NOT NULL THEN
+    PERFORM pg_temp.punctual_add_auxiliary(a_task, a_env, a_hn, a_hx, a_hy, a_gn, a_gx, a_gy,
+        p_tol, a_started, a_dif_obstacles, a_dif_time);
+  END IF;
+  RETURN true;
+END $f$)",
+  };
+}
+
 const std::string kHistoryColumns = R"(h.task_id, r.environment_id, r.obstacle_signature,
   r.home_name, r.home_x, r.home_y, r.goal_name, r.goal_x, r.goal_y,
   h.partial_time_s, h.total_time_s, h.known_obstacle_count, h.mean_velocity_mps,
@@ -90,6 +233,13 @@ const std::string kTaskColumns = R"(task_id, robot_id, environment_id,
   partial_time_s, total_time_s, fixed_unknown_outbound, fixed_unknown_return,
   moving_unknown_outbound, moving_unknown_return, mean_velocity_mps, end_reason,
   prediction_correct, snapshot::text)";
+
+// "$1, $2, ..., $n".
+std::string placeholders(int n) {
+  std::string text;
+  for (int i = 1; i <= n; ++i) text += (i > 1 ? ", $" : "$") + std::to_string(i);
+  return text;
+}
 
 std::vector<Statement> make_statements() {
   return {
@@ -118,8 +268,6 @@ std::vector<Statement> make_statements() {
       {"route_insert", R"(INSERT INTO routes (environment_id, obstacle_signature,
            home_name, home_x, home_y, goal_name, goal_x, goal_y)
          VALUES ($1, $2, $3, $4, $5, $6, $7, $8) RETURNING id)"},
-      {"route_count_add", R"(UPDATE routes SET record_count = record_count + $2
-         WHERE id = $1 RETURNING capacity, record_count)"},
       {"route_set_capacity",
        "UPDATE routes SET capacity = $2 WHERE id = $1 RETURNING record_count"},
       // Lookups run in two steps: the matching route (or trip) ids first, then the rows by
@@ -160,22 +308,7 @@ std::vector<Statement> make_statements() {
       {"env_routes", R"(SELECT obstacle_signature, home_name, home_x, home_y, goal_name,
            goal_x, goal_y, record_count FROM routes
            WHERE environment_id = $1 AND record_count > 0 ORDER BY id)"},
-      {"history_has", "SELECT 1 FROM history WHERE task_id = $1"},
-      {"history_insert", R"(INSERT INTO history (task_id, environment_id, route_id,
-           partial_time_s, total_time_s, known_obstacle_count, mean_velocity_mps,
-           known_obstacles, started_at)
-         VALUES ($1, $2, $3, $4, $5, $6, $7, $8::float8[],
-                 timestamptz 'epoch' + $9::int8 * interval '1 microsecond')
-         ON CONFLICT (task_id) DO NOTHING RETURNING seq)"},
 
-      {"trip_find", "SELECT t.id FROM trips t WHERE " + kTripMatch + " ORDER BY t.id LIMIT 1"},
-      {"trip_insert", R"(INSERT INTO trips (environment_id, home_name, home_x, home_y,
-           goal_name, goal_x, goal_y) VALUES ($1, $2, $3, $4, $5, $6, $7) RETURNING id)"},
-      {"aux_has", "SELECT 1 FROM auxiliary WHERE task_id = $1"},
-      {"aux_insert", R"(INSERT INTO auxiliary (task_id, environment_id, trip_id, started_at,
-           dif_obstacles, dif_time_s)
-         VALUES ($1, $2, $3, timestamptz 'epoch' + $4::int8 * interval '1 microsecond', $5, $6)
-         ON CONFLICT (task_id) DO NOTHING RETURNING task_id)"},
       {"trip_ids", "SELECT coalesce(array_agg(t.id ORDER BY t.id), '{}') FROM trips t WHERE " +
                        kTripMatch},
       // Latest N: per trip a backward walk of auxiliary_trip that stops after N rows.
@@ -222,12 +355,10 @@ std::vector<Statement> make_statements() {
            goal_moving_avoidance_s = $7, goal_mean_velocity_mps = $8, prediction_mode = $9,
            prediction = $10::jsonb
          WHERE task_id = $1 AND state = 'started' RETURNING task_id)"},
-      {"task_lock", "SELECT state FROM tasks WHERE task_id = $1 FOR UPDATE"},
-      {"task_finish", R"(UPDATE tasks SET state = 'finished', partial_time_s = $2,
-           total_time_s = $3, fixed_unknown_outbound = $4, fixed_unknown_return = $5,
-           moving_unknown_outbound = $6, moving_unknown_return = $7, mean_velocity_mps = $8,
-           end_reason = $9, prediction_correct = $10
-         WHERE task_id = $1)"},
+      // The session functions (make_session_functions).
+      {"history_add", "SELECT pg_temp.punctual_add_history(" + placeholders(16) + ")"},
+      {"aux_add", "SELECT pg_temp.punctual_add_auxiliary(" + placeholders(12) + ")"},
+      {"task_finish_all", "SELECT pg_temp.punctual_finish_task(" + placeholders(48) + ")"},
       {"task_abandon", R"(UPDATE tasks SET state = 'abandoned'
          WHERE task_id = $1 AND state IN ('started', 'at_goal') RETURNING task_id)"},
       {"task_get", "SELECT " + kTaskColumns + " FROM tasks WHERE task_id = $1"},
@@ -268,6 +399,113 @@ PgParams trip_params(const std::string& environment, const Station& home, const 
       .real(y_of(goal))
       .real(rule.tolerance_m);
   return p;
+}
+
+// A station as three parameters: name, x, y.
+PgParams& station(PgParams& p, const Station& s) {
+  return p.text(s.name).real(x_of(s)).real(y_of(s));
+}
+
+// Arguments of punctual_add_history; without the tolerance ($10) when `rule` is null
+// (punctual_finish_task takes it once, at the end).
+PgParams& history_arguments(PgParams& p, const HistoryRecord& r, const MatchingRule* rule) {
+  p.text(r.task_id).text(r.route.environment).text(r.route.obstacle_signature);
+  station(p, r.route.home);
+  station(p, r.route.goal);
+  if (rule) p.real(rule->tolerance_m);
+  return p.real(r.partial_time_s)
+      .real(r.total_time_s)
+      .integer(r.known_obstacle_count)
+      .real(r.mean_velocity_mps)
+      .text(format_points(r.known_obstacles))
+      .integer(to_micros(r.started_at_s));
+}
+
+// Arguments of punctual_add_auxiliary (without the tolerance, as above).
+PgParams& auxiliary_arguments(PgParams& p, const AuxiliaryRecord& a, const MatchingRule* rule) {
+  p.text(a.task_id).text(a.environment);
+  station(p, a.home);
+  station(p, a.goal);
+  if (rule) p.real(rule->tolerance_m);
+  return p.integer(to_micros(a.started_at_s)).integer(a.dif_obstacles).real(a.dif_time_s);
+}
+
+PgParams history_add_params(const HistoryRecord& record, const MatchingRule& rule) {
+  PgParams p;
+  history_arguments(p, record, &rule);
+  return p;
+}
+
+PgParams auxiliary_add_params(const AuxiliaryRecord& record, const MatchingRule& rule) {
+  PgParams p;
+  auxiliary_arguments(p, record, &rule);
+  return p;
+}
+
+PgParams task_insert_params(const TaskStarted& s, const std::optional<HistorySnapshot>& snapshot) {
+  PgParams p;
+  p.text(s.task_id).text(s.robot_id).text(s.route.environment);
+  station(p, s.route.home);
+  station(p, s.route.goal);
+  p.text(s.route.obstacle_signature)
+      .text(format_points(s.known_obstacles))
+      .real(s.deadline_s)
+      .integer(to_micros(s.started_at_s));
+  if (snapshot) {
+    p.text(snapshot_to_json(*snapshot));
+  } else {
+    p.null();
+  }
+  return p;
+}
+
+PgParams task_goal_params(const GoalReached& goal, const Prediction& prediction) {
+  PgParams p;
+  p.text(goal.task_id)
+      .text(goal.robot_id)
+      .real(goal.cet_s)
+      .integer(goal.fixed_unknown_outbound)
+      .integer(goal.moving_unknown_outbound)
+      .real(goal.fixed_avoidance_outbound_s)
+      .real(goal.moving_avoidance_outbound_s)
+      .real(goal.mean_velocity_outbound_mps)
+      .text(to_string(prediction.mode))
+      .text(prediction_to_json(prediction));
+  return p;
+}
+
+// Arguments of punctual_finish_task: the end, the start (for a task whose start was lost),
+// the main record or 15 nulls, the auxiliary record or 11 nulls, the tolerance.
+PgParams task_finish_params(const TaskResult& result, const Bookkeeping& booking,
+                            const MatchingRule& rule) {
+  PgParams p;
+  p.text(result.task_id)
+      .real(result.partial_time_s)
+      .real(result.total_time_s)
+      .integer(result.fixed_unknown_outbound)
+      .integer(result.fixed_unknown_return)
+      .integer(result.moving_unknown_outbound)
+      .integer(result.moving_unknown_return)
+      .real(result.mean_velocity_mps)
+      .text(to_string(result.end))
+      .optional_boolean(booking.prediction_correct);
+  p.text(result.route.environment).text(result.route.obstacle_signature);
+  station(p, result.route.home);
+  station(p, result.route.goal);
+  p.text(format_points(result.known_obstacles))
+      .real(result.deadline_s)
+      .integer(to_micros(result.started_at_s));
+  if (booking.main_record) {
+    history_arguments(p, *booking.main_record, nullptr);
+  } else {
+    for (int i = 0; i < 15; ++i) p.null();
+  }
+  if (booking.auxiliary_record) {
+    auxiliary_arguments(p, *booking.auxiliary_record, nullptr);
+  } else {
+    for (int i = 0; i < 11; ++i) p.null();
+  }
+  return p.real(rule.tolerance_m);
 }
 
 Station read_station(const PgResult& r, int row, int column) {
@@ -420,9 +658,11 @@ void validate_config(const PgStoreConfig& config) {
 class PgHistoryStore::Impl {
  public:
   explicit Impl(const PgStoreConfig& config)
-      : connection_(config), statements_(make_statements()) {
+      : connection_(config),
+        statements_(make_statements()),
+        session_functions_(make_session_functions()) {
     migrate();
-    connection_.prepare(statements_);
+    set_up_session();
   }
 
   // Runs `body` under the mutex. A broken connection is reset and its statements prepared
@@ -468,21 +708,6 @@ class PgHistoryStore::Impl {
     return connection_.exec("route_insert", p).integer(0, 0);
   }
 
-  std::int64_t find_or_insert_trip(const AuxiliaryRecord& record, const MatchingRule& rule) {
-    PgResult found = connection_.exec(
-        "trip_find", trip_params(record.environment, record.home, record.goal, rule));
-    if (found.rows() > 0) return found.integer(0, 0);
-    PgParams p;
-    p.text(record.environment)
-        .text(record.home.name)
-        .real(x_of(record.home))
-        .real(y_of(record.home))
-        .text(record.goal.name)
-        .real(x_of(record.goal))
-        .real(y_of(record.goal));
-    return connection_.exec("trip_insert", p).integer(0, 0);
-  }
-
   // The ids (an int8[] literal) that a route_ids/trip_ids statement finds; nullopt for none.
   std::optional<std::string> ids(const char* statement, const PgParams& params) {
     PgResult r = connection_.exec(statement, params);
@@ -525,85 +750,18 @@ class PgHistoryStore::Impl {
     if (removed > 0) connection_.exec("env_count_add", PgParams().text(id).integer(-removed));
   }
 
-  bool add_history_in(const HistoryRecord& record, const MatchingRule& rule) {
-    const std::string& env = record.route.environment;
-    const EnvCapacity limits = ensure_and_lock_environment(env);
-    const std::int64_t route = find_or_insert_route(record.route, rule);
-    PgParams insert;
-    insert.text(record.task_id)
-        .text(env)
-        .integer(route)
-        .real(record.partial_time_s)
-        .real(record.total_time_s)
-        .integer(record.known_obstacle_count)
-        .real(record.mean_velocity_mps)
-        .text(format_points(record.known_obstacles))
-        .integer(to_micros(record.started_at_s));
-    if (connection_.exec("history_insert", insert).rows() == 0) return false;
-
-    // The route's capacity first (replacing its own oldest record), then the environment's.
-    // With the scope "route" the environment's capacity bounds each route instead.
-    PgResult counted = connection_.exec("route_count_add", PgParams().integer(route).integer(1));
-    std::optional<std::int64_t> capacity;
-    if (!counted.is_null(0, 0)) capacity = counted.integer(0, 0);
-    if (limits.scope == HistoryCapacityScope::Route) {
-      capacity = capacity ? std::min(*capacity, limits.capacity) : limits.capacity;
-    }
-    std::int64_t removed = 0;
-    const std::int64_t count = counted.integer(0, 1);
-    if (capacity && count > *capacity) {
-      removed = connection_.exec("route_trim", PgParams().integer(route).integer(count - *capacity))
-                    .integer(0, 0);
-    }
-    PgResult env_counted =
-        connection_.exec("env_count_add", PgParams().text(env).integer(1 - removed));
-    if (limits.scope == HistoryCapacityScope::Environment) {
-      trim_environment(env, env_counted.integer(0, 0), env_counted.integer(0, 1), limits.scope);
-    }
-    return true;
-  }
-
-  bool add_auxiliary_in(const AuxiliaryRecord& record, const MatchingRule& rule) {
-    // The environment lock also keeps two writers from making the same trip twice.
-    ensure_and_lock_environment(record.environment);
-    const std::int64_t trip = find_or_insert_trip(record, rule);
-    PgParams insert;
-    insert.text(record.task_id)
-        .text(record.environment)
-        .integer(trip)
-        .integer(to_micros(record.started_at_s))
-        .integer(record.dif_obstacles)
-        .real(record.dif_time_s);
-    return connection_.exec("aux_insert", insert).rows() == 1;
-  }
-
-  bool insert_task(const TaskStarted& s, const std::optional<HistorySnapshot>& snapshot) {
-    PgParams p;
-    p.text(s.task_id)
-        .text(s.robot_id)
-        .text(s.route.environment)
-        .text(s.route.home.name)
-        .real(x_of(s.route.home))
-        .real(y_of(s.route.home))
-        .text(s.route.goal.name)
-        .real(x_of(s.route.goal))
-        .real(y_of(s.route.goal))
-        .text(s.route.obstacle_signature)
-        .text(format_points(s.known_obstacles))
-        .real(s.deadline_s)
-        .integer(to_micros(s.started_at_s));
-    if (snapshot) {
-      p.text(snapshot_to_json(*snapshot));
-    } else {
-      p.null();
-    }
-    return connection_.exec("task_insert", p).rows() == 1;
-  }
-
  private:
+  // What a new session needs before its statements are prepared.
+  void set_up_session() {
+    for (const std::string& sql : session_functions_) {
+      connection_.exec_sql(sql.c_str(), "creating the session's functions");
+    }
+    connection_.prepare(statements_);
+  }
+
   void reconnect() {
     connection_.reset();
-    connection_.prepare(statements_);
+    set_up_session();
     ++reconnects_;
   }
 
@@ -639,6 +797,7 @@ class PgHistoryStore::Impl {
 
   PgConnection connection_;
   std::vector<Statement> statements_;
+  std::vector<std::string> session_functions_;
   std::mutex mutex_;
   std::atomic<std::uint64_t> reconnects_{0};
 };
@@ -812,13 +971,7 @@ bool PgHistoryStore::add_history(const HistoryRecord& record, const MatchingRule
   validate_rule(rule);
   validate_history_record(record);
   return impl_->call([&] {
-    Transaction tx(impl_->db());
-    if (!impl_->add_history_in(record, rule)) {
-      tx.rollback();
-      return false;
-    }
-    tx.commit();
-    return true;
+    return impl_->db().exec("history_add", history_add_params(record, rule)).boolean(0, 0);
   });
 }
 
@@ -826,13 +979,7 @@ bool PgHistoryStore::add_auxiliary(const AuxiliaryRecord& record, const Matching
   validate_rule(rule);
   validate_auxiliary_record(record);
   return impl_->call([&] {
-    Transaction tx(impl_->db());
-    if (!impl_->add_auxiliary_in(record, rule)) {
-      tx.rollback();
-      return false;
-    }
-    tx.commit();
-    return true;
+    return impl_->db().exec("aux_add", auxiliary_add_params(record, rule)).boolean(0, 0);
   });
 }
 
@@ -841,11 +988,10 @@ bool PgHistoryStore::start_task(const TaskStarted& started,
   validate_started(started);
   if (snapshot) validate_snapshot(*snapshot);
   return impl_->call([&] {
-    Transaction tx(impl_->db());
-    impl_->db().exec("env_ensure", PgParams().text(started.route.environment));
-    const bool inserted = impl_->insert_task(started, snapshot);
-    tx.commit();
-    return inserted;
+    const std::vector<PgResult> results = impl_->db().pipeline(
+        {{"env_ensure", PgParams().text(started.route.environment)},
+         {"task_insert", task_insert_params(started, snapshot)}});
+    return results[1].rows() == 1;
   });
 }
 
@@ -853,18 +999,7 @@ bool PgHistoryStore::record_goal(const GoalReached& goal, const Prediction& pred
   validate_goal(goal);
   validate_prediction(prediction);
   return impl_->call([&] {
-    PgParams p;
-    p.text(goal.task_id)
-        .text(goal.robot_id)
-        .real(goal.cet_s)
-        .integer(goal.fixed_unknown_outbound)
-        .integer(goal.moving_unknown_outbound)
-        .real(goal.fixed_avoidance_outbound_s)
-        .real(goal.moving_avoidance_outbound_s)
-        .real(goal.mean_velocity_outbound_mps)
-        .text(to_string(prediction.mode))
-        .text(prediction_to_json(prediction));
-    return impl_->db().exec("task_goal", p).rows() == 1;
+    return impl_->db().exec("task_goal", task_goal_params(goal, prediction)).rows() == 1;
   });
 }
 
@@ -873,49 +1008,101 @@ bool PgHistoryStore::finish_task(const TaskResult& result, const Bookkeeping& bo
   validate_rule(rule);
   validate_booking(result, booking);
   return impl_->call([&] {
-    PgConnection& db = impl_->db();
-    Transaction tx(db);
-    PgResult state = db.exec("task_lock", PgParams().text(result.task_id));
-    if (state.rows() == 0) {
-      // Unknown task (its start was lost): recorded as it ends, with what the result knows.
-      TaskStarted started;
-      started.task_id = result.task_id;
-      started.route = result.route;
-      started.known_obstacles = result.known_obstacles;
-      started.deadline_s = result.deadline_s;
-      started.started_at_s = result.started_at_s;
-      db.exec("env_ensure", PgParams().text(result.route.environment));
-      impl_->insert_task(started, std::nullopt);
-      state = db.exec("task_lock", PgParams().text(result.task_id));
-    }
-    if (parse_task_state(state.text(0, 0)) == TaskState::Finished) {
-      tx.rollback();
-      return false;
-    }
-    PgParams p;
-    p.text(result.task_id)
-        .real(result.partial_time_s)
-        .real(result.total_time_s)
-        .integer(result.fixed_unknown_outbound)
-        .integer(result.fixed_unknown_return)
-        .integer(result.moving_unknown_outbound)
-        .integer(result.moving_unknown_return)
-        .real(result.mean_velocity_mps)
-        .text(to_string(result.end))
-        .optional_boolean(booking.prediction_correct);
-    db.exec("task_finish", p);
-    // A record already kept under this task id stays as it is (idempotent).
-    if (booking.main_record &&
-        db.exec("history_has", PgParams().text(booking.main_record->task_id)).rows() == 0) {
-      impl_->add_history_in(*booking.main_record, rule);
-    }
-    if (booking.auxiliary_record &&
-        db.exec("aux_has", PgParams().text(booking.auxiliary_record->task_id)).rows() == 0) {
-      impl_->add_auxiliary_in(*booking.auxiliary_record, rule);
-    }
-    tx.commit();
-    return true;
+    return impl_->db()
+        .exec("task_finish_all", task_finish_params(result, booking, rule))
+        .boolean(0, 0);
   });
+}
+
+namespace {
+
+using PipelineSteps = std::vector<std::pair<const char*, PgParams>>;
+
+// The statements of one entry in a pipeline, after the checks its call makes; false for
+// the settings, which are not pipelined. Throws std::invalid_argument when malformed.
+bool pipeline_steps(const JournalEntry& e, PipelineSteps& steps) {
+  switch (e.op) {
+    case JournalOp::PutEnvironment:
+    case JournalOp::SetRouteCapacity:
+      return false;
+    case JournalOp::AddHistory:
+      validate_rule(e.rule);
+      validate_history_record(e.history);
+      steps.emplace_back("history_add", history_add_params(e.history, e.rule));
+      return true;
+    case JournalOp::AddAuxiliary:
+      validate_rule(e.rule);
+      validate_auxiliary_record(e.auxiliary);
+      steps.emplace_back("aux_add", auxiliary_add_params(e.auxiliary, e.rule));
+      return true;
+    case JournalOp::StartTask:
+      validate_started(e.started);
+      if (e.snapshot) validate_snapshot(*e.snapshot);
+      steps.emplace_back("env_ensure", PgParams().text(e.started.route.environment));
+      steps.emplace_back("task_insert", task_insert_params(e.started, e.snapshot));
+      return true;
+    case JournalOp::RecordGoal:
+      validate_goal(e.goal);
+      validate_prediction(e.prediction);
+      steps.emplace_back("task_goal", task_goal_params(e.goal, e.prediction));
+      return true;
+    case JournalOp::FinishTask:
+      validate_rule(e.rule);
+      validate_booking(e.result, e.booking);
+      steps.emplace_back("task_finish_all", task_finish_params(e.result, e.booking, e.rule));
+      return true;
+    case JournalOp::AbandonTask:
+      require_id(e.task_id, "task_id");
+      steps.emplace_back("task_abandon", PgParams().text(e.task_id));
+      return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+std::vector<BatchOutcome> PgHistoryStore::apply_batch(const std::vector<JournalEntry>& entries) {
+  std::vector<BatchOutcome> outcomes;
+  outcomes.reserve(entries.size());
+  std::size_t at = 0;
+  while (at < entries.size()) {
+    // A run of pipelined entries (each checked as its own call would check it).
+    PipelineSteps steps;
+    std::vector<BatchOutcome> run;
+    std::size_t end = at;
+    for (; end < entries.size(); ++end) {
+      try {
+        if (!pipeline_steps(entries[end], steps)) break;
+        run.emplace_back();
+      } catch (const std::exception& e) {
+        run.push_back({BatchOutcome::Kind::Refused, e.what()});
+      }
+    }
+    if (end == at) {
+      outcomes.push_back(apply_one(*this, entries[at++]));
+      if (outcomes.back().kind == BatchOutcome::Kind::Unavailable) return outcomes;
+      continue;
+    }
+    bool written = steps.empty();
+    if (!written) {
+      try {
+        impl_->call([&] { impl_->db().pipeline(steps); });
+        written = true;
+      } catch (const StoreError&) {
+        // Nothing of the run was committed: one by one, to find out how far it goes.
+      }
+    }
+    if (!written) {
+      for (std::size_t i = at; i < end; ++i) {
+        outcomes.push_back(apply_one(*this, entries[i]));
+        if (outcomes.back().kind == BatchOutcome::Kind::Unavailable) return outcomes;
+      }
+    } else {
+      for (BatchOutcome& o : run) outcomes.push_back(std::move(o));
+    }
+    at = end;
+  }
+  return outcomes;
 }
 
 bool PgHistoryStore::abandon_task(const std::string& task_id) {

@@ -73,6 +73,9 @@ void add_to(EnvironmentSummary& s, const Contribution& before, const Contributio
 void validate_config(const WriteBehindConfig& c) {
   if (c.journal_dir.empty()) throw std::invalid_argument("journal_dir: must not be empty");
   if (c.max_queued == 0) throw std::invalid_argument("max_queued: must be >= 1");
+  if (c.batch_max < 1 || c.batch_max > 4096) {
+    throw std::invalid_argument("batch_max: must be within 1..4096");
+  }
   if (c.sync_interval.count() < 1) throw std::invalid_argument("sync_interval: must be >= 1 ms");
   if (c.retry_min.count() < 1) throw std::invalid_argument("retry_min: must be >= 1 ms");
   if (c.retry_max < c.retry_min) throw std::invalid_argument("retry_max: must be >= retry_min");
@@ -317,61 +320,70 @@ class WriteBehindStore::Impl {
       if (queue_.empty() && spilled_) refill_locked();
       if (queue_.empty()) continue;
 
-      JournalEntry entry = queue_.front();
+      const std::size_t count = std::min(queue_.size(), config_.batch_max);
+      const std::vector<JournalEntry> batch(queue_.begin(),
+                                            queue_.begin() + static_cast<std::ptrdiff_t>(count));
       lock.unlock();
-      bool ok = true;
-      bool refused = false;
-      std::string error;
       const Clock::time_point began = Clock::now();
+      std::vector<store_detail::BatchOutcome> outcomes;
       try {
-        store_detail::apply(durable_, entry);
-      } catch (const StoreError& e) {
-        ok = false;
-        error = e.what();
+        outcomes = durable_.apply_batch(batch);
       } catch (const std::exception& e) {
-        refused = true;
-        error = e.what();
+        outcomes = {{store_detail::BatchOutcome::Kind::Unavailable, e.what()}};
       }
+      const Clock::duration took = Clock::now() - began;
       lock.lock();
-      if (!ok) {
-        ++stats_.retries;
-        if (stats_.durable_up) {
-          log_->error("event=store_unavailable op={} seq={} pending={} error=\"{}\"",
-                      store_detail::to_string(entry.op), entry.seq, pending_, printable(error));
+      std::size_t taken = 0;
+      for (std::size_t i = 0; i < outcomes.size() && i < batch.size(); ++i) {
+        const JournalEntry& entry = batch[i];
+        const store_detail::BatchOutcome& outcome = outcomes[i];
+        if (outcome.kind == store_detail::BatchOutcome::Kind::Unavailable) {
+          ++stats_.retries;
+          if (stats_.durable_up) {
+            log_->error("event=store_unavailable op={} seq={} pending={} error=\"{}\"",
+                        store_detail::to_string(entry.op), entry.seq, pending_,
+                        printable(outcome.error));
+          }
+          stats_.durable_up = false;
+          next_attempt = Clock::now() + backoff;
+          backoff = std::min(backoff * 2, config_.retry_max);
+          break;
         }
-        stats_.durable_up = false;
-        next_attempt = Clock::now() + backoff;
-        backoff = std::min(backoff * 2, config_.retry_max);
-        continue;
+        if (!stats_.durable_up) {
+          log_->info("event=store_available pending={}", pending_);
+          stats_.durable_up = true;
+        }
+        backoff = config_.retry_min;
+        if (outcome.kind == store_detail::BatchOutcome::Kind::Refused) {
+          ++stats_.failed;
+          log_->error("event=store_refused op={} seq={} task={} error=\"{}\"",
+                      store_detail::to_string(entry.op), entry.seq,
+                      printable(store_detail::task_of(entry)), printable(outcome.error));
+          std::ofstream(rejected_path_, std::ios::app) << store_detail::encode(entry) << '\n';
+        } else {
+          ++stats_.written;
+          ++taken;
+        }
+        queue_.pop_front();
+        written_seq_ = entry.seq;
+        --pending_;
+        ++since_saved_;
       }
-      if (!stats_.durable_up) {
-        log_->info("event=store_available pending={}", pending_);
-        stats_.durable_up = true;
+      if (observer_ && taken > 0) {
+        // The entries of one batch share its round trip: each is given its share.
+        const auto each = std::chrono::duration<double>(took) / static_cast<double>(taken);
+        for (std::size_t i = 0; i < taken; ++i) observer_(each);
       }
-      backoff = config_.retry_min;
-      if (refused) {
-        ++stats_.failed;
-        log_->error("event=store_refused op={} seq={} task={} error=\"{}\"",
-                    store_detail::to_string(entry.op), entry.seq,
-                    printable(store_detail::task_of(entry)), printable(error));
-        std::ofstream(rejected_path_, std::ios::app) << store_detail::encode(entry) << '\n';
-      } else {
-        ++stats_.written;
-        if (observer_) observer_(Clock::now() - began);
-      }
-      queue_.pop_front();
-      written_seq_ = entry.seq;
-      --pending_;
       if (pending_ == 0) {
         compact_locked();
         forget_locked();
         drained_.notify_all();
-      } else if (stats_.written % 256 == 0) {
+      } else if (since_saved_ >= 256) {
         save_written_locked();
         // Under a load that never lets the queue run dry: keep the journal and the copy
         // bounded all the same.
         if (journal_bytes_ > config_.rewrite_bytes && !spilled_) rewrite_locked();
-        if (stats_.written % 4096 == 0) forget_locked();
+        if (++saves_ % 16 == 0) forget_locked();
       }
     }
   }
@@ -384,6 +396,7 @@ class WriteBehindStore::Impl {
   }
 
   void save_written_locked() {
+    since_saved_ = 0;
     const std::string temp = applied_path_ + ".tmp";
     {
       std::ofstream out(temp, std::ios::trunc);
@@ -455,6 +468,8 @@ class WriteBehindStore::Impl {
   std::uint64_t written_seq_ = 0;  ///< of the last entry the durable store took
   std::uint64_t pending_ = 0;      ///< journaled, not written
   std::uint64_t journal_bytes_ = 0;  ///< size of the journal file
+  std::uint64_t since_saved_ = 0;    ///< entries taken since the "written" mark was saved
+  std::uint64_t saves_ = 0;          ///< marks saved while entries were pending
   bool spilled_ = false;           ///< some pending entries are only in the journal
   bool dirty_ = false;             ///< appended since the last fdatasync
   bool stop_ = false;

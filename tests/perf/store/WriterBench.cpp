@@ -5,9 +5,10 @@
 // whole tasks at once in a WriteBehindStore over a PgHistoryStore (start, goal, finish: three
 // journal entries each, the finish writing its task, history and auxiliary rows in one
 // call), then times until the durable store has taken them all (WriteBehindStore::flush).
-// The figures are medians over the rounds.
+// Each round runs every batch size (store.batch_max) in turn, side by side; the figures are
+// medians over the rounds, with each size's ratio against the first.
 //
-// Usage: punctual-bench-writer [--tasks N] [--rounds R]
+// Usage: punctual-bench-writer [--tasks N] [--rounds R] [--batch 1,64]
 #include <unistd.h>
 
 #include <algorithm>
@@ -71,7 +72,7 @@ class RoundDatabase {
 
 // Seconds until `tasks` whole tasks queued at once are all in PostgreSQL; `queued_s`: the
 // seconds the queueing itself took.
-double drain_seconds(int round, int tasks, double& queued_s) {
+double drain_seconds(int round, int tasks, std::size_t batch, double& queued_s) {
   RoundDatabase db(round);
   punctual::PgStoreConfig pg;
   pg.conninfo = db.conninfo();
@@ -84,6 +85,7 @@ double drain_seconds(int round, int tasks, double& queued_s) {
   std::filesystem::remove_all(dir);
   punctual::WriteBehindConfig config;
   config.journal_dir = dir;
+  config.batch_max = batch;
   auto quiet = std::make_shared<spdlog::logger>(
       "bench", std::make_shared<spdlog::sinks::null_sink_mt>());
   punctual::MatchingRule rule;
@@ -146,29 +148,40 @@ int main(int argc, char** argv) {
   CLI::App cli{"How fast the write-behind writer empties its queue into PostgreSQL"};
   int tasks = 2000;
   int rounds = 3;
+  std::vector<std::size_t> batches = {1, 64};
   cli.add_option("--tasks", tasks, "whole tasks queued at once per round")
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
   cli.add_option("--rounds", rounds, "rounds (medians)")
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
+  cli.add_option("--batch", batches, "batch sizes (store.batch_max) compared side by side")
+      ->delimiter(',')
+      ->check(CLI::Range(1, 4096))
+      ->capture_default_str();
   CLI11_PARSE(cli, argc, argv);
   try {
-    std::vector<double> seconds;
-    std::vector<double> queued;
+    std::vector<std::vector<double>> seconds(batches.size());
+    std::vector<std::vector<double>> queued(batches.size());
+    int round = 0;
     for (int r = 0; r < rounds; ++r) {
-      double q = 0.0;
-      seconds.push_back(drain_seconds(r, tasks, q));
-      queued.push_back(q);
+      for (std::size_t b = 0; b < batches.size(); ++b) {
+        double q = 0.0;
+        seconds[b].push_back(drain_seconds(round++, tasks, batches[b], q));
+        queued[b].push_back(q);
+      }
     }
-    const double s = median(seconds);
-    const double q = median(queued);
     std::printf("punctual-bench-writer: %d whole tasks (%d journal entries) queued at once, "
                 "%d rounds, medians\n",
                 tasks, 3 * tasks, rounds);
-    std::printf("queued in %.3f s (%.0f tasks/s); all in PostgreSQL after %.3f s: %.0f entries/s, "
-                "%.0f finishes/s\n",
-                q, tasks / q, s, 3 * tasks / s, tasks / s);
+    const double first = median(seconds[0]);
+    for (std::size_t b = 0; b < batches.size(); ++b) {
+      const double s = median(seconds[b]);
+      const double q = median(queued[b]);
+      std::printf("batch %4zu: queued in %.3f s (%.0f tasks/s); all in PostgreSQL after %.3f s: "
+                  "%.0f entries/s, %.0f finishes/s; x%.2f the speed of batch %zu\n",
+                  batches[b], q, tasks / q, s, 3 * tasks / s, tasks / s, first / s, batches[0]);
+    }
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "punctual-bench-writer: %s\n", e.what());

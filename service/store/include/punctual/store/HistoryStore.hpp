@@ -20,6 +20,11 @@
 
 namespace punctual {
 
+namespace store_detail {
+struct JournalEntry;
+struct BatchOutcome;
+}  // namespace store_detail
+
 /// A store failure: server unreachable, statement failed, schema newer than this binary.
 class StoreError : public std::runtime_error {
  public:
@@ -130,6 +135,13 @@ class HistoryStore {
   /// Everything at once, for a copy in memory; `recent_ended`: how many of the latest ended
   /// tasks to include besides the open ones.
   virtual StoreImage image(std::size_t recent_ended) = 0;
+
+  /// Applies write-behind journal entries (the store library's record of one write call
+  /// each, see WriteBehindStore) in order, stopping after the first that the store cannot
+  /// take for now (StoreError). A store may take several in one go (PgHistoryStore: one
+  /// round trip, one transaction). Default: one call each.
+  virtual std::vector<store_detail::BatchOutcome> apply_batch(
+      const std::vector<store_detail::JournalEntry>& entries);
 };
 
 }  // namespace punctual

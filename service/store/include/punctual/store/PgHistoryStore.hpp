@@ -68,6 +68,12 @@ class PgHistoryStore final : public HistoryStore {
   std::vector<TaskRow> open_tasks() override;
   EnvironmentSummary summary(const std::string& environment) override;
   StoreImage image(std::size_t recent_ended) override;
+  /// The task writes and records of a run of entries go in one pipeline (libpq pipeline
+  /// mode: one round trip, one transaction, all or nothing); environment and route
+  /// settings one call each. When a pipeline fails, its entries are tried one by one, so
+  /// that the outcome tells which entry the database did not take.
+  std::vector<store_detail::BatchOutcome> apply_batch(
+      const std::vector<store_detail::JournalEntry>& entries) override;
 
  private:
   class Impl;

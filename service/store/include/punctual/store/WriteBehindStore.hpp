@@ -8,8 +8,9 @@
 /// - Every write is applied to the copy at once, appended to the journal (one JSON line,
 ///   write(2) before the call returns: it survives a kill -9 of the service; fdatasync(2)
 ///   within `sync_interval`: it survives a crash of the machine), and queued.
-/// - A writer thread hands the queue to the durable store in order, one entry at a time,
-///   each an idempotent call of its own (a replay is harmless). While the durable store
+/// - A writer thread hands the queue to the durable store in order, up to `batch_max`
+///   entries at a time (HistoryStore::apply_batch), each an idempotent write (a replay is
+///   harmless). While the durable store
 ///   fails (StoreError: PostgreSQL down, network gone), the entry is retried with backoff
 ///   from `retry_min` to `retry_max`; an entry the durable store refuses as malformed
 ///   (std::invalid_argument) is logged, counted as failed and written to `rejected.jsonl`
@@ -44,6 +45,9 @@ struct WriteBehindConfig {
   /// ended tasks are recognised without asking the durable store.
   std::size_t remembered_tasks = 20000;
   std::size_t max_queued = 200000;  ///< entries held in memory; beyond, the journal is the queue
+  /// Most entries handed to the durable store at once (PgHistoryStore: one pipeline, one
+  /// round trip, one transaction); 1 writes each entry on its own.
+  std::size_t batch_max = 64;
   std::chrono::milliseconds sync_interval{10};  ///< most time between a write and its fdatasync
   std::chrono::milliseconds retry_min{100};     ///< first wait after a failed write
   std::chrono::milliseconds retry_max{2000};    ///< longest wait between attempts
