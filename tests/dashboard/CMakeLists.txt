@@ -13,6 +13,8 @@ add_executable(punctual_dashboard_tests
 )
 target_link_libraries(punctual_dashboard_tests PRIVATE punctual::dashboard nlohmann_json::nlohmann_json
   GTest::gtest GTest::gtest_main punctual::warnings)
+find_program(PUNCTUAL_PROMTOOL promtool)
+target_compile_definitions(punctual_dashboard_tests PRIVATE PUNCTUAL_PROMTOOL="${PUNCTUAL_PROMTOOL}")
 set_target_properties(punctual_dashboard_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 gtest_discover_tests(punctual_dashboard_tests TEST_PREFIX "dashboard." DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS unit TIMEOUT 60)

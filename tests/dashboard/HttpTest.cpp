@@ -9,7 +9,10 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
+#include <fstream>
 #include <functional>
+#include <iterator>
 #include <regex>
 #include <string>
 #include <thread>
@@ -204,6 +207,26 @@ TEST_F(HttpTest, TheSnapshotAndTheMapAreJsonAndPgm) {
   EXPECT_NE(pgm.find("\r\n\r\nP5\n2 1\n255\n"), std::string::npos);
   EXPECT_NE(get(server->port(), "/api/v1/maps/elsewhere.pgm").find(" 404 "), std::string::npos);
   EXPECT_NE(get(server->port(), "/").find("<title>Punctual"), std::string::npos);
+}
+
+// The dashboard's own /metrics is Prometheus' text format as promtool reads it, lint included.
+TEST_F(HttpTest, TheMetricsPassPromtoolCheckMetrics) {
+  ASSERT_STRNE(PUNCTUAL_PROMTOOL, "") << "promtool not found (Debian package prometheus)";
+  dash.on_progress(progress("a", 1.0));
+  RawClient reader(server->port(), "/api/v1/events");
+  ASSERT_TRUE(wait_clients(1));
+  const std::string response = get(server->port(), "/metrics");
+  const std::size_t body = response.find("\r\n\r\n");
+  ASSERT_NE(body, std::string::npos) << response;
+  const std::string dir = ::testing::TempDir();
+  std::ofstream(dir + "dashboard.prom") << response.substr(body + 4);
+  const std::string command = std::string(PUNCTUAL_PROMTOOL) + " check metrics < " + dir +
+                              "dashboard.prom > " + dir + "dashboard.promtool 2>&1";
+  const int status = std::system(command.c_str());
+  std::ifstream in(dir + "dashboard.promtool");
+  const std::string said((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(status, 0) << said;
+  EXPECT_EQ(said, "") << "promtool's lint found problems";
 }
 
 class HttpLimitTest : public HttpTest {
