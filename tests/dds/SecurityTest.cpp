@@ -13,6 +13,7 @@
 #include <iterator>
 #include <map>
 #include <memory>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -159,6 +160,43 @@ TEST(Security, AgentEventsReachTheSecureService) {
   writer.on_goal_reached(sample_goal("robot-1"));
   ASSERT_TRUE(goals.wait_count(1, kDeliver));
   expect_eq(sample_goal("robot-1"), goals.values().at(0));
+  dispatcher.stop();
+}
+
+// A dashboard's identity covers every robot's partition: it reads the progress of two agents,
+// each bound to its own robot.
+TEST(Security, TheDashboardIdentityReadsTheProgressOfEveryRobot) {
+  const std::string partition = unique_partition();
+  DdsParticipant dashboard(secure_config(partition, "dashboard"));
+  Collector<TaskProgress> progress;
+  DdsDispatcher dispatcher;
+  DdsProgressReader reader(dashboard, progress.sink(), dispatcher);
+  std::vector<std::unique_ptr<DdsParticipant>> agents;
+  std::vector<std::unique_ptr<DdsAgentEventWriter>> writers;
+  for (const int n : {1, 2}) {
+    agents.push_back(std::make_unique<DdsParticipant>(
+        secure_config(partition, "agent-" + std::to_string(n))));
+    AgentWriterOptions options;
+    options.robot_id = "robot-" + std::to_string(n);  // agent-n's robot (make-pki.sh)
+    writers.push_back(std::make_unique<DdsAgentEventWriter>(*agents.back(), options));
+  }
+  ASSERT_TRUE(reader.wait_for_writers(2, kMatch));
+  auto robots_seen = [&] {
+    std::set<std::string> robots;
+    for (const TaskProgress& p : progress.values()) robots.insert(p.robot_id);
+    return robots;
+  };
+  // Best effort: keep publishing until both robots' progress has arrived (bounded).
+  const auto deadline = std::chrono::steady_clock::now() + kDeliver;
+  while (robots_seen().size() < 2 && std::chrono::steady_clock::now() < deadline) {
+    for (std::size_t i = 0; i < writers.size(); ++i) {
+      TaskProgress p = sample_progress();
+      p.robot_id = "robot-" + std::to_string(i + 1);
+      writers[i]->on_progress(p);
+    }
+    progress.wait_count(progress.values().size() + 1, milliseconds(50));
+  }
+  EXPECT_EQ(robots_seen(), (std::set<std::string>{"robot-1", "robot-2"}));
   dispatcher.stop();
 }
 
