@@ -1,7 +1,7 @@
 # Engine tests against MemoryHistoryStore and a recording output. Test names start with
 # "engine." so that `ctest -R engine` selects them.
 add_executable(punctual_engine_tests EngineTest.cpp EngineMetricsTest.cpp PredictorsEngineTest.cpp
-  TrustTest.cpp)
+  RouteRefreshTest.cpp TrustTest.cpp)
 target_link_libraries(punctual_engine_tests PRIVATE
   punctual::engine punctual::store spdlog::spdlog GTest::gtest GTest::gtest_main punctual::warnings)
 set_target_properties(punctual_engine_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
@@ -13,7 +13,9 @@ gtest_discover_tests(punctual_engine_tests TEST_PREFIX "engine." DISCOVERY_TIMEO
 # PUNCTUAL_REQUIRE_PG=1). `ctest -R Differential` selects them.
 add_executable(punctual_engine_differential_tests
   DifferentialTest.cpp
+  RouteRefreshTest.cpp
   ${PROJECT_SOURCE_DIR}/tests/store/PgTestSupport.cpp)
+target_compile_definitions(punctual_engine_differential_tests PRIVATE PUNCTUAL_ROUTE_REFRESH_PG)
 target_include_directories(punctual_engine_differential_tests PRIVATE
   ${PROJECT_SOURCE_DIR}/tests/store)
 target_link_libraries(punctual_engine_differential_tests PRIVATE

@@ -147,6 +147,11 @@ class CountingStore : public HistoryStore {
     count("finish_task");
     return inner_.finish_task(r, b, m);
   }
+  FinishReport finish_task_reporting(const TaskResult& r, const Bookkeeping& b,
+                                     const MatchingRule& m) override {
+    count("finish_task");
+    return inner_.finish_task_reporting(r, b, m);
+  }
   bool abandon_task(const std::string& id) override {
     count("abandon_task");
     return inner_.abandon_task(id);

@@ -14,7 +14,10 @@ punctual_add_test(punctual_store_pg_tests
     StoreContractTest.cpp
     PgStoreTest.cpp
     PgTestSupport.cpp
+    TaskRetentionTest.cpp
   LIBS punctual::store PostgreSQL::PostgreSQL Threads::Threads
   LABELS integration
 )
 target_compile_definitions(punctual_store_pg_tests PRIVATE PUNCTUAL_STORE_CONTRACT_PG)
+# TaskRetentionTest builds a database of an earlier version from the embedded migrations.
+target_include_directories(punctual_store_pg_tests PRIVATE ${PROJECT_SOURCE_DIR}/service/store/src)

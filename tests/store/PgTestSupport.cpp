@@ -124,7 +124,7 @@ void reset_shared_database() {
   if (db == nullptr) return;
   const auto tables = db->query("SELECT to_regclass('history') IS NOT NULL");
   if (tables.at(0) != "t") return;  // not migrated yet
-  db->query("TRUNCATE tasks, auxiliary, trips, history, routes, environments RESTART IDENTITY");
+  db->query("TRUNCATE tasks, task_ids, auxiliary, trips, history, routes, environments RESTART IDENTITY");
 }
 
 std::unique_ptr<HistoryStore> PgFactory::make() {

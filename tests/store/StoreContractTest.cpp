@@ -2,6 +2,7 @@
 // punctual_store_tests for MemoryHistoryStore and, with PUNCTUAL_STORE_CONTRACT_PG, into
 // punctual_store_pg_tests for PgHistoryStore.
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -864,6 +865,65 @@ TYPED_TEST_P(StoreContract, FinishTaskWritesRecordAndStateTogether) {
   EXPECT_EQ(s.route_records(base_route(), this->rule_)[0].total_time_s, 100.0);
 }
 
+// What a finish changed in the main history, for the engine's route cache: the route the
+// record joined and, at capacity, the route whose oldest record it replaced; nothing else.
+TYPED_TEST_P(StoreContract, FinishReportsTheRoutesWhoseHistoryChanged) {
+  HistoryStore& s = this->store();
+  s.put_environment(Environment{"w", "UTC", 3});
+  const RouteKey a = base_route();
+  const RouteKey near_a = route("w", at(0.1, 0.0), at(10.0, 0.1));  // joins a's stored route
+  const RouteKey b = route("w", at(0, 0), at(20, 0));
+  const RouteKey c = route("w", at(0, 0), at(30, 0));
+  ASSERT_TRUE(s.add_history(history("c1", c, 50, 100, 1e9), this->rule_));
+  ASSERT_TRUE(s.add_history(history("b1", b, 50, 100, 1e9 + 1), this->rule_));
+  auto changes = [&](const FinishReport& r, const RouteKey& k) {
+    return std::count_if(r.changed_routes.begin(), r.changed_routes.end(),
+                         [&](const RouteKey& changed) { return route_matches(k, changed, this->rule_); });
+  };
+  auto finish = [&](const std::string& id, const RouteKey& k, double at_s, int fixed = 0) {
+    const TaskStarted st = started(id, k, at_s);
+    EXPECT_TRUE(s.start_task(st));
+    TaskResult result = result_of(st, 50, 100);
+    result.fixed_unknown_outbound = fixed;
+    Prediction p = sample_prediction(Mode::Prediction);
+    return s.finish_task_reporting(result, book_outcome(result, p), this->rule_);
+  };
+
+  // Below capacity: the record's route alone, by its stored stations.
+  const FinishReport first = finish("a1", near_a, 2e9);
+  EXPECT_TRUE(first.written);
+  EXPECT_FALSE(first.every_route);
+  EXPECT_GE(changes(first, a), 1);
+  EXPECT_EQ(changes(first, b), 0);
+  EXPECT_EQ(changes(first, c), 0);
+  ASSERT_EQ(s.history_size("w"), 3);
+
+  // At capacity: a's record replaces c1, the environment's oldest.
+  const FinishReport full = finish("a2", a, 2e9 + 1);
+  EXPECT_TRUE(full.written);
+  EXPECT_FALSE(full.every_route);
+  EXPECT_GE(changes(full, a), 1);
+  EXPECT_EQ(changes(full, b), 0);
+  EXPECT_EQ(changes(full, c), 1);
+  EXPECT_FALSE(s.route_statistics(c, this->rule_).has_value());
+  // And the next one replaces b1.
+  const FinishReport next = finish("a3", a, 2e9 + 2);
+  EXPECT_EQ(changes(next, b), 1);
+  EXPECT_EQ(changes(next, c), 0);
+  EXPECT_EQ(s.history_size("w"), 3);
+
+  // An auxiliary record only, and a repeated finish: the main history did not change.
+  const FinishReport aux = finish("a4", a, 2e9 + 3, 1);
+  EXPECT_TRUE(aux.written);
+  EXPECT_TRUE(aux.changed_routes.empty());
+  EXPECT_FALSE(aux.every_route);
+  const TaskResult again = result_of(started("a3", a, 2e9 + 2), 50, 100);
+  const FinishReport repeated =
+      s.finish_task_reporting(again, book_outcome(again, std::nullopt), this->rule_);
+  EXPECT_FALSE(repeated.written);
+  EXPECT_TRUE(repeated.changed_routes.empty());
+}
+
 TYPED_TEST_P(StoreContract, FinishingAnUnknownTaskRecordsIt) {
   HistoryStore& s = this->store();
   const TaskStarted st = started("lost-start", base_route(), 1.7e9, 140.0);
@@ -1190,6 +1250,7 @@ REGISTER_TYPED_TEST_SUITE_P(StoreContract, UnknownEnvironmentIsMadeOnFirstUseWit
                             AddAuxiliaryIsIdempotentByTaskId, TaskLifecycleIsKept,
                             UnknownPredictionTermsStayUnknown,
                             FinishTaskWritesRecordAndStateTogether, FinishingAnUnknownTaskRecordsIt,
+                            FinishReportsTheRoutesWhoseHistoryChanged,
                             OpenTasksAbandonAndSummary, ConcurrentWritersAreSerialised,
                             MalformedInputIsRejected, ATaskKeepsTheHistorySnapshotItStartedWith,
                             TaskStateNamesRoundTrip,

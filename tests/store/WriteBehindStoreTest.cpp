@@ -90,6 +90,11 @@ class SwitchedStore final : public HistoryStore {
     up();
     return inner.finish_task(r, b, m);
   }
+  FinishReport finish_task_reporting(const TaskResult& r, const Bookkeeping& b,
+                                     const MatchingRule& m) override {
+    up();
+    return inner.finish_task_reporting(r, b, m);
+  }
   bool abandon_task(const std::string& id) override {
     up();
     return inner.abandon_task(id);

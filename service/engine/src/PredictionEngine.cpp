@@ -968,12 +968,9 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
     return;
   }
 
-  bool written = false;
-  bool history_grew = false;
+  FinishReport report;
   try {
-    const std::int64_t before = booking.main_record ? store_.history_size(env) : 0;
-    written = store_.finish_task(result, booking, config_.matching);
-    history_grew = booking.main_record && store_.history_size(env) == before + 1;
+    report = store_.finish_task_reporting(result, booking, config_.matching);
   } catch (const std::exception& e) {
     ++stats_.store_errors;
     log_->error("event=store_failed op=finish_task task={} error=\"{}\"", id, e.what());
@@ -989,7 +986,7 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
   cache_->release(cache_key);
   ended_->remember(id, Ended{env, had_goal});
 
-  if (!written) {
+  if (!report.written) {
     ++stats_.duplicates;
     log_->info("event=duplicate kind=task_finished task={} (finished in store)", id);
     republish_outcome_locked(id);
@@ -998,7 +995,7 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
   ++stats_.finished;
   metrics_->outcome_booked(label_locked(env), result.end, booking.deadline_met,
                            booking.prediction_correct);
-  cache_->refresh_after_booking(env, booking, history_grew);
+  cache_->refresh_after_booking(env, booking, report);
   if (booking.prediction_correct && !replay.empty()) {
     learn_auxiliary(env, id, replay, booking.deadline_met);
   }

@@ -1,5 +1,6 @@
 #include "RouteCache.hpp"
 
+#include <algorithm>
 #include <exception>
 #include <utility>
 #include <vector>
@@ -120,16 +121,21 @@ HistorySnapshot RouteCache::snapshot_now(const CacheEntry& entry) const {
 }
 
 void RouteCache::refresh_after_booking(const std::string& environment,
-                                       const Bookkeeping& booking, bool history_grew) {
+                                       const Bookkeeping& booking, const FinishReport& report) {
+  // A cached route's statistics are those of every stored route it matches: it changed
+  // exactly when one of those did. A capacity limit that replaced an old record reports
+  // that record's route too, so a full history costs one read per changed route, not one
+  // per cached route.
+  auto changed = [&](const RouteKey& route) {
+    if (report.every_route) return true;
+    return std::any_of(report.changed_routes.begin(), report.changed_routes.end(),
+                       [&](const RouteKey& c) { return route_matches(route, c, matching_); });
+  };
   for (auto& [key, entry] : entries_) {
     if (entry.route.environment != environment) continue;
     try {
-      if (booking.main_record) {
-        // When the history did not grow by one, a capacity limit replaced an old record,
-        // which may have belonged to any route of the environment.
-        if (!history_grew || route_matches(entry.route, booking.main_record->route, matching_)) {
-          entry.current.statistics = store_.route_statistics(entry.route, matching_);
-        }
+      if (changed(entry.route)) {
+        entry.current.statistics = store_.route_statistics(entry.route, matching_);
       }
       if (booking.auxiliary_record &&
           (entry.setting.enabled || automatic_.count(environment) != 0) &&

@@ -57,10 +57,11 @@ class RouteCache {
   /// `key` when it is not cached any more) and returns what the store holds now, or an
   /// empty history when it still cannot be read. `task_id` names the task in log lines.
   HistorySnapshot reload(std::string& key, const RouteKey& route, const std::string& task_id);
-  /// After a booking in `environment`: reads again the statistics of the routes whose
-  /// history changed and the auxiliary corrections the new record counts in.
+  /// After a booking in `environment`: reads again the statistics of the cached routes
+  /// that match a route the store reports changed (every route of the environment when it
+  /// cannot tell), and the auxiliary corrections the new record counts in.
   void refresh_after_booking(const std::string& environment, const Bookkeeping& booking,
-                             bool history_grew);
+                             const FinishReport& report);
   /// Reads again every route of `environment` (its criterion changed); returns how many
   /// were read.
   std::size_t refill(const std::string& environment);

@@ -24,4 +24,21 @@ TaskState parse_task_state(const std::string& name) {
                               "' (expected started, at_goal, finished or abandoned)");
 }
 
+FinishReport HistoryStore::finish_task_reporting(const TaskResult& result,
+                                                const Bookkeeping& booking,
+                                                const MatchingRule& rule) {
+  FinishReport report;
+  const std::string& environment = result.route.environment;
+  const std::int64_t before = booking.main_record ? history_size(environment) : 0;
+  report.written = finish_task(result, booking, rule);
+  if (booking.main_record && report.written) {
+    if (history_size(environment) == before + 1) {
+      report.changed_routes.push_back(booking.main_record->route);
+    } else {
+      report.every_route = true;
+    }
+  }
+  return report;
+}
+
 }  // namespace punctual

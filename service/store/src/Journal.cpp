@@ -324,7 +324,7 @@ std::string task_of(const JournalEntry& e) {
   }
 }
 
-bool apply(HistoryStore& store, const JournalEntry& e) {
+bool apply(HistoryStore& store, const JournalEntry& e, FinishReport* report) {
   switch (e.op) {
     case JournalOp::PutEnvironment: store.put_environment(e.environment); return true;
     case JournalOp::SetRouteCapacity: store.set_route_capacity(e.route, e.rule, e.capacity); return true;
@@ -332,7 +332,12 @@ bool apply(HistoryStore& store, const JournalEntry& e) {
     case JournalOp::AddAuxiliary: return store.add_auxiliary(e.auxiliary, e.rule);
     case JournalOp::StartTask: return store.start_task(e.started, e.snapshot);
     case JournalOp::RecordGoal: return store.record_goal(e.goal, e.prediction);
-    case JournalOp::FinishTask: return store.finish_task(e.result, e.booking, e.rule);
+    case JournalOp::FinishTask:
+      if (report != nullptr) {
+        *report = store.finish_task_reporting(e.result, e.booking, e.rule);
+        return report->written;
+      }
+      return store.finish_task(e.result, e.booking, e.rule);
     case JournalOp::AbandonTask: return store.abandon_task(e.task_id);
   }
   return false;

@@ -57,6 +57,7 @@ std::string task_of(const JournalEntry& entry);
 
 /// Applies the entry to `store`; returns what the store's call returned (true for the
 /// calls that return nothing). Throws what the store throws.
-bool apply(HistoryStore& store, const JournalEntry& entry);
+/// `report`, when given, receives what a FinishTask entry changed in the main history.
+bool apply(HistoryStore& store, const JournalEntry& entry, FinishReport* report = nullptr);
 
 }  // namespace punctual::store_detail

@@ -61,16 +61,17 @@ HistoryRecord MemoryHistoryStore::as_stored(const Stored& stored) const {
   return record;
 }
 
-void MemoryHistoryStore::erase_record(std::int64_t seq) {
+void MemoryHistoryStore::erase_record(std::int64_t seq, std::set<std::size_t>* changed) {
   const auto it = history_.find(seq);
   if (it == history_.end()) return;
+  if (changed != nullptr) changed->insert(it->second.route);
   routes_[it->second.route].records.erase(seq);
   environments_.at(it->second.record.route.environment).records.erase(seq);
   history_ids_.erase(it->second.record.task_id);
   history_.erase(it);
 }
 
-void MemoryHistoryStore::trim_route(std::size_t route) {
+void MemoryHistoryStore::trim_route(std::size_t route, std::set<std::size_t>* changed) {
   std::optional<std::int64_t> capacity = routes_[route].capacity;
   // With the route scope the environment's capacity bounds each route as well.
   const Environment& env = environments_.at(routes_[route].key.environment).settings;
@@ -79,19 +80,19 @@ void MemoryHistoryStore::trim_route(std::size_t route) {
   }
   if (!capacity) return;
   while (static_cast<std::int64_t>(routes_[route].records.size()) > *capacity) {
-    erase_record(*routes_[route].records.begin());
+    erase_record(*routes_[route].records.begin(), changed);
   }
 }
 
-void MemoryHistoryStore::trim_environment(EnvState& env) {
+void MemoryHistoryStore::trim_environment(EnvState& env, std::set<std::size_t>* changed) {
   if (env.settings.history_capacity_scope == HistoryCapacityScope::Route) {
     for (std::size_t i = 0; i < routes_.size(); ++i) {
-      if (routes_[i].key.environment == env.settings.id) trim_route(i);
+      if (routes_[i].key.environment == env.settings.id) trim_route(i, changed);
     }
     return;
   }
   while (static_cast<std::int64_t>(env.records.size()) > env.settings.history_capacity) {
-    erase_record(*env.records.begin());
+    erase_record(*env.records.begin(), changed);
   }
 }
 
@@ -193,7 +194,8 @@ std::vector<AuxiliaryRecord> MemoryHistoryStore::auxiliary_records(
 }
 
 bool MemoryHistoryStore::add_history_locked(const HistoryRecord& record,
-                                            const MatchingRule& rule) {
+                                            const MatchingRule& rule,
+                                            std::set<std::size_t>* changed) {
   if (history_ids_.count(record.task_id) != 0) return false;
   EnvState& env = ensure_environment(record.route.environment);
   const std::size_t route = find_or_add_route(record.route, rule);
@@ -204,10 +206,11 @@ bool MemoryHistoryStore::add_history_locked(const HistoryRecord& record,
   history_ids_.emplace(record.task_id, seq);
   routes_[route].records.insert(seq);
   env.records.insert(seq);
+  if (changed != nullptr) changed->insert(route);
   // The route's own capacity first: replacing its oldest record leaves the environment's
   // count unchanged. Then the environment's capacity, over all its routes.
-  trim_route(route);
-  trim_environment(env);
+  trim_route(route, changed);
+  trim_environment(env, changed);
   return true;
 }
 
@@ -276,11 +279,18 @@ bool MemoryHistoryStore::record_goal(const GoalReached& goal, const Prediction& 
 
 bool MemoryHistoryStore::finish_task(const TaskResult& result, const Bookkeeping& booking,
                                      const MatchingRule& rule) {
+  return finish_task_reporting(result, booking, rule).written;
+}
+
+FinishReport MemoryHistoryStore::finish_task_reporting(const TaskResult& result,
+                                                       const Bookkeeping& booking,
+                                                       const MatchingRule& rule) {
   validate_rule(rule);
   validate_booking(result, booking);
   std::lock_guard<std::mutex> lock(mutex_);
+  FinishReport report;
   auto it = tasks_.find(result.task_id);
-  if (it != tasks_.end() && it->second.row.state == TaskState::Finished) return false;
+  if (it != tasks_.end() && it->second.row.state == TaskState::Finished) return report;
   if (it == tasks_.end()) {
     ensure_environment(result.route.environment);
     TaskEntry entry;
@@ -303,9 +313,12 @@ bool MemoryHistoryStore::finish_task(const TaskResult& result, const Bookkeeping
   row.result = std::move(kept);
   row.prediction_correct = booking.prediction_correct;
   // Inputs were validated above, so nothing below can fail half-way.
-  if (booking.main_record) add_history_locked(*booking.main_record, rule);
+  std::set<std::size_t> changed;
+  if (booking.main_record) add_history_locked(*booking.main_record, rule, &changed);
   if (booking.auxiliary_record) add_auxiliary_locked(*booking.auxiliary_record, rule);
-  return true;
+  report.written = true;
+  for (std::size_t route : changed) report.changed_routes.push_back(routes_[route].key);
+  return report;
 }
 
 bool MemoryHistoryStore::abandon_task(const std::string& task_id) {

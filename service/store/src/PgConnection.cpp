@@ -144,18 +144,21 @@ void PgConnection::prepare(const std::vector<Statement>& statements) {
 }
 
 PgResult PgConnection::exec(const char* name, const PgParams& params) {
+  ++statements_;
   const std::vector<const char*> values = params.pointers();
   return check(PQexecPrepared(conn_, name, params.size(), values.data(), nullptr, nullptr, 0),
                name);
 }
 
 PgResult PgConnection::exec_params(const char* sql, const PgParams& params) {
+  ++statements_;
   const std::vector<const char*> values = params.pointers();
   return check(
       PQexecParams(conn_, sql, params.size(), nullptr, values.data(), nullptr, nullptr, 0), sql);
 }
 
 PgResult PgConnection::exec_sql(const char* sql, const char* what) {
+  ++statements_;
   return check(PQexec(conn_, sql), what);
 }
 

@@ -88,11 +88,14 @@ class PgConnection {
   bool ok() const;
   /// PQreset(); throws StoreError when the server cannot be reached again.
   void reset();
+  /// Statements sent (each a round trip to the server), prepared statements excepted.
+  std::uint64_t statements() const { return statements_; }
 
  private:
   PgResult check(PGresult* result, const char* what);
 
   PGconn* conn_ = nullptr;
+  std::uint64_t statements_ = 0;
 };
 
 }  // namespace punctual::store_detail

@@ -91,6 +91,11 @@ const std::string kTaskColumns = R"(task_id, robot_id, environment_id,
   moving_unknown_outbound, moving_unknown_return, mean_velocity_mps, end_reason,
   prediction_correct, snapshot::text)";
 
+// The partition of the task $1 (schema version 4): known from task_ids, so that a lookup by
+// id reads one partition's primary key instead of every partition's.
+const std::string kTaskPartition =
+    "recorded_at = (SELECT k.recorded_at FROM task_ids k WHERE k.task_id = $1)";
+
 std::vector<Statement> make_statements() {
   return {
       {"env_ensure", "INSERT INTO environments (id) VALUES ($1) ON CONFLICT (id) DO NOTHING"},
@@ -118,8 +123,10 @@ std::vector<Statement> make_statements() {
       {"route_insert", R"(INSERT INTO routes (environment_id, obstacle_signature,
            home_name, home_x, home_y, goal_name, goal_x, goal_y)
          VALUES ($1, $2, $3, $4, $5, $6, $7, $8) RETURNING id)"},
+      // With the route's stations, which a finish reports as changed.
       {"route_count_add", R"(UPDATE routes SET record_count = record_count + $2
-         WHERE id = $1 RETURNING capacity, record_count)"},
+         WHERE id = $1 RETURNING capacity, record_count, obstacle_signature,
+           home_name, home_x, home_y, goal_name, goal_x, goal_y)"},
       {"route_set_capacity",
        "UPDATE routes SET capacity = $2 WHERE id = $1 RETURNING record_count"},
       // Lookups run in two steps: the matching route (or trip) ids first, then the rows by
@@ -148,14 +155,16 @@ std::vector<Statement> make_statements() {
          fixed AS (UPDATE routes SET record_count = record_count - n.n FROM n
                    WHERE id = $1 RETURNING n.n)
          SELECT coalesce((SELECT n FROM fixed), 0)::int8)"},
+      // One row per route that lost records: how many, and its stations.
       {"env_trim", R"(WITH gone AS (
            DELETE FROM history WHERE seq IN (
              SELECT seq FROM history WHERE environment_id = $1 ORDER BY seq LIMIT $2)
            RETURNING route_id),
-         per_route AS (SELECT route_id, count(*) AS n FROM gone GROUP BY route_id),
-         fixed AS (UPDATE routes r SET record_count = r.record_count - p.n FROM per_route p
-                   WHERE r.id = p.route_id RETURNING p.n)
-         SELECT coalesce(sum(n), 0)::int8 FROM fixed)"},
+         per_route AS (SELECT route_id, count(*) AS n FROM gone GROUP BY route_id)
+         UPDATE routes r SET record_count = r.record_count - p.n FROM per_route p
+           WHERE r.id = p.route_id
+           RETURNING p.n::int8, r.obstacle_signature, r.home_name, r.home_x, r.home_y,
+             r.goal_name, r.goal_x, r.goal_y)"},
 
       {"env_routes", R"(SELECT obstacle_signature, home_name, home_x, home_y, goal_name,
            goal_x, goal_y, record_count FROM routes
@@ -210,27 +219,47 @@ std::vector<Statement> make_statements() {
            AND ($5::int = 0 OR ($5::int & (1 << (f.month - 1))) <> 0)
          ORDER BY a.started_at DESC, a.task_id)"},
 
-      {"task_insert", R"(INSERT INTO tasks (task_id, robot_id, environment_id,
+      // The task id enters task_ids first (the tasks table is partitioned by recorded_at
+      // and cannot keep it unique itself): a known id inserts nothing, unless its row is
+      // gone (deleted by hand without its id), which frees the id.
+      {"task_insert", R"(WITH id AS (
+           INSERT INTO task_ids AS k (task_id, recorded_at) VALUES ($1, now())
+           ON CONFLICT (task_id) DO UPDATE SET recorded_at = EXCLUDED.recorded_at
+             WHERE NOT EXISTS (SELECT 1 FROM tasks t
+                               WHERE t.task_id = k.task_id AND t.recorded_at = k.recorded_at)
+           RETURNING recorded_at)
+         INSERT INTO tasks (task_id, robot_id, environment_id,
            home_name, home_x, home_y, goal_name, goal_x, goal_y, obstacle_signature,
-           known_obstacles, deadline_s, started_at, state, snapshot)
-         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11::float8[], $12,
-                 timestamptz 'epoch' + $13::int8 * interval '1 microsecond', 'started',
-                 $14::jsonb)
-         ON CONFLICT (task_id) DO NOTHING RETURNING task_id)"},
+           known_obstacles, deadline_s, started_at, state, snapshot, recorded_at)
+         SELECT $1::text, $2::text, $3::text, $4::text, $5::float8, $6::float8, $7::text,
+                $8::float8, $9::float8, $10::text, $11::float8[], $12::float8,
+                timestamptz 'epoch' + $13::int8 * interval '1 microsecond', 'started',
+                $14::jsonb, id.recorded_at
+         FROM id RETURNING task_id)"},
+      // A task by id: its partition through task_ids (pruned at execution).
       {"task_goal", R"(UPDATE tasks SET state = 'at_goal', goal_robot_id = $2, cet_s = $3,
            goal_fixed_unknown = $4, goal_moving_unknown = $5, goal_fixed_avoidance_s = $6,
            goal_moving_avoidance_s = $7, goal_mean_velocity_mps = $8, prediction_mode = $9,
            prediction = $10::jsonb
-         WHERE task_id = $1 AND state = 'started' RETURNING task_id)"},
-      {"task_lock", "SELECT state FROM tasks WHERE task_id = $1 FOR UPDATE"},
+         WHERE task_id = $1 AND )" + kTaskPartition + R"( AND state = 'started'
+         RETURNING task_id)"},
+      {"task_lock",
+       "SELECT state FROM tasks WHERE task_id = $1 AND " + kTaskPartition + " FOR UPDATE"},
       {"task_finish", R"(UPDATE tasks SET state = 'finished', partial_time_s = $2,
            total_time_s = $3, fixed_unknown_outbound = $4, fixed_unknown_return = $5,
            moving_unknown_outbound = $6, moving_unknown_return = $7, mean_velocity_mps = $8,
            end_reason = $9, prediction_correct = $10
-         WHERE task_id = $1)"},
+         WHERE task_id = $1 AND )" + kTaskPartition},
       {"task_abandon", R"(UPDATE tasks SET state = 'abandoned'
-         WHERE task_id = $1 AND state IN ('started', 'at_goal') RETURNING task_id)"},
-      {"task_get", "SELECT " + kTaskColumns + " FROM tasks WHERE task_id = $1"},
+         WHERE task_id = $1 AND )" + kTaskPartition + R"( AND state IN ('started', 'at_goal')
+         RETURNING task_id)"},
+      {"task_get", "SELECT " + kTaskColumns + " FROM tasks WHERE task_id = $1 AND " +
+                       kTaskPartition},
+      // The partition of the UTC day $1 days from today.
+      {"task_partition",
+       "SELECT punctual_tasks_partition((now() AT TIME ZONE 'UTC')::date + $1::int)"},
+      {"task_retention", R"(SELECT partitions, tasks_removed, open_removed
+         FROM punctual_tasks_retention(now() - $1::int * interval '1 day', $2::boolean))"},
       {"task_open", "SELECT " + kTaskColumns +
                         " FROM tasks WHERE state IN ('started', 'at_goal')"
                         " ORDER BY started_at, seq"},
@@ -281,6 +310,17 @@ Station read_station(const PgResult& r, int row, int column) {
     s.position = Point{x, y};
   }
   return s;
+}
+
+// A route's key from its columns obstacle_signature, home_name/x/y, goal_name/x/y.
+RouteKey read_route_key(const std::string& environment, const PgResult& r, int row,
+                        int column) {
+  RouteKey key;
+  key.environment = environment;
+  key.obstacle_signature = r.text(row, column);
+  key.home = read_station(r, row, column + 1);
+  key.goal = read_station(r, row, column + 4);
+  return key;
 }
 
 int read_int(const PgResult& r, int row, int column) {
@@ -448,6 +488,10 @@ class PgHistoryStore::Impl {
   }
 
   std::uint64_t reconnects() const { return reconnects_.load(); }
+  std::uint64_t statements() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return connection_.statements();
+  }
 
   PgConnection& db() { return connection_; }
 
@@ -506,8 +550,9 @@ class PgHistoryStore::Impl {
 
   // Deletes the oldest records beyond the environment's capacity: of the environment as a
   // whole, or of each of its routes (scope "route"). `count` is its current record count.
+  // `changed`, when given, receives the routes that lost records (scope "environment").
   void trim_environment(const std::string& id, std::int64_t capacity, std::int64_t count,
-                        HistoryCapacityScope scope) {
+                        HistoryCapacityScope scope, std::vector<RouteKey>* changed = nullptr) {
     std::int64_t removed = 0;
     if (scope == HistoryCapacityScope::Route) {
       PgResult over = connection_.exec("env_routes_over", PgParams().text(id).integer(capacity));
@@ -519,13 +564,20 @@ class PgHistoryStore::Impl {
                        .integer(0, 0);
       }
     } else if (count > capacity) {
-      removed = connection_.exec("env_trim", PgParams().text(id).integer(count - capacity))
-                    .integer(0, 0);
+      PgResult trimmed =
+          connection_.exec("env_trim", PgParams().text(id).integer(count - capacity));
+      for (int i = 0; i < trimmed.rows(); ++i) {
+        removed += trimmed.integer(i, 0);
+        if (changed != nullptr) changed->push_back(read_route_key(id, trimmed, i, 1));
+      }
     }
     if (removed > 0) connection_.exec("env_count_add", PgParams().text(id).integer(-removed));
   }
 
-  bool add_history_in(const HistoryRecord& record, const MatchingRule& rule) {
+  // `changed`, when given, receives the routes whose records changed (the record's, and
+  // those the environment's capacity took a record from).
+  bool add_history_in(const HistoryRecord& record, const MatchingRule& rule,
+                      std::vector<RouteKey>* changed = nullptr) {
     const std::string& env = record.route.environment;
     const EnvCapacity limits = ensure_and_lock_environment(env);
     const std::int64_t route = find_or_insert_route(record.route, rule);
@@ -544,6 +596,7 @@ class PgHistoryStore::Impl {
     // The route's capacity first (replacing its own oldest record), then the environment's.
     // With the scope "route" the environment's capacity bounds each route instead.
     PgResult counted = connection_.exec("route_count_add", PgParams().integer(route).integer(1));
+    if (changed != nullptr) changed->push_back(read_route_key(env, counted, 0, 2));
     std::optional<std::int64_t> capacity;
     if (!counted.is_null(0, 0)) capacity = counted.integer(0, 0);
     if (limits.scope == HistoryCapacityScope::Route) {
@@ -558,7 +611,8 @@ class PgHistoryStore::Impl {
     PgResult env_counted =
         connection_.exec("env_count_add", PgParams().text(env).integer(1 - removed));
     if (limits.scope == HistoryCapacityScope::Environment) {
-      trim_environment(env, env_counted.integer(0, 0), env_counted.integer(0, 1), limits.scope);
+      trim_environment(env, env_counted.integer(0, 0), env_counted.integer(0, 1), limits.scope,
+                       changed);
     }
     return true;
   }
@@ -657,6 +711,8 @@ int PgHistoryStore::known_schema_version() {
 
 std::uint64_t PgHistoryStore::reconnect_count() const { return impl_->reconnects(); }
 
+std::uint64_t PgHistoryStore::statement_count() const { return impl_->statements(); }
+
 void PgHistoryStore::put_environment(const Environment& environment) {
   validate_environment(environment);
   impl_->call([&] {
@@ -733,6 +789,28 @@ std::optional<RouteStatistics> PgHistoryStore::route_statistics(const RouteKey& 
     s.rt_stddev_s = r.real(0, 10);
     s.pt_rt_covariance_s2 = r.real(0, 11);
     return s;
+  });
+}
+
+TaskRetention PgHistoryStore::apply_task_retention(int retention_days, bool detach,
+                                                   int ahead_days) {
+  if (retention_days < 1) throw std::invalid_argument("retention_days: must be >= 1");
+  if (ahead_days < 0) throw std::invalid_argument("ahead_days: must be >= 0");
+  return impl_->call([&] {
+    PgConnection& db = impl_->db();
+    TaskRetention done;
+    Transaction tx(db);
+    // Serialised with migrations and with other instances' retention: both make tables.
+    db.exec_params("SELECT pg_advisory_xact_lock($1)", PgParams().integer(kMigrationLockKey));
+    for (int day = 0; day <= ahead_days; ++day) {
+      if (db.exec("task_partition", PgParams().integer(day)).boolean(0, 0)) ++done.partitions_made;
+    }
+    PgResult r = db.exec("task_retention", PgParams().integer(retention_days).boolean(detach));
+    done.partitions_removed = static_cast<int>(r.integer(0, 0));
+    done.tasks_removed = r.integer(0, 1);
+    done.open_removed = r.integer(0, 2);
+    tx.commit();
+    return done;
   });
 }
 
@@ -870,9 +948,16 @@ bool PgHistoryStore::record_goal(const GoalReached& goal, const Prediction& pred
 
 bool PgHistoryStore::finish_task(const TaskResult& result, const Bookkeeping& booking,
                                  const MatchingRule& rule) {
+  return finish_task_reporting(result, booking, rule).written;
+}
+
+FinishReport PgHistoryStore::finish_task_reporting(const TaskResult& result,
+                                                   const Bookkeeping& booking,
+                                                   const MatchingRule& rule) {
   validate_rule(rule);
   validate_booking(result, booking);
   return impl_->call([&] {
+    FinishReport report;
     PgConnection& db = impl_->db();
     Transaction tx(db);
     PgResult state = db.exec("task_lock", PgParams().text(result.task_id));
@@ -890,7 +975,7 @@ bool PgHistoryStore::finish_task(const TaskResult& result, const Bookkeeping& bo
     }
     if (parse_task_state(state.text(0, 0)) == TaskState::Finished) {
       tx.rollback();
-      return false;
+      return report;
     }
     PgParams p;
     p.text(result.task_id)
@@ -907,14 +992,15 @@ bool PgHistoryStore::finish_task(const TaskResult& result, const Bookkeeping& bo
     // A record already kept under this task id stays as it is (idempotent).
     if (booking.main_record &&
         db.exec("history_has", PgParams().text(booking.main_record->task_id)).rows() == 0) {
-      impl_->add_history_in(*booking.main_record, rule);
+      impl_->add_history_in(*booking.main_record, rule, &report.changed_routes);
     }
     if (booking.auxiliary_record &&
         db.exec("aux_has", PgParams().text(booking.auxiliary_record->task_id)).rows() == 0) {
       impl_->add_auxiliary_in(*booking.auxiliary_record, rule);
     }
     tx.commit();
-    return true;
+    report.written = true;
+    return report;
   });
 }
 

@@ -110,12 +110,13 @@ class WriteBehindStore::Impl {
   MemoryHistoryStore& copy() { return copy_; }
 
   /// Applies `entry` to the copy; when it changed something, journals and queues it.
-  bool write(JournalEntry entry) {
+  /// `report`, when given, receives what a FinishTask entry changed in the copy's history.
+  bool write(JournalEntry entry, FinishReport* report = nullptr) {
     std::lock_guard<std::mutex> lock(mutex_);
     const std::string task = store_detail::task_of(entry);
     std::optional<TaskRow> before;
     if (!task.empty()) before = copy_.task(task);
-    const bool changed = store_detail::apply(copy_, entry);
+    const bool changed = store_detail::apply(copy_, entry, report);
     if (!changed) return false;
     if (!task.empty()) count_change(entry, before, copy_.task(task));
     entry.seq = ++last_seq_;
@@ -565,12 +566,21 @@ bool WriteBehindStore::record_goal(const GoalReached& goal, const Prediction& pr
 
 bool WriteBehindStore::finish_task(const TaskResult& result, const Bookkeeping& booking,
                                    const MatchingRule& rule) {
+  return finish_task_reporting(result, booking, rule).written;
+}
+
+FinishReport WriteBehindStore::finish_task_reporting(const TaskResult& result,
+                                                     const Bookkeeping& booking,
+                                                     const MatchingRule& rule) {
   JournalEntry e;
   e.op = JournalOp::FinishTask;
   e.result = result;
   e.booking = booking;
   e.rule = rule;
-  return impl_->write(std::move(e));
+  // The copy is the history this store answers from, so its changes are the ones to report.
+  FinishReport report;
+  report.written = impl_->write(std::move(e), &report);
+  return report;
 }
 
 bool WriteBehindStore::abandon_task(const std::string& task_id) {

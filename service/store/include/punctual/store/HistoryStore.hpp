@@ -53,6 +53,19 @@ struct RouteSummary {
   std::int64_t records = 0;  ///< main-history records kept for it
 };
 
+/// What finish_task_reporting() changed in the main history, so that a cache of route
+/// statistics reads again only the routes whose records changed.
+struct FinishReport {
+  bool written = false;  ///< finish_task()'s answer: false when the task was finished already
+  /// The stored routes whose main-history records changed, by the keys the store keeps for
+  /// them (stations of their first record): the route the booked record joined and every
+  /// route a capacity limit took a record from. Empty when the main history did not change.
+  std::vector<RouteKey> changed_routes;
+  /// True when the store cannot tell which routes changed: any route of the environment
+  /// may have (changed_routes is then incomplete).
+  bool every_route = false;
+};
+
 /// Everything a copy in memory needs to answer as the store does (WriteBehindStore).
 struct StoreImage {
   std::vector<Environment> environments;  ///< every environment's settings
@@ -118,6 +131,12 @@ class HistoryStore {
   /// when the task is already finished; an unknown task is recorded as it ends.
   virtual bool finish_task(const TaskResult& result, const Bookkeeping& booking,
                            const MatchingRule& rule) = 0;
+  /// finish_task(), also saying which routes' main history it changed. The default (for a
+  /// store that cannot tell) calls history_size() before and after finish_task(): when the
+  /// history grew by the booked record only that record's route changed, otherwise a
+  /// capacity limit replaced a record of any route (every_route).
+  virtual FinishReport finish_task_reporting(const TaskResult& result, const Bookkeeping& booking,
+                                             const MatchingRule& rule);
   /// Marks a task whose agent died as abandoned; false when unknown or already ended.
   virtual bool abandon_task(const std::string& task_id) = 0;
   /// One task; nullopt when unknown.

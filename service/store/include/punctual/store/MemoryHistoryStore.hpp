@@ -40,6 +40,8 @@ class MemoryHistoryStore final : public HistoryStore {
   bool record_goal(const GoalReached& goal, const Prediction& prediction) override;
   bool finish_task(const TaskResult& result, const Bookkeeping& booking,
                    const MatchingRule& rule) override;
+  FinishReport finish_task_reporting(const TaskResult& result, const Bookkeeping& booking,
+                                     const MatchingRule& rule) override;
   bool abandon_task(const std::string& task_id) override;
   std::optional<TaskRow> task(const std::string& task_id) override;
   std::vector<TaskRow> open_tasks() override;
@@ -81,11 +83,13 @@ class MemoryHistoryStore final : public HistoryStore {
   EnvState& ensure_environment(const std::string& id);
   std::size_t find_or_add_route(const RouteKey& key, const MatchingRule& rule);
   std::vector<std::size_t> matching_routes(const RouteKey& key, const MatchingRule& rule) const;
-  bool add_history_locked(const HistoryRecord& record, const MatchingRule& rule);
+  // `changed`, when given, collects the indices of the routes whose records changed.
+  bool add_history_locked(const HistoryRecord& record, const MatchingRule& rule,
+                          std::set<std::size_t>* changed = nullptr);
   bool add_auxiliary_locked(const AuxiliaryRecord& record, const MatchingRule& rule);
-  void erase_record(std::int64_t seq);
-  void trim_route(std::size_t route);
-  void trim_environment(EnvState& env);
+  void erase_record(std::int64_t seq, std::set<std::size_t>* changed = nullptr);
+  void trim_route(std::size_t route, std::set<std::size_t>* changed = nullptr);
+  void trim_environment(EnvState& env, std::set<std::size_t>* changed = nullptr);
   HistoryRecord as_stored(const Stored& stored) const;
 
   std::mutex mutex_;

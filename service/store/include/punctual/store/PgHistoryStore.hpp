@@ -23,6 +23,14 @@ struct PgStoreConfig {
 /// Throws std::invalid_argument naming the field when the config is malformed.
 void validate_config(const PgStoreConfig& config);
 
+/// What PgHistoryStore::apply_task_retention() did.
+struct TaskRetention {
+  int partitions_made = 0;          ///< daily partitions made (today's and those ahead)
+  int partitions_removed = 0;       ///< daily partitions dropped (or detached)
+  std::int64_t tasks_removed = 0;   ///< task rows removed, in all
+  std::int64_t open_removed = 0;    ///< of those, tasks still open (never ended)
+};
+
 /// HistoryStore on PostgreSQL. Connects and applies the embedded migrations (schema/) in
 /// the constructor; every statement is prepared once per connection and takes its values
 /// as parameters. Thread-safe: calls are serialised on the one connection. When the
@@ -41,6 +49,18 @@ class PgHistoryStore final : public HistoryStore {
   static int known_schema_version();
   /// Times the connection was found broken and re-established since construction.
   std::uint64_t reconnect_count() const;
+  /// Keeps the tasks table to its last `retention_days` days (schema/README.md,
+  /// "Retention"): makes the daily partitions (UTC) of today and the `ahead_days` days
+  /// after, drops each partition recorded wholly before now - retention_days (with
+  /// `detach`, detaches it instead and leaves it as a table of its own, to archive) and
+  /// deletes the older rows of the default partition, in one transaction. The main and
+  /// auxiliary histories are not touched. Throws std::invalid_argument when retention_days
+  /// < 1 or ahead_days < 0, StoreError on failure.
+  TaskRetention apply_task_retention(int retention_days, bool detach = false,
+                                     int ahead_days = 2);
+  /// Statements sent to the server since construction (each one round trip; BEGIN and
+  /// COMMIT count), for benchmarks.
+  std::uint64_t statement_count() const;
 
   // HistoryStore, documented in HistoryStore.hpp.
   void put_environment(const Environment& environment) override;
@@ -63,6 +83,8 @@ class PgHistoryStore final : public HistoryStore {
   bool record_goal(const GoalReached& goal, const Prediction& prediction) override;
   bool finish_task(const TaskResult& result, const Bookkeeping& booking,
                    const MatchingRule& rule) override;
+  FinishReport finish_task_reporting(const TaskResult& result, const Bookkeeping& booking,
+                                     const MatchingRule& rule) override;
   bool abandon_task(const std::string& task_id) override;
   std::optional<TaskRow> task(const std::string& task_id) override;
   std::vector<TaskRow> open_tasks() override;

@@ -115,6 +115,8 @@ class WriteBehindStore final : public HistoryStore {
   bool record_goal(const GoalReached& goal, const Prediction& prediction) override;
   bool finish_task(const TaskResult& result, const Bookkeeping& booking,
                    const MatchingRule& rule) override;
+  FinishReport finish_task_reporting(const TaskResult& result, const Bookkeeping& booking,
+                                     const MatchingRule& rule) override;
   bool abandon_task(const std::string& task_id) override;
   std::optional<TaskRow> task(const std::string& task_id) override;
   std::vector<TaskRow> open_tasks() override;
