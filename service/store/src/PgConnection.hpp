@@ -96,11 +96,15 @@ class PgConnection {
   bool ok() const;
   /// PQreset(); throws StoreError when the server cannot be reached again.
   void reset();
+  /// Round trips to the server: statements sent one at a time (prepared statements
+  /// excepted), and pipelines (one each, whatever they hold).
+  std::uint64_t statements() const { return statements_; }
 
  private:
   PgResult check(PGresult* result, const char* what);
 
   PGconn* conn_ = nullptr;
+  std::uint64_t statements_ = 0;
 };
 
 }  // namespace punctual::store_detail

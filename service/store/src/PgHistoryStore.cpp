@@ -90,16 +90,18 @@ std::vector<std::string> make_session_functions() {
   return {
       // A main-history record: the route's capacity first (replacing its own oldest
       // record), then the environment's; with the scope "route" the environment's capacity
-      // bounds each route instead. False when a record of this task is kept already.
+      // bounds each route instead. Returns the ids of the routes whose records changed (the
+      // record's, and those the environment's capacity took a record from); null when a
+      // record of this task is kept already.
       R"(CREATE FUNCTION pg_temp.punctual_add_history(p_task text, p_env text, p_sig text,
     p_hn text, p_hx float8, p_hy float8, p_gn text, p_gx float8, p_gy float8, p_tol float8,
     p_partial float8, p_total float8, p_count int8, p_vel float8, p_known float8[],
-    p_started int8) RETURNS boolean LANGUAGE plpgsql AS $f$
+    p_started int8) RETURNS int8[] LANGUAGE plpgsql AS $f$
 DECLARE
   v_env_capacity int8; v_scope text; v_route int8; v_capacity int8; v_count int8;
-  v_removed int8 := 0; v_env_count int8; v_more int8;
+  v_removed int8 := 0; v_env_count int8; v_more int8; v_changed int8[];
 BEGIN
-  IF EXISTS (SELECT 1 FROM history WHERE task_id = p_task) THEN RETURN false; END IF;
+  IF EXISTS (SELECT 1 FROM history WHERE task_id = p_task) THEN RETURN NULL; END IF;
   INSERT INTO environments (id) VALUES (p_env) ON CONFLICT (id) DO NOTHING;
   SELECT history_capacity, history_capacity_scope INTO v_env_capacity, v_scope
     FROM environments WHERE id = p_env FOR UPDATE;
@@ -114,7 +116,8 @@ BEGIN
     VALUES (p_task, p_env, v_route, p_partial, p_total, p_count, p_vel, p_known,
             timestamptz 'epoch' + p_started * interval '1 microsecond')
     ON CONFLICT (task_id) DO NOTHING;
-  IF NOT FOUND THEN RETURN false; END IF;
+  IF NOT FOUND THEN RETURN NULL; END IF;
+  v_changed := ARRAY[v_route];
   UPDATE routes SET record_count = record_count + 1 WHERE id = v_route
     RETURNING capacity, record_count INTO v_capacity, v_count;
   IF v_scope = 'route' THEN v_capacity := least(v_capacity, v_env_capacity); END IF;
@@ -137,13 +140,14 @@ BEGIN
       RETURNING route_id),
     per_route AS (SELECT route_id, count(*) AS n FROM gone GROUP BY route_id),
     fixed AS (UPDATE routes r SET record_count = r.record_count - p.n FROM per_route p
-              WHERE r.id = p.route_id RETURNING p.n)
-    SELECT coalesce(sum(n), 0)::int8 INTO v_more FROM fixed;
+              WHERE r.id = p.route_id RETURNING r.id, p.n)
+    SELECT coalesce(sum(n), 0)::int8, v_changed || coalesce(array_agg(id), '{}')
+      INTO v_more, v_changed FROM fixed;
     IF v_more > 0 THEN
       UPDATE environments SET record_count = record_count - v_more WHERE id = p_env;
     END IF;
   END IF;
-  RETURN true;
+  RETURN (SELECT array_agg(DISTINCT c ORDER BY c) FROM unnest(v_changed) AS c);
 END $f$)",
       // An auxiliary record; the environment's lock keeps two writers from making the same
       // trip twice. False when a record of this task is kept already.
@@ -170,8 +174,9 @@ BEGIN
   RETURN FOUND;
 END $f$)",
       // A task's end with its records, atomically. A task whose start was lost is recorded
-      // as it ends, with what the result knows; a task finished already stays as it is
-      // (false).
+      // as it ends, with what the result knows (its id entering task_ids, as task_insert
+      // does); a task finished already stays as it is (null). Returns the ids of the routes
+      // whose main history changed (see punctual_add_history).
       R"(CREATE FUNCTION pg_temp.punctual_finish_task(p_task text, p_partial float8,
     p_total float8, p_fixed_out int8, p_fixed_ret int8, p_moving_out int8, p_moving_ret int8,
     p_vel float8, p_end text, p_correct boolean,
@@ -182,36 +187,42 @@ END $f$)",
     h_known float8[], h_started int8,
     a_task text, a_env text, a_hn text, a_hx float8, a_hy float8, a_gn text, a_gx float8,
     a_gy float8, a_started int8, a_dif_obstacles int8, a_dif_time float8, p_tol float8)
-    RETURNS boolean LANGUAGE plpgsql AS $f$
+    RETURNS int8[] LANGUAGE plpgsql AS $f$
 DECLARE
-  v_state text;
+  v_state text; v_recorded timestamptz; v_changed int8[];
 BEGIN
-  SELECT state INTO v_state FROM tasks WHERE task_id = p_task FOR UPDATE;
+  SELECT t.state, t.recorded_at INTO v_state, v_recorded FROM tasks t
+    WHERE t.task_id = p_task
+      AND t.recorded_at = (SELECT k.recorded_at FROM task_ids k WHERE k.task_id = p_task)
+    FOR UPDATE;
   IF NOT FOUND THEN
     INSERT INTO environments (id) VALUES (p_env) ON CONFLICT (id) DO NOTHING;
+    INSERT INTO task_ids AS k (task_id, recorded_at) VALUES (p_task, now())
+      ON CONFLICT (task_id) DO UPDATE SET recorded_at = EXCLUDED.recorded_at
+      RETURNING k.recorded_at INTO v_recorded;
     INSERT INTO tasks (task_id, robot_id, environment_id, home_name, home_x, home_y,
         goal_name, goal_x, goal_y, obstacle_signature, known_obstacles, deadline_s,
-        started_at, state, snapshot)
+        started_at, state, snapshot, recorded_at)
       VALUES (p_task, '', p_env, p_hn, p_hx, p_hy, p_gn, p_gx, p_gy, p_sig, p_known,
               p_deadline, timestamptz 'epoch' + p_started * interval '1 microsecond',
-              'started', NULL);
+              'started', NULL, v_recorded);
     v_state := 'started';
   END IF;
-  IF v_state = 'finished' THEN RETURN false; END IF;
+  IF v_state = 'finished' THEN RETURN NULL; END IF;
   UPDATE tasks SET state = 'finished', partial_time_s = p_partial, total_time_s = p_total,
       fixed_unknown_outbound = p_fixed_out, fixed_unknown_return = p_fixed_ret,
       moving_unknown_outbound = p_moving_out, moving_unknown_return = p_moving_ret,
       mean_velocity_mps = p_vel, end_reason = p_end, prediction_correct = p_correct
-    WHERE task_id = p_task;
+    WHERE task_id = p_task AND recorded_at = v_recorded;
   IF h_task IS NOT NULL THEN
-    PERFORM pg_temp.punctual_add_history(h_task, h_env, h_sig, h_hn, h_hx, h_hy, h_gn, h_gx,
-        h_gy, p_tol, h_partial, h_total, h_count, h_vel, h_known, h_started);
+    v_changed := pg_temp.punctual_add_history(h_task, h_env, h_sig, h_hn, h_hx, h_hy, h_gn,
+        h_gx, h_gy, p_tol, h_partial, h_total, h_count, h_vel, h_known, h_started);
   END IF;
   IF a_task IS NOT NULL THEN
     PERFORM pg_temp.punctual_add_auxiliary(a_task, a_env, a_hn, a_hx, a_hy, a_gn, a_gx, a_gy,
         p_tol, a_started, a_dif_obstacles, a_dif_time);
   END IF;
-  RETURN true;
+  RETURN coalesce(v_changed, '{}');
 END $f$)",
   };
 }
@@ -240,6 +251,11 @@ std::string placeholders(int n) {
   for (int i = 1; i <= n; ++i) text += (i > 1 ? ", $" : "$") + std::to_string(i);
   return text;
 }
+
+// The partition of the task $1 (schema version 4): known from task_ids, so that a lookup by
+// id reads one partition's primary key instead of every partition's.
+const std::string kTaskPartition =
+    "recorded_at = (SELECT k.recorded_at FROM task_ids k WHERE k.task_id = $1)";
 
 std::vector<Statement> make_statements() {
   return {
@@ -296,14 +312,16 @@ std::vector<Statement> make_statements() {
          fixed AS (UPDATE routes SET record_count = record_count - n.n FROM n
                    WHERE id = $1 RETURNING n.n)
          SELECT coalesce((SELECT n FROM fixed), 0)::int8)"},
+      // One row per route that lost records: how many, and its stations.
       {"env_trim", R"(WITH gone AS (
            DELETE FROM history WHERE seq IN (
              SELECT seq FROM history WHERE environment_id = $1 ORDER BY seq LIMIT $2)
            RETURNING route_id),
-         per_route AS (SELECT route_id, count(*) AS n FROM gone GROUP BY route_id),
-         fixed AS (UPDATE routes r SET record_count = r.record_count - p.n FROM per_route p
-                   WHERE r.id = p.route_id RETURNING p.n)
-         SELECT coalesce(sum(n), 0)::int8 FROM fixed)"},
+         per_route AS (SELECT route_id, count(*) AS n FROM gone GROUP BY route_id)
+         UPDATE routes r SET record_count = r.record_count - p.n FROM per_route p
+           WHERE r.id = p.route_id
+           RETURNING p.n::int8, r.obstacle_signature, r.home_name, r.home_x, r.home_y,
+             r.goal_name, r.goal_x, r.goal_y)"},
 
       {"env_routes", R"(SELECT obstacle_signature, home_name, home_x, home_y, goal_name,
            goal_x, goal_y, record_count FROM routes
@@ -343,25 +361,47 @@ std::vector<Statement> make_statements() {
            AND ($5::int = 0 OR ($5::int & (1 << (f.month - 1))) <> 0)
          ORDER BY a.started_at DESC, a.task_id)"},
 
-      {"task_insert", R"(INSERT INTO tasks (task_id, robot_id, environment_id,
+      // The task id enters task_ids first (the tasks table is partitioned by recorded_at
+      // and cannot keep it unique itself): a known id inserts nothing, unless its row is
+      // gone (deleted by hand without its id), which frees the id.
+      {"task_insert", R"(WITH id AS (
+           INSERT INTO task_ids AS k (task_id, recorded_at) VALUES ($1, now())
+           ON CONFLICT (task_id) DO UPDATE SET recorded_at = EXCLUDED.recorded_at
+             WHERE NOT EXISTS (SELECT 1 FROM tasks t
+                               WHERE t.task_id = k.task_id AND t.recorded_at = k.recorded_at)
+           RETURNING recorded_at)
+         INSERT INTO tasks (task_id, robot_id, environment_id,
            home_name, home_x, home_y, goal_name, goal_x, goal_y, obstacle_signature,
-           known_obstacles, deadline_s, started_at, state, snapshot)
-         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11::float8[], $12,
-                 timestamptz 'epoch' + $13::int8 * interval '1 microsecond', 'started',
-                 $14::jsonb)
-         ON CONFLICT (task_id) DO NOTHING RETURNING task_id)"},
+           known_obstacles, deadline_s, started_at, state, snapshot, recorded_at)
+         SELECT $1::text, $2::text, $3::text, $4::text, $5::float8, $6::float8, $7::text,
+                $8::float8, $9::float8, $10::text, $11::float8[], $12::float8,
+                timestamptz 'epoch' + $13::int8 * interval '1 microsecond', 'started',
+                $14::jsonb, id.recorded_at
+         FROM id RETURNING task_id)"},
+      // A task by id: its partition through task_ids (pruned at execution).
       {"task_goal", R"(UPDATE tasks SET state = 'at_goal', goal_robot_id = $2, cet_s = $3,
            goal_fixed_unknown = $4, goal_moving_unknown = $5, goal_fixed_avoidance_s = $6,
            goal_moving_avoidance_s = $7, goal_mean_velocity_mps = $8, prediction_mode = $9,
            prediction = $10::jsonb
-         WHERE task_id = $1 AND state = 'started' RETURNING task_id)"},
+         WHERE task_id = $1 AND )" + kTaskPartition + R"( AND state = 'started'
+         RETURNING task_id)"},
       // The session functions (make_session_functions).
       {"history_add", "SELECT pg_temp.punctual_add_history(" + placeholders(16) + ")"},
       {"aux_add", "SELECT pg_temp.punctual_add_auxiliary(" + placeholders(12) + ")"},
       {"task_finish_all", "SELECT pg_temp.punctual_finish_task(" + placeholders(48) + ")"},
+      // The keys of routes by id (those a finish reports as changed).
+      {"route_keys", R"(SELECT obstacle_signature, home_name, home_x, home_y, goal_name,
+           goal_x, goal_y FROM routes WHERE id = ANY($1::int8[]) ORDER BY id)"},
       {"task_abandon", R"(UPDATE tasks SET state = 'abandoned'
-         WHERE task_id = $1 AND state IN ('started', 'at_goal') RETURNING task_id)"},
-      {"task_get", "SELECT " + kTaskColumns + " FROM tasks WHERE task_id = $1"},
+         WHERE task_id = $1 AND )" + kTaskPartition + R"( AND state IN ('started', 'at_goal')
+         RETURNING task_id)"},
+      {"task_get", "SELECT " + kTaskColumns + " FROM tasks WHERE task_id = $1 AND " +
+                       kTaskPartition},
+      // The partition of the UTC day $1 days from today.
+      {"task_partition",
+       "SELECT punctual_tasks_partition((now() AT TIME ZONE 'UTC')::date + $1::int)"},
+      {"task_retention", R"(SELECT partitions, tasks_removed, open_removed
+         FROM punctual_tasks_retention(now() - $1::int * interval '1 day', $2::boolean))"},
       {"task_open", "SELECT " + kTaskColumns +
                         " FROM tasks WHERE state IN ('started', 'at_goal')"
                         " ORDER BY started_at, seq"},
@@ -519,6 +559,17 @@ Station read_station(const PgResult& r, int row, int column) {
     s.position = Point{x, y};
   }
   return s;
+}
+
+// A route's key from its columns obstacle_signature, home_name/x/y, goal_name/x/y.
+RouteKey read_route_key(const std::string& environment, const PgResult& r, int row,
+                        int column) {
+  RouteKey key;
+  key.environment = environment;
+  key.obstacle_signature = r.text(row, column);
+  key.home = read_station(r, row, column + 1);
+  key.goal = read_station(r, row, column + 4);
+  return key;
 }
 
 int read_int(const PgResult& r, int row, int column) {
@@ -688,6 +739,10 @@ class PgHistoryStore::Impl {
   }
 
   std::uint64_t reconnects() const { return reconnects_.load(); }
+  std::uint64_t statements() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return connection_.statements();
+  }
 
   PgConnection& db() { return connection_; }
 
@@ -731,8 +786,9 @@ class PgHistoryStore::Impl {
 
   // Deletes the oldest records beyond the environment's capacity: of the environment as a
   // whole, or of each of its routes (scope "route"). `count` is its current record count.
+  // `changed`, when given, receives the routes that lost records (scope "environment").
   void trim_environment(const std::string& id, std::int64_t capacity, std::int64_t count,
-                        HistoryCapacityScope scope) {
+                        HistoryCapacityScope scope, std::vector<RouteKey>* changed = nullptr) {
     std::int64_t removed = 0;
     if (scope == HistoryCapacityScope::Route) {
       PgResult over = connection_.exec("env_routes_over", PgParams().text(id).integer(capacity));
@@ -744,8 +800,12 @@ class PgHistoryStore::Impl {
                        .integer(0, 0);
       }
     } else if (count > capacity) {
-      removed = connection_.exec("env_trim", PgParams().text(id).integer(count - capacity))
-                    .integer(0, 0);
+      PgResult trimmed =
+          connection_.exec("env_trim", PgParams().text(id).integer(count - capacity));
+      for (int i = 0; i < trimmed.rows(); ++i) {
+        removed += trimmed.integer(i, 0);
+        if (changed != nullptr) changed->push_back(read_route_key(id, trimmed, i, 1));
+      }
     }
     if (removed > 0) connection_.exec("env_count_add", PgParams().text(id).integer(-removed));
   }
@@ -815,6 +875,8 @@ int PgHistoryStore::known_schema_version() {
 }
 
 std::uint64_t PgHistoryStore::reconnect_count() const { return impl_->reconnects(); }
+
+std::uint64_t PgHistoryStore::statement_count() const { return impl_->statements(); }
 
 void PgHistoryStore::put_environment(const Environment& environment) {
   validate_environment(environment);
@@ -895,6 +957,28 @@ std::optional<RouteStatistics> PgHistoryStore::route_statistics(const RouteKey& 
   });
 }
 
+TaskRetention PgHistoryStore::apply_task_retention(int retention_days, bool detach,
+                                                   int ahead_days) {
+  if (retention_days < 1) throw std::invalid_argument("retention_days: must be >= 1");
+  if (ahead_days < 0) throw std::invalid_argument("ahead_days: must be >= 0");
+  return impl_->call([&] {
+    PgConnection& db = impl_->db();
+    TaskRetention done;
+    Transaction tx(db);
+    // Serialised with migrations and with other instances' retention: both make tables.
+    db.exec_params("SELECT pg_advisory_xact_lock($1)", PgParams().integer(kMigrationLockKey));
+    for (int day = 0; day <= ahead_days; ++day) {
+      if (db.exec("task_partition", PgParams().integer(day)).boolean(0, 0)) ++done.partitions_made;
+    }
+    PgResult r = db.exec("task_retention", PgParams().integer(retention_days).boolean(detach));
+    done.partitions_removed = static_cast<int>(r.integer(0, 0));
+    done.tasks_removed = r.integer(0, 1);
+    done.open_removed = r.integer(0, 2);
+    tx.commit();
+    return done;
+  });
+}
+
 std::vector<HistoryRecord> PgHistoryStore::route_records(const RouteKey& route,
                                                          const MatchingRule& rule) {
   validate_rule(rule);
@@ -971,7 +1055,7 @@ bool PgHistoryStore::add_history(const HistoryRecord& record, const MatchingRule
   validate_rule(rule);
   validate_history_record(record);
   return impl_->call([&] {
-    return impl_->db().exec("history_add", history_add_params(record, rule)).boolean(0, 0);
+    return !impl_->db().exec("history_add", history_add_params(record, rule)).is_null(0, 0);
   });
 }
 
@@ -1005,12 +1089,27 @@ bool PgHistoryStore::record_goal(const GoalReached& goal, const Prediction& pred
 
 bool PgHistoryStore::finish_task(const TaskResult& result, const Bookkeeping& booking,
                                  const MatchingRule& rule) {
+  return finish_task_reporting(result, booking, rule).written;
+}
+
+FinishReport PgHistoryStore::finish_task_reporting(const TaskResult& result,
+                                                   const Bookkeeping& booking,
+                                                   const MatchingRule& rule) {
   validate_rule(rule);
   validate_booking(result, booking);
   return impl_->call([&] {
-    return impl_->db()
-        .exec("task_finish_all", task_finish_params(result, booking, rule))
-        .boolean(0, 0);
+    FinishReport report;
+    PgConnection& db = impl_->db();
+    PgResult changed = db.exec("task_finish_all", task_finish_params(result, booking, rule));
+    if (changed.is_null(0, 0)) return report;  // finished already
+    report.written = true;
+    const std::string ids = changed.text(0, 0);
+    if (ids == "{}") return report;
+    PgResult keys = db.exec("route_keys", PgParams().text(ids));
+    for (int i = 0; i < keys.rows(); ++i) {
+      report.changed_routes.push_back(read_route_key(result.route.environment, keys, i, 0));
+    }
+    return report;
   });
 }
 
