@@ -3,6 +3,7 @@
 add_library(punctual_service_app
   src/ServiceApp.cpp
   src/ServiceConfig.cpp
+  src/Takeover.cpp
   src/YamlKeys.cpp
 )
 add_library(punctual::service_app ALIAS punctual_service_app)

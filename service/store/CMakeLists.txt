@@ -24,6 +24,7 @@ add_custom_command(
 
 add_library(punctual_store
   src/HistoryStore.cpp
+  src/LeaderLock.cpp
   src/Journal.cpp
   src/MemoryHistoryStore.cpp
   src/PgHistoryStore.cpp

@@ -13,8 +13,12 @@
 #include <stdexcept>
 #include <thread>
 #include <utility>
+#include <vector>
+#include <algorithm>
 
 #include <pthread.h>
+#include <signal.h>
+#include <time.h>
 
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
@@ -121,7 +125,8 @@ class SenderLogLimit {
 
 class ServiceApp::Impl {
  public:
-  Impl(const ServiceConfig& config, std::shared_ptr<spdlog::logger> logger) : log(std::move(logger)) {
+  Impl(const ServiceConfig& config, std::shared_ptr<spdlog::logger> logger, ServiceRole role)
+      : log(std::move(logger)) {
     log->info("event=starting domain={} partition=\"{}\" min_history={} tolerance_m={} "
               "tmo_policy={} predictor={} risk_threshold={} early_warning={} commands={} "
               "accept_unknown_environments={}",
@@ -135,6 +140,7 @@ class ServiceApp::Impl {
     if (!config.metrics_listen.empty()) start_metrics(config);
     set_phase("waiting for PostgreSQL");
     database = connect(config);
+    if (role.lock != nullptr && !role.lock->held()) lead(config, *role.lock);
     set_phase("loading the histories");
     if (config.write_behind) {
       WriteBehindConfig journal = config.journal;
@@ -152,14 +158,21 @@ class ServiceApp::Impl {
     }
     for (const Environment& env : config.environments) store->put_environment(env);
     set_phase("creating the DDS participant");
-    participant = std::make_unique<DdsParticipant>(config.dds);
+    participant = role.participant ? std::move(role.participant)
+                                   : std::make_unique<DdsParticipant>(config.dds);
     DdsServiceOutputOptions topics;
     topics.early_warning = config.engine.early_warning.enabled;
-    output = std::make_unique<DdsServiceOutputWriter>(*participant, topics);
+    output = role.output ? std::move(role.output)
+                         : std::make_unique<DdsServiceOutputWriter>(*participant, topics);
+    ServiceOutputSink* sink = output.get();
+    if (role.published) {
+      takeover = std::make_unique<TakeoverOutput>(*output, role.published);
+      sink = takeover.get();
+    }
     EngineConfig engine_config = config.engine;
     for (const Environment& env : config.environments) engine_config.environments.insert(env.id);
     set_phase("resuming the tasks in flight");
-    engine = std::make_unique<PredictionEngine>(*store, *output, engine_config, log,
+    engine = std::make_unique<PredictionEngine>(*store, *sink, engine_config, log,
                                                 metrics.get());
     dispatcher = std::make_unique<DdsDispatcher>(config.delivery, [this](const std::string& what) {
       log->error("event=callback_failed error=\"{}\"", printable(what));
@@ -200,8 +213,33 @@ class ServiceApp::Impl {
         log->error("event=callback_failed error=\"{}\"", printable(e.what()));
       }
     });
+    if (takeover) {
+      log->info("event=taken_over tasks_in_flight={} not_republished={}",
+                engine->tasks_in_flight(), takeover->skipped());
+    }
     log->info("event=ready tasks_in_flight={}", engine->tasks_in_flight());
     ready.store(true);
+  }
+
+  // Takes the leadership of the configured environments, waiting for a leader that is
+  // going away (its session ends a moment after its process) at most for
+  // database.start_wait_s, at least 5 s.
+  void lead(const ServiceConfig& config, LeaderLock& lock) {
+    set_phase("taking the leadership");
+    const auto deadline =
+        std::chrono::steady_clock::now() +
+        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+            std::chrono::duration<double>(std::max(5.0, config.database_start_wait_s)));
+    while (!lock.try_acquire()) {
+      if (std::chrono::steady_clock::now() >= deadline) {
+        throw std::runtime_error("cannot take the leadership of the environments (" +
+                                 lock.last_error() +
+                                 "); another instance leads them: start this one with "
+                                 "--standby (service.standby) to stand by");
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(250));
+    }
+    log->info("event=leading locks={} strength={}", lock.keys().size(), lock.strength());
   }
 
   // The HTTP endpoints first, so that /livez answers and /readyz says what the start waits
@@ -270,6 +308,7 @@ class ServiceApp::Impl {
                 engine->tasks_in_flight());
     }
     engine.reset();
+    takeover.reset();
     output.reset();
     participant.reset();
     if (write_behind) {
@@ -314,6 +353,8 @@ class ServiceApp::Impl {
   HistoryStore* store = nullptr;  ///< write_behind, or database when writes are synchronous
   std::unique_ptr<DdsParticipant> participant;
   std::unique_ptr<DdsServiceOutputWriter> output;
+  /// Between the engine and `output` after a takeover: drops what the old leader published.
+  std::unique_ptr<TakeoverOutput> takeover;
   std::unique_ptr<PredictionEngine> engine;
   std::unique_ptr<DdsDispatcher> dispatcher;
   std::unique_ptr<DdsAgentEventReader> events;
@@ -323,10 +364,11 @@ class ServiceApp::Impl {
   std::unique_ptr<MetricsServer> server;
 };
 
-ServiceApp::ServiceApp(const ServiceConfig& config, std::shared_ptr<spdlog::logger> logger) {
+ServiceApp::ServiceApp(const ServiceConfig& config, std::shared_ptr<spdlog::logger> logger,
+                       ServiceRole role) {
   check_startable(config);
   if (!logger) logger = make_service_logger(config.log_level);
-  impl_ = std::make_unique<Impl>(config, std::move(logger));
+  impl_ = std::make_unique<Impl>(config, std::move(logger), std::move(role));
 }
 
 ServiceApp::~ServiceApp() = default;
@@ -343,20 +385,109 @@ bool ServiceApp::wait_for_early_warning_readers(std::size_t readers,
   return impl_->output->wait_for_early_warning_readers(readers, timeout);
 }
 
+namespace {
+
+std::vector<std::string> environment_ids(const ServiceConfig& config) {
+  std::vector<std::string> ids;
+  for (const Environment& env : config.environments) ids.push_back(env.id);
+  return ids;
+}
+
+// Waits up to `timeout` for SIGINT or SIGTERM (blocked in every thread); true when one came.
+bool stop_signal_within(const sigset_t& signals, std::chrono::milliseconds timeout, int& signal) {
+  timespec wait{};
+  wait.tv_sec = static_cast<time_t>(timeout.count() / 1000);
+  wait.tv_nsec = static_cast<long>((timeout.count() % 1000) * 1000000);
+  const int got = sigtimedwait(&signals, nullptr, &wait);
+  if (got < 0) return false;  // EAGAIN (timeout) or EINTR
+  signal = got;
+  return true;
+}
+
+constexpr std::chrono::milliseconds kLeaderCheck{500};
+
+}  // namespace
+
 int run_service(const ServiceConfig& config) {
   std::shared_ptr<spdlog::logger> log = make_service_logger(config.log_level);
   // Block the stop signals before any thread exists, so that every DDS and dispatcher
-  // thread inherits the mask and only sigwait() below ever sees them.
+  // thread inherits the mask and only sigtimedwait() below ever sees them.
   sigset_t stop_signals;
   sigemptyset(&stop_signals);
   sigaddset(&stop_signals, SIGINT);
   sigaddset(&stop_signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  int signal = 0;
+  auto signal_name = [&] { return signal == SIGINT ? "SIGINT" : "SIGTERM"; };
   try {
-    ServiceApp app(config, log);
-    int signal = 0;
-    sigwait(&stop_signals, &signal);
-    log->info("event=stopping signal={}", signal == SIGINT ? "SIGINT" : "SIGTERM");
+    check_startable(config);
+    LeaderLock lock(config.database, environment_ids(config));
+    ServiceRole role;
+    role.lock = &lock;
+    if (config.standby) {
+      // Stand by: discovered on DDS, reading what the leader publishes, trying the
+      // leadership every 0.5 s; it is free the moment the leader's session ends.
+      auto published = std::make_shared<PublishedByLeader>();
+      role.participant = std::make_unique<DdsParticipant>(config.dds);
+      DdsServiceOutputOptions topics;
+      topics.early_warning = config.engine.early_warning.enabled;
+      role.output = std::make_unique<DdsServiceOutputWriter>(*role.participant, topics);
+      {
+        DdsDispatcher dispatcher;
+        ServiceOutputCallbacks seen;
+        seen.on_prediction = [&](const PredictionMessage& m) { published->saw_prediction(m.task_id); };
+        seen.on_outcome = [&](const OutcomeMessage& m) { published->saw_outcome(m.task_id); };
+        seen.on_task_accepted = [&](const TaskAcceptedMessage& m) {
+          published->saw_accepted(m.task_id);
+        };
+        // The leader publishes its environments' summaries at start (TRANSIENT_LOCAL): the
+        // first one says that its outputs reach this standby.
+        std::atomic<bool> following{false};
+        seen.on_summary = [&](const EnvironmentSummary& s) {
+          if (!following.exchange(true)) {
+            log->info("event=following_leader environment={}", printable(s.environment));
+          }
+        };
+        auto leader_output =
+            std::make_unique<DdsServiceOutputReader>(*role.participant, seen, dispatcher);
+        log->info("event=standby environments={} locks={}", config.environments.size(),
+                  lock.keys().size());
+        std::string last_reason;
+        while (!lock.try_acquire()) {
+          if (lock.last_error() != last_reason) {
+            last_reason = lock.last_error();
+            log->info("event=standing_by reason=\"{}\"", printable(last_reason));
+          }
+          if (stop_signal_within(stop_signals, kLeaderCheck, signal)) {
+            log->info("event=stopping signal={} role=standby", signal_name());
+            return 0;
+          }
+        }
+        leader_output.reset();  // the reader first, then what it delivers to
+        dispatcher.stop();
+      }
+      log->info("event=takeover strength={} leader_predictions_seen={} leader_outcomes_seen={}",
+                lock.strength(), published->predictions(), published->outcomes());
+      role.published = std::move(published);
+    }
+    ServiceApp app(config, log, std::move(role));
+    Leadership last = Leadership::Held;
+    while (!stop_signal_within(stop_signals, kLeaderCheck, signal)) {
+      const Leadership now = lock.check();
+      if (now == last) continue;
+      if (now == Leadership::Lost) {
+        log->critical("event=leadership_lost reason=\"another instance took over while "
+                      "PostgreSQL was out of reach\"");
+        return 3;
+      }
+      if (now == Leadership::Unknown) {
+        log->warn("event=leadership_unknown error=\"{}\"", printable(lock.last_error()));
+      } else {
+        log->info("event=leadership_held strength={}", lock.strength());
+      }
+      last = now;
+    }
+    log->info("event=stopping signal={}", signal_name());
   } catch (const std::exception& e) {
     log->critical("event=start_failed error=\"{}\"", e.what());
     return 1;

@@ -249,7 +249,7 @@ ServiceConfig parse_checked(const std::string& yaml_text, const std::string& bas
   check_keys(root, "",
              {"database", "store", "dds", "prediction", "probability", "early_warning",
               "matching", "plausibility", "environments", "logging", "engine", "commands",
-              "metrics"});
+              "metrics", "service"});
 
   if (const YAML::Node db = root["database"]) {
     check_keys(db, "database",
@@ -258,6 +258,10 @@ ServiceConfig parse_checked(const std::string& yaml_text, const std::string& bas
     read(db, "conninfo", "database", c.database.conninfo, "a string");
     read(db, "connect_timeout_s", "database", c.database.connect_timeout_s, "an integer");
     read(db, "application_name", "database", c.database.application_name, "a string");
+  }
+  if (const YAML::Node sv = root["service"]) {
+    check_keys(sv, "service", {"standby"});
+    read(sv, "standby", "service", c.standby, "true or false");
   }
   if (const YAML::Node st = root["store"]) {
     check_keys(st, "store", {"write_behind", "journal_dir", "remembered_tasks", "max_queued"});
@@ -494,6 +498,7 @@ void apply_overrides(ServiceConfig& c, const ConfigOverrides& o) {
     c.engine.early_warning.risk_threshold = *o.early_warning_threshold;
   }
   if (o.metrics_listen) c.metrics_listen = *o.metrics_listen;
+  if (o.standby) c.standby = *o.standby;
 }
 
 std::string journal_dir_for(const ServiceConfig& c) {
@@ -566,6 +571,10 @@ void validate_config(const ServiceConfig& c) {
     } catch (const std::invalid_argument& e) {
       fail("metrics.listen", e.what());
     }
+  }
+  if (c.standby && c.environments.empty()) {
+    fail("service.standby", "needs the environments it stands by for (environments: ...): "
+                            "leadership is taken per environment");
   }
   if (!valid_log_level(c.log_level)) {
     fail("logging.level", "must be trace, debug, info, warn or error, got '" + c.log_level + "'");
@@ -657,6 +666,11 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
       "--metrics-listen", metrics_listen,
       "HOST:PORT for /metrics, /livez and /readyz (metrics.listen; empty: off), e.g. "
       "127.0.0.1:9464");
+  bool standby = d.standby;
+  auto* o_standby = app.add_flag(
+      "--standby", standby,
+      "start as the hot standby of the instance leading the same environments, and take over "
+      "when it dies (service.standby)");
   app.add_flag("--check-config", check,
                "run every check of the start short of connecting to PostgreSQL and DDS, and "
                "exit (0: it would start)");
@@ -696,6 +710,7 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
     if (o_warning->count() > 0) o.early_warning = early_warning;
     if (o_warning_risk->count() > 0) o.early_warning_threshold = warning_risk;
     if (o_metrics->count() > 0) o.metrics_listen = metrics_listen;
+    if (o_standby->count() > 0) o.standby = standby;
     apply_overrides(config, o);
     if (check) {
       check_startable(config);

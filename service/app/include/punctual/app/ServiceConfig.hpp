@@ -43,6 +43,11 @@ struct ServiceConfig {
   /// /livez and /readyz (punctual/metrics/MetricsServer.hpp); empty: none (the default).
   std::string metrics_listen;
   DeliveryMode delivery = DeliveryMode::DispatchThread;  ///< YAML "dds.delivery"
+  /// YAML "service.standby" (--standby): start as the hot standby of another instance for
+  /// the same environments, and take over when it dies (the leader holds a PostgreSQL
+  /// advisory lock per environment; README, "High availability"). False: lead at start,
+  /// failing when another instance leads these environments.
+  bool standby = false;
 };
 
 /// Values given on the command line; each set one replaces the file's.
@@ -66,6 +71,7 @@ struct ConfigOverrides {
   std::optional<bool> early_warning;        ///< --early-warning / --no-early-warning
   std::optional<double> early_warning_threshold;  ///< --early-warning-threshold
   std::optional<std::string> metrics_listen;  ///< --metrics-listen: metrics.listen
+  std::optional<bool> standby;              ///< --standby: service.standby
 };
 
 /// Parses YAML text. Relative file paths in it are taken relative to `base_dir`.
