@@ -18,6 +18,7 @@ function(punctual_app_add_test name prefix)
     PUNCTUAL_AGENT_BIN="$<TARGET_FILE:punctual_agent_app>"
     PUNCTUAL_MONITOR_BIN="$<TARGET_FILE:punctual_monitor>"
     PUNCTUAL_MAKE_PKI="${PROJECT_SOURCE_DIR}/deploy/security/make-pki.sh"
+    PUNCTUAL_FREE_PG_PORT="${PROJECT_SOURCE_DIR}/deploy/free-pg-port.sh"
     PUNCTUAL_PROMTOOL="${PUNCTUAL_APP_PROMTOOL}")
   gtest_discover_tests(${name} TEST_PREFIX "${prefix}" DISCOVERY_TIMEOUT 60
     PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT 120)

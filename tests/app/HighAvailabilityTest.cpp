@@ -12,11 +12,13 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include <libpq-fe.h>
+#include <sys/wait.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -209,6 +211,134 @@ void expect_each_task_once(const std::string& conninfo, Client& client,
   std::printf("[ figures  ] tasks=%zu missing=%d seen_twice=%d\n", tasks.size(), missing, twice);
 }
 
+
+// Runs a shell command (as postgres when this process is root: the server refuses root);
+// true when it exits 0. Its output goes to `log`.
+bool run_pg(const std::string& command, const std::string& log) {
+  const std::string as = ::geteuid() == 0 ? "runuser -u postgres -- " : "";
+  const std::string line = as + command + " >>" + log + " 2>&1";
+  const int status = std::system(line.c_str());
+  return WIFEXITED(status) && WEXITSTATUS(status) == 0;
+}
+
+int free_port(int other = 0) {
+  for (;;) {
+    FILE* f = ::popen(PUNCTUAL_FREE_PG_PORT, "r");
+    int port = 0;
+    if (f != nullptr) {
+      if (std::fscanf(f, "%d", &port) != 1) port = 0;
+      ::pclose(f);
+    }
+    if (port == 0) throw std::runtime_error("deploy/free-pg-port.sh found no port");
+    if (port != other) return port;
+  }
+}
+
+// A PostgreSQL 15 primary and its streaming-replication hot standby (pg_basebackup -R),
+// synchronous (a commit the primary acknowledged is on the standby), in a temporary folder
+// of the test's own, on free ports; both stopped and removed on destruction.
+class ReplicatedCluster {
+ public:
+  ReplicatedCluster() {
+    char name[] = "/tmp/punctual-ha-pg-XXXXXX";
+    if (::mkdtemp(name) == nullptr) throw std::runtime_error("mkdtemp failed");
+    dir_ = name;
+    log_ = dir_ + "/commands.log";
+    if (::geteuid() == 0 && std::system(("chown postgres " + dir_).c_str()) != 0) {
+      throw std::runtime_error("chown postgres " + dir_ + " failed");
+    }
+    primary_port_ = free_port();
+    standby_port_ = free_port(primary_port_);
+    const std::string bin = "/usr/lib/postgresql/15/bin/";
+    const std::string primary = dir_ + "/primary", standby = dir_ + "/standby";
+    must(run_pg(bin + "initdb -D " + primary + " -A trust -U postgres --no-sync", log_), "initdb");
+    must(run_pg("sh -c \"printf '%s\\n' \\\"port = " + std::to_string(primary_port_) +
+                    "\\\" \\\"listen_addresses = '127.0.0.1'\\\" \\\"unix_socket_directories = '" +
+                    dir_ + "'\\\" >> " + primary + "/postgresql.conf\"",
+                log_),
+         "configuring the primary");
+    must(start(primary), "starting the primary");
+    must(run_pg(bin + "psql -h 127.0.0.1 -p " + std::to_string(primary_port_) +
+                    " -U postgres -d postgres -qc 'CREATE DATABASE punctual'",
+                log_),
+         "CREATE DATABASE");
+    must(run_pg(bin + "pg_basebackup -h 127.0.0.1 -p " + std::to_string(primary_port_) +
+                    " -U postgres -D " + standby + " -R -X stream -c fast",
+                log_),
+         "pg_basebackup");
+    must(run_pg("sh -c \"echo 'port = " + std::to_string(standby_port_) + "' >> " + standby +
+                    "/postgresql.auto.conf\"",
+                log_),
+         "configuring the standby");
+    must(start(standby), "starting the standby");
+    must(eventually([&] {
+           return scalar(primary_conninfo("postgres"),
+                         "SELECT count(*) FROM pg_stat_replication WHERE state = 'streaming'") ==
+                  1;
+         }, 30s),
+         "replication streaming");
+    // Synchronous from now on (not before: the standby's copy must not wait for itself once
+    // promoted, and CREATE DATABASE above would have waited for a standby not there yet).
+    must(run_pg(bin + "psql -h 127.0.0.1 -p " + std::to_string(primary_port_) +
+                    " -U postgres -d postgres -qc \"ALTER SYSTEM SET synchronous_standby_names "
+                    "= '*'\" -c 'SELECT pg_reload_conf()'",
+                log_),
+         "synchronous_standby_names");
+    must(eventually([&] {
+           return scalar(primary_conninfo("postgres"),
+                         "SELECT count(*) FROM pg_stat_replication WHERE sync_state = 'sync'") ==
+                  1;
+         }, 30s),
+         "synchronous replication");
+  }
+
+  ~ReplicatedCluster() {
+    const std::string bin = "/usr/lib/postgresql/15/bin/";
+    run_pg(bin + "pg_ctl -D " + dir_ + "/standby stop -m immediate", log_);
+    run_pg(bin + "pg_ctl -D " + dir_ + "/primary stop -m immediate", log_);
+    std::system(("rm -rf " + dir_).c_str());
+  }
+  ReplicatedCluster(const ReplicatedCluster&) = delete;
+  ReplicatedCluster& operator=(const ReplicatedCluster&) = delete;
+
+  /// Both servers, the writable one chosen by libpq.
+  std::string conninfo() const {
+    return "host=127.0.0.1,127.0.0.1 port=" + std::to_string(primary_port_) + "," +
+           std::to_string(standby_port_) +
+           " user=postgres dbname=punctual target_session_attrs=read-write connect_timeout=2";
+  }
+  std::string primary_conninfo(const std::string& db = "punctual") const {
+    return "host=127.0.0.1 port=" + std::to_string(primary_port_) + " user=postgres dbname=" + db;
+  }
+  std::string standby_conninfo() const {
+    return "host=127.0.0.1 port=" + std::to_string(standby_port_) +
+           " user=postgres dbname=punctual";
+  }
+  /// The primary dies (immediate shutdown: no checkpoint, connections cut).
+  bool stop_primary() {
+    return run_pg("/usr/lib/postgresql/15/bin/pg_ctl -D " + dir_ + "/primary stop -m immediate",
+                  log_);
+  }
+  /// The standby becomes the primary (waits until it accepts writes).
+  bool promote_standby() {
+    return run_pg("/usr/lib/postgresql/15/bin/pg_ctl -D " + dir_ + "/standby promote -w", log_);
+  }
+
+ private:
+  bool start(const std::string& data) {
+    return run_pg("/usr/lib/postgresql/15/bin/pg_ctl -D " + data + " -l " + data +
+                      ".log -w -t 30 start",
+                  log_);
+  }
+  void must(bool ok, const std::string& what) const {
+    if (!ok) throw std::runtime_error(what + " failed (see " + log_ + ")");
+  }
+  std::string dir_;
+  std::string log_;
+  int primary_port_ = 0;
+  int standby_port_ = 0;
+};
+
 class HighAvailability : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -269,6 +399,51 @@ TEST_F(HighAvailability, TheStandbyTakesOverFromAKilledLeaderWithinTwoSeconds) {
   }
   EXPECT_TRUE(skipped) << "the standby republished everything the leader had published";
   EXPECT_EQ(standby.terminate(), 0);
+}
+
+// The service on a primary and its streaming-replication standby, with a multi-host conninfo
+// (target_session_attrs=read-write). The primary dies mid-run with tasks in flight; the robots
+// go on; the standby is promoted; the service's writes (held in its journal meanwhile) reach
+// the new primary, and its leadership is taken again there: every row once, nothing lost.
+TEST_F(HighAvailability, APostgresFailoverToThePromotedStandbyLosesAndDuplicatesNothing) {
+  if (::access("/usr/lib/postgresql/15/bin/pg_basebackup", X_OK) != 0) {
+    FAIL() << "postgresql-15 binaries needed in /usr/lib/postgresql/15/bin";
+  }
+  ReplicatedCluster pg;
+  const std::string config = test::environments_config({kEnv});
+  Child service(service_argv(pg.conninfo(), config, partition, journals + "-f", false));
+  ASSERT_TRUE(service.wait_for_line("event=ready"));
+  Client client(partition);
+  Robots robots(partition);
+  ASSERT_TRUE(robots.writer.wait_for_readers(1, 10s));
+  ASSERT_TRUE(client.reader.wait_for_writers(1, 10s));
+
+  for (int i = 0; i < 4; ++i) robots.run_round();
+  ASSERT_TRUE(eventually([&] {
+    return scalar(pg.primary_conninfo(), "SELECT count(*) FROM history") == 4 * kRobots;
+  }));
+  robots.start_all();
+  robots.goal_all();
+  ASSERT_TRUE(pg.stop_primary());
+  const auto stopped = std::chrono::system_clock::now();
+  // While no server takes writes: the rest of the round and two more, served as usual.
+  robots.home_all();
+  for (int i = 0; i < 2; ++i) robots.run_round();
+  ASSERT_TRUE(service.wait_for_line("event=store_unavailable", 10s));
+  ASSERT_TRUE(pg.promote_standby());
+  const auto promoted = std::chrono::system_clock::now();
+  ASSERT_TRUE(service.wait_for_line("event=store_available", 20s));
+  ASSERT_TRUE(service.wait_for_line("event=leadership_held", 10s));
+  const auto available = line_time(first_line(service, "event=store_available").value_or(""));
+  ASSERT_TRUE(available);
+  std::printf("[ figures  ] primary_down_s=%.3f promotion_to_writes_s=%.3f\n",
+              std::chrono::duration<double>(promoted - stopped).count(),
+              std::chrono::duration<double>(*available - promoted).count());
+  for (int i = 0; i < 3; ++i) robots.run_round();
+
+  EXPECT_EQ(scalar(pg.primary_conninfo(), "SELECT 1"), std::nullopt);  // still down
+  expect_each_task_once(pg.standby_conninfo(), client, robots.tasks);
+  EXPECT_EQ(service.terminate(), 0);
 }
 
 // A leader already leads the environment: a second instance not started as a standby says so

@@ -472,19 +472,23 @@ int run_service(const ServiceConfig& config) {
     }
     ServiceApp app(config, log, std::move(role));
     Leadership last = Leadership::Held;
+    std::uint64_t acquisitions = lock.acquisitions();
     while (!stop_signal_within(stop_signals, kLeaderCheck, signal)) {
       const Leadership now = lock.check();
-      if (now == last) continue;
       if (now == Leadership::Lost) {
         log->critical("event=leadership_lost reason=\"another instance took over while "
                       "PostgreSQL was out of reach\"");
         return 3;
       }
-      if (now == Leadership::Unknown) {
+      if (now == Leadership::Unknown && last != Leadership::Unknown) {
         log->warn("event=leadership_unknown error=\"{}\"", printable(lock.last_error()));
-      } else {
-        log->info("event=leadership_held strength={}", lock.strength());
+      } else if (now == Leadership::Held && lock.acquisitions() != acquisitions) {
+        // Its session broke (PostgreSQL restarted, or failed over) and it took the locks
+        // again before any standby could.
+        log->info("event=leadership_held strength={} acquisitions={}", lock.strength(),
+                  lock.acquisitions());
       }
+      acquisitions = lock.acquisitions();
       last = now;
     }
     log->info("event=stopping signal={}", signal_name());

@@ -70,6 +70,7 @@ bool LeaderLock::take_all() {
           .exec_sql("SELECT (extract(epoch FROM clock_timestamp()) - 1735689600)::integer",
                     "leader strength")
           .integer(0, 0));
+  ++acquisitions_;
   return true;
 }
 

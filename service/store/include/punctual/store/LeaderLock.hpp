@@ -53,6 +53,8 @@ class LeaderLock {
   std::int32_t strength() const { return strength_; }
   /// Why the last attempt failed (empty after a success).
   const std::string& last_error() const { return last_error_; }
+  /// Successful acquisitions so far (the first, and each after a broken connection).
+  std::uint64_t acquisitions() const { return acquisitions_; }
   /// The keys, one per environment, in the order they are taken.
   const std::vector<std::int64_t>& keys() const { return keys_; }
 
@@ -64,6 +66,7 @@ class LeaderLock {
   std::unique_ptr<Connection> connection_;
   bool held_ = false;
   std::int32_t strength_ = 0;
+  std::uint64_t acquisitions_ = 0;
   std::string last_error_;
 };
 
