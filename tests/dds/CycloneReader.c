@@ -76,11 +76,13 @@ int main(int argc, char **argv) {
   dds_entity_t subscriber = dds_create_subscriber(participant, sub_qos, NULL);
   dds_delete_qos(sub_qos);
 
-  /* The same contract as punctual_state_reader. */
+  /* The same contract as punctual_output_reader: EXCLUSIVE ownership, as the service's
+     output writers (the strongest live service, the leader, owns each robot's samples). */
   dds_qos_t *qos = dds_create_qos();
   dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
   dds_qset_durability(qos, DDS_DURABILITY_TRANSIENT_LOCAL);
   dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
+  dds_qset_ownership(qos, DDS_OWNERSHIP_EXCLUSIVE);
   dds_entity_t reader = dds_create_reader(subscriber, topic, qos, NULL);
   dds_delete_qos(qos);
   if (reader < 0) {

@@ -74,6 +74,7 @@ int raw_leak(const punctual::DdsConfig& config) {
   fdds::DataReaderQos reader_qos = fdds::DATAREADER_QOS_DEFAULT;
   reader_qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
   reader_qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  reader_qos.ownership().kind = fdds::EXCLUSIVE_OWNERSHIP_QOS;  // as punctual_output_reader
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   fdds::DomainParticipant* p =
       factory->create_participant(static_cast<fdds::DomainId_t>(config.domain_id), qos);

@@ -56,18 +56,22 @@ std::string small_profiles() {
                                        std::regex("<max_instances>5000</max_instances>"),
                                        "<max_instances>" + std::to_string(kMaxInstances) +
                                            "</max_instances>");
-  const auto block = [](const std::string& s) {
-    const std::string open = "<data_reader profile_name=\"punctual_state_reader\">";
+  const auto block = [](const std::string& s, const std::string& name) {
+    const std::string open = "<data_reader profile_name=\"" + name + "\">";
     const auto begin = s.find(open);
     const auto end = s.find("</data_reader>", begin);
     if (begin == std::string::npos || end == std::string::npos) {
-      throw std::runtime_error("no punctual_state_reader profile in " PUNCTUAL_QOS_FILE);
+      throw std::runtime_error("no " + name + " profile in " PUNCTUAL_QOS_FILE);
     }
     return std::make_pair(begin, end - begin);
   };
-  const auto [from, length] = block(xml);
-  const auto [orig_from, orig_length] = block(original);
-  xml.replace(from, length, original.substr(orig_from, orig_length));
+  // The client's readers of the service's outputs: punctual_output_reader (and the state
+  // reader, as before the outputs had a profile of their own).
+  for (const char* name : {"punctual_state_reader", "punctual_output_reader"}) {
+    const auto [from, length] = block(xml, name);
+    const auto [orig_from, orig_length] = block(original, name);
+    xml.replace(from, length, original.substr(orig_from, orig_length));
+  }
   const std::string path = testing::TempDir() + "punctual_flood_profiles.xml";
   std::ofstream(path) << xml;
   return path;

@@ -348,7 +348,7 @@ TEST_F(Loopback, ForeignSampleWithUnknownEnumeratorIsRejected) {
   fdds::Publisher* publisher = native.create_publisher(pub_qos);
   ASSERT_NE(publisher, nullptr);
   fdds::DataWriterQos wqos;
-  ASSERT_EQ(publisher->get_datawriter_qos_from_profile(dds::kProfileStateWriter, wqos),
+  ASSERT_EQ(publisher->get_datawriter_qos_from_profile(dds::kProfileOutputWriter, wqos),
             ReturnCode_t::RETCODE_OK);
   fdds::DataWriter* writer = publisher->create_datawriter(topic, wqos);
   ASSERT_NE(writer, nullptr);

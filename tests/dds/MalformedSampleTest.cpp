@@ -165,9 +165,14 @@ TEST(MalformedSample, ABooleanByteOtherThanZeroOrOneIsRejectedByAServiceOutputRe
   ServiceOutputCallbacks callbacks;
   callbacks.on_outcome = outcomes.sink();
   DdsServiceOutputReader reader(dashboard, callbacks, dispatcher, rejected.sink());
-  RawWriter raw(hostile, dds::kTopicOutcome, dds::kTypeOutcome, dds::kProfileLifecycleWriter);
+  RawWriter raw(hostile, dds::kTopicOutcome, dds::kTypeOutcome, dds::kProfileOutcomeWriter);
   ASSERT_TRUE(raw.ok());
-  DdsServiceOutputWriter writer(service);
+  // Outcomes are OWNERSHIP EXCLUSIVE: the service (a leader's strength is > 0) owns the
+  // robot's samples over the raw writer's strength 0, whose sample, arriving first, would
+  // otherwise keep the instance on a tie.
+  DdsServiceOutputOptions leader;
+  leader.ownership_strength = 1;
+  DdsServiceOutputWriter writer(service, leader);
   ASSERT_TRUE(raw.wait_matched(kMatch));
   ASSERT_TRUE(reader.wait_for_writers(1, kMatch));
 

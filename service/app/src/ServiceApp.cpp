@@ -162,8 +162,13 @@ class ServiceApp::Impl {
                                    : std::make_unique<DdsParticipant>(config.dds);
     DdsServiceOutputOptions topics;
     topics.early_warning = config.engine.early_warning.enabled;
-    output = role.output ? std::move(role.output)
-                         : std::make_unique<DdsServiceOutputWriter>(*participant, topics);
+    if (role.lock != nullptr) topics.ownership_strength = role.lock->strength();
+    if (role.output) {
+      output = std::move(role.output);
+      output->set_ownership_strength(topics.ownership_strength);
+    } else {
+      output = std::make_unique<DdsServiceOutputWriter>(*participant, topics);
+    }
     ServiceOutputSink* sink = output.get();
     if (role.published) {
       takeover = std::make_unique<TakeoverOutput>(*output, role.published);

@@ -15,15 +15,24 @@ using detail::TypedWriter;
 class DdsServiceOutputWriter::Impl {
  public:
   Impl(DdsParticipant::Impl& p, const DdsServiceOutputOptions& options)
-      : prediction(p, dds::kTopicPrediction, dds::kProfileStateWriter),
-        outcome(p, dds::kTopicOutcome, dds::kProfileLifecycleWriter),
-        summary(p, dds::kTopicEnvironmentSummary, dds::kProfileStateWriter),
+      : prediction(p, dds::kTopicPrediction, dds::kProfileOutputWriter),
+        outcome(p, dds::kTopicOutcome, dds::kProfileOutcomeWriter),
+        summary(p, dds::kTopicEnvironmentSummary, dds::kProfileOutputWriter),
         estimate(p, dds::kTopicEstimateReply, dds::kProfileRequestWriter),
-        task_accepted(p, dds::kTopicTaskAccepted, dds::kProfileStateWriter) {
+        task_accepted(p, dds::kTopicTaskAccepted, dds::kProfileOutputWriter) {
     if (options.early_warning) {
       early_warning = std::make_unique<EarlyWarningWriter>(p, dds::kTopicEarlyWarning,
-                                                           dds::kProfileStateWriter);
+                                                           dds::kProfileOutputWriter);
     }
+    set_strength(options.ownership_strength);
+  }
+
+  void set_strength(std::int32_t strength) {
+    prediction.set_ownership_strength(strength);
+    outcome.set_ownership_strength(strength);
+    summary.set_ownership_strength(strength);
+    task_accepted.set_ownership_strength(strength);
+    if (early_warning) early_warning->set_ownership_strength(strength);
   }
 
   using EarlyWarningWriter = TypedWriter<msg::EarlyWarning, msg::EarlyWarningPubSubType>;
@@ -40,6 +49,10 @@ DdsServiceOutputWriter::DdsServiceOutputWriter(DdsParticipant& participant,
     : impl_(std::make_unique<Impl>(participant.impl(), options)) {}
 
 DdsServiceOutputWriter::~DdsServiceOutputWriter() = default;
+
+void DdsServiceOutputWriter::set_ownership_strength(std::int32_t strength) {
+  impl_->set_strength(strength);
+}
 
 void DdsServiceOutputWriter::publish_prediction(const PredictionMessage& message) {
   msg::Prediction wire = dds::to_idl(message);
@@ -117,20 +130,20 @@ class DdsServiceOutputReader::Impl {
   Impl(DdsParticipant::Impl& p, const ServiceOutputCallbacks& cb, DdsDispatcher& d,
        const RejectedCallback& rejected)
       : prediction(detail::make_reader<msg::Prediction, msg::PredictionPubSubType>(
-            p, dds::kTopicPrediction, dds::kProfileStateReader, d, cb.on_prediction, rejected)),
+            p, dds::kTopicPrediction, dds::kProfileOutputReader, d, cb.on_prediction, rejected)),
         outcome(detail::make_reader<msg::Outcome, msg::OutcomePubSubType>(
-            p, dds::kTopicOutcome, dds::kProfileLifecycleReader, d, cb.on_outcome, rejected)),
+            p, dds::kTopicOutcome, dds::kProfileOutcomeReader, d, cb.on_outcome, rejected)),
         summary(detail::make_reader<msg::EnvironmentSummary, msg::EnvironmentSummaryPubSubType>(
-            p, dds::kTopicEnvironmentSummary, dds::kProfileStateReader, d, cb.on_summary,
+            p, dds::kTopicEnvironmentSummary, dds::kProfileOutputReader, d, cb.on_summary,
             rejected)),
         estimate(detail::make_reader<msg::EstimateReply, msg::EstimateReplyPubSubType>(
             p, dds::kTopicEstimateReply, dds::kProfileRequestReader, d, cb.on_estimate,
             rejected)),
         early_warning(detail::make_reader<msg::EarlyWarning, msg::EarlyWarningPubSubType>(
-            p, dds::kTopicEarlyWarning, dds::kProfileStateReader, d, cb.on_early_warning,
+            p, dds::kTopicEarlyWarning, dds::kProfileOutputReader, d, cb.on_early_warning,
             rejected)),
         task_accepted(detail::make_reader<msg::TaskAccepted, msg::TaskAcceptedPubSubType>(
-            p, dds::kTopicTaskAccepted, dds::kProfileStateReader, d, cb.on_task_accepted,
+            p, dds::kTopicTaskAccepted, dds::kProfileOutputReader, d, cb.on_task_accepted,
             rejected)) {}
 
   std::unique_ptr<TypedReader<msg::Prediction, msg::PredictionPubSubType>> prediction;

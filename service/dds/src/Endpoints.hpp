@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <exception>
 #include <functional>
 #include <list>
@@ -108,6 +109,17 @@ class TypedWriter {
   }
   TypedWriter(const TypedWriter&) = delete;
   TypedWriter& operator=(const TypedWriter&) = delete;
+
+  /// Sets the writer's ownership strength (for OWNERSHIP EXCLUSIVE topics); throws
+  /// std::runtime_error when DDS refuses the change.
+  void set_ownership_strength(std::int32_t strength) {
+    fdds::DataWriterQos qos = writer_->get_qos();
+    qos.ownership_strength().value = static_cast<std::uint32_t>(strength);
+    if (writer_->set_qos(qos) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      throw std::runtime_error("dds: could not set the ownership strength of the writer on '" +
+                               topic_name_ + "'");
+    }
+  }
 
   /// Writes `sample`; throws std::runtime_error when DDS refuses it.
   void write(Wire& sample) {

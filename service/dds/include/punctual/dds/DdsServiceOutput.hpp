@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <memory>
 
@@ -25,6 +26,9 @@ struct DdsServiceOutputOptions {
   /// Create the kTopicEarlyWarning writer (with DDS Security, the permissions must then
   /// allow publishing it). Without it, publish_early_warning() ignores its message.
   bool early_warning = false;
+  /// OWNERSHIP strength of the keyed output writers (their topics are EXCLUSIVE: a reader
+  /// takes a key's samples from the strongest live writer): the leader's, see LeaderLock.
+  std::int32_t ownership_strength = 0;
 };
 
 /// Publishes what the service computes. Each call throws std::invalid_argument when a field
@@ -38,6 +42,10 @@ class DdsServiceOutputWriter : public ServiceOutputSink {
   ~DdsServiceOutputWriter() override;
   DdsServiceOutputWriter(const DdsServiceOutputWriter&) = delete;
   DdsServiceOutputWriter& operator=(const DdsServiceOutputWriter&) = delete;
+
+  /// Changes the ownership strength of the keyed output writers (a standby's writers, made
+  /// ahead, at its takeover); throws std::runtime_error when DDS refuses.
+  void set_ownership_strength(std::int32_t strength);
 
   /// Publishes on kTopicPrediction.
   void publish_prediction(const PredictionMessage& message) override;

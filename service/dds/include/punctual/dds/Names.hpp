@@ -91,6 +91,16 @@ inline constexpr const char* kProfileProgressReader = "punctual_progress_reader"
 inline constexpr const char* kProfileStateWriter = "punctual_state_writer";
 /// Reader side of kProfileStateWriter (must also ask for TRANSIENT_LOCAL).
 inline constexpr const char* kProfileStateReader = "punctual_state_reader";
+/// The service's keyed outputs but outcomes (predictions, early warnings, task acceptances,
+/// summaries): kProfileStateWriter with OWNERSHIP EXCLUSIVE, so that a reader takes each
+/// key's samples from the strongest live service (the leader) only.
+inline constexpr const char* kProfileOutputWriter = "punctual_output_writer";
+/// Reader side of kProfileOutputWriter (must also ask for EXCLUSIVE ownership).
+inline constexpr const char* kProfileOutputReader = "punctual_output_reader";
+/// Outcomes: kProfileLifecycleWriter with OWNERSHIP EXCLUSIVE.
+inline constexpr const char* kProfileOutcomeWriter = "punctual_outcome_writer";
+/// Reader side of kProfileOutcomeWriter (must also ask for EXCLUSIVE ownership).
+inline constexpr const char* kProfileOutcomeReader = "punctual_outcome_reader";
 /// Requests and replies: RELIABLE, VOLATILE, KEEP_LAST 64, not keyed.
 inline constexpr const char* kProfileRequestWriter = "punctual_request_writer";
 /// Reader side of kProfileRequestWriter.
@@ -100,7 +110,8 @@ inline constexpr const char* kProfileRequestReader = "punctual_request_reader";
 inline constexpr const char* kEndpointProfiles[] = {
     kProfileLifecycleWriter, kProfileLifecycleReader, kProfileProgressWriter,
     kProfileProgressReader,  kProfileStateWriter,     kProfileStateReader,
-    kProfileRequestWriter,   kProfileRequestReader,
+    kProfileRequestWriter,   kProfileRequestReader,   kProfileOutputWriter,
+    kProfileOutputReader,    kProfileOutcomeWriter,   kProfileOutcomeReader,
 };
 
 // ---- wire limits (idl/README.md) -------------------------------------------------------
