@@ -20,6 +20,15 @@ database:
   # Flag: --database-start-wait.
   start_wait_s: 60
 
+service:
+  # true: start as the hot standby of the instance that leads the same environments (a
+  # PostgreSQL advisory lock per environment), following its outputs, and take over when it
+  # dies; also --standby. false: lead at start; refused when another instance leads them.
+  # With PostgreSQL failover, list every server in the conninfo:
+  #   "host=db1,db2 port=5432,5432 dbname=punctual target_session_attrs=read-write"
+  # README, "High availability".
+  standby: false
+
 store:
   # true: every write is applied in memory, appended to the journal and written to
   # PostgreSQL by a writer thread behind the event path, retried with backoff while

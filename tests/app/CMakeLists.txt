@@ -25,7 +25,7 @@ function(punctual_app_add_test name prefix)
 endfunction()
 
 punctual_app_add_test(punctual_app_unit_tests "app."
-  SOURCES ConfigTest.cpp
+  SOURCES ConfigTest.cpp TakeoverTest.cpp
   LIBS punctual::service_app
   LABELS unit
 )

@@ -600,3 +600,27 @@ TEST(ServiceConfigTest, ValuesOfAnUnforeseenShapeAreErrorsNotAborts) {
 
 }  // namespace
 }  // namespace punctual
+
+namespace punctual {
+namespace {
+
+TEST(ServiceConfigTest, TheStandbyIsConfiguredAndNeedsItsEnvironments) {
+  EXPECT_FALSE(parse_service_config("").standby);
+  EXPECT_FALSE(load_service_config(PUNCTUAL_EXAMPLE_CONFIG).standby);
+  const ServiceConfig c =
+      parse_service_config("service: {standby: true}\nenvironments: [{id: wh-a}]\n");
+  EXPECT_TRUE(c.standby);
+  EXPECT_NE(error_of("service: {standby: maybe}").find("service.standby"), std::string::npos);
+  EXPECT_NE(error_of("service: {stand_by: true}").find("service.stand_by"), std::string::npos);
+  // Leadership is per environment: a standby for no environment is refused.
+  EXPECT_NE(error_of("service: {standby: true}").find("service.standby"), std::string::npos);
+
+  const std::string file = PUNCTUAL_EXAMPLE_CONFIG;
+  std::vector<const char*> argv = {"punctual-service", "--config", file.c_str(), "--standby"};
+  const CommandLine cl = parse_command_line(static_cast<int>(argv.size()), argv.data());
+  ASSERT_TRUE(cl.config);
+  EXPECT_TRUE(cl.config->standby);
+}
+
+}  // namespace
+}  // namespace punctual

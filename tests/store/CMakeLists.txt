@@ -13,6 +13,7 @@ punctual_add_test(punctual_store_pg_tests
   SOURCES
     StoreContractTest.cpp
     PgStoreTest.cpp
+    LeaderLockTest.cpp
     PgTestSupport.cpp
   LIBS punctual::store PostgreSQL::PostgreSQL Threads::Threads
   LABELS integration
