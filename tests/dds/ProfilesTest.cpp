@@ -8,6 +8,7 @@
 #include <iterator>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include <unistd.h>
 
@@ -167,6 +168,44 @@ TEST_F(ProfileValues, LifecycleIsReliableWithFastHeartbeatsLivelinessAndRoom) {
   EXPECT_EQ(r.history().kind, fdds::KEEP_ALL_HISTORY_QOS);
   EXPECT_GE(r.resource_limits().max_instances, 1000);
   EXPECT_EQ(r.reliable_reader_qos().times.heartbeatResponseDelay.nanosec, 0u);
+}
+
+// The service's outputs: as the state and lifecycle profiles, plus OWNERSHIP EXCLUSIVE on
+// both sides (a hot standby's writers must never reach a reader beside the leader's); the
+// agents' and fleet managers' topics stay SHARED.
+TEST_F(ProfileValues, TheOutputsAreExclusiveAndOtherwiseAsStateAndLifecycle) {
+  const std::pair<const char*, const char*> outputs[] = {
+      {dds::kProfileOutputWriter, dds::kProfileStateWriter},
+      {dds::kProfileOutcomeWriter, dds::kProfileLifecycleWriter}};
+  for (const auto& [output, base] : outputs) {
+    SCOPED_TRACE(output);
+    const fdds::DataWriterQos w = writer(output);
+    const fdds::DataWriterQos b = writer(base);
+    EXPECT_EQ(w.ownership().kind, fdds::EXCLUSIVE_OWNERSHIP_QOS);
+    EXPECT_EQ(b.ownership().kind, fdds::SHARED_OWNERSHIP_QOS);
+    EXPECT_EQ(w.reliability().kind, b.reliability().kind);
+    EXPECT_EQ(w.durability().kind, b.durability().kind);
+    EXPECT_EQ(w.history().kind, b.history().kind);
+    EXPECT_EQ(w.history().depth, b.history().depth);
+    EXPECT_EQ(w.resource_limits().max_samples_per_instance,
+              b.resource_limits().max_samples_per_instance);
+    EXPECT_EQ(w.liveliness().lease_duration.seconds, b.liveliness().lease_duration.seconds);
+    EXPECT_EQ(w.reliable_writer_qos().times.heartbeatPeriod.nanosec,
+              b.reliable_writer_qos().times.heartbeatPeriod.nanosec);
+  }
+  const std::pair<const char*, const char*> readers[] = {
+      {dds::kProfileOutputReader, dds::kProfileStateReader},
+      {dds::kProfileOutcomeReader, dds::kProfileLifecycleReader}};
+  for (const auto& [output, base] : readers) {
+    SCOPED_TRACE(output);
+    const fdds::DataReaderQos r = reader(output);
+    const fdds::DataReaderQos b = reader(base);
+    EXPECT_EQ(r.ownership().kind, fdds::EXCLUSIVE_OWNERSHIP_QOS);
+    EXPECT_EQ(b.ownership().kind, fdds::SHARED_OWNERSHIP_QOS);
+    EXPECT_EQ(r.durability().kind, b.durability().kind);
+    EXPECT_EQ(r.history().kind, b.history().kind);
+    EXPECT_EQ(r.resource_limits().max_instances, b.resource_limits().max_instances);
+  }
 }
 
 TEST_F(ProfileValues, StateIsTransientLocalKeepLastOnBothSides) {
