@@ -66,6 +66,14 @@ int main(int argc, char** argv) {
   cli.add_option("--participant-profile", dds.participant_profile, "participant profile")
       ->capture_default_str();
   cli.add_option("--partition", dds.partition, "DDS partition")->capture_default_str();
+  std::string environment, discovery;
+  cli.add_option("--environment,--environments", environment,
+                 "this robot's environment: its events go to <partition>/env/<id>/robot/<robot "
+                 "id> (the service instance owning that environment reads them); default: the "
+                 "unsharded <partition>/robot/<robot id>");
+  cli.add_option("--discovery", discovery,
+                 "Fast DDS discovery servers, comma-separated udp://IPv4:PORT; default: "
+                 "multicast discovery");
   cli.add_option("--wait-for-service", wait_s,
                  "seconds to wait for the service's readers before reading input")
       ->check(kSeconds)
@@ -84,6 +92,8 @@ int main(int argc, char** argv) {
   cli.add_option("--security-identity", security_identity,
                  "DDS Security: this agent's name in it (e.g. agent-1); required with --security-dir");
   CLI11_PARSE(cli, argc, argv);
+  dds.environments = punctual::split_list(environment);
+  dds.discovery = punctual::split_list(discovery);
   if (!security_dir.empty()) {
     if (security_identity.empty()) {
       std::fprintf(stderr, "punctual-agent: --security-identity: required with --security-dir\n");

@@ -51,6 +51,12 @@ int main(int argc, char** argv) {
   app.add_option("--domain", config.domain, "DDS domain id of the service (default: the service config's, 0)")
       ->check(CLI::Range(0, 232));
   app.add_option("--partition", config.partition, "DDS partition of the service");
+  app.add_option("--environment,--environments", config.environments,
+                 "sharded by environment: publish in <partition>/env/<the scenario's "
+                 "environment> (default: the service config's dds.environments, else unsharded)");
+  app.add_option("--discovery", config.discovery,
+                 "Fast DDS discovery servers, comma-separated udp://IPv4:PORT (default: the "
+                 "service config's dds.discovery, else multicast)");
   app.add_option("--qos-profiles", config.qos_profiles, "Fast DDS QoS profiles XML file");
   app.add_option("--participant-profile", config.participant_profile, "DDS participant profile");
   app.add_option("--security-dir", config.security_dir, "DDS Security: a deploy/security/make-pki.sh directory");

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# make-pki.sh OUTDIR [--agents N | --robots ID,ID,...] [--partition PATTERN] [--domains MIN-MAX]
-#                    [--days D] [--rtps-protection NONE|SIGN|ENCRYPT] [--force]
+# make-pki.sh OUTDIR [--agents N | --robots ID,ID,...] [--environments ID,...] [--partition PATTERN]
+#                    [--domains MIN-MAX] [--days D] [--rtps-protection NONE|SIGN|ENCRYPT] [--force]
 #
 # Creates a DDS Security PKI for the Punctual data space (README.md in this folder):
 # an identity CA and a permissions CA (ECDSA prime256v1), one identity certificate per
@@ -19,6 +19,12 @@
 #                       robot id robot-<n>: its grant allows publishing the agent topics only
 #                       in that robot's partition, <partition>/robot/robot-<n>
 #   --robots ID,...     the robot ids of agent-1, agent-2, ... instead (their number is N)
+#   --environments ID,... shards by environment (dds.environments): the environment of
+#                       agent-1, agent-2, ... (one id: every agent's). agent-<n> may then
+#                       publish only in <partition>/env/<env>/robot/<robot> and read only
+#                       <partition>/env/<env>; without it, the unsharded partitions as above.
+#                       The service, dashboard, fleet-manager and simulator grants always
+#                       cover every environment's partitions too (<partition>/env/*).
 #   --partition PATTERN DDS partitions the grants allow, fnmatch pattern (default '*'; the
 #                       default partition is the empty string, which '*' matches)
 #   --domains MIN-MAX   DDS domain ids the documents cover (default 0-232)
@@ -33,6 +39,7 @@ usage() { sed -n '2,3p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 outdir=""
 agents=3
 robots=""
+environments=""
 partition='*'
 domains="0-232"
 days=3650
@@ -42,6 +49,7 @@ while [ $# -gt 0 ]; do
   case "$1" in
     --agents) agents="${2:?--agents needs a value}"; shift 2 ;;
     --robots) robots="${2:?--robots needs a value}"; shift 2 ;;
+    --environments) environments="${2:?--environments needs a value}"; shift 2 ;;
     --partition) partition="${2?--partition needs a value}"; shift 2 ;;
     --domains) domains="${2:?--domains needs a value}"; shift 2 ;;
     --days) days="${2:?--days needs a value}"; shift 2 ;;
@@ -66,6 +74,22 @@ if [ -n "$robots" ]; then
   agents=${#robot_ids[@]}
 else
   for ((n = 1; n <= agents; n++)); do robot_ids+=("robot-$n"); done
+fi
+env_ids=()
+if [ -n "$environments" ]; then
+  IFS=',' read -r -a env_ids <<<"$environments"
+  for e in "${env_ids[@]}"; do
+    # An environment id becomes a DDS partition name (environment_partition()) and XML text.
+    case "$e" in ''|*[!A-Za-z0-9._-]*)
+      echo "make-pki: --environments: want ids of letters, digits, '.', '_' and '-', got '$e'" >&2; exit 2 ;;
+    esac
+  done
+  if [ "${#env_ids[@]}" -eq 1 ]; then
+    for ((n = 1; n < agents; n++)); do env_ids+=("${env_ids[0]}"); done
+  elif [ "${#env_ids[@]}" -ne "$agents" ]; then
+    echo "make-pki: --environments: want one id, or one per agent ($agents), got ${#env_ids[@]}" >&2
+    exit 2
+  fi
 fi
 case "$rtps_protection" in NONE|SIGN|ENCRYPT) ;; *)
   echo "make-pki: --rtps-protection: want NONE, SIGN or ENCRYPT, got $rtps_protection" >&2; exit 2 ;;
@@ -181,13 +205,24 @@ fleet_sub="punctual_prediction punctual_outcome punctual_environment_summary pun
 not_before="$(date -u -d '-1 day' +%Y-%m-%dT%H:%M:%S)"
 not_after="$(date -u -d "+$days days" +%Y-%m-%dT%H:%M:%S)"
 
-# The partitions of one robot's own events (service/dds: robot_partition()), and of all.
+# The partitions of one robot's own events (service/dds: robot_partition()), and of all:
+# robot_partitions <robot id> [environment].
 robot_partitions() {
-  echo "$partition/robot/$1"
+  local env="${2:-}"
+  local infix="${env:+env/$env/}"
+  echo "$partition/${infix}robot/$1"
   # '*' also stands for the default partition "", under which a robot's is robot/<id>.
-  if [ "$partition" = '*' ]; then echo "robot/$1"; fi
+  if [ "$partition" = '*' ]; then echo "${infix}robot/$1"; fi
+}
+# The partition an agent of environment <env> reads in (its service's outputs).
+environment_partitions() {
+  echo "$partition/env/$1"
+  if [ "$partition" = '*' ]; then echo "env/$1"; fi
 }
 all_robots="$partition/robot/*"
+# Every environment's partitions, robots' included (fnmatch's '*' also matches '/').
+all_environments="$partition/env/*"
+if [ "$partition" = '*' ]; then all_environments="$all_environments env/*"; fi
 
 # criteria <publish|subscribe> <partitions, space-separated> <topics...>
 criteria() {
@@ -248,16 +283,29 @@ EOF
   <permissions>
 EOF
   # The service and dashboards read the agents' topics in every robot's partition too.
-  grant service "$service_pub" "$service_sub" "$partition" "$partition $all_robots"
-  grant dashboard "" "$dashboard_sub" "$partition" "$partition $all_robots"
-  grant fleet-manager "$fleet_pub" "$fleet_sub"
+  # Each also in every environment's partitions (shards: dds.environments).
+  grant service "$service_pub" "$service_sub" "$partition $all_environments" \
+    "$partition $all_robots $all_environments"
+  grant dashboard "" "$dashboard_sub" "$partition $all_environments" \
+    "$partition $all_robots $all_environments"
+  grant fleet-manager "$fleet_pub" "$fleet_sub" "$partition $all_environments" \
+    "$partition $all_environments"
   # punctual-sim over the full stack: its robots' agents and its fleet manager on one
   # participant; it speaks for every simulated robot.
-  grant simulator "$agent_pub $fleet_pub" "$fleet_sub"
-  # An agent publishes only in its own robot's partition: the service then refuses, from
-  # it, events of any other robot.
+  grant simulator "$agent_pub $fleet_pub" "$fleet_sub" "$partition $all_environments" \
+    "$partition $all_environments"
+  # An agent publishes only in its own robot's partition (in its environment's, with
+  # --environments): the service then refuses, from it, events of any other robot, and
+  # its access control refuses it a writer in another environment.
   for ((n = 1; n <= agents; n++)); do
-    grant "agent-$n" "$agent_pub" "$agent_sub" "$(robot_partitions "${robot_ids[$((n - 1))]}" | tr '\n' ' ')"
+    env="${env_ids[$((n - 1))]:-}"
+    if [ -n "$env" ]; then
+      grant "agent-$n" "$agent_pub" "$agent_sub" \
+        "$(robot_partitions "${robot_ids[$((n - 1))]}" "$env" | tr '\n' ' ')" \
+        "$(environment_partitions "$env" | tr '\n' ' ')"
+    else
+      grant "agent-$n" "$agent_pub" "$agent_sub" "$(robot_partitions "${robot_ids[$((n - 1))]}" | tr '\n' ' ')"
+    fi
   done
   cat <<'EOF'
   </permissions>

@@ -26,6 +26,13 @@ int main(int argc, char** argv) {
                  "folder of map_server maps, DIR/<environment>.yaml + its PGM (punctual-sim --export-map writes them)");
   app.add_option("--domain", config.dds.domain_id, "DDS domain id")->capture_default_str();
   app.add_option("--partition", config.dds.partition, "DDS partition")->capture_default_str();
+  std::string environments, discovery;
+  app.add_option("--environments", environments,
+                 "environments to show, comma-separated, each in <partition>/env/<id>; '*': every "
+                 "environment and the unsharded traffic; default: the unsharded traffic only");
+  app.add_option("--discovery", discovery,
+                 "Fast DDS discovery servers, comma-separated udp://IPv4:PORT; default: "
+                 "multicast discovery");
   app.add_option("--qos-profiles", config.dds.profiles_file,
                  "Fast DDS QoS profiles XML file (default: the installed punctual_profiles.xml)");
   app.add_option("--participant-profile", config.dds.participant_profile, "participant profile")->capture_default_str();
@@ -48,6 +55,8 @@ int main(int argc, char** argv) {
   app.add_option("--write-timeout", config.write_timeout_s,
                  "a browser that takes no data for this long is disconnected, s")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  config.dds.environments = punctual::split_list(environments);
+  config.dds.discovery = punctual::split_list(discovery);
 
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);

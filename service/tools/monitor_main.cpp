@@ -58,6 +58,13 @@ int main(int argc, char** argv) {
   app.add_option("--participant-profile", dds.participant_profile, "participant profile")
       ->capture_default_str();
   app.add_option("--partition", dds.partition, "DDS partition")->capture_default_str();
+  std::string environments, discovery;
+  app.add_option("--environments", environments,
+                 "environments to show, comma-separated, each in <partition>/env/<id>; '*': every "
+                 "environment and the unsharded traffic; default: the unsharded traffic only");
+  app.add_option("--discovery", discovery,
+                 "Fast DDS discovery servers, comma-separated udp://IPv4:PORT; default: "
+                 "multicast discovery");
   app.add_option("--duration", duration_s, "stop after this many seconds (0: until SIGINT)")
       ->check(kSeconds)
       ->capture_default_str();
@@ -83,6 +90,8 @@ int main(int argc, char** argv) {
   app.add_option("--security-identity", security_identity, "DDS Security: this participant's name in it")
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  dds.environments = punctual::split_list(environments);
+  dds.discovery = punctual::split_list(discovery);
   if (!security_dir.empty()) dds.security = punctual::security_from_directory(security_dir, security_identity);
 
   std::signal(SIGINT, on_signal);

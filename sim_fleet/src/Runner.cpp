@@ -176,6 +176,20 @@ FleetRun::FleetRun(const RunConfig& config, Scenario scenario) {
       dc.dds = sc.dds;
       dc.dds.name = "punctual-sim";
       dc.dds.security.reset();  // the service's identity is not ours
+      // Sharded: the simulation's robots are in the scenario's environment only, and their
+      // events go to that environment's partition (the instance owning it reads them).
+      if (config.environments) dc.dds.environments = split_list(*config.environments);
+      if (config.discovery) dc.dds.discovery = split_list(*config.discovery);
+      if (!dc.dds.environments.empty()) {
+        const auto& owned = dc.dds.environments;
+        if (std::find(owned.begin(), owned.end(), scenario.environment) == owned.end()) {
+          std::string list;
+          for (const std::string& e : owned) list += (list.empty() ? "" : ",") + e;
+          throw std::invalid_argument("dds.environments: the scenario's environment '" +
+                                      scenario.environment + "' is not among '" + list + "'");
+        }
+        dc.dds.environments = {scenario.environment};
+      }
       if (!config.security_dir.empty()) {
         dc.dds.security = security_from_directory(config.security_dir, config.security_identity);
       }

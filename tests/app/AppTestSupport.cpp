@@ -215,6 +215,49 @@ std::string environments_config(const std::vector<std::string>& environments) {
   return path;
 }
 
+std::string write_task_file(const std::string& robot, const std::string& environment,
+                            int tasks) {
+  const std::string path = ::testing::TempDir() + "punctual-tasks-" + robot + "-" +
+                           unique_partition() + ".jsonl";
+  std::ofstream out(path);
+  out.precision(12);
+  double t = 1750000000.0;
+  const auto pose = [&](double at, double x) {
+    out << R"({"type":"pose","time":)" << at << R"(,"x":)" << x << R"(,"y":0,"velocity":1})"
+        << "\n";
+  };
+  const auto status = [&](double at, const char* s) {
+    out << R"({"type":"status","time":)" << at << R"(,"status":")" << s << "\"}\n";
+  };
+  for (int i = 0; i < tasks; ++i) {
+    out << R"({"type":"task","time":)" << t << R"(,"task_id":")" << robot << "-" << i
+        << R"(","environment":")" << environment
+        << R"(","home":{"name":"dock-1","x":0,"y":0},)"
+        << R"("goal":{"name":"shelf-4","x":20,"y":0},"deadline_s":100})" << "\n";
+    pose(t + 5, 5);
+    pose(t + 10, 10);
+    status(t + 20, "goal_reached");
+    status(t + 21, "leaving_goal");
+    pose(t + 30, 10);
+    pose(t + 40, 0);
+    status(t + 41, "home_reached");
+    t += 100.0;
+  }
+  return path;
+}
+
+long long logged_value(const std::vector<std::string>& lines, const std::string& marker,
+                       const std::string& key) {
+  long long value = -1;
+  for (const std::string& l : lines) {
+    if (l.find(marker) == std::string::npos) continue;
+    const auto at = l.find(" " + key + "=");
+    if (at == std::string::npos) continue;
+    value = std::atoll(l.c_str() + at + key.size() + 2);
+  }
+  return value;
+}
+
 DdsConfig local_dds(const std::string& partition, const std::string& name, int domain) {
   DdsConfig c;
   c.domain_id = domain;

@@ -98,6 +98,14 @@ std::string profiles_file();
 /// A service configuration file (in the test's temporary folder) that lists these
 /// environments, for a punctual-service child (events of other environments are refused).
 std::string environments_config(const std::vector<std::string>& environments);
+/// A file (in the test's temporary folder) of `tasks` complete tasks of `robot` in
+/// `environment` as a robot stack logs them (JSON Lines for punctual-agent), 9 lines each.
+std::string write_task_file(const std::string& robot, const std::string& environment,
+                            int tasks);
+/// The value of `key=` in the last line of `lines` holding `marker` (e.g. the service's
+/// "event=stopped" line); -1 when absent.
+long long logged_value(const std::vector<std::string>& lines, const std::string& marker,
+                       const std::string& key);
 /// A loopback participant on `domain` in `partition`.
 DdsConfig local_dds(const std::string& partition, const std::string& name,
                     int domain = test_domain());

@@ -31,7 +31,7 @@ punctual_app_add_test(punctual_app_unit_tests "app."
 
 punctual_app_add_test(punctual_app_integration_tests "app."
   SOURCES AppTest.cpp AgentAcceptanceTest.cpp AgentDeliveryTest.cpp CommandLineTest.cpp
-    LossyNetworkTest.cpp
+    LossyNetworkTest.cpp ShardedServiceTest.cpp DiscoveryServerTest.cpp
     SecureServiceTest.cpp AppTestSupport.cpp
   LIBS punctual::service_app punctual::agent punctual::dds PostgreSQL::PostgreSQL spdlog::spdlog
   LABELS integration

@@ -328,6 +328,38 @@ TEST(ServiceConfigTest, TheShippedFilePassesCheckConfig) {
   EXPECT_TRUE(cl.check_only);
 }
 
+TEST(ServiceConfigTest, EnvironmentsAndDiscoveryServersAreReadAndChecked) {
+  ServiceConfig c = parse_service_config(
+      "dds:\n  environments: [wh-a, wh-b]\n"
+      "  discovery: [udp://10.0.0.1:11811, udp://10.0.0.2:11811]\n");
+  EXPECT_EQ(c.dds.environments, (std::vector<std::string>{"wh-a", "wh-b"}));
+  EXPECT_EQ(c.dds.discovery,
+            (std::vector<std::string>{"udp://10.0.0.1:11811", "udp://10.0.0.2:11811"}));
+  EXPECT_NO_THROW(validate_config(c));
+  // One string, comma-separated, as on the command line.
+  c = parse_service_config("dds: {environments: 'wh-a, wh-b'}\n");
+  EXPECT_EQ(c.dds.environments, (std::vector<std::string>{"wh-a", "wh-b"}));
+  EXPECT_TRUE(parse_service_config("").dds.environments.empty());
+  EXPECT_NE(error_of("dds: {environments: ['*']}").find("dds.environments: a service owns"),
+            std::string::npos);
+  EXPECT_NE(error_of("dds: {environments: [a/b]}").find("dds.environments: 'a/b'"),
+            std::string::npos);
+  EXPECT_NE(error_of("dds: {environments: {a: 1}}").find("dds.environments"), std::string::npos);
+  EXPECT_NE(error_of("dds: {discovery: [10.0.0.1]}").find("dds.discovery: '10.0.0.1'"),
+            std::string::npos);
+
+  std::vector<const char*> argv = {"punctual-service", "--environments", "wh-c,wh-d",
+                                   "--discovery", "udp://10.1.0.1:11811"};
+  CommandLine cl = parse_command_line(static_cast<int>(argv.size()), argv.data());
+  ASSERT_TRUE(cl.config);
+  EXPECT_EQ(cl.config->dds.environments, (std::vector<std::string>{"wh-c", "wh-d"}));
+  EXPECT_EQ(cl.config->dds.discovery, std::vector<std::string>{"udp://10.1.0.1:11811"});
+  std::vector<const char*> bad = {"punctual-service", "--discovery", "udp://nowhere"};
+  cl = parse_command_line(static_cast<int>(bad.size()), bad.data());
+  EXPECT_FALSE(cl.config);
+  EXPECT_EQ(cl.exit_code, 2);
+}
+
 TEST(ServiceConfigTest, OverridesReplaceTheFile) {
   ServiceConfig c = parse_service_config(
       "prediction: {min_history: 7, tmo_policy: fixed}\nmatching: {tolerance_m: 0.5}\n"

@@ -122,6 +122,12 @@ class SenderLogLimit {
 class ServiceApp::Impl {
  public:
   Impl(const ServiceConfig& config, std::shared_ptr<spdlog::logger> logger) : log(std::move(logger)) {
+    std::string shards;
+    for (const std::string& e : config.dds.environments) shards += (shards.empty() ? "" : ",") + e;
+    std::string servers;
+    for (const std::string& d : config.dds.discovery) servers += (servers.empty() ? "" : ",") + d;
+    log->info("event=partitions environments=\"{}\" discovery=\"{}\"", printable(shards),
+              printable(servers.empty() ? std::string("multicast") : servers));
     log->info("event=starting domain={} partition=\"{}\" min_history={} tolerance_m={} "
               "tmo_policy={} predictor={} risk_threshold={} early_warning={} commands={} "
               "accept_unknown_environments={}",

@@ -107,6 +107,24 @@ Mask parse_names(const YAML::Node& node, const std::string& field,
   return mask;
 }
 
+// A list of strings at `key`: a YAML sequence, or one string of comma-separated items.
+bool read_list(const YAML::Node& node, const char* key, const std::string& path,
+               std::vector<std::string>& out) {
+  const YAML::Node v = node[key];
+  if (!v || v.IsNull()) return false;
+  if (v.IsScalar()) {
+    out = split_list(v.Scalar());
+    return true;
+  }
+  if (!v.IsSequence()) fail(join(path, key), "must be a list of strings");
+  out.clear();
+  for (const auto& item : v) {
+    if (!item.IsScalar()) fail(join(path, key), "must be a list of strings, not of lists or mappings");
+    out.push_back(item.Scalar());
+  }
+  return true;
+}
+
 std::size_t read_count(const YAML::Node& node, const char* key, const std::string& path,
                        std::size_t fallback, long long minimum) {
   long long v = static_cast<long long>(fallback);
@@ -271,7 +289,7 @@ ServiceConfig parse_checked(const std::string& yaml_text, const std::string& bas
   if (const YAML::Node d = root["dds"]) {
     check_keys(d, "dds",
                {"domain_id", "profiles_file", "participant_profile", "partition", "name",
-                "delivery", "security"});
+                "delivery", "security", "environments", "discovery"});
     read(d, "domain_id", "dds", c.dds.domain_id, "an integer");
     if (read(d, "profiles_file", "dds", c.dds.profiles_file, "a path")) {
       c.dds.profiles_file = resolve(c.dds.profiles_file, base_dir);
@@ -279,6 +297,8 @@ ServiceConfig parse_checked(const std::string& yaml_text, const std::string& bas
     read(d, "participant_profile", "dds", c.dds.participant_profile, "a profile name");
     read(d, "partition", "dds", c.dds.partition, "a string");
     read(d, "name", "dds", c.dds.name, "a string");
+    read_list(d, "environments", "dds", c.dds.environments);
+    read_list(d, "discovery", "dds", c.dds.discovery);
     if (const YAML::Node sec = d["security"]) {
       // A make-pki.sh directory and this participant's identity in it, or each path.
       check_keys(sec, "dds.security",
@@ -456,6 +476,14 @@ void apply_overrides(ServiceConfig& c, const ConfigOverrides& o) {
   if (o.qos_profiles) c.dds.profiles_file = *o.qos_profiles;
   if (o.participant_profile) c.dds.participant_profile = *o.participant_profile;
   if (o.partition) c.dds.partition = *o.partition;
+  if (o.environments) {
+    c.dds.environments = split_list(*o.environments);
+    if (c.dds.environments.empty()) fail("--environments", "needs at least one environment id");
+  }
+  if (o.discovery) {
+    c.dds.discovery = split_list(*o.discovery);
+    if (c.dds.discovery.empty()) fail("--discovery", "needs at least one server locator");
+  }
   if (o.security_dir) {
     const std::string identity = o.security_identity ? *o.security_identity
                                  : c.dds.security    ? c.dds.security->identity
@@ -526,6 +554,12 @@ void validate_config(const ServiceConfig& c) {
   }
   validate_config(c.database);
   validate_config(c.dds);
+  for (const std::string& e : c.dds.environments) {
+    if (e == kAllEnvironments) {
+      fail("dds.environments", "a service owns named environments; '*' (every environment) "
+                               "is for readers such as the dashboard and the monitor");
+    }
+  }
   if (!c.dds.profiles_file.empty() && !std::ifstream(c.dds.profiles_file)) {
     fail("dds.profiles_file", "cannot read '" + c.dds.profiles_file + "'");
   }
@@ -631,6 +665,15 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
   auto* o_profile = app.add_option("--participant-profile", profile,
                                    "participant profile in that file");
   auto* o_partition = app.add_option("--partition", partition, "DDS partition of all topics");
+  std::string environments, discovery;
+  auto* o_environments = app.add_option(
+      "--environments", environments,
+      "environments this instance owns, comma-separated (dds.environments): it reads and "
+      "publishes only in their partitions <partition>/env/<id>");
+  auto* o_discovery = app.add_option(
+      "--discovery", discovery,
+      "Fast DDS discovery servers, comma-separated udp://IPv4:PORT (dds.discovery); server i "
+      "is `fastdds discovery -i i`");
   std::string security_dir, security_identity;
   auto* o_sec_dir = app.add_option("--security-dir", security_dir,
                                    "DDS Security: a deploy/security/make-pki.sh directory");
@@ -684,6 +727,8 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
     if (o_qos->count() > 0) o.qos_profiles = qos;
     if (o_profile->count() > 0) o.participant_profile = profile;
     if (o_partition->count() > 0) o.partition = partition;
+    if (o_environments->count() > 0) o.environments = environments;
+    if (o_discovery->count() > 0) o.discovery = discovery;
     if (o_sec_dir->count() > 0) o.security_dir = security_dir;
     if (o_sec_id->count() > 0) o.security_identity = security_identity;
     if (o_min->count() > 0) o.min_history = min_history;

@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -34,7 +35,8 @@ class DdsAgentEventWriter::Impl {
  public:
   Impl(DdsParticipant::Impl& p, AgentWriterOptions o)
       : options(std::move(o)),
-        publisher(options.robot_id.empty() ? nullptr : p.robot_publisher(options.robot_id)),
+        publisher(options.robot_id.empty() ? own_environment_publisher(p)
+                                           : p.robot_publisher(options.robot_id)),
         started(p, dds::kTopicTaskStarted, dds::kProfileLifecycleWriter, publisher),
         progress(p, dds::kTopicTaskProgress, dds::kProfileProgressWriter, publisher),
         goal(p, dds::kTopicGoalReached, dds::kProfileLifecycleWriter, publisher),
@@ -42,6 +44,13 @@ class DdsAgentEventWriter::Impl {
     if (options.back_pressure_limit.count() <= 0) {
       throw std::invalid_argument("back_pressure_limit: must be > 0 ms");
     }
+  }
+
+  // A writer for any robot on a sharded participant writes in its one environment's
+  // partition (the participant's publisher): several would send every event to each.
+  static fdds::Publisher* own_environment_publisher(DdsParticipant::Impl& p) {
+    (void)p.own_environment();  // throws unless unsharded or exactly one environment
+    return nullptr;
   }
 
   void check_robot(const std::string& robot_id) const {
@@ -333,6 +342,12 @@ class DdsAgentEventReader::Impl {
         reject(*problem);
         return;
       }
+      if constexpr (std::is_same_v<Plain, TaskStarted>) {
+        if (auto problem = foreign_environment(info.publication_handle, event.route.environment)) {
+          reject(*problem);
+          return;
+        }
+      }
       seen(info.publication_handle, event.robot_id);
       // Queued jobs hold no pointer to this reader, only to the sink (which outlives it).
       dispatcher_.post([sink = &sink_, method, ev = std::move(event)] { (sink->*method)(ev); });
@@ -353,10 +368,40 @@ class DdsAgentEventReader::Impl {
     if (!partitions) return std::nullopt;
     const auto bound = robot_of_partitions(participant_.config.partition, *partitions);
     if (!bound || *bound == robot_id) return std::nullopt;
+    const auto environment =
+        environment_of_partitions(participant_.config.partition, *partitions);
     return "robot_id: '" + printable(robot_id) + "' from the writer of robot '" +
            printable(*bound) + "' (partition '" +
-           printable(robot_partition(participant_.config.partition, *bound)) +
+           printable(robot_partition(participant_.config.partition,
+                                     environment.value_or(""), *bound)) +
            "'): a writer in a robot's partition speaks for that robot only";
+  }
+
+  // On a sharded participant (DdsConfig::environments), a task's environment must be the
+  // one of the partition its writer publishes in, or, for a writer whose partitions name
+  // no single environment (a wildcard), one of those this participant owns.
+  std::optional<std::string> foreign_environment(const fdds::InstanceHandle_t& writer,
+                                                 const std::string& environment) const {
+    const std::vector<std::string>& owned = participant_.config.environments;
+    if (owned.empty() || (owned.size() == 1 && owned.front() == kAllEnvironments)) {
+      return std::nullopt;
+    }
+    detail::WriterDirectory::WriterKey key{};
+    std::memcpy(key.data(), writer.value, key.size());
+    const auto partitions = participant_.directory.partitions_of(key);
+    const auto bound = partitions ? environment_of_partitions(participant_.config.partition,
+                                                              *partitions)
+                                  : std::nullopt;
+    if (bound) {
+      if (*bound == environment) return std::nullopt;
+      return "environment: '" + printable(environment) + "' from a writer in environment '" +
+             printable(*bound) + "' (partition '" +
+             printable(environment_partition(participant_.config.partition, *bound)) +
+             "'): a writer in an environment's partition speaks for that environment only";
+    }
+    if (std::find(owned.begin(), owned.end(), environment) != owned.end()) return std::nullopt;
+    return "environment: '" + printable(environment) +
+           "' is not one of this service's environments (dds.environments)";
   }
 
   void reject(const std::string& reason) {

@@ -13,7 +13,11 @@
 #include <utility>
 #include <vector>
 
+#include <arpa/inet.h>
+
 #include <tinyxml2.h>
+
+#include <fastdds/rtps/attributes/ServerAttributes.h>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
@@ -222,28 +226,165 @@ DdsSecurityConfig resolve_security(const DdsSecurityConfig& security) {
   return r;
 }
 
+namespace {
+
+constexpr const char* kWildcards = "*?[]\\";
+
+std::string prefix_of(const std::string& partition) {
+  return partition.empty() ? std::string() : partition + "/";
+}
+
+bool starts_with(const std::string& s, const std::string& prefix) {
+  return s.size() >= prefix.size() && s.compare(0, prefix.size(), prefix) == 0;
+}
+
+// A partition name of `partition`'s tree, split: the environment ("" when unsharded) and the
+// robot ("" when not a robot's partition); nullopt when the name is not in the tree.
+struct PartitionParts {
+  std::string environment;
+  std::string robot;
+};
+std::optional<PartitionParts> split_partition(const std::string& partition,
+                                              const std::string& name) {
+  const std::string base = prefix_of(partition);
+  if (!starts_with(name, base)) return std::nullopt;
+  std::string rest = name.substr(base.size());
+  PartitionParts parts;
+  const std::string env = dds::kEnvironmentPartitionInfix;
+  if (starts_with(rest, env)) {
+    rest = rest.substr(env.size());
+    const auto slash = rest.find('/');
+    parts.environment = rest.substr(0, slash);
+    if (parts.environment.empty()) return std::nullopt;
+    if (slash == std::string::npos) return parts;
+    rest = rest.substr(slash + 1);
+  }
+  const std::string robot = dds::kRobotPartitionInfix;
+  if (!starts_with(rest, robot) || rest.size() == robot.size()) return std::nullopt;
+  parts.robot = rest.substr(robot.size());
+  return parts;
+}
+
+// "udp://IPv4:PORT" or "IPv4:PORT" as "IPv4:PORT"; nullopt when malformed.
+std::optional<std::string> discovery_locator(const std::string& text) {
+  std::string s = text;
+  if (starts_with(s, "udp://")) s = s.substr(6);
+  const auto colon = s.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == s.size()) return std::nullopt;
+  const std::string ip = s.substr(0, colon);
+  const std::string port = s.substr(colon + 1);
+  in_addr addr{};
+  if (::inet_pton(AF_INET, ip.c_str(), &addr) != 1) return std::nullopt;
+  if (port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos) {
+    return std::nullopt;
+  }
+  const int p = std::stoi(port);
+  if (p < 1 || p > 65535) return std::nullopt;
+  return ip + ":" + port;
+}
+
+}  // namespace
+
 std::string robot_partition(const std::string& partition, const std::string& robot_id) {
-  if (robot_id.empty() || robot_id.find_first_of("*?[]\\") != std::string::npos) {
+  if (robot_id.empty() || robot_id.find_first_of(kWildcards) != std::string::npos) {
     throw std::invalid_argument("robot id '" + robot_id +
                                 "': not a DDS partition name (empty, or one of * ? [ ] \\)");
   }
-  return (partition.empty() ? std::string() : partition + "/") + dds::kRobotPartitionInfix +
-         robot_id;
+  return prefix_of(partition) + dds::kRobotPartitionInfix + robot_id;
+}
+
+std::string environment_partition(const std::string& partition, const std::string& environment) {
+  if (environment.empty() || environment.find_first_of("/*?[]\\") != std::string::npos) {
+    throw std::invalid_argument("environment '" + environment +
+                                "': not a DDS partition name (empty, or one of / * ? [ ] \\)");
+  }
+  return prefix_of(partition) + dds::kEnvironmentPartitionInfix + environment;
+}
+
+std::string robot_partition(const std::string& partition, const std::string& environment,
+                            const std::string& robot_id) {
+  if (environment.empty()) return robot_partition(partition, robot_id);
+  return robot_partition(environment_partition(partition, environment), robot_id);
 }
 
 std::optional<std::string> robot_of_partitions(const std::string& partition,
                                                const std::vector<std::string>& partitions) {
-  const std::string prefix =
-      (partition.empty() ? std::string() : partition + "/") + dds::kRobotPartitionInfix;
   std::optional<std::string> robot;
   for (const std::string& p : partitions) {
-    if (p.size() <= prefix.size() || p.compare(0, prefix.size(), prefix) != 0) continue;
-    const std::string id = p.substr(prefix.size());
-    if (id.find_first_of("*?[]\\") != std::string::npos) return std::nullopt;
-    if (robot && *robot != id) return std::nullopt;
-    robot = id;
+    const auto parts = split_partition(partition, p);
+    if (!parts || parts->robot.empty()) continue;
+    if (parts->robot.find_first_of(kWildcards) != std::string::npos) return std::nullopt;
+    if (robot && *robot != parts->robot) return std::nullopt;
+    robot = parts->robot;
   }
   return robot;
+}
+
+std::optional<std::string> environment_of_partitions(const std::string& partition,
+                                                     const std::vector<std::string>& partitions) {
+  std::optional<std::string> environment;
+  for (const std::string& p : partitions) {
+    const auto parts = split_partition(partition, p);
+    if (!parts || parts->environment.empty()) continue;
+    if (parts->environment.find_first_of(kWildcards) != std::string::npos) return std::nullopt;
+    if (environment && *environment != parts->environment) return std::nullopt;
+    environment = parts->environment;
+  }
+  return environment;
+}
+
+std::vector<std::string> participant_partitions(const DdsConfig& config) {
+  if (config.environments.empty()) return {config.partition};
+  if (config.environments.size() == 1 && config.environments.front() == kAllEnvironments) {
+    return {config.partition,
+            prefix_of(config.partition) + dds::kEnvironmentPartitionInfix + "*"};
+  }
+  std::vector<std::string> out;
+  for (const std::string& e : config.environments) {
+    out.push_back(environment_partition(config.partition, e));
+  }
+  return out;
+}
+
+std::vector<std::string> robots_partitions(const DdsConfig& config) {
+  const std::string robots = std::string(dds::kRobotPartitionInfix) + "*";
+  if (config.environments.empty()) {
+    return {config.partition, prefix_of(config.partition) + robots};
+  }
+  if (config.environments.size() == 1 && config.environments.front() == kAllEnvironments) {
+    // fnmatch without FNM_PATHNAME: env/* covers env/<id>/robot/<robot> too.
+    return {config.partition, prefix_of(config.partition) + robots,
+            prefix_of(config.partition) + dds::kEnvironmentPartitionInfix + "*"};
+  }
+  std::vector<std::string> out;
+  for (const std::string& e : config.environments) {
+    const std::string env = environment_partition(config.partition, e);
+    out.push_back(env);
+    out.push_back(env + "/" + robots);
+  }
+  return out;
+}
+
+std::vector<std::string> split_list(const std::string& comma_separated) {
+  std::vector<std::string> out;
+  std::string item;
+  auto flush = [&] {
+    const auto first = item.find_first_not_of(" \t");
+    const auto last = item.find_last_not_of(" \t");
+    out.push_back(first == std::string::npos ? std::string()
+                                             : item.substr(first, last - first + 1));
+    item.clear();
+  };
+  if (comma_separated.find_first_not_of(" \t") == std::string::npos) return out;
+  for (char c : comma_separated) {
+    if (c == ',') {
+      flush();
+    } else {
+      item += c;
+    }
+  }
+  flush();
+  return out;
 }
 
 namespace detail {
@@ -307,6 +448,34 @@ void validate_config(const DdsConfig& config) {
   if (config.name.empty()) {
     throw std::invalid_argument("dds.name: must not be empty");
   }
+  std::set<std::string> environments;
+  for (const std::string& e : config.environments) {
+    if (e == kAllEnvironments) {
+      if (config.environments.size() != 1) {
+        throw std::invalid_argument(
+            "dds.environments: '*' (every environment) stands alone, got it among others");
+      }
+      continue;
+    }
+    if (e.empty() || e.find_first_of("/*?[]\\") != std::string::npos) {
+      throw std::invalid_argument("dds.environments: '" + e +
+                                  "' is not an environment id (empty, or one of / * ? [ ] \\)");
+    }
+    if (e.size() > dds::kMaxNameLength) {
+      throw std::invalid_argument("dds.environments: '" + e + "' is longer than " +
+                                  std::to_string(dds::kMaxNameLength) + " characters");
+    }
+    if (!environments.insert(e).second) {
+      throw std::invalid_argument("dds.environments: '" + e + "' is given twice");
+    }
+  }
+  for (const std::string& d : config.discovery) {
+    if (!discovery_locator(d)) {
+      throw std::invalid_argument("dds.discovery: '" + d +
+                                  "' is not a discovery server locator udp://IPv4:PORT "
+                                  "(e.g. udp://10.0.0.1:11811)");
+    }
+  }
   if (config.security) resolve_security(*config.security);
 }
 
@@ -357,6 +526,22 @@ DdsParticipant::Impl::Impl(const DdsConfig& cfg) : config(cfg) {
                              config.participant_profile + "' in '" + config.profiles_file + "'");
   }
   pqos.name(config.name);
+  if (!config.discovery.empty()) {
+    // Server i has the GUID prefix `fastdds discovery -i i` gives it (ROS_DISCOVERY_SERVER's
+    // convention: the position in the list is the server id).
+    std::string list;
+    for (const std::string& d : config.discovery) {
+      list += (list.empty() ? "" : ";") + *discovery_locator(d);
+    }
+    auto& discovery = pqos.wire_protocol().builtin.discovery_config;
+    discovery.m_DiscoveryServers.clear();
+    if (!eprosima::fastdds::rtps::load_environment_server_info(list,
+                                                               discovery.m_DiscoveryServers)) {
+      throw std::invalid_argument("dds.discovery: Fast DDS could not read the servers '" + list +
+                                  "'");
+    }
+    discovery.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT;
+  }
   if (config.adjust_participant_qos) config.adjust_participant_qos(pqos);
   if (config.security) {
     const DdsSecurityConfig& sec = *config.security;
@@ -392,9 +577,10 @@ DdsParticipant::Impl::Impl(const DdsConfig& cfg) : config(cfg) {
   try {
     fdds::PublisherQos pub_qos = fdds::PUBLISHER_QOS_DEFAULT;
     fdds::SubscriberQos sub_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
-    if (!config.partition.empty()) {
-      pub_qos.partition().push_back(config.partition.c_str());
-      sub_qos.partition().push_back(config.partition.c_str());
+    for (const std::string& name : participant_partitions(config)) {
+      if (name.empty() && config.environments.empty()) continue;  // the default partition
+      pub_qos.partition().push_back(name.c_str());
+      sub_qos.partition().push_back(name.c_str());
     }
     publisher = participant->create_publisher(pub_qos);
     subscriber = participant->create_subscriber(sub_qos);
@@ -437,7 +623,7 @@ void DdsParticipant::Impl::destroy() {
 }
 
 fdds::Publisher* DdsParticipant::Impl::robot_publisher(const std::string& robot_id) {
-  const std::string name = robot_partition(config.partition, robot_id);
+  const std::string name = robot_partition(config.partition, own_environment(), robot_id);
   std::lock_guard<std::mutex> lock(mutex_);
   auto it = robot_publishers_.find(name);
   if (it != robot_publishers_.end()) return it->second;
@@ -454,21 +640,34 @@ fdds::Publisher* DdsParticipant::Impl::robot_publisher(const std::string& robot_
   return p;
 }
 
+std::string DdsParticipant::Impl::own_environment() const {
+  if (config.environments.empty()) return "";
+  if (config.environments.size() != 1 || config.environments.front() == kAllEnvironments) {
+    throw std::invalid_argument(
+        "dds.environments: an agent's events go to one environment's partition; give exactly "
+        "one environment, not '" + [this] {
+          std::string all;
+          for (const std::string& e : config.environments) all += (all.empty() ? "" : ",") + e;
+          return all;
+        }() + "'");
+  }
+  return config.environments.front();
+}
+
 fdds::Subscriber* DdsParticipant::Impl::robots_subscriber() {
   std::lock_guard<std::mutex> lock(mutex_);
   if (robots_subscriber_ != nullptr) return robots_subscriber_;
   fdds::SubscriberQos qos = fdds::SUBSCRIBER_QOS_DEFAULT;
-  qos.partition().push_back(config.partition.c_str());
-  const std::string robots =
-      (config.partition.empty() ? std::string() : config.partition + "/") +
-      dds::kRobotPartitionInfix + "*";
-  qos.partition().push_back(robots.c_str());
+  std::string names;
+  for (const std::string& name : robots_partitions(config)) {
+    qos.partition().push_back(name.c_str());
+    names += (names.empty() ? "'" : ", '") + name + "'";
+  }
   robots_subscriber_ = participant->create_subscriber(qos);
   if (robots_subscriber_ == nullptr) {
-    throw std::runtime_error("dds: could not create a subscriber in partitions '" +
-                             config.partition + "' and '" + robots + "'" +
+    throw std::runtime_error("dds: could not create a subscriber in partitions " + names +
                              (config.security ? " (DDS Security: the grant of this identity "
-                                                "must allow subscribing in both)"
+                                                "must allow subscribing in all)"
                                               : ""));
   }
   return robots_subscriber_;

@@ -65,7 +65,11 @@ class DdsParticipant::Impl {
   /// Deletes every contained entity, then the participant (idempotent).
   void destroy();
 
-  /// A publisher in robot_partition(config.partition, robot_id), created on first use.
+  /// The one environment an agent of this participant publishes in ("" when unsharded);
+  /// throws std::invalid_argument naming dds.environments when there are several or "*".
+  std::string own_environment() const;
+  /// A publisher in robot_partition(config.partition, own_environment(), robot_id), created
+  /// on first use.
   eprosima::fastdds::dds::Publisher* robot_publisher(const std::string& robot_id);
   /// A subscriber in config.partition and every robot partition under it, created on first
   /// use (the agent events' readers).

@@ -53,6 +53,10 @@ struct RunConfig {
   std::string service_config;
   std::optional<int> domain;                       ///< overrides dds.domain_id
   std::optional<std::string> partition;            ///< overrides dds.partition
+  /// Overrides dds.environments (comma-separated); over the full stack the simulation
+  /// publishes in the partition of the scenario's environment, which must be among them.
+  std::optional<std::string> environments;
+  std::optional<std::string> discovery;            ///< overrides dds.discovery (comma-separated)
   std::optional<std::string> qos_profiles;         ///< overrides dds.profiles_file
   std::optional<std::string> participant_profile;  ///< overrides dds.participant_profile
   /// DDS Security: a deploy/security/make-pki.sh directory; empty: security off. The service

@@ -54,6 +54,8 @@ struct ConfigOverrides {
   std::optional<std::string> qos_profiles;  ///< --qos-profiles: XML file
   std::optional<std::string> participant_profile;  ///< --participant-profile
   std::optional<std::string> partition;     ///< --partition
+  std::optional<std::string> environments;  ///< --environments: ids, comma-separated
+  std::optional<std::string> discovery;     ///< --discovery: server locators, comma-separated
   std::optional<std::string> security_dir;  ///< --security-dir: a make-pki.sh directory
   std::optional<std::string> security_identity;  ///< --security-identity: name in it
   std::optional<long long> min_history;     ///< --min-history: records

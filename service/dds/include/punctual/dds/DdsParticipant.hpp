@@ -59,6 +59,16 @@ struct DdsConfig {
   std::string participant_profile = dds::kProfileParticipant;  ///< profile in that file
   std::string partition = dds::kDefaultPartition;  ///< DDS partition of all endpoints; "": DDS's default partition
   std::string name = "punctual"; ///< participant name seen in discovery tools
+  /// The environments (shards) whose traffic this participant takes part in, each in its
+  /// own partition `<partition>/env/<id>` (environment_partition()); empty: the unsharded
+  /// partition `<partition>` as before. A service or an agent names its own; "*" alone
+  /// stands for every environment and the unsharded traffic (dashboards, monitors, fleet
+  /// managers).
+  std::vector<std::string> environments;
+  /// Fast DDS discovery servers, "udp://IPv4:PORT" (or "IPv4:PORT"): the participant is a
+  /// discovery-server CLIENT of each (server i is the one started with `-i i`, as in
+  /// ROS_DISCOVERY_SERVER); empty: multicast discovery (SIMPLE).
+  std::vector<std::string> discovery;
   /// DDS Security (authentication, access control, encryption); nullopt: security off.
   std::optional<DdsSecurityConfig> security;
   /// Called with the participant QoS read from `participant_profile`, before the
@@ -77,10 +87,38 @@ std::string default_profiles_file();
 /// `<partition>/robot/<robot_id>` ("robot/<robot_id>" under the default partition ""). A
 /// DDS Security grant for that partition binds the robot id to one identity.
 std::string robot_partition(const std::string& partition, const std::string& robot_id);
-/// The robot id of a writer's partitions: the one `<partition>/robot/<id>` among them
+/// The robot id of a writer's partitions: the one `<partition>/robot/<id>` or
+/// `<partition>/env/<environment>/robot/<id>` among them
 /// (`id` without fnmatch wildcards); nullopt when there is none, or more than one.
 std::optional<std::string> robot_of_partitions(const std::string& partition,
                                                const std::vector<std::string>& partitions);
+
+/// The environment id that stands for every environment in DdsConfig::environments.
+inline constexpr const char* kAllEnvironments = "*";
+
+/// The partition of environment `environment`'s traffic: `<partition>/env/<environment>`
+/// ("env/<environment>" under the default partition ""). Throws std::invalid_argument when
+/// `environment` is empty or holds '/' or one of the fnmatch wildcards * ? [ ] \.
+std::string environment_partition(const std::string& partition, const std::string& environment);
+/// The partition in which an agent of environment `environment` publishes the events of
+/// `robot_id`: `<environment_partition()>/robot/<robot_id>`; robot_partition() when
+/// `environment` is empty.
+std::string robot_partition(const std::string& partition, const std::string& environment,
+                            const std::string& robot_id);
+/// The environment of a writer's partitions: the one `<partition>/env/<id>` or
+/// `<partition>/env/<id>/robot/<robot>` among them; nullopt when there is none, a wildcard,
+/// or more than one.
+std::optional<std::string> environment_of_partitions(const std::string& partition,
+                                                     const std::vector<std::string>& partitions);
+/// The partitions of a participant's own publisher and subscriber for `config`:
+/// `<partition>` when unsharded; one environment_partition() per environment; for "*",
+/// `<partition>` and `<partition>/env/*`.
+std::vector<std::string> participant_partitions(const DdsConfig& config);
+/// The partitions in which a participant reads the agents' events: participant_partitions()
+/// and the robots' partitions under each.
+std::vector<std::string> robots_partitions(const DdsConfig& config);
+/// "a,b , c" as {"a", "b", "c"} (for --environments and --discovery); "" as {}.
+std::vector<std::string> split_list(const std::string& comma_separated);
 
 /// Throws std::invalid_argument naming the field ("dds.domain_id") when malformed, or
 /// naming the field and the file when a security file is missing (see resolve_security).

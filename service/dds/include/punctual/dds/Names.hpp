@@ -18,6 +18,10 @@ inline constexpr const char* kDefaultPartition = "punctual";
 /// `<partition>/robot/<robot id>` (robot_partition()), where DDS Security grants can bind a
 /// robot id to one identity; the service reads `<partition>` and `<partition>/robot/*`.
 inline constexpr const char* kRobotPartitionInfix = "robot/";
+/// Infix of an environment's (shard's) partition: with DdsConfig::environments set, the
+/// traffic of environment E is in `<partition>/env/E` (environment_partition()) and its
+/// robots' events in `<partition>/env/E/robot/<robot id>`.
+inline constexpr const char* kEnvironmentPartitionInfix = "env/";
 inline constexpr const char* kTopicTaskStarted = "punctual_task_started";
 /// Robot agent -> service: periodic progress (keyed by robot id, best effort).
 inline constexpr const char* kTopicTaskProgress = "punctual_task_progress";

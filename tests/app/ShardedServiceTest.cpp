@@ -1,0 +1,140 @@
+// Shards by environment with the real binaries: two punctual-service instances on one DDS
+// domain and one PostgreSQL database, each owning one environment (--environments), agents
+// of each environment (--environment), and a monitor reading every environment
+// (--environments '*'). Each instance must receive only its environment's samples (counted
+// by the service itself: its "event=stopped events=... rejected=..." line), refuse a task of
+// the other environment sent from its own environment's partition, and the monitor must see
+// both instances' outcomes.
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "AppTestSupport.hpp"
+
+namespace punctual {
+namespace {
+
+using namespace std::chrono_literals;
+using test::Child;
+using test::eventually;
+using test::FreshDatabase;
+
+std::vector<std::string> with(std::vector<std::string> argv, const std::vector<std::string>& more) {
+  argv.insert(argv.end(), more.begin(), more.end());
+  return argv;
+}
+
+std::size_t count_lines(const Child& c, const std::string& a, const std::string& b) {
+  std::size_t n = 0;
+  for (const std::string& l : c.lines()) {
+    if (l.find(a) != std::string::npos && l.find(b) != std::string::npos) ++n;
+  }
+  return n;
+}
+
+TEST(ShardedService, TwoInstancesOnOneDomainEachGetOnlyTheirEnvironmentsTasks) {
+  PUNCTUAL_NEED_PG();
+  constexpr int kTasks = 4;
+  FreshDatabase db;
+  const std::string partition = test::unique_partition();
+  const std::vector<std::string> dds = {"--domain", std::to_string(test::test_domain()),
+                                        "--partition", partition, "--qos-profiles",
+                                        test::profiles_file(), "--participant-profile",
+                                        "punctual_participant_local"};
+  // One database for both: each creates its own environment's row and writes its tasks.
+  auto service = [&](const std::string& environment) {
+    return std::make_unique<Child>(with(
+        {PUNCTUAL_SERVICE_BIN, "--config", test::environments_config({environment}),
+         "--database", db.conninfo(), "--environments", environment, "--journal-dir",
+         ::testing::TempDir() + "punctual-journal-" + partition + "-" + environment,
+         "--log-level", "info"},
+        dds));
+  };
+  auto service_a = service("wh-shard-a");
+  auto service_b = service("wh-shard-b");
+  ASSERT_TRUE(service_a->wait_for_line("event=ready", 30s));
+  ASSERT_TRUE(service_b->wait_for_line("event=ready", 30s));
+  Child monitor(with({"/bin/sh", "-c", "exec \"$0\" \"$@\" 1>&2", PUNCTUAL_MONITOR_BIN,
+                      "--log", "--environments", "*", "--duration", "60", "--until-outcomes",
+                      std::to_string(2 * kTasks)},
+                     dds));
+  // The monitor has both environments' summaries (published at each instance's start).
+  ASSERT_TRUE(eventually([&] {
+    return count_lines(monitor, "summary", "wh-shard-a") > 0 &&
+           count_lines(monitor, "summary", "wh-shard-b") > 0;
+  }, 20s));
+
+  struct Agent {
+    std::string robot, environment, tasks_environment;
+    std::string file;
+    std::unique_ptr<Child> child;
+  };
+  std::vector<Agent> agents(3);
+  agents[0] = {"robot-sa", "wh-shard-a", "wh-shard-a", "", nullptr};
+  agents[1] = {"robot-sb", "wh-shard-b", "wh-shard-b", "", nullptr};
+  // In wh-shard-a's partition, claiming wh-shard-b: refused.
+  agents[2] = {"robot-sx", "wh-shard-a", "wh-shard-b", "", nullptr};
+  for (Agent& a : agents) {
+    a.file = test::write_task_file(a.robot, a.tasks_environment, a.robot == "robot-sx" ? 1 : kTasks);
+    a.child = std::make_unique<Child>(
+        with({PUNCTUAL_AGENT_BIN, "--robot-id", a.robot, "--environment", a.environment,
+              "--wait-for-service", "20", "--ack-timeout", "20"},
+             dds),
+        a.file);
+  }
+  for (Agent& a : agents) {
+    SCOPED_TRACE(a.robot);
+    EXPECT_EQ(a.child->wait_exit(60s), 0);
+    std::remove(a.file.c_str());
+  }
+  auto finished = [&](const std::string& environment) {
+    return db.scalar("SELECT count(*) FROM tasks WHERE state = 'finished' AND environment_id = '" +
+                     environment + "'");
+  };
+  EXPECT_TRUE(eventually([&] {
+    return finished("wh-shard-a") == kTasks && finished("wh-shard-b") == kTasks;
+  }, 20s));
+  EXPECT_EQ(monitor.wait_exit(30s), 0);
+  EXPECT_EQ(service_a->terminate(15s), 0);
+  EXPECT_EQ(service_b->terminate(15s), 0);
+
+  const auto a_lines = service_a->lines();
+  const auto b_lines = service_b->lines();
+  const long long a_events = test::logged_value(a_lines, "event=stopped", "events");
+  const long long b_events = test::logged_value(b_lines, "event=stopped", "events");
+  const long long a_rejected = test::logged_value(a_lines, "event=stopped", "rejected");
+  const long long b_rejected = test::logged_value(b_lines, "event=stopped", "rejected");
+  std::printf("samples received: wh-shard-a instance %lld (rejected %lld, finished %lld), "
+              "wh-shard-b instance %lld (rejected %lld, finished %lld); monitor outcomes: %zu "
+              "of wh-shard-a's robot, %zu of wh-shard-b's\n",
+              a_events, a_rejected, test::logged_value(a_lines, "event=stopped", "finished"),
+              b_events, b_rejected, test::logged_value(b_lines, "event=stopped", "finished"),
+              count_lines(monitor, "outcome", "robot-sa"),
+              count_lines(monitor, "outcome", "robot-sb"));
+  // Each instance finished its own environment's tasks and nothing else.
+  EXPECT_EQ(test::logged_value(a_lines, "event=stopped", "finished"), kTasks);
+  EXPECT_EQ(test::logged_value(b_lines, "event=stopped", "finished"), kTasks);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM tasks"), 2 * kTasks);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM tasks WHERE robot_id = 'robot-sx'"), 0);
+  // wh-shard-b's instance never received a sample of wh-shard-a's partitions (none to refuse,
+  // and exactly as many events as its one robot sent); wh-shard-a's refused robot-sx's task.
+  EXPECT_EQ(b_rejected, 0);
+  // robot-sx's task refused at its start, then its goal and finish as of an unknown task.
+  EXPECT_EQ(a_rejected, 3);
+  bool refused = false;
+  for (const std::string& l : a_lines) {
+    refused = refused || l.find("from a writer in environment 'wh-shard-a'") != std::string::npos;
+  }
+  EXPECT_TRUE(refused) << "no refusal logged by wh-shard-a's instance";
+  EXPECT_GT(b_events, 0);
+  EXPECT_GT(a_events, b_events);  // robot-sa's as many as robot-sb's, plus robot-sx's
+  EXPECT_EQ(count_lines(monitor, "outcome", "robot-sa"), static_cast<std::size_t>(kTasks));
+  EXPECT_EQ(count_lines(monitor, "outcome", "robot-sb"), static_cast<std::size_t>(kTasks));
+}
+
+}  // namespace
+}  // namespace punctual
