@@ -183,6 +183,54 @@ TEST(Security, AnAgentIdentityPublishesOnlyInItsOwnRobotsPartition) {
   EXPECT_NO_THROW(DdsAgentEventWriter own(agent, options));
 }
 
+TEST(Security, AnAgentIdentityOfAnEnvironmentPublishesOnlyInThatEnvironment) {
+  TestPki sharded("--agents 2 --environments wh-a,wh-b");
+  const std::string partition = unique_partition();
+  auto in = [&](const std::string& identity, std::vector<std::string> environments) {
+    DdsConfig c = secure_config(partition, identity, sharded);
+    c.environments = std::move(environments);
+    return c;
+  };
+  AgentWriterOptions options;
+  options.robot_id = "robot-1";  // agent-1's robot, in wh-a
+  DdsParticipant elsewhere(in("agent-1", {"wh-b"}));
+  const std::string error = error_of([&] { DdsAgentEventWriter w(elsewhere, options); });
+  EXPECT_NE(error.find(robot_partition(partition, "wh-b", "robot-1")), std::string::npos)
+      << error;
+  DdsParticipant unsharded(in("agent-1", {}));
+  EXPECT_THROW(DdsAgentEventWriter w(unsharded, options), std::runtime_error);
+
+  // In its own environment, its events reach the instance owning wh-a, and the dashboard
+  // reading every environment.
+  DdsParticipant agent(in("agent-1", {"wh-a"}));
+  DdsParticipant service(in("service", {"wh-a"}));
+  DdsParticipant dashboard(in("dashboard", {"*"}));
+  class GoalSink : public AgentEventSink {
+   public:
+    void on_task_started(const TaskStarted&) override {}
+    void on_progress(const TaskProgress&) override {}
+    void on_goal_reached(const GoalReached& e) override { goals.add(e); }
+    void on_task_finished(const TaskFinished&) override {}
+    Collector<GoalReached> goals;
+  } sink;
+  Collector<TaskProgress> progress;
+  DdsDispatcher dispatcher;
+  DdsAgentEventReader reader(service, sink, dispatcher);
+  DdsProgressReader progress_reader(dashboard, progress.sink(), dispatcher);
+  DdsAgentEventWriter writer(agent, options);
+  ASSERT_TRUE(writer.wait_for_readers(1, kMatch));
+  ASSERT_TRUE(progress_reader.wait_for_writers(1, kMatch));
+  writer.on_goal_reached(sample_goal("robot-1"));
+  ASSERT_TRUE(sink.goals.wait_count(1, kDeliver));
+  const auto deadline = std::chrono::steady_clock::now() + kDeliver;
+  while (!progress.wait_count(1, milliseconds(50)) &&
+         std::chrono::steady_clock::now() < deadline) {
+    writer.on_progress(sample_progress("robot-1"));  // best effort: again until it arrives
+  }
+  EXPECT_FALSE(progress.values().empty());
+  dispatcher.stop();
+}
+
 TEST(Security, TheServiceRefusesAnotherRobotsEventsFromAnAgentIdentity) {
   // A hacked agent-1: in robot-1's partition (all its grant allows), claiming robot-2.
   const std::string partition = unique_partition();
