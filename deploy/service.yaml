@@ -47,6 +47,19 @@ dds:
   # Give each site or test bench its own partition (or domain) on a shared network.
   partition: punctual
   name: punctual-service
+  # Shards by environment (README "Sites and shards"): the environments this instance owns.
+  # Their traffic is in <partition>/env/<id> (robots' under it); the instance never receives
+  # another environment's samples and refuses a task whose environment is not its writer's
+  # partition's. Empty (the default): the unsharded <partition> and <partition>/robot/*.
+  # Agents then need --environment <id>; dashboards and monitors --environments '*'.
+  # Flag: --environments wh-north,wh-south.
+  environments: []
+  # Fast DDS discovery servers (fast-discovery-server / `fastdds discovery`, package
+  # fastdds-tools) where multicast does not cross subnets: the participant is their client.
+  # Server i of the list must be started with `-i i`; two for redundancy. Every piece needs
+  # the same list (--discovery on each). Empty (the default): multicast discovery.
+  # Flag: --discovery udp://10.0.0.1:11811,udp://10.0.0.2:11811.
+  discovery: []
   # dispatch_thread: events are handled on one service thread, in arrival order.
   # inline: on the DDS listener thread (lowest latency).
   delivery: dispatch_thread

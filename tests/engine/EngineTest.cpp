@@ -575,6 +575,19 @@ TEST_F(EngineTest, ASecondDifferentGoalIsRejectedAndNotPublished) {
   EXPECT_NE(last_log().find("field=cet_s"), std::string::npos) << last_log();
 }
 
+TEST_F(EngineTest, AShardResumesOnlyTheTasksOfItsOwnEnvironments) {
+  engine->on_task_started(started("a", "robot-a"));  // in wh-a
+  config.environments = {"wh-a", "wh-b"};
+  config.owned_environments = {"wh-b"};  // another instance's store holds wh-a's task
+  make_engine();
+  EXPECT_EQ(engine->tasks_in_flight(), 0u);
+  EXPECT_EQ(engine->stats().resumed, 0u);
+  config.owned_environments = {"wh-a"};
+  make_engine();
+  EXPECT_EQ(engine->tasks_in_flight(), 1u);
+  EXPECT_EQ(engine->stats().resumed, 1u);
+}
+
 TEST_F(EngineTest, ARestartedEngineResumesTasksInFlight) {
   run_task("h1", 40.0, 100.0);
   run_task("h2", 40.0, 100.0);

@@ -11,6 +11,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <memory>
+
 #include <gtest/gtest.h>
 
 #include <punctual/dds/Names.hpp>
@@ -132,6 +134,57 @@ TEST(FullStack, PredictionsAreTheSameAsInProcess) {
   // What the service stored is what was simulated.
   EXPECT_EQ(db.scalar("SELECT count(*) FROM tasks"), 30);
   EXPECT_EQ(service.terminate(10s), 0);
+}
+
+TEST(FullStack, ASimulationInAShardTalksToTheInstanceOwningItsEnvironmentOnly) {
+  PUNCTUAL_NEED_PG();
+  test::FreshDatabase db;
+  const std::string partition = test::unique_partition();
+  auto instance = [&](const std::string& environment) {
+    return std::make_unique<test::Child>(std::vector<std::string>{
+        PUNCTUAL_SERVICE_BIN, "--config", service_config_file(), "--database", db.conninfo(),
+        "--environments", environment, "--journal-dir",
+        ::testing::TempDir() + "punctual-journal-" + partition + "-" + environment, "--domain",
+        std::to_string(fleet_domain()), "--partition", partition, "--qos-profiles",
+        test::profiles_file(), "--participant-profile", dds::kProfileParticipantLocal,
+        "--log-level", "info"});
+  };
+  auto owner = instance("paper-room-c1");
+  auto other = instance("paper-room-c2");
+  ASSERT_TRUE(owner->wait_for_line("event=ready", 30s));
+  ASSERT_TRUE(other->wait_for_line("event=ready", 30s));
+
+  RunConfig c = paper_c1(ServiceMode::FullStack, partition);
+  c.tasks = 4;
+  c.environments = "paper-room-c1,paper-room-c2";  // the service's; the scenario's is used
+  FleetRun run(c);
+  run_to_end(run);
+  ASSERT_TRUE(run.simulation().done());
+  ASSERT_EQ(run.fleet()->tasks().size(), 4U);
+  for (const TaskFleetInfo& t : run.fleet()->tasks()) {
+    EXPECT_TRUE(t.prediction.has_value()) << t.task_id;
+    EXPECT_TRUE(t.outcome.has_value()) << t.task_id;
+  }
+  EXPECT_EQ(owner->terminate(10s), 0);
+  EXPECT_EQ(other->terminate(10s), 0);
+  const long long owner_events = test::logged_value(owner->lines(), "event=stopped", "events");
+  const long long other_events = test::logged_value(other->lines(), "event=stopped", "events");
+  std::printf("samples received: paper-room-c1's instance %lld, paper-room-c2's %lld\n",
+              owner_events, other_events);
+  EXPECT_GE(owner_events, 4 * 3);  // at least each task's start, goal and finish
+  EXPECT_EQ(other_events, 0);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM tasks WHERE environment_id = 'paper-room-c1'"), 4);
+
+  c.environments = "paper-room-c2";
+  try {
+    FleetRun outside(c);
+    FAIL() << "ran in an environment that is not the scenario's";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("dds.environments: the scenario's environment "
+                                         "'paper-room-c1' is not among 'paper-room-c2'"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(FullStack, ServiceNotFoundIsAClearError) {

@@ -1,5 +1,6 @@
 #include <punctual/app/ServiceApp.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -156,14 +157,35 @@ class ServiceApp::Impl {
       write_behind->set_write_observer(
           [m = metrics.get()](std::chrono::duration<double> took) { m->store_write(took); });
     }
-    for (const Environment& env : config.environments) store->put_environment(env);
+    // Sharded (dds.environments): of the configured environments, only those this instance
+    // owns are its own (rows, summaries, accepted tasks); another instance owns the rest.
+    const auto owned = [&config](const std::string& id) {
+      const auto& own = config.dds.environments;
+      return own.empty() || std::find(own.begin(), own.end(), id) != own.end();
+    };
+    for (const std::string& id : config.dds.environments) {
+      const bool listed = std::any_of(config.environments.begin(), config.environments.end(),
+                                      [&id](const Environment& e) { return e.id == id; });
+      if (!listed && !config.engine.accept_unknown_environments) {
+        log->warn("event=environment_not_configured environment={} (dds.environments names it, "
+                  "environments does not: its tasks are refused unless the store has it)",
+                  printable(id));
+      }
+    }
+    for (const Environment& env : config.environments) {
+      if (owned(env.id)) store->put_environment(env);
+    }
     set_phase("creating the DDS participant");
     participant = std::make_unique<DdsParticipant>(config.dds);
     DdsServiceOutputOptions topics;
     topics.early_warning = config.engine.early_warning.enabled;
     output = std::make_unique<DdsServiceOutputWriter>(*participant, topics);
     EngineConfig engine_config = config.engine;
-    for (const Environment& env : config.environments) engine_config.environments.insert(env.id);
+    for (const Environment& env : config.environments) {
+      if (owned(env.id)) engine_config.environments.insert(env.id);
+    }
+    engine_config.owned_environments.insert(config.dds.environments.begin(),
+                                            config.dds.environments.end());
     set_phase("resuming the tasks in flight");
     engine = std::make_unique<PredictionEngine>(*store, *output, engine_config, log,
                                                 metrics.get());
@@ -196,7 +218,9 @@ class ServiceApp::Impl {
     };
     commands = std::make_unique<DdsCommandReader>(*participant, callbacks, *dispatcher, rejected);
     // Dashboards that join later get these from the TRANSIENT_LOCAL summary topic.
-    for (const Environment& env : config.environments) engine->add_environment(env.id);
+    for (const Environment& env : config.environments) {
+      if (owned(env.id)) engine->add_environment(env.id);
+    }
     engine->publish_summaries();
     // A replaced task of a robot that sends nothing more still ends after its grace.
     ticker = std::make_unique<Ticker>(std::chrono::seconds(1), [this] {

@@ -197,6 +197,10 @@ void PredictionEngine::resume() {
   // A store that cannot list its open tasks cannot be resumed from: let it throw.
   const std::vector<TaskRow> rows = store_.open_tasks();
   for (const TaskRow& row : rows) {
+    if (!config_.owned_environments.empty() &&
+        config_.owned_environments.count(row.started.route.environment) == 0) {
+      continue;  // another instance's (a shard sharing this store)
+    }
     InFlight t;
     t.started = row.started;
     t.state = row.state;

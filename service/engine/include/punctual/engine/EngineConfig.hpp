@@ -92,6 +92,10 @@ struct EngineConfig {
   /// YAML "engine.accept_unknown_environments": true accepts events of environments that
   /// are not configured (each is created on first use).
   bool accept_unknown_environments = false;
+  /// The environments this engine's instance owns (dds.environments: a shard); empty: all.
+  /// At start it resumes only their tasks in flight, so that instances sharing one store
+  /// never take over each other's tasks.
+  std::set<std::string> owned_environments;
   /// Ended task ids kept in memory to recognise replays without a store lookup.
   std::size_t remembered_tasks = 4096;
   /// Out-of-order events held in case their missing predecessor still arrives.
