@@ -135,11 +135,14 @@ int main(int argc, char** argv) {
     if (!writer.wait_for_readers(1, std::chrono::milliseconds(static_cast<long>(wait_s * 1000)))) {
       std::fprintf(stderr, "punctual-agent: no service matched within %.1f s; going on\n", wait_s);
     }
-    std::fprintf(stderr, "punctual-agent: ready robot=%s input=%s domain=%d partition='%s'\n",
+    std::fprintf(stderr,
+                 "punctual-agent: ready robot=%s input=%s domain=%d partition='%s' "
+                 "environment='%s'\n",
                  punctual::printable(robot_id).c_str(),
                  input.socket_path.empty() ? "stdin"
                                            : punctual::printable(input.socket_path).c_str(),
-                 dds.domain_id, punctual::printable(dds.partition).c_str());
+                 dds.domain_id, punctual::printable(dds.partition).c_str(),
+                 punctual::printable(environment).c_str());
     punctual::TaskAgent agent(robot_id, watch);
     punctual::StreamAgent stream(agent, [](const std::string& message) {
       std::fprintf(stderr, "punctual-agent: %s\n", punctual::printable(message).c_str());

@@ -200,6 +200,38 @@ TEST(CycloneInterop, CycloneReaderReceivesOurPredictions) {
   EXPECT_EQ(cyclone->wait_exit(seconds(10)), 0);
 }
 
+TEST(CycloneInterop, ACycloneReaderOfOneEnvironmentReceivesThatShardsPredictionsOnly) {
+  // Sharded instances publish in <partition>/env/<id> (idl/README.md): a Cyclone reader
+  // subscribed to wh-a's partition gets wh-a's instance's predictions, not wh-b's.
+  const std::string partition = unique_partition();
+  DdsConfig a = local_config(partition, "punctual_test_interop_a");
+  a.environments = {"wh-a"};
+  DdsConfig b = local_config(partition, "punctual_test_interop_b");
+  b.environments = {"wh-b"};
+  DdsParticipant service_a(a);
+  DdsParticipant service_b(b);
+  DdsServiceOutputWriter writer_a(service_a);
+  DdsServiceOutputWriter writer_b(service_b);
+  auto cyclone = start_cyclone(environment_partition(partition, "wh-a"), 1,
+                               dds::kTopicPrediction);
+  std::string line;
+  ASSERT_TRUE(cyclone->read_line(line, seconds(15))) << "Cyclone reader did not start";
+  ASSERT_EQ(line, "ready");
+  ASSERT_TRUE(writer_a.wait_for_prediction_readers(1, seconds(20)))
+      << "the Cyclone reader was not discovered";
+  PredictionMessage other = sample_prediction("robot-cb", 1.0);
+  other.environment = "wh-b";
+  writer_b.publish_prediction(other);  // first: it would be the one read if it came through
+  PredictionMessage own = sample_prediction("robot-ca", 2.0);
+  own.environment = "wh-a";
+  writer_a.publish_prediction(own);
+  const auto received = read_by_robot(*cyclone, 1);
+  ASSERT_EQ(received.size(), 1u);
+  ASSERT_EQ(received.count("robot-ca"), 1u);
+  expect_matches(own, received.at("robot-ca"));
+  EXPECT_EQ(cyclone->wait_exit(seconds(10)), 0);
+}
+
 TEST(CycloneInterop, CycloneReaderReceivesOurTaskAcceptances) {
   const std::string partition = unique_partition();
   DdsParticipant participant(local_config(partition, "punctual_test_interop"));

@@ -26,8 +26,14 @@ DashboardApp::DashboardApp(const DashboardConfig& config, std::ostream& log) {
   }
   server_ = std::make_unique<DashboardServer>(*dashboard_, config);
   bridge_ = std::make_unique<DashboardBridge>(*dashboard_, config.dds);
+  std::string environments;
+  for (const std::string& e : config.dds.environments) {
+    environments += (environments.empty() ? "" : ",") + e;
+  }
   log << "punctual-dashboard: listening on DDS domain " << config.dds.domain_id << ", partition '"
-      << config.dds.partition << "'\n";
+      << config.dds.partition << "'"
+      << (environments.empty() ? std::string() : ", environments '" + environments + "'")
+      << (config.dds.discovery.empty() ? "" : ", through discovery servers") << "\n";
   log << "punctual-dashboard: serving " << server_->url() << std::endl;
 }
 
