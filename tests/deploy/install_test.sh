@@ -27,6 +27,20 @@ unit="$prefix/lib/systemd/system/punctual-service.service"
 grep -qx "ExecStart=$prefix/bin/punctual-service --config $prefix/etc/punctual/service.yaml" "$unit" ||
   { cat "$unit" >&2; fail "the unit's ExecStart does not name the install prefix"; }
 grep -q "@" "$unit" && fail "the unit still holds an unreplaced @VARIABLE@"
+# The sharded instances' template and the discovery server's (README "Sites and shards").
+shard="$prefix/lib/systemd/system/punctual-service@.service"
+[ -e "$shard" ] || fail "not installed: lib/systemd/system/punctual-service@.service"
+grep -qx "ExecStart=$prefix/bin/punctual-service --config $prefix/etc/punctual/service.yaml --environments %i" "$shard" ||
+  { cat "$shard" >&2; fail "the shard unit's ExecStart does not name the install prefix"; }
+discovery="$prefix/lib/systemd/system/punctual-discovery@.service"
+[ -e "$discovery" ] || fail "not installed: lib/systemd/system/punctual-discovery@.service"
+grep -q "^EnvironmentFile=$prefix/etc/punctual/discovery-%i.env" "$discovery" ||
+  { cat "$discovery" >&2; fail "the discovery unit does not name the install prefix"; }
+for u in "$shard" "$discovery"; do
+  grep -v '^#' "$u" | grep -q "@PUNCTUAL" && fail "$u still holds an unreplaced @VARIABLE@"
+done
+"$prefix/bin/punctual-service" --config "$prefix/etc/punctual/service.yaml" --environments wh-x \
+  --check-config || fail "the installed service rejects --environments"
 
 "$prefix/bin/punctual-service" --config "$prefix/etc/punctual/service.yaml" --check-config ||
   fail "the installed service rejects the installed configuration"
