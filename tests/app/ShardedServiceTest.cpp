@@ -7,11 +7,17 @@
 // both instances' outcomes.
 #include <chrono>
 #include <cstdio>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include <punctual/dds/DdsCommands.hpp>
+#include <punctual/dds/DdsDispatcher.hpp>
+#include <punctual/dds/DdsServiceOutput.hpp>
 
 #include "AppTestSupport.hpp"
 
@@ -99,6 +105,48 @@ TEST(ShardedService, TwoInstancesOnOneDomainEachGetOnlyTheirEnvironmentsTasks) {
     return finished("wh-shard-a") == kTasks && finished("wh-shard-b") == kTasks;
   }, 20s));
   EXPECT_EQ(monitor.wait_exit(30s), 0);
+
+  // A fleet manager of every environment asks both instances for estimates: only the
+  // instance owning the route's environment answers (with that environment's records).
+  {
+    DdsConfig fleet = test::local_dds(partition, "sharded-fleet-manager");
+    fleet.environments = {"*"};
+    DdsParticipant participant(fleet);
+    std::mutex mutex;
+    std::map<std::string, std::vector<std::size_t>> replies;  // request id -> record counts
+    ServiceOutputCallbacks callbacks;
+    callbacks.on_estimate = [&](const EstimateReply& r) {
+      std::lock_guard<std::mutex> lock(mutex);
+      replies[r.request_id].push_back(r.statistics.count);
+    };
+    DdsDispatcher dispatcher;
+    DdsServiceOutputReader reader(participant, callbacks, dispatcher);
+    DdsCommandWriter commands(participant);
+    ASSERT_TRUE(reader.wait_for_writers(2, 20s));
+    const std::string signature =
+        db.rows("SELECT obstacle_signature FROM tasks WHERE robot_id = 'robot-sa' LIMIT 1")
+            .at(0)
+            .at(0);
+    for (const char* environment : {"wh-shard-a", "wh-shard-b"}) {
+      EstimateRequest q;
+      q.request_id = std::string("q-") + environment;
+      q.route.environment = environment;
+      q.route.home = Station{"dock-1", Point{0.0, 0.0}};
+      q.route.goal = Station{"shelf-4", Point{20.0, 0.0}};
+      q.route.obstacle_signature = signature;
+      commands.request_estimate(q);
+    }
+    // Each instance answers in order on one writer: once both answers came, a reply of the
+    // other instance to the first request would have come before its own second one.
+    ASSERT_TRUE(eventually([&] {
+      std::lock_guard<std::mutex> lock(mutex);
+      return replies.count("q-wh-shard-a") != 0 && replies.count("q-wh-shard-b") != 0;
+    }, 20s));
+    dispatcher.stop();
+    std::lock_guard<std::mutex> lock(mutex);
+    EXPECT_EQ(replies["q-wh-shard-a"], std::vector<std::size_t>{kTasks});
+    EXPECT_EQ(replies["q-wh-shard-b"], std::vector<std::size_t>{kTasks});
+  }
   EXPECT_EQ(service_a->terminate(15s), 0);
   EXPECT_EQ(service_b->terminate(15s), 0);
 

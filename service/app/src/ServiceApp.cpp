@@ -159,8 +159,7 @@ class ServiceApp::Impl {
     }
     // Sharded (dds.environments): of the configured environments, only those this instance
     // owns are its own (rows, summaries, accepted tasks); another instance owns the rest.
-    const auto owned = [&config](const std::string& id) {
-      const auto& own = config.dds.environments;
+    const auto owned = [own = config.dds.environments](const std::string& id) {
       return own.empty() || std::find(own.begin(), own.end(), id) != own.end();
     };
     for (const std::string& id : config.dds.environments) {
@@ -201,19 +200,27 @@ class ServiceApp::Impl {
         },
         rejected);
     CommandCallbacks callbacks;
+    // A fleet manager of every environment (partition <partition>/env/*) reaches every
+    // sharded instance: one that does not own the command's or the request's environment
+    // leaves it to the one that does (no reply that would race the owner's).
+    const bool sharded = !config.dds.environments.empty();
     if (config.commands_enabled) {
-      callbacks.on_auxiliary = [this](const AuxiliaryCommand& c) {
+      callbacks.on_auxiliary = [this, sharded, owned](const AuxiliaryCommand& c) {
+        if (sharded && !owned(c.environment)) return;
         engine->on_auxiliary_command(c);
       };
     } else {
       // Refused, counted, and logged at most once a minute per sender (a flood of commands
       // must not flood the log).
-      callbacks.on_auxiliary_from = [this](const AuxiliaryCommand& c, const std::string& sender) {
+      callbacks.on_auxiliary_from = [this, sharded, owned](const AuxiliaryCommand& c,
+                                                           const std::string& sender) {
+        if (sharded && !owned(c.environment)) return;
         engine->on_refused_command(c, sender, "commands are off (commands.enabled: false)",
                                    refusals.should_log(sender, std::chrono::steady_clock::now()));
       };
     }
-    callbacks.on_estimate_request = [this](const EstimateRequest& r) {
+    callbacks.on_estimate_request = [this, sharded, owned](const EstimateRequest& r) {
+      if (sharded && !owned(r.route.environment)) return;
       engine->on_estimate_request(r);
     };
     commands = std::make_unique<DdsCommandReader>(*participant, callbacks, *dispatcher, rejected);
