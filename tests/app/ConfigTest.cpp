@@ -348,6 +348,15 @@ TEST(ServiceConfigTest, EnvironmentsAndDiscoveryServersAreReadAndChecked) {
   EXPECT_NE(error_of("dds: {discovery: [10.0.0.1]}").find("dds.discovery: '10.0.0.1'"),
             std::string::npos);
 
+  // Shards on one database keep separate journals; an unsharded service keeps its old one.
+  ServiceConfig plain = parse_service_config("database: {conninfo: 'dbname=p'}\n");
+  ServiceConfig north = plain;
+  north.dds.environments = {"wh-n", "wh-a"};
+  ServiceConfig south = plain;
+  south.dds.environments = {"wh-s"};
+  EXPECT_EQ(journal_dir_for(north), journal_dir_for(plain) + "-env-wh-a+wh-n");
+  EXPECT_EQ(journal_dir_for(south), journal_dir_for(plain) + "-env-wh-s");
+
   std::vector<const char*> argv = {"punctual-service", "--environments", "wh-c,wh-d",
                                    "--discovery", "udp://10.1.0.1:11811"};
   CommandLine cl = parse_command_line(static_cast<int>(argv.size()), argv.data());

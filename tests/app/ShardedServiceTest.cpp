@@ -51,19 +51,20 @@ TEST(ShardedService, TwoInstancesOnOneDomainEachGetOnlyTheirEnvironmentsTasks) {
                                         "--partition", partition, "--qos-profiles",
                                         test::profiles_file(), "--participant-profile",
                                         "punctual_participant_local"};
-  // One database for both: each creates its own environment's row and writes its tasks.
+  // One database for both: each creates its own environment's row and writes its tasks,
+  // each through its own write-behind journal (the default one, named after its shard).
   auto service = [&](const std::string& environment) {
     return std::make_unique<Child>(with(
         {PUNCTUAL_SERVICE_BIN, "--config", test::environments_config({environment}),
-         "--database", db.conninfo(), "--environments", environment, "--journal-dir",
-         ::testing::TempDir() + "punctual-journal-" + partition + "-" + environment,
-         "--log-level", "info"},
+         "--database", db.conninfo(), "--environments", environment, "--log-level", "info"},
         dds));
   };
   auto service_a = service("wh-shard-a");
   auto service_b = service("wh-shard-b");
   ASSERT_TRUE(service_a->wait_for_line("event=ready", 30s));
   ASSERT_TRUE(service_b->wait_for_line("event=ready", 30s));
+  ASSERT_TRUE(service_a->wait_for_line("-env-wh-shard-a\"", 1s));
+  ASSERT_TRUE(service_b->wait_for_line("-env-wh-shard-b\"", 1s));
   Child monitor(with({"/bin/sh", "-c", "exec \"$0\" \"$@\" 1>&2", PUNCTUAL_MONITOR_BIN,
                       "--log", "--environments", "*", "--duration", "60", "--until-outcomes",
                       std::to_string(2 * kTasks)},

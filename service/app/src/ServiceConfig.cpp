@@ -1,5 +1,6 @@
 #include <punctual/app/ServiceConfig.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -532,7 +533,12 @@ std::string journal_dir_for(const ServiceConfig& c) {
   for (unsigned char ch : c.database.conninfo) h = (h ^ ch) * 1099511628211ULL;
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
-  return root + "/punctual-journal/" + c.database.application_name + "-" + hex;
+  // Sharded instances on one database each keep their own journal.
+  std::vector<std::string> shards = c.dds.environments;
+  std::sort(shards.begin(), shards.end());
+  std::string suffix;
+  for (const std::string& e : shards) suffix += (suffix.empty() ? "-env-" : "+") + e;
+  return root + "/punctual-journal/" + c.database.application_name + "-" + hex + suffix;
 }
 
 void validate_config(const ServiceConfig& c) {

@@ -86,7 +86,8 @@ void apply_overrides(ServiceConfig& config, const ConfigOverrides& overrides);
 
 /// The journal directory a config uses: store.journal_dir, else
 /// <$STATE_DIRECTORY or /var/tmp>/punctual-journal/<application name>-<hash of conninfo>,
-/// so that services on different databases never share one.
+/// so that services on different databases never share one; a sharded instance's name ends
+/// in "-env-<its environments, sorted, joined by +>", so that shards never share one either.
 std::string journal_dir_for(const ServiceConfig& config);
 
 /// Throws std::invalid_argument naming the field when the config cannot run.
