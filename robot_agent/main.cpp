@@ -66,6 +66,14 @@ int main(int argc, char** argv) {
   cli.add_option("--participant-profile", dds.participant_profile, "participant profile")
       ->capture_default_str();
   cli.add_option("--partition", dds.partition, "DDS partition")->capture_default_str();
+  std::string environment, discovery;
+  cli.add_option("--environment,--environments", environment,
+                 "this robot's environment: its events go to <partition>/env/<id>/robot/<robot "
+                 "id> (the service instance owning that environment reads them); default: the "
+                 "unsharded <partition>/robot/<robot id>");
+  cli.add_option("--discovery", discovery,
+                 "Fast DDS discovery servers, comma-separated udp://IPv4:PORT; default: "
+                 "multicast discovery");
   cli.add_option("--wait-for-service", wait_s,
                  "seconds to wait for the service's readers before reading input")
       ->check(kSeconds)
@@ -84,6 +92,8 @@ int main(int argc, char** argv) {
   cli.add_option("--security-identity", security_identity,
                  "DDS Security: this agent's name in it (e.g. agent-1); required with --security-dir");
   CLI11_PARSE(cli, argc, argv);
+  dds.environments = punctual::split_list(environment);
+  dds.discovery = punctual::split_list(discovery);
   if (!security_dir.empty()) {
     if (security_identity.empty()) {
       std::fprintf(stderr, "punctual-agent: --security-identity: required with --security-dir\n");
@@ -125,11 +135,14 @@ int main(int argc, char** argv) {
     if (!writer.wait_for_readers(1, std::chrono::milliseconds(static_cast<long>(wait_s * 1000)))) {
       std::fprintf(stderr, "punctual-agent: no service matched within %.1f s; going on\n", wait_s);
     }
-    std::fprintf(stderr, "punctual-agent: ready robot=%s input=%s domain=%d partition='%s'\n",
+    std::fprintf(stderr,
+                 "punctual-agent: ready robot=%s input=%s domain=%d partition='%s' "
+                 "environment='%s'\n",
                  punctual::printable(robot_id).c_str(),
                  input.socket_path.empty() ? "stdin"
                                            : punctual::printable(input.socket_path).c_str(),
-                 dds.domain_id, punctual::printable(dds.partition).c_str());
+                 dds.domain_id, punctual::printable(dds.partition).c_str(),
+                 punctual::printable(environment).c_str());
     punctual::TaskAgent agent(robot_id, watch);
     punctual::StreamAgent stream(agent, [](const std::string& message) {
       std::fprintf(stderr, "punctual-agent: %s\n", punctual::printable(message).c_str());

@@ -1,5 +1,6 @@
 #include <punctual/app/ServiceApp.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -127,6 +128,12 @@ class ServiceApp::Impl {
  public:
   Impl(const ServiceConfig& config, std::shared_ptr<spdlog::logger> logger, ServiceRole role)
       : log(std::move(logger)) {
+    std::string shards;
+    for (const std::string& e : config.dds.environments) shards += (shards.empty() ? "" : ",") + e;
+    std::string servers;
+    for (const std::string& d : config.dds.discovery) servers += (servers.empty() ? "" : ",") + d;
+    log->info("event=partitions environments=\"{}\" discovery=\"{}\"", printable(shards),
+              printable(servers.empty() ? std::string("multicast") : servers));
     log->info("event=starting domain={} partition=\"{}\" min_history={} tolerance_m={} "
               "tmo_policy={} predictor={} risk_threshold={} early_warning={} commands={} "
               "accept_unknown_environments={}",
@@ -156,7 +163,23 @@ class ServiceApp::Impl {
       write_behind->set_write_observer(
           [m = metrics.get()](std::chrono::duration<double> took) { m->store_write(took); });
     }
-    for (const Environment& env : config.environments) store->put_environment(env);
+    // Sharded (dds.environments): of the configured environments, only those this instance
+    // owns are its own (rows, summaries, accepted tasks); another instance owns the rest.
+    const auto owned = [own = config.dds.environments](const std::string& id) {
+      return own.empty() || std::find(own.begin(), own.end(), id) != own.end();
+    };
+    for (const std::string& id : config.dds.environments) {
+      const bool listed = std::any_of(config.environments.begin(), config.environments.end(),
+                                      [&id](const Environment& e) { return e.id == id; });
+      if (!listed && !config.engine.accept_unknown_environments) {
+        log->warn("event=environment_not_configured environment={} (dds.environments names it, "
+                  "environments does not: its tasks are refused unless the store has it)",
+                  printable(id));
+      }
+    }
+    for (const Environment& env : config.environments) {
+      if (owned(env.id)) store->put_environment(env);
+    }
     set_phase("creating the DDS participant");
     participant = role.participant ? std::move(role.participant)
                                    : std::make_unique<DdsParticipant>(config.dds);
@@ -175,7 +198,11 @@ class ServiceApp::Impl {
       sink = takeover.get();
     }
     EngineConfig engine_config = config.engine;
-    for (const Environment& env : config.environments) engine_config.environments.insert(env.id);
+    for (const Environment& env : config.environments) {
+      if (owned(env.id)) engine_config.environments.insert(env.id);
+    }
+    engine_config.owned_environments.insert(config.dds.environments.begin(),
+                                            config.dds.environments.end());
     set_phase("resuming the tasks in flight");
     engine = std::make_unique<PredictionEngine>(*store, *sink, engine_config, log,
                                                 metrics.get());
@@ -191,24 +218,34 @@ class ServiceApp::Impl {
         },
         rejected);
     CommandCallbacks callbacks;
+    // A fleet manager of every environment (partition <partition>/env/*) reaches every
+    // sharded instance: one that does not own the command's or the request's environment
+    // leaves it to the one that does (no reply that would race the owner's).
+    const bool sharded = !config.dds.environments.empty();
     if (config.commands_enabled) {
-      callbacks.on_auxiliary = [this](const AuxiliaryCommand& c) {
+      callbacks.on_auxiliary = [this, sharded, owned](const AuxiliaryCommand& c) {
+        if (sharded && !owned(c.environment)) return;
         engine->on_auxiliary_command(c);
       };
     } else {
       // Refused, counted, and logged at most once a minute per sender (a flood of commands
       // must not flood the log).
-      callbacks.on_auxiliary_from = [this](const AuxiliaryCommand& c, const std::string& sender) {
+      callbacks.on_auxiliary_from = [this, sharded, owned](const AuxiliaryCommand& c,
+                                                           const std::string& sender) {
+        if (sharded && !owned(c.environment)) return;
         engine->on_refused_command(c, sender, "commands are off (commands.enabled: false)",
                                    refusals.should_log(sender, std::chrono::steady_clock::now()));
       };
     }
-    callbacks.on_estimate_request = [this](const EstimateRequest& r) {
+    callbacks.on_estimate_request = [this, sharded, owned](const EstimateRequest& r) {
+      if (sharded && !owned(r.route.environment)) return;
       engine->on_estimate_request(r);
     };
     commands = std::make_unique<DdsCommandReader>(*participant, callbacks, *dispatcher, rejected);
     // Dashboards that join later get these from the TRANSIENT_LOCAL summary topic.
-    for (const Environment& env : config.environments) engine->add_environment(env.id);
+    for (const Environment& env : config.environments) {
+      if (owned(env.id)) engine->add_environment(env.id);
+    }
     engine->publish_summaries();
     // A replaced task of a robot that sends nothing more still ends after its grace.
     ticker = std::make_unique<Ticker>(std::chrono::seconds(1), [this] {
@@ -393,6 +430,8 @@ bool ServiceApp::wait_for_early_warning_readers(std::size_t readers,
 namespace {
 
 std::vector<std::string> environment_ids(const ServiceConfig& config) {
+  // A shard leads the environments it owns.
+  if (!config.dds.environments.empty()) return config.dds.environments;
   std::vector<std::string> ids;
   for (const Environment& env : config.environments) ids.push_back(env.id);
   return ids;

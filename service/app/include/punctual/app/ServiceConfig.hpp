@@ -59,6 +59,8 @@ struct ConfigOverrides {
   std::optional<std::string> qos_profiles;  ///< --qos-profiles: XML file
   std::optional<std::string> participant_profile;  ///< --participant-profile
   std::optional<std::string> partition;     ///< --partition
+  std::optional<std::string> environments;  ///< --environments: ids, comma-separated
+  std::optional<std::string> discovery;     ///< --discovery: server locators, comma-separated
   std::optional<std::string> security_dir;  ///< --security-dir: a make-pki.sh directory
   std::optional<std::string> security_identity;  ///< --security-identity: name in it
   std::optional<long long> min_history;     ///< --min-history: records
@@ -90,7 +92,8 @@ void apply_overrides(ServiceConfig& config, const ConfigOverrides& overrides);
 
 /// The journal directory a config uses: store.journal_dir, else
 /// <$STATE_DIRECTORY or /var/tmp>/punctual-journal/<application name>-<hash of conninfo>,
-/// so that services on different databases never share one.
+/// so that services on different databases never share one; a sharded instance's name ends
+/// in "-env-<its environments, sorted, joined by +>", so that shards never share one either.
 std::string journal_dir_for(const ServiceConfig& config);
 
 /// Throws std::invalid_argument naming the field when the config cannot run.
