@@ -35,6 +35,15 @@ store:
   # Journal entries held in memory while PostgreSQL is away; beyond, the journal file on
   # disk is the queue (bounded only by the disk: a full disk fails the write, logged).
   max_queued: 200000
+  # Retention of the tasks table (each task's row from start to outcome; not the histories
+  # the predictions are made from, which keep their capacity): tasks recorded more than
+  # retention_days days ago are removed, a daily partition at a time, every
+  # retention_interval_s seconds and at start. Unset: every task is kept. retention_detach:
+  # true detaches old partitions (tables tasks_YYYYMMDD, to archive) instead of dropping
+  # them. Once by hand: punctual-history retention --days N.
+  # retention_days: 30
+  retention_interval_s: 3600
+  retention_detach: false
 
 dds:
   domain_id: 0

@@ -1,4 +1,5 @@
-// punctual-history: seeds, inspects and exports the fleet's histories in PostgreSQL.
+// punctual-history: seeds, inspects and exports the fleet's histories in PostgreSQL, and
+// applies the tasks table's retention.
 #include <fstream>
 #include <iostream>
 #include <limits>
@@ -87,6 +88,22 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"csv", "jsonl"}))
       ->capture_default_str();
   export_cmd->add_option("-o,--output", output, "file to write (default: standard output)");
+  int retention_days = 0;
+  int ahead_days = 2;
+  bool detach = false;
+  CLI::App* retention_cmd = app.add_subcommand(
+      "retention", "remove the tasks recorded more than --days days ago from the tasks table "
+                   "(whole daily partitions; the histories are kept) and make the partitions "
+                   "of the days ahead");
+  retention_cmd->add_option("--days", retention_days, "days of tasks kept")
+      ->check(kCount)
+      ->required();
+  retention_cmd->add_option("--ahead", ahead_days, "daily partitions made ahead of today")
+      ->check(CLI::Range(0, 366))
+      ->capture_default_str();
+  retention_cmd->add_flag("--detach", detach,
+                          "detach old partitions (kept as tables tasks_YYYYMMDD, to archive) "
+                          "instead of dropping them");
   CLI11_PARSE(app, argc, argv);
   try {
     punctual::validate_config(db);
@@ -97,6 +114,13 @@ int main(int argc, char** argv) {
       const punctual::RouteQuery q = inspect.query();
       punctual::PgHistoryStore store(db);
       punctual::run_history_inspect(store, q, latest, std::cout);
+    } else if (*retention_cmd) {
+      punctual::PgHistoryStore store(db);
+      const punctual::TaskRetention r = store.apply_task_retention(retention_days, detach, ahead_days);
+      std::cout << "tasks kept for " << retention_days << " days: " << r.partitions_made
+                << " partitions made, " << r.partitions_removed
+                << (detach ? " detached, " : " dropped, ") << r.tasks_removed
+                << " tasks removed (" << r.open_removed << " of them never ended)\n";
     } else if (*export_cmd) {
       const punctual::RouteQuery q = exported.query();
       const punctual::ExportFormat f = punctual::parse_export_format(format);

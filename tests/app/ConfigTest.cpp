@@ -302,6 +302,25 @@ std::string file_text(const std::string& path) {
   return text.str();
 }
 
+TEST(ServiceConfigTest, TheTasksRetentionIsOffUnlessConfiguredAndCheckedAtStart) {
+  const ServiceConfig off = parse_service_config("{}");
+  EXPECT_FALSE(off.retention_days.has_value());
+  const ServiceConfig on = parse_service_config(
+      "store: {retention_days: 30, retention_interval_s: 600, retention_detach: true}");
+  ASSERT_TRUE(on.retention_days.has_value());
+  EXPECT_EQ(*on.retention_days, 30);
+  EXPECT_EQ(on.retention_interval_s, 600.0);
+  EXPECT_TRUE(on.retention_detach);
+  EXPECT_NE(error_of("store: {retention_days: 0}").find("store.retention_days"),
+            std::string::npos);
+  EXPECT_NE(error_of("store: {retention_days: a month}").find("store.retention_days"),
+            std::string::npos);
+  EXPECT_NE(error_of("store: {retention_interval_s: 0.5}").find("store.retention_interval_s"),
+            std::string::npos);
+  EXPECT_NE(error_of("store: {retention_dayz: 3}").find("store.retention_dayz"),
+            std::string::npos);
+}
+
 TEST(ServiceConfigTest, TheShippedFileDocumentsItsSettings) {
   const std::string yaml = file_text(PUNCTUAL_EXAMPLE_CONFIG);
   ASSERT_FALSE(yaml.empty());

@@ -151,6 +151,15 @@ class ServiceApp::Impl {
           [m = metrics.get()](std::chrono::duration<double> took) { m->store_write(took); });
     }
     for (const Environment& env : config.environments) store->put_environment(env);
+    if (config.retention_days) {
+      set_phase("applying the tasks table's retention");
+      apply_retention(*config.retention_days, config.retention_detach);
+      retention = std::make_unique<Ticker>(
+          std::chrono::milliseconds(static_cast<long long>(config.retention_interval_s * 1000.0)),
+          [this, days = *config.retention_days, detach = config.retention_detach] {
+            apply_retention(days, detach);
+          });
+    }
     set_phase("creating the DDS participant");
     participant = std::make_unique<DdsParticipant>(config.dds);
     DdsServiceOutputOptions topics;
@@ -202,6 +211,19 @@ class ServiceApp::Impl {
     });
     log->info("event=ready tasks_in_flight={}", engine->tasks_in_flight());
     ready.store(true);
+  }
+
+  // Old tasks leave the tasks table (a failure is logged; the next run tries again).
+  void apply_retention(int days, bool detach) {
+    try {
+      const TaskRetention r = database->apply_task_retention(days, detach);
+      log->info("event=task_retention retention_days={} partitions_made={} "
+                "partitions_{}={} tasks_removed={} open_tasks_removed={}",
+                days, r.partitions_made, detach ? "detached" : "dropped", r.partitions_removed,
+                r.tasks_removed, r.open_removed);
+    } catch (const std::exception& e) {
+      log->error("event=store_failed op=task_retention error=\"{}\"", printable(e.what()));
+    }
   }
 
   // The HTTP endpoints first, so that /livez answers and /readyz says what the start waits
@@ -258,6 +280,7 @@ class ServiceApp::Impl {
     // engine and the writer, and the participant last: every DDS entity is deleted
     // explicitly before the participant.
     ticker.reset();
+    retention.reset();
     commands.reset();
     events.reset();
     if (dispatcher) dispatcher->stop();
@@ -312,6 +335,7 @@ class ServiceApp::Impl {
   std::unique_ptr<PgHistoryStore> database;
   std::unique_ptr<WriteBehindStore> write_behind;
   HistoryStore* store = nullptr;  ///< write_behind, or database when writes are synchronous
+  std::unique_ptr<Ticker> retention;  ///< store.retention_days: applies it periodically
   std::unique_ptr<DdsParticipant> participant;
   std::unique_ptr<DdsServiceOutputWriter> output;
   std::unique_ptr<PredictionEngine> engine;

@@ -260,7 +260,12 @@ ServiceConfig parse_checked(const std::string& yaml_text, const std::string& bas
     read(db, "application_name", "database", c.database.application_name, "a string");
   }
   if (const YAML::Node st = root["store"]) {
-    check_keys(st, "store", {"write_behind", "journal_dir", "remembered_tasks", "max_queued"});
+    check_keys(st, "store", {"write_behind", "journal_dir", "remembered_tasks", "max_queued",
+                             "retention_days", "retention_interval_s", "retention_detach"});
+    int days = 0;
+    if (read(st, "retention_days", "store", days, "a number of days")) c.retention_days = days;
+    read(st, "retention_interval_s", "store", c.retention_interval_s, "a number of seconds");
+    read(st, "retention_detach", "store", c.retention_detach, "true or false");
     read(st, "write_behind", "store", c.write_behind, "true or false");
     if (read(st, "journal_dir", "store", c.journal.journal_dir, "a path")) {
       c.journal.journal_dir = resolve(c.journal.journal_dir, base_dir);
@@ -511,6 +516,12 @@ void validate_config(const ServiceConfig& c) {
   if (c.database.connect_timeout_s < 1) fail("database.connect_timeout_s", "must be >= 1");
   if (!std::isfinite(c.database_start_wait_s) || c.database_start_wait_s < 0.0) {
     fail("database.start_wait_s", "must be finite and >= 0");
+  }
+  if (c.retention_days && *c.retention_days < 1) {
+    fail("store.retention_days", "must be >= 1 (days), got " + std::to_string(*c.retention_days));
+  }
+  if (!std::isfinite(c.retention_interval_s) || c.retention_interval_s < 1.0) {
+    fail("store.retention_interval_s", "must be finite and >= 1 (seconds)");
   }
   if (c.write_behind) {
     try {

@@ -28,6 +28,15 @@ struct ServiceConfig {
   /// made from $STATE_DIRECTORY (systemd), else /var/tmp, and the database's conninfo
   /// (journal_dir_for()).
   WriteBehindConfig journal;
+  /// YAML "store.retention_days": tasks older than this many days leave the tasks table
+  /// (PgHistoryStore::apply_task_retention(), schema/README.md "Retention"); the histories
+  /// are kept. nullopt (the default): every task is kept. Days, >= 1.
+  std::optional<int> retention_days;
+  /// YAML "store.retention_interval_s": how often the service applies the retention, s.
+  double retention_interval_s = 3600.0;
+  /// YAML "store.retention_detach": old partitions are detached (kept as tables of their
+  /// own, to archive) instead of dropped.
+  bool retention_detach = false;
   DdsConfig dds;            ///< YAML "dds"
   /// YAML "prediction" (with "predictor"), "probability", "early_warning", "matching" and
   /// each environment's "auxiliary" setting.
