@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -814,9 +815,11 @@ std::vector<ExperimentRow> run_job(const JobSpec& job, JobSummary& summary, cons
     }
     try {
       sim.step();
-    } catch (const sim::StuckRobot&) {
+    } catch (const sim::StuckRobot& e) {
       if (sink.in_branch()) ::_exit(3);  // a re-simulation that gets stuck does not report
       // The run cannot go on; what finished so far stays (the report says the run ended early).
+      std::fprintf(stderr, "punctual-experiments: run %s ended early: %s\n", job.name.c_str(),
+                   e.what());
       summary.stuck_at_s = std::max(sim.time_s(), 1e-3);
       break;
     }
