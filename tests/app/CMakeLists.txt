@@ -18,20 +18,21 @@ function(punctual_app_add_test name prefix)
     PUNCTUAL_AGENT_BIN="$<TARGET_FILE:punctual_agent_app>"
     PUNCTUAL_MONITOR_BIN="$<TARGET_FILE:punctual_monitor>"
     PUNCTUAL_MAKE_PKI="${PROJECT_SOURCE_DIR}/deploy/security/make-pki.sh"
+    PUNCTUAL_FREE_PG_PORT="${PROJECT_SOURCE_DIR}/deploy/free-pg-port.sh"
     PUNCTUAL_PROMTOOL="${PUNCTUAL_APP_PROMTOOL}")
   gtest_discover_tests(${name} TEST_PREFIX "${prefix}" DISCOVERY_TIMEOUT 60
     PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT 120)
 endfunction()
 
 punctual_app_add_test(punctual_app_unit_tests "app."
-  SOURCES ConfigTest.cpp
+  SOURCES ConfigTest.cpp TakeoverTest.cpp
   LIBS punctual::service_app
   LABELS unit
 )
 
 punctual_app_add_test(punctual_app_integration_tests "app."
   SOURCES AppTest.cpp AgentAcceptanceTest.cpp AgentDeliveryTest.cpp CommandLineTest.cpp
-    LossyNetworkTest.cpp
+    LossyNetworkTest.cpp HighAvailabilityTest.cpp
     SecureServiceTest.cpp AppTestSupport.cpp
   LIBS punctual::service_app punctual::agent punctual::dds PostgreSQL::PostgreSQL spdlog::spdlog
   LABELS integration
