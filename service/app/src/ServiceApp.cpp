@@ -180,6 +180,15 @@ class ServiceApp::Impl {
     for (const Environment& env : config.environments) {
       if (owned(env.id)) store->put_environment(env);
     }
+    if (config.retention_days) {
+      set_phase("applying the tasks table's retention");
+      apply_retention(*config.retention_days, config.retention_detach);
+      retention = std::make_unique<Ticker>(
+          std::chrono::milliseconds(static_cast<long long>(config.retention_interval_s * 1000.0)),
+          [this, days = *config.retention_days, detach = config.retention_detach] {
+            apply_retention(days, detach);
+          });
+    }
     set_phase("creating the DDS participant");
     participant = role.participant ? std::move(role.participant)
                                    : std::make_unique<DdsParticipant>(config.dds);
@@ -263,6 +272,19 @@ class ServiceApp::Impl {
     ready.store(true);
   }
 
+  // Old tasks leave the tasks table (a failure is logged; the next run tries again).
+  void apply_retention(int days, bool detach) {
+    try {
+      const TaskRetention r = database->apply_task_retention(days, detach);
+      log->info("event=task_retention retention_days={} partitions_made={} "
+                "partitions_{}={} tasks_removed={} open_tasks_removed={}",
+                days, r.partitions_made, detach ? "detached" : "dropped", r.partitions_removed,
+                r.tasks_removed, r.open_removed);
+    } catch (const std::exception& e) {
+      log->error("event=store_failed op=task_retention error=\"{}\"", printable(e.what()));
+    }
+  }
+
   // Takes the leadership of the configured environments, waiting for a leader that is
   // going away (its session ends a moment after its process) at most for
   // database.start_wait_s, at least 5 s.
@@ -338,6 +360,7 @@ class ServiceApp::Impl {
     // engine and the writer, and the participant last: every DDS entity is deleted
     // explicitly before the participant.
     ticker.reset();
+    retention.reset();
     commands.reset();
     events.reset();
     if (dispatcher) dispatcher->stop();
@@ -393,6 +416,7 @@ class ServiceApp::Impl {
   std::unique_ptr<PgHistoryStore> database;
   std::unique_ptr<WriteBehindStore> write_behind;
   HistoryStore* store = nullptr;  ///< write_behind, or database when writes are synchronous
+  std::unique_ptr<Ticker> retention;  ///< store.retention_days: applies it periodically
   std::unique_ptr<DdsParticipant> participant;
   std::unique_ptr<DdsServiceOutputWriter> output;
   /// Between the engine and `output` after a takeover: drops what the old leader published.
