@@ -2,6 +2,8 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -115,6 +117,135 @@ TEST(Dispatcher, StopFromInsideACallbackDoesNotDeadlock) {
     dispatcher.post([&] { ++ran; });
     EXPECT_EQ(ran, 0);
   }
+}
+
+
+// ---- two lanes: progress coalesced per robot, lifecycle events first --------------------
+
+// Blocks the dispatch thread in a first job until released, so that what is posted
+// meanwhile queues up.
+class Gate {
+ public:
+  void hold(DdsDispatcher& d) {
+    d.post([this] {
+      std::unique_lock<std::mutex> lock(mutex_);
+      entered_ = true;
+      cv_.notify_all();
+      cv_.wait(lock, [this] { return open_; });
+    });
+    std::unique_lock<std::mutex> lock(mutex_);
+    cv_.wait(lock, [this] { return entered_; });
+  }
+  void open() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      open_ = true;
+    }
+    cv_.notify_all();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  bool entered_ = false;
+  bool open_ = false;
+};
+
+TEST(Dispatcher, GoalPostedAfterTenThousandProgressSamplesRunsBeforeThem) {
+  DdsDispatcher dispatcher;
+  Gate gate;
+  gate.hold(dispatcher);
+  std::vector<std::string> order;
+  for (int i = 0; i < 10000; ++i) {
+    const std::string robot = "robot-" + std::to_string(i % 1000);
+    dispatcher.post_latest(robot, [&order, i] { order.push_back("p" + std::to_string(i)); });
+  }
+  dispatcher.post("robot-goal", [&order] { order.push_back("goal"); });
+  gate.open();
+  ASSERT_TRUE(dispatcher.wait_idle(milliseconds(5000)));
+  ASSERT_FALSE(order.empty());
+  EXPECT_EQ(order.front(), "goal");
+  // Only the latest sample of each of the 1,000 robots ran.
+  EXPECT_EQ(order.size(), 1001u);
+  EXPECT_EQ(dispatcher.coalesced(), 9000u);
+  EXPECT_EQ(order.back(), "p9999");
+}
+
+TEST(Dispatcher, ProgressLaneStaysBoundedByItsRobots) {
+  DdsDispatcher dispatcher(DeliveryMode::DispatchThread, {}, DispatcherLimits{64, 100});
+  Gate gate;
+  gate.hold(dispatcher);
+  std::atomic<int> ran{0};
+  for (int i = 0; i < 20000; ++i) {
+    dispatcher.post_latest("robot-" + std::to_string(i % 150), [&ran] { ++ran; });
+    ASSERT_LE(dispatcher.queued(), 100u);
+  }
+  // 100 robots wait with their latest sample; the samples of 50 more were dropped, counted.
+  EXPECT_EQ(dispatcher.queued(), 100u);
+  EXPECT_EQ(dispatcher.dropped(), 20000u / 150u * 50u + (20000u % 150u > 100u ? 20000u % 150u - 100u : 0u));
+  gate.open();
+  ASSERT_TRUE(dispatcher.wait_idle(milliseconds(5000)));
+  EXPECT_EQ(ran.load(), 100);
+}
+
+TEST(Dispatcher, FullOrderedLaneMakesThePosterWaitAndDropsNothing) {
+  DdsDispatcher dispatcher(DeliveryMode::DispatchThread, {}, DispatcherLimits{16, 16});
+  Gate gate;
+  gate.hold(dispatcher);
+  std::vector<int> order;
+  std::atomic<int> posted{0};
+  std::thread poster([&] {
+    for (int i = 0; i < 100; ++i) {
+      dispatcher.post("robot-1", [&order, i] { order.push_back(i); });
+      ++posted;
+    }
+  });
+  // The poster stops at the bound while the dispatch thread is held.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (dispatcher.ordered_waits() == 0 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(milliseconds(1));
+  }
+  EXPECT_EQ(dispatcher.ordered_waits(), 1u);
+  EXPECT_EQ(posted.load(), 16);
+  EXPECT_LE(dispatcher.queued(), 16u);
+  gate.open();
+  poster.join();
+  ASSERT_TRUE(dispatcher.wait_idle(milliseconds(5000)));
+  ASSERT_EQ(order.size(), 100u);
+  for (int i = 0; i < 100; ++i) EXPECT_EQ(order[static_cast<std::size_t>(i)], i);
+}
+
+TEST(Dispatcher, OneRobotsQueuedProgressRunsBeforeItsNextLifecycleEvent) {
+  DdsDispatcher dispatcher;
+  Gate gate;
+  gate.hold(dispatcher);
+  std::vector<std::string> order;
+  dispatcher.post_latest("a", [&order] { order.push_back("a-progress-1"); });
+  dispatcher.post_latest("b", [&order] { order.push_back("b-progress"); });
+  dispatcher.post_latest("a", [&order] { order.push_back("a-progress-2"); });
+  dispatcher.post("a", [&order] { order.push_back("a-goal"); });
+  dispatcher.post_latest("a", [&order] { order.push_back("a-progress-3"); });
+  gate.open();
+  ASSERT_TRUE(dispatcher.wait_idle(milliseconds(5000)));
+  const std::vector<std::string> expected = {"a-progress-2", "a-goal", "b-progress",
+                                             "a-progress-3"};
+  EXPECT_EQ(order, expected);
+}
+
+TEST(Dispatcher, InlineModeRunsProgressAtOnce) {
+  DdsDispatcher dispatcher(DeliveryMode::Inline);
+  int ran = 0;
+  dispatcher.post_latest("a", [&ran] { ++ran; });
+  dispatcher.post_latest("a", [&ran] { ++ran; });
+  EXPECT_EQ(ran, 2);
+  EXPECT_EQ(dispatcher.coalesced(), 0u);
+}
+
+TEST(Dispatcher, ZeroLimitsAreRefused) {
+  EXPECT_THROW(DdsDispatcher(DeliveryMode::DispatchThread, {}, DispatcherLimits{0, 1}),
+               std::invalid_argument);
+  EXPECT_THROW(DdsDispatcher(DeliveryMode::DispatchThread, {}, DispatcherLimits{1, 0}),
+               std::invalid_argument);
 }
 
 }  // namespace

@@ -2,12 +2,18 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
+#include <cstdint>
 #include <cstring>
 #include <list>
 #include <map>
 #include <mutex>
 #include <optional>
 #include <set>
+#include <shared_mutex>
+#include <type_traits>
+#include <unordered_map>
+#include <unordered_set>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -289,6 +295,30 @@ ParticipantKey participant_of(const fdds::InstanceHandle_t& writer) {
 }  // namespace
 
 class DdsAgentEventReader::Impl {
+ private:
+  // The robots one remote participant (an agent) has written for.
+  struct Agent {
+    std::mutex mutex;
+    std::unordered_set<std::string> robots;
+    std::atomic<bool> lost{false};
+  };
+  using WriterKey = detail::WriterDirectory::WriterKey;
+  struct WriterKeyHash {
+    std::size_t operator()(const WriterKey& k) const noexcept {
+      // GUIDs are random enough: the last 8 bytes of the prefix and the entity id.
+      std::uint64_t a = 0;
+      std::uint64_t b = 0;
+      std::memcpy(&a, k.data() + 4, 8);
+      std::memcpy(&b, k.data() + 8, 8);
+      return static_cast<std::size_t>(a * 0x9E3779B97F4A7C15ULL ^ b);
+    }
+  };
+  struct WriterEntry {
+    std::optional<std::string> bound;  ///< the robot of the writer's partition, if any
+    std::shared_ptr<Agent> agent;      ///< its participant's
+    std::atomic<bool> recorded{false};  ///< bound: its robot is in the agent's set
+  };
+
  public:
   Impl(DdsParticipant::Impl& p, AgentEventSink& sink, DdsDispatcher& dispatcher,
        AgentLostCallback on_lost, RejectedCallback on_rejected)
@@ -317,7 +347,8 @@ class DdsAgentEventReader::Impl {
     return [this](const std::string& why) { reject(why); };
   }
 
-  // Converts on the DDS thread (short), delivers through the dispatcher.
+  // Converts on the DDS thread (short), delivers through the dispatcher: progress on its
+  // lane as the latest of its robot, the lifecycle events in order (DdsDispatcher.hpp).
   template <typename Wire, typename Plain>
   std::function<void(const Wire&, const fdds::SampleInfo&)> handler(
       void (AgentEventSink::*method)(const Plain&)) {
@@ -329,13 +360,18 @@ class DdsAgentEventReader::Impl {
         reject(e.what());
         return;
       }
-      if (auto problem = impersonation(info.publication_handle, event.robot_id)) {
+      if (auto problem = check_writer(info.publication_handle, event.robot_id)) {
         reject(*problem);
         return;
       }
-      seen(info.publication_handle, event.robot_id);
       // Queued jobs hold no pointer to this reader, only to the sink (which outlives it).
-      dispatcher_.post([sink = &sink_, method, ev = std::move(event)] { (sink->*method)(ev); });
+      std::string key = event.robot_id;
+      auto job = [sink = &sink_, method, ev = std::move(event)] { (sink->*method)(ev); };
+      if constexpr (std::is_same_v<Plain, TaskProgress>) {
+        dispatcher_.post_latest(key, std::move(job));
+      } else {
+        dispatcher_.post(key, std::move(job));
+      }
     };
   }
 
@@ -344,19 +380,57 @@ class DdsAgentEventReader::Impl {
   }
 
   // A writer in a robot's own partition (robot_partition()) speaks for that robot only:
-  // with DDS Security, only the identity granted that partition can publish there.
-  std::optional<std::string> impersonation(const fdds::InstanceHandle_t& writer,
-                                           const std::string& robot_id) const {
-    detail::WriterDirectory::WriterKey key{};
+  // with DDS Security, only the identity granted that partition can publish there. Per
+  // sample: one shared lock and one hash lookup of the writer (its partitions are parsed
+  // once, at its first sample); a writer bound to a robot needs no more, a writer for many
+  // robots (a gateway, a simulator) one lookup of the robot id in its agent's set.
+  std::optional<std::string> check_writer(const fdds::InstanceHandle_t& writer,
+                                          const std::string& robot_id) {
+    WriterKey key{};
     std::memcpy(key.data(), writer.value, key.size());
+    std::shared_ptr<WriterEntry> entry;
+    {
+      std::shared_lock<std::shared_mutex> lock(writers_mutex_);
+      auto it = writers_.find(key);
+      if (it != writers_.end()) entry = it->second;
+    }
+    if (!entry) entry = add_writer(key);
+    if (entry->bound && *entry->bound != robot_id) {
+      return "robot_id: '" + printable(robot_id) + "' from the writer of robot '" +
+             printable(*entry->bound) + "' (partition '" +
+             printable(robot_partition(participant_.config.partition, *entry->bound)) +
+             "'): a writer in a robot's partition speaks for that robot only";
+    }
+    Agent& agent = *entry->agent;
+    if (!entry->bound || !entry->recorded.load(std::memory_order_acquire)) {
+      std::lock_guard<std::mutex> lock(agent.mutex);
+      if (agent.robots.find(robot_id) == agent.robots.end()) agent.robots.insert(robot_id);
+      entry->recorded.store(true, std::memory_order_release);
+    }
+    agent.lost.store(false, std::memory_order_relaxed);  // a sample asserts liveliness
+    return std::nullopt;
+  }
+
+  // The entry of a writer seen for the first time. Its partitions come from discovery
+  // (which precedes its first sample); a writer not (yet) in the directory is not cached,
+  // so that it is looked up again at its next sample, as before.
+  std::shared_ptr<WriterEntry> add_writer(const WriterKey& key) {
+    auto entry = std::make_shared<WriterEntry>();
     const auto partitions = participant_.directory.partitions_of(key);
-    if (!partitions) return std::nullopt;
-    const auto bound = robot_of_partitions(participant_.config.partition, *partitions);
-    if (!bound || *bound == robot_id) return std::nullopt;
-    return "robot_id: '" + printable(robot_id) + "' from the writer of robot '" +
-           printable(*bound) + "' (partition '" +
-           printable(robot_partition(participant_.config.partition, *bound)) +
-           "'): a writer in a robot's partition speaks for that robot only";
+    if (partitions) entry->bound = robot_of_partitions(participant_.config.partition, *partitions);
+    ParticipantKey participant{};
+    std::memcpy(participant.data(), key.data(), participant.size());
+    {
+      std::lock_guard<std::mutex> lock(agents_mutex_);
+      auto& agent = agents_[participant];
+      if (!agent) agent = std::make_shared<Agent>();
+      entry->agent = agent;
+    }
+    if (partitions) {
+      std::unique_lock<std::shared_mutex> lock(writers_mutex_);
+      writers_.emplace(key, entry);
+    }
+    return entry;
   }
 
   void reject(const std::string& reason) {
@@ -364,45 +438,41 @@ class DdsAgentEventReader::Impl {
     dispatcher_.post([cb = on_rejected_, reason] { cb(reason); });
   }
 
-  void seen(const fdds::InstanceHandle_t& writer, const std::string& robot_id) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    Agent& agent = agents_[participant_of(writer)];
-    agent.robots.insert(robot_id);
-    agent.lost = false;  // a sample is an assertion of liveliness
-  }
-
   void on_liveliness(const fdds::LivelinessChangedStatus& status) {
     std::vector<std::string> lost_robots;
+    std::shared_ptr<Agent> agent;
     {
-      std::lock_guard<std::mutex> lock(mutex_);
+      std::lock_guard<std::mutex> lock(agents_mutex_);
       auto it = agents_.find(participant_of(status.last_publication_handle));
       if (it == agents_.end()) return;  // never wrote a sample: no robot id to report
-      if (status.not_alive_count_change > 0 && !it->second.lost) {
-        it->second.lost = true;
-        lost_robots.assign(it->second.robots.begin(), it->second.robots.end());
+      agent = it->second;
+    }
+    {
+      std::lock_guard<std::mutex> lock(agent->mutex);
+      if (status.not_alive_count_change > 0 && !agent->lost.load()) {
+        agent->lost.store(true);
+        lost_robots.assign(agent->robots.begin(), agent->robots.end());
+        std::sort(lost_robots.begin(), lost_robots.end());
       } else if (status.alive_count_change > 0) {
-        it->second.lost = false;
+        agent->lost.store(false);
       }
     }
     if (!on_lost_) return;
     for (std::string& robot : lost_robots) {
-      dispatcher_.post([cb = on_lost_, robot = std::move(robot)] { cb(robot); });
+      dispatcher_.post(robot, [cb = on_lost_, robot] { cb(robot); });
     }
   }
 
  private:
-  struct Agent {
-    std::set<std::string> robots;
-    bool lost = false;
-  };
-
   AgentEventSink& sink_;
   DdsDispatcher& dispatcher_;
   DdsParticipant::Impl& participant_;
   AgentLostCallback on_lost_;
   RejectedCallback on_rejected_;
-  std::mutex mutex_;
-  std::map<ParticipantKey, Agent> agents_;
+  std::mutex agents_mutex_;
+  std::map<ParticipantKey, std::shared_ptr<Agent>> agents_;
+  std::shared_mutex writers_mutex_;
+  std::unordered_map<WriterKey, std::shared_ptr<WriterEntry>, WriterKeyHash> writers_;
 
  public:
   // Declared last: their listeners use the members above.

@@ -43,7 +43,9 @@ struct InFlight {
   std::optional<double> replaced_seen_s;
 };
 
-/// The tasks in flight by id. Not thread-safe: the engine's mutex guards it.
+/// The tasks in flight by id, indexed by robot (a robot has one or two tasks in flight, so
+/// per-robot queries cost O(1) whatever the fleet). Not thread-safe: the engine's mutex
+/// guards it. A task's robot_id must not be changed through find().
 class TasksInFlight {
  public:
   /// The task; nullptr when it is not in flight.
@@ -91,7 +93,12 @@ class TasksInFlight {
   }
 
  private:
+  // The robot's task ids, in the order put.
+  const std::vector<std::string>* robot_tasks(const std::string& robot_id) const;
+  void unindex(const std::string& robot_id, const std::string& task_id);
+
   std::unordered_map<std::string, InFlight> tasks_;
+  std::unordered_map<std::string, std::vector<std::string>> by_robot_;  ///< robot -> task ids
   std::unordered_map<std::string, double> robot_clock_;  ///< latest robot time per robot
 };
 
