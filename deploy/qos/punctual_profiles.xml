@@ -15,6 +15,16 @@
   Reliable writers send a heartbeat every 100 ms so a lost last sample is repaired well
   under a second (the default is 3 s). Writers assert liveliness automatically with a 2 s
   lease: the service learns that an agent died about 2 s after its last assertion.
+
+  Socket buffers (every profile, so the service's and the agents'): 4 MiB to receive, 1 MiB
+  to send, instead of the system default (net.core.rmem_default, often 212,992 bytes, which
+  dropped datagrams at 3,000 robots x 10 Hz). Linux caps what a socket may ask at
+  net.core.rmem_max / net.core.wmem_max (silently): the operator sets at least
+    sysctl -w net.core.rmem_max=4194304 net.core.wmem_max=1048576
+  (persist it in /etc/sysctl.d/). punctual-service logs event=socket_buffer_capped at start
+  when the kernel's cap is below what its profile asks. Builtin transports take the
+  participant's send/listenSocketBufferSize; the transports declared here their own
+  sendBufferSize/receiveBufferSize.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <!-- Participants of one process talk through the transport like separate processes do.
@@ -31,6 +41,8 @@
       <transport_descriptor>
         <transport_id>punctual_udp_loopback</transport_id>
         <type>UDPv4</type>
+        <sendBufferSize>1048576</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
         <interfaceWhiteList>
           <address>127.0.0.1</address>
         </interfaceWhiteList>
@@ -39,6 +51,8 @@
       <transport_descriptor>
         <transport_id>punctual_udp</transport_id>
         <type>UDPv4</type>
+        <sendBufferSize>1048576</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
       </transport_descriptor>
     </transport_descriptors>
 
@@ -46,6 +60,8 @@
     <participant profile_name="punctual_participant">
       <rtps>
         <name>punctual</name>
+        <sendSocketBufferSize>1048576</sendSocketBufferSize>
+        <listenSocketBufferSize>4194304</listenSocketBufferSize>
       </rtps>
     </participant>
 

@@ -3,7 +3,10 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <csignal>
+#include <functional>
+#include <mutex>
 #include <map>
 #include <set>
 #include <string>
@@ -325,6 +328,84 @@ TEST_F(Loopback, AllCallbacksOfOneDispatcherAreSerialised) {
   ASSERT_TRUE(seen.wait_count(2 * kEach, kDeliver));
   EXPECT_EQ(overlap.load(), 0);
   dispatcher.stop();
+}
+
+// While the service's dispatch thread is busy, a flood of progress (500 robots, 10 samples
+// each) must not queue up in front of a goal: the goal runs first once the thread is free,
+// and only the latest progress of each robot runs.
+TEST_F(Loopback, GoalOvertakesProgressQueuedWhileTheDispatchThreadIsBusy) {
+  constexpr int kRobots = 500;
+  constexpr int kRounds = 10;
+  std::mutex gate_mutex;
+  std::condition_variable gate_cv;
+  bool held = false;
+  bool open = false;
+  std::vector<std::string> order;  // what the busy service ran, in order
+  class GatedSink : public AgentEventSink {
+   public:
+    GatedSink(std::function<void()> gate, std::vector<std::string>& order)
+        : gate_(std::move(gate)), order_(order) {}
+    void on_task_started(const TaskStarted&) override { gate_(); }
+    void on_progress(const TaskProgress& e) override { order_.push_back("progress " + e.robot_id); }
+    void on_goal_reached(const GoalReached& e) override { order_.push_back("goal " + e.robot_id); }
+    void on_task_finished(const TaskFinished&) override {}
+
+   private:
+    std::function<void()> gate_;
+    std::vector<std::string>& order_;
+  } sink(
+      [&] {
+        std::unique_lock<std::mutex> lock(gate_mutex);
+        held = true;
+        gate_cv.notify_all();
+        gate_cv.wait(lock, [&] { return open; });
+      },
+      order);
+  auto release = [&] {
+    {
+      std::lock_guard<std::mutex> lock(gate_mutex);
+      open = true;
+    }
+    gate_cv.notify_all();
+  };
+  DdsDispatcher dispatcher;
+  // Opens the gate however the test ends, before the dispatcher joins its thread.
+  struct OpenOnExit {
+    std::function<void()> f;
+    ~OpenOnExit() { f(); }
+  } open_on_exit{release};
+  DdsAgentEventReader busy(b_, sink, dispatcher);
+  // A second reader on the same participant, inline, tells when the samples have arrived.
+  RecordingSink arrived;
+  DdsDispatcher inline_dispatcher(DeliveryMode::Inline);
+  DdsAgentEventReader watcher(b_, arrived, inline_dispatcher);
+  DdsAgentEventWriter agent(a_);
+  ASSERT_TRUE(agent.wait_for_readers(2, kMatch));
+
+  agent.on_task_started(sample_task_started("robot-goal", "task-goal"));
+  {
+    std::unique_lock<std::mutex> lock(gate_mutex);
+    ASSERT_TRUE(gate_cv.wait_for(lock, kDeliver, [&] { return held; }));
+  }
+  for (int round = 0; round < kRounds; ++round) {
+    for (int r = 0; r < kRobots; ++r) agent.on_progress(sample_progress("robot-" + std::to_string(r)));
+    // Best effort: pace the rounds so that the loopback socket keeps up.
+    ASSERT_TRUE(arrived.progress.wait_count(static_cast<std::size_t>((round + 1) * kRobots) * 9 / 10,
+                                            kDeliver));
+  }
+  agent.on_goal_reached(sample_goal("robot-goal"));
+  ASSERT_TRUE(arrived.goal.wait_count(1, kDeliver));
+  const std::size_t progress_arrived = arrived.progress.values().size();
+  release();
+  ASSERT_TRUE(dispatcher.wait_idle(kDeliver));
+  dispatcher.stop();
+  inline_dispatcher.stop();
+  ASSERT_FALSE(order.empty());
+  EXPECT_EQ(order.front(), "goal robot-goal");
+  std::size_t progress_ran = 0;
+  for (const std::string& what : order) progress_ran += what.rfind("progress ", 0) == 0 ? 1 : 0;
+  EXPECT_GE(progress_arrived, static_cast<std::size_t>(kRounds * kRobots) * 9 / 10);
+  EXPECT_LE(progress_ran, static_cast<std::size_t>(kRobots));
 }
 
 TEST_F(Loopback, ForeignSampleWithUnknownEnumeratorIsRejected) {

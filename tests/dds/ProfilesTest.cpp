@@ -201,5 +201,31 @@ TEST_F(ProfileValues, ProgressIsBestEffortKeepLastOne) {
   EXPECT_EQ(r.reliability().kind, fdds::BEST_EFFORT_RELIABILITY_QOS);
 }
 
+// The profiles size the UDP socket buffers (4 MiB to receive, 1 MiB to send), for the
+// builtin transports and the declared ones alike; a kernel cap below that is reported.
+TEST(Profiles, SocketBuffersAreSizedInEveryProfile) {
+  for (const char* profile : {"punctual_participant", "punctual_participant_udp",
+                              "punctual_participant_local", "punctual_participant_container"}) {
+    DdsConfig c = local_config(unique_partition());
+    c.participant_profile = profile;
+    DdsParticipant p(c);
+    EXPECT_EQ(p.socket_buffers().receive, 4194304u) << profile;
+    EXPECT_EQ(p.socket_buffers().send, 1048576u) << profile;
+  }
+}
+
+TEST(Profiles, KernelCapBelowTheProfileIsReported) {
+  const SocketBufferSizes asked{4194304, 1048576};
+  EXPECT_FALSE(socket_buffer_warning(asked, SocketBufferSizes{4194304, 1048576}).has_value());
+  const auto receive = socket_buffer_warning(asked, SocketBufferSizes{212992, 4194304});
+  ASSERT_TRUE(receive.has_value());
+  EXPECT_NE(receive->find("net.core.rmem_max=4194304"), std::string::npos) << *receive;
+  EXPECT_EQ(receive->find("wmem_max"), std::string::npos) << *receive;
+  const auto both = socket_buffer_warning(asked, SocketBufferSizes{1, 1});
+  ASSERT_TRUE(both.has_value());
+  EXPECT_NE(both->find("net.core.wmem_max=1048576"), std::string::npos) << *both;
+  EXPECT_TRUE(kernel_socket_buffer_caps().has_value());  // Linux: /proc/sys/net/core
+}
+
 }  // namespace
 }  // namespace punctual

@@ -2,3 +2,4 @@
 add_subdirectory(store)
 add_subdirectory(dds)
 add_subdirectory(sim_fleet)
+add_subdirectory(load)

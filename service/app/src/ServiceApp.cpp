@@ -153,6 +153,11 @@ class ServiceApp::Impl {
     for (const Environment& env : config.environments) store->put_environment(env);
     set_phase("creating the DDS participant");
     participant = std::make_unique<DdsParticipant>(config.dds);
+    if (const auto caps = kernel_socket_buffer_caps()) {
+      if (const auto warning = socket_buffer_warning(participant->socket_buffers(), *caps)) {
+        log->warn("event=socket_buffer_capped reason=\"{}\"", *warning);
+      }
+    }
     DdsServiceOutputOptions topics;
     topics.early_warning = config.engine.early_warning.enabled;
     output = std::make_unique<DdsServiceOutputWriter>(*participant, topics);

@@ -1,5 +1,7 @@
 #include <punctual/dds/DdsParticipant.hpp>
 
+#include <algorithm>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <optional>
@@ -19,6 +21,7 @@
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/qos/PublisherQos.hpp>
 #include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
+#include <fastdds/rtps/transport/SocketTransportDescriptor.h>
 
 #include "ParticipantImpl.hpp"
 
@@ -334,6 +337,27 @@ void check_profiles(const DdsConfig& given) {
   }
 }
 
+namespace {
+
+// The largest socket buffers a participant QoS asks for: the builtin transports take the
+// participant's sizes, declared transports their own.
+SocketBufferSizes asked_socket_buffers(const fdds::DomainParticipantQos& qos) {
+  SocketBufferSizes s;
+  if (qos.transport().use_builtin_transports) {
+    s.receive = qos.transport().listen_socket_buffer_size;
+    s.send = qos.transport().send_socket_buffer_size;
+  }
+  for (const auto& t : qos.transport().user_transports) {
+    const auto* socket = dynamic_cast<const eprosima::fastdds::rtps::SocketTransportDescriptor*>(t.get());
+    if (socket == nullptr) continue;
+    s.receive = std::max(s.receive, socket->receiveBufferSize);
+    s.send = std::max(s.send, socket->sendBufferSize);
+  }
+  return s;
+}
+
+}  // namespace
+
 DdsParticipant::Impl::Impl(const DdsConfig& cfg) : config(cfg) {
   validate_config(config);
   if (config.security) config.security = resolve_security(*config.security);
@@ -358,6 +382,7 @@ DdsParticipant::Impl::Impl(const DdsConfig& cfg) : config(cfg) {
   }
   pqos.name(config.name);
   if (config.adjust_participant_qos) config.adjust_participant_qos(pqos);
+  socket_buffers = asked_socket_buffers(pqos);
   if (config.security) {
     const DdsSecurityConfig& sec = *config.security;
     auto& props = pqos.properties().properties();
@@ -513,6 +538,38 @@ DdsParticipant::DdsParticipant(const DdsConfig& config) : impl_(std::make_unique
 DdsParticipant::~DdsParticipant() = default;
 
 const DdsConfig& DdsParticipant::config() const { return impl_->config; }
+
+SocketBufferSizes DdsParticipant::socket_buffers() const { return impl_->socket_buffers; }
+
+std::optional<SocketBufferSizes> kernel_socket_buffer_caps() {
+  auto read = [](const char* path) -> std::optional<std::uint32_t> {
+    std::ifstream in(path);
+    unsigned long long v = 0;
+    if (!(in >> v)) return std::nullopt;
+    return static_cast<std::uint32_t>(std::min<unsigned long long>(v, UINT32_MAX));
+  };
+  const auto r = read("/proc/sys/net/core/rmem_max");
+  const auto w = read("/proc/sys/net/core/wmem_max");
+  if (!r || !w) return std::nullopt;
+  return SocketBufferSizes{*r, *w};
+}
+
+std::optional<std::string> socket_buffer_warning(const SocketBufferSizes& asked,
+                                                 const SocketBufferSizes& caps) {
+  std::string settings;
+  std::string what;
+  if (asked.receive > caps.receive) {
+    settings += " net.core.rmem_max=" + std::to_string(asked.receive);
+    what += " receive asked=" + std::to_string(asked.receive) + " cap=" + std::to_string(caps.receive);
+  }
+  if (asked.send > caps.send) {
+    settings += " net.core.wmem_max=" + std::to_string(asked.send);
+    what += " send asked=" + std::to_string(asked.send) + " cap=" + std::to_string(caps.send);
+  }
+  if (settings.empty()) return std::nullopt;
+  return "the kernel caps the DDS socket buffers below the QoS profile's (" + what.substr(1) +
+         " bytes; datagrams are dropped under load): set sysctl -w" + settings;
+}
 
 fdds::DomainParticipant& DdsParticipant::native() { return *impl_->participant; }
 

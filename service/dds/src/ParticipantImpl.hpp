@@ -72,6 +72,7 @@ class DdsParticipant::Impl {
   eprosima::fastdds::dds::Subscriber* robots_subscriber();
   /// What discovery said of the remote writers.
   detail::WriterDirectory directory;
+  SocketBufferSizes socket_buffers;  ///< what the profile asks for
 
  private:
 

@@ -14,6 +14,7 @@
 
 #include <chrono>
 #include <functional>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -92,6 +93,21 @@ void validate_config(const DdsConfig& config);
 void check_profiles(const DdsConfig& config);
 
 /// A DDS domain participant for the Punctual data space.
+/// Socket buffer sizes, bytes (0: the system default).
+struct SocketBufferSizes {
+  std::uint32_t receive = 0;  ///< SO_RCVBUF, bytes
+  std::uint32_t send = 0;     ///< SO_SNDBUF, bytes
+};
+
+/// The kernel's caps on what a socket may ask (net.core.rmem_max, net.core.wmem_max),
+/// bytes; nullopt when /proc/sys/net/core cannot be read.
+std::optional<SocketBufferSizes> kernel_socket_buffer_caps();
+
+/// A warning naming the sysctl settings to raise when a cap in `caps` is below what
+/// `asked` asks (Linux then gives the cap, silently); nullopt when everything fits.
+std::optional<std::string> socket_buffer_warning(const SocketBufferSizes& asked,
+                                                 const SocketBufferSizes& caps);
+
 class DdsParticipant {
  public:
   /// Loads the profiles file (throws std::runtime_error naming the file when it is missing,
@@ -106,6 +122,9 @@ class DdsParticipant {
 
   /// The settings it was built with (profiles_file resolved).
   const DdsConfig& config() const;
+  /// The largest socket buffers its profile asks for (builtin transports and the UDP
+  /// transports it declares), bytes.
+  SocketBufferSizes socket_buffers() const;
   /// The Fast DDS participant, for tools and tests.
   eprosima::fastdds::dds::DomainParticipant& native();
 
