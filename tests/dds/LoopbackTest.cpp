@@ -395,6 +395,9 @@ TEST_F(Loopback, GoalOvertakesProgressQueuedWhileTheDispatchThreadIsBusy) {
   }
   agent.on_goal_reached(sample_goal("robot-goal"));
   ASSERT_TRUE(arrived.goal.wait_count(1, kDeliver));
+  // Acknowledged by both readers: the busy one has it too (a datagram lost in the flood is
+  // repaired before the acknowledgement).
+  ASSERT_TRUE(agent.unacknowledged(kDeliver).empty());
   const std::size_t progress_arrived = arrived.progress.values().size();
   release();
   ASSERT_TRUE(dispatcher.wait_idle(kDeliver));

@@ -303,6 +303,7 @@ class DdsAgentEventReader::Impl {
     std::atomic<bool> lost{false};
   };
   using WriterKey = detail::WriterDirectory::WriterKey;
+  static constexpr std::size_t kMaxCachedWriters = 65536;  ///< 4 per agent
   struct WriterKeyHash {
     std::size_t operator()(const WriterKey& k) const noexcept {
       // GUIDs are random enough: the last 8 bytes of the prefix and the entity id.
@@ -428,6 +429,9 @@ class DdsAgentEventReader::Impl {
     }
     if (partitions) {
       std::unique_lock<std::shared_mutex> lock(writers_mutex_);
+      // A cache: writers that left (agents restarted) are never seen again; start over
+      // rather than grow (the entries are made again at the next sample of each writer).
+      if (writers_.size() >= kMaxCachedWriters) writers_.clear();
       writers_.emplace(key, entry);
     }
     return entry;

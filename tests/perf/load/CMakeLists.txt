@@ -11,3 +11,10 @@ target_compile_definitions(punctual_bench_load PRIVATE
   PUNCTUAL_SERVICE_BIN="$<TARGET_FILE:punctual_service>")
 set_target_properties(punctual_bench_load PROPERTIES OUTPUT_NAME punctual-bench-load)
 add_dependencies(punctual_bench_load punctual_service)
+
+# A smoke run of a few seconds in tests/run.sh (ctest): 20 robots, tasks of 2-4 s, every goal
+# predicted and every finished task in PostgreSQL. Domain PUNCTUAL_TEST_DOMAIN (the bare ping
+# on the next one); skipped (77) without PostgreSQL unless PUNCTUAL_REQUIRE_PG=1.
+add_test(NAME perf.load_smoke
+  COMMAND sh -c "exec '$<TARGET_FILE:punctual_bench_load>' --robots 20 --warmup 2 --duration 3 --task-min 2 --task-max 4 --ping-hz 20 --check --domain \"\${PUNCTUAL_TEST_DOMAIN:-142}\"")
+set_tests_properties(perf.load_smoke PROPERTIES LABELS integration TIMEOUT 90 SKIP_RETURN_CODE 77)

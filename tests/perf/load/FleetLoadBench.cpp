@@ -15,12 +15,17 @@
 // of its own. Also the service's CPU (utime + stime from /proc/<pid>/stat) and RSS (VmRSS)
 // over the window, predictions missing (goals without a prediction 5 s after the load
 // stopped), tasks finished against rows in PostgreSQL, the host's UDP receive-buffer drops
-// (/proc/net/snmp RcvbufErrors, host-wide) and the load average.
+// (/proc/net/snmp RcvbufErrors, host-wide: other processes' too), this bench's own CPU (the
+// fleet shares the cores with the service) and the load average. The service's config,
+// journal and log are in a temporary folder, removed after the run.
 //
 // Usage: punctual-bench-load [--robots N] [--duration S] [--warmup S] [--routes R]
 //                            [--early-warnings on|off] [--agents K] [--domain D]
 //                            [--service PATH] [--profiles FILE] [--ping-hz H]
-//                            [--task-min S] [--task-max S] [--seed N]
+//                            [--task-min S] [--task-max S] [--seed N] [--check]
+// --check (the smoke test of tests/run.sh): exit 2 unless every goal got its prediction and
+// every finished task is in PostgreSQL. Exit 77 (skipped) when PostgreSQL cannot be reached
+// and PUNCTUAL_REQUIRE_PG is not 1.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -78,6 +83,13 @@ struct Options {
   double task_min_s = 10.0;
   double task_max_s = 40.0;
   unsigned seed = 1;
+  bool check = false;
+};
+
+// PostgreSQL could not be reached: skip (77) unless PUNCTUAL_REQUIRE_PG=1.
+class NoDatabase : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 Options parse(int argc, char** argv) {
@@ -104,6 +116,7 @@ Options parse(int argc, char** argv) {
     else if (arg == "--task-min") o.task_min_s = std::stod(value());
     else if (arg == "--task-max") o.task_max_s = std::stod(value());
     else if (arg == "--seed") o.seed = static_cast<unsigned>(std::stoul(value()));
+    else if (arg == "--check") o.check = true;
     else throw std::invalid_argument("unknown argument " + arg);
   }
   if (o.robots < 1 || o.robots > 5000) throw std::invalid_argument("--robots: 1..5000 (max_instances)");
@@ -122,6 +135,10 @@ Options parse(int argc, char** argv) {
   }
   return o;
 }
+
+// A robot's speed, m/s: the 30 m route over the leg's time, at most 5 m/s (short tasks of a
+// smoke run would otherwise be refused as implausible, above 20 m/s).
+double speed(double mps) { return std::min(mps, 5.0); }
 
 double epoch_s() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -155,6 +172,11 @@ std::string query_one(const std::string& conninfo, const std::string& sql) {
 class BenchDatabase {
  public:
   BenchDatabase() : name_("punctual_bench_load_" + std::to_string(::getpid())) {
+    PGconn* c = PQconnectdb("");
+    const bool up = PQstatus(c) == CONNECTION_OK;
+    const std::string why = PQerrorMessage(c);
+    PQfinish(c);
+    if (!up) throw NoDatabase("PostgreSQL (PG* variables): " + why);
     query_one("", "CREATE DATABASE " + name_);
   }
   ~BenchDatabase() {
@@ -418,7 +440,7 @@ class Agent {
       g.task_id = r.task_id;
       g.robot_id = r.id;
       g.cet_s = elapsed;
-      g.mean_velocity_outbound_mps = 30.0 / half;
+      g.mean_velocity_outbound_mps = speed(30.0 / half);
       const auto at = Clock::now();
       const bool in_window = at >= window_start_;
       {
@@ -436,7 +458,7 @@ class Agent {
       f.robot_id = r.id;
       f.partial_time_s = half;
       f.total_time_s = elapsed;
-      f.mean_velocity_mps = 60.0 / elapsed;
+      f.mean_velocity_mps = speed(60.0 / elapsed);
       writer_.on_task_finished(f);
       ++record_.finished;
       begin_task(r);
@@ -449,7 +471,7 @@ class Agent {
     p.task_id = r.task_id;
     p.robot_id = r.id;
     p.pose = punctual::Point{out ? 30.0 * share : 30.0 * (1.0 - share), 3.0 * r.route};
-    p.velocity_mps = 30.0 / half;
+    p.velocity_mps = speed(30.0 / half);
     p.leg = out ? punctual::Leg::Outbound : punctual::Leg::Return;
     p.elapsed_s = now_s;
     p.leg_progress = share;
@@ -551,10 +573,12 @@ int main(int argc, char** argv) {
       }
       record.goal_at.erase(it);
     };
-    callbacks.on_early_warning = [&record](const punctual::EarlyWarningMessage&) {
-      std::lock_guard<std::mutex> lock(record.mutex);
-      ++record.early_warnings;
-    };
+    if (o.early_warnings) {  // the service has that writer only then
+      callbacks.on_early_warning = [&record](const punctual::EarlyWarningMessage&) {
+        std::lock_guard<std::mutex> lock(record.mutex);
+        ++record.early_warnings;
+      };
+    }
     punctual::DdsServiceOutputReader outputs(observer, callbacks, observe);
 
     ServiceProcess service(o.service, config_file, log_file);
@@ -572,8 +596,8 @@ int main(int argc, char** argv) {
     std::atomic<bool> stop{false};
     std::vector<std::unique_ptr<Agent>> agents;
     const auto match_deadline = Clock::now() + std::chrono::seconds(60);
-    // Wait for the service: its prediction writer matches our reader once it runs.
-    // (DdsServiceOutputReader has no matched count; the agents' writers tell instead.)
+    // Wait for the service: its readers match the agents' writers, its prediction writer
+    // our reader.
     for (int a = 0; a < o.agents; ++a) {
       agents.push_back(std::make_unique<Agent>(o, partition, a, std::move(split[static_cast<std::size_t>(a)]),
                                                record, stop));
@@ -586,6 +610,12 @@ int main(int argc, char** argv) {
       }
     }
 
+    {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(match_deadline - Clock::now());
+      if (!outputs.wait_for_writers(1, std::max(left, std::chrono::milliseconds(1)))) {
+        throw std::runtime_error("the service's prediction writer did not match within 60 s");
+      }
+    }
     // The bare ping on a domain of its own, under the same load.
     punctual::bench::EchoLatch latch;
     const punctual::bench::Space ping_space{o.domain + 1, o.profiles, ""};
@@ -603,6 +633,8 @@ int main(int argc, char** argv) {
 
     std::this_thread::sleep_until(window);
     const ProcSample p0 = sample_proc(service.pid());
+    const ProcSample self0 = sample_proc(::getpid());
+    const std::size_t progress0 = record.progress.load();
     const long long drops0 = udp_rcvbuf_errors();
     const auto w0 = Clock::now();
     const std::string load0 = load_average();
@@ -612,6 +644,8 @@ int main(int argc, char** argv) {
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
     }
     const ProcSample p1 = sample_proc(service.pid());
+    const ProcSample self1 = sample_proc(::getpid());
+    const std::size_t progress1 = record.progress.load();
     const long long drops1 = udp_rcvbuf_errors();
     const auto w1 = Clock::now();
     const std::string load1 = load_average();
@@ -670,10 +704,12 @@ int main(int argc, char** argv) {
                   percentile(latency, 0.5) / percentile(ping.rtt_ms, 0.5));
     }
     std::printf("\nwindow %.1f s: progress %.0f samples/s written; service CPU %.1f %% of a core; "
-                "RSS %.1f -> %.1f MiB (%+.2f MiB/min)\n",
-                window_s, static_cast<double>(record.progress.load()) / Seconds(w1 - start).count(),
+                "RSS %.1f -> %.1f MiB (%+.2f MiB/min); this bench (the fleet, the observer, the "
+                "ping) %.1f %% of a core\n",
+                window_s, static_cast<double>(progress1 - progress0) / window_s,
                 100.0 * (p1.cpu_s - p0.cpu_s) / window_s, p0.rss_mb, p1.rss_mb,
-                (p1.rss_mb - p0.rss_mb) / window_s * 60.0);
+                (p1.rss_mb - p0.rss_mb) / window_s * 60.0,
+                100.0 * (self1.cpu_s - self0.cpu_s) / window_s);
     std::printf("tasks: %zu started, %zu goals (%zu in the window), %zu predictions (%zu LEARNING), "
                 "%zu missing (%zu in the window), %zu early warnings, %zu write errors\n",
                 record.started.load(), record.goals.load(), record.goals_in_window.load(),
@@ -685,8 +721,22 @@ int main(int argc, char** argv) {
                 drops0 >= 0 && drops1 >= 0 ? drops1 - drops0 : -1LL, load0.c_str(), load1.c_str());
     service.stop();
     std::error_code ec;
-    std::filesystem::remove_all(dir / "journal", ec);
+    if (o.check && (missing > 0 || predictions == 0 || rows < finished || finished == 0 ||
+                    record.write_errors.load() > 0)) {
+      std::filesystem::remove_all(dir / "journal", ec);
+      std::fprintf(stderr, "punctual-bench-load: check failed (%zu missing, %zu predictions, "
+                   "%zu of %zu finished tasks in PostgreSQL, %zu write errors); service log "
+                   "in %s\n",
+                   missing, predictions, rows, finished, record.write_errors.load(),
+                   log_file.c_str());
+      return 2;
+    }
+    std::filesystem::remove_all(dir, ec);  // config, journal and the service's log
     return 0;
+  } catch (const NoDatabase& e) {
+    const char* require = std::getenv("PUNCTUAL_REQUIRE_PG");
+    std::fprintf(stderr, "punctual-bench-load: %s\n", e.what());
+    return require != nullptr && std::string(require) == "1" ? 1 : 77;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "punctual-bench-load: %s\n", e.what());
     return 1;
