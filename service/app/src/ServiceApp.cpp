@@ -192,6 +192,11 @@ class ServiceApp::Impl {
     set_phase("creating the DDS participant");
     participant = role.participant ? std::move(role.participant)
                                    : std::make_unique<DdsParticipant>(config.dds);
+    if (const auto caps = kernel_socket_buffer_caps()) {
+      if (const auto warning = socket_buffer_warning(participant->socket_buffers(), *caps)) {
+        log->warn("event=socket_buffer_capped reason=\"{}\"", *warning);
+      }
+    }
     DdsServiceOutputOptions topics;
     topics.early_warning = config.engine.early_warning.enabled;
     if (role.lock != nullptr) topics.ownership_strength = role.lock->strength();
