@@ -4,6 +4,7 @@
 // Robots run tasks throughout; the checks are those of a client: every task one prediction
 // and one outcome as a reader sees them, every history row once in the database.
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -12,6 +13,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -80,7 +82,27 @@ struct Client {
       ++outcomes[m.task_id];
     };
     c.on_summary = [](const EnvironmentSummary&) {};
+    c.on_task_accepted = [this](const TaskAcceptedMessage& m) {
+      std::lock_guard<std::mutex> lock(mutex);
+      accepted.insert(m.task_id);
+    };
     return c;
+  }
+
+  // True once every task of `tasks` was accepted, within `timeout`.
+  bool wait_accepted(const std::vector<std::string>& tasks, std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    for (;;) {
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (std::all_of(tasks.begin(), tasks.end(),
+                        [this](const std::string& t) { return accepted.count(t) != 0; })) {
+          return true;
+        }
+      }
+      if (std::chrono::steady_clock::now() >= deadline) return false;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
   }
 
   std::size_t tasks_with_outcome() {
@@ -91,6 +113,7 @@ struct Client {
   std::mutex mutex;
   std::map<std::string, int> predictions;
   std::map<std::string, int> outcomes;
+  std::set<std::string> accepted;
   DdsParticipant participant;
   DdsDispatcher dispatcher;
   DdsServiceOutputReader reader;
@@ -373,6 +396,9 @@ TEST_F(HighAvailability, TheStandbyTakesOverFromAKilledLeaderWithinTwoSeconds) {
   robots.goal_all();
   robots.home_all();
   robots.start_all();
+  // The leader has accepted the new round (what the standby must not publish again).
+  const std::vector<std::string> round(robots.tasks.end() - kRobots, robots.tasks.end());
+  ASSERT_TRUE(client.wait_accepted(round, 10s));
   const auto killed = std::chrono::system_clock::now();
   leader->kill_now();
   // The robots go on while the standby takes over (their writers wait a while for the dead

@@ -36,7 +36,9 @@ TEST(LeaderLockTest, OneInstanceLeadsAnEnvironmentUntilItsSessionEnds) {
 
   first.release();  // as a killed leader's session ends
   EXPECT_TRUE(second.try_acquire()) << second.last_error();
-  EXPECT_GE(second.strength(), first.strength());  // the later leader is not weaker
+  // Strictly stronger, also within the same second (a restarted leader must win over the
+  // dead one it replaces).
+  EXPECT_GT(second.strength(), first.strength());
   EXPECT_EQ(first.try_acquire(), false);            // b is second's now: all or none
   LeaderLock again(config_for(*shared), {a});
   EXPECT_TRUE(again.try_acquire()) << "a was left locked by the refused attempt";

@@ -65,10 +65,23 @@ bool LeaderLock::take_all() {
     last_error_ = "held by another instance";
     return false;
   }
+  // A counter in the database, not a clock: a leader that starts again within the same
+  // second (or on a server whose clock is behind) is still stronger than the one before.
+  // Made on first use; two instances making it at once: the loser's attempt fails, and it
+  // finds the sequence made on its second attempt.
+  for (int attempt = 0;; ++attempt) {
+    try {
+      connection_->connection.exec_sql(
+          "CREATE SEQUENCE IF NOT EXISTS punctual_leader_strength MAXVALUE 2147483647",
+          "making the leader strength sequence");
+      break;
+    } catch (const StoreError&) {
+      if (attempt > 0) throw;
+    }
+  }
   strength_ = static_cast<std::int32_t>(
       connection_->connection
-          .exec_sql("SELECT (extract(epoch FROM clock_timestamp()) - 1735689600)::integer",
-                    "leader strength")
+          .exec_sql("SELECT nextval('punctual_leader_strength')", "leader strength")
           .integer(0, 0));
   ++acquisitions_;
   return true;

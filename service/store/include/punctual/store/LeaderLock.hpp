@@ -48,8 +48,9 @@ class LeaderLock {
   void release();
   /// True after a successful try_acquire() (until release() or a Lost check).
   bool held() const { return held_; }
-  /// The DDS ownership strength of this leader: the server's clock at the acquisition, in
-  /// seconds since 2025-01-01 UTC, so that a later leader is stronger than an earlier one.
+  /// The DDS ownership strength of this leader: the next value of the database's sequence
+  /// punctual_leader_strength at the acquisition, so that a later leader is always stronger
+  /// than an earlier one (also one restarted within the same second).
   std::int32_t strength() const { return strength_; }
   /// Why the last attempt failed (empty after a success).
   const std::string& last_error() const { return last_error_; }
