@@ -40,7 +40,7 @@ PGPORT="$(deploy/free-pg-port.sh)" pg_virtualenv -t -v 15 -- ctest --test-dir "$
 
 # The parsers of untrusted input under libFuzzer, a bounded time each (tests/fuzz/README.md).
 if [ "${PUNCTUAL_FUZZ:-1}" != "0" ]; then
-  JOBS="$jobs" tests/fuzz/run.sh
+  JOBS="$jobs" FUZZ_SECONDS="${FUZZ_SECONDS:-20}" tests/fuzz/run.sh
 fi
 
 # Every suite again under AddressSanitizer and UndefinedBehaviorSanitizer (gcc).

@@ -124,6 +124,8 @@ TEST(ShardedService, TwoInstancesOnOneDomainEachGetOnlyTheirEnvironmentsTasks) {
     DdsServiceOutputReader reader(participant, callbacks, dispatcher);
     DdsCommandWriter commands(participant);
     ASSERT_TRUE(reader.wait_for_writers(2, 20s));
+    // Both instances' command readers matched too: a request sent before is not kept.
+    ASSERT_TRUE(commands.wait_for_readers(2, 20s));
     const std::string signature =
         db.rows("SELECT obstacle_signature FROM tasks WHERE robot_id = 'robot-sa' LIMIT 1")
             .at(0)
