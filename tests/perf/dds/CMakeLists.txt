@@ -29,3 +29,4 @@ target_compile_definitions(punctual_bench_throughput PRIVATE
   PUNCTUAL_QOS_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/punctual_profiles.xml"
   PUNCTUAL_MAKE_PKI="${PROJECT_SOURCE_DIR}/deploy/security/make-pki.sh")
 set_target_properties(punctual_bench_throughput PROPERTIES OUTPUT_NAME punctual-bench-throughput)
+target_include_directories(punctual_bench_throughput PRIVATE ${PROJECT_SOURCE_DIR}/tests/perf)  # BenchDatabase.hpp

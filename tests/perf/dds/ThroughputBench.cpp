@@ -34,7 +34,6 @@
 #include <string>
 #include <vector>
 
-#include <libpq-fe.h>
 #include <spdlog/sinks/null_sink.h>
 #include <spdlog/spdlog.h>
 
@@ -46,10 +45,12 @@
 #include <punctual/store/PgHistoryStore.hpp>
 #include <punctual/store/WriteBehindStore.hpp>
 
+#include "BenchDatabase.hpp"
 #include "BenchSupport.hpp"
 
 namespace {
 
+using punctual::bench::BenchDatabase;
 using punctual::bench::Clock;
 using punctual::bench::CountingSink;
 
@@ -228,42 +229,6 @@ class Path {
   std::size_t learning_ = 0;
 };
 
-/// A database for the run, through the PG* variables; dropped on destruction.
-class BenchDatabase {
- public:
-  explicit BenchDatabase(const std::string& suffix = "")
-      : name_("punctual_bench_tp_" + std::to_string(::getpid()) + suffix) {
-    exec("CREATE DATABASE " + name_);
-  }
-  ~BenchDatabase() {
-    try {
-      exec("DROP DATABASE IF EXISTS " + name_ + " WITH (FORCE)");
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "punctual-bench-throughput: %s\n", e.what());
-    }
-  }
-  BenchDatabase(const BenchDatabase&) = delete;
-  BenchDatabase& operator=(const BenchDatabase&) = delete;
-  std::string conninfo() const { return "dbname=" + name_; }
-
- private:
-  static void exec(const std::string& sql) {
-    PGconn* c = PQconnectdb("");
-    if (PQstatus(c) != CONNECTION_OK) {
-      const std::string why = PQerrorMessage(c);
-      PQfinish(c);
-      throw std::runtime_error("PostgreSQL (PG* variables): " + why);
-    }
-    PGresult* r = PQexec(c, sql.c_str());
-    const bool ok = PQresultStatus(r) == PGRES_COMMAND_OK;
-    const std::string why = PQresultErrorMessage(r);
-    PQclear(r);
-    PQfinish(c);
-    if (!ok) throw std::runtime_error(sql + ": " + why);
-  }
-  std::string name_;
-};
-
 double median(std::vector<double> v) { return punctual::bench::percentile(std::move(v), 0.5); }
 
 struct Totals {
@@ -306,13 +271,14 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    BenchDatabase db;
+    BenchDatabase db("punctual_bench_tp_" + std::to_string(::getpid()), "punctual-bench-throughput");
     punctual::MemoryHistoryStore memory;
     punctual::PgStoreConfig pg_config;
     pg_config.conninfo = db.conninfo();
     pg_config.application_name = "punctual-bench-throughput";
     punctual::PgHistoryStore postgres(pg_config);
-    BenchDatabase behind_db("_wb");
+    BenchDatabase behind_db("punctual_bench_tp_" + std::to_string(::getpid()) + "_wb",
+                            "punctual-bench-throughput");
     punctual::PgStoreConfig behind_config = pg_config;
     behind_config.conninfo = behind_db.conninfo();
     punctual::PgHistoryStore behind_durable(behind_config);

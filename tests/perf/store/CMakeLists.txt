@@ -9,3 +9,4 @@ add_executable(punctual_bench_writer WriterBench.cpp)
 set_target_properties(punctual_bench_writer PROPERTIES OUTPUT_NAME punctual-bench-writer)
 target_link_libraries(punctual_bench_writer PRIVATE punctual::store punctual::core PostgreSQL::PostgreSQL
                       CLI11::CLI11 spdlog::spdlog punctual::warnings)
+target_include_directories(punctual_bench_writer PRIVATE ${PROJECT_SOURCE_DIR}/tests/perf)  # BenchDatabase.hpp

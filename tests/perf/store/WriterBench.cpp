@@ -22,7 +22,6 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
-#include <libpq-fe.h>
 #include <spdlog/sinks/null_sink.h>
 #include <spdlog/spdlog.h>
 
@@ -30,50 +29,16 @@
 #include <punctual/store/PgHistoryStore.hpp>
 #include <punctual/store/WriteBehindStore.hpp>
 
+#include "BenchDatabase.hpp"
+
 namespace {
-
-void exec(const std::string& sql) {
-  PGconn* c = PQconnectdb("");
-  if (PQstatus(c) != CONNECTION_OK) {
-    const std::string why = PQerrorMessage(c);
-    PQfinish(c);
-    throw std::runtime_error("PostgreSQL (PG* variables): " + why);
-  }
-  PGresult* r = PQexec(c, sql.c_str());
-  const bool ok = PQresultStatus(r) == PGRES_COMMAND_OK;
-  const std::string why = PQresultErrorMessage(r);
-  PQclear(r);
-  PQfinish(c);
-  if (!ok) throw std::runtime_error(sql + ": " + why);
-}
-
-// A database for one round, dropped on destruction.
-class RoundDatabase {
- public:
-  explicit RoundDatabase(int round)
-      : name_("punctual_bench_writer_" + std::to_string(::getpid()) + "_" +
-              std::to_string(round)) {
-    exec("CREATE DATABASE " + name_);
-  }
-  ~RoundDatabase() {
-    try {
-      exec("DROP DATABASE IF EXISTS " + name_ + " WITH (FORCE)");
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "punctual-bench-writer: %s\n", e.what());
-    }
-  }
-  RoundDatabase(const RoundDatabase&) = delete;
-  RoundDatabase& operator=(const RoundDatabase&) = delete;
-  std::string conninfo() const { return "dbname=" + name_; }
-
- private:
-  std::string name_;
-};
 
 // Seconds until `tasks` whole tasks queued at once are all in PostgreSQL; `queued_s`: the
 // seconds the queueing itself took.
 double drain_seconds(int round, int tasks, std::size_t batch, double& queued_s) {
-  RoundDatabase db(round);
+  punctual::bench::BenchDatabase db(
+      "punctual_bench_writer_" + std::to_string(::getpid()) + "_" + std::to_string(round),
+      "punctual-bench-writer");
   punctual::PgStoreConfig pg;
   pg.conninfo = db.conninfo();
   pg.application_name = "punctual-bench-writer";
