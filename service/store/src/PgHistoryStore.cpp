@@ -312,7 +312,7 @@ std::vector<Statement> make_statements() {
          fixed AS (UPDATE routes SET record_count = record_count - n.n FROM n
                    WHERE id = $1 RETURNING n.n)
          SELECT coalesce((SELECT n FROM fixed), 0)::int8)"},
-      // One row per route that lost records: how many, and its stations.
+      // One row per route that lost records: how many.
       {"env_trim", R"(WITH gone AS (
            DELETE FROM history WHERE seq IN (
              SELECT seq FROM history WHERE environment_id = $1 ORDER BY seq LIMIT $2)
@@ -320,8 +320,7 @@ std::vector<Statement> make_statements() {
          per_route AS (SELECT route_id, count(*) AS n FROM gone GROUP BY route_id)
          UPDATE routes r SET record_count = r.record_count - p.n FROM per_route p
            WHERE r.id = p.route_id
-           RETURNING p.n::int8, r.obstacle_signature, r.home_name, r.home_x, r.home_y,
-             r.goal_name, r.goal_x, r.goal_y)"},
+           RETURNING p.n::int8)"},
 
       {"env_routes", R"(SELECT obstacle_signature, home_name, home_x, home_y, goal_name,
            goal_x, goal_y, record_count FROM routes
@@ -786,9 +785,8 @@ class PgHistoryStore::Impl {
 
   // Deletes the oldest records beyond the environment's capacity: of the environment as a
   // whole, or of each of its routes (scope "route"). `count` is its current record count.
-  // `changed`, when given, receives the routes that lost records (scope "environment").
   void trim_environment(const std::string& id, std::int64_t capacity, std::int64_t count,
-                        HistoryCapacityScope scope, std::vector<RouteKey>* changed = nullptr) {
+                        HistoryCapacityScope scope) {
     std::int64_t removed = 0;
     if (scope == HistoryCapacityScope::Route) {
       PgResult over = connection_.exec("env_routes_over", PgParams().text(id).integer(capacity));
@@ -802,10 +800,7 @@ class PgHistoryStore::Impl {
     } else if (count > capacity) {
       PgResult trimmed =
           connection_.exec("env_trim", PgParams().text(id).integer(count - capacity));
-      for (int i = 0; i < trimmed.rows(); ++i) {
-        removed += trimmed.integer(i, 0);
-        if (changed != nullptr) changed->push_back(read_route_key(id, trimmed, i, 1));
-      }
+      for (int i = 0; i < trimmed.rows(); ++i) removed += trimmed.integer(i, 0);
     }
     if (removed > 0) connection_.exec("env_count_add", PgParams().text(id).integer(-removed));
   }
