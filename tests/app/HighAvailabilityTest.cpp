@@ -270,17 +270,16 @@ class ReplicatedCluster {
     if (::geteuid() == 0 && std::system(("chown postgres " + dir_).c_str()) != 0) {
       throw std::runtime_error("chown postgres " + dir_ + " failed");
     }
-    primary_port_ = free_port();
-    standby_port_ = free_port(primary_port_);
     const std::string bin = "/usr/lib/postgresql/15/bin/";
     const std::string primary = dir_ + "/primary", standby = dir_ + "/standby";
     must(run_pg(bin + "initdb -D " + primary + " -A trust -U postgres --no-sync", log_), "initdb");
-    must(run_pg("sh -c \"printf '%s\\n' \\\"port = " + std::to_string(primary_port_) +
-                    "\\\" \\\"listen_addresses = '127.0.0.1'\\\" \\\"unix_socket_directories = '" +
-                    dir_ + "'\\\" >> " + primary + "/postgresql.conf\"",
+    must(run_pg("sh -c \"printf '%s\\n' \\\"listen_addresses = '127.0.0.1'\\\" "
+                "\\\"unix_socket_directories = '" + dir_ + "'\\\" >> " + primary +
+                    "/postgresql.conf\"",
                 log_),
          "configuring the primary");
-    must(start(primary), "starting the primary");
+    must(start_on_a_free_port(primary, "postgresql.conf", 0, primary_port_),
+         "starting the primary");
     must(run_pg(bin + "psql -h 127.0.0.1 -p " + std::to_string(primary_port_) +
                     " -U postgres -d postgres -qc 'CREATE DATABASE punctual'",
                 log_),
@@ -289,11 +288,8 @@ class ReplicatedCluster {
                     " -U postgres -D " + standby + " -R -X stream -c fast",
                 log_),
          "pg_basebackup");
-    must(run_pg("sh -c \"echo 'port = " + std::to_string(standby_port_) + "' >> " + standby +
-                    "/postgresql.auto.conf\"",
-                log_),
-         "configuring the standby");
-    must(start(standby), "starting the standby");
+    must(start_on_a_free_port(standby, "postgresql.auto.conf", primary_port_, standby_port_),
+         "starting the standby");
     must(eventually([&] {
            return scalar(primary_conninfo("postgres"),
                          "SELECT count(*) FROM pg_stat_replication WHERE state = 'streaming'") ==
@@ -352,6 +348,22 @@ class ReplicatedCluster {
     return run_pg("/usr/lib/postgresql/15/bin/pg_ctl -D " + data + " -l " + data +
                       ".log -w -t 30 start",
                   log_);
+  }
+  // Starts the server of `data` on a port free-pg-port.sh finds (not `other`), set at the end
+  // of its `conf` file. A port found free may be taken by another process before the server
+  // binds it (tests run in parallel): then once more on another port, at most 5 times.
+  bool start_on_a_free_port(const std::string& data, const std::string& conf, int other,
+                            int& port) {
+    for (int attempt = 0; attempt < 5; ++attempt) {
+      port = free_port(other);
+      if (!run_pg("sh -c \"echo 'port = " + std::to_string(port) + "' >> " + data + "/" + conf +
+                      "\"",
+                  log_)) {
+        return false;
+      }
+      if (start(data)) return true;
+    }
+    return false;
   }
   void must(bool ok, const std::string& what) const {
     if (!ok) throw std::runtime_error(what + " failed (see " + log_ + ")");
