@@ -400,7 +400,9 @@ TEST_F(HighAvailability, TheStandbyTakesOverFromAKilledLeaderWithinTwoSeconds) {
   Client client(partition);
   Robots robots(partition);
   ASSERT_TRUE(robots.writer.wait_for_readers(1, 10s));
-  ASSERT_TRUE(client.reader.wait_for_writers(1, 10s));
+  // The leader's writers and the standby's (made up front): matched to the standby's alone,
+  // the client would miss the leader's first predictions (only the latest is kept).
+  ASSERT_TRUE(client.reader.wait_for_writers(2, 10s));
 
   for (int i = 0; i < 5; ++i) robots.run_round();
   // Mid-run: a round at its goals (predicted), the next one just started.

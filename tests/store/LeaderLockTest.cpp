@@ -1,7 +1,9 @@
 // Leadership of environments by PostgreSQL advisory locks (LeaderLock), on the server of the
 // test run: one holder per environment, released with the holder's session.
 
+#include <chrono>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -35,7 +37,14 @@ TEST(LeaderLockTest, OneInstanceLeadsAnEnvironmentUntilItsSessionEnds) {
   EXPECT_TRUE(other.try_acquire()) << other.last_error();  // another environment
 
   first.release();  // as a killed leader's session ends
-  EXPECT_TRUE(second.try_acquire()) << second.last_error();
+  // The server lets the locks go when the closed session's backend has exited, a moment
+  // after the client closed it: tried for at most 5 s.
+  bool taken = second.try_acquire();
+  for (int i = 0; i < 100 && !taken; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    taken = second.try_acquire();
+  }
+  EXPECT_TRUE(taken) << second.last_error();
   // Strictly stronger, also within the same second (a restarted leader must win over the
   // dead one it replaces).
   EXPECT_GT(second.strength(), first.strength());
