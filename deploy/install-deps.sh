@@ -20,6 +20,7 @@ packages=(
   podman runc debootstrap netavark aardvark-dns catatonit
   libcpp-httplib-dev chromium chromium-driver python3-selenium
   prometheus-cpp-dev libcivetweb-dev prometheus librsvg2-bin
+  graphviz
 )
 
 missing=()
