@@ -8,7 +8,13 @@
 #   2. the same with the service's container killed (SIGKILL) and started again mid-run:
 #      nothing lost, nothing twice;
 #   3. the same with PostgreSQL's container stopped mid-run (the fleets end their tasks while
-#      it is away) and started again.
+#      it is away) and started again;
+#   4. a hot standby (--standby, a journal volume of its own) follows the service; the
+#      service's container is killed mid-run and the standby takes over: nothing lost, nothing
+#      twice (README "Scaling", deploy/containers/punctual-ha.yaml);
+#   5. shards by environment (deploy/containers/punctual-shards.yaml): two services, each
+#      owning one environment, on the same PostgreSQL, each fleet in its environment's
+#      partitions, and a monitor of every environment ('*') that saw both fleets' tasks.
 # Every container, volume and the network carry this run's prefix and are removed on exit,
 # whatever the outcome. Fails (never skips) when podman or root is missing.
 # Usage: containers_test.sh BUILD_DIR
@@ -101,7 +107,6 @@ ds_ip="$(address_at -6)"
 pg_mac="$(printf '02:50:47:%02x:%02x:%02x' $((RANDOM % 256)) $((RANDOM % 256)) $((RANDOM % 256)))"
 ds="$ds_ip:11811"
 podman volume create "$run-pgdata" > /dev/null
-podman volume create "$run-journal" > /dev/null
 
 wait_healthy() {  # NAME SECONDS
   local i
@@ -132,12 +137,20 @@ say "PostgreSQL and the discovery server are up"
 
 # The project's service configuration and QoS profiles, mounted read-only.
 dds_flags=(--domain "$domain" --participant-profile punctual_participant_container)
-podman run -d --name "$run-service" --network "$net" --add-host "$run-postgres:$pg_ip" -e ROS_DISCOVERY_SERVER="$ds" \
-  -e PGPASSWORD="$password" -v "$repo/deploy/service.yaml:/etc/punctual/service.yaml:ro" \
-  -v "$repo/deploy/qos:/etc/punctual/qos:ro" -v "$run-journal:/var/lib/punctual/journal" "$image" \
-  punctual-service --config /etc/punctual/service.yaml --qos-profiles /etc/punctual/qos/punctual_profiles.xml \
-  --journal-dir /var/lib/punctual/journal --database "host=$run-postgres dbname=punctual user=punctual" \
-  --database-start-wait 60 "${dds_flags[@]}" > /dev/null 2> >(quiet)
+# start_service NAME [FLAG...]: punctual-service in container $run-NAME, its journal on the
+# volume $run-NAME-journal.
+start_service() {
+  local name="$1"
+  shift
+  podman volume exists "$run-$name-journal" || podman volume create "$run-$name-journal" > /dev/null
+  podman run -d --name "$run-$name" --network "$net" --add-host "$run-postgres:$pg_ip" -e ROS_DISCOVERY_SERVER="$ds" \
+    -e PGPASSWORD="$password" -v "$repo/deploy/service.yaml:/etc/punctual/service.yaml:ro" \
+    -v "$repo/deploy/qos:/etc/punctual/qos:ro" -v "$run-$name-journal:/var/lib/punctual/journal" "$image" \
+    punctual-service --config /etc/punctual/service.yaml --qos-profiles /etc/punctual/qos/punctual_profiles.xml \
+    --journal-dir /var/lib/punctual/journal --database "host=$run-postgres dbname=punctual user=punctual" \
+    --database-start-wait 60 "${dds_flags[@]}" "$@" > /dev/null 2> >(quiet)
+}
+start_service service
 wait_healthy "$run-service" 60
 wait_log "$run-service" "event=ready" 30
 say "punctual-service is ready"
@@ -150,15 +163,16 @@ wait_healthy "$run-monitor" 30
 sed 's/pioneer-1/pioneer-2/' "$repo/sim_fleet/scenarios/paper_c1.yaml" > "$work/paper_c1_b.yaml"
 chmod 0644 "$work/paper_c1_b.yaml"
 
-# start_fleet NAME PHASE SCENARIO [MOUNT]: a fleet in its own container; CSV rows to
-# $work/NAME-PHASE.csv (stdout), its log to .log.
+# start_fleet NAME PHASE SCENARIO [MOUNT]: a fleet in its own container (with the simulator's
+# flags sim_flags); CSV rows to $work/NAME-PHASE.csv (stdout), its log to .log.
+sim_flags=()
 start_fleet() {
   local name="$1" phase="$2" scenario="$3"
   shift 3
   podman run --rm --name "$run-$name-$phase" --network "$net" -e ROS_DISCOVERY_SERVER="$ds" "$@" \
     "$image" punctual-sim "$scenario" -n "$n" -s "$((phase * 10 + ${#name}))" -f csv --no-progress \
     --run-id "$phase$name" --service-timeout 90 --connect-timeout 60 "${dds_flags[@]}" \
-    > "$work/$name-$phase.csv" 2> "$work/$name-$phase.log" &
+    "${sim_flags[@]}" > "$work/$name-$phase.csv" 2> "$work/$name-$phase.log" &
   pids+=($!)
 }
 rows() { local n=0; [ -f "$1" ] && n=$(wc -l < "$1"); echo $((n > 0 ? n - 1 : 0)); }
@@ -180,9 +194,14 @@ finish_fleets() {  # PHASE
   fi
 }
 # check PHASE...: PostgreSQL's rows against every fleet output of these phases, and the monitor.
+# The monitors' lines: the unsharded one's, and the one of every environment once it runs.
+monitor_logs() {
+  { podman logs "$run-monitor" 2>&1
+    podman container exists "$run-monitor-all" && podman logs "$run-monitor-all" 2>&1; } > "$work/monitor.log" || true
+}
 check() {
   local i
-  podman logs "$run-monitor" > "$work/monitor.log" 2>&1
+  monitor_logs
   for ((i = 0; i < 150; i++)); do
     podman exec "$run-postgres" psql -U punctual -d punctual -AtX -F $'\t' -c \
       "SELECT t.task_id, t.robot_id, t.state, t.end_reason, t.deadline_s, t.partial_time_s,
@@ -190,7 +209,7 @@ check() {
               t.prediction->>'history_count', t.prediction_correct,
               (SELECT count(*) FROM history h WHERE h.task_id = t.task_id)
          FROM tasks t ORDER BY t.task_id" > "$work/tasks.tsv"
-    podman logs "$run-monitor" > "$work/monitor.log" 2>&1
+    monitor_logs
     if /usr/bin/python3 "$repo/tests/containers/compare.py" --quiet "$work" "$@" 2>/dev/null; then break; fi
     sleep 0.2  # the service's writer may still be draining its queue into PostgreSQL
   done
@@ -241,4 +260,56 @@ away="$(podman logs "$run-service" 2>&1 | grep -c 'event=store_unavailable' || t
 [ "$away" -ge 1 ] || fail "phase 3: the service never found PostgreSQL away (the outage came too late)"
 say "the service's writer found PostgreSQL away $away time(s) and caught up"
 say "phase 3 passed"
+
+n="$tasks"
+say "phase 4: a hot standby takes over from the service's container killed mid-run"
+start_service standby --standby
+wait_healthy "$run-standby" 60
+wait_log "$run-standby" "event=following_leader" 30
+start_fleet a 4 paper_c1
+start_fleet b 4 /scenarios/paper_c1_b.yaml -v "$work/paper_c1_b.yaml:/scenarios/paper_c1_b.yaml:ro"
+wait_rows "$work/a-4.csv" 5 60
+podman kill -s KILL "$run-service" > /dev/null
+killed_at="$(date +%s%N)"
+at_kill="$(rows "$work/a-4.csv") $(rows "$work/b-4.csv")"
+[ "$(rows "$work/a-4.csv")" -lt "$tasks" ] || fail "phase 4: fleet a had ended before the kill"
+wait_log "$run-standby" "event=takeover" 30
+say "service killed with fleets at $at_kill of $tasks tasks; the standby took over within" \
+  "$(( ($(date +%s%N) - killed_at) / 1000000 )) ms: $(podman logs "$run-standby" 2>&1 | grep 'event=takeover' | sed 's/.*event=takeover //')"
+finish_fleets 4
+check 1 2 3 4
+say "phase 4 passed"
+
+say "phase 5: shards by environment, paper-room-c1 and warehouse-b, one PostgreSQL"
+podman stop -t 10 "$run-standby" > /dev/null 2> >(quiet)
+start_service shard-c1 --environments paper-room-c1
+start_service shard-wb --environments warehouse-b
+podman run -d --name "$run-monitor-all" --network "$net" -e ROS_DISCOVERY_SERVER="$ds" "$image" \
+  punctual-monitor --no-summaries --environments '*' "${dds_flags[@]}" > /dev/null 2> >(quiet)
+wait_log "$run-shard-c1" "event=ready" 60
+wait_log "$run-shard-wb" "event=ready" 60
+wait_healthy "$run-monitor-all" 30
+sed 's/pioneer-1/pioneer-2/; s/^environment: paper-room-c1/environment: warehouse-b/' \
+  "$repo/sim_fleet/scenarios/paper_c1.yaml" > "$work/paper_wb.yaml"
+chmod 0644 "$work/paper_wb.yaml"
+grep -q '^environment: warehouse-b' "$work/paper_wb.yaml" || fail "phase 5: no environment line to change"
+sim_flags=(--environment paper-room-c1)
+start_fleet a 5 paper_c1
+sim_flags=(--environment warehouse-b)
+start_fleet b 5 /scenarios/paper_wb.yaml -v "$work/paper_wb.yaml:/scenarios/paper_wb.yaml:ro"
+sim_flags=()
+finish_fleets 5
+check 1 2 3 4 5
+by_env="$(podman exec "$run-postgres" psql -U punctual -d punctual -AtX -F ' ' -c \
+  "SELECT environment_id, count(*) FROM tasks WHERE task_id LIKE '5%' GROUP BY 1 ORDER BY 1" | tr '\n' ' ')"
+[ "$by_env" = "paper-room-c1 $tasks warehouse-b $tasks " ] || fail "phase 5: tasks by environment: $by_env"
+# Partition matching, not filtering: no shard refused another environment's event, and the
+# unsharded monitor saw none of these tasks (the monitor of every environment saw them all).
+for c in shard-c1 shard-wb; do
+  ! podman logs "$run-$c" 2>&1 | grep -q 'event=rejected' ||
+    fail "phase 5: $c refused events: $(podman logs "$run-$c" 2>&1 | grep -m 3 'event=rejected')"
+done
+seen="$(podman logs "$run-monitor" 2>&1 | awk '($1 == "predict" || $1 == "outcome") && $3 ~ /^5/' | wc -l)"
+[ "$seen" -eq 0 ] || fail "phase 5: the unsharded monitor saw $seen lines of the shards' tasks"
+say "phase 5 passed: tasks by environment: $by_env"
 say "ok: $((SECONDS - t0)) s in total"
