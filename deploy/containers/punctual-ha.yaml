@@ -139,8 +139,10 @@ spec:
     - name: discovery
       image: localhost/punctual:latest
       command: ["fast-discovery-server", "-i", "1", "-p", "11811"]
+      # The host's UDP 11811 forwards to server 0; 11812 to this one.
       ports:
         - containerPort: 11811
+          hostPort: 11812
           protocol: UDP
 ---
 apiVersion: v1
