@@ -73,6 +73,8 @@ spec:
           command: ["/usr/lib/postgresql/15/bin/pg_isready", "-q", "-h", "127.0.0.1"]
         initialDelaySeconds: 10
         periodSeconds: 10
+        # The check forks a few processes: 1 s (the default) is too short on a busy host.
+        timeoutSeconds: 10
       volumeMounts:
         - name: pgdata
           mountPath: /var/lib/postgresql/data
@@ -103,6 +105,8 @@ spec:
           command: ["/usr/lib/postgresql/15/bin/pg_isready", "-q", "-h", "127.0.0.1"]
         initialDelaySeconds: 10
         periodSeconds: 10
+        # The check forks a few processes: 1 s (the default) is too short on a busy host.
+        timeoutSeconds: 10
       volumeMounts:
         - name: pgdata
           mountPath: /var/lib/postgresql/data
@@ -176,6 +180,8 @@ spec:
           command: ["punctual-healthcheck"]
         initialDelaySeconds: 60
         periodSeconds: 10
+        # The check forks a few processes: 1 s (the default) is too short on a busy host.
+        timeoutSeconds: 10
       volumeMounts:
         - name: config
           mountPath: /etc/punctual
@@ -220,6 +226,8 @@ spec:
           command: ["punctual-healthcheck"]
         initialDelaySeconds: 60
         periodSeconds: 10
+        # The check forks a few processes: 1 s (the default) is too short on a busy host.
+        timeoutSeconds: 10
       volumeMounts:
         - name: config
           mountPath: /etc/punctual

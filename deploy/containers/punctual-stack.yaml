@@ -45,6 +45,8 @@ spec:
           command: ["/usr/lib/postgresql/15/bin/pg_isready", "-q", "-h", "127.0.0.1"]
         initialDelaySeconds: 10
         periodSeconds: 10
+        # The check forks a few processes: 1 s (the default) is too short on a busy host.
+        timeoutSeconds: 10
       volumeMounts:
         - name: pgdata
           mountPath: /var/lib/postgresql/data
@@ -98,6 +100,8 @@ spec:
           command: ["punctual-healthcheck"]
         initialDelaySeconds: 60
         periodSeconds: 10
+        # The check forks a few processes: 1 s (the default) is too short on a busy host.
+        timeoutSeconds: 10
       volumeMounts:
         - name: config
           mountPath: /etc/punctual
