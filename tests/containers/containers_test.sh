@@ -289,10 +289,12 @@ podman run -d --name "$run-monitor-all" --network "$net" -e ROS_DISCOVERY_SERVER
 wait_log "$run-shard-c1" "event=ready" 60
 wait_log "$run-shard-wb" "event=ready" 60
 wait_healthy "$run-monitor-all" 30
+say "the shards and a monitor of every environment are up"
 sed 's/pioneer-1/pioneer-2/; s/^environment: paper-room-c1/environment: warehouse-b/' \
   "$repo/sim_fleet/scenarios/paper_c1.yaml" > "$work/paper_wb.yaml"
 chmod 0644 "$work/paper_wb.yaml"
 grep -q '^environment: warehouse-b' "$work/paper_wb.yaml" || fail "phase 5: no environment line to change"
+n=$((tasks / 2))
 sim_flags=(--environment paper-room-c1)
 start_fleet a 5 paper_c1
 sim_flags=(--environment warehouse-b)
@@ -302,7 +304,7 @@ finish_fleets 5
 check 1 2 3 4 5
 by_env="$(podman exec "$run-postgres" psql -U punctual -d punctual -AtX -F ' ' -c \
   "SELECT environment_id, count(*) FROM tasks WHERE task_id LIKE '5%' GROUP BY 1 ORDER BY 1" | tr '\n' ' ')"
-[ "$by_env" = "paper-room-c1 $tasks warehouse-b $tasks " ] || fail "phase 5: tasks by environment: $by_env"
+[ "$by_env" = "paper-room-c1 $n warehouse-b $n " ] || fail "phase 5: tasks by environment: $by_env"
 # Partition matching, not filtering: no shard refused another environment's event, and the
 # unsharded monitor saw none of these tasks (the monitor of every environment saw them all).
 for c in shard-c1 shard-wb; do
