@@ -271,13 +271,11 @@
         <durability>
           <kind>VOLATILE</kind>
         </durability>
-        <liveliness>
-          <kind>AUTOMATIC</kind>
-          <lease_duration>
-            <sec>2</sec>
-            <nanosec>0</nanosec>
-          </lease_duration>
-        </liveliness>
+        <!-- No liveliness lease asked (the default, infinite; any writer's 2 s offer
+             matches it): with a lease, Fast DDS asserts the writer's liveliness and restarts
+             the lease timer for every sample received, a third of the receive thread's time
+             at 30,000 samples/s. A lost agent is still seen within the 2 s lease by the
+             lifecycle readers, which track the same participant's writers. -->
         <data_sharing>
           <kind>OFF</kind>
         </data_sharing>

@@ -6,8 +6,8 @@
 #include <condition_variable>
 #include <csignal>
 #include <functional>
-#include <mutex>
 #include <map>
+#include <mutex>
 #include <set>
 #include <string>
 #include <vector>
@@ -409,6 +409,83 @@ TEST_F(Loopback, GoalOvertakesProgressQueuedWhileTheDispatchThreadIsBusy) {
   for (const std::string& what : order) progress_ran += what.rfind("progress ", 0) == 0 ? 1 : 0;
   EXPECT_GE(progress_arrived, static_cast<std::size_t>(kRounds * kRobots) * 9 / 10);
   EXPECT_LE(progress_ran, static_cast<std::size_t>(kRobots));
+}
+
+// A fleet view (a dashboard) whose dispatcher falls behind runs each robot's newest pose
+// once when it catches up, not the backlog of every sample received meanwhile.
+TEST_F(Loopback, AProgressViewThatFallsBehindRunsOnlyEachRobotsLatestSample) {
+  constexpr int kRobots = 50;
+  constexpr int kRounds = 20;
+  std::mutex mutex;
+  std::condition_variable cv;
+  bool held = false;
+  bool open = false;
+  std::vector<TaskProgress> ran;  // what the slow view ran, in order
+  DdsDispatcher dispatcher;
+  auto release = [&] {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      open = true;
+    }
+    cv.notify_all();
+  };
+  struct OpenOnExit {
+    std::function<void()> f;
+    ~OpenOnExit() { f(); }
+  } open_on_exit{release};
+  DdsProgressReader view(b_, [&](const TaskProgress& p) {
+    std::lock_guard<std::mutex> lock(mutex);
+    ran.push_back(p);
+  }, dispatcher);
+  // A second reader on the same participant, inline, tells when the samples have arrived.
+  RecordingSink arrived;
+  DdsDispatcher inline_dispatcher(DeliveryMode::Inline);
+  DdsAgentEventReader watcher(b_, arrived, inline_dispatcher);
+  DdsAgentEventWriter agent(a_);
+  ASSERT_TRUE(view.wait_for_writers(1, kMatch));
+  ASSERT_TRUE(watcher.wait_for_writers(1, kMatch));
+
+  dispatcher.post([&] {  // the view is busy (drawing, a slow client)
+    std::unique_lock<std::mutex> lock(mutex);
+    held = true;
+    cv.notify_all();
+    cv.wait(lock, [&] { return open; });
+  });
+  {
+    std::unique_lock<std::mutex> lock(mutex);
+    ASSERT_TRUE(cv.wait_for(lock, kDeliver, [&] { return held; }));
+  }
+  for (int round = 0; round < kRounds; ++round) {
+    for (int r = 0; r < kRobots; ++r) {
+      TaskProgress p = sample_progress("robot-" + std::to_string(r));
+      p.elapsed_s = round;
+      agent.on_progress(p);
+    }
+    // Best effort: pace the rounds so that the loopback socket keeps up.
+    ASSERT_TRUE(arrived.progress.wait_count(static_cast<std::size_t>((round + 1) * kRobots) * 9 / 10,
+                                            kDeliver));
+  }
+  // The newest sample of each robot that arrived, by the inline reader.
+  std::map<std::string, double> newest;
+  const std::vector<TaskProgress> before_release = arrived.progress.values();
+  for (const TaskProgress& p : before_release) newest[p.robot_id] = p.elapsed_s;
+  release();
+  ASSERT_TRUE(dispatcher.wait_idle(kDeliver));
+  dispatcher.stop();
+  inline_dispatcher.stop();
+
+  // One job per robot, plus any sample still on its way when the view caught up.
+  const std::size_t late = arrived.progress.values().size() - before_release.size();
+  EXPECT_LE(ran.size(), static_cast<std::size_t>(kRobots) + late);
+  EXPECT_GE(dispatcher.coalesced(), static_cast<std::size_t>(kRounds * kRobots) * 9 / 10 - kRobots);
+  std::map<std::string, double> shown;
+  for (const TaskProgress& p : ran) shown[p.robot_id] = p.elapsed_s;
+  // Samples of the last round may still have been on their way when the inline reader was
+  // read: the view shows each robot's newest pose at least as new as that.
+  for (const auto& [robot, elapsed] : newest) {
+    ASSERT_TRUE(shown.count(robot)) << robot;
+    EXPECT_GE(shown[robot], elapsed) << robot;
+  }
 }
 
 TEST_F(Loopback, ForeignSampleWithUnknownEnumeratorIsRejected) {

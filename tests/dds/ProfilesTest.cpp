@@ -170,6 +170,20 @@ TEST_F(ProfileValues, LifecycleIsReliableWithFastHeartbeatsLivelinessAndRoom) {
   EXPECT_EQ(r.reliable_reader_qos().times.heartbeatResponseDelay.nanosec, 0u);
 }
 
+// Progress asks for no liveliness lease: with one, Fast DDS asserts the writer's liveliness
+// and restarts the lease timer for each of the 30,000 samples a second a 3,000-robot fleet
+// sends. Agent loss rests on the lifecycle readers' 2 s lease, on the same writers'
+// participant.
+TEST_F(ProfileValues, ProgressAsksNoLivelinessLeaseTheLifecycleReadersDo) {
+  const fdds::DataReaderQos progress = reader(dds::kProfileProgressReader);
+  EXPECT_EQ(progress.liveliness().lease_duration, eprosima::fastrtps::c_TimeInfinite);
+  const fdds::DataReaderQos lifecycle = reader(dds::kProfileLifecycleReader);
+  EXPECT_EQ(lifecycle.liveliness().kind, fdds::AUTOMATIC_LIVELINESS_QOS);
+  EXPECT_EQ(lifecycle.liveliness().lease_duration.seconds, 2);
+  // The writer still offers a lease (a reader asking for one matches it).
+  EXPECT_EQ(writer(dds::kProfileProgressWriter).liveliness().lease_duration.seconds, 2);
+}
+
 // The service's outputs: as the state and lifecycle profiles, plus OWNERSHIP EXCLUSIVE on
 // both sides (a hot standby's writers must never reach a reader beside the leader's); the
 // agents' and fleet managers' topics stay SHARED.

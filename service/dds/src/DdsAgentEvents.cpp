@@ -560,7 +560,11 @@ class DdsProgressReader::Impl {
        DdsDispatcher& d, const RejectedCallback& rejected)
       : progress(detail::make_reader<msg::TaskProgress, msg::TaskProgressPubSubType>(
             p, dds::kTopicTaskProgress, dds::kProfileProgressReader, d, on_progress, rejected,
-            p.robots_subscriber())) {  // agents publish in their robots' partitions
+            p.robots_subscriber(),  // agents publish in their robots' partitions
+            // Only a robot's latest progress matters to a view of the fleet: a dispatcher
+            // that falls behind runs each robot's newest sample once, never a backlog.
+            std::function<const std::string&(const TaskProgress&)>(
+                [](const TaskProgress& t) -> const std::string& { return t.robot_id; }))) {
     if (!progress) throw std::invalid_argument("DdsProgressReader: on_progress must be set");
   }
   std::unique_ptr<TypedReader<msg::TaskProgress, msg::TaskProgressPubSubType>> progress;

@@ -17,13 +17,16 @@ namespace punctual::detail {
 
 /// A sample handler that converts on the DDS thread and queues `callback(plain)` on the
 /// dispatcher; a conversion failure queues `on_rejected(reason)` instead. Queued jobs hold
-/// copies of the callbacks, never a pointer to the reader.
+/// copies of the callbacks, never a pointer to the reader. With `latest_of` set, the job
+/// goes to the dispatcher's progress lane under the key `latest_of(plain)`: a newer sample
+/// of that key replaces one still queued (DdsDispatcher::post_latest).
 template <typename Wire, typename Plain>
 std::function<void(const Wire&, const fdds::SampleInfo&)> deliver_to(
     DdsDispatcher& dispatcher, std::function<void(const Plain&)> callback,
-    RejectedCallback on_rejected) {
-  return [&dispatcher, callback = std::move(callback), on_rejected = std::move(on_rejected)](
-             const Wire& wire, const fdds::SampleInfo& /*info*/) {
+    RejectedCallback on_rejected,
+    std::function<const std::string&(const Plain&)> latest_of = {}) {
+  return [&dispatcher, callback = std::move(callback), on_rejected = std::move(on_rejected),
+          latest_of = std::move(latest_of)](const Wire& wire, const fdds::SampleInfo& /*info*/) {
     Plain plain;
     try {
       plain = dds::from_idl(wire);
@@ -31,6 +34,11 @@ std::function<void(const Wire&, const fdds::SampleInfo&)> deliver_to(
       if (on_rejected) dispatcher.post([on_rejected, reason = std::string(e.what())] {
         on_rejected(reason);
       });
+      return;
+    }
+    if (latest_of) {
+      const std::string key = latest_of(plain);
+      dispatcher.post_latest(key, [callback, p = std::move(plain)] { callback(p); });
       return;
     }
     dispatcher.post([callback, p = std::move(plain)] { callback(p); });
@@ -43,13 +51,15 @@ template <typename Wire, typename Support, typename Plain>
 std::unique_ptr<TypedReader<Wire, Support>> make_reader(
     DdsParticipant::Impl& participant, const char* topic, const char* profile,
     DdsDispatcher& dispatcher, const std::function<void(const Plain&)>& callback,
-    const RejectedCallback& on_rejected, fdds::Subscriber* subscriber = nullptr) {
+    const RejectedCallback& on_rejected, fdds::Subscriber* subscriber = nullptr,
+    std::function<const std::string&(const Plain&)> latest_of = {}) {
   if (!callback) return nullptr;
   auto undecodable = [&dispatcher, on_rejected](const std::string& reason) {
     if (on_rejected) dispatcher.post([on_rejected, reason] { on_rejected(reason); });
   };
   return std::make_unique<TypedReader<Wire, Support>>(
-      participant, topic, profile, deliver_to<Wire, Plain>(dispatcher, callback, on_rejected),
+      participant, topic, profile,
+      deliver_to<Wire, Plain>(dispatcher, callback, on_rejected, std::move(latest_of)),
       typename TypedReader<Wire, Support>::LivelinessHandler{}, undecodable, subscriber);
 }
 

@@ -132,7 +132,9 @@ class DdsAgentEventReader {
 
 /// Receives only the agents' progress (kTopicTaskProgress: poses, legs, elapsed times) for
 /// clients that show where the robots are (dashboards) and whose DDS Security permissions
-/// grant that topic alone. Delivers through a DdsDispatcher like DdsAgentEventReader.
+/// grant that topic alone. Delivers through a DdsDispatcher's progress lane, keyed by robot:
+/// while the dispatcher is busy a robot's newer sample replaces its queued one, so a slow
+/// client runs at most one job per robot, never a backlog of stale poses.
 class DdsProgressReader {
  public:
   /// Creates the progress reader. `participant` and `dispatcher` must outlive this.
