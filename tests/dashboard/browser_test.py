@@ -112,7 +112,9 @@ try:
                 line = raw.decode("utf-8", "replace")
                 if line.startswith("data: ") and '"verdict":"miss"' in line:
                     r = json.loads(line[6:])
-                    task = (r.get("task") or {}).get("id")
+                    t = r.get("task") if isinstance(r, dict) else None
+                    # A robot's row names its task as an object, other events by its id.
+                    task = t.get("id") if isinstance(t, dict) else t if isinstance(t, str) else None
                     if task and task not in wire and r.get("risk") == "miss":
                         wire[task] = int(time.time() * 1000)
 
