@@ -559,6 +559,52 @@ TEST(LoopbackAgentLoss, KilledAgentIsReportedLost) {
   dispatcher.stop();
 }
 
+// A publisher of progress alone (a gateway of another make) has no writer that a lease of
+// the service watches (progress asks for none): when it dies without a goodbye, discovery
+// drops its participant once its lease (3 s here) runs out, and its robots are lost then.
+TEST(LoopbackAgentLoss, AKilledProgressOnlyPublisherIsLostWhenItsParticipantLeaseRunsOut) {
+  const std::string partition = unique_partition();
+  DdsParticipant service(local_config(partition, "punctual_test_service"));
+  RecordingSink sink;
+  Collector<std::string> lost;
+  DdsDispatcher dispatcher;
+  DdsAgentEventReader reader(service, sink, dispatcher, lost.sink());
+
+  ChildProcess agent({PUNCTUAL_TEST_AGENT, std::to_string(test_domain()), partition,
+                      "robot-gateway", PUNCTUAL_QOS_FILE, "progress-only"});
+  std::string line;
+  ASSERT_TRUE(agent.read_line(line, seconds(15)));
+  ASSERT_EQ(line, "started");
+  ASSERT_TRUE(sink.progress.wait_count(1, kDeliver));
+  agent.kill_now();
+  ASSERT_TRUE(lost.wait_count(1, seconds(15)));
+  EXPECT_EQ(lost.values().at(0), "robot-gateway");
+  ASSERT_TRUE(dispatcher.wait_idle(kDeliver));
+  EXPECT_EQ(lost.values().size(), 1u);
+  dispatcher.stop();
+}
+
+TEST(LoopbackAgentLoss, AProgressOnlyPublisherThatSaysGoodbyeIsNotALoss) {
+  const std::string partition = unique_partition();
+  DdsParticipant service(local_config(partition, "punctual_test_service"));
+  RecordingSink sink;
+  Collector<std::string> lost;
+  DdsDispatcher dispatcher;
+  DdsAgentEventReader reader(service, sink, dispatcher, lost.sink());
+
+  ChildProcess agent({PUNCTUAL_TEST_AGENT, std::to_string(test_domain()), partition,
+                      "robot-leaving", PUNCTUAL_QOS_FILE, "progress-only"});
+  std::string line;
+  ASSERT_TRUE(agent.read_line(line, seconds(15)));
+  ASSERT_EQ(line, "started");
+  ASSERT_TRUE(sink.progress.wait_count(1, kDeliver));
+  agent.signal(SIGTERM);
+  ASSERT_EQ(agent.wait_exit(seconds(10)), 0);
+  // A report would come once the 3 s lease ran out: wait past it.
+  EXPECT_FALSE(lost.wait_count(1, milliseconds(5000)));
+  dispatcher.stop();
+}
+
 TEST(LoopbackAgentLoss, CleanShutdownIsNotALoss) {
   const std::string partition = unique_partition();
   DdsParticipant service(local_config(partition, "punctual_test_service"));

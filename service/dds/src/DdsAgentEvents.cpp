@@ -338,6 +338,8 @@ class DdsAgentEventReader::Impl {
         participant_(p),
         on_lost_(std::move(on_lost)),
         on_rejected_(std::move(on_rejected)),
+        departures_(p.directory.watch_departures(
+            [this](const ParticipantKey& key, bool dropped) { on_departure(key, dropped); })),
         started(p, dds::kTopicTaskStarted, dds::kProfileLifecycleReader,
                 handler<msg::TaskStarted>(&AgentEventSink::on_task_started), liveliness(),
                 refused(), p.robots_subscriber()),
@@ -350,6 +352,10 @@ class DdsAgentEventReader::Impl {
         finished(p, dds::kTopicTaskFinished, dds::kProfileLifecycleReader,
                  handler<msg::TaskFinished>(&AgentEventSink::on_task_finished), liveliness(),
                  refused(), p.robots_subscriber()) {}
+
+  ~Impl() { participant_.directory.unwatch_departures(departures_); }
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
 
   // A sample refused by the reader's resource limits, or one that cannot be decoded, is
   // rejected like a malformed one: logged and counted (a refused one may be repaired later,
@@ -490,7 +496,6 @@ class DdsAgentEventReader::Impl {
   }
 
   void on_liveliness(const fdds::LivelinessChangedStatus& status) {
-    std::vector<std::string> lost_robots;
     std::shared_ptr<Agent> agent;
     {
       std::lock_guard<std::mutex> lock(agents_mutex_);
@@ -498,15 +503,45 @@ class DdsAgentEventReader::Impl {
       if (it == agents_.end()) return;  // never wrote a sample: no robot id to report
       agent = it->second;
     }
-    {
+    if (status.not_alive_count_change > 0) {
+      report_lost(*agent);
+    } else if (status.alive_count_change > 0) {
       std::lock_guard<std::mutex> lock(agent->mutex);
-      if (status.not_alive_count_change > 0 && !agent->lost.load()) {
-        agent->lost.store(true);
-        lost_robots.assign(agent->robots.begin(), agent->robots.end());
-        std::sort(lost_robots.begin(), lost_robots.end());
-      } else if (status.alive_count_change > 0) {
-        agent->lost.store(false);
+      agent->lost.store(false);
+    }
+  }
+
+  // A participant that left is forgotten (its GUID is never seen again). One dropped by
+  // discovery (its lease ran out without a goodbye) is lost, if its writers' liveliness did
+  // not tell first: the backstop for writers whose loss no lease of ours watches.
+  void on_departure(const ParticipantKey& key, bool dropped) {
+    std::shared_ptr<Agent> agent;
+    {
+      std::lock_guard<std::mutex> lock(agents_mutex_);
+      auto it = agents_.find(key);
+      if (it == agents_.end()) return;
+      agent = std::move(it->second);
+      agents_.erase(it);
+    }
+    {
+      std::unique_lock<std::shared_mutex> lock(writers_mutex_);
+      for (auto it = writers_.begin(); it != writers_.end();) {
+        it = std::memcmp(it->first.data(), key.data(), key.size()) == 0 ? writers_.erase(it)
+                                                                        : std::next(it);
       }
+    }
+    if (dropped) report_lost(*agent);
+  }
+
+  // Reports each robot of `agent` lost once, until the agent is alive again.
+  void report_lost(Agent& agent) {
+    std::vector<std::string> lost_robots;
+    {
+      std::lock_guard<std::mutex> lock(agent.mutex);
+      if (agent.lost.load()) return;
+      agent.lost.store(true);
+      lost_robots.assign(agent.robots.begin(), agent.robots.end());
+      std::sort(lost_robots.begin(), lost_robots.end());
     }
     if (!on_lost_) return;
     for (std::string& robot : lost_robots) {
@@ -524,6 +559,7 @@ class DdsAgentEventReader::Impl {
   std::map<ParticipantKey, std::shared_ptr<Agent>> agents_;
   std::shared_mutex writers_mutex_;
   std::unordered_map<WriterKey, std::shared_ptr<WriterEntry>, WriterKeyHash> writers_;
+  std::uint64_t departures_ = 0;  ///< the directory's token for on_departure
 
  public:
   // Declared last: their listeners use the members above.

@@ -412,6 +412,35 @@ void WriterDirectory::on_publisher_discovery(fdds::DomainParticipant* /*particip
   partitions_[key] = std::move(names);
 }
 
+void WriterDirectory::on_participant_discovery(
+    fdds::DomainParticipant* /*participant*/,
+    eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
+  using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
+  if (info.status != Status::DROPPED_PARTICIPANT && info.status != Status::REMOVED_PARTICIPANT) {
+    return;
+  }
+  ParticipantKey key{};
+  std::memcpy(key.data(), info.info.m_guid.guidPrefix.value, key.size());
+  departed(key, info.status == Status::DROPPED_PARTICIPANT);
+}
+
+void WriterDirectory::departed(const ParticipantKey& participant, bool dropped) {
+  std::lock_guard<std::mutex> lock(watchers_mutex_);
+  for (auto& [token, callback] : watchers_) callback(participant, dropped);
+}
+
+std::uint64_t WriterDirectory::watch_departures(DepartureCallback callback) {
+  std::lock_guard<std::mutex> lock(watchers_mutex_);
+  const std::uint64_t token = next_watcher_++;
+  watchers_.emplace(token, std::move(callback));
+  return token;
+}
+
+void WriterDirectory::unwatch_departures(std::uint64_t token) {
+  std::lock_guard<std::mutex> lock(watchers_mutex_);
+  watchers_.erase(token);
+}
+
 std::optional<std::vector<std::string>> WriterDirectory::partitions_of(
     const WriterKey& writer) const {
   std::lock_guard<std::mutex> lock(mutex_);

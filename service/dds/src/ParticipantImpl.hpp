@@ -2,6 +2,8 @@
 // Internals of DdsParticipant shared by the writers and readers of this library.
 
 #include <array>
+#include <cstdint>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -27,18 +29,38 @@ namespace detail {
 /// The partitions of the remote writers this participant discovered, by writer GUID. Fast
 /// DDS 2.9 reports a writer here before it matches any local reader to it
 /// (PDP::addWriterProxyData), so a sample's writer is always known when the sample comes.
+///
+/// It also tells of remote participants that left: `watch_departures` callbacks run on the
+/// discovery thread with the participant's GUID prefix and whether it was dropped (its
+/// lease ran out: gone without a goodbye, e.g. killed or cut off) or removed (it said
+/// goodbye).
 class WriterDirectory : public eprosima::fastdds::dds::DomainParticipantListener {
  public:
   using WriterKey = std::array<unsigned char, 16>;
+  using ParticipantKey = std::array<unsigned char, 12>;
+  /// Called with a departed participant and true when it was dropped (lease expired).
+  using DepartureCallback = std::function<void(const ParticipantKey& participant, bool dropped)>;
+
   void on_publisher_discovery(eprosima::fastdds::dds::DomainParticipant* participant,
                               eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override;
+  void on_participant_discovery(eprosima::fastdds::dds::DomainParticipant* participant,
+                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override;
   /// The partitions of writer `writer` (its instance handle, which is its GUID); nullopt
   /// when it is not known.
   std::optional<std::vector<std::string>> partitions_of(const WriterKey& writer) const;
+  /// Registers `callback` for departures; returns the token for unwatch_departures.
+  std::uint64_t watch_departures(DepartureCallback callback);
+  /// Unregisters; when it returns, the callback is not running and will not run again.
+  void unwatch_departures(std::uint64_t token);
+  /// Reports a departure to the watchers (what on_participant_discovery does).
+  void departed(const ParticipantKey& participant, bool dropped);
 
  private:
   mutable std::mutex mutex_;
   std::map<WriterKey, std::vector<std::string>> partitions_;
+  std::mutex watchers_mutex_;  // held while a callback runs
+  std::uint64_t next_watcher_ = 1;
+  std::map<std::uint64_t, DepartureCallback> watchers_;
 };
 
 }  // namespace detail

@@ -107,8 +107,11 @@ using RejectedCallback = std::function<void(const std::string& reason)>;
 /// Agent loss: the reader remembers which robot ids each remote participant has written.
 /// When any of that participant's writers loses liveliness (lease in the QoS profile, a few
 /// seconds), on_agent_lost is called once per robot id of that participant. It is called
-/// again only after the participant has reasserted liveliness and been lost anew. A writer
-/// deleted normally (clean agent shutdown) is not a loss.
+/// again only after the participant has reasserted liveliness and been lost anew. The
+/// lifecycle readers watch that lease (progress asks for none); a participant that
+/// discovery drops because its own lease ran out (gone without a goodbye) is lost then, if
+/// no writer's liveliness told first (a publisher of progress alone). A writer deleted
+/// normally, or a participant that says goodbye (clean agent shutdown), is not a loss.
 class DdsAgentEventReader {
  public:
   /// Creates the four readers. `participant`, `sink` and `dispatcher` must outlive this.
