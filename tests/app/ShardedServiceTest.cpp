@@ -169,6 +169,14 @@ TEST(ShardedService, TwoInstancesOnOneDomainEachGetOnlyTheirEnvironmentsTasks) {
   // Each instance finished its own environment's tasks and nothing else.
   EXPECT_EQ(test::logged_value(a_lines, "event=stopped", "finished"), kTasks);
   EXPECT_EQ(test::logged_value(b_lines, "event=stopped", "finished"), kTasks);
+  // The DDS readers' own count: no sample of the other environment's partitions came.
+  EXPECT_EQ(test::logged_value(a_lines, "event=stopped", "foreign_environment_samples"), 0);
+  EXPECT_EQ(test::logged_value(b_lines, "event=stopped", "foreign_environment_samples"), 0);
+  for (const std::string& l : b_lines) {
+    if (l.find("event=stopped") == std::string::npos) continue;
+    EXPECT_NE(l.find("wh-shard-b:"), std::string::npos) << l;
+    EXPECT_EQ(l.find("wh-shard-a:"), std::string::npos) << l;
+  }
   EXPECT_EQ(db.scalar("SELECT count(*) FROM tasks"), 2 * kTasks);
   EXPECT_EQ(db.scalar("SELECT count(*) FROM tasks WHERE robot_id = 'robot-sx'"), 0);
   // wh-shard-b's instance never received a sample of wh-shard-a's partitions (none to refuse,

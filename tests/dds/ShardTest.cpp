@@ -11,7 +11,9 @@
 #include <memory>
 #include <thread>
 #include <chrono>
+#include <cstdint>
 #include <map>
+#include <optional>
 #include <mutex>
 #include <set>
 #include <stdexcept>
@@ -182,6 +184,28 @@ TEST(Shard, PartitionNamesAndValidation) {
   EXPECT_TRUE(split_list("").empty());
 }
 
+TEST(Shard, ASampleCountsUnderItsWritersEnvironmentAndIsForeignOnlyToAShardNotOwningIt) {
+  const std::vector<std::string> a = {"wh-a"};
+  const std::vector<std::string> ab = {"wh-a", "wh-b"};
+  const std::vector<std::string> all = {"*"};
+  const std::vector<std::string> unsharded;
+  auto is = [](const SampleEnvironment& s, const std::string& env, bool foreign) {
+    return s.environment == env && s.foreign == foreign;
+  };
+  EXPECT_TRUE(is(sample_environment(a, std::string("wh-a"), ""), "wh-a", false));
+  EXPECT_TRUE(is(sample_environment(a, std::string("wh-b"), ""), "wh-b", true));
+  EXPECT_TRUE(is(sample_environment(ab, std::string("wh-b"), ""), "wh-b", false));
+  // The writer's partition decides; the sample's own environment only without one.
+  EXPECT_TRUE(is(sample_environment(a, std::string("wh-a"), "wh-b"), "wh-a", false));
+  EXPECT_TRUE(is(sample_environment(a, std::nullopt, "wh-b"), "wh-b", true));
+  EXPECT_TRUE(is(sample_environment(a, std::nullopt, "wh-a"), "wh-a", false));
+  EXPECT_TRUE(is(sample_environment(a, std::nullopt, ""), "", false));
+  // Readers of every environment and unsharded ones own everything.
+  EXPECT_TRUE(is(sample_environment(all, std::string("wh-b"), ""), "wh-b", false));
+  EXPECT_TRUE(is(sample_environment(unsharded, std::string("wh-b"), ""), "wh-b", false));
+  EXPECT_TRUE(is(sample_environment(unsharded, std::nullopt, "wh-b"), "wh-b", false));
+}
+
 TEST(Shard, AnAgentWriterNeedsExactlyOneEnvironment) {
   DdsParticipant two(shard(unique_partition(), "shard-two", {"wh-a", "wh-b"}));
   AgentWriterOptions options;
@@ -254,6 +278,36 @@ TEST(Shard, TwoInstancesEachReceiveOnlyTheirEnvironmentsSamples) {
   EXPECT_EQ(b.sink.finished(), (std::map<std::string, int>{{"rb1", kTasks}}));
   // Not filtered after receipt: nothing foreign came, so nothing was refused.
   for (Instance* i : {&a, &b, &unsharded, &all}) EXPECT_TRUE(i->rejected.values().empty());
+  // The readers' own count of what came, by the environment of the writer's partition
+  // (lifecycle and progress samples; "" names none): nothing of another shard, while the
+  // reader of every environment counts each environment's samples under its name.
+  // Each robot sent 3 lifecycle samples per task (reliable, all acknowledged above) and one
+  // progress sample (best effort: may be lost or replaced before it is taken).
+  auto within = [](const ReceivedSamples& r, const std::string& env, std::uint64_t robots) {
+    const auto it = r.by_environment.find(env);
+    const std::uint64_t n = it == r.by_environment.end() ? 0 : it->second;
+    return n >= 3 * kTasks * robots && n <= 4 * kTasks * robots;
+  };
+  const ReceivedSamples ra = a.reader.received();
+  const ReceivedSamples rb = b.reader.received();
+  const ReceivedSamples ru = unsharded.reader.received();
+  const ReceivedSamples rall = all.reader.received();
+  for (const ReceivedSamples* r : {&ra, &rb, &ru, &rall}) EXPECT_EQ(r->foreign, 0u);
+  EXPECT_EQ(ra.by_environment.size(), 1u);
+  EXPECT_TRUE(within(ra, "wh-a", 2));
+  EXPECT_EQ(rb.by_environment.size(), 1u);
+  EXPECT_TRUE(within(rb, "wh-b", 1));
+  EXPECT_EQ(ru.by_environment.size(), 1u);
+  EXPECT_TRUE(within(ru, "", 1));
+  EXPECT_EQ(rall.by_environment.size(), 3u);
+  EXPECT_TRUE(within(rall, "", 1));
+  EXPECT_TRUE(within(rall, "wh-a", 2));
+  EXPECT_TRUE(within(rall, "wh-b", 1));
+  EXPECT_EQ(ru.by_environment, (std::map<std::string, std::uint64_t>{{"", per_robot_samples}}));
+  EXPECT_EQ(rall.by_environment,
+            (std::map<std::string, std::uint64_t>{{"", per_robot_samples},
+                                                  {"wh-a", 2 * per_robot_samples},
+                                                  {"wh-b", per_robot_samples}}));
   for (const std::string& r : b.sink.progress_robots()) EXPECT_EQ(r, "rb1");
   for (const std::string& r : a.sink.progress_robots()) EXPECT_TRUE(r == "ra1" || r == "ra2");
 }

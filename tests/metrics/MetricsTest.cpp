@@ -72,6 +72,7 @@ struct Fed {
     w.written = 10;
     w.durable_up = false;
     f.store = w;
+    f.samples_received = {{"wh-a", 40}, {"", 3}};
     metrics.update(f);
   }
 
@@ -125,6 +126,9 @@ TEST(PrometheusMetrics, CarriesTheCountsByLabelAndNoIds) {
   EXPECT_EQ(sample(text, "punctual_store_written_total"), 10.0);
   EXPECT_EQ(sample(text, "punctual_store_up"), 0.0);
   EXPECT_EQ(sample(text, "punctual_store_write_seconds_count"), 1.0);
+  EXPECT_EQ(sample(text, "punctual_agent_samples_received_total{environment=\"wh-a\"}"), 40.0);
+  EXPECT_EQ(sample(text, "punctual_agent_samples_received_total{environment=\"*\"}"), 3.0);
+  EXPECT_EQ(sample(text, "punctual_foreign_environment_samples_total"), 0.0);
   EXPECT_EQ(text.find("task-secret"), std::string::npos) << "a task id in the labels";
   EXPECT_EQ(text.find("robot"), std::string::npos);
 
@@ -137,12 +141,17 @@ TEST(PrometheusMetrics, CarriesTheCountsByLabelAndNoIds) {
   w.retries = 6;
   w.written = 17;
   later.store = w;
+  later.samples_received = {{"wh-a", 52}, {"", 3}};
+  later.foreign_samples = 2;
   fed.metrics.update(later);
   const std::string again = fed.metrics.exposition();
   EXPECT_EQ(sample(again, "punctual_engine_store_errors_total"), 5.0);
   EXPECT_EQ(sample(again, "punctual_store_retries_total"), 6.0);
   EXPECT_EQ(sample(again, "punctual_store_written_total"), 17.0);
   EXPECT_EQ(sample(again, "punctual_store_up"), 1.0);
+  EXPECT_EQ(sample(again, "punctual_agent_samples_received_total{environment=\"wh-a\"}"), 52.0);
+  EXPECT_EQ(sample(again, "punctual_agent_samples_received_total{environment=\"*\"}"), 3.0);
+  EXPECT_EQ(sample(again, "punctual_foreign_environment_samples_total"), 2.0);
   EXPECT_EQ(sample(again, "punctual_tasks_in_flight{environment=\"wh-a\"}"), 0.0);
 }
 

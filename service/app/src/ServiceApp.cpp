@@ -349,6 +349,11 @@ class ServiceApp::Impl {
     f.early_warnings = s.early_warnings;
     f.tasks_in_flight = engine->tasks_in_flight_by_environment();
     if (write_behind) f.store = write_behind->stats();
+    if (events) {
+      ReceivedSamples r = events->received();
+      f.samples_received = std::move(r.by_environment);
+      f.foreign_samples = r.foreign;
+    }
     return f;
   }
 
@@ -367,15 +372,21 @@ class ServiceApp::Impl {
     ticker.reset();
     retention.reset();
     commands.reset();
+    const ReceivedSamples received = events ? events->received() : ReceivedSamples{};
     events.reset();
     if (dispatcher) dispatcher->stop();
     dispatcher.reset();
     if (engine) {
       const EngineStats s = engine->stats();
+      std::string samples;  // environment:count,... ("" for samples naming none)
+      for (const auto& [environment, n] : received.by_environment) {
+        samples += (samples.empty() ? "" : ",") + printable(environment) + ":" + std::to_string(n);
+      }
       log->info("event=stopped events={} predictions={} finished={} rejected={} "
-                "duplicates={} store_errors={} tasks_in_flight={}",
+                "duplicates={} store_errors={} tasks_in_flight={} samples=\"{}\" "
+                "foreign_environment_samples={}",
                 s.events, s.predictions, s.finished, s.rejected, s.duplicates, s.store_errors,
-                engine->tasks_in_flight());
+                engine->tasks_in_flight(), samples, received.foreign);
     }
     engine.reset();
     takeover.reset();

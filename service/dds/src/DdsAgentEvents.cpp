@@ -328,6 +328,8 @@ class DdsAgentEventReader::Impl {
     std::optional<std::string> environment;  ///< the environment of its partitions, if one
     std::shared_ptr<Agent> agent;      ///< its participant's
     std::atomic<bool> recorded{false};  ///< bound: its robot is in the agent's set
+    std::atomic<std::uint64_t>* samples = nullptr;  ///< the counter of its environment
+    bool foreign = false;  ///< its partitions' environment is not one this reader owns
   };
 
  public:
@@ -364,14 +366,21 @@ class DdsAgentEventReader::Impl {
   std::function<void(const Wire&, const fdds::SampleInfo&)> handler(
       void (AgentEventSink::*method)(const Plain&)) {
     return [this, method](const Wire& wire, const fdds::SampleInfo& info) {
+      const std::shared_ptr<WriterEntry> writer = writer_entry(info.publication_handle);
       Plain event;
       try {
         event = dds::from_idl(wire);
       } catch (const std::exception& e) {
+        count(*writer, "");
         reject(e.what());
         return;
       }
-      if (auto problem = check_writer(info.publication_handle, event.robot_id)) {
+      if constexpr (std::is_same_v<Plain, TaskStarted>) {
+        count(*writer, event.route.environment);
+      } else {
+        count(*writer, "");
+      }
+      if (auto problem = check_writer(*writer, event.robot_id)) {
         reject(*problem);
         return;
       }
@@ -401,29 +410,30 @@ class DdsAgentEventReader::Impl {
   // sample: one shared lock and one hash lookup of the writer (its partitions are parsed
   // once, at its first sample); a writer bound to a robot needs no more, a writer for many
   // robots (a gateway, a simulator) one lookup of the robot id in its agent's set.
-  std::optional<std::string> check_writer(const fdds::InstanceHandle_t& writer,
-                                          const std::string& robot_id) {
+  std::shared_ptr<WriterEntry> writer_entry(const fdds::InstanceHandle_t& writer) {
     WriterKey key{};
     std::memcpy(key.data(), writer.value, key.size());
-    std::shared_ptr<WriterEntry> entry;
     {
       std::shared_lock<std::shared_mutex> lock(writers_mutex_);
       auto it = writers_.find(key);
-      if (it != writers_.end()) entry = it->second;
+      if (it != writers_.end()) return it->second;
     }
-    if (!entry) entry = add_writer(key);
-    if (entry->bound && *entry->bound != robot_id) {
+    return add_writer(key);
+  }
+
+  std::optional<std::string> check_writer(WriterEntry& entry, const std::string& robot_id) {
+    if (entry.bound && *entry.bound != robot_id) {
       return "robot_id: '" + printable(robot_id) + "' from the writer of robot '" +
-             printable(*entry->bound) + "' (partition '" +
+             printable(*entry.bound) + "' (partition '" +
              printable(robot_partition(participant_.config.partition,
-                                       entry->environment.value_or(""), *entry->bound)) +
+                                       entry.environment.value_or(""), *entry.bound)) +
              "'): a writer in a robot's partition speaks for that robot only";
     }
-    Agent& agent = *entry->agent;
-    if (!entry->bound || !entry->recorded.load(std::memory_order_acquire)) {
+    Agent& agent = *entry.agent;
+    if (!entry.bound || !entry.recorded.load(std::memory_order_acquire)) {
       std::lock_guard<std::mutex> lock(agent.mutex);
       if (agent.robots.find(robot_id) == agent.robots.end()) agent.robots.insert(robot_id);
-      entry->recorded.store(true, std::memory_order_release);
+      entry.recorded.store(true, std::memory_order_release);
     }
     agent.lost.store(false, std::memory_order_relaxed);  // a sample asserts liveliness
     return std::nullopt;
@@ -439,6 +449,10 @@ class DdsAgentEventReader::Impl {
       entry->bound = robot_of_partitions(participant_.config.partition, *partitions);
       entry->environment = environment_of_partitions(participant_.config.partition, *partitions);
     }
+    const SampleEnvironment where =
+        sample_environment(participant_.config.environments, entry->environment, "");
+    entry->samples = &samples_counter(where.environment);
+    entry->foreign = where.foreign;
     ParticipantKey participant{};
     std::memcpy(participant.data(), key.data(), participant.size());
     {
@@ -484,6 +498,47 @@ class DdsAgentEventReader::Impl {
            "' is not one of this service's environments (dds.environments)";
   }
 
+  // One received sample of `writer`; `named`: the environment the sample names itself (a
+  // TaskStarted's), which counts only when the writer's partitions name none. Per sample
+  // one or two relaxed atomic additions; a map lookup under a mutex only for a TaskStarted
+  // of such a writer.
+  void count(const WriterEntry& writer, const std::string& named) {
+    if (writer.environment || named.empty()) {
+      writer.samples->fetch_add(1, std::memory_order_relaxed);
+      if (writer.foreign) foreign_.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    const SampleEnvironment where =
+        sample_environment(participant_.config.environments, std::nullopt, named);
+    samples_counter(where.environment).fetch_add(1, std::memory_order_relaxed);
+    if (where.foreign) foreign_.fetch_add(1, std::memory_order_relaxed);
+  }
+
+  // The counter of `environment`, made at its first sample (map nodes do not move). The
+  // environments a reader sees are those of its partitions, or, from writers of every
+  // environment, the TaskStarted's own: past kMaxCountedEnvironments the rest count as "".
+  std::atomic<std::uint64_t>& samples_counter(const std::string& environment) {
+    std::lock_guard<std::mutex> lock(samples_mutex_);
+    auto it = samples_.find(environment);
+    if (it != samples_.end()) return it->second;
+    if (samples_.size() >= kMaxCountedEnvironments) {
+      return samples_.try_emplace(std::string(), 0u).first->second;
+    }
+    return samples_.try_emplace(environment, 0u).first->second;
+  }
+
+  ReceivedSamples received() const {
+    ReceivedSamples out;
+    {
+      std::lock_guard<std::mutex> lock(samples_mutex_);
+      for (const auto& [environment, n] : samples_) {
+        out.by_environment.emplace(environment, n.load(std::memory_order_relaxed));
+      }
+    }
+    out.foreign = foreign_.load(std::memory_order_relaxed);
+    return out;
+  }
+
   void reject(const std::string& reason) {
     if (!on_rejected_) return;
     dispatcher_.post([cb = on_rejected_, reason] { cb(reason); });
@@ -524,6 +579,10 @@ class DdsAgentEventReader::Impl {
   std::map<ParticipantKey, std::shared_ptr<Agent>> agents_;
   std::shared_mutex writers_mutex_;
   std::unordered_map<WriterKey, std::shared_ptr<WriterEntry>, WriterKeyHash> writers_;
+  static constexpr std::size_t kMaxCountedEnvironments = 1024;
+  mutable std::mutex samples_mutex_;  ///< insertions into samples_
+  std::map<std::string, std::atomic<std::uint64_t>> samples_;  ///< by environment
+  std::atomic<std::uint64_t> foreign_{0};
 
  public:
   // Declared last: their listeners use the members above.
@@ -541,6 +600,19 @@ DdsAgentEventReader::DdsAgentEventReader(DdsParticipant& participant, AgentEvent
                                    std::move(on_rejected))) {}
 
 DdsAgentEventReader::~DdsAgentEventReader() = default;
+
+ReceivedSamples DdsAgentEventReader::received() const { return impl_->received(); }
+
+SampleEnvironment sample_environment(const std::vector<std::string>& owned,
+                                     const std::optional<std::string>& writer,
+                                     const std::string& named) {
+  SampleEnvironment out;
+  out.environment = writer ? *writer : named;
+  const bool sharded = !owned.empty() && !(owned.size() == 1 && owned.front() == kAllEnvironments);
+  out.foreign = sharded && !out.environment.empty() &&
+                std::find(owned.begin(), owned.end(), out.environment) == owned.end();
+  return out;
+}
 
 bool DdsAgentEventReader::wait_for_writers(std::size_t writers,
                                            std::chrono::milliseconds timeout) const {

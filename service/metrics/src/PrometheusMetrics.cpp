@@ -126,6 +126,17 @@ struct PrometheusMetrics::Families {
                      .Help("1 when the writer's last attempt on PostgreSQL succeeded")
                      .Register(r)
                      .Add({})),
+        samples(pm::BuildCounter()
+                    .Name("punctual_agent_samples_received_total")
+                    .Help("Agent samples the DDS readers received, by the environment of "
+                          "their writer's partition (empty when it names none)")
+                    .Register(r)),
+        foreign(pm::BuildCounter()
+                    .Name("punctual_foreign_environment_samples_total")
+                    .Help("Agent samples received of an environment this sharded instance "
+                          "does not own (0 unless another shard's traffic reaches it)")
+                    .Register(r)
+                    .Add({})),
         store_write(pm::BuildHistogram()
                         .Name("punctual_store_write_seconds")
                         .Help("One write taken by PostgreSQL, seconds")
@@ -151,6 +162,8 @@ struct PrometheusMetrics::Families {
   pm::Counter& written;
   pm::Counter& refused;
   pm::Gauge& store_up;
+  pm::Family<pm::Counter>& samples;
+  pm::Counter& foreign;
   pm::Histogram& store_write;
 };
 
@@ -249,6 +262,13 @@ void PrometheusMetrics::update(const ServiceFigures& figures) {
     advance(f_->refused, s.failed, before.failed);
     f_->store_up.Set(s.durable_up ? 1.0 : 0.0);
   }
+  for (const auto& [env, n] : figures.samples_received) {
+    const auto before = last_.samples_received.find(env);
+    // "" (a writer whose partitions name none) as "*", like events_received_total.
+    advance(f_->samples.Add({{"environment", env.empty() ? std::string("*") : env}}), n,
+            before == last_.samples_received.end() ? 0 : before->second);
+  }
+  advance(f_->foreign, figures.foreign_samples, last_.foreign_samples);
   ServiceFigures kept = figures;
   // Environments seen once stay listed (at 0) so that they keep being reset.
   for (const auto& [env, n] : last_.tasks_in_flight) kept.tasks_in_flight.emplace(env, 0);

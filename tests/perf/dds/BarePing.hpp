@@ -64,11 +64,15 @@ struct Space {
   int domain = 0;
   std::string profiles;
   std::string pki;  // empty: security off
+  std::string participant_profile = dds::kProfileParticipantLocal;
 
-  Space with_domain(int d) const { return Space{d, profiles, pki}; }
+  Space with_domain(int d) const { return Space{d, profiles, pki, participant_profile}; }
   punctual::DdsConfig config(const std::string& name, const std::string& partition,
                              const std::string& identity) const {
-    return punctual::bench::participant_config(domain, profiles, name, partition, pki, identity);
+    punctual::DdsConfig c =
+        punctual::bench::participant_config(domain, profiles, name, partition, pki, identity);
+    c.participant_profile = participant_profile;
+    return c;
   }
 };
 

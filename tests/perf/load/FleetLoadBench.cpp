@@ -19,13 +19,33 @@
 // fleet shares the cores with the service) and the load average. The service's config,
 // journal and log are in a temporary folder, removed after the run.
 //
+// Several instances (--instances K): K punctual-service processes on one PostgreSQL
+// database, instance i owning environment `shard-i` (dds.environments) and driven by its
+// share of the fleet (N / K robots in shard-i's partitions), all on one DDS domain. With
+// --netns each instance, its share of the fleet, its observer and its bare ping run on a
+// network-namespace "host" of their own (NetnsHosts.hpp: veth pairs to one bridge, multicast
+// discovery across it), made for the run and removed after it; the instances reach
+// PostgreSQL through its UNIX socket (the namespaces share the file system). This process
+// makes the database and the hosts, starts one copy of itself per host (--worker, which
+// runs one instance as above and reports on its stdout), starts every fleet at once when
+// all have matched, and prints one line per instance. Each observer reads the predictions
+// of every environment, so it also shows that the hosts reach each other (the other
+// shards' predictions it saw); each service counts the agent samples its DDS readers
+// received by the environment of their partition (punctual_agent_samples_received_total,
+// punctual_foreign_environment_samples_total on its metrics endpoint, scraped here).
+//
 // Usage: punctual-bench-load [--robots N] [--duration S] [--warmup S] [--routes R]
 //                            [--early-warnings on|off] [--agents K] [--domain D]
 //                            [--service PATH] [--profiles FILE] [--ping-hz H]
 //                            [--task-min S] [--task-max S] [--seed N] [--check]
-// --check (the smoke test of tests/run.sh): exit 2 unless every goal got its prediction and
-// every finished task is in PostgreSQL. Exit 77 (skipped) when PostgreSQL cannot be reached
-// and PUNCTUAL_REQUIRE_PG is not 1.
+//                            [--instances K [--netns]]
+// --robots is the whole fleet (split evenly over the instances), at most 5000 per instance.
+// --check (the smoke tests of tests/run.sh): exit 2 unless every goal got its prediction and
+// every finished task is in PostgreSQL; with --instances also unless no instance received a
+// sample of another environment, each published as many predictions as its shard reached
+// goals, and each observer saw every instance's prediction writer. Exit 77 (skipped) when
+// PostgreSQL cannot be reached and PUNCTUAL_REQUIRE_PG is not 1, or --netns cannot make
+// namespaces (not root, no ip) and PUNCTUAL_REQUIRE_NETNS is not 1.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -45,14 +65,19 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <map>
 #include <unordered_map>
 #include <vector>
 
 #include <fcntl.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <libpq-fe.h>
+#include <sys/socket.h>
+#include <netinet/in.h>
+#include <arpa/inet.h>
 
 #include <punctual/dds/DdsAgentEvents.hpp>
 #include <punctual/dds/DdsDispatcher.hpp>
@@ -60,14 +85,17 @@
 
 #include "BarePing.hpp"
 #include "BenchSupport.hpp"
+#include "HttpGet.hpp"
+#include "NetnsHosts.hpp"
 
 namespace {
 
 using punctual::bench::Clock;
 using Seconds = std::chrono::duration<double>;
 
-constexpr const char* kEnvironment = "bench-load";
+constexpr const char* kEnvironment = "bench-load";  // of the single-instance run (unsharded)
 constexpr std::chrono::milliseconds kProgressPeriod{100};  // 10 Hz
+constexpr int kMaxRobotsPerInstance = 5000;  // the service readers' max_instances
 
 struct Options {
   int robots = 10;
@@ -84,6 +112,18 @@ struct Options {
   double task_max_s = 40.0;
   unsigned seed = 1;
   bool check = false;
+  int instances = 0;  ///< 0: one unsharded instance (the classic run); K: K shards
+  bool netns = false;  ///< each shard on a network-namespace host of its own
+  // A worker (--worker, started by the run of several instances): one shard.
+  bool worker = false;
+  std::string environment;  ///< its environment
+  std::string database;     ///< its conninfo
+  std::string run_tag;      ///< the partition's tag, the same for every worker of a run
+  /// The participants' profile: UDP on every interface on network-namespace hosts
+  /// (the hosts reach each other over the bridge), loopback only otherwise.
+  std::string participant_profile() const {
+    return netns ? "punctual_participant_udp" : punctual::dds::kProfileParticipantLocal;
+  }
 };
 
 // PostgreSQL could not be reached: skip (77) unless PUNCTUAL_REQUIRE_PG=1.
@@ -117,9 +157,25 @@ Options parse(int argc, char** argv) {
     else if (arg == "--task-max") o.task_max_s = std::stod(value());
     else if (arg == "--seed") o.seed = static_cast<unsigned>(std::stoul(value()));
     else if (arg == "--check") o.check = true;
+    else if (arg == "--instances") o.instances = std::stoi(value());
+    else if (arg == "--netns") o.netns = true;
+    else if (arg == "--worker") o.worker = true;
+    else if (arg == "--environment") o.environment = value();
+    else if (arg == "--database") o.database = value();
+    else if (arg == "--run-tag") o.run_tag = value();
     else throw std::invalid_argument("unknown argument " + arg);
   }
-  if (o.robots < 1 || o.robots > 5000) throw std::invalid_argument("--robots: 1..5000 (max_instances)");
+  if (o.instances < 0 || o.instances > 16) throw std::invalid_argument("--instances: 1..16");
+  if (o.netns && o.instances == 0) throw std::invalid_argument("--netns: with --instances");
+  if (o.worker && (o.environment.empty() || o.database.empty() || o.run_tag.empty() ||
+                   o.instances < 1)) {
+    throw std::invalid_argument("--worker: with --environment, --database, --run-tag, --instances");
+  }
+  const int shards = o.worker ? 1 : std::max(o.instances, 1);
+  if (o.robots < shards || o.robots > kMaxRobotsPerInstance * shards) {
+    throw std::invalid_argument("--robots: 1.." + std::to_string(kMaxRobotsPerInstance) +
+                                " per instance (the readers' max_instances)");
+  }
   if (o.duration_s <= 0) throw std::invalid_argument("--duration: must be > 0 s");
   if (o.warmup_s < 0) throw std::invalid_argument("--warmup: must be >= 0 s");
   if (o.routes < 1) throw std::invalid_argument("--routes: must be >= 1");
@@ -128,7 +184,7 @@ Options parse(int argc, char** argv) {
   if (o.task_min_s <= 0 || o.task_max_s < o.task_min_s) {
     throw std::invalid_argument("--task-min/--task-max: 0 < min <= max");
   }
-  if (o.agents == 0) o.agents = std::clamp(o.robots / 500, 1, 6);
+  if (o.agents == 0) o.agents = std::clamp(o.robots / shards / 500, 1, 6);
   if (o.agents < 1) throw std::invalid_argument("--agents: must be >= 1");
   if (!std::filesystem::exists(o.service)) {
     throw std::invalid_argument("--service: no executable at '" + o.service + "'");
@@ -267,6 +323,7 @@ class ServiceProcess {
     pid_ = ::fork();
     if (pid_ < 0) throw std::runtime_error("fork failed");
     if (pid_ == 0) {
+      ::prctl(PR_SET_PDEATHSIG, SIGTERM);  // not left behind when this bench dies
       const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       if (fd >= 0) {
         ::dup2(fd, 1);
@@ -302,27 +359,79 @@ class ServiceProcess {
   pid_t pid_ = -1;
 };
 
+// A free TCP port on 127.0.0.1 of this network namespace (for the service's metrics).
+int free_port() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof a;
+  if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
+    if (fd >= 0) ::close(fd);
+    throw std::runtime_error("no free TCP port for the metrics endpoint");
+  }
+  ::close(fd);
+  return ntohs(a.sin_port);
+}
+
+// `environment`: the one this instance owns (dds.environments), or kEnvironment unsharded.
 std::string service_config(const Options& o, const std::string& conninfo,
-                           const std::string& partition, const std::string& journal) {
+                           const std::string& partition, const std::string& journal,
+                           const std::string& environment, bool sharded, int metrics_port) {
   std::ostringstream y;
   y << "database:\n  conninfo: \"" << conninfo << "\"\n  start_wait_s: 10\n"
     << "store:\n  journal_dir: \"" << journal << "\"\n"
     << "dds:\n  domain_id: " << o.domain << "\n  profiles_file: \""
     << std::filesystem::absolute(o.profiles).string() << "\"\n"
-    << "  participant_profile: punctual_participant_local\n  partition: " << partition
-    << "\n  name: punctual-service-bench-load\n"
-    << "early_warning:\n  enabled: " << (o.early_warnings ? "true" : "false") << "\n"
+    << "  participant_profile: " << o.participant_profile() << "\n  partition: " << partition
+    << "\n  name: punctual-service-bench-load-" << environment << "\n";
+  if (sharded) y << "  environments: [" << environment << "]\n";
+  y << "early_warning:\n  enabled: " << (o.early_warnings ? "true" : "false") << "\n"
+    << "metrics:\n  listen: \"127.0.0.1:" << metrics_port << "\"\n"
     << "logging:\n  level: warn\n"
-    << "environments:\n  - id: " << kEnvironment
+    << "environments:\n  - id: " << environment
     << "\n    history_capacity: 1000\n    history_capacity_scope: route\n";
   return y.str();
 }
 
+// What the service's metrics endpoint says of the agent samples its readers received and
+// of the predictions it published.
+struct ServiceCounts {
+  std::map<std::string, double> samples;  ///< by environment label ("*": naming none)
+  double foreign = -1.0;                  ///< -1: not scraped
+  double predictions = 0.0;               ///< every environment, verdict and predictor
+};
+
+ServiceCounts scrape(int port) {
+  ServiceCounts c;
+  const auto reply = punctual::test::http_get(port, "/metrics");
+  if (!reply || reply->status != 200) return c;
+  std::istringstream in(reply->body);
+  std::string line;
+  const std::string samples = "punctual_agent_samples_received_total{environment=\"";
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    const auto space = line.rfind(' ');
+    if (space == std::string::npos) continue;
+    const double value = std::atof(line.c_str() + space + 1);
+    if (line.rfind(samples, 0) == 0) {
+      const auto end = line.find('"', samples.size());
+      c.samples[line.substr(samples.size(), end - samples.size())] += value;
+    } else if (line.rfind("punctual_foreign_environment_samples_total ", 0) == 0) {
+      c.foreign = value;
+    } else if (line.rfind("punctual_predictions_total{", 0) == 0) {
+      c.predictions += value;
+    }
+  }
+  return c;
+}
+
 // ---- the fleet -------------------------------------------------------------------------
 
-punctual::RouteKey route(int r) {
+punctual::RouteKey route(const std::string& environment, int r) {
   punctual::RouteKey k;
-  k.environment = kEnvironment;
+  k.environment = environment;
   k.home = punctual::Station{"dock-" + std::to_string(r), punctual::Point{0.0, 3.0 * r}};
   k.goal = punctual::Station{"shelf-" + std::to_string(r), punctual::Point{30.0, 3.0 * r}};
   return k;
@@ -344,6 +453,7 @@ struct Record {
   std::atomic<std::size_t> finished{0};
   std::atomic<std::size_t> progress{0};
   std::atomic<std::size_t> write_errors{0};
+  std::size_t other_predictions = 0;  ///< predictions of other environments seen
 };
 
 struct Robot {
@@ -361,17 +471,26 @@ struct Robot {
 // One agent participant and the thread that drives its robots.
 class Agent {
  public:
-  Agent(const Options& o, const std::string& partition, int index, std::vector<Robot> robots,
-        Record& record, std::atomic<bool>& stop)
-      : participant_(punctual::bench::participant_config(o.domain, o.profiles,
-                                                         "bench_load_agent_" + std::to_string(index),
-                                                         partition)),
+  Agent(const Options& o, const std::string& partition, const std::string& environment,
+        bool sharded, int index, std::vector<Robot> robots, Record& record,
+        std::atomic<bool>& stop)
+      : participant_(participant(o, partition, environment, sharded, index)),
         writer_(participant_, writer_options()),
+        environment_(environment),
         robots_(std::move(robots)),
         record_(record),
         stop_(stop),
         rng_(o.seed * 7919u + static_cast<unsigned>(index)),
         task_(o.task_min_s, o.task_max_s) {}
+
+  static punctual::DdsConfig participant(const Options& o, const std::string& partition,
+                                         const std::string& environment, bool sharded, int index) {
+    punctual::DdsConfig c = punctual::bench::participant_config(
+        o.domain, o.profiles, "bench_load_agent_" + std::to_string(index), partition);
+    c.participant_profile = o.participant_profile();
+    if (sharded) c.environments = {environment};
+    return c;
+  }
 
   // A writer for many robots (a gateway): without the per-robot ordering wait, which would
   // make every robot's event wait for the acknowledgement of the other robots' ones.
@@ -423,7 +542,7 @@ class Agent {
     punctual::TaskStarted s;
     s.task_id = r.task_id;
     s.robot_id = r.id;
-    s.route = route(r.route);
+    s.route = route(environment_, r.route);
     s.deadline_s = r.duration_s * 1.25;
     s.started_at_s = r.started_epoch_s;
     writer_.on_task_started(s);
@@ -481,6 +600,7 @@ class Agent {
 
   punctual::DdsParticipant participant_;
   punctual::DdsAgentEventWriter writer_;
+  std::string environment_;
   std::vector<Robot> robots_;
   Record& record_;
   Clock::time_point window_start_;
@@ -516,15 +636,565 @@ void ping_loop(punctual::bench::Bare& bare, punctual::bench::EchoLatch& latch, d
   }
 }
 
-void print_latency(const char* name, const std::vector<double>& ms, std::size_t lost) {
+// ---- one instance ----------------------------------------------------------------------
+
+// What one instance's run measured (the figures of the single-instance report, one line of
+// the several-instance table; a worker sends them to its parent as "@@result" lines).
+struct InstanceResult {
+  std::string environment;
+  std::string load0;
+  std::string load1;
+  std::string log_file;
+  double robots = 0, latency_samples = 0, p50 = 0, p99 = 0, max = 0, p999 = 0;
+  double ping_samples = 0, ping_p50 = 0, ping_p99 = 0, ping_max = 0, ping_p999 = 0, ping_lost = 0;
+  double window_s = 0, progress_per_s = 0, service_cpu_pct = 0, rss0_mb = 0, rss1_mb = 0;
+  double bench_cpu_pct = 0, started = 0, goals = 0, goals_in_window = 0, predictions = 0;
+  double learning = 0, missing = 0, missing_in_window = 0, early_warnings = 0, write_errors = 0;
+  double finished = 0, rows = 0, history_rows = 0, udp_drops = 0, other_predictions = 0;
+  double samples_own = 0, samples_other = 0, foreign = -1, published = 0;
+
+  std::vector<std::pair<const char*, double*>> numbers() {
+    return {{"robots", &robots}, {"latency_samples", &latency_samples}, {"p50", &p50},
+            {"p99", &p99}, {"max", &max}, {"p999", &p999}, {"ping_samples", &ping_samples},
+            {"ping_p50", &ping_p50}, {"ping_p99", &ping_p99}, {"ping_max", &ping_max},
+            {"ping_p999", &ping_p999}, {"ping_lost", &ping_lost}, {"window_s", &window_s},
+            {"progress_per_s", &progress_per_s}, {"service_cpu_pct", &service_cpu_pct},
+            {"rss0_mb", &rss0_mb}, {"rss1_mb", &rss1_mb}, {"bench_cpu_pct", &bench_cpu_pct},
+            {"started", &started}, {"goals", &goals}, {"goals_in_window", &goals_in_window},
+            {"predictions", &predictions}, {"learning", &learning}, {"missing", &missing},
+            {"missing_in_window", &missing_in_window}, {"early_warnings", &early_warnings},
+            {"write_errors", &write_errors}, {"finished", &finished}, {"rows", &rows},
+            {"history_rows", &history_rows}, {"udp_drops", &udp_drops},
+            {"other_predictions", &other_predictions}, {"samples_own", &samples_own},
+            {"samples_other", &samples_other}, {"foreign", &foreign}, {"published", &published}};
+  }
+  std::vector<std::pair<const char*, std::string*>> texts() {
+    return {{"environment", &environment}, {"load0", &load0}, {"load1", &load1},
+            {"log_file", &log_file}};
+  }
+  /// Every goal predicted, every finished task in PostgreSQL, nothing failed to write.
+  bool complete() const {
+    return missing == 0 && predictions > 0 && finished > 0 && rows >= finished &&
+           write_errors == 0;
+  }
+};
+
+// How an instance runs: unsharded (the classic run) or as one shard of several.
+struct InstanceSetup {
+  std::string conninfo;
+  std::string environment;  ///< kEnvironment unsharded
+  bool sharded = false;
+  std::string partition;
+  std::string tag;  ///< names of this run's files and bare-ping partitions
+  /// Prediction writers the observer waits for: 1, or every shard's (it reads them all).
+  std::size_t outputs = 1;
+  /// Called once everything matched, before the fleet starts (a worker waits for its
+  /// parent's go there).
+  std::function<void()> before_start;
+  FILE* out = stdout;  ///< progress messages
+};
+
+InstanceResult run_instance(const Options& o, const InstanceSetup& setup) {
   using punctual::bench::percentile;
-  if (ms.empty()) {
-    std::printf("%-32s no samples (lost %zu)\n", name, lost);
+  InstanceResult result;
+  result.environment = setup.environment;
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("punctual-bench-load-" + setup.tag);
+  std::filesystem::create_directories(dir / "journal");
+  const int metrics_port = free_port();
+  const std::string config_file = (dir / "service.yaml").string();
+  {
+    std::ofstream out(config_file);
+    out << service_config(o, setup.conninfo, setup.partition, (dir / "journal").string(),
+                          setup.environment, setup.sharded, metrics_port);
+  }
+  const std::string log_file = (dir / "service.log").string();
+  result.log_file = log_file;
+  std::fprintf(setup.out, "punctual-bench-load: %d robots at 10 Hz in environment %s, tasks "
+               "%.0f-%.0f s in a loop, %d routes, early warnings %s, %d agent participant(s); "
+               "%.0f s warm-up + %.0f s measured; service %s on %s (log %s); load average %s\n",
+               o.robots, setup.environment.c_str(), o.task_min_s, o.task_max_s, o.routes,
+               o.early_warnings ? "on" : "off", o.agents, o.warmup_s, o.duration_s,
+               o.service.c_str(), setup.conninfo.c_str(), log_file.c_str(), load_average().c_str());
+  std::fflush(setup.out);
+
+  // The observer: the predictions (and early warnings), as a fleet manager would read them;
+  // of every environment when sharded (the other shards' are counted, not measured).
+  Record record;
+  punctual::DdsConfig observer_config = punctual::bench::participant_config(
+      o.domain, o.profiles, "bench_load_observer", setup.partition);
+  observer_config.participant_profile = o.participant_profile();
+  if (setup.sharded) observer_config.environments = {punctual::kAllEnvironments};
+  punctual::DdsParticipant observer(observer_config);
+  punctual::DdsDispatcher observe(punctual::DeliveryMode::Inline);
+  punctual::ServiceOutputCallbacks callbacks;
+  callbacks.on_prediction = [&record, env = setup.environment](const punctual::PredictionMessage& m) {
+    const auto now = Clock::now();
+    std::lock_guard<std::mutex> lock(record.mutex);
+    if (m.environment != env) {
+      ++record.other_predictions;
+      return;
+    }
+    auto it = record.goal_at.find(m.task_id);
+    if (it == record.goal_at.end()) return;  // a repeat (TRANSIENT_LOCAL) or a stranger
+    ++record.predictions;
+    if (m.prediction.mode == punctual::Mode::Learning) ++record.learning;
+    if (record.measured[m.task_id]) {
+      ++record.predictions_in_window;
+      record.latency_ms.push_back(std::chrono::duration<double, std::milli>(now - it->second).count());
+    }
+    record.goal_at.erase(it);
+  };
+  if (o.early_warnings) {  // the service has that writer only then
+    callbacks.on_early_warning = [&record](const punctual::EarlyWarningMessage&) {
+      std::lock_guard<std::mutex> lock(record.mutex);
+      ++record.early_warnings;
+    };
+  }
+  punctual::DdsServiceOutputReader outputs(observer, callbacks, observe);
+
+  ServiceProcess service(o.service, config_file, log_file);
+
+  // The fleet, its robots' first starts spread over the warm-up (or 1 s). Robot ids name
+  // the shard: the instances share the tasks table.
+  const double spread_s = std::max(1.0, o.warmup_s);
+  const std::string prefix = setup.sharded ? setup.environment + "-robot-" : "robot-";
+  std::vector<std::vector<Robot>> split(static_cast<std::size_t>(o.agents));
+  for (int i = 0; i < o.robots; ++i) {
+    Robot r;
+    r.id = prefix + std::to_string(i);
+    r.route = i % o.routes;
+    r.offset = std::chrono::duration_cast<Clock::duration>(Seconds(spread_s * i / o.robots));
+    split[static_cast<std::size_t>(i % o.agents)].push_back(std::move(r));
+  }
+  std::atomic<bool> stop{false};
+  std::vector<std::unique_ptr<Agent>> agents;
+  const auto match_deadline = Clock::now() + std::chrono::seconds(60);
+  // Wait for the service: its readers match the agents' writers, its prediction writer
+  // our reader.
+  for (int a = 0; a < o.agents; ++a) {
+    agents.push_back(std::make_unique<Agent>(o, setup.partition, setup.environment, setup.sharded,
+                                             a, std::move(split[static_cast<std::size_t>(a)]),
+                                             record, stop));
+  }
+  for (auto& a : agents) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(match_deadline - Clock::now());
+    if (!a->wait_matched(std::max(left, std::chrono::milliseconds(1)))) {
+      throw std::runtime_error("the service's readers did not match the agents within 60 s "
+                               "(see " + log_file + ")");
+    }
+  }
+  {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(match_deadline - Clock::now());
+    if (!outputs.wait_for_writers(setup.outputs, std::max(left, std::chrono::milliseconds(1)))) {
+      throw std::runtime_error("the prediction writers (" + std::to_string(setup.outputs) +
+                               ") did not match within 60 s");
+    }
+  }
+  // The bare ping on a domain of its own, under the same load, with the fleet's profile.
+  punctual::bench::EchoLatch latch;
+  punctual::bench::Space ping_space{o.domain + 1, o.profiles, ""};
+  ping_space.participant_profile = o.participant_profile();
+  auto bare = punctual::bench::build_with_retry<punctual::bench::Bare>(
+      "bare ping", [&] { return std::make_unique<punctual::bench::Bare>(ping_space, "load_" + setup.tag, latch); });
+
+  if (setup.before_start) setup.before_start();
+  std::fprintf(setup.out, "matched; fleet starting\n");
+  std::fflush(setup.out);
+  const auto start = Clock::now();
+  const auto window = start + std::chrono::duration_cast<Clock::duration>(Seconds(o.warmup_s));
+  for (auto& a : agents) a->start(start, window);
+  PingResult ping;
+  std::atomic<bool> stop_ping{false};
+  std::thread pinger([&] { ping_loop(*bare, latch, o.ping_hz, window, stop_ping, ping); });
+
+  std::this_thread::sleep_until(window);
+  const ProcSample p0 = sample_proc(service.pid());
+  const ProcSample self0 = sample_proc(::getpid());
+  const std::size_t progress0 = record.progress.load();
+  const long long drops0 = udp_rcvbuf_errors();
+  const auto w0 = Clock::now();
+  result.load0 = load_average();
+  const auto end = window + std::chrono::duration_cast<Clock::duration>(Seconds(o.duration_s));
+  while (Clock::now() < end) {
+    if (!service.alive()) throw std::runtime_error("the service died (see " + log_file + ")");
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  const ProcSample p1 = sample_proc(service.pid());
+  const ProcSample self1 = sample_proc(::getpid());
+  const std::size_t progress1 = record.progress.load();
+  const long long drops1 = udp_rcvbuf_errors();
+  const auto w1 = Clock::now();
+  result.load1 = load_average();
+  stop = true;
+  for (auto& a : agents) a->join();
+  stop_ping = true;
+  pinger.join();
+
+  // Predictions still on their way: at most 5 s.
+  const auto settle = Clock::now() + std::chrono::seconds(5);
+  for (;;) {
+    {
+      std::lock_guard<std::mutex> lock(record.mutex);
+      if (record.goal_at.empty()) break;
+    }
+    if (Clock::now() >= settle) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  // Rows written behind: wait until the finished tasks are all in PostgreSQL (at most 20 s).
+  const std::size_t finished = record.finished.load();
+  const std::string mine = " environment_id = '" + setup.environment + "'";
+  std::size_t rows = 0;
+  const auto rows_deadline = Clock::now() + std::chrono::seconds(20);
+  for (;;) {
+    rows = std::stoul(query_one(setup.conninfo,
+                                "SELECT count(*) FROM tasks WHERE state = 'finished' AND" + mine));
+    if (rows >= finished || Clock::now() >= rows_deadline) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+  }
+  result.history_rows = static_cast<double>(
+      std::stoul(query_one(setup.conninfo, "SELECT count(*) FROM history WHERE" + mine)));
+  // What the service's DDS readers received, by environment, and what it published.
+  const ServiceCounts counts = scrape(metrics_port);
+  result.foreign = counts.foreign;
+  result.published = counts.predictions;
+  for (const auto& [env, n] : counts.samples) {
+    (env == setup.environment ? result.samples_own : result.samples_other) += n;
+  }
+
+  result.window_s = Seconds(w1 - w0).count();
+  {
+    std::lock_guard<std::mutex> lock(record.mutex);
+    std::size_t in_window = 0;
+    for (const auto& [task, at] : record.goal_at) in_window += record.measured[task] ? 1 : 0;
+    result.missing = static_cast<double>(record.goal_at.size());
+    result.missing_in_window = static_cast<double>(in_window);
+    const std::vector<double>& ms = record.latency_ms;
+    result.latency_samples = static_cast<double>(ms.size());
+    if (!ms.empty()) {
+      result.p50 = percentile(ms, 0.5);
+      result.p99 = percentile(ms, 0.99);
+      result.p999 = percentile(ms, 0.999);
+      result.max = *std::max_element(ms.begin(), ms.end());
+    }
+    result.predictions = static_cast<double>(record.predictions);
+    result.learning = static_cast<double>(record.learning);
+    result.early_warnings = static_cast<double>(record.early_warnings);
+    result.other_predictions = static_cast<double>(record.other_predictions);
+  }
+  result.ping_samples = static_cast<double>(ping.rtt_ms.size());
+  result.ping_lost = ping.lost;
+  if (!ping.rtt_ms.empty()) {
+    result.ping_p50 = percentile(ping.rtt_ms, 0.5);
+    result.ping_p99 = percentile(ping.rtt_ms, 0.99);
+    result.ping_p999 = percentile(ping.rtt_ms, 0.999);
+    result.ping_max = *std::max_element(ping.rtt_ms.begin(), ping.rtt_ms.end());
+  }
+  result.robots = o.robots;
+  result.progress_per_s = static_cast<double>(progress1 - progress0) / result.window_s;
+  result.service_cpu_pct = 100.0 * (p1.cpu_s - p0.cpu_s) / result.window_s;
+  result.rss0_mb = p0.rss_mb;
+  result.rss1_mb = p1.rss_mb;
+  result.bench_cpu_pct = 100.0 * (self1.cpu_s - self0.cpu_s) / result.window_s;
+  result.started = static_cast<double>(record.started.load());
+  result.goals = static_cast<double>(record.goals.load());
+  result.goals_in_window = static_cast<double>(record.goals_in_window.load());
+  result.write_errors = static_cast<double>(record.write_errors.load());
+  result.finished = static_cast<double>(finished);
+  result.rows = static_cast<double>(rows);
+  result.udp_drops = drops0 >= 0 && drops1 >= 0 ? static_cast<double>(drops1 - drops0) : -1.0;
+  service.stop();
+  std::error_code ec;
+  // Kept for a look when the run is not complete: config, journal and the service's log.
+  if (result.complete()) std::filesystem::remove_all(dir, ec);
+  return result;
+}
+
+void print_latency(const char* name, double samples, double p50, double p99, double max,
+                   double p999, double lost) {
+  if (samples == 0) {
+    std::printf("%-32s no samples (lost %.0f)\n", name, lost);
     return;
   }
-  std::printf("%-32s %8zu %9.3f %9.3f %9.3f %9.3f %6zu\n", name, ms.size(), percentile(ms, 0.5),
-              percentile(ms, 0.99), *std::max_element(ms.begin(), ms.end()),
-              percentile(ms, 0.999), lost);
+  std::printf("%-32s %8.0f %9.3f %9.3f %9.3f %9.3f %6.0f\n", name, samples, p50, p99, max, p999,
+              lost);
+}
+
+// The report of the classic run (one unsharded instance).
+void print_report(const InstanceResult& r) {
+  std::printf("\n%-32s %8s %9s %9s %9s %9s %6s\n", "latency, ms", "samples", "p50", "p99", "max",
+              "p99.9", "lost");
+  print_latency("goal -> prediction (service)", r.latency_samples, r.p50, r.p99, r.max, r.p999,
+                r.missing_in_window);
+  print_latency("bare Fast DDS ping (round trip)", r.ping_samples, r.ping_p50, r.ping_p99,
+                r.ping_max, r.ping_p999, r.ping_lost);
+  if (r.latency_samples > 0 && r.ping_samples > 0) {
+    std::printf("p99 ratio service / bare ping: %.2f; p50 ratio: %.2f\n", r.p99 / r.ping_p99,
+                r.p50 / r.ping_p50);
+  }
+  std::printf("\nwindow %.1f s: progress %.0f samples/s written; service CPU %.1f %% of a core; "
+              "RSS %.1f -> %.1f MiB (%+.2f MiB/min); this bench (the fleet, the observer, the "
+              "ping) %.1f %% of a core\n",
+              r.window_s, r.progress_per_s, r.service_cpu_pct, r.rss0_mb, r.rss1_mb,
+              (r.rss1_mb - r.rss0_mb) / r.window_s * 60.0, r.bench_cpu_pct);
+  std::printf("tasks: %.0f started, %.0f goals (%.0f in the window), %.0f predictions (%.0f "
+              "LEARNING), %.0f missing (%.0f in the window), %.0f early warnings, %.0f write "
+              "errors\n",
+              r.started, r.goals, r.goals_in_window, r.predictions, r.learning, r.missing,
+              r.missing_in_window, r.early_warnings, r.write_errors);
+  std::printf("rows: %.0f tasks finished, %.0f finished rows in PostgreSQL, %.0f history rows\n",
+              r.finished, r.rows, r.history_rows);
+  std::printf("service: %.0f agent samples received, %.0f predictions published\n",
+              r.samples_own + r.samples_other, r.published);
+  std::printf("host UDP RcvbufErrors in the window: %.0f; load average %s -> %s\n", r.udp_drops,
+              r.load0.c_str(), r.load1.c_str());
+}
+
+// ---- several instances -----------------------------------------------------------------
+
+// A copy of this bench as a worker (argv, in a network namespace or not), its stdin and
+// stdout on pipes: it says "@@matched" when ready, starts its fleet on "go", then sends its
+// figures as "@@result <key> <value>" lines and exits.
+class Worker {
+ public:
+  explicit Worker(const std::vector<std::string>& argv) {
+    int in[2];
+    int out[2];
+    if (::pipe(in) != 0 || ::pipe(out) != 0) throw std::runtime_error("pipe failed");
+    pid_ = ::fork();
+    if (pid_ < 0) throw std::runtime_error("fork failed");
+    if (pid_ == 0) {
+      ::prctl(PR_SET_PDEATHSIG, SIGTERM);  // and its service with it (ServiceProcess)
+      ::dup2(in[0], 0);
+      ::dup2(out[1], 1);
+      ::close(in[0]);
+      ::close(in[1]);
+      ::close(out[0]);
+      ::close(out[1]);
+      std::vector<char*> args;
+      for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+      args.push_back(nullptr);
+      ::execvp(args[0], args.data());
+      std::_Exit(127);
+    }
+    ::close(in[0]);
+    ::close(out[1]);
+    to_ = in[1];
+    from_ = ::fdopen(out[0], "r");
+  }
+  ~Worker() {
+    if (to_ >= 0) ::close(to_);
+    if (from_ != nullptr) std::fclose(from_);
+    if (pid_ > 0) {
+      ::kill(pid_, SIGTERM);
+      ::waitpid(pid_, nullptr, 0);
+    }
+  }
+  Worker(const Worker&) = delete;
+  Worker& operator=(const Worker&) = delete;
+
+  /// Reads lines until "@@matched" (true) or the end of its output (false: it failed).
+  bool wait_matched() {
+    std::string line;
+    while (read_line(line)) {
+      if (line == "@@matched") return true;
+    }
+    return false;
+  }
+  void go() {
+    const char go[] = "go\n";
+    if (::write(to_, go, sizeof go - 1) != static_cast<ssize_t>(sizeof go - 1)) {
+      throw std::runtime_error("a worker went away before its start");
+    }
+  }
+  /// Reads its figures until its output ends; returns its exit status.
+  int collect(InstanceResult& r) {
+    std::string line;
+    auto numbers = r.numbers();
+    auto texts = r.texts();
+    while (read_line(line)) {
+      std::istringstream in(line);
+      std::string marker;
+      std::string key;
+      in >> marker >> key;
+      std::string value;
+      std::getline(in, value);
+      if (!value.empty() && value[0] == ' ') value.erase(0, 1);
+      if (marker == "@@result") {
+        for (auto& [name, field] : numbers) {
+          if (key == name) *field = std::atof(value.c_str());
+        }
+      } else if (marker == "@@text") {
+        for (auto& [name, field] : texts) {
+          if (key == name) *field = value;
+        }
+      }
+    }
+    int status = 0;
+    ::waitpid(pid_, &status, 0);
+    pid_ = -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128;
+  }
+
+ private:
+  bool read_line(std::string& line) {
+    char buffer[4096];
+    if (std::fgets(buffer, sizeof buffer, from_) == nullptr) return false;
+    line = buffer;
+    while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.pop_back();
+    return true;
+  }
+  pid_t pid_ = -1;
+  int to_ = -1;
+  FILE* from_ = nullptr;
+};
+
+std::string self_executable() {
+  std::error_code ec;
+  const auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) throw std::runtime_error("cannot read /proc/self/exe");
+  return p.string();
+}
+
+std::string fixed(double v, int decimals) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
+// One worker: one shard, its figures on stdout for the parent.
+int run_worker(const Options& o) {
+  InstanceSetup setup;
+  setup.conninfo = o.database;
+  setup.environment = o.environment;
+  setup.sharded = true;
+  setup.partition = "bench_load_" + o.run_tag;
+  setup.tag = o.run_tag + "-" + o.environment;
+  setup.outputs = static_cast<std::size_t>(o.instances);
+  setup.out = stderr;
+  setup.before_start = [] {
+    std::printf("@@matched\n");
+    std::fflush(stdout);
+    char line[16];
+    if (std::fgets(line, sizeof line, stdin) == nullptr) {
+      throw std::runtime_error("the parent went away before the start");
+    }
+  };
+  InstanceResult r = run_instance(o, setup);
+  for (auto& [name, field] : r.numbers()) std::printf("@@result %s %.17g\n", name, *field);
+  for (auto& [name, field] : r.texts()) std::printf("@@text %s %s\n", name, field->c_str());
+  std::fflush(stdout);
+  return 0;
+}
+
+// The UNIX socket directory of the PG* variables' server (for the network namespaces).
+std::string pg_socket_directory() {
+  const std::string dirs = query_one("", "SHOW unix_socket_directories");
+  return dirs.substr(0, dirs.find(','));
+}
+
+// K instances (shard-0 .. shard-K-1) on one database, on network-namespace hosts with
+// --netns; one line per instance.
+int run_shards(const Options& o) {
+  std::unique_ptr<punctual::bench::NetnsHosts> hosts;
+  if (o.netns) hosts = std::make_unique<punctual::bench::NetnsHosts>(o.instances);
+  BenchDatabase database;
+  std::string conninfo = database.conninfo();
+  if (o.netns) {
+    // Over the UNIX socket (the namespaces share the file system, not localhost), as the
+    // root user the workers run as (peer authentication).
+    if (query_one("", "SELECT count(*) FROM pg_roles WHERE rolname = 'root'") == "0") {
+      query_one("", "CREATE ROLE root LOGIN SUPERUSER");
+    }
+    conninfo += " host=" + pg_socket_directory() + " user=root";
+  }
+  const std::string tag = std::to_string(::getpid());
+  std::printf("punctual-bench-load: %d robots over %d instances (%s), one database %s; load "
+              "average %s\n",
+              o.robots, o.instances,
+              o.netns ? "each on a network-namespace host of its own" : "on this host",
+              database.name().c_str(), load_average().c_str());
+  std::fflush(stdout);
+  const std::string self = self_executable();
+  std::vector<std::unique_ptr<Worker>> workers;
+  for (int i = 0; i < o.instances; ++i) {
+    const int share = o.robots / o.instances + (i < o.robots % o.instances ? 1 : 0);
+    std::vector<std::string> argv = {
+        self, "--worker", "--environment", "shard-" + std::to_string(i), "--database", conninfo,
+        "--run-tag", tag, "--instances", std::to_string(o.instances), "--robots",
+        std::to_string(share), "--agents", std::to_string(o.agents), "--duration",
+        fixed(o.duration_s, 3), "--warmup", fixed(o.warmup_s, 3), "--routes",
+        std::to_string(o.routes), "--early-warnings", o.early_warnings ? "on" : "off",
+        "--domain", std::to_string(o.domain), "--service", o.service, "--profiles", o.profiles,
+        "--ping-hz", fixed(o.ping_hz, 3), "--task-min", fixed(o.task_min_s, 3), "--task-max",
+        fixed(o.task_max_s, 3), "--seed", std::to_string(o.seed + static_cast<unsigned>(i))};
+    if (o.netns) argv.push_back("--netns");
+    workers.push_back(std::make_unique<Worker>(hosts ? hosts->in(i, argv) : argv));
+  }
+  for (int i = 0; i < o.instances; ++i) {
+    if (!workers[static_cast<std::size_t>(i)]->wait_matched()) {
+      throw std::runtime_error("instance " + std::to_string(i) + " did not get ready (see above)");
+    }
+  }
+  std::printf("all %d instances matched; fleets starting\n", o.instances);
+  std::fflush(stdout);
+  for (auto& w : workers) w->go();
+  std::vector<InstanceResult> results(static_cast<std::size_t>(o.instances));
+  bool failed = false;
+  for (int i = 0; i < o.instances; ++i) {
+    const int rc = workers[static_cast<std::size_t>(i)]->collect(results[static_cast<std::size_t>(i)]);
+    if (rc != 0) {
+      std::fprintf(stderr, "punctual-bench-load: instance %d exited with %d\n", i, rc);
+      failed = true;
+    }
+  }
+  workers.clear();
+  if (failed) return 1;
+
+  std::printf("\nper instance (latencies in ms; goal->prediction over the window; the bare "
+              "ping's round trip on the same host in the same run)\n");
+  std::printf("%-8s %-10s %6s %8s %8s %8s %8s %7s %8s %8s %6s %8s %8s %7s %6s %6s\n", "instance",
+              "host", "robots", "p50", "p99", "max", "ping_p99", "missing", "finished", "rows",
+              "CPU%", "RSS_MiB", "goals", "predict", "foreign", "others");
+  bool ok = true;
+  for (int i = 0; i < o.instances; ++i) {
+    const InstanceResult& r = results[static_cast<std::size_t>(i)];
+    std::printf("%-8s %-10s %6.0f %8.2f %8.2f %8.2f %8.2f %7.0f %8.0f %8.0f %6.1f %8.1f %8.0f "
+                "%7.0f %6.0f %6.0f\n",
+                r.environment.c_str(), hosts ? hosts->address(i).c_str() : "this", r.robots,
+                r.p50, r.p99, r.max, r.ping_p99, r.missing, r.finished, r.rows,
+                r.service_cpu_pct, r.rss1_mb, r.goals, r.published, r.foreign,
+                r.other_predictions);
+    const bool good = r.complete() && r.foreign == 0 && r.published == r.goals &&
+                      (o.instances == 1 || r.other_predictions > 0);
+    if (!good) {
+      ok = false;
+      std::printf("  %s incomplete: missing %.0f, rows %.0f of %.0f, write errors %.0f, foreign "
+                  "samples %.0f, predictions published %.0f for %.0f goals; log %s\n",
+                  r.environment.c_str(), r.missing, r.rows, r.finished, r.write_errors,
+                  r.foreign, r.published, r.goals, r.log_file.c_str());
+    }
+  }
+  std::printf("columns: goals = GoalReached its shard wrote, predict = predictions the instance "
+              "published (its metrics), foreign = agent samples its DDS readers received of an "
+              "environment it does not own, others = predictions of the other instances its "
+              "host's observer received (the hosts reach each other)\n");
+  double robots = 0, missing = 0, finished = 0, rows = 0, progress = 0;
+  for (const InstanceResult& r : results) {
+    robots += r.robots;
+    missing += r.missing;
+    finished += r.finished;
+    rows += r.rows;
+    progress += r.progress_per_s;
+  }
+  std::printf("all: %.0f robots, %.0f progress samples/s written, %.0f missing predictions, %.0f "
+              "tasks finished, %.0f finished rows; per instance the samples received of its own "
+              "environment:",
+              robots, progress, missing, finished, rows);
+  for (const InstanceResult& r : results) std::printf(" %.0f", r.samples_own);
+  std::printf("; load average %s -> %s\n", results.front().load0.c_str(),
+              results.back().load1.c_str());
+  return o.check && !ok ? 2 : 0;
 }
 
 }  // namespace
@@ -533,205 +1203,33 @@ int main(int argc, char** argv) {
   try {
     const Options o = parse(argc, argv);
     std::signal(SIGPIPE, SIG_IGN);
-    const std::string tag = std::to_string(::getpid());
-    const std::string partition = "bench_load_" + tag;
-    const std::filesystem::path dir =
-        std::filesystem::temp_directory_path() / ("punctual-bench-load-" + tag);
-    std::filesystem::create_directories(dir / "journal");
+    if (o.worker) return run_worker(o);
+    if (o.netns) {
+      const std::string why = punctual::bench::NetnsHosts::unusable();
+      if (!why.empty()) {
+        const char* require = std::getenv("PUNCTUAL_REQUIRE_NETNS");
+        std::fprintf(stderr, "punctual-bench-load: %s\n", why.c_str());
+        return require != nullptr && std::string(require) == "1" ? 1 : 77;
+      }
+    }
+    if (o.instances > 0) return run_shards(o);
 
     BenchDatabase database;
-    const std::string config_file = (dir / "service.yaml").string();
-    {
-      std::ofstream out(config_file);
-      out << service_config(o, database.conninfo(), partition, (dir / "journal").string());
-    }
-    const std::string log_file = (dir / "service.log").string();
-    std::printf("punctual-bench-load: %d robots at 10 Hz, tasks %.0f-%.0f s in a loop, %d routes, "
-                "early warnings %s, %d agent participant(s); %.0f s warm-up + %.0f s measured; "
-                "service %s on database %s (log %s); load average %s\n",
-                o.robots, o.task_min_s, o.task_max_s, o.routes, o.early_warnings ? "on" : "off",
-                o.agents, o.warmup_s, o.duration_s, o.service.c_str(), database.name().c_str(),
-                log_file.c_str(), load_average().c_str());
-    std::fflush(stdout);
-
-    // The observer: the predictions (and early warnings), as a fleet manager would read them.
-    Record record;
-    punctual::DdsParticipant observer(punctual::bench::participant_config(
-        o.domain, o.profiles, "bench_load_observer", partition));
-    punctual::DdsDispatcher observe(punctual::DeliveryMode::Inline);
-    punctual::ServiceOutputCallbacks callbacks;
-    callbacks.on_prediction = [&record](const punctual::PredictionMessage& m) {
-      const auto now = Clock::now();
-      std::lock_guard<std::mutex> lock(record.mutex);
-      auto it = record.goal_at.find(m.task_id);
-      if (it == record.goal_at.end()) return;  // a repeat (TRANSIENT_LOCAL) or a stranger
-      ++record.predictions;
-      if (m.prediction.mode == punctual::Mode::Learning) ++record.learning;
-      if (record.measured[m.task_id]) {
-        ++record.predictions_in_window;
-        record.latency_ms.push_back(std::chrono::duration<double, std::milli>(now - it->second).count());
-      }
-      record.goal_at.erase(it);
-    };
-    if (o.early_warnings) {  // the service has that writer only then
-      callbacks.on_early_warning = [&record](const punctual::EarlyWarningMessage&) {
-        std::lock_guard<std::mutex> lock(record.mutex);
-        ++record.early_warnings;
-      };
-    }
-    punctual::DdsServiceOutputReader outputs(observer, callbacks, observe);
-
-    ServiceProcess service(o.service, config_file, log_file);
-
-    // The fleet, its robots' first starts spread over the warm-up (or 1 s).
-    const double spread_s = std::max(1.0, o.warmup_s);
-    std::vector<std::vector<Robot>> split(static_cast<std::size_t>(o.agents));
-    for (int i = 0; i < o.robots; ++i) {
-      Robot r;
-      r.id = "robot-" + std::to_string(i);
-      r.route = i % o.routes;
-      r.offset = std::chrono::duration_cast<Clock::duration>(Seconds(spread_s * i / o.robots));
-      split[static_cast<std::size_t>(i % o.agents)].push_back(std::move(r));
-    }
-    std::atomic<bool> stop{false};
-    std::vector<std::unique_ptr<Agent>> agents;
-    const auto match_deadline = Clock::now() + std::chrono::seconds(60);
-    // Wait for the service: its readers match the agents' writers, its prediction writer
-    // our reader.
-    for (int a = 0; a < o.agents; ++a) {
-      agents.push_back(std::make_unique<Agent>(o, partition, a, std::move(split[static_cast<std::size_t>(a)]),
-                                               record, stop));
-    }
-    for (auto& a : agents) {
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(match_deadline - Clock::now());
-      if (!a->wait_matched(std::max(left, std::chrono::milliseconds(1)))) {
-        throw std::runtime_error("the service's readers did not match the agents within 60 s "
-                                 "(see " + log_file + ")");
-      }
-    }
-
-    {
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(match_deadline - Clock::now());
-      if (!outputs.wait_for_writers(1, std::max(left, std::chrono::milliseconds(1)))) {
-        throw std::runtime_error("the service's prediction writer did not match within 60 s");
-      }
-    }
-    // The bare ping on a domain of its own, under the same load.
-    punctual::bench::EchoLatch latch;
-    const punctual::bench::Space ping_space{o.domain + 1, o.profiles, ""};
-    auto bare = punctual::bench::build_with_retry<punctual::bench::Bare>(
-        "bare ping", [&] { return std::make_unique<punctual::bench::Bare>(ping_space, "load_" + tag, latch); });
-
-    std::printf("matched; fleet starting\n");
-    std::fflush(stdout);
-    const auto start = Clock::now();
-    const auto window = start + std::chrono::duration_cast<Clock::duration>(Seconds(o.warmup_s));
-    for (auto& a : agents) a->start(start, window);
-    PingResult ping;
-    std::atomic<bool> stop_ping{false};
-    std::thread pinger([&] { ping_loop(*bare, latch, o.ping_hz, window, stop_ping, ping); });
-
-    std::this_thread::sleep_until(window);
-    const ProcSample p0 = sample_proc(service.pid());
-    const ProcSample self0 = sample_proc(::getpid());
-    const std::size_t progress0 = record.progress.load();
-    const long long drops0 = udp_rcvbuf_errors();
-    const auto w0 = Clock::now();
-    const std::string load0 = load_average();
-    const auto end = window + std::chrono::duration_cast<Clock::duration>(Seconds(o.duration_s));
-    while (Clock::now() < end) {
-      if (!service.alive()) throw std::runtime_error("the service died (see " + log_file + ")");
-      std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    }
-    const ProcSample p1 = sample_proc(service.pid());
-    const ProcSample self1 = sample_proc(::getpid());
-    const std::size_t progress1 = record.progress.load();
-    const long long drops1 = udp_rcvbuf_errors();
-    const auto w1 = Clock::now();
-    const std::string load1 = load_average();
-    stop = true;
-    for (auto& a : agents) a->join();
-    stop_ping = true;
-    pinger.join();
-
-    // Predictions still on their way: at most 5 s.
-    const auto settle = Clock::now() + std::chrono::seconds(5);
-    for (;;) {
-      {
-        std::lock_guard<std::mutex> lock(record.mutex);
-        if (record.goal_at.empty()) break;
-      }
-      if (Clock::now() >= settle) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    // Rows written behind: wait until the finished tasks are all in PostgreSQL (at most 20 s).
-    const std::size_t finished = record.finished.load();
-    std::size_t rows = 0;
-    std::size_t history_rows = 0;
-    const auto rows_deadline = Clock::now() + std::chrono::seconds(20);
-    for (;;) {
-      rows = std::stoul(query_one(database.conninfo(),
-                                  "SELECT count(*) FROM tasks WHERE state = 'finished'"));
-      if (rows >= finished || Clock::now() >= rows_deadline) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(250));
-    }
-    history_rows = std::stoul(query_one(database.conninfo(), "SELECT count(*) FROM history"));
-
-    const double window_s = Seconds(w1 - w0).count();
-    std::size_t missing = 0;
-    std::size_t missing_in_window = 0;
-    std::vector<double> latency;
-    std::size_t predictions = 0;
-    std::size_t learning = 0;
-    std::size_t warnings = 0;
-    {
-      std::lock_guard<std::mutex> lock(record.mutex);
-      missing = record.goal_at.size();
-      for (const auto& [task, at] : record.goal_at) missing_in_window += record.measured[task] ? 1 : 0;
-      latency = record.latency_ms;
-      predictions = record.predictions;
-      learning = record.learning;
-      warnings = record.early_warnings;
-    }
-    std::printf("\n%-32s %8s %9s %9s %9s %9s %6s\n", "latency, ms", "samples", "p50", "p99", "max",
-                "p99.9", "lost");
-    print_latency("goal -> prediction (service)", latency, missing_in_window);
-    print_latency("bare Fast DDS ping (round trip)", ping.rtt_ms, static_cast<std::size_t>(ping.lost));
-    if (!latency.empty() && !ping.rtt_ms.empty()) {
-      using punctual::bench::percentile;
-      std::printf("p99 ratio service / bare ping: %.2f; p50 ratio: %.2f\n",
-                  percentile(latency, 0.99) / percentile(ping.rtt_ms, 0.99),
-                  percentile(latency, 0.5) / percentile(ping.rtt_ms, 0.5));
-    }
-    std::printf("\nwindow %.1f s: progress %.0f samples/s written; service CPU %.1f %% of a core; "
-                "RSS %.1f -> %.1f MiB (%+.2f MiB/min); this bench (the fleet, the observer, the "
-                "ping) %.1f %% of a core\n",
-                window_s, static_cast<double>(progress1 - progress0) / window_s,
-                100.0 * (p1.cpu_s - p0.cpu_s) / window_s, p0.rss_mb, p1.rss_mb,
-                (p1.rss_mb - p0.rss_mb) / window_s * 60.0,
-                100.0 * (self1.cpu_s - self0.cpu_s) / window_s);
-    std::printf("tasks: %zu started, %zu goals (%zu in the window), %zu predictions (%zu LEARNING), "
-                "%zu missing (%zu in the window), %zu early warnings, %zu write errors\n",
-                record.started.load(), record.goals.load(), record.goals_in_window.load(),
-                predictions, learning, missing, missing_in_window, warnings,
-                record.write_errors.load());
-    std::printf("rows: %zu tasks finished, %zu finished rows in PostgreSQL, %zu history rows\n",
-                finished, rows, history_rows);
-    std::printf("host UDP RcvbufErrors in the window: %lld; load average %s -> %s\n",
-                drops0 >= 0 && drops1 >= 0 ? drops1 - drops0 : -1LL, load0.c_str(), load1.c_str());
-    service.stop();
-    std::error_code ec;
-    if (o.check && (missing > 0 || predictions == 0 || rows < finished || finished == 0 ||
-                    record.write_errors.load() > 0)) {
-      std::filesystem::remove_all(dir / "journal", ec);
-      std::fprintf(stderr, "punctual-bench-load: check failed (%zu missing, %zu predictions, "
-                   "%zu of %zu finished tasks in PostgreSQL, %zu write errors); service log "
+    InstanceSetup setup;
+    setup.conninfo = database.conninfo();
+    setup.environment = kEnvironment;
+    setup.tag = std::to_string(::getpid());
+    setup.partition = "bench_load_" + setup.tag;
+    const InstanceResult r = run_instance(o, setup);
+    print_report(r);
+    if (o.check && !r.complete()) {
+      std::fprintf(stderr, "punctual-bench-load: check failed (%.0f missing, %.0f predictions, "
+                   "%.0f of %.0f finished tasks in PostgreSQL, %.0f write errors); service log "
                    "in %s\n",
-                   missing, predictions, rows, finished, record.write_errors.load(),
-                   log_file.c_str());
+                   r.missing, r.predictions, r.rows, r.finished, r.write_errors,
+                   r.log_file.c_str());
       return 2;
     }
-    std::filesystem::remove_all(dir, ec);  // config, journal and the service's log
     return 0;
   } catch (const NoDatabase& e) {
     const char* require = std::getenv("PUNCTUAL_REQUIRE_PG");

@@ -5,8 +5,11 @@
 
 #include <chrono>
 #include <cstddef>
+#include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -101,6 +104,30 @@ using AgentLostCallback = std::function<void(const std::string& robot_id)>;
 /// unknown enumerator from a foreign writer). Delivered through the dispatcher.
 using RejectedCallback = std::function<void(const std::string& reason)>;
 
+/// The environment a received agent sample is counted under (see sample_environment()).
+struct SampleEnvironment {
+  std::string environment;  ///< "" when neither its writer's partitions nor the sample name one
+  bool foreign = false;     ///< of an environment the reader does not own (sharded reader only)
+};
+
+/// Where a sample that partition matching let through belongs: the environment of its
+/// writer's partitions (`writer`, environment_of_partitions()), else the one the sample
+/// names itself (`named`, a TaskStarted's route; "" for the other events). Foreign when the
+/// reader is sharded (`owned`: its DdsConfig::environments, neither empty nor "*") and that
+/// environment is not one of `owned`. Pure.
+SampleEnvironment sample_environment(const std::vector<std::string>& owned,
+                                     const std::optional<std::string>& writer,
+                                     const std::string& named);
+
+/// Agent samples a DdsAgentEventReader received, counted as they arrive (before any check).
+struct ReceivedSamples {
+  /// Samples by environment (SampleEnvironment::environment; "" for those naming none).
+  std::map<std::string, std::uint64_t> by_environment;
+  /// Of those, samples of an environment the reader does not own: 0 unless another shard's
+  /// traffic reaches this one.
+  std::uint64_t foreign = 0;
+};
+
 /// Receives agents' events and delivers them to an AgentEventSink through a DdsDispatcher
 /// (so every sink call is serialised; see DdsDispatcher.hpp).
 ///
@@ -124,6 +151,9 @@ class DdsAgentEventReader {
   /// Blocks until each of the four topics has at least `writers` matched writers, at most
   /// `timeout`; true when reached.
   bool wait_for_writers(std::size_t writers, std::chrono::milliseconds timeout) const;
+
+  /// The samples received so far, by environment (thread-safe; a few atomic loads).
+  ReceivedSamples received() const;
 
  private:
   class Impl;

@@ -19,6 +19,10 @@
 /// - store_queue_depth, store_retries_total, store_written_total, store_refused_total,
 ///   store_up (the write-behind writer's last attempt succeeded), store_write_seconds
 ///   (histogram, one write to PostgreSQL)
+/// - agent_samples_received_total{environment} (every agent sample the DDS readers took in,
+///   by the environment of its writer's partition; * for none),
+///   foreign_environment_samples_total (of those, samples of an environment a sharded
+///   instance does not own: 0 unless another shard's traffic reaches it)
 
 #include <chrono>
 #include <cstdint>
@@ -46,6 +50,9 @@ struct ServiceFigures {
   std::uint64_t early_warnings = 0;  ///< early warnings published
   std::map<std::string, std::size_t> tasks_in_flight;  ///< per environment
   std::optional<WriteBehindStats> store;  ///< nullopt: writes are synchronous
+  /// Agent samples received, by environment (DdsAgentEventReader::received()).
+  std::map<std::string, std::uint64_t> samples_received;
+  std::uint64_t foreign_samples = 0;  ///< of those, of environments not owned
 };
 
 /// See the file comment. Thread-safe.
