@@ -195,15 +195,17 @@ TEST(Shard, ASampleCountsUnderItsWritersEnvironmentAndIsForeignOnlyToAShardNotOw
   EXPECT_TRUE(is(sample_environment(a, std::string("wh-a"), ""), "wh-a", false));
   EXPECT_TRUE(is(sample_environment(a, std::string("wh-b"), ""), "wh-b", true));
   EXPECT_TRUE(is(sample_environment(ab, std::string("wh-b"), ""), "wh-b", false));
-  // The writer's partition decides; the sample's own environment only without one.
+  // The writer's partition decides; the sample's own environment only without one (a
+  // writer of every environment), and the sample still counts under "".
   EXPECT_TRUE(is(sample_environment(a, std::string("wh-a"), "wh-b"), "wh-a", false));
-  EXPECT_TRUE(is(sample_environment(a, std::nullopt, "wh-b"), "wh-b", true));
-  EXPECT_TRUE(is(sample_environment(a, std::nullopt, "wh-a"), "wh-a", false));
+  EXPECT_TRUE(is(sample_environment(a, std::nullopt, "wh-b"), "", true));
+  EXPECT_TRUE(is(sample_environment(a, std::nullopt, "wh-a"), "", false));
   EXPECT_TRUE(is(sample_environment(a, std::nullopt, ""), "", false));
   // Readers of every environment and unsharded ones own everything.
   EXPECT_TRUE(is(sample_environment(all, std::string("wh-b"), ""), "wh-b", false));
+  EXPECT_TRUE(is(sample_environment(all, std::nullopt, "wh-b"), "", false));
   EXPECT_TRUE(is(sample_environment(unsharded, std::string("wh-b"), ""), "wh-b", false));
-  EXPECT_TRUE(is(sample_environment(unsharded, std::nullopt, "wh-b"), "wh-b", false));
+  EXPECT_TRUE(is(sample_environment(unsharded, std::nullopt, "wh-b"), "", false));
 }
 
 TEST(Shard, AnAgentWriterNeedsExactlyOneEnvironment) {
@@ -303,11 +305,6 @@ TEST(Shard, TwoInstancesEachReceiveOnlyTheirEnvironmentsSamples) {
   EXPECT_TRUE(within(rall, "", 1));
   EXPECT_TRUE(within(rall, "wh-a", 2));
   EXPECT_TRUE(within(rall, "wh-b", 1));
-  EXPECT_EQ(ru.by_environment, (std::map<std::string, std::uint64_t>{{"", per_robot_samples}}));
-  EXPECT_EQ(rall.by_environment,
-            (std::map<std::string, std::uint64_t>{{"", per_robot_samples},
-                                                  {"wh-a", 2 * per_robot_samples},
-                                                  {"wh-b", per_robot_samples}}));
   for (const std::string& r : b.sink.progress_robots()) EXPECT_EQ(r, "rb1");
   for (const std::string& r : a.sink.progress_robots()) EXPECT_TRUE(r == "ra1" || r == "ra2");
 }

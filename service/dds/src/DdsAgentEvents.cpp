@@ -499,24 +499,19 @@ class DdsAgentEventReader::Impl {
   }
 
   // One received sample of `writer`; `named`: the environment the sample names itself (a
-  // TaskStarted's), which counts only when the writer's partitions name none. Per sample
-  // one or two relaxed atomic additions; a map lookup under a mutex only for a TaskStarted
-  // of such a writer.
+  // TaskStarted's), which matters only when the writer's partitions name none. Per sample
+  // one or two relaxed atomic additions.
   void count(const WriterEntry& writer, const std::string& named) {
-    if (writer.environment || named.empty()) {
-      writer.samples->fetch_add(1, std::memory_order_relaxed);
-      if (writer.foreign) foreign_.fetch_add(1, std::memory_order_relaxed);
-      return;
-    }
-    const SampleEnvironment where =
-        sample_environment(participant_.config.environments, std::nullopt, named);
-    samples_counter(where.environment).fetch_add(1, std::memory_order_relaxed);
-    if (where.foreign) foreign_.fetch_add(1, std::memory_order_relaxed);
+    writer.samples->fetch_add(1, std::memory_order_relaxed);
+    const bool foreign =
+        writer.environment || named.empty()
+            ? writer.foreign
+            : sample_environment(participant_.config.environments, std::nullopt, named).foreign;
+    if (foreign) foreign_.fetch_add(1, std::memory_order_relaxed);
   }
 
-  // The counter of `environment`, made at its first sample (map nodes do not move). The
-  // environments a reader sees are those of its partitions, or, from writers of every
-  // environment, the TaskStarted's own: past kMaxCountedEnvironments the rest count as "".
+  // The counter of `environment`, made at its writer's first sample (map nodes do not
+  // move); past kMaxCountedEnvironments (readers of every environment) the rest count as "".
   std::atomic<std::uint64_t>& samples_counter(const std::string& environment) {
     std::lock_guard<std::mutex> lock(samples_mutex_);
     auto it = samples_.find(environment);
@@ -607,10 +602,11 @@ SampleEnvironment sample_environment(const std::vector<std::string>& owned,
                                      const std::optional<std::string>& writer,
                                      const std::string& named) {
   SampleEnvironment out;
-  out.environment = writer ? *writer : named;
+  out.environment = writer.value_or("");
+  const std::string& decides = writer ? *writer : named;
   const bool sharded = !owned.empty() && !(owned.size() == 1 && owned.front() == kAllEnvironments);
-  out.foreign = sharded && !out.environment.empty() &&
-                std::find(owned.begin(), owned.end(), out.environment) == owned.end();
+  out.foreign = sharded && !decides.empty() &&
+                std::find(owned.begin(), owned.end(), decides) == owned.end();
   return out;
 }
 

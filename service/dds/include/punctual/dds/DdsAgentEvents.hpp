@@ -106,15 +106,16 @@ using RejectedCallback = std::function<void(const std::string& reason)>;
 
 /// The environment a received agent sample is counted under (see sample_environment()).
 struct SampleEnvironment {
-  std::string environment;  ///< "" when neither its writer's partitions nor the sample name one
+  std::string environment;  ///< of its writer's partitions; "" when they name none
   bool foreign = false;     ///< of an environment the reader does not own (sharded reader only)
 };
 
 /// Where a sample that partition matching let through belongs: the environment of its
-/// writer's partitions (`writer`, environment_of_partitions()), else the one the sample
-/// names itself (`named`, a TaskStarted's route; "" for the other events). Foreign when the
-/// reader is sharded (`owned`: its DdsConfig::environments, neither empty nor "*") and that
-/// environment is not one of `owned`. Pure.
+/// writer's partitions (`writer`, environment_of_partitions()). Foreign when the reader is
+/// sharded (`owned`: its DdsConfig::environments, neither empty nor "*") and that
+/// environment is not one of `owned`, or, from a writer whose partitions name none, when the
+/// environment the sample names itself (`named`, a TaskStarted's route; "" for the other
+/// events) is not. Pure.
 SampleEnvironment sample_environment(const std::vector<std::string>& owned,
                                      const std::optional<std::string>& writer,
                                      const std::string& named);
