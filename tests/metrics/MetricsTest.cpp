@@ -71,6 +71,9 @@ struct Fed {
     w.retries = 4;
     w.written = 10;
     w.durable_up = false;
+    w.memory_tasks = 21;
+    w.memory_history = 12;
+    w.memory_auxiliary = 5;
     f.store = w;
     metrics.update(f);
   }
@@ -125,6 +128,13 @@ TEST(PrometheusMetrics, CarriesTheCountsByLabelAndNoIds) {
   EXPECT_EQ(sample(text, "punctual_store_written_total"), 10.0);
   EXPECT_EQ(sample(text, "punctual_store_up"), 0.0);
   EXPECT_EQ(sample(text, "punctual_store_write_seconds_count"), 1.0);
+  EXPECT_EQ(sample(text, "punctual_store_memory_tasks"), 21.0);
+  EXPECT_EQ(sample(text, "punctual_store_memory_history_records"), 12.0);
+  EXPECT_EQ(sample(text, "punctual_store_memory_auxiliary_records"), 5.0);
+  const auto heap = sample(text, "punctual_heap_in_use_bytes");
+  ASSERT_TRUE(heap);
+  EXPECT_GT(*heap, 0.0) << "this process has allocated something";
+  EXPECT_TRUE(sample(text, "punctual_heap_free_bytes"));
   EXPECT_EQ(text.find("task-secret"), std::string::npos) << "a task id in the labels";
   EXPECT_EQ(text.find("robot"), std::string::npos);
 

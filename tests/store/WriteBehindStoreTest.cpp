@@ -205,6 +205,29 @@ TEST(WriteBehindStore, AnOutageOfTheDurableStoreLosesNothing) {
   EXPECT_EQ(mine.learning, theirs.learning);
 }
 
+// What the copy in memory holds (the service's /metrics shows it) stays within its bounds:
+// the remembered ended tasks beside the open ones, and the environment's history capacity.
+TEST(WriteBehindStore, TheCopyInMemoryStaysWithinTheRememberedTasksAndTheCapacity) {
+  SwitchedStore durable;
+  Environment env;
+  env.id = "w";
+  env.history_capacity = 40;
+  durable.inner.put_environment(env);
+  WriteBehindConfig config = config_in(scratch_dir("wb-bounded"));
+  config.remembered_tasks = 25;
+  WriteBehindStore store(durable, MatchingRule{}, config);
+  for (int i = 0; i < 300; ++i) {
+    run_task(store, "t-" + std::to_string(i), 1.7e9 + 100.0 * i, 40.0, 100.0);
+  }
+  ASSERT_TRUE(store.start_task(task_started("open", 1.7e9 + 1e5)));
+  ASSERT_TRUE(store.flush(10s));
+  const WriteBehindStats s = store.stats();
+  EXPECT_EQ(s.memory_history, 40u);
+  EXPECT_EQ(s.memory_tasks, 26u) << "25 ended tasks remembered and the open one";
+  EXPECT_EQ(s.memory_auxiliary, 0u);
+  EXPECT_EQ(durable.inner.summary("w").tasks_finished, 300u) << "the durable store has all";
+}
+
 TEST(WriteBehindStore, WhatTheDurableStoreHadNotTakenIsReplayedAfterARestart) {
   SwitchedStore durable;
   const std::string dir = scratch_dir("wb-restart");

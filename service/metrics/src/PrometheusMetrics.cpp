@@ -1,6 +1,7 @@
 #include <punctual/metrics/PrometheusMetrics.hpp>
 
 #include <cmath>
+#include <malloc.h>
 #include <limits>
 #include <utility>
 #include <vector>
@@ -126,6 +127,32 @@ struct PrometheusMetrics::Families {
                      .Help("1 when the writer's last attempt on PostgreSQL succeeded")
                      .Register(r)
                      .Add({})),
+        memory_tasks(pm::BuildGauge()
+                         .Name("punctual_store_memory_tasks")
+                         .Help("Task rows the write-behind store holds in memory (open ones "
+                               "and the latest ended ones)")
+                         .Register(r)
+                         .Add({})),
+        memory_history(pm::BuildGauge()
+                           .Name("punctual_store_memory_history_records")
+                           .Help("Main-history records the write-behind store holds in memory")
+                           .Register(r)
+                           .Add({})),
+        memory_auxiliary(pm::BuildGauge()
+                             .Name("punctual_store_memory_auxiliary_records")
+                             .Help("Auxiliary records the write-behind store holds in memory")
+                             .Register(r)
+                             .Add({})),
+        heap_in_use(pm::BuildGauge()
+                        .Name("punctual_heap_in_use_bytes")
+                        .Help("Bytes malloc has handed out and not had back (every arena)")
+                        .Register(r)
+                        .Add({})),
+        heap_free(pm::BuildGauge()
+                      .Name("punctual_heap_free_bytes")
+                      .Help("Bytes free inside malloc's heap, not given back to the system")
+                      .Register(r)
+                      .Add({})),
         store_write(pm::BuildHistogram()
                         .Name("punctual_store_write_seconds")
                         .Help("One write taken by PostgreSQL, seconds")
@@ -151,6 +178,11 @@ struct PrometheusMetrics::Families {
   pm::Counter& written;
   pm::Counter& refused;
   pm::Gauge& store_up;
+  pm::Gauge& memory_tasks;
+  pm::Gauge& memory_history;
+  pm::Gauge& memory_auxiliary;
+  pm::Gauge& heap_in_use;
+  pm::Gauge& heap_free;
   pm::Histogram& store_write;
 };
 
@@ -248,7 +280,13 @@ void PrometheusMetrics::update(const ServiceFigures& figures) {
     advance(f_->written, s.written, before.written);
     advance(f_->refused, s.failed, before.failed);
     f_->store_up.Set(s.durable_up ? 1.0 : 0.0);
+    f_->memory_tasks.Set(static_cast<double>(s.memory_tasks));
+    f_->memory_history.Set(static_cast<double>(s.memory_history));
+    f_->memory_auxiliary.Set(static_cast<double>(s.memory_auxiliary));
   }
+  const struct mallinfo2 heap = ::mallinfo2();
+  f_->heap_in_use.Set(static_cast<double>(heap.uordblks + heap.hblkhd));
+  f_->heap_free.Set(static_cast<double>(heap.fordblks));
   ServiceFigures kept = figures;
   // Environments seen once stay listed (at 0) so that they keep being reset.
   for (const auto& [env, n] : last_.tasks_in_flight) kept.tasks_in_flight.emplace(env, 0);

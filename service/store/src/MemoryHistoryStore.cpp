@@ -429,6 +429,11 @@ bool MemoryHistoryStore::import_task(const TaskRow& row) {
   return true;
 }
 
+MemoryHistoryStore::Sizes MemoryHistoryStore::sizes() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return Sizes{tasks_.size(), history_.size(), auxiliary_.size()};
+}
+
 std::size_t MemoryHistoryStore::forget_ended(std::size_t keep) {
   std::lock_guard<std::mutex> lock(mutex_);
   std::vector<std::pair<std::int64_t, std::string>> ended;

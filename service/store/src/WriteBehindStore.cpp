@@ -159,6 +159,10 @@ class WriteBehindStore::Impl {
     std::lock_guard<std::mutex> lock(mutex_);
     WriteBehindStats s = stats_;
     s.pending = pending_;
+    const MemoryHistoryStore::Sizes held = copy_.sizes();
+    s.memory_tasks = held.tasks;
+    s.memory_history = held.history;
+    s.memory_auxiliary = held.auxiliary;
     return s;
   }
 

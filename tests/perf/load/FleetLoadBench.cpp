@@ -23,6 +23,15 @@
 //                            [--early-warnings on|off] [--agents K] [--domain D]
 //                            [--service PATH] [--profiles FILE] [--ping-hz H]
 //                            [--task-min S] [--task-max S] [--seed N] [--check]
+//                            [--rss-csv FILE] [--rss-interval S] [--unknown-share F]
+// --unknown-share: the share of tasks (0..1, default 0) whose robot met one fixed unknown
+// obstacle on each leg: those go to the auxiliary history instead of the main one.
+// --rss-csv: the service's memory every --rss-interval seconds (5) from the fleet's start
+// to the end of the window, as CSV (MemorySeries.hpp: VmRSS, RssAnon, RssFile, threads,
+// CPU, tasks so far, and the service's own sizes from its /metrics, which the service is
+// then configured to serve on a free loopback port); plot it with memory.gp. The growth
+// over the window (slope, last half's slope, first against last 5-minute medians) is
+// printed in every run.
 // --check (the smoke test of tests/run.sh): exit 2 unless every goal got its prediction and
 // every finished task is in PostgreSQL. Exit 77 (skipped) when PostgreSQL cannot be reached
 // and PUNCTUAL_REQUIRE_PG is not 1.
@@ -30,6 +39,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -60,6 +70,7 @@
 
 #include "BarePing.hpp"
 #include "BenchSupport.hpp"
+#include "MemorySeries.hpp"
 
 namespace {
 
@@ -84,6 +95,10 @@ struct Options {
   double task_max_s = 40.0;
   unsigned seed = 1;
   bool check = false;
+  std::string rss_csv;        ///< empty: the series is kept in memory only
+  double rss_interval_s = 5.0;
+  int metrics_port = 0;       ///< the service's /metrics (with --rss-csv); 0: none
+  double unknown_share = 0.0;  ///< tasks meeting unknown obstacles (auxiliary records)
 };
 
 // PostgreSQL could not be reached: skip (77) unless PUNCTUAL_REQUIRE_PG=1.
@@ -117,6 +132,9 @@ Options parse(int argc, char** argv) {
     else if (arg == "--task-max") o.task_max_s = std::stod(value());
     else if (arg == "--seed") o.seed = static_cast<unsigned>(std::stoul(value()));
     else if (arg == "--check") o.check = true;
+    else if (arg == "--rss-csv") o.rss_csv = value();
+    else if (arg == "--rss-interval") o.rss_interval_s = std::stod(value());
+    else if (arg == "--unknown-share") o.unknown_share = std::stod(value());
     else throw std::invalid_argument("unknown argument " + arg);
   }
   if (o.robots < 1 || o.robots > 5000) throw std::invalid_argument("--robots: 1..5000 (max_instances)");
@@ -128,6 +146,10 @@ Options parse(int argc, char** argv) {
   if (o.task_min_s <= 0 || o.task_max_s < o.task_min_s) {
     throw std::invalid_argument("--task-min/--task-max: 0 < min <= max");
   }
+  if (!(o.unknown_share >= 0.0 && o.unknown_share <= 1.0)) {
+    throw std::invalid_argument("--unknown-share: 0..1");
+  }
+  if (o.rss_interval_s < 0.2) throw std::invalid_argument("--rss-interval: must be >= 0.2 s");
   if (o.agents == 0) o.agents = std::clamp(o.robots / 500, 1, 6);
   if (o.agents < 1) throw std::invalid_argument("--agents: must be >= 1");
   if (!std::filesystem::exists(o.service)) {
@@ -313,6 +335,9 @@ std::string service_config(const Options& o, const std::string& conninfo,
     << "\n  name: punctual-service-bench-load\n"
     << "early_warning:\n  enabled: " << (o.early_warnings ? "true" : "false") << "\n"
     << "logging:\n  level: warn\n"
+    << (o.metrics_port > 0
+            ? "metrics:\n  listen: \"127.0.0.1:" + std::to_string(o.metrics_port) + "\"\n"
+            : std::string())
     << "environments:\n  - id: " << kEnvironment
     << "\n    history_capacity: 1000\n    history_capacity_scope: route\n";
   return y.str();
@@ -371,7 +396,8 @@ class Agent {
         record_(record),
         stop_(stop),
         rng_(o.seed * 7919u + static_cast<unsigned>(index)),
-        task_(o.task_min_s, o.task_max_s) {}
+        task_(o.task_min_s, o.task_max_s),
+        unknown_(o.unknown_share) {}
 
   // A writer for many robots (a gateway): without the per-robot ordering wait, which would
   // make every robot's event wait for the acknowledgement of the other robots' ones.
@@ -459,6 +485,10 @@ class Agent {
       f.partial_time_s = half;
       f.total_time_s = elapsed;
       f.mean_velocity_mps = speed(60.0 / elapsed);
+      if (unknown_(rng_)) {
+        f.fixed_unknown_outbound = 1;
+        f.fixed_unknown_return = 1;
+      }
       writer_.on_task_finished(f);
       ++record_.finished;
       begin_task(r);
@@ -487,8 +517,107 @@ class Agent {
   std::atomic<bool>& stop_;
   std::mt19937 rng_;
   std::uniform_real_distribution<double> task_;
+  std::bernoulli_distribution unknown_;
   std::thread thread_;
 };
+
+// ---- the service's memory over the run -----------------------------------------------
+
+// Samples the service every interval from the fleet's start until stopped: kept in memory
+// and, with --rss-csv, written line by line (a run cut short keeps what it had).
+class MemorySampler {
+ public:
+  MemorySampler(const Options& o, pid_t pid, const Record& record, Clock::time_point start,
+                Clock::time_point window)
+      : interval_(std::chrono::duration_cast<Clock::duration>(Seconds(o.rss_interval_s))),
+        metrics_port_(o.metrics_port),
+        pid_(pid),
+        record_(record),
+        start_(start),
+        window_(window) {
+    if (!o.rss_csv.empty()) {
+      csv_.open(o.rss_csv, std::ios::trunc);
+      if (!csv_) throw std::runtime_error("--rss-csv: cannot write '" + o.rss_csv + "'");
+      csv_ << punctual::bench::csv_header() << '\n' << std::flush;
+    }
+    thread_ = std::thread([this] { run(); });
+  }
+  ~MemorySampler() { stop(); }
+  MemorySampler(const MemorySampler&) = delete;
+  MemorySampler& operator=(const MemorySampler&) = delete;
+
+  /// Takes one last sample and stops.
+  void stop() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (stopped_) return;
+      stopped_ = true;
+    }
+    wake_.notify_all();
+    if (thread_.joinable()) thread_.join();
+  }
+  std::vector<punctual::bench::MemorySample> series() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return series_;
+  }
+
+ private:
+  void run() {
+    auto next = start_;
+    for (;;) {
+      bool last = false;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        last = wake_.wait_until(lock, next, [this] { return stopped_; });
+      }
+      sample();
+      if (last) return;
+      next += interval_;
+    }
+  }
+
+  void sample() {
+    punctual::bench::MemorySample s;
+    const auto now = Clock::now();
+    s.t_s = Seconds(now - start_).count();
+    s.steady = now >= window_;
+    s.proc = punctual::bench::proc_memory(pid_);
+    s.cpu_s = sample_proc(pid_).cpu_s;
+    s.started = record_.started.load();
+    s.finished = record_.finished.load();
+    if (metrics_port_ > 0) s.metrics = punctual::bench::scrape_metrics(metrics_port_);
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (csv_.is_open()) csv_ << punctual::bench::csv_line(s) << '\n' << std::flush;
+    series_.push_back(std::move(s));
+  }
+
+  Clock::duration interval_;
+  int metrics_port_;
+  pid_t pid_;
+  const Record& record_;
+  Clock::time_point start_;
+  Clock::time_point window_;
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  bool stopped_ = false;
+  std::ofstream csv_;
+  std::vector<punctual::bench::MemorySample> series_;
+  std::thread thread_;  // last: started once the members above exist
+};
+
+void print_growth(const std::vector<punctual::bench::MemorySample>& series) {
+  const punctual::bench::GrowthFigures g = punctual::bench::growth(series);
+  if (g.samples < 2) {
+    std::printf("RSS series: %zu samples in the window, too few for a slope\n", g.samples);
+    return;
+  }
+  std::printf("RSS over the window (%zu samples, %.0f s): %.1f-%.1f MiB; slope %+.2f MiB/min, "
+              "over its last half %+.2f MiB/min; median of the first %.0f s %.1f MiB, of the "
+              "last %.0f s %.1f MiB: %+.1f %%\n",
+              g.samples, g.span_s, g.min_mib, g.max_mib, g.slope_mib_per_min,
+              g.slope_last_half_mib_per_min, g.edge_s, g.first_median_mib, g.edge_s,
+              g.last_median_mib, g.change_percent);
+}
 
 // ---- the bare ping under the same load -------------------------------------------------
 
@@ -531,7 +660,11 @@ void print_latency(const char* name, const std::vector<double>& ms, std::size_t 
 
 int main(int argc, char** argv) {
   try {
-    const Options o = parse(argc, argv);
+    Options o = parse(argc, argv);
+    if (!o.rss_csv.empty()) {
+      o.metrics_port = punctual::bench::free_local_port();
+      if (o.metrics_port == 0) throw std::runtime_error("no free loopback port for /metrics");
+    }
     std::signal(SIGPIPE, SIG_IGN);
     const std::string tag = std::to_string(::getpid());
     const std::string partition = "bench_load_" + tag;
@@ -627,6 +760,7 @@ int main(int argc, char** argv) {
     const auto start = Clock::now();
     const auto window = start + std::chrono::duration_cast<Clock::duration>(Seconds(o.warmup_s));
     for (auto& a : agents) a->start(start, window);
+    MemorySampler memory(o, service.pid(), record, start, window);
     PingResult ping;
     std::atomic<bool> stop_ping{false};
     std::thread pinger([&] { ping_loop(*bare, latch, o.ping_hz, window, stop_ping, ping); });
@@ -649,6 +783,7 @@ int main(int argc, char** argv) {
     const long long drops1 = udp_rcvbuf_errors();
     const auto w1 = Clock::now();
     const std::string load1 = load_average();
+    memory.stop();
     stop = true;
     for (auto& a : agents) a->join();
     stop_ping = true;
@@ -710,6 +845,8 @@ int main(int argc, char** argv) {
                 100.0 * (p1.cpu_s - p0.cpu_s) / window_s, p0.rss_mb, p1.rss_mb,
                 (p1.rss_mb - p0.rss_mb) / window_s * 60.0,
                 100.0 * (self1.cpu_s - self0.cpu_s) / window_s);
+    print_growth(memory.series());
+    if (!o.rss_csv.empty()) std::printf("RSS series written to %s\n", o.rss_csv.c_str());
     std::printf("tasks: %zu started, %zu goals (%zu in the window), %zu predictions (%zu LEARNING), "
                 "%zu missing (%zu in the window), %zu early warnings, %zu write errors\n",
                 record.started.load(), record.goals.load(), record.goals_in_window.load(),

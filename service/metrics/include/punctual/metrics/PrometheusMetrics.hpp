@@ -19,6 +19,10 @@
 /// - store_queue_depth, store_retries_total, store_written_total, store_refused_total,
 ///   store_up (the write-behind writer's last attempt succeeded), store_write_seconds
 ///   (histogram, one write to PostgreSQL)
+/// - store_memory_tasks, store_memory_history_records, store_memory_auxiliary_records (what
+///   the write-behind store's copy in memory holds)
+/// - heap_in_use_bytes, heap_free_bytes (glibc malloc, every arena: bytes handed out, and
+///   bytes free inside the heap, not given back to the system; read when scraped)
 
 #include <chrono>
 #include <cstdint>

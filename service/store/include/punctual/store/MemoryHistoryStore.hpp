@@ -55,6 +55,15 @@ class MemoryHistoryStore final : public HistoryStore {
   /// Returns how many were forgotten.
   std::size_t forget_ended(std::size_t keep);
 
+  /// How much the store holds (what its memory grows with).
+  struct Sizes {
+    std::size_t tasks = 0;      ///< task rows, open and ended
+    std::size_t history = 0;    ///< main-history records
+    std::size_t auxiliary = 0;  ///< auxiliary records
+  };
+  /// Counts of what is held now.
+  Sizes sizes() const;
+
  private:
   struct Route {
     RouteKey key;                         ///< stations of the route's first record
@@ -92,7 +101,7 @@ class MemoryHistoryStore final : public HistoryStore {
   void trim_environment(EnvState& env, std::set<std::size_t>* changed = nullptr);
   HistoryRecord as_stored(const Stored& stored) const;
 
-  std::mutex mutex_;
+  mutable std::mutex mutex_;
   std::map<std::string, EnvState> environments_;
   std::vector<Route> routes_;
   std::vector<Trip> trips_;

@@ -69,6 +69,9 @@ struct WriteBehindStats {
   std::uint64_t pending = 0;     ///< entries not written yet
   std::uint64_t rewrites = 0;    ///< journal rewrites while entries were pending
   bool durable_up = true;        ///< the last attempt on the durable store succeeded
+  std::uint64_t memory_tasks = 0;      ///< task rows in the copy (open + remembered ended)
+  std::uint64_t memory_history = 0;    ///< main-history records in the copy
+  std::uint64_t memory_auxiliary = 0;  ///< auxiliary records in the copy
 };
 
 /// See the file comment.
