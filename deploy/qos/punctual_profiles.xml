@@ -444,15 +444,23 @@
         </data_sharing>
       </qos>
     </data_reader>
+    <!-- The service's outcomes: as the lifecycle writer (KEEP_ALL, an outcome is never
+         overwritten before every reader acknowledged it), but at most 8 per robot. A
+         TRANSIENT_LOCAL KEEP_ALL writer keeps acknowledged samples too, for late joiners,
+         until an instance is full: with 64 per robot the service's RSS grew by about 1 KB
+         a finished task for the first 64 tasks of every robot (67 MB at 1,000 robots,
+         reached after 27 minutes of 25 s tasks). 8 per robot: a late joiner receives each
+         robot's latest 8 outcomes; a reader 8 outcomes of one robot behind makes
+         publish_outcome() wait (max_blocking_time), as before at 64. -->
     <data_writer profile_name="punctual_outcome_writer">
       <topic>
         <historyQos>
           <kind>KEEP_ALL</kind>
         </historyQos>
         <resourceLimitsQos>
-          <max_samples>320000</max_samples>
+          <max_samples>40000</max_samples>
           <max_instances>5000</max_instances>
-          <max_samples_per_instance>64</max_samples_per_instance>
+          <max_samples_per_instance>8</max_samples_per_instance>
           <allocated_samples>64</allocated_samples>
         </resourceLimitsQos>
       </topic>

@@ -1,6 +1,7 @@
 // Writer -> reader over real Fast DDS participants on the loopback interface.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -205,6 +206,54 @@ TEST_F(Loopback, LateJoinerGetsTheCurrentPredictionAndSummaryOfEveryKey) {
   for (const EnvironmentSummary& s : summaries.values()) by_env[s.environment] = s;
   expect_eq(sample_summary("warehouse-a"), by_env["warehouse-a"]);
   expect_eq(second, by_env["warehouse-b"]);
+  dispatcher.stop();
+}
+
+// The outcome writer keeps a robot's latest 8 outcomes for late joiners, acknowledged or
+// not, and forgets older ones: what the service holds stays bounded by its robots, not by
+// their tasks (it kept 64 per robot, about 1 KB each).
+TEST_F(Loopback, LateJoinerGetsOnlyTheLatestEightOutcomesOfARobot) {
+  DdsServiceOutputWriter writer(a_);
+  {
+    Collector<OutcomeMessage> live;
+    DdsDispatcher dispatcher;
+    ServiceOutputCallbacks callbacks;
+    callbacks.on_outcome = live.sink();
+    // Every topic wait_for_readers() waits for.
+    callbacks.on_prediction = [](const PredictionMessage&) {};
+    callbacks.on_summary = [](const EnvironmentSummary&) {};
+    callbacks.on_estimate = [](const EstimateReply&) {};
+    DdsServiceOutputReader reader(b_, callbacks, dispatcher);
+    ASSERT_TRUE(reader.wait_for_writers(1, kMatch));
+    ASSERT_TRUE(writer.wait_for_readers(1, kMatch));
+    for (int i = 0; i < 40; ++i) {
+      OutcomeMessage m = sample_outcome("robot-a");
+      m.task_id = "task-" + std::to_string(i);
+      writer.publish_outcome(m);
+    }
+    ASSERT_TRUE(live.wait_count(40, kDeliver)) << "a reader that keeps up gets every outcome";
+    ASSERT_TRUE(writer.wait_for_acknowledgments(kDeliver));
+    dispatcher.stop();
+  }
+
+  // Joins after everything was written and acknowledged.
+  Collector<OutcomeMessage> late;
+  DdsDispatcher dispatcher;
+  ServiceOutputCallbacks callbacks;
+  callbacks.on_outcome = late.sink();
+  DdsServiceOutputReader reader(b_, callbacks, dispatcher);
+  auto has_latest = [](const std::vector<OutcomeMessage>& v) {
+    return std::any_of(v.begin(), v.end(),
+                       [](const OutcomeMessage& m) { return m.task_id == "task-39"; });
+  };
+  // In order: once the latest is here, so is everything the writer kept before it.
+  ASSERT_TRUE(late.wait(has_latest, kDeliver));
+  ASSERT_TRUE(dispatcher.wait_idle(kDeliver));
+  std::vector<std::string> ids;
+  for (const OutcomeMessage& m : late.values()) ids.push_back(m.task_id);
+  const std::vector<std::string> latest = {"task-32", "task-33", "task-34", "task-35",
+                                           "task-36", "task-37", "task-38", "task-39"};
+  EXPECT_EQ(ids, latest);
   dispatcher.stop();
 }
 

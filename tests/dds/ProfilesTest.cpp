@@ -187,8 +187,13 @@ TEST_F(ProfileValues, TheOutputsAreExclusiveAndOtherwiseAsStateAndLifecycle) {
     EXPECT_EQ(w.durability().kind, b.durability().kind);
     EXPECT_EQ(w.history().kind, b.history().kind);
     EXPECT_EQ(w.history().depth, b.history().depth);
-    EXPECT_EQ(w.resource_limits().max_samples_per_instance,
-              b.resource_limits().max_samples_per_instance);
+    if (std::string(output) == dds::kProfileOutcomeWriter) {
+      // Its acknowledged outcomes stay for late joiners: 8 per robot, not 64 (the profile).
+      EXPECT_EQ(w.resource_limits().max_samples_per_instance, 8);
+    } else {
+      EXPECT_EQ(w.resource_limits().max_samples_per_instance,
+                b.resource_limits().max_samples_per_instance);
+    }
     EXPECT_EQ(w.liveliness().lease_duration.seconds, b.liveliness().lease_duration.seconds);
     EXPECT_EQ(w.reliable_writer_qos().times.heartbeatPeriod.nanosec,
               b.reliable_writer_qos().times.heartbeatPeriod.nanosec);

@@ -6,6 +6,7 @@ punctual_add_test(punctual_store_tests
   SOURCES
     StoreContractTest.cpp
     WriteBehindStoreTest.cpp
+    MemoryHistoryStoreTest.cpp
   LIBS punctual::store
 )
 

@@ -304,6 +304,7 @@ FinishReport MemoryHistoryStore::finish_task_reporting(const TaskResult& result,
   }
   TaskRow& row = it->second.row;
   row.state = TaskState::Finished;
+  note_ended(it);
   // The task keeps one route, start and deadline: those it started with.
   TaskResult kept = result;
   kept.route = row.started.route;
@@ -327,6 +328,7 @@ bool MemoryHistoryStore::abandon_task(const std::string& task_id) {
   const auto it = tasks_.find(task_id);
   if (it == tasks_.end() || !is_open(it->second.row.state)) return false;
   it->second.row.state = TaskState::Abandoned;
+  note_ended(it);
   return true;
 }
 
@@ -425,8 +427,13 @@ bool MemoryHistoryStore::import_task(const TaskRow& row) {
   entry.seq = next_seq_++;
   entry.row = row;
   entry.row.started.started_at_s = round_to_micros(row.started.started_at_s);
-  tasks_.emplace(row.started.task_id, std::move(entry));
+  const auto it = tasks_.emplace(row.started.task_id, std::move(entry)).first;
+  if (!is_open(it->second.row.state)) note_ended(it);
   return true;
+}
+
+void MemoryHistoryStore::note_ended(std::map<std::string, TaskEntry>::iterator task) {
+  ended_.emplace(task->second.seq, task);  // a task abandoned, then finished: filed once
 }
 
 MemoryHistoryStore::Sizes MemoryHistoryStore::sizes() const {
@@ -436,14 +443,12 @@ MemoryHistoryStore::Sizes MemoryHistoryStore::sizes() const {
 
 std::size_t MemoryHistoryStore::forget_ended(std::size_t keep) {
   std::lock_guard<std::mutex> lock(mutex_);
-  std::vector<std::pair<std::int64_t, std::string>> ended;
-  for (const auto& [id, entry] : tasks_) {
-    if (!is_open(entry.row.state)) ended.emplace_back(entry.seq, id);
+  std::size_t gone = 0;
+  while (ended_.size() > keep) {
+    tasks_.erase(ended_.begin()->second);
+    ended_.erase(ended_.begin());
+    ++gone;
   }
-  if (ended.size() <= keep) return 0;
-  std::sort(ended.begin(), ended.end());
-  const std::size_t gone = ended.size() - keep;
-  for (std::size_t i = 0; i < gone; ++i) tasks_.erase(ended[i].second);
   return gone;
 }
 

@@ -24,6 +24,10 @@
 //                            [--service PATH] [--profiles FILE] [--ping-hz H]
 //                            [--task-min S] [--task-max S] [--seed N] [--check]
 //                            [--rss-csv FILE] [--rss-interval S] [--unknown-share F]
+//                            [--remembered-tasks N] [--history-capacity N]
+// --remembered-tasks N: the service's store.remembered_tasks (ended tasks its write-behind
+// copy keeps; its default when not given); --history-capacity N: the environment's
+// history_capacity per route (1000).
 // --unknown-share: the share of tasks (0..1, default 0) whose robot met one fixed unknown
 // obstacle on each leg: those go to the auxiliary history instead of the main one.
 // --rss-csv: the service's memory every --rss-interval seconds (5) from the fleet's start
@@ -99,6 +103,8 @@ struct Options {
   double rss_interval_s = 5.0;
   int metrics_port = 0;       ///< the service's /metrics (with --rss-csv); 0: none
   double unknown_share = 0.0;  ///< tasks meeting unknown obstacles (auxiliary records)
+  long remembered_tasks = 0;   ///< store.remembered_tasks; 0: the service's default
+  long history_capacity = 1000;
 };
 
 // PostgreSQL could not be reached: skip (77) unless PUNCTUAL_REQUIRE_PG=1.
@@ -135,6 +141,8 @@ Options parse(int argc, char** argv) {
     else if (arg == "--rss-csv") o.rss_csv = value();
     else if (arg == "--rss-interval") o.rss_interval_s = std::stod(value());
     else if (arg == "--unknown-share") o.unknown_share = std::stod(value());
+    else if (arg == "--remembered-tasks") o.remembered_tasks = std::stol(value());
+    else if (arg == "--history-capacity") o.history_capacity = std::stol(value());
     else throw std::invalid_argument("unknown argument " + arg);
   }
   if (o.robots < 1 || o.robots > 5000) throw std::invalid_argument("--robots: 1..5000 (max_instances)");
@@ -146,6 +154,8 @@ Options parse(int argc, char** argv) {
   if (o.task_min_s <= 0 || o.task_max_s < o.task_min_s) {
     throw std::invalid_argument("--task-min/--task-max: 0 < min <= max");
   }
+  if (o.remembered_tasks < 0) throw std::invalid_argument("--remembered-tasks: must be >= 1");
+  if (o.history_capacity < 1) throw std::invalid_argument("--history-capacity: must be >= 1");
   if (!(o.unknown_share >= 0.0 && o.unknown_share <= 1.0)) {
     throw std::invalid_argument("--unknown-share: 0..1");
   }
@@ -328,7 +338,9 @@ std::string service_config(const Options& o, const std::string& conninfo,
                            const std::string& partition, const std::string& journal) {
   std::ostringstream y;
   y << "database:\n  conninfo: \"" << conninfo << "\"\n  start_wait_s: 10\n"
-    << "store:\n  journal_dir: \"" << journal << "\"\n"
+    << "store:\n  journal_dir: \"" << journal << "\"\n";
+  if (o.remembered_tasks > 0) y << "  remembered_tasks: " << o.remembered_tasks << "\n";
+  y
     << "dds:\n  domain_id: " << o.domain << "\n  profiles_file: \""
     << std::filesystem::absolute(o.profiles).string() << "\"\n"
     << "  participant_profile: punctual_participant_local\n  partition: " << partition
@@ -339,7 +351,7 @@ std::string service_config(const Options& o, const std::string& conninfo,
             ? "metrics:\n  listen: \"127.0.0.1:" + std::to_string(o.metrics_port) + "\"\n"
             : std::string())
     << "environments:\n  - id: " << kEnvironment
-    << "\n    history_capacity: 1000\n    history_capacity_scope: route\n";
+    << "\n    history_capacity: " << o.history_capacity << "\n    history_capacity_scope: route\n";
   return y.str();
 }
 

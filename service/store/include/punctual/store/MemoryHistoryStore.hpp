@@ -52,7 +52,8 @@ class MemoryHistoryStore final : public HistoryStore {
   /// is known already.
   bool import_task(const TaskRow& row);
   /// Forgets the oldest ended tasks beyond the latest `keep` (the histories stay).
-  /// Returns how many were forgotten.
+  /// Returns how many were forgotten. Costs what it forgets, not what it keeps (the
+  /// write-behind store calls it each time its queue runs dry).
   std::size_t forget_ended(std::size_t keep);
 
   /// How much the store holds (what its memory grows with).
@@ -100,6 +101,8 @@ class MemoryHistoryStore final : public HistoryStore {
   void trim_route(std::size_t route, std::set<std::size_t>* changed = nullptr);
   void trim_environment(EnvState& env, std::set<std::size_t>* changed = nullptr);
   HistoryRecord as_stored(const Stored& stored) const;
+  // Files a task that has just ended (or was imported ended) in ended_.
+  void note_ended(std::map<std::string, TaskEntry>::iterator task);
 
   mutable std::mutex mutex_;
   std::map<std::string, EnvState> environments_;
@@ -109,6 +112,8 @@ class MemoryHistoryStore final : public HistoryStore {
   std::map<std::string, std::int64_t> history_ids_;  ///< task id -> seq
   std::map<std::string, std::pair<std::size_t, AuxiliaryRecord>> auxiliary_;  ///< by task id
   std::map<std::string, TaskEntry> tasks_;
+  /// The ended tasks of tasks_ by seq, oldest first (what forget_ended() takes).
+  std::map<std::int64_t, std::map<std::string, TaskEntry>::iterator> ended_;
   std::int64_t next_seq_ = 1;
 };
 
