@@ -39,6 +39,19 @@
 //                            [--service PATH] [--profiles FILE] [--ping-hz H]
 //                            [--task-min S] [--task-max S] [--seed N] [--check]
 //                            [--instances K [--netns]]
+//                            [--rss-csv FILE] [--rss-interval S] [--unknown-share F]
+//                            [--remembered-tasks N] [--history-capacity N]
+// --remembered-tasks N: the service's store.remembered_tasks (ended tasks its write-behind
+// copy keeps; its default when not given); --history-capacity N: the environment's
+// history_capacity per route (1000).
+// --unknown-share: the share of tasks (0..1, default 0) whose robot met one fixed unknown
+// obstacle on each leg: those go to the auxiliary history instead of the main one.
+// --rss-csv: the service's memory every --rss-interval seconds (5) from the fleet's start
+// to the end of the window, as CSV (MemorySeries.hpp: VmRSS, RssAnon, RssFile, threads,
+// CPU, tasks so far, and the service's own sizes from its /metrics, served on a free
+// loopback port); plot it with memory.gp. The growth
+// over the window (slope, last half's slope, first against last 5-minute medians) is
+// printed in every run.
 // --robots is the whole fleet (split evenly over the instances), at most 5000 per instance.
 // --check (the smoke tests of tests/run.sh): exit 2 unless every goal got its prediction and
 // every finished task is in PostgreSQL; with --instances also unless no instance received a
@@ -50,6 +63,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -87,6 +101,7 @@
 #include "BenchSupport.hpp"
 #include "HttpGet.hpp"
 #include "NetnsHosts.hpp"
+#include "MemorySeries.hpp"
 
 namespace {
 
@@ -124,6 +139,11 @@ struct Options {
   std::string participant_profile() const {
     return netns ? "punctual_participant_udp" : punctual::dds::kProfileParticipantLocal;
   }
+  std::string rss_csv;        ///< empty: the series is kept in memory only
+  double rss_interval_s = 5.0;
+  double unknown_share = 0.0;  ///< tasks meeting unknown obstacles (auxiliary records)
+  long remembered_tasks = 0;   ///< store.remembered_tasks; 0: the service's default
+  long history_capacity = 1000;
 };
 
 // PostgreSQL could not be reached: skip (77) unless PUNCTUAL_REQUIRE_PG=1.
@@ -163,6 +183,11 @@ Options parse(int argc, char** argv) {
     else if (arg == "--environment") o.environment = value();
     else if (arg == "--database") o.database = value();
     else if (arg == "--run-tag") o.run_tag = value();
+    else if (arg == "--rss-csv") o.rss_csv = value();
+    else if (arg == "--rss-interval") o.rss_interval_s = std::stod(value());
+    else if (arg == "--unknown-share") o.unknown_share = std::stod(value());
+    else if (arg == "--remembered-tasks") o.remembered_tasks = std::stol(value());
+    else if (arg == "--history-capacity") o.history_capacity = std::stol(value());
     else throw std::invalid_argument("unknown argument " + arg);
   }
   if (o.instances < 0 || o.instances > 16) throw std::invalid_argument("--instances: 1..16");
@@ -184,6 +209,12 @@ Options parse(int argc, char** argv) {
   if (o.task_min_s <= 0 || o.task_max_s < o.task_min_s) {
     throw std::invalid_argument("--task-min/--task-max: 0 < min <= max");
   }
+  if (o.remembered_tasks < 0) throw std::invalid_argument("--remembered-tasks: must be >= 1");
+  if (o.history_capacity < 1) throw std::invalid_argument("--history-capacity: must be >= 1");
+  if (!(o.unknown_share >= 0.0 && o.unknown_share <= 1.0)) {
+    throw std::invalid_argument("--unknown-share: 0..1");
+  }
+  if (o.rss_interval_s < 0.2) throw std::invalid_argument("--rss-interval: must be >= 0.2 s");
   if (o.agents == 0) o.agents = std::clamp(o.robots / shards / 500, 1, 6);
   if (o.agents < 1) throw std::invalid_argument("--agents: must be >= 1");
   if (!std::filesystem::exists(o.service)) {
@@ -381,7 +412,9 @@ std::string service_config(const Options& o, const std::string& conninfo,
                            const std::string& environment, bool sharded, int metrics_port) {
   std::ostringstream y;
   y << "database:\n  conninfo: \"" << conninfo << "\"\n  start_wait_s: 10\n"
-    << "store:\n  journal_dir: \"" << journal << "\"\n"
+    << "store:\n  journal_dir: \"" << journal << "\"\n";
+  if (o.remembered_tasks > 0) y << "  remembered_tasks: " << o.remembered_tasks << "\n";
+  y
     << "dds:\n  domain_id: " << o.domain << "\n  profiles_file: \""
     << std::filesystem::absolute(o.profiles).string() << "\"\n"
     << "  participant_profile: " << o.participant_profile() << "\n  partition: " << partition
@@ -391,7 +424,7 @@ std::string service_config(const Options& o, const std::string& conninfo,
     << "metrics:\n  listen: \"127.0.0.1:" << metrics_port << "\"\n"
     << "logging:\n  level: warn\n"
     << "environments:\n  - id: " << environment
-    << "\n    history_capacity: 1000\n    history_capacity_scope: route\n";
+    << "\n    history_capacity: " << o.history_capacity << "\n    history_capacity_scope: route\n";
   return y.str();
 }
 
@@ -481,7 +514,8 @@ class Agent {
         record_(record),
         stop_(stop),
         rng_(o.seed * 7919u + static_cast<unsigned>(index)),
-        task_(o.task_min_s, o.task_max_s) {}
+        task_(o.task_min_s, o.task_max_s),
+        unknown_(o.unknown_share) {}
 
   static punctual::DdsConfig participant(const Options& o, const std::string& partition,
                                          const std::string& environment, bool sharded, int index) {
@@ -578,6 +612,10 @@ class Agent {
       f.partial_time_s = half;
       f.total_time_s = elapsed;
       f.mean_velocity_mps = speed(60.0 / elapsed);
+      if (unknown_(rng_)) {
+        f.fixed_unknown_outbound = 1;
+        f.fixed_unknown_return = 1;
+      }
       writer_.on_task_finished(f);
       ++record_.finished;
       begin_task(r);
@@ -607,8 +645,107 @@ class Agent {
   std::atomic<bool>& stop_;
   std::mt19937 rng_;
   std::uniform_real_distribution<double> task_;
+  std::bernoulli_distribution unknown_;
   std::thread thread_;
 };
+
+// ---- the service's memory over the run -----------------------------------------------
+
+// Samples the service every interval from the fleet's start until stopped: kept in memory
+// and, with --rss-csv, written line by line (a run cut short keeps what it had).
+class MemorySampler {
+ public:
+  MemorySampler(const Options& o, int metrics_port, pid_t pid, const Record& record,
+                Clock::time_point start, Clock::time_point window)
+      : interval_(std::chrono::duration_cast<Clock::duration>(Seconds(o.rss_interval_s))),
+        metrics_port_(metrics_port),
+        pid_(pid),
+        record_(record),
+        start_(start),
+        window_(window) {
+    if (!o.rss_csv.empty()) {
+      csv_.open(o.rss_csv, std::ios::trunc);
+      if (!csv_) throw std::runtime_error("--rss-csv: cannot write '" + o.rss_csv + "'");
+      csv_ << punctual::bench::csv_header() << '\n' << std::flush;
+    }
+    thread_ = std::thread([this] { run(); });
+  }
+  ~MemorySampler() { stop(); }
+  MemorySampler(const MemorySampler&) = delete;
+  MemorySampler& operator=(const MemorySampler&) = delete;
+
+  /// Takes one last sample and stops.
+  void stop() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (stopped_) return;
+      stopped_ = true;
+    }
+    wake_.notify_all();
+    if (thread_.joinable()) thread_.join();
+  }
+  std::vector<punctual::bench::MemorySample> series() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return series_;
+  }
+
+ private:
+  void run() {
+    auto next = start_;
+    for (;;) {
+      bool last = false;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        last = wake_.wait_until(lock, next, [this] { return stopped_; });
+      }
+      sample();
+      if (last) return;
+      next += interval_;
+    }
+  }
+
+  void sample() {
+    punctual::bench::MemorySample s;
+    const auto now = Clock::now();
+    s.t_s = Seconds(now - start_).count();
+    s.steady = now >= window_;
+    s.proc = punctual::bench::proc_memory(pid_);
+    s.cpu_s = sample_proc(pid_).cpu_s;
+    s.started = record_.started.load();
+    s.finished = record_.finished.load();
+    if (metrics_port_ > 0) s.metrics = punctual::bench::scrape_metrics(metrics_port_);
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (csv_.is_open()) csv_ << punctual::bench::csv_line(s) << '\n' << std::flush;
+    series_.push_back(std::move(s));
+  }
+
+  Clock::duration interval_;
+  int metrics_port_;
+  pid_t pid_;
+  const Record& record_;
+  Clock::time_point start_;
+  Clock::time_point window_;
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  bool stopped_ = false;
+  std::ofstream csv_;
+  std::vector<punctual::bench::MemorySample> series_;
+  std::thread thread_;  // last: started once the members above exist
+};
+
+void print_growth(const std::vector<punctual::bench::MemorySample>& series) {
+  const punctual::bench::GrowthFigures g = punctual::bench::growth(series);
+  if (g.samples < 2) {
+    std::printf("RSS series: %zu samples in the window, too few for a slope\n", g.samples);
+    return;
+  }
+  std::printf("RSS over the window (%zu samples, %.0f s): %.1f-%.1f MiB; slope %+.2f MiB/min, "
+              "over its last half %+.2f MiB/min; median of the first %.0f s %.1f MiB, of the "
+              "last %.0f s %.1f MiB: %+.1f %%\n",
+              g.samples, g.span_s, g.min_mib, g.max_mib, g.slope_mib_per_min,
+              g.slope_last_half_mib_per_min, g.edge_s, g.first_median_mib, g.edge_s,
+              g.last_median_mib, g.change_percent);
+}
 
 // ---- the bare ping under the same load -------------------------------------------------
 
@@ -652,6 +789,7 @@ struct InstanceResult {
   double learning = 0, missing = 0, missing_in_window = 0, early_warnings = 0, write_errors = 0;
   double finished = 0, rows = 0, history_rows = 0, udp_drops = 0, other_predictions = 0;
   double samples_own = 0, samples_other = 0, foreign = -1, published = 0;
+  std::vector<punctual::bench::MemorySample> memory;  ///< the service's, over the run (not sent)
 
   std::vector<std::pair<const char*, double*>> numbers() {
     return {{"robots", &robots}, {"latency_samples", &latency_samples}, {"p50", &p50},
@@ -804,6 +942,7 @@ InstanceResult run_instance(const Options& o, const InstanceSetup& setup) {
   const auto start = Clock::now();
   const auto window = start + std::chrono::duration_cast<Clock::duration>(Seconds(o.warmup_s));
   for (auto& a : agents) a->start(start, window);
+  MemorySampler memory(o, metrics_port, service.pid(), record, start, window);
   PingResult ping;
   std::atomic<bool> stop_ping{false};
   std::thread pinger([&] { ping_loop(*bare, latch, o.ping_hz, window, stop_ping, ping); });
@@ -826,6 +965,8 @@ InstanceResult run_instance(const Options& o, const InstanceSetup& setup) {
   const long long drops1 = udp_rcvbuf_errors();
   const auto w1 = Clock::now();
   result.load1 = load_average();
+  memory.stop();
+  result.memory = memory.series();
   stop = true;
   for (auto& a : agents) a->join();
   stop_ping = true;
@@ -937,6 +1078,7 @@ void print_report(const InstanceResult& r) {
               "ping) %.1f %% of a core\n",
               r.window_s, r.progress_per_s, r.service_cpu_pct, r.rss0_mb, r.rss1_mb,
               (r.rss1_mb - r.rss0_mb) / r.window_s * 60.0, r.bench_cpu_pct);
+  print_growth(r.memory);
   std::printf("tasks: %.0f started, %.0f goals (%.0f in the window), %.0f predictions (%.0f "
               "LEARNING), %.0f missing (%.0f in the window), %.0f early warnings, %.0f write "
               "errors\n",
@@ -1222,6 +1364,7 @@ int main(int argc, char** argv) {
     setup.partition = "bench_load_" + setup.tag;
     const InstanceResult r = run_instance(o, setup);
     print_report(r);
+    if (!o.rss_csv.empty()) std::printf("RSS series written to %s\n", o.rss_csv.c_str());
     if (o.check && !r.complete()) {
       std::fprintf(stderr, "punctual-bench-load: check failed (%.0f missing, %.0f predictions, "
                    "%.0f of %.0f finished tasks in PostgreSQL, %.0f write errors); service log "

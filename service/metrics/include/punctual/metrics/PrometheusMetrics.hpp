@@ -23,6 +23,10 @@
 ///   by the environment of its writer's partition; * for none),
 ///   foreign_environment_samples_total (of those, samples of an environment a sharded
 ///   instance does not own: 0 unless another shard's traffic reaches it)
+/// - store_memory_tasks, store_memory_history_records, store_memory_auxiliary_records (what
+///   the write-behind store's copy in memory holds)
+/// - heap_in_use_bytes, heap_free_bytes (glibc malloc, every arena: bytes handed out, and
+///   bytes free inside the heap, not given back to the system; read when scraped)
 
 #include <chrono>
 #include <cstdint>

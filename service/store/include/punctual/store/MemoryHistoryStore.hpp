@@ -52,8 +52,18 @@ class MemoryHistoryStore final : public HistoryStore {
   /// is known already.
   bool import_task(const TaskRow& row);
   /// Forgets the oldest ended tasks beyond the latest `keep` (the histories stay).
-  /// Returns how many were forgotten.
+  /// Returns how many were forgotten. Costs what it forgets, not what it keeps (the
+  /// write-behind store calls it each time its queue runs dry).
   std::size_t forget_ended(std::size_t keep);
+
+  /// How much the store holds (what its memory grows with).
+  struct Sizes {
+    std::size_t tasks = 0;      ///< task rows, open and ended
+    std::size_t history = 0;    ///< main-history records
+    std::size_t auxiliary = 0;  ///< auxiliary records
+  };
+  /// Counts of what is held now.
+  Sizes sizes() const;
 
  private:
   struct Route {
@@ -91,8 +101,10 @@ class MemoryHistoryStore final : public HistoryStore {
   void trim_route(std::size_t route, std::set<std::size_t>* changed = nullptr);
   void trim_environment(EnvState& env, std::set<std::size_t>* changed = nullptr);
   HistoryRecord as_stored(const Stored& stored) const;
+  // Files a task that has just ended (or was imported ended) in ended_.
+  void note_ended(std::map<std::string, TaskEntry>::iterator task);
 
-  std::mutex mutex_;
+  mutable std::mutex mutex_;
   std::map<std::string, EnvState> environments_;
   std::vector<Route> routes_;
   std::vector<Trip> trips_;
@@ -100,6 +112,8 @@ class MemoryHistoryStore final : public HistoryStore {
   std::map<std::string, std::int64_t> history_ids_;  ///< task id -> seq
   std::map<std::string, std::pair<std::size_t, AuxiliaryRecord>> auxiliary_;  ///< by task id
   std::map<std::string, TaskEntry> tasks_;
+  /// The ended tasks of tasks_ by seq, oldest first (what forget_ended() takes).
+  std::map<std::int64_t, std::map<std::string, TaskEntry>::iterator> ended_;
   std::int64_t next_seq_ = 1;
 };
 
