@@ -1153,18 +1153,19 @@ int run_shards(const Options& o) {
 
   std::printf("\nper instance (latencies in ms; goal->prediction over the window; the bare "
               "ping's round trip on the same host in the same run)\n");
-  std::printf("%-8s %-10s %6s %8s %8s %8s %8s %7s %8s %8s %6s %8s %8s %7s %6s %6s\n", "instance",
-              "host", "robots", "p50", "p99", "max", "ping_p99", "missing", "finished", "rows",
-              "CPU%", "RSS_MiB", "goals", "predict", "foreign", "others");
+  std::printf("%-8s %-13s %6s %8s %8s %8s %8s %7s %8s %8s %6s %8s %8s %7s %6s %6s %8s %6s %7s\n",
+              "instance", "host", "robots", "p50", "p99", "max", "ping_p99", "missing",
+              "finished", "rows", "CPU%", "RSS_MiB", "goals", "predict", "foreign", "others",
+              "progr/s", "fleet%", "drops");
   bool ok = true;
   for (int i = 0; i < o.instances; ++i) {
     const InstanceResult& r = results[static_cast<std::size_t>(i)];
-    std::printf("%-8s %-10s %6.0f %8.2f %8.2f %8.2f %8.2f %7.0f %8.0f %8.0f %6.1f %8.1f %8.0f "
-                "%7.0f %6.0f %6.0f\n",
+    std::printf("%-8s %-13s %6.0f %8.2f %8.2f %8.2f %8.2f %7.0f %8.0f %8.0f %6.1f %8.1f %8.0f "
+                "%7.0f %6.0f %6.0f %8.0f %6.1f %7.0f\n",
                 r.environment.c_str(), hosts ? hosts->address(i).c_str() : "this", r.robots,
                 r.p50, r.p99, r.max, r.ping_p99, r.missing, r.finished, r.rows,
                 r.service_cpu_pct, r.rss1_mb, r.goals, r.published, r.foreign,
-                r.other_predictions);
+                r.other_predictions, r.progress_per_s, r.bench_cpu_pct, r.udp_drops);
     const bool good = r.complete() && r.foreign == 0 && r.published == r.goals &&
                       (o.instances == 1 || r.other_predictions > 0);
     if (!good) {
@@ -1178,7 +1179,9 @@ int run_shards(const Options& o) {
   std::printf("columns: goals = GoalReached its shard wrote, predict = predictions the instance "
               "published (its metrics), foreign = agent samples its DDS readers received of an "
               "environment it does not own, others = predictions of the other instances its "
-              "host's observer received (the hosts reach each other)\n");
+              "host's observer received (the hosts reach each other), progr/s = progress samples "
+              "its fleet wrote per second (10 per robot asked), fleet%% = CPU of its fleet, "
+              "observer and ping (%% of a core), drops = UDP receive-buffer drops in its host\n");
   double robots = 0, missing = 0, finished = 0, rows = 0, progress = 0;
   for (const InstanceResult& r : results) {
     robots += r.robots;
