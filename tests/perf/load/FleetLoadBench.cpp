@@ -717,6 +717,8 @@ InstanceResult run_instance(const Options& o, const InstanceSetup& setup) {
                o.early_warnings ? "on" : "off", o.agents, o.warmup_s, o.duration_s,
                o.service.c_str(), setup.conninfo.c_str(), log_file.c_str(), load_average().c_str());
   std::fflush(setup.out);
+  // Started before this process opens any DDS socket, so that it inherits none of them.
+  ServiceProcess service(o.service, config_file, log_file);
 
   // The observer: the predictions (and early warnings), as a fleet manager would read them;
   // of every environment when sharded (the other shards' are counted, not measured).
@@ -752,8 +754,6 @@ InstanceResult run_instance(const Options& o, const InstanceSetup& setup) {
     };
   }
   punctual::DdsServiceOutputReader outputs(observer, callbacks, observe);
-
-  ServiceProcess service(o.service, config_file, log_file);
 
   // The fleet, its robots' first starts spread over the warm-up (or 1 s). Robot ids name
   // the shard: the instances share the tasks table.
