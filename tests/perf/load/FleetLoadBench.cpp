@@ -691,6 +691,9 @@ struct InstanceSetup {
   /// Called once everything matched, before the fleet starts (a worker waits for its
   /// parent's go there).
   std::function<void()> before_start;
+  /// Called with the figures once the service has stopped, before this process's DDS
+  /// entities go (a worker sends them to its parent there and exits).
+  std::function<void(InstanceResult&)> report;
   FILE* out = stdout;  ///< progress messages
 };
 
@@ -907,6 +910,7 @@ InstanceResult run_instance(const Options& o, const InstanceSetup& setup) {
   std::error_code ec;
   // Kept for a look when the run is not complete: config, journal and the service's log.
   if (result.complete()) std::filesystem::remove_all(dir, ec);
+  if (setup.report) setup.report(result);
   return result;
 }
 
@@ -1080,10 +1084,18 @@ int run_worker(const Options& o) {
       throw std::runtime_error("the parent went away before the start");
     }
   };
-  InstanceResult r = run_instance(o, setup);
-  for (auto& [name, field] : r.numbers()) std::printf("@@result %s %.17g\n", name, *field);
-  for (auto& [name, field] : r.texts()) std::printf("@@text %s %s\n", name, field->c_str());
-  std::fflush(stdout);
+  setup.report = [](InstanceResult& r) {
+    for (auto& [name, field] : r.numbers()) std::printf("@@result %s %.17g\n", name, *field);
+    for (auto& [name, field] : r.texts()) std::printf("@@text %s %s\n", name, field->c_str());
+    std::fflush(stdout);
+    // Without deleting the participants: Fast DDS 2.9.1 deadlocked here in one of four
+    // workers at 10,000 robots (a receive thread removing a departed remote participant's
+    // writer, holding the PDP mutex, waits for the timer thread, which waits for that
+    // mutex to check a participant's liveliness). The service has stopped, the files are
+    // gone; the remote participants forget these ones when their lease ends.
+    std::_Exit(0);
+  };
+  run_instance(o, setup);
   return 0;
 }
 
