@@ -829,6 +829,9 @@ struct InstanceSetup {
   /// Called once everything matched, before the fleet starts (a worker waits for its
   /// parent's go there).
   std::function<void()> before_start;
+  /// Called with the figures once the service has stopped, before this process's DDS
+  /// entities go (a worker sends them to its parent there and exits).
+  std::function<void(InstanceResult&)> report;
   FILE* out = stdout;  ///< progress messages
 };
 
@@ -855,6 +858,8 @@ InstanceResult run_instance(const Options& o, const InstanceSetup& setup) {
                o.early_warnings ? "on" : "off", o.agents, o.warmup_s, o.duration_s,
                o.service.c_str(), setup.conninfo.c_str(), log_file.c_str(), load_average().c_str());
   std::fflush(setup.out);
+  // Started before this process opens any DDS socket, so that it inherits none of them.
+  ServiceProcess service(o.service, config_file, log_file);
 
   // The observer: the predictions (and early warnings), as a fleet manager would read them;
   // of every environment when sharded (the other shards' are counted, not measured).
@@ -890,8 +895,6 @@ InstanceResult run_instance(const Options& o, const InstanceSetup& setup) {
     };
   }
   punctual::DdsServiceOutputReader outputs(observer, callbacks, observe);
-
-  ServiceProcess service(o.service, config_file, log_file);
 
   // The fleet, its robots' first starts spread over the warm-up (or 1 s). Robot ids name
   // the shard: the instances share the tasks table.
@@ -1048,6 +1051,7 @@ InstanceResult run_instance(const Options& o, const InstanceSetup& setup) {
   std::error_code ec;
   // Kept for a look when the run is not complete: config, journal and the service's log.
   if (result.complete()) std::filesystem::remove_all(dir, ec);
+  if (setup.report) setup.report(result);
   return result;
 }
 
@@ -1222,10 +1226,18 @@ int run_worker(const Options& o) {
       throw std::runtime_error("the parent went away before the start");
     }
   };
-  InstanceResult r = run_instance(o, setup);
-  for (auto& [name, field] : r.numbers()) std::printf("@@result %s %.17g\n", name, *field);
-  for (auto& [name, field] : r.texts()) std::printf("@@text %s %s\n", name, field->c_str());
-  std::fflush(stdout);
+  setup.report = [](InstanceResult& r) {
+    for (auto& [name, field] : r.numbers()) std::printf("@@result %s %.17g\n", name, *field);
+    for (auto& [name, field] : r.texts()) std::printf("@@text %s %s\n", name, field->c_str());
+    std::fflush(stdout);
+    // Without deleting the participants: Fast DDS 2.9.1 deadlocked here in one of four
+    // workers at 10,000 robots (a receive thread removing a departed remote participant's
+    // writer, holding the PDP mutex, waits for the timer thread, which waits for that
+    // mutex to check a participant's liveliness). The service has stopped, the files are
+    // gone; the remote participants forget these ones when their lease ends.
+    std::_Exit(0);
+  };
+  run_instance(o, setup);
   return 0;
 }
 
@@ -1295,18 +1307,19 @@ int run_shards(const Options& o) {
 
   std::printf("\nper instance (latencies in ms; goal->prediction over the window; the bare "
               "ping's round trip on the same host in the same run)\n");
-  std::printf("%-8s %-10s %6s %8s %8s %8s %8s %7s %8s %8s %6s %8s %8s %7s %6s %6s\n", "instance",
-              "host", "robots", "p50", "p99", "max", "ping_p99", "missing", "finished", "rows",
-              "CPU%", "RSS_MiB", "goals", "predict", "foreign", "others");
+  std::printf("%-8s %-13s %6s %8s %8s %8s %8s %7s %8s %8s %6s %8s %8s %7s %6s %6s %8s %6s %7s\n",
+              "instance", "host", "robots", "p50", "p99", "max", "ping_p99", "missing",
+              "finished", "rows", "CPU%", "RSS_MiB", "goals", "predict", "foreign", "others",
+              "progr/s", "fleet%", "drops");
   bool ok = true;
   for (int i = 0; i < o.instances; ++i) {
     const InstanceResult& r = results[static_cast<std::size_t>(i)];
-    std::printf("%-8s %-10s %6.0f %8.2f %8.2f %8.2f %8.2f %7.0f %8.0f %8.0f %6.1f %8.1f %8.0f "
-                "%7.0f %6.0f %6.0f\n",
+    std::printf("%-8s %-13s %6.0f %8.2f %8.2f %8.2f %8.2f %7.0f %8.0f %8.0f %6.1f %8.1f %8.0f "
+                "%7.0f %6.0f %6.0f %8.0f %6.1f %7.0f\n",
                 r.environment.c_str(), hosts ? hosts->address(i).c_str() : "this", r.robots,
                 r.p50, r.p99, r.max, r.ping_p99, r.missing, r.finished, r.rows,
                 r.service_cpu_pct, r.rss1_mb, r.goals, r.published, r.foreign,
-                r.other_predictions);
+                r.other_predictions, r.progress_per_s, r.bench_cpu_pct, r.udp_drops);
     const bool good = r.complete() && r.foreign == 0 && r.published == r.goals &&
                       (o.instances == 1 || r.other_predictions > 0);
     if (!good) {
@@ -1320,7 +1333,9 @@ int run_shards(const Options& o) {
   std::printf("columns: goals = GoalReached its shard wrote, predict = predictions the instance "
               "published (its metrics), foreign = agent samples its DDS readers received of an "
               "environment it does not own, others = predictions of the other instances its "
-              "host's observer received (the hosts reach each other)\n");
+              "host's observer received (the hosts reach each other), progr/s = progress samples "
+              "its fleet wrote per second (10 per robot asked), fleet%% = CPU of its fleet, "
+              "observer and ping (%% of a core), drops = UDP receive-buffer drops in its host\n");
   double robots = 0, missing = 0, finished = 0, rows = 0, progress = 0;
   for (const InstanceResult& r : results) {
     robots += r.robots;
