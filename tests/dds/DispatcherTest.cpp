@@ -241,10 +241,88 @@ TEST(Dispatcher, InlineModeRunsProgressAtOnce) {
   EXPECT_EQ(dispatcher.coalesced(), 0u);
 }
 
+// Waits (at most 5 s) until `done` holds; false on timeout.
+template <typename Done>
+bool wait_until(Done done) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(milliseconds(1));
+  }
+  return true;
+}
+
+TEST(Dispatcher, OrderedJobPostedWhileProgressLingersRunsAtOnceAndFirst) {
+  DispatcherLimits limits;
+  limits.progress_linger = std::chrono::seconds(30);
+  DdsDispatcher dispatcher(DeliveryMode::DispatchThread, {}, limits);
+  std::mutex mutex;
+  std::vector<std::string> order;
+  auto record = [&](std::string what) {
+    return [&, what] {
+      std::lock_guard<std::mutex> lock(mutex);
+      order.push_back(what);
+    };
+  };
+  // Once idle after a job, the dispatch thread sleeps (wait_idle returns when it waits).
+  dispatcher.post([] {});
+  ASSERT_TRUE(dispatcher.wait_idle(milliseconds(5000)));
+  const std::uint64_t woken = dispatcher.wakeups();
+  dispatcher.post_latest("a", record("a-progress"));
+  // The thread woke for the progress job and lingers (30 s) collecting more.
+  ASSERT_TRUE(wait_until([&] { return dispatcher.wakeups() == woken + 1; }));
+  EXPECT_EQ(dispatcher.delivered(), 1u);
+  dispatcher.post_latest("b", record("b-progress"));
+  const auto posted = std::chrono::steady_clock::now();
+  dispatcher.post(record("goal"));
+  ASSERT_TRUE(wait_until([&] { return dispatcher.delivered() == 4; }));
+  EXPECT_LT(std::chrono::steady_clock::now() - posted, std::chrono::seconds(5));
+  const std::vector<std::string> expected = {"goal", "a-progress", "b-progress"};
+  std::lock_guard<std::mutex> lock(mutex);
+  EXPECT_EQ(order, expected);
+}
+
+TEST(Dispatcher, ProgressPostedOneByOneWakesTheThreadOncePerLinger) {
+  DispatcherLimits limits;
+  limits.progress_linger = milliseconds(50);
+  DdsDispatcher dispatcher(DeliveryMode::DispatchThread, {}, limits);
+  std::atomic<int> ran{0};
+  // Samples 200 us apart, as a fleet's progress arrives: without the linger the idle thread
+  // wakes for each of them.
+  const int samples = 400;
+  for (int i = 0; i < samples; ++i) {
+    dispatcher.post_latest("robot-" + std::to_string(i), [&ran] { ++ran; });
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  ASSERT_TRUE(dispatcher.wait_idle(milliseconds(5000)));
+  EXPECT_EQ(ran.load(), samples);
+  EXPECT_GE(dispatcher.wakeups(), 1u);
+  EXPECT_LE(dispatcher.wakeups(), static_cast<std::uint64_t>(samples / 8));
+}
+
+TEST(Dispatcher, WithoutLingerProgressRunsAtOnce) {
+  DispatcherLimits limits;
+  limits.progress_linger = std::chrono::microseconds(0);
+  DdsDispatcher dispatcher(DeliveryMode::DispatchThread, {}, limits);
+  std::atomic<int> ran{0};
+  dispatcher.post([] {});
+  ASSERT_TRUE(dispatcher.wait_idle(milliseconds(5000)));  // the thread now sleeps
+  const std::uint64_t woken = dispatcher.wakeups();
+  for (int i = 0; i < 20; ++i) {
+    dispatcher.post_latest("robot", [&ran] { ++ran; });
+    ASSERT_TRUE(dispatcher.wait_idle(milliseconds(5000)));
+    EXPECT_EQ(ran.load(), i + 1);
+  }
+  EXPECT_EQ(dispatcher.wakeups(), woken + 20u);
+}
+
 TEST(Dispatcher, ZeroLimitsAreRefused) {
   EXPECT_THROW(DdsDispatcher(DeliveryMode::DispatchThread, {}, DispatcherLimits{0, 1}),
                std::invalid_argument);
   EXPECT_THROW(DdsDispatcher(DeliveryMode::DispatchThread, {}, DispatcherLimits{1, 0}),
+               std::invalid_argument);
+  EXPECT_THROW(DdsDispatcher(DeliveryMode::DispatchThread, {},
+                             DispatcherLimits{1, 1, std::chrono::microseconds(-1)}),
                std::invalid_argument);
 }
 

@@ -10,6 +10,9 @@ DdsDispatcher::DdsDispatcher(DeliveryMode mode, ErrorHandler on_error, Dispatche
     : mode_(mode), on_error_(std::move(on_error)), limits_(limits) {
   if (limits_.max_ordered == 0) throw std::invalid_argument("DispatcherLimits::max_ordered: must be > 0");
   if (limits_.max_latest == 0) throw std::invalid_argument("DispatcherLimits::max_latest: must be > 0");
+  if (limits_.progress_linger.count() < 0) {
+    throw std::invalid_argument("DispatcherLimits::progress_linger: must be >= 0");
+  }
   if (mode_ == DeliveryMode::DispatchThread) thread_ = std::thread([this] { run(); });
 }
 
@@ -100,6 +103,10 @@ void DdsDispatcher::post_latest(const std::string& key, std::function<void()> jo
       }
       latest_order_ = std::move(live);
     }
+    // Only a sleeping dispatch thread needs waking: one lingering or running finds this job
+    // on its own, without a context switch per sample.
+    if (!sleeping_) return;
+    sleeping_ = false;
   }
   wake_.notify_one();
 }
@@ -153,6 +160,11 @@ std::uint64_t DdsDispatcher::ordered_waits() const {
   return ordered_waits_;
 }
 
+std::uint64_t DdsDispatcher::wakeups() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return wakeups_;
+}
+
 std::size_t DdsDispatcher::queued() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return ordered_.size() + latest_.size();
@@ -161,7 +173,18 @@ std::size_t DdsDispatcher::queued() const {
 void DdsDispatcher::run() {
   std::unique_lock<std::mutex> lock(mutex_);
   for (;;) {
-    wake_.wait(lock, [this] { return stopping_ || !ordered_.empty() || !latest_.empty(); });
+    if (ordered_.empty() && latest_.empty() && !stopping_) {
+      sleeping_ = true;
+      wake_.wait(lock, [this] { return stopping_ || !ordered_.empty() || !latest_.empty(); });
+      sleeping_ = false;
+      if (stopping_) break;
+      ++wakeups_;
+      // Woken by progress alone: linger for more of it; an ordered job ends the wait at once.
+      if (ordered_.empty() && limits_.progress_linger.count() > 0) {
+        wake_.wait_for(lock, limits_.progress_linger,
+                       [this] { return stopping_ || !ordered_.empty(); });
+      }
+    }
     if (stopping_) break;
     std::function<void()> job;
     if (!ordered_.empty()) {

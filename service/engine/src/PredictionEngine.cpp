@@ -884,8 +884,7 @@ std::optional<double> PredictionEngine::robot_time_locked(const std::string& tas
 
 void PredictionEngine::expire_replaced_locked(const std::string& robot_id, double now_s,
                                               const std::string& except_id) {
-  tasks_->note_robot_time(robot_id, now_s);
-  const double robot_now_s = tasks_->robot_time(robot_id).value_or(now_s);
+  const double robot_now_s = tasks_->advance_robot_time(robot_id, now_s);
   std::vector<std::string> due = tasks_->replaced_due(robot_id, robot_now_s, clock_now_s(),
                                                       config_.replaced_grace_s, except_id);
   std::sort(due.begin(), due.end());

@@ -67,6 +67,8 @@ class TasksInFlight {
   /// Notes robot-clock time `at_s` (epoch seconds) seen on one of the robot's events; the
   /// robot's clock is the latest time noted.
   void note_robot_time(const std::string& robot_id, double at_s);
+  /// note_robot_time(robot_id, at_s), then robot_time(robot_id), in one lookup; epoch seconds.
+  double advance_robot_time(const std::string& robot_id, double at_s);
   /// The latest robot-clock time noted for the robot (epoch seconds); nullopt when none.
   std::optional<double> robot_time(const std::string& robot_id) const;
   /// Robots with at least one replaced task in flight.
@@ -93,13 +95,21 @@ class TasksInFlight {
   }
 
  private:
-  // The robot's task ids, in the order put.
-  const std::vector<std::string>* robot_tasks(const std::string& robot_id) const;
-  void unindex(const std::string& robot_id, const std::string& task_id);
+  /// One robot: its tasks in flight (id and node, stable in tasks_ until erased) in the
+  /// order put, and its clock. Each per-sample query costs one lookup of the robot and no
+  /// lookup of its tasks.
+  struct Robot {
+    std::vector<std::pair<std::string, InFlight*>> tasks;
+    std::optional<double> clock;  ///< latest robot time noted, epoch seconds
+  };
+  // The robot's entry when it has tasks in flight; nullptr otherwise.
+  const Robot* robot_with_tasks(const std::string& robot_id) const;
+  // Removes the task from its robot's entry; `forget_clock`: drop the entry when it was the
+  // robot's last task (else an entry with no task keeps its clock).
+  void unindex(const std::string& robot_id, const std::string& task_id, bool forget_clock);
 
   std::unordered_map<std::string, InFlight> tasks_;
-  std::unordered_map<std::string, std::vector<std::string>> by_robot_;  ///< robot -> task ids
-  std::unordered_map<std::string, double> robot_clock_;  ///< latest robot time per robot
+  std::unordered_map<std::string, Robot> robots_;  ///< robot -> its tasks and clock
 };
 
 }  // namespace punctual::engine_detail

@@ -710,6 +710,12 @@ int main(int argc, char** argv) {
                 100.0 * (p1.cpu_s - p0.cpu_s) / window_s, p0.rss_mb, p1.rss_mb,
                 (p1.rss_mb - p0.rss_mb) / window_s * 60.0,
                 100.0 * (self1.cpu_s - self0.cpu_s) / window_s);
+    // What decides how many robots one instance holds: the service's CPU per sample received
+    // (progress is 90 % of its events), comparable across runs on a loaded machine.
+    if (progress1 > progress0) {
+      std::printf("service CPU per progress sample written: %.1f us\n",
+                  1e6 * (p1.cpu_s - p0.cpu_s) / static_cast<double>(progress1 - progress0));
+    }
     std::printf("tasks: %zu started, %zu goals (%zu in the window), %zu predictions (%zu LEARNING), "
                 "%zu missing (%zu in the window), %zu early warnings, %zu write errors\n",
                 record.started.load(), record.goals.load(), record.goals_in_window.load(),

@@ -22,6 +22,13 @@
 ///   dropped() (progress is best effort on the wire too, KEEP_LAST 1). post(key, job) first
 ///   moves a queued progress job of that key into the ordered lane, so that one robot's
 ///   events still run in the order received.
+///
+/// Wake-ups (DispatchThread): an ordered job wakes the dispatch thread at once. A progress
+/// job posted while the thread sleeps idle wakes it too, but the thread then lingers up to
+/// DispatcherLimits::progress_linger collecting more progress before it runs the lane (an
+/// ordered job posted meanwhile ends the linger at once and runs first); progress posted
+/// while the thread lingers or runs wakes nobody. At 30,000 samples/s that is about one
+/// wake-up per linger instead of one per sample (counted in wakeups()).
 
 #include <atomic>
 #include <chrono>
@@ -50,6 +57,9 @@ struct DispatcherLimits {
   std::size_t max_ordered = 65536;
   /// Keys (robots) the progress lane holds; a job of one more key is dropped; > 0.
   std::size_t max_latest = 65536;
+  /// How long the dispatch thread, woken by progress alone, waits for more progress before
+  /// running it; 0 runs it at once (one wake-up per sample when samples come one by one).
+  std::chrono::microseconds progress_linger{1000};
 };
 
 /// Runs callbacks one at a time (see file comment).
@@ -92,6 +102,8 @@ class DdsDispatcher {
   std::uint64_t dropped() const;
   /// Posts that waited for room in a full ordered lane.
   std::uint64_t ordered_waits() const;
+  /// Times the dispatch thread, sleeping idle, was woken with a job to run.
+  std::uint64_t wakeups() const;
   /// Jobs queued now, both lanes.
   std::size_t queued() const;
 
@@ -124,11 +136,13 @@ class DdsDispatcher {
   std::uint64_t next_place_ = 0;
   bool stopping_ = false;
   bool running_job_ = false;
+  bool sleeping_ = false;  // the dispatch thread waits idle: progress must wake it
   std::uint64_t failures_ = 0;
   std::uint64_t delivered_ = 0;
   std::uint64_t coalesced_ = 0;
   std::uint64_t dropped_ = 0;
   std::uint64_t ordered_waits_ = 0;
+  std::uint64_t wakeups_ = 0;
   std::atomic<std::thread::id> callback_thread_{};  // thread running a callback, if any
   std::thread thread_;
 };
