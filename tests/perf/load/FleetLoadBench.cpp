@@ -48,7 +48,10 @@
 #include <unordered_map>
 #include <vector>
 
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -227,6 +230,58 @@ ProcSample sample_proc(pid_t pid) {
   return s;
 }
 
+// A TCP port free on 127.0.0.1 now (for the service's metrics endpoint); 0 when none.
+int free_tcp_port() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) return 0;
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof(a);
+  int port = 0;
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) == 0 &&
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) == 0) {
+    port = ntohs(a.sin_port);
+  }
+  ::close(fd);
+  return port;
+}
+
+// The events the service's engine handled so far: the sum of punctual_events_received_total
+// on its /metrics endpoint at 127.0.0.1:`port`; -1 when it cannot be read.
+double events_received(int port) {
+  if (port <= 0) return -1.0;
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) return -1.0;
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<std::uint16_t>(port));
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  std::string body;
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) == 0) {
+    const std::string request = "GET /metrics HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n";
+    if (::send(fd, request.data(), request.size(), 0) == static_cast<ssize_t>(request.size())) {
+      char buffer[65536];
+      for (;;) {
+        const ssize_t n = ::recv(fd, buffer, sizeof(buffer), 0);
+        if (n <= 0) break;
+        body.append(buffer, static_cast<std::size_t>(n));
+      }
+    }
+  }
+  ::close(fd);
+  double total = -1.0;
+  std::istringstream lines(body);
+  std::string line;
+  while (std::getline(lines, line)) {
+    if (line.rfind("punctual_events_received_total", 0) != 0) continue;
+    const std::size_t space = line.rfind(' ');
+    if (space == std::string::npos) continue;
+    total = std::max(total, 0.0) + std::stod(line.substr(space + 1));
+  }
+  return total;
+}
+
 // Host-wide UDP receive-buffer drops so far (/proc/net/snmp, Udp: RcvbufErrors).
 long long udp_rcvbuf_errors() {
   std::ifstream snmp("/proc/net/snmp");
@@ -303,8 +358,10 @@ class ServiceProcess {
 };
 
 std::string service_config(const Options& o, const std::string& conninfo,
-                           const std::string& partition, const std::string& journal) {
+                           const std::string& partition, const std::string& journal,
+                           int metrics_port) {
   std::ostringstream y;
+  if (metrics_port > 0) y << "metrics:\n  listen: \"127.0.0.1:" << metrics_port << "\"\n";
   y << "database:\n  conninfo: \"" << conninfo << "\"\n  start_wait_s: 10\n"
     << "store:\n  journal_dir: \"" << journal << "\"\n"
     << "dds:\n  domain_id: " << o.domain << "\n  profiles_file: \""
@@ -541,9 +598,11 @@ int main(int argc, char** argv) {
 
     BenchDatabase database;
     const std::string config_file = (dir / "service.yaml").string();
+    const int metrics_port = free_tcp_port();
     {
       std::ofstream out(config_file);
-      out << service_config(o, database.conninfo(), partition, (dir / "journal").string());
+      out << service_config(o, database.conninfo(), partition, (dir / "journal").string(),
+                            metrics_port);
     }
     const std::string log_file = (dir / "service.log").string();
     std::printf("punctual-bench-load: %d robots at 10 Hz, tasks %.0f-%.0f s in a loop, %d routes, "
@@ -635,6 +694,7 @@ int main(int argc, char** argv) {
     const ProcSample p0 = sample_proc(service.pid());
     const ProcSample self0 = sample_proc(::getpid());
     const std::size_t progress0 = record.progress.load();
+    const double events0 = events_received(metrics_port);
     const long long drops0 = udp_rcvbuf_errors();
     const auto w0 = Clock::now();
     const std::string load0 = load_average();
@@ -646,6 +706,7 @@ int main(int argc, char** argv) {
     const ProcSample p1 = sample_proc(service.pid());
     const ProcSample self1 = sample_proc(::getpid());
     const std::size_t progress1 = record.progress.load();
+    const double events1 = events_received(metrics_port);
     const long long drops1 = udp_rcvbuf_errors();
     const auto w1 = Clock::now();
     const std::string load1 = load_average();
@@ -712,9 +773,17 @@ int main(int argc, char** argv) {
                 100.0 * (self1.cpu_s - self0.cpu_s) / window_s);
     // What decides how many robots one instance holds: the service's CPU per sample received
     // (progress is 90 % of its events), comparable across runs on a loaded machine.
+    // Under overload the service handles fewer samples than written (the rest coalesced per
+    // robot or dropped at the socket), so per event handled too (its /metrics).
     if (progress1 > progress0) {
-      std::printf("service CPU per progress sample written: %.1f us\n",
+      std::printf("service CPU per progress sample written: %.1f us",
                   1e6 * (p1.cpu_s - p0.cpu_s) / static_cast<double>(progress1 - progress0));
+      if (events0 >= 0 && events1 > events0) {
+        std::printf("; per event handled: %.1f us (%.0f events/s handled)",
+                    1e6 * (p1.cpu_s - p0.cpu_s) / (events1 - events0),
+                    (events1 - events0) / window_s);
+      }
+      std::printf("\n");
     }
     std::printf("tasks: %zu started, %zu goals (%zu in the window), %zu predictions (%zu LEARNING), "
                 "%zu missing (%zu in the window), %zu early warnings, %zu write errors\n",
