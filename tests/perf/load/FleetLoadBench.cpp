@@ -203,6 +203,7 @@ class BenchDatabase {
 struct ProcSample {
   double cpu_s = 0.0;   ///< utime + stime, seconds
   double rss_mb = 0.0;  ///< VmRSS, MiB
+  double switches = 0;  ///< context switches of all its threads, voluntary and not
 };
 
 ProcSample sample_proc(pid_t pid) {
@@ -226,6 +227,15 @@ ProcSample sample_proc(pid_t pid) {
   std::string line;
   while (std::getline(status, line)) {
     if (line.rfind("VmRSS:", 0) == 0) s.rss_mb = std::stod(line.substr(6)) / 1024.0;
+  }
+  std::error_code ec;
+  const std::filesystem::path tasks = "/proc/" + std::to_string(pid) + "/task";
+  for (const auto& task : std::filesystem::directory_iterator(tasks, ec)) {
+    std::ifstream thread_status(task.path() / "status");
+    while (std::getline(thread_status, line)) {
+      if (line.rfind("voluntary_ctxt_switches:", 0) == 0) s.switches += std::stod(line.substr(24));
+      if (line.rfind("nonvoluntary_ctxt_switches:", 0) == 0) s.switches += std::stod(line.substr(27));
+    }
   }
   return s;
 }
@@ -779,9 +789,10 @@ int main(int argc, char** argv) {
       std::printf("service CPU per progress sample written: %.1f us",
                   1e6 * (p1.cpu_s - p0.cpu_s) / static_cast<double>(progress1 - progress0));
       if (events0 >= 0 && events1 > events0) {
-        std::printf("; per event handled: %.1f us (%.0f events/s handled)",
+        std::printf("; per event handled: %.1f us (%.0f events/s handled, %.2f context "
+                    "switches of the service per event)",
                     1e6 * (p1.cpu_s - p0.cpu_s) / (events1 - events0),
-                    (events1 - events0) / window_s);
+                    (events1 - events0) / window_s, (p1.switches - p0.switches) / (events1 - events0));
       }
       std::printf("\n");
     }
