@@ -83,7 +83,10 @@
 #include <unordered_map>
 #include <vector>
 
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -287,6 +290,7 @@ class BenchDatabase {
 struct ProcSample {
   double cpu_s = 0.0;   ///< utime + stime, seconds
   double rss_mb = 0.0;  ///< VmRSS, MiB
+  double switches = 0;  ///< context switches of all its threads, voluntary and not
 };
 
 ProcSample sample_proc(pid_t pid) {
@@ -311,7 +315,24 @@ ProcSample sample_proc(pid_t pid) {
   while (std::getline(status, line)) {
     if (line.rfind("VmRSS:", 0) == 0) s.rss_mb = std::stod(line.substr(6)) / 1024.0;
   }
+  std::error_code ec;
+  const std::filesystem::path tasks = "/proc/" + std::to_string(pid) + "/task";
+  for (const auto& task : std::filesystem::directory_iterator(tasks, ec)) {
+    std::ifstream thread_status(task.path() / "status");
+    while (std::getline(thread_status, line)) {
+      if (line.rfind("voluntary_ctxt_switches:", 0) == 0) s.switches += std::stod(line.substr(24));
+      if (line.rfind("nonvoluntary_ctxt_switches:", 0) == 0) s.switches += std::stod(line.substr(27));
+    }
+  }
   return s;
+}
+
+// The events the service's engine handled so far: punctual_events_received_total (every
+// label) on its /metrics at 127.0.0.1:`port`; -1 when it cannot be read.
+double events_received(int port) {
+  const auto figures = punctual::bench::scrape_metrics(port);
+  const auto it = figures.find("punctual_events_received_total");
+  return it == figures.end() ? -1.0 : it->second;
 }
 
 // Host-wide UDP receive-buffer drops so far (/proc/net/snmp, Udp: RcvbufErrors).
@@ -389,22 +410,6 @@ class ServiceProcess {
  private:
   pid_t pid_ = -1;
 };
-
-// A free TCP port on 127.0.0.1 of this network namespace (for the service's metrics).
-int free_port() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t len = sizeof a;
-  if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
-      ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
-    if (fd >= 0) ::close(fd);
-    throw std::runtime_error("no free TCP port for the metrics endpoint");
-  }
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
 
 // `environment`: the one this instance owns (dds.environments), or kEnvironment unsharded.
 std::string service_config(const Options& o, const std::string& conninfo,
@@ -789,6 +794,9 @@ struct InstanceResult {
   double learning = 0, missing = 0, missing_in_window = 0, early_warnings = 0, write_errors = 0;
   double finished = 0, rows = 0, history_rows = 0, udp_drops = 0, other_predictions = 0;
   double samples_own = 0, samples_other = 0, foreign = -1, published = 0;
+  /// Service CPU per progress sample written and per event its engine handled (-1: not
+  /// read), events handled per second, the service's context switches per event.
+  double cpu_per_sample_us = -1, cpu_per_event_us = -1, events_per_s = -1, switches_per_event = -1;
   std::vector<punctual::bench::MemorySample> memory;  ///< the service's, over the run (not sent)
 
   std::vector<std::pair<const char*, double*>> numbers() {
@@ -804,7 +812,9 @@ struct InstanceResult {
             {"write_errors", &write_errors}, {"finished", &finished}, {"rows", &rows},
             {"history_rows", &history_rows}, {"udp_drops", &udp_drops},
             {"other_predictions", &other_predictions}, {"samples_own", &samples_own},
-            {"samples_other", &samples_other}, {"foreign", &foreign}, {"published", &published}};
+            {"samples_other", &samples_other}, {"foreign", &foreign}, {"published", &published},
+            {"cpu_per_sample_us", &cpu_per_sample_us}, {"cpu_per_event_us", &cpu_per_event_us},
+            {"events_per_s", &events_per_s}, {"switches_per_event", &switches_per_event}};
   }
   std::vector<std::pair<const char*, std::string*>> texts() {
     return {{"environment", &environment}, {"load0", &load0}, {"load1", &load1},
@@ -842,7 +852,7 @@ InstanceResult run_instance(const Options& o, const InstanceSetup& setup) {
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("punctual-bench-load-" + setup.tag);
   std::filesystem::create_directories(dir / "journal");
-  const int metrics_port = free_port();
+  const int metrics_port = punctual::test::free_port();
   const std::string config_file = (dir / "service.yaml").string();
   {
     std::ofstream out(config_file);
@@ -954,6 +964,7 @@ InstanceResult run_instance(const Options& o, const InstanceSetup& setup) {
   const ProcSample p0 = sample_proc(service.pid());
   const ProcSample self0 = sample_proc(::getpid());
   const std::size_t progress0 = record.progress.load();
+  const double events0 = events_received(metrics_port);
   const long long drops0 = udp_rcvbuf_errors();
   const auto w0 = Clock::now();
   result.load0 = load_average();
@@ -965,6 +976,7 @@ InstanceResult run_instance(const Options& o, const InstanceSetup& setup) {
   const ProcSample p1 = sample_proc(service.pid());
   const ProcSample self1 = sample_proc(::getpid());
   const std::size_t progress1 = record.progress.load();
+  const double events1 = events_received(metrics_port);
   const long long drops1 = udp_rcvbuf_errors();
   const auto w1 = Clock::now();
   result.load1 = load_average();
@@ -1037,6 +1049,18 @@ InstanceResult run_instance(const Options& o, const InstanceSetup& setup) {
   result.robots = o.robots;
   result.progress_per_s = static_cast<double>(progress1 - progress0) / result.window_s;
   result.service_cpu_pct = 100.0 * (p1.cpu_s - p0.cpu_s) / result.window_s;
+  // What decides how many robots one instance holds: the service's CPU per sample (progress
+  // is 90 % of its events). Under overload it handles fewer than written (the rest
+  // coalesced per robot or dropped at the socket), so per event handled too.
+  if (progress1 > progress0) {
+    result.cpu_per_sample_us =
+        1e6 * (p1.cpu_s - p0.cpu_s) / static_cast<double>(progress1 - progress0);
+  }
+  if (events0 >= 0 && events1 > events0) {
+    result.cpu_per_event_us = 1e6 * (p1.cpu_s - p0.cpu_s) / (events1 - events0);
+    result.events_per_s = (events1 - events0) / result.window_s;
+    result.switches_per_event = (p1.switches - p0.switches) / (events1 - events0);
+  }
   result.rss0_mb = p0.rss_mb;
   result.rss1_mb = p1.rss_mb;
   result.bench_cpu_pct = 100.0 * (self1.cpu_s - self0.cpu_s) / result.window_s;
@@ -1083,6 +1107,15 @@ void print_report(const InstanceResult& r) {
               r.window_s, r.progress_per_s, r.service_cpu_pct, r.rss0_mb, r.rss1_mb,
               (r.rss1_mb - r.rss0_mb) / r.window_s * 60.0, r.bench_cpu_pct);
   print_growth(r.memory);
+  if (r.cpu_per_sample_us >= 0) {
+    std::printf("service CPU per progress sample written: %.1f us", r.cpu_per_sample_us);
+    if (r.cpu_per_event_us >= 0) {
+      std::printf("; per event handled: %.1f us (%.0f events/s handled, %.2f context switches "
+                  "of the service per event)",
+                  r.cpu_per_event_us, r.events_per_s, r.switches_per_event);
+    }
+    std::printf("\n");
+  }
   std::printf("tasks: %.0f started, %.0f goals (%.0f in the window), %.0f predictions (%.0f "
               "LEARNING), %.0f missing (%.0f in the window), %.0f early warnings, %.0f write "
               "errors\n",
