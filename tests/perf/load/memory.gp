@@ -29,7 +29,7 @@ set xrange [0:end_min]
 set object 1 rectangle from 0, graph 0 to warm_min, graph 1 behind fillcolor rgb "#eeeeee" fillstyle solid noborder
 
 set ylabel "MiB"
-set key top left box opaque
+set key at graph 0.06, graph 0.98 left top box opaque
 set yrange [0:*]
 set format x ""
 set lmargin 10
@@ -55,7 +55,8 @@ set bmargin 4
 set format x "%g"
 set xlabel "minutes since the fleet started"
 set ylabel "thousands"
-set key top left box opaque
+set key default
+set key right center box opaque
 plot csv using ($1/60):($13/1000) with lines lw 2 lc rgb "#1f77b4" title "task rows in the store's memory", \
      csv using ($1/60):($14/1000) with lines lw 2 lc rgb "#d62728" title "main-history records in memory", \
      csv using ($1/60):($11/1000) with lines lw 1 lc rgb "#2ca02c" title "tasks in flight", \
