@@ -41,8 +41,8 @@ TEST(MemoryHistoryStore, ForgettingTheOldestEndedTasksCostsWhatItForgets) {
   }
   const double took_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
-  // A few ms; walking and sorting the 20,000 rows each time took 26 s on a loaded host
-  // (53 ms a call).
+  // A few ms; walking and sorting the 20,000 rows each time took 53 ms a call on a loaded
+  // host (2,000 calls: 105 s).
   EXPECT_LT(took_s, 0.5) << "forgetting walked the rows it keeps";
 
   EXPECT_EQ(store.sizes().tasks, static_cast<std::size_t>(kKeep) + 1);

@@ -1,15 +1,16 @@
 # The service's memory over a punctual-bench-load run (its --rss-csv), as a PNG:
 #   gnuplot -e "csv='rss.csv'; png='rss.png'" tests/perf/load/memory.gp
-# Optional: title='...'; csv2='other.csv' and label2='...' (label='...' for the first) to
-# draw a second run's RSS beside the first one's in the top panel.
+# Optional: title='...'; csv2='other.csv' to draw a second run's RSS and malloc in use
+# beside the first one's in the top panel, label='...' and label2='...' naming the two runs
+# (the lower panel shows the first run).
 # Top: RSS, its anonymous part and what malloc holds (in use, free inside the heap), MiB;
 # the warm-up shaded. Bottom: what the service holds, from its /metrics: task rows and
 # history records of the write-behind store's copy, tasks in flight (thousands).
 if (!exists("csv")) { print "usage: gnuplot -e \"csv='FILE.csv'; png='FILE.png'\" memory.gp"; exit status 1 }
 if (!exists("png")) png = csv . ".png"
 if (!exists("title")) title = "punctual-service memory over the run"
-if (!exists("label")) label = "RSS"
-if (!exists("label2")) label2 = "RSS (second run)"
+if (!exists("label")) label = "first run"
+if (!exists("label2")) label2 = "second run"
 
 set terminal pngcairo size 1200,900 font "DejaVu Sans,11"
 set output png
@@ -36,12 +37,12 @@ set lmargin 10
 set bmargin 1
 set label 1 "warm-up" at warm_min / 2, graph 0.95 center textcolor rgb "#777777"
 if (exists("csv2")) {
-  plot csv using ($1/60):3 with lines lw 2 lc rgb "#1f77b4" title label, \
-       csv using ($1/60):4 with lines lw 1 lc rgb "#1f77b4" dt 2 title label . ", anonymous", \
-       csv using ($1/60):16 with lines lw 1 lc rgb "#2ca02c" title "malloc in use", \
-       csv using ($1/60):17 with lines lw 1 lc rgb "#9467bd" title "malloc free in heap", \
-       csv2 using ($1/60):3 with lines lw 2 lc rgb "#d62728" title label2, \
-       csv2 using ($1/60):16 with lines lw 1 lc rgb "#ff7f0e" title label2 . ", malloc in use"
+  plot csv using ($1/60):3 with lines lw 2 lc rgb "#1f77b4" title "RSS, " . label, \
+       csv using ($1/60):4 with lines lw 1 lc rgb "#1f77b4" dt 2 title "RSS anonymous, " . label, \
+       csv using ($1/60):16 with lines lw 1 lc rgb "#2ca02c" title "malloc in use, " . label, \
+       csv using ($1/60):17 with lines lw 1 lc rgb "#9467bd" title "malloc free in heap, " . label, \
+       csv2 using ($1/60):3 with lines lw 2 lc rgb "#d62728" title "RSS, " . label2, \
+       csv2 using ($1/60):16 with lines lw 1 lc rgb "#ff7f0e" title "malloc in use, " . label2
 } else {
   plot csv using ($1/60):3 with lines lw 2 lc rgb "#1f77b4" title "RSS", \
        csv using ($1/60):4 with lines lw 1 lc rgb "#1f77b4" dt 2 title "RSS, anonymous", \
@@ -57,6 +58,7 @@ set xlabel "minutes since the fleet started"
 set ylabel "thousands"
 set key default
 set key right center box opaque
+if (exists("csv2")) set key title "the " . label . " run (" . label2 . ": the same)"
 plot csv using ($1/60):($13/1000) with lines lw 2 lc rgb "#1f77b4" title "task rows in the store's memory", \
      csv using ($1/60):($14/1000) with lines lw 2 lc rgb "#d62728" title "main-history records in memory", \
      csv using ($1/60):($11/1000) with lines lw 1 lc rgb "#2ca02c" title "tasks in flight", \
