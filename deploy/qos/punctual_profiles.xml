@@ -128,7 +128,8 @@
          more until it has taken some, and the writer repairs them later: flow control, not
          loss. TRANSIENT_LOCAL on both sides: a service restarted mid-run
          receives each robot's latest events again (the engine ignores replays), and a
-         client that joins late still receives the latest outcomes. -->
+         client that joins late still receives the latest outcomes (8 per robot: see
+         punctual_outcome_writer). -->
     <data_writer profile_name="punctual_lifecycle_writer">
       <topic>
         <historyQos>
