@@ -328,6 +328,8 @@ class DdsAgentEventReader::Impl {
     std::optional<std::string> environment;  ///< the environment of its partitions, if one
     std::shared_ptr<Agent> agent;      ///< its participant's
     std::atomic<bool> recorded{false};  ///< bound: its robot is in the agent's set
+    std::atomic<std::uint64_t>* samples = nullptr;  ///< the counter of its environment
+    bool foreign = false;  ///< its partitions' environment is not one this reader owns
   };
 
  public:
@@ -338,6 +340,8 @@ class DdsAgentEventReader::Impl {
         participant_(p),
         on_lost_(std::move(on_lost)),
         on_rejected_(std::move(on_rejected)),
+        departures_(p.directory.watch_departures(
+            [this](const ParticipantKey& key, bool dropped) { on_departure(key, dropped); })),
         started(p, dds::kTopicTaskStarted, dds::kProfileLifecycleReader,
                 handler<msg::TaskStarted>(&AgentEventSink::on_task_started), liveliness(),
                 refused(), p.robots_subscriber()),
@@ -350,6 +354,10 @@ class DdsAgentEventReader::Impl {
         finished(p, dds::kTopicTaskFinished, dds::kProfileLifecycleReader,
                  handler<msg::TaskFinished>(&AgentEventSink::on_task_finished), liveliness(),
                  refused(), p.robots_subscriber()) {}
+
+  ~Impl() { participant_.directory.unwatch_departures(departures_); }
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
 
   // A sample refused by the reader's resource limits, or one that cannot be decoded, is
   // rejected like a malformed one: logged and counted (a refused one may be repaired later,
@@ -364,14 +372,21 @@ class DdsAgentEventReader::Impl {
   std::function<void(const Wire&, const fdds::SampleInfo&)> handler(
       void (AgentEventSink::*method)(const Plain&)) {
     return [this, method](const Wire& wire, const fdds::SampleInfo& info) {
+      const std::shared_ptr<WriterEntry> writer = writer_entry(info.publication_handle);
       Plain event;
       try {
         event = dds::from_idl(wire);
       } catch (const std::exception& e) {
+        count(*writer, "");
         reject(e.what());
         return;
       }
-      if (auto problem = check_writer(info.publication_handle, event.robot_id)) {
+      if constexpr (std::is_same_v<Plain, TaskStarted>) {
+        count(*writer, event.route.environment);
+      } else {
+        count(*writer, "");
+      }
+      if (auto problem = check_writer(*writer, event.robot_id)) {
         reject(*problem);
         return;
       }
@@ -401,29 +416,30 @@ class DdsAgentEventReader::Impl {
   // sample: one shared lock and one hash lookup of the writer (its partitions are parsed
   // once, at its first sample); a writer bound to a robot needs no more, a writer for many
   // robots (a gateway, a simulator) one lookup of the robot id in its agent's set.
-  std::optional<std::string> check_writer(const fdds::InstanceHandle_t& writer,
-                                          const std::string& robot_id) {
+  std::shared_ptr<WriterEntry> writer_entry(const fdds::InstanceHandle_t& writer) {
     WriterKey key{};
     std::memcpy(key.data(), writer.value, key.size());
-    std::shared_ptr<WriterEntry> entry;
     {
       std::shared_lock<std::shared_mutex> lock(writers_mutex_);
       auto it = writers_.find(key);
-      if (it != writers_.end()) entry = it->second;
+      if (it != writers_.end()) return it->second;
     }
-    if (!entry) entry = add_writer(key);
-    if (entry->bound && *entry->bound != robot_id) {
+    return add_writer(key);
+  }
+
+  std::optional<std::string> check_writer(WriterEntry& entry, const std::string& robot_id) {
+    if (entry.bound && *entry.bound != robot_id) {
       return "robot_id: '" + printable(robot_id) + "' from the writer of robot '" +
-             printable(*entry->bound) + "' (partition '" +
+             printable(*entry.bound) + "' (partition '" +
              printable(robot_partition(participant_.config.partition,
-                                       entry->environment.value_or(""), *entry->bound)) +
+                                       entry.environment.value_or(""), *entry.bound)) +
              "'): a writer in a robot's partition speaks for that robot only";
     }
-    Agent& agent = *entry->agent;
-    if (!entry->bound || !entry->recorded.load(std::memory_order_acquire)) {
+    Agent& agent = *entry.agent;
+    if (!entry.bound || !entry.recorded.load(std::memory_order_acquire)) {
       std::lock_guard<std::mutex> lock(agent.mutex);
       if (agent.robots.find(robot_id) == agent.robots.end()) agent.robots.insert(robot_id);
-      entry->recorded.store(true, std::memory_order_release);
+      entry.recorded.store(true, std::memory_order_release);
     }
     agent.lost.store(false, std::memory_order_relaxed);  // a sample asserts liveliness
     return std::nullopt;
@@ -439,6 +455,10 @@ class DdsAgentEventReader::Impl {
       entry->bound = robot_of_partitions(participant_.config.partition, *partitions);
       entry->environment = environment_of_partitions(participant_.config.partition, *partitions);
     }
+    const SampleEnvironment where =
+        sample_environment(participant_.config.environments, entry->environment, "");
+    entry->samples = &samples_counter(where.environment);
+    entry->foreign = where.foreign;
     ParticipantKey participant{};
     std::memcpy(participant.data(), key.data(), participant.size());
     {
@@ -484,13 +504,48 @@ class DdsAgentEventReader::Impl {
            "' is not one of this service's environments (dds.environments)";
   }
 
+  // One received sample of `writer`; `named`: the environment the sample names itself (a
+  // TaskStarted's), which matters only when the writer's partitions name none. Per sample
+  // one or two relaxed atomic additions.
+  void count(const WriterEntry& writer, const std::string& named) {
+    writer.samples->fetch_add(1, std::memory_order_relaxed);
+    const bool foreign =
+        writer.environment || named.empty()
+            ? writer.foreign
+            : sample_environment(participant_.config.environments, std::nullopt, named).foreign;
+    if (foreign) foreign_.fetch_add(1, std::memory_order_relaxed);
+  }
+
+  // The counter of `environment`, made at its writer's first sample (map nodes do not
+  // move); past kMaxCountedEnvironments (readers of every environment) the rest count as "".
+  std::atomic<std::uint64_t>& samples_counter(const std::string& environment) {
+    std::lock_guard<std::mutex> lock(samples_mutex_);
+    auto it = samples_.find(environment);
+    if (it != samples_.end()) return it->second;
+    if (samples_.size() >= kMaxCountedEnvironments) {
+      return samples_.try_emplace(std::string(), 0u).first->second;
+    }
+    return samples_.try_emplace(environment, 0u).first->second;
+  }
+
+  ReceivedSamples received() const {
+    ReceivedSamples out;
+    {
+      std::lock_guard<std::mutex> lock(samples_mutex_);
+      for (const auto& [environment, n] : samples_) {
+        out.by_environment.emplace(environment, n.load(std::memory_order_relaxed));
+      }
+    }
+    out.foreign = foreign_.load(std::memory_order_relaxed);
+    return out;
+  }
+
   void reject(const std::string& reason) {
     if (!on_rejected_) return;
     dispatcher_.post([cb = on_rejected_, reason] { cb(reason); });
   }
 
   void on_liveliness(const fdds::LivelinessChangedStatus& status) {
-    std::vector<std::string> lost_robots;
     std::shared_ptr<Agent> agent;
     {
       std::lock_guard<std::mutex> lock(agents_mutex_);
@@ -498,15 +553,45 @@ class DdsAgentEventReader::Impl {
       if (it == agents_.end()) return;  // never wrote a sample: no robot id to report
       agent = it->second;
     }
-    {
+    if (status.not_alive_count_change > 0) {
+      report_lost(*agent);
+    } else if (status.alive_count_change > 0) {
       std::lock_guard<std::mutex> lock(agent->mutex);
-      if (status.not_alive_count_change > 0 && !agent->lost.load()) {
-        agent->lost.store(true);
-        lost_robots.assign(agent->robots.begin(), agent->robots.end());
-        std::sort(lost_robots.begin(), lost_robots.end());
-      } else if (status.alive_count_change > 0) {
-        agent->lost.store(false);
+      agent->lost.store(false);
+    }
+  }
+
+  // A participant that left is forgotten (its GUID is never seen again). One dropped by
+  // discovery (its lease ran out without a goodbye) is lost, if its writers' liveliness did
+  // not tell first: the backstop for writers whose loss no lease of ours watches.
+  void on_departure(const ParticipantKey& key, bool dropped) {
+    std::shared_ptr<Agent> agent;
+    {
+      std::lock_guard<std::mutex> lock(agents_mutex_);
+      auto it = agents_.find(key);
+      if (it == agents_.end()) return;
+      agent = std::move(it->second);
+      agents_.erase(it);
+    }
+    {
+      std::unique_lock<std::shared_mutex> lock(writers_mutex_);
+      for (auto it = writers_.begin(); it != writers_.end();) {
+        it = std::memcmp(it->first.data(), key.data(), key.size()) == 0 ? writers_.erase(it)
+                                                                        : std::next(it);
       }
+    }
+    if (dropped) report_lost(*agent);
+  }
+
+  // Reports each robot of `agent` lost once, until the agent is alive again.
+  void report_lost(Agent& agent) {
+    std::vector<std::string> lost_robots;
+    {
+      std::lock_guard<std::mutex> lock(agent.mutex);
+      if (agent.lost.load()) return;
+      agent.lost.store(true);
+      lost_robots.assign(agent.robots.begin(), agent.robots.end());
+      std::sort(lost_robots.begin(), lost_robots.end());
     }
     if (!on_lost_) return;
     for (std::string& robot : lost_robots) {
@@ -524,6 +609,11 @@ class DdsAgentEventReader::Impl {
   std::map<ParticipantKey, std::shared_ptr<Agent>> agents_;
   std::shared_mutex writers_mutex_;
   std::unordered_map<WriterKey, std::shared_ptr<WriterEntry>, WriterKeyHash> writers_;
+  static constexpr std::size_t kMaxCountedEnvironments = 1024;
+  mutable std::mutex samples_mutex_;  ///< insertions into samples_
+  std::map<std::string, std::atomic<std::uint64_t>> samples_;  ///< by environment
+  std::atomic<std::uint64_t> foreign_{0};
+  std::uint64_t departures_ = 0;  ///< the directory's token for on_departure
 
  public:
   // Declared last: their listeners use the members above.
@@ -541,6 +631,20 @@ DdsAgentEventReader::DdsAgentEventReader(DdsParticipant& participant, AgentEvent
                                    std::move(on_rejected))) {}
 
 DdsAgentEventReader::~DdsAgentEventReader() = default;
+
+ReceivedSamples DdsAgentEventReader::received() const { return impl_->received(); }
+
+SampleEnvironment sample_environment(const std::vector<std::string>& owned,
+                                     const std::optional<std::string>& writer,
+                                     const std::string& named) {
+  SampleEnvironment out;
+  out.environment = writer.value_or("");
+  const std::string& decides = writer ? *writer : named;
+  const bool sharded = !owned.empty() && !(owned.size() == 1 && owned.front() == kAllEnvironments);
+  out.foreign = sharded && !decides.empty() &&
+                std::find(owned.begin(), owned.end(), decides) == owned.end();
+  return out;
+}
 
 bool DdsAgentEventReader::wait_for_writers(std::size_t writers,
                                            std::chrono::milliseconds timeout) const {
@@ -560,7 +664,11 @@ class DdsProgressReader::Impl {
        DdsDispatcher& d, const RejectedCallback& rejected)
       : progress(detail::make_reader<msg::TaskProgress, msg::TaskProgressPubSubType>(
             p, dds::kTopicTaskProgress, dds::kProfileProgressReader, d, on_progress, rejected,
-            p.robots_subscriber())) {  // agents publish in their robots' partitions
+            p.robots_subscriber(),  // agents publish in their robots' partitions
+            // Only a robot's latest progress matters to a view of the fleet: a dispatcher
+            // that falls behind runs each robot's newest sample once, never a backlog.
+            std::function<const std::string&(const TaskProgress&)>(
+                [](const TaskProgress& t) -> const std::string& { return t.robot_id; }))) {
     if (!progress) throw std::invalid_argument("DdsProgressReader: on_progress must be set");
   }
   std::unique_ptr<TypedReader<msg::TaskProgress, msg::TaskProgressPubSubType>> progress;

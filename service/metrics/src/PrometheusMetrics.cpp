@@ -127,6 +127,17 @@ struct PrometheusMetrics::Families {
                      .Help("1 when the writer's last attempt on PostgreSQL succeeded")
                      .Register(r)
                      .Add({})),
+        samples(pm::BuildCounter()
+                    .Name("punctual_agent_samples_received_total")
+                    .Help("Agent samples the DDS readers received, by the environment of "
+                          "their writer's partition (empty when it names none)")
+                    .Register(r)),
+        foreign(pm::BuildCounter()
+                    .Name("punctual_foreign_environment_samples_total")
+                    .Help("Agent samples received of an environment this sharded instance "
+                          "does not own (0 unless another shard's traffic reaches it)")
+                    .Register(r)
+                    .Add({})),
         memory_tasks(pm::BuildGauge()
                          .Name("punctual_store_memory_tasks")
                          .Help("Task rows the write-behind store holds in memory (open ones "
@@ -178,6 +189,8 @@ struct PrometheusMetrics::Families {
   pm::Counter& written;
   pm::Counter& refused;
   pm::Gauge& store_up;
+  pm::Family<pm::Counter>& samples;
+  pm::Counter& foreign;
   pm::Gauge& memory_tasks;
   pm::Gauge& memory_history;
   pm::Gauge& memory_auxiliary;
@@ -284,6 +297,13 @@ void PrometheusMetrics::update(const ServiceFigures& figures) {
     f_->memory_history.Set(static_cast<double>(s.memory_history));
     f_->memory_auxiliary.Set(static_cast<double>(s.memory_auxiliary));
   }
+  for (const auto& [env, n] : figures.samples_received) {
+    const auto before = last_.samples_received.find(env);
+    // "" (a writer whose partitions name none) as "*", like events_received_total.
+    advance(f_->samples.Add({{"environment", env.empty() ? std::string("*") : env}}), n,
+            before == last_.samples_received.end() ? 0 : before->second);
+  }
+  advance(f_->foreign, figures.foreign_samples, last_.foreign_samples);
   const struct mallinfo2 heap = ::mallinfo2();
   f_->heap_in_use.Set(static_cast<double>(heap.uordblks + heap.hblkhd));
   f_->heap_free.Set(static_cast<double>(heap.fordblks));

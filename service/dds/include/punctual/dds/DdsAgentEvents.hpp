@@ -5,8 +5,11 @@
 
 #include <chrono>
 #include <cstddef>
+#include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -101,14 +104,42 @@ using AgentLostCallback = std::function<void(const std::string& robot_id)>;
 /// unknown enumerator from a foreign writer). Delivered through the dispatcher.
 using RejectedCallback = std::function<void(const std::string& reason)>;
 
+/// The environment a received agent sample is counted under (see sample_environment()).
+struct SampleEnvironment {
+  std::string environment;  ///< of its writer's partitions; "" when they name none
+  bool foreign = false;     ///< of an environment the reader does not own (sharded reader only)
+};
+
+/// Where a sample that partition matching let through belongs: the environment of its
+/// writer's partitions (`writer`, environment_of_partitions()). Foreign when the reader is
+/// sharded (`owned`: its DdsConfig::environments, neither empty nor "*") and that
+/// environment is not one of `owned`, or, from a writer whose partitions name none, when the
+/// environment the sample names itself (`named`, a TaskStarted's route; "" for the other
+/// events) is not. Pure.
+SampleEnvironment sample_environment(const std::vector<std::string>& owned,
+                                     const std::optional<std::string>& writer,
+                                     const std::string& named);
+
+/// Agent samples a DdsAgentEventReader received, counted as they arrive (before any check).
+struct ReceivedSamples {
+  /// Samples by environment (SampleEnvironment::environment; "" for those naming none).
+  std::map<std::string, std::uint64_t> by_environment;
+  /// Of those, samples of an environment the reader does not own: 0 unless another shard's
+  /// traffic reaches this one.
+  std::uint64_t foreign = 0;
+};
+
 /// Receives agents' events and delivers them to an AgentEventSink through a DdsDispatcher
 /// (so every sink call is serialised; see DdsDispatcher.hpp).
 ///
 /// Agent loss: the reader remembers which robot ids each remote participant has written.
 /// When any of that participant's writers loses liveliness (lease in the QoS profile, a few
 /// seconds), on_agent_lost is called once per robot id of that participant. It is called
-/// again only after the participant has reasserted liveliness and been lost anew. A writer
-/// deleted normally (clean agent shutdown) is not a loss.
+/// again only after the participant has reasserted liveliness and been lost anew. The
+/// lifecycle readers watch that lease (progress asks for none); a participant that
+/// discovery drops because its own lease ran out (gone without a goodbye) is lost then, if
+/// no writer's liveliness told first (a publisher of progress alone). A writer deleted
+/// normally, or a participant that says goodbye (clean agent shutdown), is not a loss.
 class DdsAgentEventReader {
  public:
   /// Creates the four readers. `participant`, `sink` and `dispatcher` must outlive this.
@@ -125,6 +156,9 @@ class DdsAgentEventReader {
   /// `timeout`; true when reached.
   bool wait_for_writers(std::size_t writers, std::chrono::milliseconds timeout) const;
 
+  /// The samples received so far, by environment (thread-safe; a few atomic loads).
+  ReceivedSamples received() const;
+
  private:
   class Impl;
   std::unique_ptr<Impl> impl_;
@@ -132,7 +166,9 @@ class DdsAgentEventReader {
 
 /// Receives only the agents' progress (kTopicTaskProgress: poses, legs, elapsed times) for
 /// clients that show where the robots are (dashboards) and whose DDS Security permissions
-/// grant that topic alone. Delivers through a DdsDispatcher like DdsAgentEventReader.
+/// grant that topic alone. Delivers through a DdsDispatcher's progress lane, keyed by robot:
+/// while the dispatcher is busy a robot's newer sample replaces its queued one, so a slow
+/// client runs at most one job per robot, never a backlog of stale poses.
 class DdsProgressReader {
  public:
   /// Creates the progress reader. `participant` and `dispatcher` must outlive this.
