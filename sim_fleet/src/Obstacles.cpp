@@ -94,9 +94,10 @@ void ObstacleField::remove(Fixed& f, double t_s) {
   placements_[f.placement].to_s = t_s;
 }
 
-void ObstacleField::draw(Fixed& f, double t_s, const std::vector<Pose>& robots) {
+void ObstacleField::draw(Fixed& f, double t_s, const std::vector<Pose>& robots,
+                         std::optional<double> time_of_day_s) {
   const FixedObstacleDef& def = *f.def;
-  const double tod = scenario_.time_of_day(t_s);
+  const double tod = time_of_day_s ? *time_of_day_s : scenario_.time_of_day(t_s);
   const double p = std::min(1.0, def.probability * scenario_.activity_factor(tod));
   f.want = in_day_window(def.appear_at_s, def.disappear_at_s, tod) && f.rng.bernoulli(p) &&
            tasks_started_ > def.after_tasks;
@@ -130,11 +131,11 @@ void ObstacleField::try_place(Fixed& f, double t_s, const std::vector<Pose>& rob
 }
 
 void ObstacleField::on_event(Redraw event, double t_s, const std::vector<Pose>& robots,
-                             std::size_t tasks_started) {
+                             std::size_t tasks_started, std::optional<double> time_of_day_s) {
   tasks_started_ = tasks_started;
   for (Fixed& f : fixed_) {
     if (f.def->redraw == event) {
-      draw(f, t_s, robots);
+      draw(f, t_s, robots, time_of_day_s);
     }
   }
 }
@@ -209,7 +210,7 @@ void ObstacleField::schedule_walkers(double t_s, const std::vector<Pose>& robots
   }
 }
 
-void ObstacleField::move_walker(Walker& w, double t_s, const std::vector<Pose>& robots) {
+void ObstacleField::move_walker(Walker& w, double t_s, double dt_s, const std::vector<Pose>& robots) {
   const MovingObstacleDef& def = scenario_.moving_obstacles[w.group];
   const Pose me = world_.pose(w.entity);
   auto& track = walker_tracks_[static_cast<std::size_t>(&w - walkers_.data())];
@@ -246,13 +247,16 @@ void ObstacleField::move_walker(Walker& w, double t_s, const std::vector<Pose>& 
   Vec2 dir = (w.path[w.waypoint] - me.position).normalized();
   double speed = w.speed_mps;
   // Give way to robots ahead. People walk round them, turning away harder the closer they
-  // are; forklift drivers stop and wait. Nobody walks into a wall or shelf.
+  // are; forklift drivers stop and wait. Nobody walks into a wall or shelf, nor into a
+  // robot: a body is kinematic, so a step into a robot would shove it (into a chair, say,
+  // pinning it there, its turn on the spot held by the person behind it).
   const bool person = def.kind == MovingKind::Person;
   const double look = person ? 1.6 : 3.0;
   const double lateral_reach = person ? 0.8 : 1.4;
   const double body = person ? def.radius_m : 0.5 * def.size_m.y();
-  for (const Pose& r : robots) {
-    const Vec2 rel = r.position - me.position;
+  bool held = false;
+  for (std::size_t k = 0; k < robots.size(); ++k) {
+    const Vec2 rel = robots[k].position - me.position;
     const double ahead = rel.dot(dir);
     const double lateral = cross2(dir, rel);
     if (ahead <= -0.2 || ahead > look || std::abs(lateral) > lateral_reach) {
@@ -265,6 +269,10 @@ void ObstacleField::move_walker(Walker& w, double t_s, const std::vector<Pose>& 
     const double closeness = 1.0 - std::max(0.0, ahead) / look;
     const double magnitude = 0.5 + 1.0 * closeness;  // up to about 85 degrees
     const double side = lateral >= 0.0 ? -1.0 : 1.0;  // away from the robot
+    // Within this of the robot's centre, a step with any part towards it ends in contact.
+    const Vec2 footprint = k < scenario_.robots.size() ? scenario_.robots[k].footprint_m : RobotDef{}.footprint_m;
+    const double touch = body + 0.5 * footprint.norm() + kGiveWayMarginM;
+    const bool close = rel.norm() < touch;
     const KnownMap& map = world_.known_map();
     Vec2 chosen = Vec2::Zero();
     bool found = false;
@@ -272,7 +280,7 @@ void ObstacleField::move_walker(Walker& w, double t_s, const std::vector<Pose>& 
       const double turn = sgn * magnitude;
       const Vec2 d(std::cos(turn) * dir.x() - std::sin(turn) * dir.y(),
                    std::sin(turn) * dir.x() + std::cos(turn) * dir.y());
-      if (map.distance(me.position + 0.4 * d) > body + 0.05) {
+      if (map.distance(me.position + 0.4 * d) > body + 0.05 && !(close && d.dot(rel) > 0.0)) {
         chosen = d;
         found = true;
         break;
@@ -283,8 +291,21 @@ void ObstacleField::move_walker(Walker& w, double t_s, const std::vector<Pose>& 
       speed *= 0.6;
     } else {
       speed = 0.0;  // cornered: wait for the robot to move
+      held = true;
     }
     break;
+  }
+  // Someone kept waiting for a robot that does not move off (it may be waiting for them)
+  // goes somewhere else.
+  w.held_s = held ? w.held_s + dt_s : 0.0;
+  if (w.held_s > kGiveUpWaitingS) {
+    w.held_s = 0.0;
+    if (!route_walker(w, me.position)) {
+      w.pause_until_s = t_s + 1.0;
+      w.path.clear();
+    }
+    world_.set_velocity(w.entity, Vec2::Zero(), 0.0);
+    return;
   }
   double w_rps = 0.0;
   if (!person && speed > 0.0) {
@@ -295,7 +316,6 @@ void ObstacleField::move_walker(Walker& w, double t_s, const std::vector<Pose>& 
 
 void ObstacleField::update(double t_s, double dt_s, const std::vector<Pose>& robots,
                            std::size_t tasks_started) {
-  (void)dt_s;
   tasks_started_ = tasks_started;
   const double tod = scenario_.time_of_day(t_s);
   for (Fixed& f : fixed_) {
@@ -304,7 +324,7 @@ void ObstacleField::update(double t_s, double dt_s, const std::vector<Pose>& rob
       remove(f, t_s);
     }
     if (def.redraw == Redraw::Interval && t_s >= f.next_draw_s) {
-      draw(f, t_s, robots);
+      draw(f, t_s, robots, std::nullopt);
       f.next_draw_s = t_s + def.redraw_every_s;
     } else if (f.retry_s >= 0.0 && t_s >= f.retry_s) {
       try_place(f, t_s, robots);
@@ -316,7 +336,7 @@ void ObstacleField::update(double t_s, double dt_s, const std::vector<Pose>& rob
   }
   for (Walker& w : walkers_) {
     if (w.active) {
-      move_walker(w, t_s, robots);
+      move_walker(w, t_s, dt_s, robots);
     }
   }
 }

@@ -285,4 +285,8 @@ void Simulation::on_event(Redraw event, double t_s) {
   obstacles_->on_event(event, t_s, poses_, tasks_started_);
 }
 
+void Simulation::redraw_at_time_of_day(Redraw event, double t_s, double time_of_day_s) {
+  obstacles_->on_event(event, t_s, poses_, tasks_started_, time_of_day_s);
+}
+
 }  // namespace punctual::sim

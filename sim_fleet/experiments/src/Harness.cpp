@@ -226,10 +226,10 @@ class ExperimentSource final : public sim::TaskSource {
     sim_->on_event(event, t_s);
     if (event == sim::Redraw::TaskStart && job_.clear_return_obstacles) {
       // The paper's protocol: boxes are put on the way back after the goal and taken away
-      // before the next task. Redrawing the goal_reached obstacles at a time of day outside
-      // their appear window (prepare_scenario checks this) draws them absent.
-      const double shift = job_.clear_time_of_day_s - scenario_.time_of_day(t_s);
-      sim_->on_event(sim::Redraw::GoalReached, t_s + shift);
+      // before the next task. Redrawing the goal_reached obstacles as at a time of day
+      // outside their appear window (prepare_scenario checks this) draws them absent; the
+      // clock stays the task start's, so that is when they are taken away.
+      sim_->redraw_at_time_of_day(sim::Redraw::GoalReached, t_s, job_.clear_time_of_day_s);
     }
   }
 
@@ -749,7 +749,7 @@ sim::Scenario prepare_scenario(const JobSpec& job) {
 }  // namespace
 
 std::vector<ExperimentRow> run_job(const JobSpec& job, JobSummary& summary, const JobProgress& progress,
-                                   const std::optional<sim::DdsLinkConfig>& full_stack) {
+                                   const std::optional<sim::DdsLinkConfig>& full_stack, const JobEnd& at_end) {
   validate_job(job);
   if (full_stack) {
     if (job.limit_branches > 0) {
@@ -841,6 +841,7 @@ std::vector<ExperimentRow> run_job(const JobSpec& job, JobSummary& summary, cons
     }
   }
 
+  if (at_end && !sink.in_branch()) at_end(sim);
   summary.tasks = sim.results().size();
   summary.simulated_s = sim.time_s();
   summary.branches = sink.branches();

@@ -4,6 +4,7 @@
 /// walking between points along planned paths and giving way to robots.
 
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include <punctual/sim/Planner.hpp>
@@ -19,6 +20,12 @@ struct Placement {
   double to_s = -1.0;      ///< simulation time, seconds; < 0 while still there
 };
 
+/// A person gives way to a robot with this much space between their bodies, metres.
+constexpr double kGiveWayMarginM = 0.1;
+/// A person held up by a robot for longer than this heads for another of their points,
+/// seconds.
+constexpr double kGiveUpWaitingS = 10.0;
+
 /// Drives the unknown obstacles of a scenario.
 class ObstacleField {
  public:
@@ -30,8 +37,11 @@ class ObstacleField {
   /// @param robots current robot poses (obstacles appear clear of them; people give way)
   /// @param tasks_started tasks started so far in the run (for `after_tasks`)
   void update(double t_s, double dt_s, const std::vector<Pose>& robots, std::size_t tasks_started);
-  /// A redraw event: fixed obstacles with this redraw policy are drawn again.
-  void on_event(Redraw event, double t_s, const std::vector<Pose>& robots, std::size_t tasks_started);
+  /// A redraw event: fixed obstacles with this redraw policy are drawn again, as at the
+  /// local time of day `time_of_day_s` when given (else that of `t_s`); what is put down or
+  /// taken away is recorded at `t_s`.
+  void on_event(Redraw event, double t_s, const std::vector<Pose>& robots, std::size_t tasks_started,
+                std::optional<double> time_of_day_s = std::nullopt);
 
   /// Re-seeds every stream of the field (fixed obstacles' draws, each walker's motion and
   /// pauses, arrivals) from `seed`, derived exactly as at construction; where every obstacle
@@ -70,13 +80,14 @@ class ObstacleField {
     double speed_mps = 1.2;
     double pause_until_s = 0.0;
     double next_sample_s = 0.0;
+    double held_s = 0.0;  // waiting for a robot to move off, seconds
     Rng rng{0};
   };
-  void draw(Fixed& f, double t_s, const std::vector<Pose>& robots);
+  void draw(Fixed& f, double t_s, const std::vector<Pose>& robots, std::optional<double> time_of_day_s);
   void try_place(Fixed& f, double t_s, const std::vector<Pose>& robots);
   void remove(Fixed& f, double t_s);
   void schedule_walkers(double t_s, const std::vector<Pose>& robots);
-  void move_walker(Walker& w, double t_s, const std::vector<Pose>& robots);
+  void move_walker(Walker& w, double t_s, double dt_s, const std::vector<Pose>& robots);
   bool route_walker(Walker& w, const Vec2& from);
   GridPlanner& planner_for(std::size_t group);
 

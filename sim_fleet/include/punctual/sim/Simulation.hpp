@@ -106,6 +106,10 @@ class Simulation : public TaskSource {
   const ObstacleField& obstacles() const { return *obstacles_; }
   /// The options.
   const SimulationOptions& options() const { return options_; }
+  /// A redraw event at simulated time `t_s` whose draws are made as if it were
+  /// `time_of_day_s` local time (seconds after 00:00): outside the obstacles' appear window
+  /// it takes them away. What is put down or taken away is recorded at `t_s`.
+  void redraw_at_time_of_day(Redraw event, double t_s, double time_of_day_s);
 
   // TaskSource
   std::optional<TaskOrder> next_task(const std::string& robot, double t_s) override;

@@ -16,6 +16,10 @@
 #include <punctual/experiments/Plan.hpp>
 #include <punctual/sim/ServiceLink.hpp>
 
+namespace punctual::sim {
+class Simulation;
+}  // namespace punctual::sim
+
 namespace punctual::experiments {
 
 /// Figures of a finished job.
@@ -41,6 +45,9 @@ struct JobSummary {
 
 /// Called with (tasks finished, tasks expected) now and then; expected may be an estimate.
 using JobProgress = std::function<void(std::size_t, std::size_t)>;
+/// Called with the job's simulation once its run has ended (what it did, for pictures and
+/// tests); not in a re-simulation.
+using JobEnd = std::function<void(const sim::Simulation&)>;
 
 /// Runs `job` in this process and returns its rows (every task, learning included).
 /// Must be called from a single-threaded process when `job.limit_branches` > 0 (fork).
@@ -52,9 +59,11 @@ using JobProgress = std::function<void(std::size_t, std::size_t)>;
 /// compared with (JobSummary::service_agree). A full-stack job may not fork
 /// (limit_branches must be 0) nor switch the engine's auxiliary mechanism.
 /// Throws std::invalid_argument for a malformed job or scenario, sim::ServiceTimeout when
-/// the service is not found or stops answering.
+/// the service is not found or stops answering. `at_end`, when set, sees the simulation when
+/// the run has ended.
 std::vector<ExperimentRow> run_job(const JobSpec& job, JobSummary& summary,
                                    const JobProgress& progress = {},
-                                   const std::optional<sim::DdsLinkConfig>& full_stack = std::nullopt);
+                                   const std::optional<sim::DdsLinkConfig>& full_stack = std::nullopt,
+                                   const JobEnd& at_end = {});
 
 }  // namespace punctual::experiments
