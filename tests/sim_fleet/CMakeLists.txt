@@ -14,6 +14,7 @@ punctual_add_test(punctual_sim_tests
     FleetManagerTest.cpp
     ScenarioLimitsTest.cpp
     StuckRobotTest.cpp
+    ObstaclesTest.cpp
     SimCommandLineTest.cpp
     MapExportTest.cpp
   LIBS punctual::sim punctual::engine punctual::store yaml-cpp

@@ -1,5 +1,7 @@
 // A robot that can never reach where it is going stops the run with a reason, instead of
 // keeping it running until --max-sim-hours; and the shipped scenarios come nowhere near that.
+#include <cmath>
+#include <optional>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -78,6 +80,82 @@ TEST(StuckRobot, ARobotThatOnlyWaitsAtHomeIsNotStuck) {
   Simulation sim(sc, opt);
   EXPECT_NO_THROW(sim.run_for(300.0));
   EXPECT_EQ(sim.results().size(), 1U);
+}
+
+/// A task that ends where it starts (people are on the floor once a task has started), then
+/// one from the robot's alcove beside the chair to the lab (ending there: the alcove is too
+/// tight beside the chair for a plan back into it), handed out as the person walking up the
+/// wing comes within 2.5 m, so that they pass behind the robot as it turns to set off.
+class WhenThePersonComes : public TaskSource {
+ public:
+  explicit WhenThePersonComes(Simulation*& sim) : sim_(sim) {}
+  std::optional<TaskOrder> next_task(const std::string& robot, double t_s) override {
+    (void)t_s;
+    if (!first_) {
+      first_ = true;
+      return TaskOrder{"wing-0", "alcove", "alcove", 200.0};
+    }
+    if (given_) return std::nullopt;
+    const World& world = sim_->world();
+    const Vec2 me = sim_->find_robot(robot)->pose().position;
+    for (EntityId id = 1; id < world.entity_count(); ++id) {
+      if (world.entity(id).kind == EntityKind::Person && world.entity(id).enabled &&
+          (world.pose(id).position - me).norm() < 2.5) {
+        given_ = true;
+        return TaskOrder{"wing-1", "lab", "lab", 200.0};  // ends at the lab
+      }
+    }
+    return std::nullopt;
+  }
+  void on_event(Redraw event, double t_s) override { sim_->on_event(event, t_s); }
+  bool given() const { return given_; }
+
+ private:
+  Simulation*& sim_;
+  bool first_ = false;
+  bool given_ = false;
+};
+
+TEST(StuckRobot, ARobotTurningBesideAChairIsNotPinnedThereByAPersonGoingToTheDoor) {
+  // Task 200 of the calibrated auxiliary run: the robot, beside the chair at (22.8, 6.5) in
+  // the 2.4 m wing, turned on the spot to set off as the person came up the wing behind it
+  // to the door at (22.1, 6.0). The person stepped into it and held it against the chair,
+  // unable to turn, until the run stopped.
+  Scenario sc = load_scenario(test::shipped("corridor"));
+  sc.fixed_obstacles.clear();
+  KnownRect chair;
+  chair.rect.center = Vec2(22.8, 6.5);
+  chair.rect.size_m = Vec2(0.5, 0.5);
+  sc.shelves.push_back(chair);  // put down before the robot came (no redraw to wait for)
+  sc.stations.push_back(StationDef{"alcove", Vec2(22.45, 5.95), 60.0 * M_PI / 180.0});
+  sc.robots.at(0).home = "alcove";
+  MovingObstacleDef& student = sc.moving_obstacles.at(0);
+  student.points = {Vec2(22.3, 3.0), Vec2(22.1, 6.0)};
+  student.speed_min_mps = student.speed_max_mps = 1.2;
+  student.pause_min_s = student.pause_max_s = 0.0;
+  student.after_tasks = 0;
+  sc.activity.clear();
+  sc.tasks.abort_after_s = 300.0;
+  sc.tasks.stuck_after_s = 120.0;
+  Simulation* sim_ptr = nullptr;
+  WhenThePersonComes source(sim_ptr);
+  SimulationOptions opt;
+  opt.seed = 3;
+  opt.task_source = &source;
+  opt.max_tasks = 2;
+  Simulation sim(sc, opt);
+  sim_ptr = &sim;
+  try {
+    sim.run_tasks(900.0);
+  } catch (const StuckRobot& e) {
+    FAIL() << e.what();
+  }
+  ASSERT_TRUE(source.given()) << "no task was handed out: docked, the robot polls for one when it faces its "
+                                 "station's heading, and it never did while the person was near ("
+                              << sim.results().size() << " tasks, " << sim.time_s() << " s)";
+  ASSERT_EQ(sim.results().size(), 2U);
+  EXPECT_EQ(sim.results()[1].end, EndReason::Completed);
+  EXPECT_LT(sim.results()[1].total_time_s, 150.0);
 }
 
 TEST(StuckRobot, TheShippedScenariosStayFarFromTheLimit) {

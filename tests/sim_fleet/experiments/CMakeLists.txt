@@ -6,6 +6,7 @@ punctual_add_test(punctual_experiments_tests
     ExperimentsTest.cpp
     ExperimentsCommandLineTest.cpp
     CalibrationTest.cpp
+    HarnessTest.cpp
   LIBS punctual::experiments
 )
 add_dependencies(punctual_experiments_tests punctual_experiments_app)
