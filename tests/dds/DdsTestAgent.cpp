@@ -3,7 +3,7 @@
 // SIGTERM is a clean shutdown (destructors run, the participant leaves the domain).
 // With "progress-only" it is a bare Fast DDS participant with a 3 s participant lease and
 // a progress writer alone (a gateway of another make that publishes poses only), which
-// publishes one TaskProgress instead.
+// publishes TaskProgress at 10 Hz instead.
 // Usage: punctual-dds-test-agent <domain> <partition> <robot_id> <profiles_file> [progress-only]
 #include <atomic>
 #include <chrono>
@@ -81,11 +81,16 @@ int progress_only(int domain, const std::string& partition, const std::string& r
   progress.task_id = "task-of-" + robot;
   progress.leg = punctual::Leg::Outbound;
   progress.elapsed_s = 1.0;
-  punctual::msg::TaskProgress wire = punctual::dds::to_idl(progress);
-  writer->write(&wire);
+  // At 10 Hz, as an agent reports: best effort, a sample sent before the reader has matched
+  // this writer (discovery is not symmetric) is lost.
   std::printf("started\n");
   std::fflush(stdout);
-  while (g_stop == 0) ::pause();
+  while (g_stop == 0) {
+    progress.elapsed_s += 0.1;
+    punctual::msg::TaskProgress wire = punctual::dds::to_idl(progress);
+    writer->write(&wire);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
   participant->delete_contained_entities();
   factory->delete_participant(participant);
   return 0;
