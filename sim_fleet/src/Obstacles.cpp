@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace punctual::sim {
 namespace {
@@ -255,6 +256,7 @@ void ObstacleField::move_walker(Walker& w, double t_s, double dt_s, const std::v
   const double lateral_reach = person ? 0.8 : 1.4;
   const double body = person ? def.radius_m : 0.5 * def.size_m.y();
   bool held = false;
+  bool yielding = false;
   for (std::size_t k = 0; k < robots.size(); ++k) {
     const Vec2 rel = robots[k].position - me.position;
     const double ahead = rel.dot(dir);
@@ -262,6 +264,7 @@ void ObstacleField::move_walker(Walker& w, double t_s, double dt_s, const std::v
     if (ahead <= -0.2 || ahead > look || std::abs(lateral) > lateral_reach) {
       continue;
     }
+    yielding = true;
     if (!person) {
       speed = 0.0;
       break;
@@ -295,11 +298,25 @@ void ObstacleField::move_walker(Walker& w, double t_s, double dt_s, const std::v
     }
     break;
   }
-  // Someone kept waiting for a robot that does not move off (it may be waiting for them)
+  // Someone kept waiting for a robot that does not move off (it may be waiting for them), or
+  // stepping round it without getting any nearer to where they are going (beside it, a step
+  // away that meets the wall turns into one back towards it, and the next one away again),
   // goes somewhere else.
-  w.held_s = held ? w.held_s + dt_s : 0.0;
+  if (!yielding) {
+    w.held_s = 0.0;
+    w.held_best_m = std::numeric_limits<double>::infinity();
+  } else {
+    const double to_go = (w.path.back() - me.position).norm();
+    if (!held && to_go < w.held_best_m - kGiveWayProgressM) {
+      w.held_best_m = to_go;
+      w.held_s = 0.0;
+    } else {
+      w.held_s += dt_s;
+    }
+  }
   if (w.held_s > kGiveUpWaitingS) {
     w.held_s = 0.0;
+    w.held_best_m = std::numeric_limits<double>::infinity();
     if (!route_walker(w, me.position)) {
       w.pause_until_s = t_s + 1.0;
       w.path.clear();

@@ -95,6 +95,45 @@ TEST(Obstacles, APersonHeadingForADoorBehindARobotWaitsInsteadOfShovingItIntoACh
   EXPECT_TRUE(went_on) << "the person waited for the robot for good";
 }
 
+TEST(Obstacles, APersonDodgingBesideARobotAtTheirDoorWithoutGettingNearerGoesElsewhere) {
+  // Task 153 of the calibrated corridor run: driving home beside the chair at (22.6, 9.0), the
+  // robot stopped at (22.93, 9.90), with no plan past the chair but through the 1 m between it
+  // and the east wall, where the person stood 0.2 m short of the door at (23.5, 9.5). The
+  // robot beside them (0.66 m), they turned away from it into the wall, so turned the other
+  // way, back towards it, and away again: 3 cm to and fro every step, never stopped (so never
+  // held up) and never at the door, for the 2,600 s until the run stopped.
+  Scenario sc = wing_with_chair_and_door();
+  sc.fixed_obstacles.at(0).candidates = {Pose{Vec2(22.6, 9.0), 30.0 * M_PI / 180.0}};
+  MovingObstacleDef& student = sc.moving_obstacles.at(0);
+  student.points = {Vec2(23.2, 7.0), Vec2(23.5, 9.5)};  // enters at the first (the door is by the robot)
+  World world(sc);
+  const Pose at{Vec2(22.931, 9.903), -69.5 * M_PI / 180.0};
+  const EntityId robot = world.add_robot(sc.robots.at(0), at);
+  ObstacleField field(sc, world, 7);
+  field.on_event(Redraw::TaskStart, 0.0, {}, 1);
+  ASSERT_EQ(field.fixed_present(), 1U);
+  const EntityId person = person_of(world);
+  ASSERT_NE(person, 0U);
+  const Vec2 door = student.points[1];
+  const Vec2 gap(23.35, 9.37);  // where they were caught, between the chair and the wall
+  double came_s = -1.0;
+  double left_s = -1.0;
+  const double dt = sc.time_step_s;
+  for (int i = 0; i < static_cast<int>(120.0 / dt) && left_s < 0.0; ++i) {
+    const double t = i * dt;
+    field.update(t, dt, {world.pose(robot)}, 1);
+    world.set_velocity(robot, Vec2::Zero(), 0.0);  // the robot has no plan: it stays
+    world.step(dt);
+    if (!world.entity(person).enabled) continue;
+    const Vec2 p = world.pose(person).position;
+    if (came_s < 0.0 && (p - gap).norm() < 0.15) came_s = t;
+    if (came_s >= 0.0 && (p - gap).norm() > 1.0 && (p - door).norm() > 1.0) left_s = t;
+  }
+  ASSERT_GE(came_s, 0.0) << "the person never came to the gap beside the robot";
+  ASSERT_GE(left_s, 0.0) << "the person stayed in the gap beside the robot (" << 120.0 - came_s << " s)";
+  EXPECT_LT(left_s - came_s, kGiveUpWaitingS + 10.0);
+}
+
 TEST(Obstacles, ARedrawAsAtAnotherTimeOfDayRecordsTheRemovalAtTheClock) {
   // A box put down at a goal, taken away at the next task start by a redraw made as at a
   // time of day outside its appear window (04:59:30 at 08:00): the removal is recorded at

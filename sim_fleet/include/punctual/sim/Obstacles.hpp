@@ -3,6 +3,7 @@
 /// candidate places by probability and time of day, and moving ones (people, forklifts)
 /// walking between points along planned paths and giving way to robots.
 
+#include <limits>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -22,9 +23,12 @@ struct Placement {
 
 /// A person gives way to a robot with this much space between their bodies, metres.
 constexpr double kGiveWayMarginM = 0.1;
-/// A person held up by a robot for longer than this heads for another of their points,
-/// seconds.
+/// A person held up by a robot for longer than this (waiting, or stepping round it without
+/// coming kGiveWayProgressM nearer to the end of their path) heads for another of their
+/// points, seconds.
 constexpr double kGiveUpWaitingS = 10.0;
+/// Progress that counts while stepping round a robot, metres.
+constexpr double kGiveWayProgressM = 0.1;
 
 /// Drives the unknown obstacles of a scenario.
 class ObstacleField {
@@ -80,7 +84,8 @@ class ObstacleField {
     double speed_mps = 1.2;
     double pause_until_s = 0.0;
     double next_sample_s = 0.0;
-    double held_s = 0.0;  // waiting for a robot to move off, seconds
+    double held_s = 0.0;  // waiting for a robot to move off, or dodging it in vain, seconds
+    double held_best_m = std::numeric_limits<double>::infinity();  // nearest to the path's end meanwhile
     Rng rng{0};
   };
   void draw(Fixed& f, double t_s, const std::vector<Pose>& robots, std::optional<double> time_of_day_s);
