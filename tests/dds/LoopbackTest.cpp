@@ -8,6 +8,7 @@
 #include <csignal>
 #include <functional>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <set>
 #include <string>
@@ -578,25 +579,44 @@ TEST_F(Loopback, ForeignSampleWithUnknownEnumeratorIsRejected) {
   native.delete_publisher(publisher);
 }
 
-TEST(LoopbackAgentLoss, KilledAgentIsReportedLost) {
-  const std::string partition = unique_partition();
-  DdsParticipant service(local_config(partition, "punctual_test_service"));
+// A service's agent reader, and a test agent in a process of its own (killed or stopped).
+class LoopbackAgentLoss : public ::testing::Test {
+ protected:
+  LoopbackAgentLoss()
+      : partition(unique_partition()),
+        service(local_config(partition, "punctual_test_service")),
+        reader(service, sink, dispatcher, lost.sink()) {}
+
+  // Starts the test agent for `robot` (with `mode`, e.g. "progress-only") and waits for its
+  // "started" line.
+  std::unique_ptr<ChildProcess> start_agent(const std::string& robot, const char* mode = nullptr) {
+    std::vector<std::string> argv{PUNCTUAL_TEST_AGENT, std::to_string(test_domain()), partition,
+                                  robot, PUNCTUAL_QOS_FILE};
+    if (mode != nullptr) argv.emplace_back(mode);
+    auto agent = std::make_unique<ChildProcess>(argv);
+    std::string line;
+    EXPECT_TRUE(agent->read_line(line, seconds(15)));
+    EXPECT_EQ(line, "started");
+    return agent;
+  }
+
+  std::string partition;
+  DdsParticipant service;
   RecordingSink sink;
   Collector<std::string> lost;
   DdsDispatcher dispatcher;
-  DdsAgentEventReader reader(service, sink, dispatcher, lost.sink());
+  DdsAgentEventReader reader;
+};
 
-  ChildProcess agent({PUNCTUAL_TEST_AGENT, std::to_string(test_domain()), partition,
-                      "robot-doomed", PUNCTUAL_QOS_FILE});
-  std::string line;
-  ASSERT_TRUE(agent.read_line(line, seconds(15)));
-  ASSERT_EQ(line, "started");
+TEST_F(LoopbackAgentLoss, KilledAgentIsReportedLost) {
+  const auto agent = start_agent("robot-doomed");
+  ASSERT_FALSE(HasFailure());
   ASSERT_TRUE(sink.started.wait_count(1, kDeliver));
   EXPECT_EQ(sink.started.values().at(0).robot_id, "robot-doomed");
   EXPECT_TRUE(lost.values().empty());
 
   const auto killed_at = std::chrono::steady_clock::now();
-  agent.kill_now();
+  agent->kill_now();
   // Lease 2 s in the profiles (about 2 s here when idle): allow slack for a loaded machine.
   ASSERT_TRUE(lost.wait_count(1, seconds(10)));
   const auto after = std::chrono::duration_cast<milliseconds>(std::chrono::steady_clock::now() -
@@ -611,21 +631,11 @@ TEST(LoopbackAgentLoss, KilledAgentIsReportedLost) {
 // A publisher of progress alone (a gateway of another make) has no writer that a lease of
 // the service watches (progress asks for none): when it dies without a goodbye, discovery
 // drops its participant once its lease (3 s here) runs out, and its robots are lost then.
-TEST(LoopbackAgentLoss, AKilledProgressOnlyPublisherIsLostWhenItsParticipantLeaseRunsOut) {
-  const std::string partition = unique_partition();
-  DdsParticipant service(local_config(partition, "punctual_test_service"));
-  RecordingSink sink;
-  Collector<std::string> lost;
-  DdsDispatcher dispatcher;
-  DdsAgentEventReader reader(service, sink, dispatcher, lost.sink());
-
-  ChildProcess agent({PUNCTUAL_TEST_AGENT, std::to_string(test_domain()), partition,
-                      "robot-gateway", PUNCTUAL_QOS_FILE, "progress-only"});
-  std::string line;
-  ASSERT_TRUE(agent.read_line(line, seconds(15)));
-  ASSERT_EQ(line, "started");
+TEST_F(LoopbackAgentLoss, AKilledProgressOnlyPublisherIsLostWhenItsParticipantLeaseRunsOut) {
+  const auto agent = start_agent("robot-gateway", "progress-only");
+  ASSERT_FALSE(HasFailure());
   ASSERT_TRUE(sink.progress.wait_count(1, kDeliver));
-  agent.kill_now();
+  agent->kill_now();
   ASSERT_TRUE(lost.wait_count(1, seconds(15)));
   EXPECT_EQ(lost.values().at(0), "robot-gateway");
   ASSERT_TRUE(dispatcher.wait_idle(kDeliver));
@@ -633,43 +643,23 @@ TEST(LoopbackAgentLoss, AKilledProgressOnlyPublisherIsLostWhenItsParticipantLeas
   dispatcher.stop();
 }
 
-TEST(LoopbackAgentLoss, AProgressOnlyPublisherThatSaysGoodbyeIsNotALoss) {
-  const std::string partition = unique_partition();
-  DdsParticipant service(local_config(partition, "punctual_test_service"));
-  RecordingSink sink;
-  Collector<std::string> lost;
-  DdsDispatcher dispatcher;
-  DdsAgentEventReader reader(service, sink, dispatcher, lost.sink());
-
-  ChildProcess agent({PUNCTUAL_TEST_AGENT, std::to_string(test_domain()), partition,
-                      "robot-leaving", PUNCTUAL_QOS_FILE, "progress-only"});
-  std::string line;
-  ASSERT_TRUE(agent.read_line(line, seconds(15)));
-  ASSERT_EQ(line, "started");
+TEST_F(LoopbackAgentLoss, AProgressOnlyPublisherThatSaysGoodbyeIsNotALoss) {
+  const auto agent = start_agent("robot-leaving", "progress-only");
+  ASSERT_FALSE(HasFailure());
   ASSERT_TRUE(sink.progress.wait_count(1, kDeliver));
-  agent.signal(SIGTERM);
-  ASSERT_EQ(agent.wait_exit(seconds(10)), 0);
+  agent->signal(SIGTERM);
+  ASSERT_EQ(agent->wait_exit(seconds(10)), 0);
   // A report would come once the 3 s lease ran out: wait past it.
   EXPECT_FALSE(lost.wait_count(1, milliseconds(5000)));
   dispatcher.stop();
 }
 
-TEST(LoopbackAgentLoss, CleanShutdownIsNotALoss) {
-  const std::string partition = unique_partition();
-  DdsParticipant service(local_config(partition, "punctual_test_service"));
-  RecordingSink sink;
-  Collector<std::string> lost;
-  DdsDispatcher dispatcher;
-  DdsAgentEventReader reader(service, sink, dispatcher, lost.sink());
-
-  ChildProcess agent({PUNCTUAL_TEST_AGENT, std::to_string(test_domain()), partition,
-                      "robot-retiring", PUNCTUAL_QOS_FILE});
-  std::string line;
-  ASSERT_TRUE(agent.read_line(line, seconds(15)));
-  ASSERT_EQ(line, "started");
+TEST_F(LoopbackAgentLoss, CleanShutdownIsNotALoss) {
+  const auto agent = start_agent("robot-retiring");
+  ASSERT_FALSE(HasFailure());
   ASSERT_TRUE(sink.started.wait_count(1, kDeliver));
-  agent.signal(SIGTERM);
-  ASSERT_EQ(agent.wait_exit(seconds(10)), 0);
+  agent->signal(SIGTERM);
+  ASSERT_EQ(agent->wait_exit(seconds(10)), 0);
   // Its writers are gone; a report would come within the 2 s lease: wait past it.
   EXPECT_FALSE(lost.wait_count(1, milliseconds(3500)));
   dispatcher.stop();
