@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <queue>
+#include <functional>
 #include <stdexcept>
 
 namespace punctual::sim {
@@ -44,9 +44,7 @@ GridPlanner::GridPlanner(const KnownMap& map, const Vec2& bounds_min, const Vec2
     }
   }
   dynamic_.assign(grid_.size(), 0);
-  g_.assign(grid_.size(), 0.0F);
-  parent_.assign(grid_.size(), -1);
-  stamp_.assign(grid_.size(), 0);
+  nodes_.assign(grid_.size(), SearchNode{});
 }
 
 float GridPlanner::cell_cost(int i) const {
@@ -212,7 +210,7 @@ std::optional<Path> GridPlanner::plan(const Vec2& start, const Vec2& goal,
     return std::nullopt;
   }
   if (++generation_ == 0) {
-    std::fill(stamp_.begin(), stamp_.end(), 0U);
+    for (SearchNode& n : nodes_) n.stamp = 0U;
     generation_ = 1;
   }
   const int w = grid_.width;
@@ -225,28 +223,37 @@ std::optional<Path> GridPlanner::plan(const Vec2& start, const Vec2& goal,
     const int mx = std::max(dx, dy);
     return static_cast<float>((mx - mn) + 1.41421356 * mn);
   };
-  using Entry = std::pair<float, int>;
-  std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
+  // A min-heap on f, as std::priority_queue<Entry, std::vector<Entry>, std::greater<>> keeps
+  // it, in a vector that keeps its capacity between plans.
+  std::vector<std::pair<float, int>>& open = open_;
+  open.clear();
+  const std::greater<> later;
+  auto push = [&](float f, int i) {
+    open.emplace_back(f, i);
+    std::push_heap(open.begin(), open.end(), later);
+  };
   auto touch = [&](int i) {
     const auto u = static_cast<std::size_t>(i);
-    if (stamp_[u] != generation_) {
-      stamp_[u] = generation_;
-      g_[u] = std::numeric_limits<float>::infinity();
-      parent_[u] = -1;
+    SearchNode& n = nodes_[u];
+    if (n.stamp != generation_) {
+      n.stamp = generation_;
+      n.g = std::numeric_limits<float>::infinity();
+      n.parent = -1;
     }
   };
   touch(start_i);
-  g_[static_cast<std::size_t>(start_i)] = 0.0F;
-  open.emplace(heuristic(start_i), start_i);
+  nodes_[static_cast<std::size_t>(start_i)].g = 0.0F;
+  push(heuristic(start_i), start_i);
   static constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
   static constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
   static constexpr float kLen[8] = {1, 1, 1, 1, 1.41421356F, 1.41421356F, 1.41421356F, 1.41421356F};
   bool found = false;
   while (!open.empty()) {
-    const auto [f, i] = open.top();
-    open.pop();
+    std::pop_heap(open.begin(), open.end(), later);
+    const auto [f, i] = open.back();
+    open.pop_back();
     const auto ui = static_cast<std::size_t>(i);
-    const float gi = g_[ui];
+    const float gi = nodes_[ui].g;
     if (f > gi + heuristic(i) + 1e-4F) {
       continue;  // stale entry
     }
@@ -275,10 +282,11 @@ std::optional<Path> GridPlanner::plan(const Vec2& start, const Vec2& goal,
       touch(j);
       const float ng = gi + kLen[d] * 0.5F * (std::max(ci, 1.0F) + cj);
       const auto uj = static_cast<std::size_t>(j);
-      if (ng < g_[uj]) {
-        g_[uj] = ng;
-        parent_[uj] = i;
-        open.emplace(ng + heuristic(j), j);
+      SearchNode& nj = nodes_[uj];
+      if (ng < nj.g) {
+        nj.g = ng;
+        nj.parent = i;
+        push(ng + heuristic(j), j);
       }
     }
   }
@@ -286,7 +294,7 @@ std::optional<Path> GridPlanner::plan(const Vec2& start, const Vec2& goal,
     return std::nullopt;
   }
   std::vector<int> cells;
-  for (int i = goal_i; i >= 0; i = parent_[static_cast<std::size_t>(i)]) {
+  for (int i = goal_i; i >= 0; i = nodes_[static_cast<std::size_t>(i)].parent) {
     cells.push_back(i);
     if (i == start_i) {
       break;

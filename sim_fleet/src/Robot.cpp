@@ -11,12 +11,21 @@ namespace {
 
 double clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
-Vec2 to_local(const Pose& pose, const Vec2& p) {
-  const Vec2 d = p - pose.position;
-  const double c = std::cos(pose.heading_rad);
-  const double s = std::sin(pose.heading_rad);
-  return Vec2(c * d.x() + s * d.y(), -s * d.x() + c * d.y());
-}
+/// The robot's frame at a pose: points into it with the heading's cosine and sine taken
+/// once (a scan loop transforms hundreds of points at one pose).
+struct LocalFrame {
+  explicit LocalFrame(const Pose& pose)
+      : origin(pose.position), c(std::cos(pose.heading_rad)), s(std::sin(pose.heading_rad)) {}
+  Vec2 operator()(const Vec2& p) const {
+    const Vec2 d = p - origin;
+    return Vec2(c * d.x() + s * d.y(), -s * d.x() + c * d.y());
+  }
+  Vec2 origin;
+  double c;
+  double s;
+};
+
+Vec2 to_local(const Pose& pose, const Vec2& p) { return LocalFrame(pose)(p); }
 
 }  // namespace
 
@@ -365,17 +374,21 @@ NavOutput Navigator::update(const Pose& pose, const Scan* scan, const Perception
     double free = std::numeric_limits<double>::infinity();
     std::size_t beam = 0;
     bool any = false;
+    const LocalFrame frame(pose);
     for (std::size_t i = 0; i < scan->ranges.size() && i < pts.size(); ++i) {
       if (!scan->hit(i)) {
         continue;
       }
-      const Vec2 l = to_local(pose, pts[i]);
+      const Vec2 l = frame(pts[i]);
       double along = l.x();
       double lateral = std::abs(l.y());
       if (std::abs(kappa) > 0.05) {
         const double r = 1.0 / kappa;  // signed radius; centre at (0, r)
         const Vec2 rel(l.x(), l.y() - r);
         lateral = std::abs(rel.norm() - std::abs(r));
+        if (lateral > half_w) {
+          continue;  // outside the corridor, wherever along it
+        }
         // Angle travelled along the arc from the robot to the point's foot.
         double ang = std::atan2(rel.x(), r > 0.0 ? -rel.y() : rel.y());
         along = ang * std::abs(r);

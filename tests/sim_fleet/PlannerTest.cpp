@@ -82,6 +82,42 @@ TEST(Planner, GoesAroundDynamicObstaclesAndFailsWhenWalledIn) {
   EXPECT_TRUE(planner.plan(a, b).has_value());
 }
 
+// A planner keeps its search state between plans (node stamps, the open list's storage):
+// each plan must still be the one a fresh planner makes, point for point, after searches of
+// any size, a failed one included.
+TEST(Planner, APlanAfterOthersIsTheOneAFreshPlannerMakes) {
+  const Scenario sc = load_scenario(test::shipped("paper_c3"));
+  World world(sc);
+  GridPlanner used(world.known_map(), sc.bounds_min, sc.bounds_max, robot_planner());
+  const Vec2 home = sc.station("home").position;
+  const Vec2 goal = sc.station("goal").position;
+  std::vector<Vec2> box;
+  for (double y = -0.4; y <= 0.4; y += 0.1) box.emplace_back(0.5 * (home.x() + goal.x()), 0.5 * (home.y() + goal.y()) + y);
+  std::vector<Vec2> wall;
+  for (double y = sc.bounds_min.y(); y <= sc.bounds_max.y(); y += 0.05) {
+    wall.emplace_back(0.5 * (home.x() + goal.x()), y);
+  }
+  const struct {
+    Vec2 from, to;
+    const std::vector<Vec2>* dynamic;
+  } plans[] = {{home, goal, nullptr}, {goal, home, &box}, {home, goal, &wall},
+               {home, goal, &box},    {goal, home, nullptr}};
+  for (const auto& p : plans) {
+    static const std::vector<Vec2> none;
+    const std::vector<Vec2>& dyn = p.dynamic ? *p.dynamic : none;
+    GridPlanner fresh(world.known_map(), sc.bounds_min, sc.bounds_max, robot_planner());
+    const auto expected = fresh.plan(p.from, p.to, dyn);
+    const auto got = used.plan(p.from, p.to, dyn);
+    ASSERT_EQ(got.has_value(), expected.has_value());
+    if (!got) continue;
+    ASSERT_EQ(got->size(), expected->size());
+    for (std::size_t k = 0; k < got->size(); ++k) {
+      EXPECT_EQ((*got)[k], (*expected)[k]) << "point " << k;
+    }
+    EXPECT_EQ(used.last_expansions(), fresh.last_expansions());
+  }
+}
+
 TEST(Planner, StartInsideTheInflationZoneStillPlans) {
   const Scenario sc = test::empty_room(20.0, 10.0);
   World world(sc);

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include <punctual/sim/KnownMap.hpp>
@@ -68,9 +69,16 @@ class GridPlanner {
   std::vector<float> static_cost_;   // < 0 lethal
   std::vector<std::uint8_t> dynamic_;  // 0 free, 1 halo, 2 lethal
   std::vector<int> dynamic_touched_;
-  std::vector<float> g_;
-  std::vector<int> parent_;
-  std::vector<std::uint32_t> stamp_;
+  /// One cell's search state, together so that a neighbour costs one cache line, not three.
+  struct SearchNode {
+    float g = 0.0F;              ///< cost from the start (valid when stamp is this search's)
+    int parent = -1;             ///< previous cell on the best way found
+    std::uint32_t stamp = 0;     ///< search generation that last touched the cell
+  };
+  std::vector<SearchNode> nodes_;
+  /// The search's open list (a binary min-heap of (f, cell)), kept between plans so that a
+  /// search does not allocate it again.
+  std::vector<std::pair<float, int>> open_;
   std::uint32_t generation_ = 0;
   std::size_t expansions_ = 0;
 };
