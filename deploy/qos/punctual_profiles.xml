@@ -281,6 +281,21 @@
           <kind>OFF</kind>
         </data_sharing>
       </qos>
+      <!-- A socket and a receive thread of its own (Fast DDS "unique network flows": the
+           reader listens on a unicast port allocated for it alone, and writers send its
+           samples there). The 30,000 progress samples a second of a 3,000-robot fleet then
+           no longer queue in the socket, nor in the thread, that the goals and the other
+           lifecycle events arrive on (and the liveliness and acknowledgements of the
+           reliable topics). Measured with punctual-bench-load at 3,000 robots: README,
+           "Fleet load". -->
+      <propertiesPolicy>
+        <properties>
+          <property>
+            <name>fastdds.unique_network_flows</name>
+            <value>true</value>
+          </property>
+        </properties>
+      </propertiesPolicy>
     </data_reader>
 
     <!-- Current state per key (predictions, early warnings, task acceptances, summaries,

@@ -4,8 +4,10 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <cstdint>
 #include <fstream>
 #include <iterator>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -19,7 +21,14 @@
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/common/Locator.h>
+#include <fastrtps/utils/IPLocator.h>
+
 #include <punctual/dds/DdsParticipant.hpp>
+#include <punctual/idl/PunctualPubSubTypes.h>
 #include <punctual/dds/Names.hpp>
 
 #include "TestSupport.hpp"
@@ -182,6 +191,49 @@ TEST_F(ProfileValues, ProgressAsksNoLivelinessLeaseTheLifecycleReadersDo) {
   EXPECT_EQ(lifecycle.liveliness().lease_duration.seconds, 2);
   // The writer still offers a lease (a reader asking for one matches it).
   EXPECT_EQ(writer(dds::kProfileProgressWriter).liveliness().lease_duration.seconds, 2);
+}
+
+// The ports a reader made with `profile` on `topic_name` listens on (unicast).
+std::set<std::uint32_t> listening_ports(fdds::DomainParticipant& participant,
+                                        const char* topic_name, const char* profile) {
+  fdds::TypeSupport type(new msg::TaskProgressPubSubType());
+  type.register_type(&participant, "punctual_ports_probe");
+  fdds::Topic* topic =
+      participant.create_topic(topic_name, "punctual_ports_probe", fdds::TOPIC_QOS_DEFAULT);
+  fdds::Subscriber* subscriber = participant.create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  fdds::DataReader* reader = subscriber->create_datareader_with_profile(topic, profile);
+  std::set<std::uint32_t> ports;
+  if (reader == nullptr) {
+    ADD_FAILURE() << "no reader with profile " << profile;
+  } else {
+    eprosima::fastdds::rtps::LocatorList locators;
+    EXPECT_EQ(reader->get_listening_locators(locators), ReturnCode_t::RETCODE_OK);
+    for (const auto& l : locators) {
+      if (!eprosima::fastrtps::rtps::IPLocator::isMulticast(l)) ports.insert(l.port);
+    }
+    subscriber->delete_datareader(reader);
+  }
+  participant.delete_subscriber(subscriber);
+  participant.delete_topic(topic);
+  return ports;
+}
+
+// Progress arrives on a socket (and a Fast DDS receive thread) of its own: at 30,000
+// samples a second, the goals and other lifecycle events must not queue behind it in the
+// socket or the thread they arrive on.
+TEST_F(ProfileValues, ProgressListensOnAPortOfItsOwnApartFromTheLifecycleReaders) {
+  const std::set<std::uint32_t> progress =
+      listening_ports(participant_.native(), "punctual_ports_progress", dds::kProfileProgressReader);
+  const std::set<std::uint32_t> lifecycle = listening_ports(
+      participant_.native(), "punctual_ports_lifecycle", dds::kProfileLifecycleReader);
+  const std::set<std::uint32_t> state =
+      listening_ports(participant_.native(), "punctual_ports_state", dds::kProfileStateReader);
+  ASSERT_FALSE(progress.empty());
+  ASSERT_FALSE(lifecycle.empty());
+  for (std::uint32_t port : progress) {
+    EXPECT_EQ(lifecycle.count(port), 0u) << "progress and lifecycle share port " << port;
+    EXPECT_EQ(state.count(port), 0u) << "progress and state share port " << port;
+  }
 }
 
 // The service's outputs: as the state and lifecycle profiles, plus OWNERSHIP EXCLUSIVE on
