@@ -79,6 +79,7 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <limits>
 #include <map>
 #include <unordered_map>
 #include <vector>
@@ -333,6 +334,43 @@ double events_received(int port) {
   const auto figures = punctual::bench::scrape_metrics(port);
   const auto it = figures.find("punctual_events_received_total");
   return it == figures.end() ? -1.0 : it->second;
+}
+
+// The service's own histogram of goal received by its engine -> prediction written
+// (punctual_prediction_latency_seconds, every environment): cumulative count by upper bound
+// in seconds; empty when it cannot be read.
+std::map<double, double> engine_latency_buckets(int port) {
+  std::map<double, double> out;
+  const auto reply = punctual::test::http_get(port, "/metrics");
+  if (!reply || reply->status != 200) return out;
+  std::istringstream in(reply->body);
+  std::string line;
+  const std::string family = "punctual_prediction_latency_seconds_bucket{";
+  while (std::getline(in, line)) {
+    if (line.rfind(family, 0) != 0) continue;
+    const auto le = line.find("le=\"");
+    const auto space = line.rfind(' ');
+    if (le == std::string::npos || space == std::string::npos) continue;
+    const std::string bound = line.substr(le + 4, line.find('"', le + 4) - le - 4);
+    const double upper = bound == "+Inf" ? std::numeric_limits<double>::infinity() : std::atof(bound.c_str());
+    out[upper] += std::atof(line.c_str() + space + 1);
+  }
+  return out;
+}
+
+// The smallest bucket bound (ms) holding a share `q` of the observations made between two
+// scrapes; -1 without observations.
+double bucket_quantile_ms(const std::map<double, double>& before, const std::map<double, double>& after,
+                          double q) {
+  if (after.empty()) return -1.0;
+  const double total = after.rbegin()->second - (before.empty() ? 0.0 : before.rbegin()->second);
+  if (total <= 0) return -1.0;
+  for (const auto& [upper, count] : after) {
+    const auto b = before.find(upper);
+    const double in_window = count - (b == before.end() ? 0.0 : b->second);
+    if (in_window >= q * total) return upper * 1e3;
+  }
+  return -1.0;
 }
 
 // Host-wide UDP receive-buffer drops so far (/proc/net/snmp, Udp: RcvbufErrors).
@@ -797,6 +835,9 @@ struct InstanceResult {
   /// Service CPU per progress sample written and per event its engine handled (-1: not
   /// read), events handled per second, the service's context switches per event.
   double cpu_per_sample_us = -1, cpu_per_event_us = -1, events_per_s = -1, switches_per_event = -1;
+  /// Of the latency, the service's engine alone (its histogram, goal received -> prediction
+  /// written): the bucket bounds holding p50 and p99, ms; -1: not read.
+  double engine_p50_ms = -1, engine_p99_ms = -1;
   std::vector<punctual::bench::MemorySample> memory;  ///< the service's, over the run (not sent)
 
   std::vector<std::pair<const char*, double*>> numbers() {
@@ -814,7 +855,8 @@ struct InstanceResult {
             {"other_predictions", &other_predictions}, {"samples_own", &samples_own},
             {"samples_other", &samples_other}, {"foreign", &foreign}, {"published", &published},
             {"cpu_per_sample_us", &cpu_per_sample_us}, {"cpu_per_event_us", &cpu_per_event_us},
-            {"events_per_s", &events_per_s}, {"switches_per_event", &switches_per_event}};
+            {"events_per_s", &events_per_s}, {"switches_per_event", &switches_per_event},
+            {"engine_p50_ms", &engine_p50_ms}, {"engine_p99_ms", &engine_p99_ms}};
   }
   std::vector<std::pair<const char*, std::string*>> texts() {
     return {{"environment", &environment}, {"load0", &load0}, {"load1", &load1},
@@ -965,6 +1007,7 @@ InstanceResult run_instance(const Options& o, const InstanceSetup& setup) {
   const ProcSample self0 = sample_proc(::getpid());
   const std::size_t progress0 = record.progress.load();
   const double events0 = events_received(metrics_port);
+  const auto engine0 = engine_latency_buckets(metrics_port);
   const long long drops0 = udp_rcvbuf_errors();
   const auto w0 = Clock::now();
   result.load0 = load_average();
@@ -977,6 +1020,7 @@ InstanceResult run_instance(const Options& o, const InstanceSetup& setup) {
   const ProcSample self1 = sample_proc(::getpid());
   const std::size_t progress1 = record.progress.load();
   const double events1 = events_received(metrics_port);
+  const auto engine1 = engine_latency_buckets(metrics_port);
   const long long drops1 = udp_rcvbuf_errors();
   const auto w1 = Clock::now();
   result.load1 = load_average();
@@ -1019,6 +1063,8 @@ InstanceResult run_instance(const Options& o, const InstanceSetup& setup) {
   }
 
   result.window_s = Seconds(w1 - w0).count();
+  result.engine_p50_ms = bucket_quantile_ms(engine0, engine1, 0.5);
+  result.engine_p99_ms = bucket_quantile_ms(engine0, engine1, 0.99);
   {
     std::lock_guard<std::mutex> lock(record.mutex);
     std::size_t in_window = 0;
@@ -1097,6 +1143,11 @@ void print_report(const InstanceResult& r) {
                 r.missing_in_window);
   print_latency("bare Fast DDS ping (round trip)", r.ping_samples, r.ping_p50, r.ping_p99,
                 r.ping_max, r.ping_p999, r.ping_lost);
+  if (r.engine_p99_ms >= 0) {
+    std::printf("of which in the service's engine (goal taken from its queue -> prediction written; "
+                "its histogram's bucket bounds): p50 <= %.2f, p99 <= %.2f\n",
+                r.engine_p50_ms, r.engine_p99_ms);
+  }
   if (r.latency_samples > 0 && r.ping_samples > 0) {
     std::printf("p99 ratio service / bare ping: %.2f; p50 ratio: %.2f\n", r.p99 / r.ping_p99,
                 r.p50 / r.ping_p50);
