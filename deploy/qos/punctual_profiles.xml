@@ -54,6 +54,25 @@
         <sendBufferSize>1048576</sendBufferSize>
         <receiveBufferSize>4194304</receiveBufferSize>
       </transport_descriptor>
+      <!-- IPv6: UDPv6 bound to the loopback interface (::1), and on every interface. A
+           participant whose dds.discovery names an IPv6 server ([2001:db8::1]:11811) and
+           whose profile has no UDPv6 transport gets one added, a copy of its UDPv4 one
+           (README "Discovery server"); these are for profiles that are IPv6 only. -->
+      <transport_descriptor>
+        <transport_id>punctual_udp6_loopback</transport_id>
+        <type>UDPv6</type>
+        <sendBufferSize>1048576</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
+        <interfaceWhiteList>
+          <address>::1</address>
+        </interfaceWhiteList>
+      </transport_descriptor>
+      <transport_descriptor>
+        <transport_id>punctual_udp6</transport_id>
+        <type>UDPv6</type>
+        <sendBufferSize>1048576</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
+      </transport_descriptor>
     </transport_descriptors>
 
     <!-- Deployment: the Fast DDS default transports (UDPv4 on every interface, shared memory). -->
@@ -112,6 +131,30 @@
         <name>punctual_local</name>
         <userTransports>
           <transport_id>punctual_udp_loopback</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+
+    <!-- IPv6-only sites: UDPv6 on every interface, no UDPv4, no shared memory (as
+         punctual_participant_udp). With discovery servers (dds.discovery) of both families
+         a UDPv4 transport like it is added for the IPv4 ones. -->
+    <participant profile_name="punctual_participant_udp6">
+      <rtps>
+        <name>punctual_udp6</name>
+        <userTransports>
+          <transport_id>punctual_udp6</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+
+    <!-- One host over IPv6 only (tests): loopback UDPv6 (::1), no UDPv4, no shared memory. -->
+    <participant profile_name="punctual_participant_local6">
+      <rtps>
+        <name>punctual_local6</name>
+        <userTransports>
+          <transport_id>punctual_udp6_loopback</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
       </rtps>

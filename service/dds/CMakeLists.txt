@@ -9,6 +9,7 @@ add_library(punctual_dds
   src/DdsCommands.cpp
   src/DdsDispatcher.cpp
   src/DdsParticipant.cpp
+  src/DiscoveryServer.cpp
   src/DdsServiceOutput.cpp
 )
 add_library(punctual::dds ALIAS punctual_dds)

@@ -35,7 +35,7 @@ set_target_properties(punctual_dds_cyclone_reader PROPERTIES
 target_compile_options(punctual_dds_cyclone_reader PRIVATE -Wall -Wextra)
 
 punctual_add_dds_test(punctual_dds_unit_tests
-  SOURCES ConvertersTest.cpp DispatcherTest.cpp
+  SOURCES ConvertersTest.cpp DispatcherTest.cpp DiscoveryServerTest.cpp
   LIBS punctual::dds
   LABELS unit
 )

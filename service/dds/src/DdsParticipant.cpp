@@ -16,6 +16,7 @@
 #include <vector>
 
 #include <arpa/inet.h>
+#include <netinet/in.h>
 
 #include <tinyxml2.h>
 
@@ -26,6 +27,8 @@
 #include <fastdds/dds/publisher/qos/PublisherQos.hpp>
 #include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 #include <fastdds/rtps/transport/SocketTransportDescriptor.h>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/UDPv6TransportDescriptor.h>
 
 #include "ParticipantImpl.hpp"
 
@@ -268,24 +271,6 @@ std::optional<PartitionParts> split_partition(const std::string& partition,
   return parts;
 }
 
-// "udp://IPv4:PORT" or "IPv4:PORT" as "IPv4:PORT"; nullopt when malformed.
-std::optional<std::string> discovery_locator(const std::string& text) {
-  std::string s = text;
-  if (starts_with(s, "udp://")) s = s.substr(6);
-  const auto colon = s.rfind(':');
-  if (colon == std::string::npos || colon == 0 || colon + 1 == s.size()) return std::nullopt;
-  const std::string ip = s.substr(0, colon);
-  const std::string port = s.substr(colon + 1);
-  in_addr addr{};
-  if (::inet_pton(AF_INET, ip.c_str(), &addr) != 1) return std::nullopt;
-  if (port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos) {
-    return std::nullopt;
-  }
-  const int p = std::stoi(port);
-  if (p < 1 || p > 65535) return std::nullopt;
-  return ip + ":" + port;
-}
-
 }  // namespace
 
 std::string robot_partition(const std::string& partition, const std::string& robot_id) {
@@ -501,15 +486,45 @@ void validate_config(const DdsConfig& config) {
       throw std::invalid_argument("dds.environments: '" + e + "' is given twice");
     }
   }
-  for (const std::string& d : config.discovery) {
-    if (!discovery_locator(d)) {
-      throw std::invalid_argument("dds.discovery: '" + d +
-                                  "' is not a discovery server locator udp://IPv4:PORT "
-                                  "(e.g. udp://10.0.0.1:11811)");
-    }
-  }
+  discovery_servers(config);
   if (config.security) resolve_security(*config.security);
 }
+
+namespace {
+
+// Makes `qos` a discovery-server client of config.discovery, with the transports they
+// need; `qos` as it was when the list is empty.
+void apply_discovery(const DdsConfig& config, fdds::DomainParticipantQos& qos) {
+  if (config.discovery.empty()) return;
+  // Server i has the GUID prefix `fastdds discovery -i i` gives it (ROS_DISCOVERY_SERVER's
+  // convention: the position in the list is the server id).
+  const std::vector<DiscoveryServerLocator> servers = discovery_servers(config);
+  std::string list;
+  for (const DiscoveryServerLocator& server : servers) {
+    list += (list.empty() ? "" : ";") + fastdds_server_locator(server);
+  }
+  auto& discovery = qos.wire_protocol().builtin.discovery_config;
+  discovery.m_DiscoveryServers.clear();
+  if (!eprosima::fastdds::rtps::load_environment_server_info(list, discovery.m_DiscoveryServers) ||
+      discovery.m_DiscoveryServers.size() != servers.size()) {
+    throw std::invalid_argument("dds.discovery: Fast DDS could not read the servers '" + list +
+                                "'");
+  }
+  // Fast DDS read each server as the family we did (its list also takes host names).
+  auto server = servers.begin();
+  for (const auto& read : discovery.m_DiscoveryServers) {
+    const bool six = read.requires_transport<LOCATOR_KIND_UDPv6>();
+    if (six != server->ipv6 || (!six && !read.requires_transport<LOCATOR_KIND_UDPv4>())) {
+      throw std::invalid_argument("dds.discovery: Fast DDS read '" +
+                                  fastdds_server_locator(*server) + "' as another kind of locator");
+    }
+    ++server;
+  }
+  discovery.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT;
+  add_discovery_transports(qos, servers, config.participant_profile);
+}
+
+}  // namespace
 
 void check_profiles(const DdsConfig& given) {
   DdsConfig config = given;
@@ -532,6 +547,93 @@ void check_profiles(const DdsConfig& given) {
           config.participant_profile, pqos) != ReturnCode_t::RETCODE_OK) {
     throw std::runtime_error("dds.participant_profile: no participant profile '" +
                              config.participant_profile + "' in '" + config.profiles_file + "'");
+  }
+  apply_discovery(config, pqos);
+}
+
+std::vector<DiscoveryServerLocator> discovery_servers(const DdsConfig& config) {
+  std::vector<DiscoveryServerLocator> servers;
+  for (const std::string& d : config.discovery) {
+    ParsedDiscoveryServer parsed = parse_discovery_server(d);
+    if (!parsed.locator) {
+      throw std::invalid_argument("dds.discovery: '" + d + "': " + parsed.error +
+                                  "; a server is udp://IPv4:PORT or udp://[IPv6]:PORT (e.g. "
+                                  "udp://10.0.0.1:11811, udp://[2001:db8::1]:11811)");
+    }
+    servers.push_back(*parsed.locator);
+  }
+  return servers;
+}
+
+namespace {
+
+using eprosima::fastdds::rtps::UDPTransportDescriptor;
+using eprosima::fastdds::rtps::UDPv4TransportDescriptor;
+using eprosima::fastdds::rtps::UDPv6TransportDescriptor;
+
+bool loopback(const std::string& address, bool ipv6) {
+  if (ipv6) {
+    in6_addr a{};
+    return ::inet_pton(AF_INET6, address.c_str(), &a) == 1 && IN6_IS_ADDR_LOOPBACK(&a);
+  }
+  in_addr a{};
+  return ::inet_pton(AF_INET, address.c_str(), &a) == 1 && (ntohl(a.s_addr) >> 24) == 127;
+}
+
+// A transport of the other family than `from` (a UDPv4 or UDPv6 descriptor), as `from`.
+template <typename To>
+std::shared_ptr<To> mirrored(const UDPTransportDescriptor& from, bool from_ipv6,
+                             const std::string& profile) {
+  auto to = std::make_shared<To>();
+  static_cast<UDPTransportDescriptor&>(*to) = from;
+  to->interfaceWhiteList.clear();
+  for (const std::string& address : from.interfaceWhiteList) {
+    if (!loopback(address, from_ipv6)) {
+      throw std::invalid_argument(
+          "dds.participant_profile: '" + profile + "' restricts its UDPv" +
+          (from_ipv6 ? "6" : "4") + " transport to interface " + address +
+          ", which has no UDPv" + (from_ipv6 ? "4" : "6") + " counterpart, and dds.discovery "
+          "names a UDPv" + (from_ipv6 ? "4" : "6") + " server: declare a UDPv" +
+          (from_ipv6 ? "4" : "6") + " transport in that profile's userTransports");
+    }
+  }
+  if (!from.interfaceWhiteList.empty()) {
+    to->interfaceWhiteList.push_back(from_ipv6 ? "127.0.0.1" : "::1");
+  }
+  return to;
+}
+
+}  // namespace
+
+void add_discovery_transports(fdds::DomainParticipantQos& qos,
+                              const std::vector<DiscoveryServerLocator>& servers,
+                              const std::string& profile) {
+  const bool need6 = std::any_of(servers.begin(), servers.end(),
+                                 [](const DiscoveryServerLocator& s) { return s.ipv6; });
+  const bool need4 = std::any_of(servers.begin(), servers.end(),
+                                 [](const DiscoveryServerLocator& s) { return !s.ipv6; });
+  const UDPv4TransportDescriptor* v4 = nullptr;
+  const UDPv6TransportDescriptor* v6 = nullptr;
+  for (const auto& t : qos.transport().user_transports) {
+    if (v4 == nullptr) v4 = dynamic_cast<const UDPv4TransportDescriptor*>(t.get());
+    if (v6 == nullptr) v6 = dynamic_cast<const UDPv6TransportDescriptor*>(t.get());
+  }
+  const bool builtin = qos.transport().use_builtin_transports;  // UDPv4 and shared memory
+  if (need6 && v6 == nullptr) {
+    std::shared_ptr<UDPv6TransportDescriptor> added;
+    if (v4 != nullptr) {
+      added = mirrored<UDPv6TransportDescriptor>(*v4, false, profile);
+    } else {
+      // What Fast DDS itself adds for IPv6 servers in ROS_DISCOVERY_SERVER.
+      added = std::make_shared<UDPv6TransportDescriptor>();
+      added->sendBufferSize = qos.transport().send_socket_buffer_size;
+      added->receiveBufferSize = qos.transport().listen_socket_buffer_size;
+    }
+    qos.transport().user_transports.push_back(added);
+  }
+  if (need4 && v4 == nullptr && !builtin && v6 != nullptr) {
+    qos.transport().user_transports.push_back(
+        mirrored<UDPv4TransportDescriptor>(*v6, true, profile));
   }
 }
 
@@ -579,22 +681,7 @@ DdsParticipant::Impl::Impl(const DdsConfig& cfg) : config(cfg) {
                              config.participant_profile + "' in '" + config.profiles_file + "'");
   }
   pqos.name(config.name);
-  if (!config.discovery.empty()) {
-    // Server i has the GUID prefix `fastdds discovery -i i` gives it (ROS_DISCOVERY_SERVER's
-    // convention: the position in the list is the server id).
-    std::string list;
-    for (const std::string& d : config.discovery) {
-      list += (list.empty() ? "" : ";") + *discovery_locator(d);
-    }
-    auto& discovery = pqos.wire_protocol().builtin.discovery_config;
-    discovery.m_DiscoveryServers.clear();
-    if (!eprosima::fastdds::rtps::load_environment_server_info(list,
-                                                               discovery.m_DiscoveryServers)) {
-      throw std::invalid_argument("dds.discovery: Fast DDS could not read the servers '" + list +
-                                  "'");
-    }
-    discovery.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT;
-  }
+  apply_discovery(config, pqos);
   if (config.adjust_participant_qos) config.adjust_participant_qos(pqos);
   socket_buffers = asked_socket_buffers(pqos);
   if (config.security) {

@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include <punctual/dds/DiscoveryServer.hpp>
 #include <punctual/dds/Names.hpp>
 
 namespace eprosima::fastdds::dds {
@@ -66,9 +67,11 @@ struct DdsConfig {
   /// stands for every environment and the unsharded traffic (dashboards, monitors, fleet
   /// managers).
   std::vector<std::string> environments;
-  /// Fast DDS discovery servers, "udp://IPv4:PORT" (or "IPv4:PORT"): the participant is a
-  /// discovery-server CLIENT of each (server i is the one started with `-i i`, as in
-  /// ROS_DISCOVERY_SERVER); empty: multicast discovery (SIMPLE).
+  /// Fast DDS discovery servers, "udp://IPv4:PORT" or "udp://[IPv6]:PORT" (udp:// may be
+  /// left out; DiscoveryServer.hpp): the participant is a discovery-server CLIENT of each
+  /// (server i is the one started with `-i i`, as in ROS_DISCOVERY_SERVER), with a UDPv6
+  /// transport added for IPv6 servers (add_discovery_transports()); empty: multicast
+  /// discovery (SIMPLE).
   std::vector<std::string> discovery;
   /// DDS Security (authentication, access control, encryption); nullopt: security off.
   std::optional<DdsSecurityConfig> security;
@@ -129,6 +132,23 @@ void validate_config(const DdsConfig& config);
 /// security files, and that the profiles file loads and defines the participant profile and
 /// every endpoint profile. Throws std::invalid_argument or std::runtime_error naming the field.
 void check_profiles(const DdsConfig& config);
+
+/// The parsed dds.discovery of `config`, in its order. Throws std::invalid_argument naming
+/// the field, the locator and what is wrong with it ("dds.discovery: '[::1]': missing
+/// ':PORT' after ']'; ...").
+std::vector<DiscoveryServerLocator> discovery_servers(const DdsConfig& config);
+
+/// Gives `qos` a UDP transport of each IP family among `servers` that it has none of:
+/// UDPv6 for an IPv6 server, UDPv4 for an IPv4 one (the builtin transports count as UDPv4).
+/// The added transport copies the profile's transport of the other family (buffer sizes,
+/// TTL, message size; builtin transports: the participant's socket buffer sizes), and a
+/// loopback-only interface list becomes the other family's loopback (127.0.0.1 <-> ::1).
+/// Leaves `qos` as it was when it has every family needed. Throws std::invalid_argument
+/// naming `profile` when the transport to copy is restricted to other interfaces (their
+/// addresses have no counterpart in the other family: declare that transport in the profile).
+void add_discovery_transports(eprosima::fastdds::dds::DomainParticipantQos& qos,
+                              const std::vector<DiscoveryServerLocator>& servers,
+                              const std::string& profile);
 
 /// A DDS domain participant for the Punctual data space.
 /// Socket buffer sizes, bytes (0: the system default).

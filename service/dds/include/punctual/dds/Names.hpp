@@ -81,6 +81,10 @@ inline constexpr const char* kProfileParticipantLocal = "punctual_participant_lo
 /// Participant for containers and network namespaces: UDPv4 on every interface, no shared
 /// memory.
 inline constexpr const char* kProfileParticipantUdp = "punctual_participant_udp";
+/// Participant for IPv6-only sites: UDPv6 on every interface, no UDPv4, no shared memory.
+inline constexpr const char* kProfileParticipantUdp6 = "punctual_participant_udp6";
+/// Participant for one host over IPv6 only: UDPv6 on ::1 only, no shared memory (tests).
+inline constexpr const char* kProfileParticipantLocal6 = "punctual_participant_local6";
 /// Lifecycle events and outcomes: RELIABLE, VOLATILE, KEEP_LAST per key, liveliness.
 inline constexpr const char* kProfileLifecycleWriter = "punctual_lifecycle_writer";
 /// Reader side of kProfileLifecycleWriter.
