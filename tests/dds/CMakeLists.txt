@@ -49,7 +49,7 @@ punctual_add_dds_test(punctual_dds_wire_limits_tests
 
 punctual_add_dds_test(punctual_dds_integration_tests
   SOURCES LoopbackTest.cpp LossyWireTest.cpp ProfilesTest.cpp InteropTest.cpp TestSupport.cpp
-          MalformedSampleTest.cpp RobotPartitionTest.cpp ShardTest.cpp
+          MalformedSampleTest.cpp RobotPartitionTest.cpp ShardTest.cpp Ipv6DiscoveryTest.cpp
   LIBS punctual::dds
   LABELS integration
   DEFINITIONS

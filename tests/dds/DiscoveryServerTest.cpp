@@ -141,6 +141,8 @@ const std::vector<DiscoveryServerLocator> kIpv4 = {{"10.0.0.5", 11811, false}};
 const std::vector<DiscoveryServerLocator> kIpv6 = {{"2001:db8::1", 11811, true}};
 const std::vector<DiscoveryServerLocator> kBoth = {{"10.0.0.5", 11811, false},
                                                    {"2001:db8::1", 11811, true}};
+const std::vector<DiscoveryServerLocator> kLoopbackBoth = {{"127.0.0.1", 11811, false},
+                                                           {"::1", 11812, true}};
 
 TEST(DiscoveryTransports, Ipv4ServersLeaveEveryProfileAsItWas) {
   fdds::DomainParticipantQos builtin;
@@ -166,7 +168,7 @@ TEST(DiscoveryTransports, AnIpv6ServerAddsAUdpv6CopyOfTheUdpv4Transport) {
 
   // Loopback only (punctual_participant_local): the UDPv6 one is on ::1 only.
   fdds::DomainParticipantQos local = user_transports(udp4({"127.0.0.1"}));
-  add_discovery_transports(local, kBoth, "p");
+  add_discovery_transports(local, kLoopbackBoth, "p");
   ASSERT_EQ(local.transport().user_transports.size(), 2u);
   six = transport<UDPv6TransportDescriptor>(local, 1);
   ASSERT_NE(six, nullptr);
@@ -191,9 +193,9 @@ TEST(DiscoveryTransports, AnIpv6OnlyProfileGetsUdpv4ForAnIpv4Server) {
   v6->receiveBufferSize = 4194304;
   v6->interfaceWhiteList = {"::1"};
   fdds::DomainParticipantQos qos = user_transports(v6);
-  add_discovery_transports(qos, kIpv6, "p");
+  add_discovery_transports(qos, {kLoopbackBoth[1]}, "p");
   EXPECT_EQ(qos.transport().user_transports.size(), 1u);  // nothing missing
-  add_discovery_transports(qos, kBoth, "p");
+  add_discovery_transports(qos, kLoopbackBoth, "p");
   ASSERT_EQ(qos.transport().user_transports.size(), 2u);
   const auto* four = transport<UDPv4TransportDescriptor>(qos, 1);
   ASSERT_NE(four, nullptr);
@@ -212,12 +214,41 @@ TEST(DiscoveryTransports, AnInterfaceWithNoCounterpartIsRefusedNamingTheProfile)
                                "10.0.0.5")) << what;
     EXPECT_TRUE(contains(what, "declare a UDPv6 transport")) << what;
   }
-  // A UDPv6 transport declared in the profile is used as it is.
+  // A UDPv6 transport declared in the profile is used as it is, without an interface list.
   auto v6 = std::make_shared<UDPv6TransportDescriptor>();
-  v6->interfaceWhiteList = {"2001:db8::5"};
   qos.transport().user_transports.push_back(v6);
   EXPECT_NO_THROW(add_discovery_transports(qos, kBoth, "site_profile"));
   EXPECT_EQ(qos.transport().user_transports.size(), 2u);
+}
+
+// Fast DDS 2.9.1 aborts (an assertion) when a UDPv6 transport restricted to interfaces is
+// asked to reach a server off them, and does not match through one restricted to a global
+// address: refused at start instead.
+TEST(DiscoveryTransports, AUdpv6InterfaceListWorksOnlyAsLoopbackForServersOnThisHost) {
+  fdds::DomainParticipantQos local = user_transports(udp4({"127.0.0.1"}));
+  try {
+    add_discovery_transports(local, kBoth, "punctual_participant_local");
+    FAIL() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_TRUE(contains(what, "dds.discovery: '[2001:db8::1]:11811' is not on this host")) << what;
+    EXPECT_TRUE(contains(what, "'punctual_participant_local' keeps UDPv6 to the loopback"))
+        << what;
+  }
+  auto v6 = std::make_shared<UDPv6TransportDescriptor>();
+  v6->interfaceWhiteList = {"2001:db8::5"};
+  fdds::DomainParticipantQos site = user_transports(v6);
+  try {
+    add_discovery_transports(site, kIpv6, "site_profile");
+    FAIL() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_TRUE(contains(what, "'site_profile' restricts its UDPv6 transport to interface "
+                               "2001:db8::5")) << what;
+  }
+  // IPv4 servers only: the UDPv6 transport is not used for discovery, nothing to refuse.
+  site.transport().user_transports.push_back(udp4({}));
+  EXPECT_NO_THROW(add_discovery_transports(site, kIpv4, "site_profile"));
 }
 
 }  // namespace

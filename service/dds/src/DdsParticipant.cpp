@@ -635,6 +635,32 @@ void add_discovery_transports(fdds::DomainParticipantQos& qos,
     qos.transport().user_transports.push_back(
         mirrored<UDPv4TransportDescriptor>(*v6, true, profile));
   }
+  if (!need6) return;
+  // A UDPv6 transport restricted to interfaces, with discovery servers, works in Fast DDS
+  // 2.9.1 only as ::1 reaching servers on ::1. Measured otherwise: restricted to a global
+  // address, no match with a server on it; asked to reach a server off its interfaces, an
+  // assertion in Fast DDS (OutputTrafficManager) aborts the process.
+  for (const auto& t : qos.transport().user_transports) {
+    const auto* six = dynamic_cast<const UDPv6TransportDescriptor*>(t.get());
+    if (six == nullptr || six->interfaceWhiteList.empty()) continue;
+    for (const std::string& address : six->interfaceWhiteList) {
+      if (!loopback(address, true)) {
+        throw std::invalid_argument(
+            "dds.participant_profile: '" + profile + "' restricts its UDPv6 transport to "
+            "interface " + address + ": with discovery servers Fast DDS 2.9 reaches them over "
+            "UDPv6 only without an interface list, or with ::1 alone for servers on this host");
+      }
+    }
+    for (const DiscoveryServerLocator& server : servers) {
+      if (server.ipv6 && !loopback(server.address, true)) {
+        throw std::invalid_argument(
+            "dds.discovery: '" + fastdds_server_locator(server) + "' is not on this host, but "
+            "participant profile '" + profile + "' keeps UDPv6 to the loopback interface (::1): "
+            "use a profile for the network (punctual_participant, punctual_participant_udp, "
+            "punctual_participant_udp6)");
+      }
+    }
+  }
 }
 
 namespace {

@@ -11,9 +11,8 @@ ParsedDiscoveryServer failure(std::string why) { return {std::nullopt, std::move
 
 // "11811" as a port; nullopt unless 1..65535 in decimal digits.
 std::optional<std::uint16_t> port_of(const std::string& text) {
-  if (text.empty() || text.size() > 5 || text.find_first_not_of("0123456789") != std::string::npos) {
-    return std::nullopt;
-  }
+  if (text.empty() || text.size() > 5) return std::nullopt;
+  if (text.find_first_not_of("0123456789") != std::string::npos) return std::nullopt;
   const long p = std::stol(text);
   if (p < 1 || p > 65535) return std::nullopt;
   return static_cast<std::uint16_t>(p);
