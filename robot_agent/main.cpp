@@ -72,7 +72,8 @@ int main(int argc, char** argv) {
                  "id> (the service instance owning that environment reads them); default: the "
                  "unsharded <partition>/robot/<robot id>");
   cli.add_option("--discovery", discovery,
-                 "Fast DDS discovery servers, comma-separated udp://IPv4:PORT; default: "
+                 "Fast DDS discovery servers, comma-separated udp://IPv4:PORT or "
+                 "udp://[IPv6]:PORT; default: "
                  "multicast discovery");
   cli.add_option("--wait-for-service", wait_s,
                  "seconds to wait for the service's readers before reading input")

@@ -55,7 +55,8 @@ int main(int argc, char** argv) {
                  "sharded by environment: publish in <partition>/env/<the scenario's "
                  "environment> (default: the service config's dds.environments, else unsharded)");
   app.add_option("--discovery", config.discovery,
-                 "Fast DDS discovery servers, comma-separated udp://IPv4:PORT (default: the "
+                 "Fast DDS discovery servers, comma-separated udp://IPv4:PORT or "
+                 "udp://[IPv6]:PORT (default: the "
                  "service config's dds.discovery, else multicast)");
   app.add_option("--qos-profiles", config.qos_profiles, "Fast DDS QoS profiles XML file");
   app.add_option("--participant-profile", config.participant_profile, "DDS participant profile");

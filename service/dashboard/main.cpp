@@ -31,7 +31,8 @@ int main(int argc, char** argv) {
                  "environments to show, comma-separated, each in <partition>/env/<id>; '*': every "
                  "environment and the unsharded traffic; default: the unsharded traffic only");
   app.add_option("--discovery", discovery,
-                 "Fast DDS discovery servers, comma-separated udp://IPv4:PORT; default: "
+                 "Fast DDS discovery servers, comma-separated udp://IPv4:PORT or "
+                 "udp://[IPv6]:PORT; default: "
                  "multicast discovery");
   app.add_option("--qos-profiles", config.dds.profiles_file,
                  "Fast DDS QoS profiles XML file (default: the installed punctual_profiles.xml)");

@@ -388,6 +388,40 @@ TEST(ServiceConfigTest, EnvironmentsAndDiscoveryServersAreReadAndChecked) {
   EXPECT_EQ(cl.exit_code, 2);
 }
 
+TEST(ServiceConfigTest, DiscoveryServersMayBeIpv6InBrackets) {
+  // In YAML an IPv6 locator is quoted, or written with udp:// (a plain scalar may not
+  // start with '[').
+  ServiceConfig c = parse_service_config(
+      "dds:\n  discovery: ['[2001:db8::1]:11811', udp://10.0.0.2:11811]\n");
+  EXPECT_EQ(c.dds.discovery,
+            (std::vector<std::string>{"[2001:db8::1]:11811", "udp://10.0.0.2:11811"}));
+  EXPECT_NO_THROW(validate_config(c));
+  c = parse_service_config("dds:\n  discovery:\n    - udp://[::1]:11811\n    - \"[::1]:11812\"\n");
+  EXPECT_EQ(c.dds.discovery, (std::vector<std::string>{"udp://[::1]:11811", "[::1]:11812"}));
+  EXPECT_NO_THROW(validate_config(c));
+  const std::string unquoted = error_of("dds:\n  discovery: [[::1]:11811]\n");
+  EXPECT_NE(unquoted.find("dds.discovery"), std::string::npos) << unquoted;
+  EXPECT_NE(unquoted.find("quote"), std::string::npos) << unquoted;
+  const std::string no_brackets = error_of("dds: {discovery: ['2001:db8::1:11811']}\n");
+  EXPECT_NE(no_brackets.find("dds.discovery: '2001:db8::1:11811': an IPv6 address goes in "
+                             "brackets"),
+            std::string::npos)
+      << no_brackets;
+
+  std::vector<const char*> argv = {"punctual-service", "--discovery",
+                                   "[2001:db8::1]:11811,udp://10.0.0.2:11811"};
+  CommandLine cl = parse_command_line(static_cast<int>(argv.size()), argv.data());
+  ASSERT_TRUE(cl.config);
+  EXPECT_EQ(cl.config->dds.discovery,
+            (std::vector<std::string>{"[2001:db8::1]:11811", "udp://10.0.0.2:11811"}));
+  for (const char* wrong : {"[2001:db8::1:11811", "[fe80::1%eth0]:11811", "[::1]:70000"}) {
+    std::vector<const char*> bad = {"punctual-service", "--discovery", wrong};
+    cl = parse_command_line(static_cast<int>(bad.size()), bad.data());
+    EXPECT_FALSE(cl.config) << wrong;
+    EXPECT_EQ(cl.exit_code, 2) << wrong;
+  }
+}
+
 TEST(ServiceConfigTest, OverridesReplaceTheFile) {
   ServiceConfig c = parse_service_config(
       "prediction: {min_history: 7, tmo_policy: fixed}\nmatching: {tolerance_m: 0.5}\n"

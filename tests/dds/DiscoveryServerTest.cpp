@@ -231,9 +231,9 @@ TEST(DiscoveryTransports, AUdpv6InterfaceListWorksOnlyAsLoopbackForServersOnThis
     FAIL() << "accepted";
   } catch (const std::invalid_argument& e) {
     const std::string what = e.what();
-    EXPECT_TRUE(contains(what, "dds.discovery: '[2001:db8::1]:11811' is not on this host")) << what;
-    EXPECT_TRUE(contains(what, "'punctual_participant_local' keeps UDPv6 to the loopback"))
+    EXPECT_TRUE(contains(what, "dds.discovery: '[2001:db8::1]:11811' is not on the loopback"))
         << what;
+    EXPECT_TRUE(contains(what, "'punctual_participant_local' keeps UDPv6 to it (::1)")) << what;
   }
   auto v6 = std::make_shared<UDPv6TransportDescriptor>();
   v6->interfaceWhiteList = {"2001:db8::5"};

@@ -263,7 +263,8 @@ TEST_F(ProfileValues, ProgressIsBestEffortKeepLastOne) {
 // builtin transports and the declared ones alike; a kernel cap below that is reported.
 TEST(Profiles, SocketBuffersAreSizedInEveryProfile) {
   for (const char* profile : {"punctual_participant", "punctual_participant_udp",
-                              "punctual_participant_local", "punctual_participant_container"}) {
+                              "punctual_participant_local", "punctual_participant_container",
+                              "punctual_participant_udp6", "punctual_participant_local6"}) {
     DdsConfig c = local_config(unique_partition());
     c.participant_profile = profile;
     DdsParticipant p(c);

@@ -120,7 +120,14 @@ bool read_list(const YAML::Node& node, const char* key, const std::string& path,
   if (!v.IsSequence()) fail(join(path, key), "must be a list of strings");
   out.clear();
   for (const auto& item : v) {
-    if (!item.IsScalar()) fail(join(path, key), "must be a list of strings, not of lists or mappings");
+    if (!item.IsScalar()) {
+      // `[::1]:11811` unquoted is a YAML list (and a mapping), not a string.
+      const std::string hint = std::string(key) == "discovery"
+                                   ? " (quote an IPv6 locator: '[::1]:11811', or write "
+                                     "udp://[::1]:11811)"
+                                   : "";
+      fail(join(path, key), "must be a list of strings, not of lists or mappings" + hint);
+    }
     out.push_back(item.Scalar());
   }
   return true;
@@ -701,8 +708,8 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
       "publishes only in their partitions <partition>/env/<id>");
   auto* o_discovery = app.add_option(
       "--discovery", discovery,
-      "Fast DDS discovery servers, comma-separated udp://IPv4:PORT (dds.discovery); server i "
-      "is `fastdds discovery -i i`");
+      "Fast DDS discovery servers, comma-separated udp://IPv4:PORT or udp://[IPv6]:PORT "
+      "(dds.discovery); server i is `fastdds discovery -i i`");
   std::string security_dir, security_identity;
   auto* o_sec_dir = app.add_option("--security-dir", security_dir,
                                    "DDS Security: a deploy/security/make-pki.sh directory");

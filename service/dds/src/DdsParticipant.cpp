@@ -654,8 +654,8 @@ void add_discovery_transports(fdds::DomainParticipantQos& qos,
     for (const DiscoveryServerLocator& server : servers) {
       if (server.ipv6 && !loopback(server.address, true)) {
         throw std::invalid_argument(
-            "dds.discovery: '" + fastdds_server_locator(server) + "' is not on this host, but "
-            "participant profile '" + profile + "' keeps UDPv6 to the loopback interface (::1): "
+            "dds.discovery: '" + fastdds_server_locator(server) + "' is not on the loopback "
+            "interface, but participant profile '" + profile + "' keeps UDPv6 to it (::1): "
             "use a profile for the network (punctual_participant, punctual_participant_udp, "
             "punctual_participant_udp6)");
       }
