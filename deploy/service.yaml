@@ -80,6 +80,8 @@ dds:
   # Server i of the list must be started with `-i i`; two for redundancy. Every piece needs
   # the same list (--discovery on each). Empty (the default): multicast discovery.
   # Flag: --discovery udp://10.0.0.1:11811,udp://10.0.0.2:11811.
+  # IPv6 in brackets, quoted in YAML: ['udp://[2001:db8::1]:11811', udp://10.0.0.2:11811]
+  # (no zone ids, so no link-local addresses); IPv6 servers get a UDPv6 transport.
   discovery: []
   # dispatch_thread: events are handled on one service thread, in arrival order.
   # inline: on the DDS listener thread (lowest latency).

@@ -389,8 +389,8 @@ TEST(ServiceConfigTest, EnvironmentsAndDiscoveryServersAreReadAndChecked) {
 }
 
 TEST(ServiceConfigTest, DiscoveryServersMayBeIpv6InBrackets) {
-  // In YAML an IPv6 locator is quoted, or written with udp:// (a plain scalar may not
-  // start with '[').
+  // In YAML an IPv6 locator is quoted (brackets are YAML syntax), except with udp:// in a
+  // block list.
   ServiceConfig c = parse_service_config(
       "dds:\n  discovery: ['[2001:db8::1]:11811', udp://10.0.0.2:11811]\n");
   EXPECT_EQ(c.dds.discovery,
@@ -401,7 +401,10 @@ TEST(ServiceConfigTest, DiscoveryServersMayBeIpv6InBrackets) {
   EXPECT_NO_THROW(validate_config(c));
   const std::string unquoted = error_of("dds:\n  discovery: [[::1]:11811]\n");
   EXPECT_NE(unquoted.find("dds.discovery"), std::string::npos) << unquoted;
-  EXPECT_NE(unquoted.find("quote"), std::string::npos) << unquoted;
+  EXPECT_NE(unquoted.find("quote IPv6 locators"), std::string::npos) << unquoted;
+  // In a flow list even udp://[::1]:11811 must be quoted: YAML itself refuses it.
+  EXPECT_NE(error_of("dds:\n  discovery: [udp://[::1]:11811]\n").find("not valid YAML"),
+            std::string::npos);
   const std::string no_brackets = error_of("dds: {discovery: ['2001:db8::1:11811']}\n");
   EXPECT_NE(no_brackets.find("dds.discovery: '2001:db8::1:11811': an IPv6 address goes in "
                              "brackets"),

@@ -123,8 +123,8 @@ bool read_list(const YAML::Node& node, const char* key, const std::string& path,
     if (!item.IsScalar()) {
       // `[::1]:11811` unquoted is a YAML list (and a mapping), not a string.
       const std::string hint = std::string(key) == "discovery"
-                                   ? " (quote an IPv6 locator: '[::1]:11811', or write "
-                                     "udp://[::1]:11811)"
+                                   ? " (quote IPv6 locators, brackets are YAML syntax: "
+                                     "'[::1]:11811')"
                                    : "";
       fail(join(path, key), "must be a list of strings, not of lists or mappings" + hint);
     }
