@@ -57,7 +57,7 @@
       <!-- IPv6: UDPv6 bound to the loopback interface (::1), and on every interface. A
            participant whose dds.discovery names an IPv6 server ([2001:db8::1]:11811) and
            whose profile has no UDPv6 transport gets one added, a copy of its UDPv4 one
-           (README, "Discovery servers over IPv6"); these are for profiles that are IPv6 only. -->
+           (README, "Discovery servers over IPv6"); these are for IPv6-only profiles. -->
       <transport_descriptor>
         <transport_id>punctual_udp6_loopback</transport_id>
         <type>UDPv6</type>
