@@ -124,7 +124,8 @@ class ThreeHosts {
   long long dropped(int host, const std::string& tool) const {
     long long n = 0;
     for (const char* chain : {"OUTPUT", "INPUT"}) {
-      FILE* p = ::popen((ns(names_[host]) + tool + " -L " + chain + " -v -n -x 2>/dev/null").c_str(), "r");
+      const std::string list = ns(names_[host]) + tool + " -L " + chain + " -v -n -x 2>/dev/null";
+      FILE* p = ::popen(list.c_str(), "r");
       if (p == nullptr) return -1;
       char line[512];
       while (std::fgets(line, sizeof line, p) != nullptr) {
