@@ -7,6 +7,7 @@ set(PUNCTUAL_MIGRATIONS
   ${CMAKE_CURRENT_SOURCE_DIR}/../../schema/002_capacity_scope.sql
   ${CMAKE_CURRENT_SOURCE_DIR}/../../schema/003_task_snapshot.sql
   ${CMAKE_CURRENT_SOURCE_DIR}/../../schema/004_tasks_partitioned.sql
+  ${CMAKE_CURRENT_SOURCE_DIR}/../../schema/005_auxiliary_retention.sql
 )
 
 # Passed to the script joined by '|' so that no generator splits the list.

@@ -133,6 +133,10 @@ class CountingStore : public HistoryStore {
     count("add_auxiliary");
     return inner_.add_auxiliary(r, m);
   }
+  std::int64_t apply_auxiliary_retention(const AuxiliaryRetention& r) override {
+    count("apply_auxiliary_retention");
+    return inner_.apply_auxiliary_retention(r);
+  }
   using HistoryStore::start_task;
   bool start_task(const TaskStarted& s,
                   const std::optional<HistorySnapshot>& snapshot) override {

@@ -725,6 +725,166 @@ TYPED_TEST_P(StoreContract, AddAuxiliaryIsIdempotentByTaskId) {
   EXPECT_EQ(found[0].dif_time_s, 3.0);
 }
 
+// ---------------------------------------------------------------- auxiliary retention
+
+// The criteria a retention is checked against: latest N below, at and above the cap, all,
+// and time windows with and without masks.
+std::vector<AuxiliaryCriterion> retention_criteria() {
+  std::vector<AuxiliaryCriterion> c(6);
+  c[0].kind = CriterionKind::LatestN;
+  c[0].latest_n = 7;
+  c[1].kind = CriterionKind::LatestN;
+  c[1].latest_n = 25;
+  c[2].kind = CriterionKind::LatestN;
+  c[2].latest_n = 60;
+  c[3].kind = CriterionKind::All;
+  c[4].kind = CriterionKind::TimeWindow;
+  c[4].window = TimeWindow{21 * 60 + 30, 3 * 60 + 15, 0b0011111, 0};
+  c[5].kind = CriterionKind::TimeWindow;
+  c[5].window = TimeWindow{9 * 60, 17 * 60, 0, 0b000011110000};
+  return c;
+}
+
+// What each criterion reads from the store equals core's selection over `kept`, record
+// for record, and so do its majority-rule statistics (winner, counts, mean DifTime).
+void expect_criteria_over(HistoryStore& store, const MatchingRule& rule, const RouteKey& q,
+                          const std::vector<AuxiliaryRecord>& kept, const std::string& zone) {
+  for (const AuxiliaryCriterion& c : retention_criteria()) {
+    const auto expected = select_auxiliary(kept, c, zone);
+    const auto found = store.auxiliary_records(q, rule, c);
+    EXPECT_EQ(ids(found), ids(expected)) << "criterion " << to_string(c.kind) << " "
+                                         << c.latest_n;
+    const AuxiliaryCorrection want = apply_majority_rule(expected);
+    const AuxiliaryCorrection got = apply_majority_rule(found);
+    EXPECT_EQ(got.winner, want.winner) << to_string(c.kind);
+    EXPECT_EQ(got.winning, want.winning) << to_string(c.kind);
+    EXPECT_EQ(got.records, want.records) << to_string(c.kind);
+    EXPECT_NEAR(got.correction_s, want.correction_s, 1e-9) << to_string(c.kind);
+  }
+}
+
+TYPED_TEST_P(StoreContract, AuxiliaryPerTripCapKeepsTheLatestKAndEachCriterionSeesThem) {
+  HistoryStore& s = this->store();
+  s.put_environment(Environment{"w", "Asia/Kolkata", 1000});
+  const RouteKey q = base_route();
+  const RouteKey other = route("w", at(50.0, 0.0), at(60.0, 0.0));
+  std::mt19937 gen(11);
+  std::uniform_real_distribution<double> when(epoch_utc(2022, 1, 1), epoch_utc(2024, 1, 1));
+  std::uniform_int_distribution<int> dif(-2, 2);
+  std::vector<AuxiliaryRecord> trip;
+  std::vector<AuxiliaryRecord> other_trip;
+  for (int i = 0; i < 200; ++i) {
+    // Whole seconds; every 9th record shares the previous one's start, so that the cap
+    // has ties to break by task id.
+    const double t = i % 9 == 8 ? trip.back().started_at_s : std::floor(when(gen));
+    AuxiliaryRecord a = auxiliary("r" + std::to_string(i), "w", q.home, q.goal, t, dif(gen),
+                                  0.5 * i - 30.0);
+    ASSERT_TRUE(s.add_auxiliary(a, this->rule_));
+    trip.push_back(a);
+  }
+  for (int i = 0; i < 30; ++i) {
+    AuxiliaryRecord a = auxiliary("o" + std::to_string(i), "w", other.home, other.goal,
+                                  std::floor(when(gen)), dif(gen), 1.0 * i);
+    ASSERT_TRUE(s.add_auxiliary(a, this->rule_));
+    other_trip.push_back(a);
+  }
+  AuxiliaryRetention cap;
+  cap.max_per_trip = 25;
+  EXPECT_EQ(s.apply_auxiliary_retention(cap), (200 - 25) + (30 - 25));
+  // The latest 25 of each trip, by started_at then task id.
+  AuxiliaryCriterion latest_k;
+  latest_k.kind = CriterionKind::LatestN;
+  latest_k.latest_n = 25;
+  const auto kept = select_auxiliary(trip, latest_k, "UTC");
+  const auto other_kept = select_auxiliary(other_trip, latest_k, "UTC");
+  AuxiliaryCriterion all;
+  all.kind = CriterionKind::All;
+  EXPECT_EQ(ids(s.auxiliary_records(q, this->rule_, all)), ids(kept));
+  EXPECT_EQ(ids(s.auxiliary_records(other, this->rule_, all)), ids(other_kept));
+  expect_criteria_over(s, this->rule_, q, kept, "Asia/Kolkata");
+  expect_criteria_over(s, this->rule_, other, other_kept, "Asia/Kolkata");
+  // Nothing more to remove; a record older than the 25 kept is dropped as it comes, a
+  // newer one pushes out the oldest kept.
+  EXPECT_EQ(s.apply_auxiliary_retention(cap), 0);
+  ASSERT_TRUE(s.add_auxiliary(
+      auxiliary("late-old", "w", q.home, q.goal, epoch_utc(2021, 6, 1), 1, 1.0), this->rule_));
+  ASSERT_TRUE(s.add_auxiliary(
+      auxiliary("late-new", "w", q.home, q.goal, epoch_utc(2024, 6, 1), 1, 1.0), this->rule_));
+  EXPECT_EQ(s.apply_auxiliary_retention(cap), 2);
+  std::vector<AuxiliaryRecord> now = kept;
+  now.pop_back();
+  now.insert(now.begin(), auxiliary("late-new", "w", q.home, q.goal, epoch_utc(2024, 6, 1), 1, 1.0));
+  EXPECT_EQ(ids(s.auxiliary_records(q, this->rule_, all)), ids(now));
+  expect_criteria_over(s, this->rule_, q, now, "Asia/Kolkata");
+}
+
+TYPED_TEST_P(StoreContract, AuxiliaryRetentionRemovesRecordsOlderThanTheCutoff) {
+  HistoryStore& s = this->store();
+  s.put_environment(Environment{"w", "Europe/Berlin", 1000});
+  const RouteKey q = base_route();
+  RouteKey elsewhere = q;
+  elsewhere.environment = "x";
+  const double t0 = epoch_utc(2024, 3, 1, 0, 0);
+  std::vector<AuxiliaryRecord> trip;
+  for (int i = 0; i < 48; ++i) {  // one an hour for two days
+    AuxiliaryRecord a = auxiliary("h" + std::to_string(i), "w", q.home, q.goal, t0 + 3600.0 * i,
+                                  i % 3 - 1, 0.25 * i);
+    ASSERT_TRUE(s.add_auxiliary(a, this->rule_));
+    trip.push_back(a);
+    ASSERT_TRUE(s.add_auxiliary(auxiliary("x" + std::to_string(i), "x", q.home, q.goal,
+                                          t0 + 3600.0 * i, 1, 1.0),
+                                this->rule_));
+  }
+  AuxiliaryCriterion all;
+  all.kind = CriterionKind::All;
+  // Neither bound set: nothing goes.
+  EXPECT_EQ(s.apply_auxiliary_retention(AuxiliaryRetention{}), 0);
+  EXPECT_EQ(s.auxiliary_records(q, this->rule_, all).size(), 48u);
+
+  // Started before the cutoff goes; started at it stays. Only environment w's.
+  AuxiliaryRetention days;
+  days.cutoff_s = t0 + 24 * 3600.0;
+  days.environments = {"w"};
+  EXPECT_EQ(s.apply_auxiliary_retention(days), 24);
+  const std::vector<AuxiliaryRecord> kept(trip.begin() + 24, trip.end());
+  EXPECT_EQ(ids(s.auxiliary_records(q, this->rule_, all)), ids(select_auxiliary(kept, all, "UTC")));
+  expect_criteria_over(s, this->rule_, q, kept, "Europe/Berlin");
+  EXPECT_EQ(s.auxiliary_records(elsewhere, this->rule_, all).size(), 48u);
+  EXPECT_EQ(s.apply_auxiliary_retention(days), 0);
+
+  // Both bounds at once, every environment: x loses its first 24 (the cutoff), then w and
+  // x keep their latest 10.
+  AuxiliaryRetention both;
+  both.cutoff_s = t0 + 24 * 3600.0;
+  both.max_per_trip = 10;
+  EXPECT_EQ(s.apply_auxiliary_retention(both), 14 + 24 + 14);
+  const std::vector<AuxiliaryRecord> latest(trip.begin() + 38, trip.end());
+  expect_criteria_over(s, this->rule_, q, latest, "Europe/Berlin");
+  EXPECT_EQ(s.auxiliary_records(elsewhere, this->rule_, all).size(), 10u);
+
+  // A cutoff after every record empties the trip; its next record is kept.
+  AuxiliaryRetention later;
+  later.cutoff_s = t0 + 100 * 3600.0;
+  EXPECT_EQ(s.apply_auxiliary_retention(later), 20);
+  EXPECT_TRUE(s.auxiliary_records(q, this->rule_, all).empty());
+  ASSERT_TRUE(s.add_auxiliary(auxiliary("next", "w", q.home, q.goal, t0 + 101 * 3600.0, 1, 2.0),
+                              this->rule_));
+  EXPECT_EQ(ids(s.auxiliary_records(q, this->rule_, all)), std::vector<std::string>{"next"});
+  // The main history is not touched.
+  EXPECT_EQ(s.history_size("w"), 0);
+
+  AuxiliaryRetention bad;
+  bad.max_per_trip = 0;
+  EXPECT_THROW(s.apply_auxiliary_retention(bad), std::invalid_argument);
+  bad.max_per_trip.reset();
+  bad.cutoff_s = kNaN;
+  EXPECT_THROW(s.apply_auxiliary_retention(bad), std::invalid_argument);
+  bad.cutoff_s.reset();
+  bad.environments = {""};
+  EXPECT_THROW(s.apply_auxiliary_retention(bad), std::invalid_argument);
+  EXPECT_EQ(s.auxiliary_records(q, this->rule_, all).size(), 1u);
+}
+
 // ---------------------------------------------------------------- tasks
 
 TYPED_TEST_P(StoreContract, TaskLifecycleIsKept) {
@@ -1247,7 +1407,10 @@ REGISTER_TYPED_TEST_SUITE_P(StoreContract, UnknownEnvironmentIsMadeOnFirstUseWit
                             AuxiliaryTiesAreBrokenByTaskId,
                             AuxiliaryTimeWindowIsLocalToTheEnvironment,
                             AuxiliaryCriteriaAgreeWithCoreSelection,
-                            AddAuxiliaryIsIdempotentByTaskId, TaskLifecycleIsKept,
+                            AddAuxiliaryIsIdempotentByTaskId,
+                            AuxiliaryPerTripCapKeepsTheLatestKAndEachCriterionSeesThem,
+                            AuxiliaryRetentionRemovesRecordsOlderThanTheCutoff,
+                            TaskLifecycleIsKept,
                             UnknownPredictionTermsStayUnknown,
                             FinishTaskWritesRecordAndStateTogether, FinishingAnUnknownTaskRecordsIt,
                             FinishReportsTheRoutesWhoseHistoryChanged,

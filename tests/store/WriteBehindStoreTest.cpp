@@ -73,6 +73,10 @@ class SwitchedStore final : public HistoryStore {
     up();
     return inner.add_auxiliary(r, m);
   }
+  std::int64_t apply_auxiliary_retention(const AuxiliaryRetention& r) override {
+    up();
+    return inner.apply_auxiliary_retention(r);
+  }
   using HistoryStore::start_task;
   bool start_task(const TaskStarted& s, const std::optional<HistorySnapshot>& snap) override {
     up();

@@ -203,7 +203,8 @@ Bookkeeping booking_of(const Json& j) {
 const JournalOp kOps[] = {JournalOp::PutEnvironment, JournalOp::SetRouteCapacity,
                           JournalOp::AddHistory,     JournalOp::AddAuxiliary,
                           JournalOp::StartTask,      JournalOp::RecordGoal,
-                          JournalOp::FinishTask,     JournalOp::AbandonTask};
+                          JournalOp::FinishTask,     JournalOp::AbandonTask,
+                          JournalOp::AuxiliaryRetention};
 
 JournalOp op_of(const std::string& name) {
   for (JournalOp op : kOps) {
@@ -224,6 +225,7 @@ const char* to_string(JournalOp op) {
     case JournalOp::RecordGoal: return "record_goal";
     case JournalOp::FinishTask: return "finish_task";
     case JournalOp::AbandonTask: return "abandon_task";
+    case JournalOp::AuxiliaryRetention: return "auxiliary_retention";
   }
   return "invalid";
 }
@@ -267,6 +269,12 @@ std::string encode(const JournalEntry& e) {
     case JournalOp::AbandonTask:
       j["task_id"] = e.task_id;
       break;
+    case JournalOp::AuxiliaryRetention:
+      j["cutoff_s"] = e.retention.cutoff_s ? Json(*e.retention.cutoff_s) : Json(nullptr);
+      j["max_per_trip"] =
+          e.retention.max_per_trip ? Json(*e.retention.max_per_trip) : Json(nullptr);
+      j["environments"] = e.retention.environments;
+      break;
   }
   return j.dump();
 }
@@ -305,6 +313,13 @@ JournalEntry decode(const std::string& line) {
         e.booking = booking_of(j.at("booking"));
         break;
       case JournalOp::AbandonTask: e.task_id = j.at("task_id").get<std::string>(); break;
+      case JournalOp::AuxiliaryRetention:
+        if (!j.at("cutoff_s").is_null()) e.retention.cutoff_s = j.at("cutoff_s").get<double>();
+        if (!j.at("max_per_trip").is_null()) {
+          e.retention.max_per_trip = j.at("max_per_trip").get<std::int64_t>();
+        }
+        e.retention.environments = j.at("environments").get<std::vector<std::string>>();
+        break;
     }
     return e;
   } catch (const nlohmann::json::exception& e) {
@@ -339,6 +354,7 @@ bool apply(HistoryStore& store, const JournalEntry& e, FinishReport* report) {
       }
       return store.finish_task(e.result, e.booking, e.rule);
     case JournalOp::AbandonTask: return store.abandon_task(e.task_id);
+    case JournalOp::AuxiliaryRetention: store.apply_auxiliary_retention(e.retention); return true;
   }
   return false;
 }

@@ -23,6 +23,7 @@ enum class JournalOp : std::uint8_t {
   RecordGoal = 5,
   FinishTask = 6,
   AbandonTask = 7,
+  AuxiliaryRetention = 8,
 };
 
 /// One store write with its arguments (only those of `op` are meaningful).
@@ -42,6 +43,7 @@ struct JournalEntry {
   TaskResult result;                     ///< FinishTask
   Bookkeeping booking;                   ///< FinishTask
   std::string task_id;                   ///< AbandonTask
+  AuxiliaryRetention retention;          ///< AuxiliaryRetention
 };
 
 /// "start_task", "finish_task", ... for log lines.

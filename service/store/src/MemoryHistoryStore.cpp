@@ -239,7 +239,67 @@ bool MemoryHistoryStore::add_auxiliary_locked(const AuxiliaryRecord& record,
   stored.started_at_s = round_to_micros(record.started_at_s);
   auxiliary_.emplace(record.task_id, std::make_pair(trip, std::move(stored)));
   trips_[trip].records.push_back(record.task_id);
+  if (auxiliary_cap_) auxiliary_capped_ += trim_trip(trips_[trip], std::nullopt, auxiliary_cap_);
   return true;
+}
+
+std::int64_t MemoryHistoryStore::trim_trip(Trip& trip, std::optional<double> cutoff_s,
+                                           std::optional<std::int64_t> keep) {
+  if (keep && static_cast<std::int64_t>(trip.records.size()) <= *keep && !cutoff_s) return 0;
+  // Newest first, ties by task id: the order of the index auxiliary_trip (and of
+  // select_auxiliary), so "the latest K" are the first K.
+  std::vector<std::pair<double, std::string>> order;
+  order.reserve(trip.records.size());
+  for (const std::string& id : trip.records) {
+    order.emplace_back(auxiliary_.at(id).second.started_at_s, id);
+  }
+  std::sort(order.begin(), order.end(), [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first > b.first : a.second < b.second;
+  });
+  const double cutoff = cutoff_s ? round_to_micros(*cutoff_s) : 0.0;
+  std::set<std::string> gone;
+  std::int64_t kept = 0;
+  for (const auto& [started_at_s, id] : order) {
+    if ((cutoff_s && started_at_s < cutoff) || (keep && kept >= *keep)) {
+      gone.insert(id);
+    } else {
+      ++kept;
+    }
+  }
+  if (gone.empty()) return 0;
+  trip.records.erase(std::remove_if(trip.records.begin(), trip.records.end(),
+                                    [&gone](const std::string& id) { return gone.count(id) != 0; }),
+                     trip.records.end());
+  for (const std::string& id : gone) auxiliary_.erase(id);
+  return static_cast<std::int64_t>(gone.size());
+}
+
+std::int64_t MemoryHistoryStore::apply_auxiliary_retention(const AuxiliaryRetention& retention) {
+  validate_auxiliary_retention(retention);
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::int64_t removed = auxiliary_capped_;
+  auxiliary_capped_ = 0;
+  if (!retention.cutoff_s && !retention.max_per_trip) return removed;
+  for (Trip& trip : trips_) {
+    if (!retention.environments.empty() &&
+        std::find(retention.environments.begin(), retention.environments.end(),
+                  trip.environment) == retention.environments.end()) {
+      continue;
+    }
+    removed += trim_trip(trip, retention.cutoff_s, retention.max_per_trip);
+  }
+  return removed;
+}
+
+void MemoryHistoryStore::set_auxiliary_max_per_trip(std::optional<std::int64_t> max_per_trip) {
+  if (max_per_trip && *max_per_trip < 1) {
+    throw std::invalid_argument("auxiliary_max_per_trip: must be >= 1, got " +
+                                std::to_string(*max_per_trip));
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  auxiliary_cap_ = max_per_trip;
+  if (!auxiliary_cap_) return;
+  for (Trip& trip : trips_) auxiliary_capped_ += trim_trip(trip, std::nullopt, auxiliary_cap_);
 }
 
 bool MemoryHistoryStore::add_auxiliary(const AuxiliaryRecord& record, const MatchingRule& rule) {

@@ -401,6 +401,12 @@ std::vector<Statement> make_statements() {
        "SELECT punctual_tasks_partition((now() AT TIME ZONE 'UTC')::date + $1::int)"},
       {"task_retention", R"(SELECT partitions, tasks_removed, open_removed
          FROM punctual_tasks_retention(now() - $1::int * interval '1 day', $2::boolean))"},
+      // $1 the cutoff in microseconds since the epoch or null, $2 max_per_trip or null, $3
+      // the environments as a JSON array of strings or null (all).
+      {"aux_retention", R"(SELECT punctual_auxiliary_retention(
+           timestamptz 'epoch' + $1::int8 * interval '1 microsecond', $2::int,
+           CASE WHEN $3::jsonb IS NULL THEN NULL
+                ELSE ARRAY(SELECT jsonb_array_elements_text($3::jsonb)) END))"},
       {"task_open", "SELECT " + kTaskColumns +
                         " FROM tasks WHERE state IN ('started', 'at_goal')"
                         " ORDER BY started_at, seq"},
@@ -1062,6 +1068,24 @@ bool PgHistoryStore::add_auxiliary(const AuxiliaryRecord& record, const Matching
   });
 }
 
+std::int64_t PgHistoryStore::apply_auxiliary_retention(const AuxiliaryRetention& retention) {
+  validate_auxiliary_retention(retention);
+  if (!retention.cutoff_s && !retention.max_per_trip) return 0;
+  PgParams p;
+  if (retention.cutoff_s) {
+    p.integer(to_micros(*retention.cutoff_s));
+  } else {
+    p.null();
+  }
+  p.optional_integer(retention.max_per_trip);
+  if (retention.environments.empty()) {
+    p.null();
+  } else {
+    p.text(strings_to_json(retention.environments));
+  }
+  return impl_->call([&] { return impl_->db().exec("aux_retention", p).integer(0, 0); });
+}
+
 bool PgHistoryStore::start_task(const TaskStarted& started,
                                 const std::optional<HistorySnapshot>& snapshot) {
   validate_started(started);
@@ -1118,6 +1142,7 @@ bool pipeline_steps(const JournalEntry& e, PipelineSteps& steps) {
   switch (e.op) {
     case JournalOp::PutEnvironment:
     case JournalOp::SetRouteCapacity:
+    case JournalOp::AuxiliaryRetention:
       return false;
     case JournalOp::AddHistory:
       validate_rule(e.rule);

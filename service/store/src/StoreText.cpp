@@ -302,4 +302,8 @@ HistorySnapshot snapshot_from_json(const std::string& json) {
   }
 }
 
+std::string strings_to_json(const std::vector<std::string>& values) {
+  return nlohmann::json(values).dump();
+}
+
 }  // namespace punctual::store_detail

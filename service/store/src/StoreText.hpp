@@ -34,6 +34,9 @@ double from_micros(std::int64_t micros);
 /// The time as PostgreSQL keeps it: rounded to the microsecond.
 double round_to_micros(double epoch_s);
 
+/// The strings as a JSON array (["a","b"]).
+std::string strings_to_json(const std::vector<std::string>& values);
+
 /// Every term of the prediction as a JSON object.
 std::string prediction_to_json(const Prediction& prediction);
 /// Reads an object written by prediction_to_json(); throws std::runtime_error otherwise.

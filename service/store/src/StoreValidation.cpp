@@ -235,4 +235,21 @@ void validate_booking(const TaskResult& result, const Bookkeeping& booking) {
   }
 }
 
+void check_auxiliary_retention(const AuxiliaryRetention& retention) {
+  if (retention.cutoff_s) require_epoch(*retention.cutoff_s, "cutoff_s");
+  if (retention.max_per_trip && *retention.max_per_trip < 1) {
+    throw std::invalid_argument("max_per_trip: must be >= 1, got " +
+                                std::to_string(*retention.max_per_trip));
+  }
+  for (const std::string& id : retention.environments) require_id(id, "environments");
+}
+
 }  // namespace punctual::store_detail
+
+namespace punctual {
+
+void validate_auxiliary_retention(const AuxiliaryRetention& retention) {
+  store_detail::check_auxiliary_retention(retention);
+}
+
+}  // namespace punctual

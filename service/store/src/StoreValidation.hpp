@@ -32,5 +32,7 @@ void validate_prediction(const Prediction& prediction);
 void validate_snapshot(const HistorySnapshot& snapshot);
 /// The result (core validate_result) and the records it books, which must carry its id.
 void validate_booking(const TaskResult& result, const Bookkeeping& booking);
+/// A cutoff within the epoch range, max_per_trip >= 1, non-empty environment ids.
+void check_auxiliary_retention(const AuxiliaryRetention& retention);
 
 }  // namespace punctual::store_detail

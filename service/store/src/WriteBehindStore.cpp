@@ -79,6 +79,9 @@ void validate_config(const WriteBehindConfig& c) {
   if (c.sync_interval.count() < 1) throw std::invalid_argument("sync_interval: must be >= 1 ms");
   if (c.retry_min.count() < 1) throw std::invalid_argument("retry_min: must be >= 1 ms");
   if (c.retry_max < c.retry_min) throw std::invalid_argument("retry_max: must be >= retry_min");
+  if (c.auxiliary_max_per_trip && *c.auxiliary_max_per_trip < 1) {
+    throw std::invalid_argument("auxiliary_max_per_trip: must be >= 1");
+  }
 }
 
 class WriteBehindStore::Impl {
@@ -90,6 +93,7 @@ class WriteBehindStore::Impl {
         config_(std::move(config)),
         log_(logger ? std::move(logger) : spdlog::default_logger()) {
     validate_config(config_);
+    copy_.set_auxiliary_max_per_trip(config_.auxiliary_max_per_trip);
     open_directory();
     load_image();
     replay_journal();
@@ -113,13 +117,21 @@ class WriteBehindStore::Impl {
   MemoryHistoryStore& copy() { return copy_; }
 
   /// Applies `entry` to the copy; when it changed something, journals and queues it.
-  /// `report`, when given, receives what a FinishTask entry changed in the copy's history.
-  bool write(JournalEntry entry, FinishReport* report = nullptr) {
+  /// `report`, when given, receives what a FinishTask entry changed in the copy's history;
+  /// `removed`, what an AuxiliaryRetention entry removed from the copy.
+  bool write(JournalEntry entry, FinishReport* report = nullptr, std::int64_t* removed = nullptr) {
     std::lock_guard<std::mutex> lock(mutex_);
     const std::string task = store_detail::task_of(entry);
     std::optional<TaskRow> before;
     if (!task.empty()) before = copy_.task(task);
-    const bool changed = store_detail::apply(copy_, entry, report);
+    bool changed = true;
+    if (entry.op == JournalOp::AuxiliaryRetention) {
+      // Always journaled: the durable store may hold records the copy's cap dropped.
+      const std::int64_t n = copy_.apply_auxiliary_retention(entry.retention);
+      if (removed != nullptr) *removed = n;
+    } else {
+      changed = store_detail::apply(copy_, entry, report);
+    }
     if (!changed) return false;
     if (!task.empty()) count_change(entry, before, copy_.task(task));
     entry.seq = ++last_seq_;
@@ -564,6 +576,15 @@ bool WriteBehindStore::add_auxiliary(const AuxiliaryRecord& record, const Matchi
   e.auxiliary = record;
   e.rule = rule;
   return impl_->write(std::move(e));
+}
+
+std::int64_t WriteBehindStore::apply_auxiliary_retention(const AuxiliaryRetention& retention) {
+  JournalEntry e;
+  e.op = JournalOp::AuxiliaryRetention;
+  e.retention = retention;
+  std::int64_t removed = 0;
+  impl_->write(std::move(e), nullptr, &removed);
+  return removed;
 }
 
 bool WriteBehindStore::start_task(const TaskStarted& started,

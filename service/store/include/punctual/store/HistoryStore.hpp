@@ -83,6 +83,24 @@ struct StoreImage {
   std::vector<EnvironmentSummary> summaries;  ///< one per environment
 };
 
+/// Bounds on the auxiliary history (schema/README.md, "Retention of the auxiliary
+/// history"): what apply_auxiliary_retention() removes. Each bound is off when unset.
+struct AuxiliaryRetention {
+  /// Records whose started_at is before this are removed; seconds since the Unix epoch
+  /// (UTC, the records' own clock); nullopt: no age bound.
+  std::optional<double> cutoff_s;
+  /// Of each trip (environment, home, goal) only the latest this many records are kept,
+  /// by started_at then task id (the order of the index auxiliary_trip); >= 1; nullopt: no
+  /// bound.
+  std::optional<std::int64_t> max_per_trip;
+  /// The environments whose records it applies to (a shard's own); empty: every one.
+  std::vector<std::string> environments;
+};
+
+/// Throws std::invalid_argument naming the field ("max_per_trip", "cutoff_s",
+/// "environments") when malformed.
+void validate_auxiliary_retention(const AuxiliaryRetention& retention);
+
 /// Persistent histories and tasks. Unknown environments are created on first use with
 /// default settings (UTC, capacity 1000). Every write that belongs together is atomic.
 /// Methods throw StoreError on failure and std::invalid_argument on malformed input.
@@ -121,6 +139,11 @@ class HistoryStore {
   virtual bool add_history(const HistoryRecord& record, const MatchingRule& rule) = 0;
   /// Adds an auxiliary record; false when the task id is already recorded.
   virtual bool add_auxiliary(const AuxiliaryRecord& record, const MatchingRule& rule) = 0;
+  /// Removes the auxiliary records beyond `retention`'s bounds, in one transaction; the
+  /// main history and the tasks are not touched. Returns how many records it removed (a
+  /// store that also caps each trip at insert adds those it dropped since its last call).
+  /// Throws std::invalid_argument when `retention` is malformed.
+  virtual std::int64_t apply_auxiliary_retention(const AuxiliaryRetention& retention) = 0;
 
   /// Records a started task with the history snapshot it will be predicted from; false
   /// (nothing written) when the task id is known already.

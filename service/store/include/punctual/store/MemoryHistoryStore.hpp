@@ -34,6 +34,7 @@ class MemoryHistoryStore final : public HistoryStore {
                                                  const AuxiliaryCriterion& criterion) override;
   bool add_history(const HistoryRecord& record, const MatchingRule& rule) override;
   bool add_auxiliary(const AuxiliaryRecord& record, const MatchingRule& rule) override;
+  std::int64_t apply_auxiliary_retention(const AuxiliaryRetention& retention) override;
   using HistoryStore::start_task;
   bool start_task(const TaskStarted& started,
                   const std::optional<HistorySnapshot>& snapshot) override;
@@ -55,6 +56,13 @@ class MemoryHistoryStore final : public HistoryStore {
   /// Returns how many were forgotten. Costs what it forgets, not what it keeps (the
   /// write-behind store calls it each time its queue runs dry).
   std::size_t forget_ended(std::size_t keep);
+
+  /// Keeps at most `max_per_trip` auxiliary records of each trip from now on: each insert
+  /// drops the trip's oldest beyond it (by started_at then task id), and the trips holding
+  /// more lose theirs at once, so that memory stays bounded between retention passes.
+  /// nullopt: no cap (the default). What it drops is counted in the next
+  /// apply_auxiliary_retention()'s answer. Throws std::invalid_argument when < 1.
+  void set_auxiliary_max_per_trip(std::optional<std::int64_t> max_per_trip);
 
   /// How much the store holds (what its memory grows with).
   struct Sizes {
@@ -97,6 +105,9 @@ class MemoryHistoryStore final : public HistoryStore {
   bool add_history_locked(const HistoryRecord& record, const MatchingRule& rule,
                           std::set<std::size_t>* changed = nullptr);
   bool add_auxiliary_locked(const AuxiliaryRecord& record, const MatchingRule& rule);
+  // Removes the trip's records before `cutoff_s` and beyond the latest `keep`; how many.
+  std::int64_t trim_trip(Trip& trip, std::optional<double> cutoff_s,
+                         std::optional<std::int64_t> keep);
   void erase_record(std::int64_t seq, std::set<std::size_t>* changed = nullptr);
   void trim_route(std::size_t route, std::set<std::size_t>* changed = nullptr);
   void trim_environment(EnvState& env, std::set<std::size_t>* changed = nullptr);
@@ -115,6 +126,8 @@ class MemoryHistoryStore final : public HistoryStore {
   /// The ended tasks of tasks_ by seq, oldest first (what forget_ended() takes).
   std::map<std::int64_t, std::map<std::string, TaskEntry>::iterator> ended_;
   std::int64_t next_seq_ = 1;
+  std::optional<std::int64_t> auxiliary_cap_;  ///< set_auxiliary_max_per_trip()
+  std::int64_t auxiliary_capped_ = 0;  ///< records the cap dropped since the last retention
 };
 
 }  // namespace punctual

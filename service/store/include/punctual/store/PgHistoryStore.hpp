@@ -77,6 +77,8 @@ class PgHistoryStore final : public HistoryStore {
                                                  const AuxiliaryCriterion& criterion) override;
   bool add_history(const HistoryRecord& record, const MatchingRule& rule) override;
   bool add_auxiliary(const AuxiliaryRecord& record, const MatchingRule& rule) override;
+  /// One call of punctual_auxiliary_retention() (schema/005_auxiliary_retention.sql).
+  std::int64_t apply_auxiliary_retention(const AuxiliaryRetention& retention) override;
   using HistoryStore::start_task;
   bool start_task(const TaskStarted& started,
                   const std::optional<HistorySnapshot>& snapshot) override;

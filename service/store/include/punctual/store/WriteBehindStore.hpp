@@ -28,6 +28,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <punctual/store/HistoryStore.hpp>
@@ -54,6 +55,10 @@ struct WriteBehindConfig {
   /// A journal larger than this while entries are still pending is rewritten with only
   /// those (so that a load that never lets the queue run dry keeps it bounded), bytes.
   std::uint64_t rewrite_bytes = 64ull << 20;
+  /// The copy in memory keeps at most this many auxiliary records per trip, dropping the
+  /// oldest at each insert (MemoryHistoryStore::set_auxiliary_max_per_trip()); the durable
+  /// store follows at each apply_auxiliary_retention(). nullopt: no cap; >= 1.
+  std::optional<std::int64_t> auxiliary_max_per_trip;
 };
 
 /// Throws std::invalid_argument naming the field ("journal_dir", ...) when malformed.
@@ -116,6 +121,10 @@ class WriteBehindStore final : public HistoryStore {
                                                  const AuxiliaryCriterion& criterion) override;
   bool add_history(const HistoryRecord& record, const MatchingRule& rule) override;
   bool add_auxiliary(const AuxiliaryRecord& record, const MatchingRule& rule) override;
+  /// Applied to the copy at once (its answer, with what the copy's cap dropped since the
+  /// last call), and journaled: the durable store applies the same bounds behind, in order
+  /// with the writes before it.
+  std::int64_t apply_auxiliary_retention(const AuxiliaryRetention& retention) override;
   using HistoryStore::start_task;
   bool start_task(const TaskStarted& started,
                   const std::optional<HistorySnapshot>& snapshot) override;
