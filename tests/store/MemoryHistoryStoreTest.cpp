@@ -69,5 +69,39 @@ TEST(MemoryHistoryStore, ATaskAbandonedThenFinishedIsForgottenOnce) {
   EXPECT_EQ(store.sizes().tasks, 0u);
 }
 
+// The per-trip cap at insert (store.auxiliary_max_per_trip in the write-behind copy): set on
+// a store holding more, it trims at once; each insert then drops the trip's oldest (by
+// started_at, then task id), whatever order the records come in; the next retention pass
+// reports what the cap dropped since the last one.
+TEST(MemoryHistoryStore, TheAuxiliaryCapKeepsEachTripsLatestAtEveryInsert) {
+  MemoryHistoryStore store;
+  const RouteKey r = the_route();
+  for (int i = 0; i < 30; ++i) {
+    ASSERT_TRUE(store.add_auxiliary(
+        auxiliary("a-" + std::to_string(i), "w", r.home, r.goal, 1.7e9 + 10.0 * i, 1, 1.0),
+        MatchingRule{}));
+  }
+  store.set_auxiliary_max_per_trip(5);
+  EXPECT_EQ(store.sizes().auxiliary, 5u);
+  // Older than the 5 kept: dropped as it comes; a tie with the newest and a smaller task id
+  // ranks first, and pushes the oldest out.
+  ASSERT_TRUE(store.add_auxiliary(auxiliary("old", "w", r.home, r.goal, 1.0e9, 1, 1.0),
+                                  MatchingRule{}));
+  ASSERT_TRUE(store.add_auxiliary(auxiliary("a-00", "w", r.home, r.goal, 1.7e9 + 290.0, 1, 1.0),
+                                  MatchingRule{}));
+  EXPECT_EQ(store.sizes().auxiliary, 5u);
+  AuxiliaryCriterion all;
+  all.kind = CriterionKind::All;
+  EXPECT_EQ(ids(store.auxiliary_records(r, MatchingRule{}, all)),
+            (std::vector<std::string>{"a-00", "a-29", "a-28", "a-27", "a-26"}));
+  EXPECT_EQ(store.apply_auxiliary_retention(AuxiliaryRetention{}), 25 + 2);
+  EXPECT_EQ(store.apply_auxiliary_retention(AuxiliaryRetention{}), 0);
+  EXPECT_THROW(store.set_auxiliary_max_per_trip(0), std::invalid_argument);
+  store.set_auxiliary_max_per_trip(std::nullopt);
+  ASSERT_TRUE(store.add_auxiliary(auxiliary("b", "w", r.home, r.goal, 1.0e9, 1, 1.0),
+                                  MatchingRule{}));
+  EXPECT_EQ(store.sizes().auxiliary, 6u);
+}
+
 }  // namespace
 }  // namespace punctual::test

@@ -232,6 +232,64 @@ TEST(WriteBehindStore, TheCopyInMemoryStaysWithinTheRememberedTasksAndTheCapacit
   EXPECT_EQ(durable.inner.summary("w").tasks_finished, 300u) << "the durable store has all";
 }
 
+// store.auxiliary_max_per_trip: the copy drops a trip's oldest record at each insert
+// beyond the cap, so what it holds stops growing at a fleet in steady state; a retention
+// pass is journaled, and the durable store (which kept every record meanwhile) ends with
+// exactly the copy's records, also when the pass was only in the journal at a restart.
+TEST(WriteBehindStore, TheAuxiliaryCapBoundsTheCopyAndTheDurableStoreFollowsTheRetention) {
+  SwitchedStore durable;
+  const std::string dir = scratch_dir("wb-aux-cap");
+  const RouteKey a = the_route();
+  const RouteKey b = route("w", named("dock", 0.0, 0.0), named("bay", 20.0, 0.0));
+  AuxiliaryCriterion all;
+  all.kind = CriterionKind::All;
+  WriteBehindConfig config = config_in(dir);
+  config.auxiliary_max_per_trip = 8;
+  {
+    WriteBehindStore store(durable, MatchingRule{}, config);
+    for (int i = 0; i < 100; ++i) {
+      const RouteKey& r = i % 4 == 0 ? b : a;
+      ASSERT_TRUE(store.add_auxiliary(auxiliary("x-" + std::to_string(i), "w", r.home, r.goal,
+                                                1.7e9 + 60.0 * i, i % 3 - 1, 0.5 * i),
+                                      MatchingRule{}));
+      EXPECT_LE(store.stats().memory_auxiliary, 16u) << "after " << i + 1 << " inserts";
+    }
+    ASSERT_TRUE(store.flush(5s));
+    EXPECT_EQ(store.stats().memory_auxiliary, 16u);
+    EXPECT_EQ(durable.inner.sizes().auxiliary, 100u) << "kept until the retention pass";
+    // The pass reports what the cap dropped since the last one: what PostgreSQL removes.
+    AuxiliaryRetention pass;
+    pass.max_per_trip = 8;
+    EXPECT_EQ(store.apply_auxiliary_retention(pass), 84);
+    ASSERT_TRUE(store.flush(5s));
+    EXPECT_EQ(durable.inner.sizes().auxiliary, 16u);
+    for (const RouteKey& r : {a, b}) {
+      EXPECT_EQ(ids(durable.inner.auxiliary_records(r, MatchingRule{}, all)),
+                ids(store.auxiliary_records(r, MatchingRule{}, all)));
+    }
+    EXPECT_EQ(store.apply_auxiliary_retention(pass), 0);
+
+    // With the durable store away the pass waits in the journal, across a restart.
+    durable.down = true;
+    for (int i = 100; i < 110; ++i) {
+      ASSERT_TRUE(store.add_auxiliary(auxiliary("x-" + std::to_string(i), "w", a.home, a.goal,
+                                                1.7e9 + 60.0 * i, 1, 1.0),
+                                      MatchingRule{}));
+    }
+    EXPECT_EQ(store.apply_auxiliary_retention(pass), 10);
+  }
+  durable.down = false;
+  WriteBehindStore again(durable, MatchingRule{}, config);
+  ASSERT_TRUE(again.flush(5s));
+  EXPECT_EQ(durable.inner.sizes().auxiliary, 16u);
+  EXPECT_EQ(again.stats().memory_auxiliary, 16u);
+  const auto kept = ids(durable.inner.auxiliary_records(a, MatchingRule{}, all));
+  EXPECT_EQ(kept, ids(again.auxiliary_records(a, MatchingRule{}, all)));
+  ASSERT_EQ(kept.size(), 8u);
+  EXPECT_EQ(kept.front(), "x-109");
+  EXPECT_EQ(kept.back(), "x-102");
+}
+
 TEST(WriteBehindStore, WhatTheDurableStoreHadNotTakenIsReplayedAfterARestart) {
   SwitchedStore durable;
   const std::string dir = scratch_dir("wb-restart");
