@@ -17,6 +17,7 @@ punctual_add_test(punctual_store_pg_tests
     LeaderLockTest.cpp
     PgTestSupport.cpp
     TaskRetentionTest.cpp
+    AuxiliaryRetentionTest.cpp
   LIBS punctual::store PostgreSQL::PostgreSQL Threads::Threads
   LABELS integration
 )
