@@ -56,6 +56,18 @@ store:
   # retention_days: 30
   retention_interval_s: 3600
   retention_detach: false
+  # Retention of the auxiliary history (the records of the obstacle effect per trip, home to
+  # goal, that the auxiliary criteria read; schema/README.md, "Retention of the auxiliary
+  # history"). Both unset (the default): every record is kept, as the paper does.
+  # auxiliary_retention_days: records whose started_at (the robots' clock: a simulation
+  # whose clock starts at 0 is in 1970) is more than N days old are removed, at start and
+  # every retention_interval_s. auxiliary_max_per_trip: each trip keeps its latest K records
+  # (started_at, then task id): in memory at every insert, in PostgreSQL at each pass; the
+  # start is refused when a latest_n criterion (or an auto candidate) asks for more than K.
+  # Counted in punctual_auxiliary_records_removed_total. Once by hand:
+  # punctual-history retention --auxiliary-days N --auxiliary-max-per-trip K.
+  # auxiliary_retention_days: 365
+  # auxiliary_max_per_trip: 200
 
 dds:
   domain_id: 0

@@ -321,6 +321,66 @@ TEST(ServiceConfigTest, TheTasksRetentionIsOffUnlessConfiguredAndCheckedAtStart)
             std::string::npos);
 }
 
+TEST(ServiceConfigTest, TheAuxiliaryRetentionIsOffUnlessConfiguredAndCheckedAtStart) {
+  const ServiceConfig off = parse_service_config("{}");
+  EXPECT_FALSE(off.auxiliary_retention_days.has_value());
+  EXPECT_FALSE(off.auxiliary_max_per_trip.has_value());
+  const ServiceConfig on = parse_service_config(
+      "store: {auxiliary_retention_days: 90, auxiliary_max_per_trip: 50}");
+  ASSERT_TRUE(on.auxiliary_retention_days.has_value());
+  EXPECT_EQ(*on.auxiliary_retention_days, 90);
+  ASSERT_TRUE(on.auxiliary_max_per_trip.has_value());
+  EXPECT_EQ(*on.auxiliary_max_per_trip, 50);
+  EXPECT_NO_THROW(validate_config(on));
+  EXPECT_NE(error_of("store: {auxiliary_retention_days: 0}")
+                .find("store.auxiliary_retention_days: must be >= 1 (days), got 0"),
+            std::string::npos);
+  EXPECT_NE(error_of("store: {auxiliary_retention_days: a year}")
+                .find("store.auxiliary_retention_days"),
+            std::string::npos);
+  EXPECT_NE(error_of("store: {auxiliary_max_per_trip: 0}")
+                .find("store.auxiliary_max_per_trip: must be >= 1 (records), got 0"),
+            std::string::npos);
+  EXPECT_NE(error_of("store: {auxiliary_max_per_trip: many}").find("store.auxiliary_max_per_trip"),
+            std::string::npos);
+}
+
+TEST(ServiceConfigTest, AnAuxiliaryCapBelowALatestNCriterionIsRefused) {
+  const std::string manual =
+      "environments:\n"
+      "  - id: wh\n"
+      "    auxiliary: {enabled: true, criterion: latest_n, latest_n: 12}\n";
+  EXPECT_EQ(error_of(manual + "store: {auxiliary_max_per_trip: 12}"), "");
+  const std::string refused = error_of(manual + "store: {auxiliary_max_per_trip: 11}");
+  EXPECT_NE(refused.find("environments.wh.auxiliary.latest_n: latest_n 12 needs more records "
+                         "than store.auxiliary_max_per_trip keeps per trip (11)"),
+            std::string::npos)
+      << refused;
+  // A criterion a command would turn on counts too; all and time windows need no count.
+  EXPECT_NE(error_of("environments:\n  - id: wh\n"
+                     "    auxiliary: {enabled: false, criterion: latest_n, latest_n: 5}\n"
+                     "store: {auxiliary_max_per_trip: 4}")
+                .find("environments.wh.auxiliary.latest_n"),
+            std::string::npos);
+  EXPECT_EQ(error_of("environments:\n  - id: wh\n"
+                     "    auxiliary: {enabled: true, criterion: all}\n"
+                     "store: {auxiliary_max_per_trip: 1}"),
+            "");
+  // The automatic mechanism's candidates, listed or its default latest 5.
+  const std::string candidates =
+      "environments:\n  - id: wh\n    auxiliary:\n      mode: auto\n      auto:\n"
+      "        candidates:\n          - {criterion: all}\n"
+      "          - {criterion: latest_n, latest_n: 9}\n";
+  EXPECT_NE(error_of(candidates + "store: {auxiliary_max_per_trip: 8}")
+                .find("environments.wh.auxiliary.auto.candidates[1].latest_n"),
+            std::string::npos);
+  EXPECT_EQ(error_of(candidates + "store: {auxiliary_max_per_trip: 9}"), "");
+  EXPECT_NE(error_of("environments:\n  - id: wh\n    auxiliary: {mode: auto}\n"
+                     "store: {auxiliary_max_per_trip: 4}")
+                .find("environments.wh.auxiliary.auto.candidates"),
+            std::string::npos);
+}
+
 TEST(ServiceConfigTest, TheShippedFileDocumentsItsSettings) {
   const std::string yaml = file_text(PUNCTUAL_EXAMPLE_CONFIG);
   ASSERT_FALSE(yaml.empty());

@@ -4,12 +4,14 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <cstdint>
 #include <csignal>
 #include <functional>
 #include <memory>
 #include <exception>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <stdexcept>
 #include <thread>
@@ -152,6 +154,7 @@ class ServiceApp::Impl {
     if (config.write_behind) {
       WriteBehindConfig journal = config.journal;
       journal.journal_dir = journal_dir_for(config);
+      journal.auxiliary_max_per_trip = config.auxiliary_max_per_trip;
       log->info("event=write_behind journal_dir=\"{}\"", printable(journal.journal_dir));
       write_behind =
           std::make_unique<WriteBehindStore>(*database, config.engine.matching, journal, log);
@@ -188,6 +191,15 @@ class ServiceApp::Impl {
           [this, days = *config.retention_days, detach = config.retention_detach] {
             apply_retention(days, detach);
           });
+    }
+    if (config.auxiliary_retention_days || config.auxiliary_max_per_trip) {
+      set_phase("applying the auxiliary history's retention");
+      apply_auxiliary_retention(config.auxiliary_retention_days, config.auxiliary_max_per_trip,
+                                config.dds.environments);
+      auxiliary_retention = std::make_unique<Ticker>(
+          std::chrono::milliseconds(static_cast<long long>(config.retention_interval_s * 1000.0)),
+          [this, days = config.auxiliary_retention_days, cap = config.auxiliary_max_per_trip,
+           shards = config.dds.environments] { apply_auxiliary_retention(days, cap, shards); });
     }
     set_phase("creating the DDS participant");
     participant = role.participant ? std::move(role.participant)
@@ -290,6 +302,41 @@ class ServiceApp::Impl {
     }
   }
 
+  // Old and surplus auxiliary records leave the history the service reads (the write-behind
+  // copy at once, PostgreSQL behind it; or PostgreSQL itself), of the environments this
+  // instance owns (a shard's), else of every environment. A failure is logged; the next run
+  // tries again.
+  void apply_auxiliary_retention(std::optional<int> days, std::optional<std::int64_t> cap,
+                                 const std::vector<std::string>& environments) {
+    AuxiliaryRetention r;
+    if (days) {
+      const double now_s = std::chrono::duration<double>(
+                               std::chrono::system_clock::now().time_since_epoch())
+                               .count();
+      r.cutoff_s = now_s - 86400.0 * *days;
+    }
+    r.max_per_trip = cap;
+    r.environments = environments;
+    try {
+      const std::int64_t removed = store->apply_auxiliary_retention(r);
+      if (metrics) metrics->auxiliary_records_removed(removed);
+      log->info("event=auxiliary_retention auxiliary_retention_days={} "
+                "auxiliary_max_per_trip={} environments=\"{}\" records_removed={} store={}",
+                days ? std::to_string(*days) : std::string("none"),
+                cap ? std::to_string(*cap) : std::string("none"),
+                environments.empty() ? std::string("*") : printable(join_ids(environments)),
+                removed, write_behind ? "memory,postgresql_behind" : "postgresql");
+    } catch (const std::exception& e) {
+      log->error("event=store_failed op=auxiliary_retention error=\"{}\"", printable(e.what()));
+    }
+  }
+
+  static std::string join_ids(const std::vector<std::string>& ids) {
+    std::string out;
+    for (const std::string& id : ids) out += (out.empty() ? "" : ",") + id;
+    return out;
+  }
+
   // Takes the leadership of the configured environments, waiting for a leader that is
   // going away (its session ends a moment after its process) at most for
   // database.start_wait_s, at least 5 s.
@@ -371,6 +418,7 @@ class ServiceApp::Impl {
     // explicitly before the participant.
     ticker.reset();
     retention.reset();
+    auxiliary_retention.reset();
     commands.reset();
     const ReceivedSamples received = events ? events->received() : ReceivedSamples{};
     events.reset();
@@ -433,6 +481,8 @@ class ServiceApp::Impl {
   std::unique_ptr<WriteBehindStore> write_behind;
   HistoryStore* store = nullptr;  ///< write_behind, or database when writes are synchronous
   std::unique_ptr<Ticker> retention;  ///< store.retention_days: applies it periodically
+  /// store.auxiliary_retention_days / auxiliary_max_per_trip: applies them periodically.
+  std::unique_ptr<Ticker> auxiliary_retention;
   std::unique_ptr<DdsParticipant> participant;
   std::unique_ptr<DdsServiceOutputWriter> output;
   /// Between the engine and `output` after a takeover: drops what the old leader published.

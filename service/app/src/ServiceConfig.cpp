@@ -285,9 +285,18 @@ ServiceConfig parse_checked(const std::string& yaml_text, const std::string& bas
   if (const YAML::Node st = root["store"]) {
     check_keys(st, "store",
                {"write_behind", "journal_dir", "remembered_tasks", "max_queued", "batch_max",
-                "retention_days", "retention_interval_s", "retention_detach"});
+                "retention_days", "retention_interval_s", "retention_detach",
+                "auxiliary_retention_days", "auxiliary_max_per_trip"});
     int days = 0;
     if (read(st, "retention_days", "store", days, "a number of days")) c.retention_days = days;
+    int aux_days = 0;
+    if (read(st, "auxiliary_retention_days", "store", aux_days, "a number of days")) {
+      c.auxiliary_retention_days = aux_days;
+    }
+    long long per_trip = 0;
+    if (read(st, "auxiliary_max_per_trip", "store", per_trip, "a count of records")) {
+      c.auxiliary_max_per_trip = per_trip;
+    }
     read(st, "retention_interval_s", "store", c.retention_interval_s, "a number of seconds");
     read(st, "retention_detach", "store", c.retention_detach, "true or false");
     read(st, "write_behind", "store", c.write_behind, "true or false");
@@ -537,6 +546,43 @@ void apply_overrides(ServiceConfig& c, const ConfigOverrides& o) {
   if (o.standby) c.standby = *o.standby;
 }
 
+namespace {
+
+// store.auxiliary_max_per_trip keeps K records per trip: a latest N criterion with N > K
+// would quietly see only K, so a configuration that asks for more is refused.
+void validate_auxiliary_cap(const ServiceConfig& c, std::int64_t cap) {
+  if (cap < 1) {
+    fail("store.auxiliary_max_per_trip", "must be >= 1 (records), got " + std::to_string(cap));
+  }
+  const auto check = [cap](const AuxiliaryCriterion& criterion, const std::string& field) {
+    if (criterion.kind == CriterionKind::LatestN && criterion.latest_n > cap) {
+      fail(field, "latest_n " + std::to_string(criterion.latest_n) +
+                      " needs more records than store.auxiliary_max_per_trip keeps per trip (" +
+                      std::to_string(cap) + "): raise the cap to at least " +
+                      std::to_string(criterion.latest_n) + " or lower latest_n");
+    }
+  };
+  for (const auto& [id, setting] : c.engine.auxiliary) {
+    const std::string path = "environments." + id + ".auxiliary";
+    if (setting.mode != AuxiliaryMode::Auto) {
+      check(setting.criterion, path + ".latest_n");
+      continue;
+    }
+    if (setting.automatic.candidates.empty()) {
+      AuxiliaryCriterion latest;  // the automatic mechanism's default candidate
+      latest.kind = CriterionKind::LatestN;
+      latest.latest_n = 5;
+      check(latest, path + ".auto.candidates (none listed: latest_n 5 and all)");
+    }
+    for (std::size_t i = 0; i < setting.automatic.candidates.size(); ++i) {
+      check(setting.automatic.candidates[i],
+            path + ".auto.candidates[" + std::to_string(i) + "].latest_n");
+    }
+  }
+}
+
+}  // namespace
+
 std::string journal_dir_for(const ServiceConfig& c) {
   if (!c.journal.journal_dir.empty()) return c.journal.journal_dir;
   const char* state = std::getenv("STATE_DIRECTORY");
@@ -564,6 +610,11 @@ void validate_config(const ServiceConfig& c) {
   if (!std::isfinite(c.retention_interval_s) || c.retention_interval_s < 1.0) {
     fail("store.retention_interval_s", "must be finite and >= 1 (seconds)");
   }
+  if (c.auxiliary_retention_days && *c.auxiliary_retention_days < 1) {
+    fail("store.auxiliary_retention_days",
+         "must be >= 1 (days), got " + std::to_string(*c.auxiliary_retention_days));
+  }
+  if (c.auxiliary_max_per_trip) validate_auxiliary_cap(c, *c.auxiliary_max_per_trip);
   if (c.write_behind) {
     try {
       WriteBehindConfig journal = c.journal;

@@ -168,7 +168,14 @@ struct PrometheusMetrics::Families {
                         .Name("punctual_store_write_seconds")
                         .Help("One write taken by PostgreSQL, seconds")
                         .Register(r)
-                        .Add({}, kStoreBuckets)) {}
+                        .Add({}, kStoreBuckets)),
+        auxiliary_removed(pm::BuildCounter()
+                              .Name("punctual_auxiliary_records_removed_total")
+                              .Help("Auxiliary records the retention removed "
+                                    "(store.auxiliary_retention_days, "
+                                    "store.auxiliary_max_per_trip)")
+                              .Register(r)
+                              .Add({})) {}
 
   pm::Family<pm::Counter>& received;
   pm::Family<pm::Counter>& rejected;
@@ -197,6 +204,7 @@ struct PrometheusMetrics::Families {
   pm::Gauge& heap_in_use;
   pm::Gauge& heap_free;
   pm::Histogram& store_write;
+  pm::Counter& auxiliary_removed;
 };
 
 PrometheusMetrics::PrometheusMetrics(Clock clock)
@@ -267,6 +275,10 @@ void PrometheusMetrics::summary_published(const EnvironmentSummary& summary) {
   if (summary.environment == kUnattributed) return;
   f_->correct_rate.Add({{"environment", summary.environment}})
       .Set(summary.judged == 0 ? std::numeric_limits<double>::quiet_NaN() : summary.correct_rate);
+}
+
+void PrometheusMetrics::auxiliary_records_removed(std::int64_t count) {
+  if (count > 0) f_->auxiliary_removed.Increment(static_cast<double>(count));
 }
 
 void PrometheusMetrics::store_write(std::chrono::duration<double> took) {

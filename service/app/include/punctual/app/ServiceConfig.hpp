@@ -2,6 +2,7 @@
 /// Configuration of punctual-service: a YAML file (deploy/service.yaml is the annotated
 /// example) with command-line overrides, validated once at start.
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -37,6 +38,16 @@ struct ServiceConfig {
   /// YAML "store.retention_detach": old partitions are detached (kept as tables of their
   /// own, to archive) instead of dropped.
   bool retention_detach = false;
+  /// YAML "store.auxiliary_retention_days": auxiliary records whose started_at (the robots'
+  /// clock) is more than this many days before now are removed, at start and every
+  /// retention_interval_s (schema/README.md, "Retention of the auxiliary history"). nullopt
+  /// (the default): kept whatever their age. Days, >= 1.
+  std::optional<int> auxiliary_retention_days;
+  /// YAML "store.auxiliary_max_per_trip": each trip (environment, home, goal) keeps only its
+  /// latest this many auxiliary records (by started_at, then task id), at every insert in
+  /// memory and at each retention pass in PostgreSQL. nullopt (the default): no cap. >= 1,
+  /// and at least every configured latest N criterion's N.
+  std::optional<std::int64_t> auxiliary_max_per_trip;
   DdsConfig dds;            ///< YAML "dds"
   /// YAML "prediction" (with "predictor"), "probability", "early_warning", "matching" and
   /// each environment's "auxiliary" setting.

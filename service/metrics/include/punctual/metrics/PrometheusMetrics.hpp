@@ -25,6 +25,7 @@
 ///   instance does not own: 0 unless another shard's traffic reaches it)
 /// - store_memory_tasks, store_memory_history_records, store_memory_auxiliary_records (what
 ///   the write-behind store's copy in memory holds)
+/// - auxiliary_records_removed_total (what the auxiliary history's retention removed)
 /// - heap_in_use_bytes, heap_free_bytes (glibc malloc, every arena: bytes handed out, and
 ///   bytes free inside the heap, not given back to the system; read when scraped)
 
@@ -80,6 +81,8 @@ class PrometheusMetrics final : public EngineMetrics {
                       std::optional<bool> correct) override;
   void summary_published(const EnvironmentSummary& summary) override;
 
+  /// `count` auxiliary records one retention pass removed (counted when > 0).
+  void auxiliary_records_removed(std::int64_t count);
   /// One write the durable store took, `took` long.
   void store_write(std::chrono::duration<double> took);
   /// Sets the scraped figures (counters advance by what the totals grew since last time).
