@@ -170,4 +170,34 @@ bool print_route_statistics(HistoryStore& store, const RouteKey& route, std::ost
   return true;
 }
 
+std::int64_t run_auxiliary_retention(HistoryStore& store, const AuxiliaryRetentionOptions& options,
+                                     double now_s, std::ostream& out) {
+  if (options.days && *options.days < 1) {
+    throw std::invalid_argument("--auxiliary-days: must be >= 1");
+  }
+  if (options.max_per_trip && *options.max_per_trip < 1) {
+    throw std::invalid_argument("--auxiliary-max-per-trip: must be >= 1");
+  }
+  AuxiliaryRetention r;
+  if (options.days) r.cutoff_s = now_s - 86400.0 * *options.days;
+  r.max_per_trip = options.max_per_trip;
+  r.environments = options.environments;
+  const std::int64_t removed = store.apply_auxiliary_retention(r);
+  std::string scope = "every environment";
+  if (!options.environments.empty()) {
+    scope.clear();
+    for (const std::string& e : options.environments) {
+      scope += (scope.empty() ? "" : ", ") + printable(e);
+    }
+  }
+  out << "auxiliary history of " << scope << ": "
+      << (options.days ? "records of the last " + std::to_string(*options.days) + " days"
+                       : std::string("records of any age"))
+      << ", "
+      << (options.max_per_trip ? "at most " + std::to_string(*options.max_per_trip) + " per trip"
+                               : std::string("any number per trip"))
+      << " kept; " << removed << " records removed\n";
+  return removed;
+}
+
 }  // namespace punctual

@@ -1,5 +1,6 @@
 // punctual-history: seeds, inspects and exports the fleet's histories in PostgreSQL, and
-// applies the tasks table's retention.
+// applies the retention of the tasks table and of the auxiliary history.
+#include <chrono>
 #include <fstream>
 #include <iostream>
 #include <limits>
@@ -91,13 +92,27 @@ int main(int argc, char** argv) {
   int retention_days = 0;
   int ahead_days = 2;
   bool detach = false;
+  int auxiliary_days = 0;
+  long long auxiliary_per_trip = 0;
+  std::vector<std::string> auxiliary_environments;
   CLI::App* retention_cmd = app.add_subcommand(
       "retention", "remove the tasks recorded more than --days days ago from the tasks table "
                    "(whole daily partitions; the histories are kept) and make the partitions "
-                   "of the days ahead");
-  retention_cmd->add_option("--days", retention_days, "days of tasks kept")
-      ->check(kCount)
-      ->required();
+                   "of the days ahead; with --auxiliary-days / --auxiliary-max-per-trip, "
+                   "bound the auxiliary history (schema/README.md)");
+  CLI::Option* days_opt = retention_cmd->add_option("--days", retention_days, "days of tasks kept")
+      ->check(kCount);
+  CLI::Option* aux_days_opt = retention_cmd->add_option(
+      "--auxiliary-days", auxiliary_days,
+      "auxiliary records whose started_at is older than this many days are removed")
+      ->check(kCount);
+  CLI::Option* aux_cap_opt = retention_cmd->add_option(
+      "--auxiliary-max-per-trip", auxiliary_per_trip,
+      "each trip keeps only its latest this many auxiliary records")
+      ->check(CLI::Range(1LL, std::numeric_limits<long long>::max()));
+  retention_cmd->add_option("--auxiliary-environment", auxiliary_environments,
+                            "bound only these environments' auxiliary records (repeatable; "
+                            "default: every environment)");
   retention_cmd->add_option("--ahead", ahead_days, "daily partitions made ahead of today")
       ->check(CLI::Range(0, 366))
       ->capture_default_str();
@@ -115,12 +130,30 @@ int main(int argc, char** argv) {
       punctual::PgHistoryStore store(db);
       punctual::run_history_inspect(store, q, latest, std::cout);
     } else if (*retention_cmd) {
+      const bool auxiliary_bounds = aux_days_opt->count() > 0 || aux_cap_opt->count() > 0;
+      if (days_opt->count() == 0 && !auxiliary_bounds) {
+        throw std::invalid_argument(
+            "retention: give --days (tasks), --auxiliary-days or --auxiliary-max-per-trip");
+      }
       punctual::PgHistoryStore store(db);
-      const punctual::TaskRetention r = store.apply_task_retention(retention_days, detach, ahead_days);
-      std::cout << "tasks kept for " << retention_days << " days: " << r.partitions_made
-                << " partitions made, " << r.partitions_removed
-                << (detach ? " detached, " : " dropped, ") << r.tasks_removed
-                << " tasks removed (" << r.open_removed << " of them never ended)\n";
+      if (days_opt->count() > 0) {
+        const punctual::TaskRetention r =
+            store.apply_task_retention(retention_days, detach, ahead_days);
+        std::cout << "tasks kept for " << retention_days << " days: " << r.partitions_made
+                  << " partitions made, " << r.partitions_removed
+                  << (detach ? " detached, " : " dropped, ") << r.tasks_removed
+                  << " tasks removed (" << r.open_removed << " of them never ended)\n";
+      }
+      if (auxiliary_bounds) {
+        punctual::AuxiliaryRetentionOptions a;
+        if (aux_days_opt->count() > 0) a.days = auxiliary_days;
+        if (aux_cap_opt->count() > 0) a.max_per_trip = auxiliary_per_trip;
+        a.environments = auxiliary_environments;
+        const double now_s = std::chrono::duration<double>(
+                                 std::chrono::system_clock::now().time_since_epoch())
+                                 .count();
+        punctual::run_auxiliary_retention(store, a, now_s, std::cout);
+      }
     } else if (*export_cmd) {
       const punctual::RouteQuery q = exported.query();
       const punctual::ExportFormat f = punctual::parse_export_format(format);

@@ -49,6 +49,56 @@ TEST(HistoryDemo, RejectsBadOptions) {
   EXPECT_THROW(run_history_demo(store, options, out), std::invalid_argument);
 }
 
+// punctual-history retention --auxiliary-days N --auxiliary-max-per-trip K, on a store.
+TEST(HistoryRetention, TheAuxiliaryBoundsRemoveWhatTheySayAndOnlyThat) {
+  MemoryHistoryStore store;
+  const double now_s = 1.75e9;
+  Station home;
+  home.name = "dock";
+  home.position = Point{0.0, 0.0};
+  Station goal;
+  goal.name = "shelf";
+  goal.position = Point{10.0, 0.0};
+  for (int i = 0; i < 40; ++i) {  // one a day, the newest a day old
+    for (const char* env : {"w", "x"}) {
+      AuxiliaryRecord a;
+      a.task_id = std::string(env) + "-" + std::to_string(i);
+      a.environment = env;
+      a.home = home;
+      a.goal = goal;
+      a.started_at_s = now_s - 86400.0 * (i + 1) + 60.0;
+      a.dif_obstacles = 1;
+      a.dif_time_s = 2.0;
+      ASSERT_TRUE(store.add_auxiliary(a, MatchingRule{}));
+    }
+  }
+  AuxiliaryRetentionOptions o;
+  o.days = 30;  // keeps i = 0..29
+  o.environments = {"w"};
+  std::ostringstream out;
+  EXPECT_EQ(run_auxiliary_retention(store, o, now_s, out), 10);
+  EXPECT_EQ(out.str(),
+            "auxiliary history of w: records of the last 30 days, any number per trip kept; "
+            "10 records removed\n");
+  EXPECT_EQ(store.sizes().auxiliary, 70u);
+  o = AuxiliaryRetentionOptions{};
+  o.max_per_trip = 5;
+  std::ostringstream capped;
+  EXPECT_EQ(run_auxiliary_retention(store, o, now_s, capped), 25 + 35);
+  EXPECT_NE(capped.str().find("every environment: records of any age, at most 5 per trip kept; "
+                              "60 records removed"),
+            std::string::npos)
+      << capped.str();
+  AuxiliaryCriterion all;
+  all.kind = CriterionKind::All;
+  const auto kept = store.auxiliary_records(RouteKey{"x", home, goal, ""}, MatchingRule{}, all);
+  ASSERT_EQ(kept.size(), 5u);
+  EXPECT_EQ(kept.front().task_id, "x-0");
+  EXPECT_EQ(kept.back().task_id, "x-4");
+  o.max_per_trip = 0;
+  EXPECT_THROW(run_auxiliary_retention(store, o, now_s, capped), std::invalid_argument);
+}
+
 TEST(Monitor, CountsOnlyJudgedOutcomes) {
   std::ostringstream out;
   MonitorPrinter printer(out);
