@@ -24,24 +24,26 @@ BEGIN
   IF cutoff IS NULL AND max_per_trip IS NULL THEN
     RETURN 0;
   END IF;
-  WITH kept_trips AS (
-    SELECT t.id FROM trips t
-    WHERE environment_ids IS NULL OR t.environment_id = ANY (environment_ids)),
-  doomed AS (
+  -- The doomed task ids are collected first, walking the index auxiliary_trip per trip,
+  -- then deleted by primary key: as one join, the planner (which cannot estimate either
+  -- walk) merges with a scan of the whole primary key.
+  DELETE FROM auxiliary a WHERE a.task_id = ANY (ARRAY(
+    WITH kept_trips AS (
+      SELECT t.id FROM trips t
+      WHERE environment_ids IS NULL OR t.environment_id = ANY (environment_ids))
     -- Beyond the latest max_per_trip: the trip's index walked newest first, past its K.
     SELECT x.task_id FROM kept_trips k
     CROSS JOIN LATERAL (
-      SELECT a.task_id FROM auxiliary a
-      WHERE a.trip_id = k.id AND max_per_trip IS NOT NULL
-      ORDER BY a.started_at DESC, a.task_id
+      SELECT b.task_id FROM auxiliary b
+      WHERE b.trip_id = k.id AND max_per_trip IS NOT NULL
+      ORDER BY b.started_at DESC, b.task_id
       OFFSET coalesce(max_per_trip, 0)) x
     UNION
     -- Older than the cutoff: the range of the trip's index after it.
     SELECT y.task_id FROM kept_trips k
     CROSS JOIN LATERAL (
-      SELECT a.task_id FROM auxiliary a
-      WHERE a.trip_id = k.id AND a.started_at < cutoff) y)
-  DELETE FROM auxiliary a USING doomed d WHERE a.task_id = d.task_id;
+      SELECT b.task_id FROM auxiliary b
+      WHERE b.trip_id = k.id AND b.started_at < cutoff) y));
   GET DIAGNOSTICS removed = ROW_COUNT;
   RETURN removed;
 END
