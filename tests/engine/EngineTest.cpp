@@ -337,6 +337,20 @@ TEST_F(AuxiliaryEngineTest, TheCommandChangesPredictions) {
   EXPECT_EQ(out.predictions.back().prediction.criterion, CriterionKind::None);
 }
 
+// With store.auxiliary_max_per_trip K, a command for latest N > K would quietly see only K
+// records: it is refused, and the setting stays as it was.
+TEST_F(AuxiliaryEngineTest, ACommandForMoreRecordsThanTheStoreKeepsPerTripIsRefused) {
+  config.auxiliary_max_per_trip = 3;
+  make_engine();
+  engine->on_auxiliary_command(command(true, 4));
+  EXPECT_EQ(engine->stats().rejected, 1u);
+  EXPECT_FALSE(engine->auxiliary_setting("wh-a").enabled);
+  engine->on_auxiliary_command(command(true, 3));
+  EXPECT_EQ(engine->stats().rejected, 1u);
+  EXPECT_TRUE(engine->auxiliary_setting("wh-a").enabled);
+  EXPECT_EQ(engine->auxiliary_setting("wh-a").criterion.latest_n, 3);
+}
+
 TEST_F(AuxiliaryEngineTest, ACommandTakesEffectFromTheNextTaskStarted) {
   // Paper III-A: what a task is predicted from is read when it starts.
   engine->on_task_started(started("before", "robot-2", 120.0));

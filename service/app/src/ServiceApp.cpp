@@ -224,6 +224,7 @@ class ServiceApp::Impl {
       sink = takeover.get();
     }
     EngineConfig engine_config = config.engine;
+    engine_config.auxiliary_max_per_trip = config.auxiliary_max_per_trip;
     for (const Environment& env : config.environments) {
       if (owned(env.id)) engine_config.environments.insert(env.id);
     }

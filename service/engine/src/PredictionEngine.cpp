@@ -1165,6 +1165,15 @@ void PredictionEngine::on_auxiliary_command(const AuxiliaryCommand& command) {
            "'" + env + "' is not configured (engine.accept_unknown_environments is false)");
     return;
   }
+  if (command.enabled && command.criterion.kind == CriterionKind::LatestN &&
+      config_.auxiliary_max_per_trip &&
+      command.criterion.latest_n > *config_.auxiliary_max_per_trip) {
+    reject(env, RejectReason::InvalidField, "auxiliary_command", "", "criterion.latest_n",
+           "latest_n " + std::to_string(command.criterion.latest_n) +
+               " needs more records than store.auxiliary_max_per_trip keeps per trip (" +
+               std::to_string(*config_.auxiliary_max_per_trip) + ")");
+    return;
+  }
   AuxiliarySetting setting;
   setting.enabled = command.enabled;
   setting.criterion = command.enabled ? command.criterion : AuxiliaryCriterion{};

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 
@@ -80,6 +81,10 @@ struct EngineConfig {
   EarlyWarningConfig early_warning;
   /// Auxiliary setting per environment id; an environment not listed has the mechanism off.
   std::map<std::string, AuxiliarySetting> auxiliary;
+  /// The store's cap on auxiliary records per trip (store.auxiliary_max_per_trip); a command
+  /// asking for a latest N criterion with N above it is refused (it would see only the
+  /// cap's records). nullopt: no cap.
+  std::optional<std::int64_t> auxiliary_max_per_trip;
   /// Physical bounds of reported times (s), coordinates (m), speeds (m/s) and obstacle
   /// counts; a finite value beyond them is rejected at the wire like a NaN.
   PlausibilityBounds plausibility;
