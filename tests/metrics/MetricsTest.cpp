@@ -63,6 +63,9 @@ struct Fed {
     empty.environment = "wh-b";
     metrics.summary_published(empty);
     metrics.store_write(std::chrono::milliseconds(2));
+    metrics.auxiliary_records_removed(5);
+    metrics.auxiliary_records_removed(0);
+    metrics.auxiliary_records_removed(3);
     ServiceFigures f;
     f.store_errors = 2;
     f.tasks_in_flight = {{"wh-a", 3}};
@@ -135,6 +138,7 @@ TEST(PrometheusMetrics, CarriesTheCountsByLabelAndNoIds) {
   EXPECT_EQ(sample(text, "punctual_store_memory_tasks"), 21.0);
   EXPECT_EQ(sample(text, "punctual_store_memory_history_records"), 12.0);
   EXPECT_EQ(sample(text, "punctual_store_memory_auxiliary_records"), 5.0);
+  EXPECT_EQ(sample(text, "punctual_auxiliary_records_removed_total"), 8.0);
   const auto heap = sample(text, "punctual_heap_in_use_bytes");
   ASSERT_TRUE(heap);
   EXPECT_GT(*heap, 0.0) << "this process has allocated something";
