@@ -1140,5 +1140,67 @@ TEST_F(EndToEnd, MetricsCountWhatWasSentAndReadinessFollowsPostgres) {
   EXPECT_EQ(service.terminate(), 0);
 }
 
+// store.auxiliary_retention_days and store.auxiliary_max_per_trip: the service bounds the
+// auxiliary history at start (logged, counted) and again every retention_interval_s, in
+// its copy and, behind it, in PostgreSQL, also records written there by someone else.
+TEST_F(EndToEnd, TheAuxiliaryRetentionBoundsTheHistoryAtStartAndAtEveryInterval) {
+  const double now_s =
+      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  const RouteKey r = e2e_route();
+  {
+    PgStoreConfig seed_config;
+    seed_config.conninfo = db->conninfo();
+    PgHistoryStore seed(seed_config);
+    for (int i = 0; i < 12; ++i) {  // i days and an hour old: 10 and 11 are beyond 10 days
+      AuxiliaryRecord a;
+      a.task_id = "old-" + std::to_string(i);
+      a.environment = kEnv;
+      a.home = r.home;
+      a.goal = r.goal;
+      a.started_at_s = now_s - 86400.0 * i - 3600.0;
+      a.dif_obstacles = 1;
+      a.dif_time_s = 4.0;
+      ASSERT_TRUE(seed.add_auxiliary(a, MatchingRule{}));
+    }
+  }
+  auto ring = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(4096);
+  ring->set_pattern("%v");
+  auto logger = std::make_shared<spdlog::logger>("app-test", ring);
+  config = test::service_config(db->conninfo(), partition, 1, test::test_domain());
+  config.environments.push_back(Environment{kEnv, "UTC", 1000});
+  config.auxiliary_retention_days = 10;
+  config.auxiliary_max_per_trip = 4;
+  config.retention_interval_s = 1.0;
+  app = std::make_unique<ServiceApp>(config, logger);
+  const auto passes = [&ring](const std::string& removed) {
+    std::size_t n = 0;
+    for (const std::string& l : ring->last_formatted()) {
+      if (l.find("event=auxiliary_retention auxiliary_retention_days=10 "
+                 "auxiliary_max_per_trip=4 environments=\"*\" records_removed=" + removed +
+                 " store=memory,postgresql_behind") != std::string::npos) {
+        ++n;
+      }
+    }
+    return n;
+  };
+  EXPECT_EQ(passes("8"), 1u) << "the pass at start: 2 too old, then 6 beyond the latest 4";
+  const auto kept = [&] {
+    std::string ids;
+    for (const auto& row : db->rows("SELECT task_id FROM auxiliary ORDER BY started_at DESC")) {
+      ids += row[0] + " ";
+    }
+    return ids;
+  };
+  ASSERT_TRUE(eventually([&] { return kept() == "old-0 old-1 old-2 old-3 "; })) << kept();
+  // Two newer records written to PostgreSQL behind the service's back: the next pass
+  // (journaled, applied behind) trims PostgreSQL to the latest 4 again.
+  db->execute("INSERT INTO auxiliary (task_id, environment_id, trip_id, started_at, "
+              "dif_obstacles, dif_time_s) SELECT 'new-' || g, environment_id, trip_id, "
+              "now() - g * interval '1 minute', 0, 0 FROM auxiliary, generate_series(1, 2) g "
+              "WHERE task_id = 'old-0'");
+  ASSERT_TRUE(eventually([&] { return kept() == "new-1 new-2 old-0 old-1 "; }, 10s)) << kept();
+  EXPECT_GE(passes("0"), 1u) << "the passes every second log what the copy removed";
+}
+
 }  // namespace
 }  // namespace punctual
