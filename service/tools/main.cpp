@@ -109,7 +109,7 @@ int main(int argc, char** argv) {
   CLI::Option* aux_cap_opt = retention_cmd->add_option(
       "--auxiliary-max-per-trip", auxiliary_per_trip,
       "each trip keeps only its latest this many auxiliary records")
-      ->check(CLI::Range(1LL, std::numeric_limits<long long>::max()));
+      ->check(CLI::Range(1LL, 2147483647LL));
   retention_cmd->add_option("--auxiliary-environment", auxiliary_environments,
                             "bound only these environments' auxiliary records (repeatable; "
                             "default: every environment)");

@@ -339,9 +339,13 @@ TEST(ServiceConfigTest, TheAuxiliaryRetentionIsOffUnlessConfiguredAndCheckedAtSt
                 .find("store.auxiliary_retention_days"),
             std::string::npos);
   EXPECT_NE(error_of("store: {auxiliary_max_per_trip: 0}")
-                .find("store.auxiliary_max_per_trip: must be >= 1 (records), got 0"),
+                .find("store.auxiliary_max_per_trip: must be within 1..2147483647 (records), "
+                      "got 0"),
             std::string::npos);
   EXPECT_NE(error_of("store: {auxiliary_max_per_trip: many}").find("store.auxiliary_max_per_trip"),
+            std::string::npos);
+  EXPECT_NE(error_of("store: {auxiliary_max_per_trip: 3000000000}")
+                .find("store.auxiliary_max_per_trip: must be within 1..2147483647"),
             std::string::npos);
 }
 

@@ -876,6 +876,8 @@ TYPED_TEST_P(StoreContract, AuxiliaryRetentionRemovesRecordsOlderThanTheCutoff) 
   AuxiliaryRetention bad;
   bad.max_per_trip = 0;
   EXPECT_THROW(s.apply_auxiliary_retention(bad), std::invalid_argument);
+  bad.max_per_trip = 2147483648LL;
+  EXPECT_THROW(s.apply_auxiliary_retention(bad), std::invalid_argument);
   bad.max_per_trip.reset();
   bad.cutoff_s = kNaN;
   EXPECT_THROW(s.apply_auxiliary_retention(bad), std::invalid_argument);

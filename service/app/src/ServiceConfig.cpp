@@ -551,8 +551,9 @@ namespace {
 // store.auxiliary_max_per_trip keeps K records per trip: a latest N criterion with N > K
 // would quietly see only K, so a configuration that asks for more is refused.
 void validate_auxiliary_cap(const ServiceConfig& c, std::int64_t cap) {
-  if (cap < 1) {
-    fail("store.auxiliary_max_per_trip", "must be >= 1 (records), got " + std::to_string(cap));
+  if (cap < 1 || cap > 2147483647) {
+    fail("store.auxiliary_max_per_trip",
+         "must be within 1..2147483647 (records), got " + std::to_string(cap));
   }
   const auto check = [cap](const AuxiliaryCriterion& criterion, const std::string& field) {
     if (criterion.kind == CriterionKind::LatestN && criterion.latest_n > cap) {

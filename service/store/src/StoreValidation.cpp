@@ -237,8 +237,10 @@ void validate_booking(const TaskResult& result, const Bookkeeping& booking) {
 
 void check_auxiliary_retention(const AuxiliaryRetention& retention) {
   if (retention.cutoff_s) require_epoch(*retention.cutoff_s, "cutoff_s");
-  if (retention.max_per_trip && *retention.max_per_trip < 1) {
-    throw std::invalid_argument("max_per_trip: must be >= 1, got " +
+  // PostgreSQL takes it as an integer (int4).
+  if (retention.max_per_trip &&
+      (*retention.max_per_trip < 1 || *retention.max_per_trip > 2147483647)) {
+    throw std::invalid_argument("max_per_trip: must be within 1..2147483647, got " +
                                 std::to_string(*retention.max_per_trip));
   }
   for (const std::string& id : retention.environments) require_id(id, "environments");

@@ -90,7 +90,7 @@ struct AuxiliaryRetention {
   /// (UTC, the records' own clock); nullopt: no age bound.
   std::optional<double> cutoff_s;
   /// Of each trip (environment, home, goal) only the latest this many records are kept,
-  /// by started_at then task id (the order of the index auxiliary_trip); >= 1; nullopt: no
+  /// by started_at then task id (the order of the index auxiliary_trip); 1..2^31-1; nullopt: no
   /// bound.
   std::optional<std::int64_t> max_per_trip;
   /// The environments whose records it applies to (a shard's own); empty: every one.
