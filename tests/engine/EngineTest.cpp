@@ -351,6 +351,25 @@ TEST_F(AuxiliaryEngineTest, ACommandForMoreRecordsThanTheStoreKeepsPerTripIsRefu
   EXPECT_EQ(engine->auxiliary_setting("wh-a").criterion.latest_n, 3);
 }
 
+// A retention pass removed records: a route cached for a task in flight is read again, so
+// that the next task on it is predicted from the records kept.
+TEST_F(AuxiliaryEngineTest, AfterARetentionPassTheCachedRoutesSeeOnlyTheKeptRecords) {
+  AuxiliaryCommand all = command(true);
+  all.criterion.kind = CriterionKind::All;
+  engine->on_auxiliary_command(all);
+  engine->on_task_started(started("x", "robot-2", 120.0));  // the route is cached
+  AuxiliaryRetention cap;
+  cap.max_per_trip = 2;  // keeps a4 (+1, 8.4) and a3 (+1, 8.6)
+  ASSERT_EQ(memory.apply_auxiliary_retention(cap), 2);
+  EXPECT_EQ(engine->on_auxiliary_history_trimmed(), 1u);
+  engine->on_task_started(started("y", "robot-3", 120.0));
+  engine->on_goal_reached(goal("y", "robot-3", 50.0, 1));
+  const Prediction& p = out.predictions.back().prediction;
+  EXPECT_EQ(p.auxiliary_count, 2u);
+  EXPECT_EQ(p.auxiliary_class, MajorityClass::More);
+  EXPECT_NEAR(p.auxiliary_correction_s, (8.4 + 8.6) / 2.0, 1e-9);
+}
+
 TEST_F(AuxiliaryEngineTest, ACommandTakesEffectFromTheNextTaskStarted) {
   // Paper III-A: what a task is predicted from is read when it starts.
   engine->on_task_started(started("before", "robot-2", 120.0));

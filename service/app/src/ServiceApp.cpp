@@ -321,6 +321,9 @@ class ServiceApp::Impl {
     try {
       const std::int64_t removed = store->apply_auxiliary_retention(r);
       if (metrics) metrics->auxiliary_records_removed(removed);
+      // The engine's cached routes may hold corrections over records now gone (the pass at
+      // start runs before the engine exists; `ready` is set once it does).
+      if (removed > 0 && ready.load()) engine->on_auxiliary_history_trimmed();
       log->info("event=auxiliary_retention auxiliary_retention_days={} "
                 "auxiliary_max_per_trip={} environments=\"{}\" records_removed={} store={}",
                 days ? std::to_string(*days) : std::string("none"),

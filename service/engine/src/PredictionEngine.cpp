@@ -1191,6 +1191,11 @@ void PredictionEngine::on_auxiliary_command(const AuxiliaryCommand& command) {
              refreshed);
 }
 
+std::size_t PredictionEngine::on_auxiliary_history_trimmed() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return cache_->refill_all();
+}
+
 void PredictionEngine::on_refused_command(const AuxiliaryCommand& command,
                                           const std::string& sender, const std::string& reason,
                                           bool log) {

@@ -151,6 +151,21 @@ void RouteCache::refresh_after_booking(const std::string& environment,
   }
 }
 
+std::size_t RouteCache::refill_all() {
+  std::size_t refreshed = 0;
+  for (auto& [key, entry] : entries_) {
+    try {
+      fill(entry);
+      ++refreshed;
+    } catch (const std::exception& e) {
+      ++store_errors_;
+      log_.error("event=store_failed op=load_route environment={} error=\"{}\"",
+                 entry.route.environment, e.what());
+    }
+  }
+  return refreshed;
+}
+
 std::size_t RouteCache::refill(const std::string& environment) {
   std::size_t refreshed = 0;
   for (auto& [key, entry] : entries_) {

@@ -65,6 +65,9 @@ class RouteCache {
   /// Reads again every route of `environment` (its criterion changed); returns how many
   /// were read.
   std::size_t refill(const std::string& environment);
+  /// Reads again every cached route (the store removed records: a retention pass); returns
+  /// how many were read.
+  std::size_t refill_all();
   /// The auxiliary setting in force for an environment (the default: off).
   AuxiliarySetting setting(const std::string& environment) const;
   /// Routes in the cache.

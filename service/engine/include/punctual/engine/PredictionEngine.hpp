@@ -157,6 +157,11 @@ class PredictionEngine : public AgentEventSink {
   /// Turns the auxiliary mechanism on or off for an environment (cache refreshed); an
   /// environment in automatic mode switches to manual mode.
   void on_auxiliary_command(const AuxiliaryCommand& command);
+  /// The store removed auxiliary records (a retention pass, HistoryStore::
+  /// apply_auxiliary_retention()): the cached routes are read again, so that tasks started
+  /// from now on (and goals, with history_read: goal) see only the records kept. Returns
+  /// how many routes were read.
+  std::size_t on_auxiliary_history_trimmed();
   /// An AuxiliaryCommand refused before it reached on_auxiliary_command() (commands are off:
   /// `reason`), from `sender`: counted as rejected (under its environment when known, else
   /// kUnattributed); a warning when `log` (the caller rate-limits per sender), else debug.
