@@ -1165,6 +1165,15 @@ void PredictionEngine::on_auxiliary_command(const AuxiliaryCommand& command) {
            "'" + env + "' is not configured (engine.accept_unknown_environments is false)");
     return;
   }
+  if (command.enabled && command.criterion.kind == CriterionKind::LatestN &&
+      config_.auxiliary_max_per_trip &&
+      command.criterion.latest_n > *config_.auxiliary_max_per_trip) {
+    reject(env, RejectReason::InvalidField, "auxiliary_command", "", "criterion.latest_n",
+           "latest_n " + std::to_string(command.criterion.latest_n) +
+               " needs more records than store.auxiliary_max_per_trip keeps per trip (" +
+               std::to_string(*config_.auxiliary_max_per_trip) + ")");
+    return;
+  }
   AuxiliarySetting setting;
   setting.enabled = command.enabled;
   setting.criterion = command.enabled ? command.criterion : AuxiliaryCriterion{};
@@ -1180,6 +1189,11 @@ void PredictionEngine::on_auxiliary_command(const AuxiliaryCommand& command) {
              "routes_refreshed={}",
              env, setting.enabled, to_string(setting.criterion.kind), setting.criterion.latest_n,
              refreshed);
+}
+
+std::size_t PredictionEngine::on_auxiliary_history_trimmed() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return cache_->refill_all();
 }
 
 void PredictionEngine::on_refused_command(const AuxiliaryCommand& command,
