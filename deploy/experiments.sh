@@ -3,7 +3,7 @@
 # rows as CSV, the PNG plots, and calibration.md: the drive noise fitted to the paper's
 # Table III, by punctual-experiments --calibrate): installs what is missing, builds, starts a throwaway
 # PostgreSQL (never the machine's own cluster) for the corridor's full-stack run, and runs
-# punctual-experiments at full size. About 10.5 minutes on 2 idle cores (1264 s of CPU).
+# punctual-experiments at full size. About 7 minutes on 2 idle cores (861 s of CPU).
 #
 # Arguments go to punctual-experiments (e.g. --quick --out /tmp/report, or --seed 2).
 # Environment: BUILD_DIR (default build), JOBS (default nproc).
