@@ -432,30 +432,38 @@ TEST_F(AuxiliaryEngineTest, WithHistoryReadAtGoalANewAuxiliaryRecordRefreshesThe
   EXPECT_DOUBLE_EQ(p.auxiliary_correction_s, records[0].dif_time_s);
 }
 
-TEST_F(EngineTest, NoStoreCallOnTheGoalPath) {
-  run_task("t1", 40.0, 100.0);
-  run_task("t2", 40.0, 100.0);
-  run_task("t3", 40.0, 100.0, 1, 1);  // an auxiliary record too
-  AuxiliaryCommand c;
-  c.environment = "wh-a";
-  c.enabled = true;
-  c.criterion.kind = CriterionKind::All;
-  engine->on_auxiliary_command(c);
+// The goal path reads nothing from the store: with a store that records goals locally (the
+// write-behind journal, memory) its one call, record_goal, comes before the prediction goes
+// out; with one that writes through to PostgreSQL, after it.
+TEST_F(EngineTest, NoStoreReadOnTheGoalPath) {
+  for (bool remote : {false, true}) {
+    SCOPED_TRACE(remote ? "store writing through" : "store recording locally");
+    store.act_remote(remote);
+    run_task("t1" + std::to_string(remote), 40.0, 100.0);
+    run_task("t2" + std::to_string(remote), 40.0, 100.0);
+    run_task("t3" + std::to_string(remote), 40.0, 100.0, 1, 1);  // an auxiliary record too
+    AuxiliaryCommand c;
+    c.environment = "wh-a";
+    c.enabled = true;
+    c.criterion.kind = CriterionKind::All;
+    engine->on_auxiliary_command(c);
 
-  std::uint64_t at_publish = 0;
-  out.on_prediction = [&](const PredictionMessage&) { at_publish = store.calls(); };
-  for (int fixed : {0, 1}) {
-    const std::string id = "g" + std::to_string(fixed);
-    engine->on_task_started(started(id, "robot-" + id));
-    const std::uint64_t before = store.calls();
-    const std::size_t log_before = store.log().size();
-    engine->on_goal_reached(goal(id, "robot-" + id, 41.0, fixed));
-    EXPECT_EQ(at_publish, before) << "the store was called before the prediction went out";
-    const auto log = store.log();
-    ASSERT_EQ(log.size(), log_before + 1);
-    EXPECT_EQ(log.back(), "record_goal");
+    std::uint64_t at_publish = 0;
+    out.on_prediction = [&](const PredictionMessage&) { at_publish = store.calls(); };
+    for (int fixed : {0, 1}) {
+      const std::string id = "g" + std::to_string(fixed) + std::to_string(remote);
+      engine->on_task_started(started(id, "robot-" + id));
+      const std::uint64_t before = store.calls();
+      const std::size_t log_before = store.log().size();
+      engine->on_goal_reached(goal(id, "robot-" + id, 41.0, fixed));
+      EXPECT_EQ(at_publish, before + (remote ? 0 : 1));
+      const auto log = store.log();
+      ASSERT_EQ(log.size(), log_before + 1);
+      EXPECT_EQ(log.back(), "record_goal");
+    }
+    out.on_prediction = nullptr;
+    EXPECT_EQ(engine->stats().cache_misses, 0u);
   }
-  EXPECT_EQ(engine->stats().cache_misses, 0u);
 }
 
 TEST_F(EngineTest, TheHistoryIsReadWhenTheTaskStarts) {
@@ -493,6 +501,33 @@ TEST_F(EngineTest, ARestartedEnginePredictsFromTheSnapshotTheTaskStartedWith) {
   const Prediction& p = out.predictions.back().prediction;
   EXPECT_EQ(p.history_count, 1u);
   EXPECT_NEAR(p.slack_s, 15.0, 1e-9);
+}
+
+// A prediction is in the store before anyone sees it: a service killed right after the
+// publication would otherwise come back without it (the robot's goal already acknowledged,
+// so never delivered again), and book the task with no prediction while the fleet holds one.
+// Stored first, a kill before the publication is repaired: the restarted engine publishes
+// what it stored.
+TEST_F(EngineTest, APredictionIsStoredBeforeItIsPublishedAndARestartPublishesIt) {
+  config.prediction.min_history = 1;
+  make_engine();
+  run_task("first", 40.0, 100.0);
+  engine->on_task_started(started("a", "robot-a", 115.0));
+  bool stored_when_published = false;
+  out.on_prediction = [&](const PredictionMessage& m) {
+    const std::optional<TaskRow> row = memory.task(m.task_id);
+    stored_when_published = row && row->prediction && row->prediction->verdict == m.prediction.verdict;
+  };
+  engine->on_goal_reached(goal("a", "robot-a", 40.0));
+  out.on_prediction = nullptr;
+  EXPECT_TRUE(stored_when_published);
+  const Prediction published = out.predictions.back().prediction;
+  // Killed after storing, before or while publishing: the restart publishes it again.
+  out.predictions.clear();
+  make_engine();
+  ASSERT_EQ(out.predictions.size(), 1u);
+  EXPECT_EQ(out.predictions.back().task_id, "a");
+  expect_same(out.predictions.back().prediction, published);
 }
 
 TEST_F(EngineTest, TaskAcceptedSaysWhatTheServiceExpectsAtTheStart) {

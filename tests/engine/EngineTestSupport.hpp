@@ -143,6 +143,11 @@ class CountingStore : public HistoryStore {
     count("start_task");
     return inner_.start_task(s, snapshot);
   }
+  bool records_goals_locally() const override {
+    return remote_ ? false : inner_.records_goals_locally();
+  }
+  /// Says its goals are not recorded locally (as a synchronous PostgreSQL store).
+  void act_remote(bool remote) { remote_ = remote; }
   bool record_goal(const GoalReached& g, const Prediction& p) override {
     count("record_goal");
     return inner_.record_goal(g, p);
@@ -184,6 +189,7 @@ class CountingStore : public HistoryStore {
     log_.emplace_back(name);
   }
 
+  bool remote_ = false;
   HistoryStore& inner_;
   std::atomic<std::uint64_t> calls_{0};
   std::mutex mutex_;

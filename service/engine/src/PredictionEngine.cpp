@@ -818,6 +818,13 @@ void PredictionEngine::goal_locked(const GoalReached& event) {
   task.prediction = prediction;
   task.replay = std::move(replay);
   ++stats_.predictions;
+  // With a journal (or memory), stored before it is published: killed in between, the
+  // restarted engine publishes what it stored (resume()); the other way round, the fleet
+  // would hold a prediction the store never had, and the robot's goal, acknowledged, is not
+  // delivered again. A store that writes to PostgreSQL synchronously would make the
+  // prediction wait a round trip (an outage's timeout): it is published first.
+  const bool store_first = store_.records_goals_locally();
+  if (store_first) record_goal_locked(event, prediction);
   try {
     output_.publish_prediction(message);
   } catch (const std::exception& e) {
@@ -836,15 +843,19 @@ void PredictionEngine::goal_locked(const GoalReached& event) {
       to_string(prediction.criterion), to_string(prediction.auxiliary_class),
       prediction.auxiliary_correction_s);
 
+  if (!store_first) record_goal_locked(event, prediction);
+  replay_held(id);
+}
+
+void PredictionEngine::record_goal_locked(const GoalReached& event, const Prediction& prediction) {
   try {
     if (!store_.record_goal(event, prediction)) {
-      log_->warn("event=store_refused op=record_goal task={}", id);
+      log_->warn("event=store_refused op=record_goal task={}", event.task_id);
     }
   } catch (const std::exception& e) {
     ++stats_.store_errors;
-    log_->error("event=store_failed op=record_goal task={} error=\"{}\"", id, e.what());
+    log_->error("event=store_failed op=record_goal task={} error=\"{}\"", event.task_id, e.what());
   }
-  replay_held(id);
 }
 
 // ---- task finished ---------------------------------------------------------------------

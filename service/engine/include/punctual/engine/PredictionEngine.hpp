@@ -202,6 +202,8 @@ class PredictionEngine : public AgentEventSink {
   void resume();
   void start_locked(const TaskStarted& event);
   void goal_locked(const GoalReached& event);
+  // Stores the goal and its prediction; a refusal or a store error is logged and counted.
+  void record_goal_locked(const GoalReached& event, const Prediction& prediction);
   void finish_locked(const TaskFinished& event);
   void abandon_locked(const std::string& task_id, const char* why);
   /// Publishes again the outcome of a task the store has as finished (the engine that

@@ -154,6 +154,10 @@ class HistoryStore {
   /// Records the goal and the prediction made there; false when the task is unknown or
   /// already past the goal.
   virtual bool record_goal(const GoalReached& goal, const Prediction& prediction) = 0;
+  /// True when record_goal() is a local append that takes microseconds and survives the
+  /// process (a journal, memory): the engine then stores a prediction before publishing it.
+  /// False (a round trip to a database, seconds in an outage): it publishes first.
+  virtual bool records_goals_locally() const { return false; }
   /// Ends a task in one transaction: its result and state, the main or auxiliary record
   /// that `booking` carries, and the prediction's correctness. False (nothing written)
   /// when the task is already finished; an unknown task is recorded as it ends.

@@ -44,6 +44,8 @@ class MemoryHistoryStore final : public HistoryStore {
   FinishReport finish_task_reporting(const TaskResult& result, const Bookkeeping& booking,
                                      const MatchingRule& rule) override;
   bool abandon_task(const std::string& task_id) override;
+  /// Memory: a goal is recorded at once.
+  bool records_goals_locally() const override { return true; }
   std::optional<TaskRow> task(const std::string& task_id) override;
   std::vector<TaskRow> open_tasks() override;
   EnvironmentSummary summary(const std::string& environment) override;

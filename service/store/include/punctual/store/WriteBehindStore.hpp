@@ -129,6 +129,8 @@ class WriteBehindStore final : public HistoryStore {
   bool start_task(const TaskStarted& started,
                   const std::optional<HistorySnapshot>& snapshot) override;
   bool record_goal(const GoalReached& goal, const Prediction& prediction) override;
+  /// A goal is appended to the journal (a write(2), on disk when the process dies).
+  bool records_goals_locally() const override { return true; }
   bool finish_task(const TaskResult& result, const Bookkeeping& booking,
                    const MatchingRule& rule) override;
   FinishReport finish_task_reporting(const TaskResult& result, const Bookkeeping& booking,
