@@ -14,7 +14,16 @@
 #      twice (README "Scaling", deploy/containers/punctual-ha.yaml);
 #   5. shards by environment (deploy/containers/punctual-shards.yaml): two services, each
 #      owning one environment, on the same PostgreSQL, each fleet in its environment's
-#      partitions, and a monitor of every environment ('*') that saw both fleets' tasks.
+#      partitions, and a monitor of every environment ('*') that saw both fleets' tasks;
+#   6. PostgreSQL failover: a streaming hot standby of PostgreSQL (the image's pg_basebackup
+#      -R), replication made synchronous; a service on both servers (host=A,B
+#      target_session_attrs=read-write); the primary's container killed mid-run, the standby
+#      promoted by hand (pg_promote()); the service's journal drains into the promoted
+#      server: every row of phases 1-6 there once;
+#   7. two discovery servers (the service with --discovery naming both, the fleets and a
+#      monitor with both in ROS_DISCOVERY_SERVER); the first server's container killed
+#      mid-run: the running fleet goes on, a fleet started after the kill discovers the
+#      service through the second server alone.
 # Every container, volume and the network carry this run's prefix and are removed on exit,
 # whatever the outcome. Fails (never skips) when podman or root is missing.
 # Usage: containers_test.sh BUILD_DIR
@@ -106,6 +115,10 @@ ds_ip="$(address_at -6)"
 # (with a new one, its reconnects went to the old address for about 20 s).
 pg_mac="$(printf '02:50:47:%02x:%02x:%02x' $((RANDOM % 256)) $((RANDOM % 256)) $((RANDOM % 256)))"
 ds="$ds_ip:11811"
+# Phases 6 and 7: PostgreSQL's streaming standby and a second discovery server.
+pg2_ip="$(address_at -7)"
+ds1_ip="$(address_at -8)"
+ds1="$ds1_ip:11811"
 podman volume create "$run-pgdata" > /dev/null
 
 wait_healthy() {  # NAME SECONDS
@@ -137,17 +150,23 @@ say "PostgreSQL and the discovery server are up"
 
 # The project's service configuration and QoS profiles, mounted read-only.
 dds_flags=(--domain "$domain" --participant-profile punctual_participant_container)
+# How the services and fleets find PostgreSQL and the discovery server (phases 6 and 7 change
+# them), and the PostgreSQL container the checks read.
+database="host=$run-postgres dbname=punctual user=punctual"
+pg_hosts=(--add-host "$run-postgres:$pg_ip")
+discovery_env=(-e "ROS_DISCOVERY_SERVER=$ds")
+pg_container="$run-postgres"
 # start_service NAME [FLAG...]: punctual-service in container $run-NAME, its journal on the
 # volume $run-NAME-journal.
 start_service() {
   local name="$1"
   shift
   podman volume exists "$run-$name-journal" || podman volume create "$run-$name-journal" > /dev/null
-  podman run -d --name "$run-$name" --network "$net" --add-host "$run-postgres:$pg_ip" -e ROS_DISCOVERY_SERVER="$ds" \
+  podman run -d --name "$run-$name" --network "$net" "${pg_hosts[@]}" "${discovery_env[@]}" \
     -e PGPASSWORD="$password" -v "$repo/deploy/service.yaml:/etc/punctual/service.yaml:ro" \
     -v "$repo/deploy/qos:/etc/punctual/qos:ro" -v "$run-$name-journal:/var/lib/punctual/journal" "$image" \
     punctual-service --config /etc/punctual/service.yaml --qos-profiles /etc/punctual/qos/punctual_profiles.xml \
-    --journal-dir /var/lib/punctual/journal --database "host=$run-postgres dbname=punctual user=punctual" \
+    --journal-dir /var/lib/punctual/journal --database "$database" \
     --database-start-wait 60 "${dds_flags[@]}" "$@" > /dev/null 2> >(quiet)
 }
 start_service service
@@ -169,7 +188,7 @@ sim_flags=()
 start_fleet() {
   local name="$1" phase="$2" scenario="$3"
   shift 3
-  podman run --rm --name "$run-$name-$phase" --network "$net" -e ROS_DISCOVERY_SERVER="$ds" "$@" \
+  podman run --rm --name "$run-$name-$phase" --network "$net" "${discovery_env[@]}" "$@" \
     "$image" punctual-sim "$scenario" -n "$n" -s "$((phase * 10 + ${#name}))" -f csv --no-progress \
     --run-id "$phase$name" --service-timeout 90 --connect-timeout 60 "${dds_flags[@]}" \
     "${sim_flags[@]}" > "$work/$name-$phase.csv" 2> "$work/$name-$phase.log" &
@@ -197,13 +216,14 @@ finish_fleets() {  # PHASE
 # The monitors' lines: the unsharded one's, and the one of every environment once it runs.
 monitor_logs() {
   { podman logs "$run-monitor" 2>&1
-    podman container exists "$run-monitor-all" && podman logs "$run-monitor-all" 2>&1; } > "$work/monitor.log" || true
+    podman container exists "$run-monitor-all" && podman logs "$run-monitor-all" 2>&1
+    podman container exists "$run-monitor-ds" && podman logs "$run-monitor-ds" 2>&1; } > "$work/monitor.log" || true
 }
 check() {
   local i
   monitor_logs
   for ((i = 0; i < 150; i++)); do
-    podman exec "$run-postgres" psql -U punctual -d punctual -AtX -F $'\t' -c \
+    podman exec "$pg_container" psql -U punctual -d punctual -AtX -F $'\t' -c \
       "SELECT t.task_id, t.robot_id, t.state, t.end_reason, t.deadline_s, t.partial_time_s,
               t.total_time_s, t.prediction_mode, t.prediction->>'verdict', t.prediction->>'slack_s',
               t.prediction->>'history_count', t.prediction_correct,
@@ -280,6 +300,15 @@ finish_fleets 4
 check 1 2 3 4
 say "phase 4 passed"
 
+# For phase 6, made while phase 5 runs: PostgreSQL's standby, which on its first start copies
+# the primary (the image's pg_basebackup -R) and streams from it (punctual-ha.yaml's
+# punctual-postgres-2); for phase 7 a second discovery server (-i 1: the second in the lists).
+podman volume create "$run-pgdata-2" > /dev/null
+podman run -d --name "$run-postgres-2" --network "$net" --ip "$pg2_ip" -v "$run-pgdata-2:/var/lib/postgresql/data" \
+  -e POSTGRES_PASSWORD="$password" -e POSTGRES_PRIMARY_HOST="$pg_ip" "$pg_image" -c fsync=on > /dev/null 2> >(quiet)
+podman run -d --name "$run-discovery-1" --network "$net" --ip "$ds1_ip" "$image" \
+  fast-discovery-server -i 1 -p 11811 > /dev/null 2> >(quiet)
+
 say "phase 5: shards by environment, paper-room-c1 and warehouse-b, one PostgreSQL"
 podman stop -t 10 "$run-standby" > /dev/null 2> >(quiet)
 start_service shard-c1 --environments paper-room-c1
@@ -314,4 +343,106 @@ done
 seen="$(podman logs "$run-monitor" 2>&1 | awk '($1 == "predict" || $1 == "outcome") && $3 ~ /^5/' | wc -l)"
 [ "$seen" -eq 0 ] || fail "phase 5: the unsharded monitor saw $seen lines of the shards' tasks"
 say "phase 5 passed: tasks by environment: $by_env"
+
+# sql CONTAINER QUERY: one value from PostgreSQL in that container.
+sql() { podman exec "$1" psql -U punctual -d punctual -AtX -c "$2" 2>&1; }
+wait_sql() {  # CONTAINER QUERY VALUE SECONDS
+  local i
+  for ((i = 0; i < $4 * 5; i++)); do
+    [ "$(sql "$1" "$2")" = "$3" ] && return 0
+    sleep 0.2
+  done
+  fail "$1: '$2' is '$(sql "$1" "$2")', not '$3', after $4 s"
+}
+ms_since() { echo $(( ($(date +%s%N) - $1) / 1000000 )); }
+
+phase_t0=$SECONDS
+say "phase 6: PostgreSQL's primary killed mid-run, its streaming standby promoted"
+# The shards of phase 5 stopped (they know only the first discovery server).
+podman stop -t 10 "$run-shard-c1" "$run-shard-wb" > /dev/null 2> >(quiet)
+# The service lists both servers, libpq picks the writable one (connect_timeout: a dead
+# server's address costs 2 s an attempt, not 5). Its discovery: the project's --discovery with
+# both servers; the fleets and a new monitor: ROS_DISCOVERY_SERVER with both.
+database="host=$run-postgres,$run-postgres-2 dbname=punctual user=punctual target_session_attrs=read-write connect_timeout=2"
+pg_hosts=(--add-host "$run-postgres:$pg_ip" --add-host "$run-postgres-2:$pg2_ip")
+discovery_env=()
+start_service service-ha --discovery "udp://$ds,udp://$ds1"
+discovery_env=(-e "ROS_DISCOVERY_SERVER=$ds;$ds1")
+podman run -d --name "$run-monitor-ds" --network "$net" "${discovery_env[@]}" "$image" \
+  punctual-monitor --no-summaries "${dds_flags[@]}" > /dev/null 2> >(quiet)
+wait_healthy "$run-postgres-2" 60
+wait_sql "$run-postgres" "SELECT count(*) FROM pg_stat_replication WHERE state = 'streaming'" 1 30
+# Synchronous from now on, as punctual-ha.yaml's primary (not before the copy: the standby's
+# copy of the settings must not wait for a standby of its own once promoted): a commit the
+# primary acknowledged is on the standby, so its death loses none.
+sql "$run-postgres" "ALTER SYSTEM SET synchronous_standby_names = '*'" > /dev/null
+sql "$run-postgres" "SELECT pg_reload_conf()" > /dev/null
+wait_sql "$run-postgres" "SELECT count(*) FROM pg_stat_replication WHERE sync_state = 'sync'" 1 30
+[ "$(sql "$run-postgres-2" "SELECT pg_is_in_recovery()")" = "t" ] || fail "phase 6: postgres-2 is not a standby"
+wait_healthy "$run-discovery-1" 30
+say "streaming standby of PostgreSQL in sync, second discovery server up"
+wait_log "$run-service-ha" "event=ready" 60
+wait_healthy "$run-service-ha" 30
+wait_healthy "$run-monitor-ds" 30
+say "punctual-service on both PostgreSQL servers and both discovery servers is ready"
+n="$tasks"
+start_fleet a 6 paper_c1
+start_fleet b 6 /scenarios/paper_c1_b.yaml -v "$work/paper_c1_b.yaml:/scenarios/paper_c1_b.yaml:ro"
+wait_rows "$work/a-6.csv" 5 60
+podman kill -s KILL "$run-postgres" > /dev/null
+killed_at="$(date +%s%N)"
+at_kill="$(rows "$work/a-6.csv") $(rows "$work/b-6.csv")"
+[ "$(rows "$work/a-6.csv")" -lt "$n" ] || fail "phase 6: fleet a had ended before the primary died"
+podman wait "$run-postgres" > /dev/null 2>&1 || true
+wait_log "$run-service-ha" "event=store_unavailable" 30
+say "primary killed with fleets at $at_kill of $n tasks; the service's writes wait in its journal" \
+  "($(ms_since "$killed_at") ms to its first failed write); promoting the standby"
+[ "$(sql "$run-postgres-2" "SELECT pg_promote()")" = "t" ] || fail "phase 6: pg_promote() failed"
+promoted_at="$(date +%s%N)"
+wait_log "$run-service-ha" "event=store_available" 30
+drained_ms="$(ms_since "$promoted_at")"
+wait_log "$run-service-ha" "event=leadership_held" 30
+say "promoted; the service wrote to it again within $drained_ms ms" \
+  "($(podman logs "$run-service-ha" 2>&1 | grep -m 1 'event=store_available' | sed 's/.*event=store_available //')" \
+  "journal entries pending) and took its leadership there"
+finish_fleets 6
+pg_container="$run-postgres-2"
+check 1 2 3 4 5 6
+[ "$(sql "$pg_container" "SELECT pg_is_in_recovery()")" = "f" ] || fail "phase 6: postgres-2 not promoted"
+[ "$(podman inspect --format '{{.State.Running}}' "$run-postgres")" = "false" ] ||
+  fail "phase 6: the old primary runs again"
+say "phase 6 passed in $((SECONDS - phase_t0)) s: every row of phases 1-6 on the promoted standby, once"
+
+phase_t0=$SECONDS
+say "phase 7: discovery through two servers, the first killed mid-run"
+# Fleet a, paced (500 simulated seconds a second: a task of about 105 s in 0.2 s), runs for
+# about 8 s, long enough to outlive the participants' 4 s lease after the kill (the matches
+# stand without the server); fleet b starts after the kill: only the second server is there
+# to introduce it to the service and the monitor.
+n="$tasks"
+sim_flags=(--pace 500)
+start_fleet a 7 paper_c1
+sim_flags=()
+wait_rows "$work/a-7.csv" 5 60
+podman kill -s KILL "$run-discovery" > /dev/null
+killed_at="$(date +%s%N)"
+at_kill="$(rows "$work/a-7.csv")"
+[ "$at_kill" -lt "$n" ] || fail "phase 7: fleet a had ended before the server died"
+podman wait "$run-discovery" > /dev/null 2>&1 || true
+start_fleet b 7 /scenarios/paper_c1_b.yaml -v "$work/paper_c1_b.yaml:/scenarios/paper_c1_b.yaml:ro"
+say "discovery server 0 killed with fleet a at $at_kill of $n tasks; fleet b started after it"
+wait "${pids[0]}" || { tail -n 5 "$work/a-7.log" >&2; fail "phase 7: fleet a failed after the kill"; }
+pids=("${pids[@]:1}")
+a_after_ms="$(ms_since "$killed_at")"
+[ "$a_after_ms" -gt 4500 ] || fail "phase 7: fleet a ended $a_after_ms ms after the kill, within the 4 s lease"
+finish_fleets 7
+check 1 2 3 4 5 6 7
+# The monitor on both servers alone (not the union of every monitor) saw every task.
+podman logs "$run-monitor-ds" > "$work/monitor-ds.log" 2>&1
+for what in predict outcome; do
+  seen="$(awk -v w="$what" '$1 == w && $3 ~ /^7/ { print $3 }' "$work/monitor-ds.log" | sort -u | wc -l)"
+  [ "$seen" -eq $((2 * n)) ] || fail "phase 7: the monitor on both servers printed $seen ${what}s, not $((2 * n))"
+done
+say "phase 7 passed in $((SECONDS - phase_t0)) s: fleet a went on $a_after_ms ms after the kill," \
+  "fleet b found the service through server 1 alone"
 say "ok: $((SECONDS - t0)) s in total"
