@@ -402,9 +402,11 @@ promoted_at="$(date +%s%N)"
 wait_log "$run-service-ha" "event=store_available" 30
 drained_ms="$(ms_since "$promoted_at")"
 wait_log "$run-service-ha" "event=leadership_held" 30
-say "promoted; the service wrote to it again within $drained_ms ms" \
-  "($(podman logs "$run-service-ha" 2>&1 | grep -m 1 'event=store_available' | sed 's/.*event=store_available //')" \
-  "journal entries pending) and took its leadership there"
+# What the journal held when the promoted server took writes (replayed to it).
+replayed="$(podman logs "$run-service-ha" 2>&1 | grep -m 1 'event=store_available' | sed -n 's/.*pending=\([0-9]*\).*/\1/p')"
+[ "${replayed:-0}" -ge 1 ] || fail "phase 6: the service had nothing in its journal to replay"
+say "promoted; the service wrote to it again within $drained_ms ms, replaying $replayed journal" \
+  "entries, and took its leadership there"
 finish_fleets 6
 pg_container="$run-postgres-2"
 check 1 2 3 4 5 6
