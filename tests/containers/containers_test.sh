@@ -385,8 +385,13 @@ wait_log "$run-service-ha" "event=ready" 60
 wait_healthy "$run-service-ha" 30
 wait_healthy "$run-monitor-ds" 30
 say "punctual-service on both PostgreSQL servers and both discovery servers is ready"
+# Fleet a paced as in phase 7 (about 8 s): still running when the primary dies, however long
+# the kill takes on a busy host, and after the promotion (its later writes go to the new
+# primary directly).
 n="$tasks"
+sim_flags=(--pace 500)
 start_fleet a 6 paper_c1
+sim_flags=()
 start_fleet b 6 /scenarios/paper_c1_b.yaml -v "$work/paper_c1_b.yaml:/scenarios/paper_c1_b.yaml:ro"
 wait_rows "$work/a-6.csv" 5 60
 podman kill -s KILL "$run-postgres" > /dev/null
@@ -418,7 +423,7 @@ say "phase 6 passed in $((SECONDS - phase_t0)) s: every row of phases 1-6 on the
 phase_t0=$SECONDS
 say "phase 7: discovery through two servers, the first killed mid-run"
 # Fleet a, paced (500 simulated seconds a second: a task of about 105 s in 0.2 s), runs for
-# about 8 s, long enough to outlive the participants' 4 s lease after the kill (the matches
+# about 8 s: long enough to outlive the participants' 4 s lease after the kill (the matches
 # stand without the server); fleet b starts after the kill: only the second server is there
 # to introduce it to the service and the monitor.
 n="$tasks"
