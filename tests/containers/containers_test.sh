@@ -408,7 +408,10 @@ wait_log "$run-service-ha" "event=store_available" 30
 drained_ms="$(ms_since "$promoted_at")"
 wait_log "$run-service-ha" "event=leadership_held" 30
 # What the journal held when the promoted server took writes (replayed to it).
-replayed="$(podman logs "$run-service-ha" 2>&1 | grep -m 1 'event=store_available' | sed -n 's/.*pending=\([0-9]*\).*/\1/p')"
+# The whole log first: grep -m 1 on podman's pipe would end podman with SIGPIPE, which
+# pipefail turns into an exit of this script.
+service_log="$(podman logs "$run-service-ha" 2>&1)"
+replayed="$(grep 'event=store_available' <<< "$service_log" | sed -n '1s/.*pending=\([0-9]*\).*/\1/p')"
 [ "${replayed:-0}" -ge 1 ] || fail "phase 6: the service had nothing in its journal to replay"
 say "promoted; the service wrote to it again within $drained_ms ms, replaying $replayed journal" \
   "entries, and took its leadership there"

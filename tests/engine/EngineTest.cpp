@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <functional>
 #include <limits>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
@@ -528,6 +529,54 @@ TEST_F(EngineTest, APredictionIsStoredBeforeItIsPublishedAndARestartPublishesIt)
   ASSERT_EQ(out.predictions.size(), 1u);
   EXPECT_EQ(out.predictions.back().task_id, "a");
   expect_same(out.predictions.back().prediction, published);
+}
+
+// A hot standby taking over: the old leader published predictions its last writes did not
+// bring to the store. The new leader keeps those (the fleet acted on them): for a goal it
+// receives again, and for a task whose goal went to the old leader only (acknowledged, never
+// delivered again), booked with the old leader's prediction instead of none.
+TEST_F(EngineTest, ATakeoverKeepsThePredictionsTheOldLeaderPublished) {
+  config.prediction.min_history = 1;
+  make_engine();
+  run_task("first", 40.0, 100.0);
+  engine->on_task_started(started("a", "robot-a", 115.0));
+  engine->on_task_started(started("b", "robot-b", 115.0));
+  std::map<std::string, PredictionMessage> led;
+  for (const char* id : {"a", "b"}) {
+    PredictionMessage m;
+    m.task_id = id;
+    m.robot_id = std::string("robot-") + id;
+    m.environment = "wh-a";
+    m.prediction.mode = Mode::Prediction;
+    m.prediction.verdict = Verdict::Miss;  // the engine here would say meet (slack 15 s)
+    m.prediction.history_count = 99;       // more records than this store holds
+    m.made_at_s = 1.7e9 + 40.0;
+    led[id] = m;
+  }
+  config.leader_prediction = [&led](const std::string& id) -> std::optional<PredictionMessage> {
+    auto it = led.find(id);
+    if (it == led.end()) return std::nullopt;
+    return it->second;
+  };
+  make_engine();  // the new leader, resuming a and b from the store
+  engine->on_goal_reached(goal("a", "robot-a", 40.0));
+  ASSERT_TRUE(memory.task("a")->prediction);
+  EXPECT_EQ(memory.task("a")->prediction->history_count, 99u);
+  EXPECT_EQ(memory.task("a")->prediction->verdict, Verdict::Miss);
+  EXPECT_EQ(out.predictions.back().prediction.history_count, 99u);
+  engine->on_task_finished(finished("b", "robot-b", 40.0, 100.0));
+  const std::optional<TaskRow> b = memory.task("b");
+  ASSERT_TRUE(b && b->result);
+  ASSERT_TRUE(b->prediction);
+  EXPECT_EQ(b->prediction->history_count, 99u);
+  ASSERT_TRUE(b->prediction_correct);
+  EXPECT_FALSE(*b->prediction_correct);  // it said miss; 100 s met the 115 s deadline
+  ASSERT_TRUE(b->goal);
+  EXPECT_NEAR(b->goal->cet_s, 40.0, 1e-6);
+  // A task the old leader never predicted is predicted as always.
+  engine->on_task_started(started("c", "robot-c", 115.0));
+  engine->on_goal_reached(goal("c", "robot-c", 40.0));
+  EXPECT_EQ(memory.task("c")->prediction->history_count, 2u);  // "first" and b
 }
 
 TEST_F(EngineTest, TaskAcceptedSaysWhatTheServiceExpectsAtTheStart) {

@@ -224,6 +224,12 @@ class ServiceApp::Impl {
       sink = takeover.get();
     }
     EngineConfig engine_config = config.engine;
+    if (role.published) {
+      std::shared_ptr<const PublishedByLeader> led = role.published;
+      engine_config.leader_prediction = [led](const std::string& task_id) {
+        return led->prediction(task_id);
+      };
+    }
     engine_config.auxiliary_max_per_trip = config.auxiliary_max_per_trip;
     for (const Environment& env : config.environments) {
       if (owned(env.id)) engine_config.environments.insert(env.id);
@@ -573,7 +579,7 @@ int run_service(const ServiceConfig& config) {
       {
         DdsDispatcher dispatcher;
         ServiceOutputCallbacks seen;
-        seen.on_prediction = [&](const PredictionMessage& m) { published->saw_prediction(m.task_id); };
+        seen.on_prediction = [&](const PredictionMessage& m) { published->saw_prediction(m); };
         seen.on_outcome = [&](const OutcomeMessage& m) { published->saw_outcome(m.task_id); };
         seen.on_task_accepted = [&](const TaskAcceptedMessage& m) {
           published->saw_accepted(m.task_id);

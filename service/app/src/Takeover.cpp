@@ -15,8 +15,22 @@ void PublishedByLeader::add(Seen& seen, const std::string& task_id) {
   seen.order.push_back(task_id);
   if (seen.order.size() > capacity_) {
     seen.ids.erase(seen.order.front());
+    if (&seen == &predictions_) messages_.erase(seen.order.front());
     seen.order.pop_front();
   }
+}
+
+void PublishedByLeader::saw_prediction(const PredictionMessage& message) {
+  add(predictions_, message.task_id);
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (predictions_.ids.count(message.task_id) > 0) messages_[message.task_id] = message;
+}
+
+std::optional<PredictionMessage> PublishedByLeader::prediction(const std::string& task_id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = messages_.find(task_id);
+  if (it == messages_.end()) return std::nullopt;
+  return it->second;
 }
 
 bool PublishedByLeader::has(const Seen& seen, const std::string& task_id) const {

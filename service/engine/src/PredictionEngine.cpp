@@ -807,6 +807,14 @@ void PredictionEngine::goal_locked(const GoalReached& event) {
     return;
   }
 
+  if (config_.leader_prediction) {
+    if (std::optional<PredictionMessage> led = config_.leader_prediction(id)) {
+      prediction = led->prediction;
+      log_->info("event=leader_prediction_kept task={} verdict={} history={}", id,
+                 to_string(prediction.verdict), prediction.history_count);
+    }
+  }
+
   PredictionMessage message;
   message.task_id = id;
   message.robot_id = event.robot_id;
@@ -945,6 +953,25 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
     reject(env, RejectReason::WrongRobot, "task_finished", id, "robot_id",
            "task belongs to robot " + task.started.robot_id);
     return;
+  }
+  if (event.end == EndReason::Completed && !task.prediction && task.resumed_before_goal &&
+      config_.leader_prediction) {
+    // Taken over: the old leader predicted it, and its goal went to the old leader.
+    if (std::optional<PredictionMessage> led = config_.leader_prediction(id)) {
+      GoalReached g;
+      g.task_id = id;
+      g.robot_id = event.robot_id;
+      g.cet_s = led->made_at_s - task.started.started_at_s;
+      g.fixed_unknown_outbound = event.fixed_unknown_outbound;
+      g.moving_unknown_outbound = event.moving_unknown_outbound;
+      task.state = TaskState::AtGoal;
+      task.goal = g;
+      task.prediction = led->prediction;
+      record_goal_locked(g, led->prediction);
+      log_->info("event=leader_prediction_kept task={} verdict={} history={} (its goal went to "
+                 "the previous leader)",
+                 id, to_string(led->prediction.verdict), led->prediction.history_count);
+    }
   }
   if (event.end == EndReason::Completed && !task.prediction) {
     if (!task.resumed_before_goal) {

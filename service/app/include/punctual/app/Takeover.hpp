@@ -13,7 +13,9 @@
 #include <deque>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
+#include <unordered_map>
 #include <unordered_set>
 
 #include <punctual/core/Messages.hpp>
@@ -28,6 +30,10 @@ class PublishedByLeader {
   explicit PublishedByLeader(std::size_t capacity = 100000);
 
   void saw_prediction(const std::string& task_id);  ///< a prediction of this task was read
+  /// A prediction was read: kept whole, for the new leader's engine to keep it for the task.
+  void saw_prediction(const PredictionMessage& message);
+  /// The prediction read for a task, while remembered and kept whole; none otherwise.
+  std::optional<PredictionMessage> prediction(const std::string& task_id) const;
   void saw_outcome(const std::string& task_id);     ///< an outcome of this task was read
   void saw_accepted(const std::string& task_id);    ///< an acceptance of this task was read
 
@@ -48,6 +54,7 @@ class PublishedByLeader {
   std::size_t capacity_;
   mutable std::mutex mutex_;
   Seen predictions_, outcomes_, accepted_;
+  std::unordered_map<std::string, PredictionMessage> messages_;  // of ids in predictions_
 };
 
 /// Forwards to `next`, except a prediction, outcome or acceptance of a task in

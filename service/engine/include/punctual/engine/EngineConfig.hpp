@@ -12,6 +12,7 @@
 #include <punctual/core/Auxiliary.hpp>
 #include <punctual/core/Formula.hpp>
 #include <punctual/core/Matching.hpp>
+#include <punctual/core/Messages.hpp>
 #include <punctual/core/Plausibility.hpp>
 #include <punctual/core/Predictors.hpp>
 
@@ -116,6 +117,12 @@ struct EngineConfig {
   double replaced_grace_s = 5.0;
   /// The service's monotonic clock, seconds (steady_clock by default; tests set their own).
   std::function<double()> clock_s;
+  /// A hot standby that took over: the prediction the previous leader published for a task,
+  /// if it did (empty function: none). The fleet acted on that one, so the engine keeps it
+  /// for the task rather than its own, which may rest on fewer records (the old leader's
+  /// last writes may not have reached the store), and books a task whose goal it never
+  /// received (acknowledged to the old leader) with it.
+  std::function<std::optional<PredictionMessage>(const std::string& task_id)> leader_prediction;
   /// Seconds between two summaries of one environment at the most (a flood of events is
   /// summarised a few times a second, and once more when it ends, with exact counts);
   /// finite, >= 0; 0 publishes a summary after every event that changes one.
