@@ -30,6 +30,26 @@ OutcomeMessage outcome_of(const std::string& task) {
   return m;
 }
 
+// The predictions read are kept whole for the new leader's engine, as long as their task
+// ids are remembered: the oldest go with their ids.
+TEST(TakeoverTest, ThePredictionsReadAreKeptWholeWhileTheirTasksAreRemembered) {
+  PublishedByLeader seen(2);
+  for (const char* id : {"a", "b", "c"}) {
+    PredictionMessage m = prediction_of(id);
+    m.prediction.history_count = static_cast<std::uint32_t>(id[0]);
+    seen.saw_prediction(m);
+  }
+  EXPECT_FALSE(seen.prediction("a"));
+  EXPECT_FALSE(seen.has_prediction("a"));
+  ASSERT_TRUE(seen.prediction("c"));
+  EXPECT_EQ(seen.prediction("c")->prediction.history_count, static_cast<std::uint32_t>('c'));
+  EXPECT_EQ(seen.predictions(), 2u);
+  seen.saw_prediction("d");  // by id alone: remembered, nothing kept whole
+  EXPECT_TRUE(seen.has_prediction("d"));
+  EXPECT_FALSE(seen.prediction("d"));
+  EXPECT_FALSE(seen.prediction("b"));  // pushed out by d
+}
+
 TEST(TakeoverTest, WhatTheOldLeaderPublishedIsNotPublishedAgain) {
   auto seen = std::make_shared<PublishedByLeader>();
   seen->saw_prediction("a");
