@@ -244,6 +244,11 @@ engine:
   # Robot-clock seconds a task waits for its finish once the robot's next task started
   # (the finish may still be repaired on its topic); then it is abandoned. 0: at once.
   replaced_grace_s: 5.0
+  # Seconds a restarted service waits for the goal of a resumed task whose finish came
+  # first (a restart receives each robot's latest events again, on separate topics); the
+  # goal coming is predicted and the task booked with it, else booked without a
+  # prediction. 0: booked at once.
+  resumed_goal_grace_s: 5.0
   # false (the default): a TaskStarted or AuxiliaryCommand naming an environment that is not
   # listed under environments is refused (logged, counted under environment "*"), so that a
   # typo in an agent's configuration never creates an environment with a history of its own.

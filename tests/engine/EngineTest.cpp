@@ -174,6 +174,17 @@ TEST_F(EngineTest, RejectsAMalformedConfig) {
           << e.what();
     }
   }
+  for (double grace : {-1.0, kNaN, kInf}) {
+    bad = config;
+    bad.resumed_goal_grace_s = grace;
+    try {
+      PredictionEngine e(store, out, bad, logger);
+      FAIL() << "accepted resumed_goal_grace_s " << grace;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("engine.resumed_goal_grace_s"), std::string::npos)
+          << e.what();
+    }
+  }
   bad = config;
   bad.auxiliary["wh-a"].enabled = true;  // enabled, kind none
   try {
@@ -747,6 +758,15 @@ TEST_F(EngineTest, AGoalMissedWhileNoEngineRanDoesNotLoseTheHistoryRecord) {
   make_engine();  // the goal_reached is sent while no engine listens
   engine->on_task_finished(finished("t1", "robot-1", 40.0, 100.0));
   EXPECT_EQ(engine->stats().rejected, 0u);
+  // It waits for its goal (which may come later on its topic), then is booked without it.
+  EXPECT_EQ(memory.task("t1")->state, TaskState::Started);
+  EXPECT_TRUE(out.outcomes.empty());
+  service_clock_s += config.resumed_goal_grace_s / 2;
+  engine->expire_replaced();
+  EXPECT_TRUE(out.outcomes.empty());
+  service_clock_s += config.resumed_goal_grace_s / 2;
+  engine->expire_replaced();
+  EXPECT_EQ(engine->stats().rejected, 0u);
   EXPECT_EQ(memory.task("t1")->state, TaskState::Finished);
   EXPECT_EQ(memory.history_size("wh-a"), 1);
   ASSERT_EQ(out.outcomes.size(), 1u);
@@ -756,6 +776,64 @@ TEST_F(EngineTest, AGoalMissedWhileNoEngineRanDoesNotLoseTheHistoryRecord) {
   engine->on_task_started(started("t2", "robot-1"));
   engine->on_task_finished(finished("t2", "robot-1", 40.0, 100.0));
   EXPECT_EQ(engine->stats().rejected, 1u);
+}
+
+// A restarted service receives each robot's latest events again, but on three topics: a
+// resumed task's finish may come before its goal. The goal is then still predicted, and the
+// task booked with that prediction (not "goal_missed", and the goal not refused).
+TEST_F(EngineTest, AResumedTasksFinishThatCameBeforeItsGoalWaitsForItAndIsBookedWithIt) {
+  config.prediction.min_history = 1;
+  make_engine();
+  run_task("first", 40.0, 100.0);
+  engine->on_task_started(started("a", "robot-a", 115.0));
+  make_engine();  // killed before a's goal; restarted
+  const std::size_t outcomes = out.outcomes.size();
+  const std::size_t predictions = out.predictions.size();
+  engine->on_task_finished(finished("a", "robot-a", 40.0, 100.0));
+  EXPECT_EQ(out.outcomes.size(), outcomes);
+  EXPECT_EQ(engine->tasks_in_flight(), 1u);
+  service_clock_s += config.resumed_goal_grace_s / 2;
+  engine->expire_replaced();
+  EXPECT_EQ(out.outcomes.size(), outcomes);
+  engine->on_goal_reached(goal("a", "robot-a", 40.0));
+  ASSERT_EQ(out.predictions.size(), predictions + 1);
+  EXPECT_EQ(out.predictions.back().task_id, "a");
+  EXPECT_EQ(out.predictions.back().prediction.mode, Mode::Prediction);
+  ASSERT_EQ(out.outcomes.size(), outcomes + 1);
+  EXPECT_EQ(out.outcomes.back().task_id, "a");
+  EXPECT_TRUE(out.outcomes.back().has_correctness);
+  const std::optional<TaskRow> row = memory.task("a");
+  ASSERT_TRUE(row && row->result && row->prediction);
+  EXPECT_EQ(row->state, TaskState::Finished);
+  EXPECT_EQ(engine->stats().rejected, 0u);
+  EXPECT_EQ(engine->tasks_in_flight(), 0u);
+  // Past the wait, nothing more is booked.
+  service_clock_s += config.resumed_goal_grace_s;
+  engine->expire_replaced();
+  EXPECT_EQ(out.outcomes.size(), outcomes + 1);
+  EXPECT_EQ(memory.history_size("wh-a"), 2);
+}
+
+TEST_F(EngineTest, AFinishWaitingForItsGoalIsBookedNotAbandonedWhenItsAgentIsLost) {
+  engine->on_task_started(started("t1", "robot-1"));
+  make_engine();
+  engine->on_task_finished(finished("t1", "robot-1", 40.0, 100.0));
+  EXPECT_TRUE(out.outcomes.empty());
+  engine->on_agent_lost("robot-1");
+  ASSERT_EQ(out.outcomes.size(), 1u);
+  EXPECT_EQ(out.outcomes[0].end, EndReason::Completed);
+  EXPECT_EQ(memory.task("t1")->state, TaskState::Finished);
+  EXPECT_EQ(memory.history_size("wh-a"), 1);
+}
+
+TEST_F(EngineTest, WithNoResumedGoalGraceAResumedTasksFinishIsBookedAtOnce) {
+  config.resumed_goal_grace_s = 0.0;
+  engine->on_task_started(started("t1", "robot-1"));
+  make_engine();
+  engine->on_task_finished(finished("t1", "robot-1", 40.0, 100.0));
+  ASSERT_EQ(out.outcomes.size(), 1u);
+  EXPECT_FALSE(out.outcomes[0].has_correctness);
+  EXPECT_EQ(memory.task("t1")->state, TaskState::Finished);
 }
 
 TEST_F(EngineTest, AnAgentLostAbandonsItsTasks) {

@@ -430,13 +430,15 @@ ServiceConfig parse_checked(const std::string& yaml_text, const std::string& bas
   if (const YAML::Node e = root["engine"]) {
     check_keys(e, "engine",
                {"max_string_length", "remembered_tasks", "held_events", "replaced_grace_s",
-                "accept_unknown_environments", "summary_min_interval_s", "rejection_log_per_s"});
+                "resumed_goal_grace_s", "accept_unknown_environments", "summary_min_interval_s", "rejection_log_per_s"});
     c.engine.max_string_length =
         read_count(e, "max_string_length", "engine", c.engine.max_string_length, 1);
     c.engine.remembered_tasks =
         read_count(e, "remembered_tasks", "engine", c.engine.remembered_tasks, 1);
     c.engine.held_events = read_count(e, "held_events", "engine", c.engine.held_events, 0);
     read(e, "replaced_grace_s", "engine", c.engine.replaced_grace_s, "a number of seconds");
+    read(e, "resumed_goal_grace_s", "engine", c.engine.resumed_goal_grace_s,
+         "a number of seconds");
     read(e, "accept_unknown_environments", "engine", c.engine.accept_unknown_environments,
          "true or false");
     read(e, "summary_min_interval_s", "engine", c.engine.summary_min_interval_s,

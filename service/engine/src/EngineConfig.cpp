@@ -150,6 +150,10 @@ void validate_config(const EngineConfig& config) {
     throw std::invalid_argument("engine.replaced_grace_s: must be finite and >= 0, got " +
                                 fmt::format("{}", config.replaced_grace_s));
   }
+  if (!std::isfinite(config.resumed_goal_grace_s) || config.resumed_goal_grace_s < 0.0) {
+    throw std::invalid_argument("engine.resumed_goal_grace_s: must be finite and >= 0, got " +
+                                fmt::format("{}", config.resumed_goal_grace_s));
+  }
   if (!std::isfinite(config.summary_min_interval_s) || config.summary_min_interval_s < 0.0) {
     throw std::invalid_argument("engine.summary_min_interval_s: must be finite and >= 0, got " +
                                 fmt::format("{}", config.summary_min_interval_s));

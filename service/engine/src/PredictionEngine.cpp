@@ -853,6 +853,7 @@ void PredictionEngine::goal_locked(const GoalReached& event) {
 
   if (!store_first) record_goal_locked(event, prediction);
   replay_held(id);
+  book_waiting_finish_locked(id);  // a resumed task's finish that came first
 }
 
 void PredictionEngine::record_goal_locked(const GoalReached& event, const Prediction& prediction) {
@@ -912,6 +913,7 @@ void PredictionEngine::expire_replaced_locked(const std::string& robot_id, doubl
 
 void PredictionEngine::expire_replaced() {
   std::lock_guard<std::mutex> lock(mutex_);
+  expire_goal_waits_locked();
   for (const std::string& robot : tasks_->robots_with_replaced()) {
     const std::optional<double> robot_now_s = tasks_->robot_time(robot);
     if (!robot_now_s) continue;
@@ -923,6 +925,33 @@ void PredictionEngine::expire_replaced() {
 }
 
 double PredictionEngine::clock_now_s() const { return config_.clock_s(); }
+
+void PredictionEngine::expire_goal_waits_locked() {
+  if (finishes_waiting_goal_.empty()) return;
+  const double now_s = clock_now_s();
+  std::vector<std::string> due;
+  for (auto it = finishes_waiting_goal_.begin(); it != finishes_waiting_goal_.end();) {
+    const InFlight* task = tasks_->find(*it);
+    if (task == nullptr || !task->finish_before_goal) {
+      it = finishes_waiting_goal_.erase(it);
+      continue;
+    }
+    if (now_s - task->finish_waiting_since_s >= config_.resumed_goal_grace_s) due.push_back(*it);
+    ++it;
+  }
+  for (const std::string& id : due) book_waiting_finish_locked(id);
+}
+
+bool PredictionEngine::book_waiting_finish_locked(const std::string& task_id) {
+  finishes_waiting_goal_.erase(task_id);
+  InFlight* task = tasks_->find(task_id);
+  if (task == nullptr || !task->finish_before_goal) return false;
+  const TaskFinished finish = std::move(*task->finish_before_goal);
+  task->finish_before_goal.reset();
+  task->goal_wait_over = true;  // booked now, with the goal's prediction if it came
+  finish_locked(finish);
+  return true;
+}
 
 void PredictionEngine::finish_locked(const TaskFinished& event) {
   const std::string& id = event.task_id;
@@ -978,6 +1007,18 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
       held_->hold(id, event,
                   reject(env, RejectReason::OutOfOrder, "task_finished", id, "order",
                          "completed before goal_reached (applied if it comes)"));
+      return;
+    }
+    if (config_.resumed_goal_grace_s > 0.0 && !task.goal_wait_over) {
+      // Resumed: its goal comes again with the robot's latest events, on another topic.
+      if (!task.finish_before_goal) {
+        task.finish_waiting_since_s = clock_now_s();
+        finishes_waiting_goal_.insert(id);
+        log_->info("event=finish_waits_for_goal task={} wait_s={} (resumed before its goal; "
+                   "the goal's topic may deliver it later)",
+                   id, config_.resumed_goal_grace_s);
+      }
+      task.finish_before_goal = event;
       return;
     }
     log_->warn("event=goal_missed task={} reason=\"reached while the service was down; "
@@ -1146,6 +1187,8 @@ void PredictionEngine::on_agent_lost(const std::string& robot_id) {
 }
 
 void PredictionEngine::abandon_locked(const std::string& task_id, const char* why) {
+  // Its finish came (it only waited for its goal): booked, not abandoned.
+  if (book_waiting_finish_locked(task_id)) return;
   InFlight* found = tasks_->find(task_id);
   if (found == nullptr) return;
   InFlight& task = *found;

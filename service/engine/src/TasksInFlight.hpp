@@ -28,6 +28,11 @@ struct InFlight {
   /// HistoryRead::TaskStart); nullopt when the route could not be read then.
   std::optional<HistorySnapshot> snapshot;
   bool resumed_before_goal = false;  ///< taken over from the store before its goal
+  /// A resumed task's completed finish that came before its goal, waiting for it
+  /// (EngineConfig::resumed_goal_grace_s).
+  std::optional<TaskFinished> finish_before_goal;
+  double finish_waiting_since_s = 0.0;  ///< service-clock seconds the finish came at
+  bool goal_wait_over = false;          ///< the wait ran out: the next finish is booked
   /// Automatic mode: the verdict "off" and each candidate criterion gave at the goal.
   std::vector<std::pair<AuxiliaryCriterion, Verdict>> replay;
   std::optional<double> last_warning_s;  ///< elapsed_s of the last early warning sent

@@ -115,6 +115,13 @@ struct EngineConfig {
   /// task finishing ends the wait too (one writer's samples arrive in order, so that finish
   /// is lost).
   double replaced_grace_s = 5.0;
+  /// Seconds of the service's clock a completed TaskFinished of a resumed task that has no
+  /// goal yet waits for that task's GoalReached: a restarted service receives each robot's
+  /// latest events again, on separate topics, so the finish can come first. The goal
+  /// arriving within the wait is predicted and the finish booked with that prediction; else
+  /// the task is booked without one (its goal was reached while no service listened).
+  /// Finite, >= 0; 0 books such a finish at once.
+  double resumed_goal_grace_s = 5.0;
   /// The service's monotonic clock, seconds (steady_clock by default; tests set their own).
   std::function<double()> clock_s;
   /// A hot standby that took over: the prediction the previous leader published for a task,

@@ -50,8 +50,11 @@
 /// a task is stored once, and a task gets at most one prediction. A new engine over the
 /// same store resumes the tasks in flight (HistoryStore::open_tasks()) and publishes
 /// their predictions again, unchanged, for late-joining readers. A resumed task that had
-/// not reached its goal may have reached it while no engine was listening: its completed
-/// TaskFinished is then booked without a prediction rather than rejected, so that its
+/// not reached its goal gets its GoalReached again with the robot's latest events, but on
+/// another topic than its TaskFinished, which may come first: that finish waits
+/// EngineConfig::resumed_goal_grace_s for the goal (predicted, then the finish booked with
+/// it). The goal may also have been reached while no engine was listening: a finish whose
+/// wait ran out is then booked without a prediction rather than rejected, so that its
 /// history record is not lost.
 ///
 /// Bad input (empty or over-long ids, NaN, infinite or negative numbers, deadline <= 0,
@@ -152,7 +155,9 @@ class PredictionEngine : public AgentEventSink {
   /// The robot's agent is gone (liveliness lost): its tasks in flight are abandoned.
   void on_agent_lost(const std::string& robot_id);
   /// Abandons the replaced tasks whose grace has run out (EngineConfig::replaced_grace_s)
-  /// of robots that sent nothing since; call it about once a second.
+  /// of robots that sent nothing since, and books the finishes of resumed tasks whose wait
+  /// for their goal ran out (EngineConfig::resumed_goal_grace_s); call it about once a
+  /// second.
   void expire_replaced();
   /// Turns the auxiliary mechanism on or off for an environment (cache refreshed); an
   /// environment in automatic mode switches to manual mode.
@@ -220,6 +225,11 @@ class PredictionEngine : public AgentEventSink {
                               const std::string& except_id);
   /// Service-clock seconds now.
   double clock_now_s() const;
+  /// Books the finishes that waited for their goal past EngineConfig::resumed_goal_grace_s.
+  void expire_goal_waits_locked();
+  /// Books the finish a task was waiting with for its goal (the goal came, or the wait is
+  /// over); false when it had none.
+  bool book_waiting_finish_locked(const std::string& task_id);
 
   /// What a task is predicted from at its goal (or judged from by the early warning): its
   /// start snapshot with HistoryRead::TaskStart, else the cache; nullptr when neither is
@@ -275,6 +285,7 @@ class PredictionEngine : public AgentEventSink {
   std::unique_ptr<engine_detail::TasksInFlight> tasks_;
   std::unique_ptr<engine_detail::EndedTasks> ended_;
   std::unique_ptr<engine_detail::HeldEvents> held_;
+  std::set<std::string> finishes_waiting_goal_;  ///< resumed tasks whose finish came first
   std::unique_ptr<engine_detail::EndedTasks> reused_;  ///< reusing starts already rejected
   std::map<std::string, std::uint64_t> rejected_;
   std::set<std::string> environments_;
