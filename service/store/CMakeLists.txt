@@ -28,6 +28,7 @@ add_library(punctual_store
   src/HistoryStore.cpp
   src/LeaderLock.cpp
   src/Journal.cpp
+  src/JsonWriter.cpp
   src/MemoryHistoryStore.cpp
   src/PgHistoryStore.cpp
   src/PgConnection.cpp

@@ -7,8 +7,11 @@ punctual_add_test(punctual_store_tests
     StoreContractTest.cpp
     WriteBehindStoreTest.cpp
     MemoryHistoryStoreTest.cpp
-  LIBS punctual::store
+    JournalTest.cpp
+  LIBS punctual::store nlohmann_json::nlohmann_json
 )
+# JournalTest reads the journal's text forms, internal to the store library.
+target_include_directories(punctual_store_tests PRIVATE ${PROJECT_SOURCE_DIR}/service/store/src)
 
 punctual_add_test(punctual_store_pg_tests
   SOURCES

@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <memory>
@@ -316,6 +317,42 @@ TEST(WriteBehindStore, WhatTheDurableStoreHadNotTakenIsReplayedAfterARestart) {
   // Written and compacted: a third start replays nothing and counts nothing twice.
   WriteBehindStore third_owner_check(durable, MatchingRule{}, config_in(scratch_dir("wb-other")));
   EXPECT_EQ(third_owner_check.summary("w").tasks_started, 2u);
+}
+
+// Emptying the journal waits for the file system while the engine's appends wait for the
+// lock, so a drained journal keeps its written entries until it holds compact_bytes; the
+// mark of what was written keeps a restart from replaying them.
+TEST(WriteBehindStore, TheJournalIsEmptiedPastCompactBytesAndARestartReplaysNoWrittenEntry) {
+  SwitchedStore durable;
+  const std::string dir = scratch_dir("wb-compact");
+  const std::string journal = dir + "/journal.jsonl";
+  {
+    WriteBehindStore store(durable, MatchingRule{}, config_in(dir));
+    run_task(store, "a", 1.7e9, 40.0, 100.0);
+    ASSERT_TRUE(store.flush(5s));
+  }
+  EXPECT_GT(std::filesystem::file_size(journal), 0u);  // below 1 MiB: kept
+  {
+    WriteBehindStore again(durable, MatchingRule{}, config_in(dir));
+    EXPECT_EQ(again.stats().replayed, 0u);
+    EXPECT_EQ(again.summary("w").tasks_started, 1u);
+    EXPECT_EQ(again.summary("w").tasks_finished, 1u);
+    WriteBehindConfig small = config_in(scratch_dir("wb-compact-small"));
+    small.compact_bytes = 1;
+    WriteBehindStore emptied(durable, MatchingRule{}, small);
+    run_task(emptied, "b", 1.7e9 + 200.0, 40.0, 100.0);
+    ASSERT_TRUE(emptied.flush(5s));
+    EXPECT_TRUE(eventually_true(
+        [&] { return std::filesystem::file_size(small.journal_dir + "/journal.jsonl") == 0; }, 5s));
+  }
+  EXPECT_EQ(durable.inner.history_size("w"), 2);
+  // Appends after a restart count the bytes the journal held already.
+  WriteBehindConfig at_start = config_in(dir);
+  at_start.compact_bytes = std::filesystem::file_size(journal) + 1;
+  WriteBehindStore third(durable, MatchingRule{}, at_start);
+  ASSERT_TRUE(third.start_task(task_started("c", 1.7e9 + 400.0)));
+  ASSERT_TRUE(third.flush(5s));
+  EXPECT_TRUE(eventually_true([&] { return std::filesystem::file_size(journal) == 0; }, 5s));
 }
 
 TEST(WriteBehindStore, AReplayOfEntriesAlreadyWrittenChangesNothing) {

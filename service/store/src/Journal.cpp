@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "JsonWriter.hpp"
 #include "StoreText.hpp"
 
 namespace punctual::store_detail {
@@ -14,15 +15,10 @@ namespace {
 
 using Json = nlohmann::json;
 
-// JSON has no NaN: a NaN (a term not known yet) travels as null.
-Json num(double v) { return std::isnan(v) ? Json(nullptr) : Json(v); }
-
+// JSON has no NaN: a NaN (a term not known yet) travels as null (JsonWriter writes every
+// non-finite number so).
 double num_of(const Json& j) {
   return j.is_null() ? std::numeric_limits<double>::quiet_NaN() : j.get<double>();
-}
-
-Json station_json(const Station& s) {
-  return {{"name", s.name}, {"x", num(s.position.x_m)}, {"y", num(s.position.y_m)}};
 }
 
 Station station_of(const Json& j) {
@@ -31,13 +27,6 @@ Station station_of(const Json& j) {
   s.position.x_m = num_of(j.at("x"));
   s.position.y_m = num_of(j.at("y"));
   return s;
-}
-
-Json route_json(const RouteKey& r) {
-  return {{"environment", r.environment},
-          {"home", station_json(r.home)},
-          {"goal", station_json(r.goal)},
-          {"signature", r.obstacle_signature}};
 }
 
 RouteKey route_of(const Json& j) {
@@ -49,27 +38,10 @@ RouteKey route_of(const Json& j) {
   return r;
 }
 
-Json points_json(const std::vector<Point>& points) {
-  Json a = Json::array();
-  for (const Point& p : points) a.push_back({num(p.x_m), num(p.y_m)});
-  return a;
-}
-
 std::vector<Point> points_of(const Json& j) {
   std::vector<Point> points;
   for (const Json& p : j) points.push_back(Point{num_of(p.at(0)), num_of(p.at(1))});
   return points;
-}
-
-Json history_json(const HistoryRecord& h) {
-  return {{"task_id", h.task_id},
-          {"route", route_json(h.route)},
-          {"pt", num(h.partial_time_s)},
-          {"tt", num(h.total_time_s)},
-          {"nko", h.known_obstacle_count},
-          {"velocity", num(h.mean_velocity_mps)},
-          {"known", points_json(h.known_obstacles)},
-          {"started_at", num(h.started_at_s)}};
 }
 
 HistoryRecord history_of(const Json& j) {
@@ -85,13 +57,6 @@ HistoryRecord history_of(const Json& j) {
   return h;
 }
 
-Json auxiliary_json(const AuxiliaryRecord& a) {
-  return {{"task_id", a.task_id},         {"environment", a.environment},
-          {"home", station_json(a.home)}, {"goal", station_json(a.goal)},
-          {"started_at", num(a.started_at_s)}, {"dif_obstacles", a.dif_obstacles},
-          {"dif_time", num(a.dif_time_s)}};
-}
-
 AuxiliaryRecord auxiliary_of(const Json& j) {
   AuxiliaryRecord a;
   a.task_id = j.at("task_id").get<std::string>();
@@ -102,15 +67,6 @@ AuxiliaryRecord auxiliary_of(const Json& j) {
   a.dif_obstacles = j.at("dif_obstacles").get<int>();
   a.dif_time_s = num_of(j.at("dif_time"));
   return a;
-}
-
-Json started_json(const TaskStarted& s) {
-  return {{"task_id", s.task_id},
-          {"robot_id", s.robot_id},
-          {"route", route_json(s.route)},
-          {"known", points_json(s.known_obstacles)},
-          {"deadline", num(s.deadline_s)},
-          {"started_at", num(s.started_at_s)}};
 }
 
 TaskStarted started_of(const Json& j) {
@@ -124,17 +80,6 @@ TaskStarted started_of(const Json& j) {
   return s;
 }
 
-Json goal_json(const GoalReached& g) {
-  return {{"task_id", g.task_id},
-          {"robot_id", g.robot_id},
-          {"cet", num(g.cet_s)},
-          {"fixed", g.fixed_unknown_outbound},
-          {"moving", g.moving_unknown_outbound},
-          {"fixed_avoidance", num(g.fixed_avoidance_outbound_s)},
-          {"moving_avoidance", num(g.moving_avoidance_outbound_s)},
-          {"velocity", num(g.mean_velocity_outbound_mps)}};
-}
-
 GoalReached goal_of(const Json& j) {
   GoalReached g;
   g.task_id = j.at("task_id").get<std::string>();
@@ -146,22 +91,6 @@ GoalReached goal_of(const Json& j) {
   g.moving_avoidance_outbound_s = num_of(j.at("moving_avoidance"));
   g.mean_velocity_outbound_mps = num_of(j.at("velocity"));
   return g;
-}
-
-Json result_json(const TaskResult& r) {
-  return {{"task_id", r.task_id},
-          {"route", route_json(r.route)},
-          {"started_at", num(r.started_at_s)},
-          {"deadline", num(r.deadline_s)},
-          {"pt", num(r.partial_time_s)},
-          {"tt", num(r.total_time_s)},
-          {"fixed_out", r.fixed_unknown_outbound},
-          {"fixed_ret", r.fixed_unknown_return},
-          {"moving_out", r.moving_unknown_outbound},
-          {"moving_ret", r.moving_unknown_return},
-          {"velocity", num(r.mean_velocity_mps)},
-          {"known", points_json(r.known_obstacles)},
-          {"end", to_string(r.end)}};
 }
 
 TaskResult result_of(const Json& j) {
@@ -182,15 +111,6 @@ TaskResult result_of(const Json& j) {
   return r;
 }
 
-Json booking_json(const Bookkeeping& b) {
-  Json j;
-  j["deadline_met"] = b.deadline_met;
-  j["main"] = b.main_record ? history_json(*b.main_record) : Json(nullptr);
-  j["auxiliary"] = b.auxiliary_record ? auxiliary_json(*b.auxiliary_record) : Json(nullptr);
-  j["correct"] = b.prediction_correct ? Json(*b.prediction_correct) : Json(nullptr);
-  return j;
-}
-
 Bookkeeping booking_of(const Json& j) {
   Bookkeeping b;
   b.deadline_met = j.at("deadline_met").get<bool>();
@@ -198,6 +118,116 @@ Bookkeeping booking_of(const Json& j) {
   if (!j.at("auxiliary").is_null()) b.auxiliary_record = auxiliary_of(j.at("auxiliary"));
   if (!j.at("correct").is_null()) b.prediction_correct = j.at("correct").get<bool>();
   return b;
+}
+
+// ---- writing (JsonWriter: one pass, no tree) ----
+
+void write_station(JsonWriter& w, const Station& s) {
+  w.begin_object().field("name", s.name).field("x", s.position.x_m).field("y", s.position.y_m);
+  w.end_object();
+}
+
+void write_route(JsonWriter& w, const RouteKey& r) {
+  w.begin_object().field("environment", r.environment);
+  w.key("home");
+  write_station(w, r.home);
+  w.key("goal");
+  write_station(w, r.goal);
+  w.field("signature", r.obstacle_signature).end_object();
+}
+
+void write_points(JsonWriter& w, const std::vector<Point>& points) {
+  w.begin_array();
+  for (const Point& p : points) w.begin_array().value(p.x_m).value(p.y_m).end_array();
+  w.end_array();
+}
+
+void write_history(JsonWriter& w, const HistoryRecord& h) {
+  w.begin_object().field("task_id", h.task_id);
+  w.key("route");
+  write_route(w, h.route);
+  w.field("pt", h.partial_time_s)
+      .field("tt", h.total_time_s)
+      .field("nko", h.known_obstacle_count)
+      .field("velocity", h.mean_velocity_mps);
+  w.key("known");
+  write_points(w, h.known_obstacles);
+  w.field("started_at", h.started_at_s).end_object();
+}
+
+void write_auxiliary(JsonWriter& w, const AuxiliaryRecord& a) {
+  w.begin_object().field("task_id", a.task_id).field("environment", a.environment);
+  w.key("home");
+  write_station(w, a.home);
+  w.key("goal");
+  write_station(w, a.goal);
+  w.field("started_at", a.started_at_s)
+      .field("dif_obstacles", a.dif_obstacles)
+      .field("dif_time", a.dif_time_s)
+      .end_object();
+}
+
+void write_started(JsonWriter& w, const TaskStarted& s) {
+  w.begin_object().field("task_id", s.task_id).field("robot_id", s.robot_id);
+  w.key("route");
+  write_route(w, s.route);
+  w.key("known");
+  write_points(w, s.known_obstacles);
+  w.field("deadline", s.deadline_s).field("started_at", s.started_at_s).end_object();
+}
+
+void write_goal(JsonWriter& w, const GoalReached& g) {
+  w.begin_object()
+      .field("task_id", g.task_id)
+      .field("robot_id", g.robot_id)
+      .field("cet", g.cet_s)
+      .field("fixed", g.fixed_unknown_outbound)
+      .field("moving", g.moving_unknown_outbound)
+      .field("fixed_avoidance", g.fixed_avoidance_outbound_s)
+      .field("moving_avoidance", g.moving_avoidance_outbound_s)
+      .field("velocity", g.mean_velocity_outbound_mps)
+      .end_object();
+}
+
+void write_result(JsonWriter& w, const TaskResult& r) {
+  w.begin_object().field("task_id", r.task_id);
+  w.key("route");
+  write_route(w, r.route);
+  w.field("started_at", r.started_at_s)
+      .field("deadline", r.deadline_s)
+      .field("pt", r.partial_time_s)
+      .field("tt", r.total_time_s)
+      .field("fixed_out", r.fixed_unknown_outbound)
+      .field("fixed_ret", r.fixed_unknown_return)
+      .field("moving_out", r.moving_unknown_outbound)
+      .field("moving_ret", r.moving_unknown_return)
+      .field("velocity", r.mean_velocity_mps);
+  w.key("known");
+  write_points(w, r.known_obstacles);
+  w.field("end", to_string(r.end)).end_object();
+}
+
+void write_booking(JsonWriter& w, const Bookkeeping& b) {
+  w.begin_object().field("deadline_met", b.deadline_met);
+  w.key("main");
+  if (b.main_record) {
+    write_history(w, *b.main_record);
+  } else {
+    w.null();
+  }
+  w.key("auxiliary");
+  if (b.auxiliary_record) {
+    write_auxiliary(w, *b.auxiliary_record);
+  } else {
+    w.null();
+  }
+  w.key("correct");
+  if (b.prediction_correct) {
+    w.value(*b.prediction_correct);
+  } else {
+    w.null();
+  }
+  w.end_object();
 }
 
 const JournalOp kOps[] = {JournalOp::PutEnvironment, JournalOp::SetRouteCapacity,
@@ -231,52 +261,77 @@ const char* to_string(JournalOp op) {
 }
 
 std::string encode(const JournalEntry& e) {
-  Json j;
-  j["seq"] = e.seq;
-  j["op"] = to_string(e.op);
+  JsonWriter w;
+  w.begin_object().field("seq", e.seq).field("op", to_string(e.op));
   switch (e.op) {
     case JournalOp::PutEnvironment:
-      j["environment"] = {{"id", e.environment.id},
-                          {"time_zone", e.environment.time_zone},
-                          {"capacity", e.environment.history_capacity}};
+      w.key("environment")
+          .begin_object()
+          .field("id", e.environment.id)
+          .field("time_zone", e.environment.time_zone)
+          .field("capacity", e.environment.history_capacity)
+          .end_object();
       break;
     case JournalOp::SetRouteCapacity:
-      j["route"] = route_json(e.route);
-      j["capacity"] = e.capacity ? Json(*e.capacity) : Json(nullptr);
-      j["tolerance"] = e.rule.tolerance_m;
+      w.key("route");
+      write_route(w, e.route);
+      if (e.capacity) {
+        w.field("capacity", *e.capacity);
+      } else {
+        w.null_field("capacity");
+      }
+      w.field("tolerance", e.rule.tolerance_m);
       break;
     case JournalOp::AddHistory:
-      j["record"] = history_json(e.history);
-      j["tolerance"] = e.rule.tolerance_m;
+      w.key("record");
+      write_history(w, e.history);
+      w.field("tolerance", e.rule.tolerance_m);
       break;
     case JournalOp::AddAuxiliary:
-      j["record"] = auxiliary_json(e.auxiliary);
-      j["tolerance"] = e.rule.tolerance_m;
+      w.key("record");
+      write_auxiliary(w, e.auxiliary);
+      w.field("tolerance", e.rule.tolerance_m);
       break;
     case JournalOp::StartTask:
-      j["started"] = started_json(e.started);
-      j["snapshot"] = e.snapshot ? Json::parse(snapshot_to_json(*e.snapshot)) : Json(nullptr);
+      w.key("started");
+      write_started(w, e.started);
+      w.key("snapshot");
+      if (e.snapshot) {
+        write_snapshot(w, *e.snapshot);
+      } else {
+        w.null();
+      }
       break;
     case JournalOp::RecordGoal:
-      j["goal"] = goal_json(e.goal);
-      j["prediction"] = Json::parse(prediction_to_json(e.prediction));
+      w.key("goal");
+      write_goal(w, e.goal);
+      w.key("prediction");
+      write_prediction(w, e.prediction);
       break;
     case JournalOp::FinishTask:
-      j["result"] = result_json(e.result);
-      j["booking"] = booking_json(e.booking);
-      j["tolerance"] = e.rule.tolerance_m;
+      w.key("result");
+      write_result(w, e.result);
+      w.key("booking");
+      write_booking(w, e.booking);
+      w.field("tolerance", e.rule.tolerance_m);
       break;
-    case JournalOp::AbandonTask:
-      j["task_id"] = e.task_id;
-      break;
+    case JournalOp::AbandonTask: w.field("task_id", e.task_id); break;
     case JournalOp::AuxiliaryRetention:
-      j["cutoff_s"] = e.retention.cutoff_s ? Json(*e.retention.cutoff_s) : Json(nullptr);
-      j["max_per_trip"] =
-          e.retention.max_per_trip ? Json(*e.retention.max_per_trip) : Json(nullptr);
-      j["environments"] = e.retention.environments;
+      if (e.retention.cutoff_s) {
+        w.field("cutoff_s", *e.retention.cutoff_s);
+      } else {
+        w.null_field("cutoff_s");
+      }
+      if (e.retention.max_per_trip) {
+        w.field("max_per_trip", *e.retention.max_per_trip);
+      } else {
+        w.null_field("max_per_trip");
+      }
+      w.field("environments", e.retention.environments);
       break;
   }
-  return j.dump();
+  w.end_object();
+  return w.take();
 }
 
 JournalEntry decode(const std::string& line) {

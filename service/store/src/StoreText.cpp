@@ -11,6 +11,8 @@
 
 #include <punctual/core/Predictors.hpp>
 
+#include "JsonWriter.hpp"
+
 namespace punctual::store_detail {
 
 std::string format_double(double value) {
@@ -104,10 +106,11 @@ Enum parse_enum(const std::string& name, const Enum (&values)[N], const char* fi
 namespace {
 
 // JSON has no NaN: a term not known (NaN) is written as null and read back as NaN.
-nlohmann::json term_to_json(double value) {
-  if (std::isnan(value)) return nullptr;
-  if (!std::isfinite(value)) throw std::invalid_argument("prediction: a term is infinite");
-  return value;
+void write_term(JsonWriter& w, double value) {
+  if (!std::isnan(value) && !std::isfinite(value)) {
+    throw std::invalid_argument("prediction: a term is infinite");
+  }
+  w.value(value);  // null when NaN
 }
 
 double term_from_json(const nlohmann::json& j, const char* key) {
@@ -118,7 +121,7 @@ double term_from_json(const nlohmann::json& j, const char* key) {
 
 }  // namespace
 
-std::string prediction_to_json(const Prediction& p) {
+void write_prediction(JsonWriter& w, const Prediction& p) {
   // Refused here rather than written unreadable (an unknown predictor would not parse
   // back; P(miss) is -1 when not computed, never NaN).
   if (p.predictor > static_cast<std::uint8_t>(PredictorKind::MissProbability)) {
@@ -128,31 +131,41 @@ std::string prediction_to_json(const Prediction& p) {
   if (!std::isfinite(p.miss_probability)) {
     throw std::invalid_argument("prediction.miss_probability: must be finite");
   }
-  nlohmann::json j;
-  j["mode"] = to_string(p.mode);
-  j["verdict"] = to_string(p.verdict);
-  j["history_count"] = p.history_count;
-  j["min_history"] = p.min_history;
-  j["deadline_s"] = term_to_json(p.deadline_s);
-  j["cet_s"] = term_to_json(p.cet_s);
-  j["pat_s"] = term_to_json(p.pat_s);
-  j["tat_s"] = term_to_json(p.tat_s);
-  j["tafo_s"] = term_to_json(p.tafo_s);
-  j["tafo_formula_s"] = term_to_json(p.tafo_formula_s);
-  j["tmo_s"] = term_to_json(p.tmo_s);
-  j["auxiliary_correction_s"] = term_to_json(p.auxiliary_correction_s);
-  j["criterion"] = to_string(p.criterion);
-  j["auxiliary_class"] = to_string(p.auxiliary_class);
-  j["auxiliary_count"] = p.auxiliary_count;
-  j["reduced"] = p.reduced;
-  j["remaining_s"] = term_to_json(p.remaining_s);
-  j["estimated_return_s"] = term_to_json(p.estimated_return_s);
-  j["estimated_return_base_s"] = term_to_json(p.estimated_return_base_s);
-  j["slack_s"] = term_to_json(p.slack_s);
-  j["formula_verdict"] = to_string(p.formula_verdict);
-  j["predictor"] = to_string(static_cast<PredictorKind>(p.predictor));
-  j["miss_probability"] = p.miss_probability;
-  return j.dump();
+  const auto term = [&w](const char* key, double value) {
+    w.key(key);
+    write_term(w, value);
+  };
+  w.begin_object()
+      .field("mode", to_string(p.mode))
+      .field("verdict", to_string(p.verdict))
+      .field("history_count", p.history_count)
+      .field("min_history", p.min_history);
+  term("deadline_s", p.deadline_s);
+  term("cet_s", p.cet_s);
+  term("pat_s", p.pat_s);
+  term("tat_s", p.tat_s);
+  term("tafo_s", p.tafo_s);
+  term("tafo_formula_s", p.tafo_formula_s);
+  term("tmo_s", p.tmo_s);
+  term("auxiliary_correction_s", p.auxiliary_correction_s);
+  w.field("criterion", to_string(p.criterion))
+      .field("auxiliary_class", to_string(p.auxiliary_class))
+      .field("auxiliary_count", p.auxiliary_count)
+      .field("reduced", p.reduced);
+  term("remaining_s", p.remaining_s);
+  term("estimated_return_s", p.estimated_return_s);
+  term("estimated_return_base_s", p.estimated_return_base_s);
+  term("slack_s", p.slack_s);
+  w.field("formula_verdict", to_string(p.formula_verdict))
+      .field("predictor", to_string(static_cast<PredictorKind>(p.predictor)))
+      .field("miss_probability", p.miss_probability)
+      .end_object();
+}
+
+std::string prediction_to_json(const Prediction& p) {
+  JsonWriter w;
+  write_prediction(w, p);
+  return w.take();
 }
 
 Prediction prediction_from_json(const std::string& json) {
@@ -208,11 +221,13 @@ Prediction prediction_from_json(const std::string& json) {
 
 namespace {
 
-nlohmann::json correction_to_json(const AuxiliaryCorrection& c) {
-  return {{"correction_s", c.correction_s},
-          {"winner", to_string(c.winner)},
-          {"records", c.records},
-          {"winning", c.winning}};
+void write_correction(JsonWriter& w, const AuxiliaryCorrection& c) {
+  w.begin_object()
+      .field("correction_s", c.correction_s)
+      .field("winner", to_string(c.winner))
+      .field("records", c.records)
+      .field("winning", c.winning)
+      .end_object();
 }
 
 AuxiliaryCorrection correction_from_json(const nlohmann::json& j) {
@@ -229,37 +244,49 @@ AuxiliaryCorrection correction_from_json(const nlohmann::json& j) {
 
 }  // namespace
 
-std::string snapshot_to_json(const HistorySnapshot& s) {
-  nlohmann::json j;
+void write_snapshot(JsonWriter& w, const HistorySnapshot& s) {
+  w.begin_object();
   if (s.statistics) {
     const RouteStatistics& st = *s.statistics;
-    j["statistics"] = {{"count", st.count},
-                       {"pat_s", st.pat_s},
-                       {"tat_s", st.tat_s},
-                       {"pt_stddev_s", st.pt_stddev_s},
-                       {"tt_stddev_s", st.tt_stddev_s},
-                       {"rt_stddev_s", st.rt_stddev_s},
-                       {"pt_rt_covariance_s2", st.pt_rt_covariance_s2},
-                       {"pt_min_s", st.pt_min_s},
-                       {"pt_max_s", st.pt_max_s},
-                       {"tt_min_s", st.tt_min_s},
-                       {"tt_max_s", st.tt_max_s},
-                       {"mean_velocity_mps", st.mean_velocity_mps}};
+    w.key("statistics")
+        .begin_object()
+        .field("count", st.count)
+        .field("pat_s", st.pat_s)
+        .field("tat_s", st.tat_s)
+        .field("pt_stddev_s", st.pt_stddev_s)
+        .field("tt_stddev_s", st.tt_stddev_s)
+        .field("rt_stddev_s", st.rt_stddev_s)
+        .field("pt_rt_covariance_s2", st.pt_rt_covariance_s2)
+        .field("pt_min_s", st.pt_min_s)
+        .field("pt_max_s", st.pt_max_s)
+        .field("tt_min_s", st.tt_min_s)
+        .field("tt_max_s", st.tt_max_s)
+        .field("mean_velocity_mps", st.mean_velocity_mps)
+        .end_object();
   } else {
-    j["statistics"] = nullptr;
+    w.null_field("statistics");
   }
-  j["auxiliary_enabled"] = s.auxiliary_enabled;
-  j["criterion"] = {{"kind", to_string(s.criterion.kind)},
-                    {"latest_n", s.criterion.latest_n},
-                    {"start_minute", s.criterion.window.start_minute},
-                    {"end_minute", s.criterion.window.end_minute},
-                    {"weekday_mask", s.criterion.window.weekday_mask},
-                    {"month_mask", s.criterion.window.month_mask}};
-  j["correction"] = correction_to_json(s.correction);
-  nlohmann::json options = nlohmann::json::array();
-  for (const AuxiliaryCorrection& c : s.option_corrections) options.push_back(correction_to_json(c));
-  j["option_corrections"] = std::move(options);
-  return j.dump();
+  w.field("auxiliary_enabled", s.auxiliary_enabled);
+  w.key("criterion")
+      .begin_object()
+      .field("kind", to_string(s.criterion.kind))
+      .field("latest_n", s.criterion.latest_n)
+      .field("start_minute", s.criterion.window.start_minute)
+      .field("end_minute", s.criterion.window.end_minute)
+      .field("weekday_mask", s.criterion.window.weekday_mask)
+      .field("month_mask", s.criterion.window.month_mask)
+      .end_object();
+  w.key("correction");
+  write_correction(w, s.correction);
+  w.key("option_corrections").begin_array();
+  for (const AuxiliaryCorrection& c : s.option_corrections) write_correction(w, c);
+  w.end_array().end_object();
+}
+
+std::string snapshot_to_json(const HistorySnapshot& s) {
+  JsonWriter w;
+  write_snapshot(w, s);
+  return w.take();
 }
 
 HistorySnapshot snapshot_from_json(const std::string& json) {
@@ -303,7 +330,9 @@ HistorySnapshot snapshot_from_json(const std::string& json) {
 }
 
 std::string strings_to_json(const std::vector<std::string>& values) {
-  return nlohmann::json(values).dump();
+  JsonWriter w;
+  w.value(values);
+  return w.take();
 }
 
 }  // namespace punctual::store_detail

@@ -13,6 +13,8 @@
 
 namespace punctual::store_detail {
 
+class JsonWriter;
+
 /// Shortest text that reads back as the same double.
 std::string format_double(double value);
 /// Decimal text of an integer.
@@ -39,10 +41,14 @@ std::string strings_to_json(const std::vector<std::string>& values);
 
 /// Every term of the prediction as a JSON object.
 std::string prediction_to_json(const Prediction& prediction);
+/// prediction_to_json() written into `writer` as its next value.
+void write_prediction(JsonWriter& writer, const Prediction& prediction);
 /// Reads an object written by prediction_to_json(); throws std::runtime_error otherwise.
 Prediction prediction_from_json(const std::string& json);
 /// A task's history snapshot as a JSON object (the tasks.snapshot column).
 std::string snapshot_to_json(const HistorySnapshot& snapshot);
+/// snapshot_to_json() written into `writer` as its next value.
+void write_snapshot(JsonWriter& writer, const HistorySnapshot& snapshot);
 /// Reads an object written by snapshot_to_json(); throws std::runtime_error otherwise.
 HistorySnapshot snapshot_from_json(const std::string& json);
 

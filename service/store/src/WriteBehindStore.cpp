@@ -253,6 +253,8 @@ class WriteBehindStore::Impl {
     if (journal_fd_ < 0) {
       throw StoreError("journal: cannot open " + journal_path_ + ": " + errno_text());
     }
+    struct stat file {};
+    if (::fstat(journal_fd_, &file) == 0) journal_bytes_ = static_cast<std::uint64_t>(file.st_size);
     if (stats_.replayed > 0) {
       log_->warn("event=journal_replayed entries={} first_seq={} last_seq={}", stats_.replayed,
                  written_seq_ + 1, last_seq_);
@@ -392,9 +394,22 @@ class WriteBehindStore::Impl {
         for (std::size_t i = 0; i < taken; ++i) observer_(each);
       }
       if (pending_ == 0) {
-        compact_locked();
+        spilled_ = false;  // every entry journaled is written: the memory queue serves again
+        // The mark of what was written is saved without the lock: the engine's appends
+        // never wait for the file system's metadata (a rename, under fdatasync's journal
+        // commits, took up to 0.8 ms). The journal itself is emptied only past
+        // compact_bytes, with the lock (no append may come between).
+        const std::uint64_t mark = written_seq_;
+        since_saved_ = 0;
+        lock.unlock();
+        save_written(mark);
+        lock.lock();
+        if (pending_ == 0 && written_seq_ == mark && journal_bytes_ >= config_.compact_bytes &&
+            journal_bytes_ > 0) {
+          empty_journal_locked();
+        }
         forget_locked();
-        drained_.notify_all();
+        if (pending_ == 0) drained_.notify_all();  // flush(): written, and the mark saved
       } else if (since_saved_ >= 256) {
         save_written_locked();
         // Under a load that never lets the queue run dry: keep the journal and the copy
@@ -414,20 +429,24 @@ class WriteBehindStore::Impl {
 
   void save_written_locked() {
     since_saved_ = 0;
+    save_written(written_seq_);
+  }
+
+  // The mark of the last entry the durable store took (only the writer thread writes it).
+  void save_written(std::uint64_t mark) {
     const std::string temp = applied_path_ + ".tmp";
     {
       std::ofstream out(temp, std::ios::trunc);
-      out << written_seq_ << '\n';
+      out << mark << '\n';
     }
     if (::rename(temp.c_str(), applied_path_.c_str()) != 0) {
       log_->error("event=journal_failed op=save_written error=\"{}\"", errno_text());
     }
   }
 
-  // Everything is in the durable store: the journal starts over (the "written" mark first,
-  // so that a kill in between only replays what was written already, harmlessly).
-  void compact_locked() {
-    save_written_locked();
+  // Everything is in the durable store and the mark says so: the journal starts over (the
+  // mark first, so that a kill in between only replays what was written already, harmlessly).
+  void empty_journal_locked() {
     if (::ftruncate(journal_fd_, 0) != 0) {
       log_->error("event=journal_failed op=truncate error=\"{}\"", errno_text());
     }

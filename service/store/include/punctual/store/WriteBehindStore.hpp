@@ -14,8 +14,9 @@
 ///   fails (StoreError: PostgreSQL down, network gone), the entry is retried with backoff
 ///   from `retry_min` to `retry_max`; an entry the durable store refuses as malformed
 ///   (std::invalid_argument) is logged, counted as failed and written to `rejected.jsonl`
-///   beside the journal, never silently dropped. Once everything is written the journal is
-///   emptied.
+///   beside the journal, never silently dropped. Once everything is written, the mark of
+///   what was written is saved (a restart replays only what follows it), and the journal is
+///   emptied when it holds `compact_bytes`.
 /// - The queue in memory holds at most `max_queued` entries; beyond that the journal on disk
 ///   is the queue (the writer reads it back once the memory queue is drained).
 /// - Reads are answered by the copy; running figures (summary()) are the durable store's
@@ -55,6 +56,11 @@ struct WriteBehindConfig {
   /// A journal larger than this while entries are still pending is rewritten with only
   /// those (so that a load that never lets the queue run dry keeps it bounded), bytes.
   std::uint64_t rewrite_bytes = 64ull << 20;
+  /// Once every entry is written, the journal is emptied when it holds at least this many
+  /// bytes (entries written already are skipped at a restart by the mark of what was
+  /// written, so they may stay); 0 empties it at every drain. Emptying it waits for the
+  /// file system with the engine's appends held, so it is done rarely, bytes.
+  std::uint64_t compact_bytes = 1ull << 20;
   /// The copy in memory keeps at most this many auxiliary records per trip, dropping the
   /// oldest at each insert (MemoryHistoryStore::set_auxiliary_max_per_trip()); the durable
   /// store follows at each apply_auxiliary_retention(). nullopt: no cap; >= 1.
