@@ -355,6 +355,39 @@ TEST(WriteBehindStore, TheJournalIsEmptiedPastCompactBytesAndARestartReplaysNoWr
   EXPECT_TRUE(eventually_true([&] { return std::filesystem::file_size(journal) == 0; }, 5s));
 }
 
+std::uint64_t saved_mark(const std::string& dir) {
+  std::uint64_t mark = 0;
+  std::ifstream(dir + "/written") >> mark;
+  return mark;
+}
+
+// The "written" mark is a file replaced whole: at every drain it took an eighth of the
+// service's CPU at 3,000 robots. It is saved at most once a second while drained, and when
+// the store stops, so that a clean restart replays nothing (a kill replays the last second's
+// written entries, harmlessly: AReplayOfEntriesAlreadyWrittenChangesNothing).
+TEST(WriteBehindStore, TheWrittenMarkIsSavedAtMostOnceASecondAndWhenTheStoreStops) {
+  SwitchedStore durable;
+  const std::string dir = scratch_dir("wb-mark");
+  {
+    WriteBehindStore store(durable, MatchingRule{}, config_in(dir));
+    const auto first = std::chrono::steady_clock::now();
+    ASSERT_TRUE(store.start_task(task_started("a", 1.7e9)));
+    ASSERT_TRUE(store.flush(5s));
+    ASSERT_TRUE(eventually_true([&] { return saved_mark(dir) == 1; }, 5s));
+    for (int i = 0; i < 5; ++i) {
+      ASSERT_TRUE(store.start_task(task_started("b" + std::to_string(i), 1.7e9 + 10.0 * i)));
+      ASSERT_TRUE(store.flush(5s));
+    }
+    if (std::chrono::steady_clock::now() - first < 800ms) {
+      EXPECT_EQ(saved_mark(dir), 1u) << "saved again within the second";
+    }
+    EXPECT_EQ(durable.inner.open_tasks().size(), 6u);
+  }
+  EXPECT_EQ(saved_mark(dir), 6u);
+  WriteBehindStore again(durable, MatchingRule{}, config_in(dir));
+  EXPECT_EQ(again.stats().replayed, 0u);
+}
+
 TEST(WriteBehindStore, AReplayOfEntriesAlreadyWrittenChangesNothing) {
   SwitchedStore durable;
   const std::string dir = scratch_dir("wb-replay");

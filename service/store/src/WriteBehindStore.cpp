@@ -200,6 +200,7 @@ class WriteBehindStore::Impl {
     rejected_path_ = config_.journal_dir + "/rejected.jsonl";
     std::ifstream applied(applied_path_);
     if (applied) applied >> written_seq_;
+    saved_mark_ = written_seq_;
   }
 
   void load_image() {
@@ -334,7 +335,11 @@ class WriteBehindStore::Impl {
         ::fdatasync(fd);
         lock.lock();
       }
-      if (stop_) return;
+      if (stop_) {
+        // Stopped: the mark says what was written, so that a restart replays none of it.
+        if (written_seq_ != saved_mark_) save_written(written_seq_);
+        return;
+      }
       if (pending_ == 0 || Clock::now() < next_attempt) continue;
       if (queue_.empty() && spilled_) refill_locked();
       if (queue_.empty()) continue;
@@ -395,19 +400,22 @@ class WriteBehindStore::Impl {
       }
       if (pending_ == 0) {
         spilled_ = false;  // every entry journaled is written: the memory queue serves again
-        // The mark of what was written is saved without the lock: the engine's appends
-        // never wait for the file system's metadata (a rename, under fdatasync's journal
-        // commits, took up to 0.8 ms). The journal itself is emptied only past
-        // compact_bytes, with the lock (no append may come between).
-        const std::uint64_t mark = written_seq_;
-        since_saved_ = 0;
-        lock.unlock();
-        save_written(mark);
-        lock.lock();
-        if (pending_ == 0 && written_seq_ == mark && journal_bytes_ >= config_.compact_bytes &&
-            journal_bytes_ > 0) {
-          empty_journal_locked();
+        // The mark of what was written is saved without the lock, so that the engine's
+        // appends never wait for the file system's metadata (a rename, under fdatasync's
+        // journal commits, took up to 0.8 ms), and at most once a second (at every drain it
+        // took an eighth of the service's CPU at 3,000 robots): a kill replays at most the
+        // last second's written entries, harmlessly. The journal itself is emptied only
+        // past compact_bytes, with the lock (no append may come between), the mark first.
+        const bool empty = journal_bytes_ >= config_.compact_bytes && journal_bytes_ > 0;
+        const Clock::time_point now = Clock::now();
+        if (written_seq_ != saved_mark_ && (empty || now - saved_at_ >= kMarkInterval)) {
+          const std::uint64_t mark = written_seq_;
+          since_saved_ = 0;
+          lock.unlock();
+          save_written(mark);
+          lock.lock();
         }
+        if (empty && pending_ == 0 && written_seq_ == saved_mark_) empty_journal_locked();
         forget_locked();
         if (pending_ == 0) drained_.notify_all();  // flush(): written, and the mark saved
       } else if (since_saved_ >= 256) {
@@ -432,16 +440,21 @@ class WriteBehindStore::Impl {
     save_written(written_seq_);
   }
 
-  // The mark of the last entry the durable store took (only the writer thread writes it).
+  // The mark of the last entry the durable store took (only the writer thread writes it):
+  // a file beside the journal, replaced whole.
   void save_written(std::uint64_t mark) {
+    saved_at_ = std::chrono::steady_clock::now();
     const std::string temp = applied_path_ + ".tmp";
-    {
-      std::ofstream out(temp, std::ios::trunc);
-      out << mark << '\n';
-    }
-    if (::rename(temp.c_str(), applied_path_.c_str()) != 0) {
+    const std::string text = std::to_string(mark) + '\n';
+    const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0640);
+    const bool written =
+        fd >= 0 && ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
+    if (fd >= 0) ::close(fd);
+    if (!written || ::rename(temp.c_str(), applied_path_.c_str()) != 0) {
       log_->error("event=journal_failed op=save_written error=\"{}\"", errno_text());
+      return;
     }
+    saved_mark_ = mark;
   }
 
   // Everything is in the durable store and the mark says so: the journal starts over (the
@@ -505,6 +518,9 @@ class WriteBehindStore::Impl {
   std::uint64_t pending_ = 0;      ///< journaled, not written
   std::uint64_t journal_bytes_ = 0;  ///< size of the journal file
   std::uint64_t since_saved_ = 0;    ///< entries taken since the "written" mark was saved
+  std::uint64_t saved_mark_ = 0;     ///< the "written" mark last saved
+  std::chrono::steady_clock::time_point saved_at_{};  ///< when it was saved
+  static constexpr std::chrono::seconds kMarkInterval{1};  ///< most one save a second when drained
   std::uint64_t saves_ = 0;          ///< marks saved while entries were pending
   bool spilled_ = false;           ///< some pending entries are only in the journal
   bool dirty_ = false;             ///< appended since the last fdatasync
