@@ -15,8 +15,9 @@
 ///   from `retry_min` to `retry_max`; an entry the durable store refuses as malformed
 ///   (std::invalid_argument) is logged, counted as failed and written to `rejected.jsonl`
 ///   beside the journal, never silently dropped. Once everything is written, the mark of
-///   what was written is saved (a restart replays only what follows it), and the journal is
-///   emptied when it holds `compact_bytes`.
+///   what was written is saved (at most once a second, and when the store stops; a restart
+///   replays only what follows it), and the journal is emptied when it holds
+///   `compact_bytes`.
 /// - The queue in memory holds at most `max_queued` entries; beyond that the journal on disk
 ///   is the queue (the writer reads it back once the memory queue is drained).
 /// - Reads are answered by the copy; running figures (summary()) are the durable store's
