@@ -163,26 +163,19 @@ TEST_F(EngineTest, RejectsAMalformedConfig) {
   bad = config;
   bad.matching.tolerance_m = -1.0;
   EXPECT_THROW(PredictionEngine(store, out, bad, logger), std::invalid_argument);
-  for (double grace : {-1.0, kNaN, kInf}) {
-    bad = config;
-    bad.replaced_grace_s = grace;
-    try {
-      PredictionEngine e(store, out, bad, logger);
-      FAIL() << "accepted replaced_grace_s " << grace;
-    } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find("engine.replaced_grace_s"), std::string::npos)
-          << e.what();
-    }
-  }
-  for (double grace : {-1.0, kNaN, kInf}) {
-    bad = config;
-    bad.resumed_goal_grace_s = grace;
-    try {
-      PredictionEngine e(store, out, bad, logger);
-      FAIL() << "accepted resumed_goal_grace_s " << grace;
-    } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find("engine.resumed_goal_grace_s"), std::string::npos)
-          << e.what();
+  const std::pair<const char*, double EngineConfig::*> graces[] = {
+      {"engine.replaced_grace_s", &EngineConfig::replaced_grace_s},
+      {"engine.resumed_goal_grace_s", &EngineConfig::resumed_goal_grace_s}};
+  for (const auto& [name, field] : graces) {
+    for (double grace : {-1.0, kNaN, kInf}) {
+      bad = config;
+      bad.*field = grace;
+      try {
+        PredictionEngine e(store, out, bad, logger);
+        FAIL() << "accepted " << name << " " << grace;
+      } catch (const std::invalid_argument& e) {
+        EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+      }
     }
   }
   bad = config;
@@ -767,6 +760,14 @@ TEST_F(EngineTest, AGoalMissedWhileNoEngineRanDoesNotLoseTheHistoryRecord) {
   service_clock_s += config.resumed_goal_grace_s / 2;
   engine->expire_replaced();
   EXPECT_EQ(engine->stats().rejected, 0u);
+  bool missed = false;
+  for (const std::string& line : ring->last_formatted()) {
+    missed = missed ||
+             line == "event=goal_missed task=t1 reason=\"no goal_reached within 5 s of its "
+                     "finish (reached while the service was down); booked without a "
+                     "prediction\"\n";
+  }
+  EXPECT_TRUE(missed);
   EXPECT_EQ(memory.task("t1")->state, TaskState::Finished);
   EXPECT_EQ(memory.history_size("wh-a"), 1);
   ASSERT_EQ(out.outcomes.size(), 1u);
@@ -792,6 +793,9 @@ TEST_F(EngineTest, AResumedTasksFinishThatCameBeforeItsGoalWaitsForItAndIsBooked
   engine->on_task_finished(finished("a", "robot-a", 40.0, 100.0));
   EXPECT_EQ(out.outcomes.size(), outcomes);
   EXPECT_EQ(engine->tasks_in_flight(), 1u);
+  EXPECT_EQ(last_log(),
+            "event=finish_waits_for_goal task=a wait_s=5 (resumed before its goal; the goal's "
+            "topic may deliver it later)\n");
   service_clock_s += config.resumed_goal_grace_s / 2;
   engine->expire_replaced();
   EXPECT_EQ(out.outcomes.size(), outcomes);

@@ -430,7 +430,8 @@ ServiceConfig parse_checked(const std::string& yaml_text, const std::string& bas
   if (const YAML::Node e = root["engine"]) {
     check_keys(e, "engine",
                {"max_string_length", "remembered_tasks", "held_events", "replaced_grace_s",
-                "resumed_goal_grace_s", "accept_unknown_environments", "summary_min_interval_s", "rejection_log_per_s"});
+                "resumed_goal_grace_s", "accept_unknown_environments", "summary_min_interval_s",
+                "rejection_log_per_s"});
     c.engine.max_string_length =
         read_count(e, "max_string_length", "engine", c.engine.max_string_length, 1);
     c.engine.remembered_tasks =

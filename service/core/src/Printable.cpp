@@ -14,8 +14,16 @@ void hex(std::string& out, unsigned char byte) {
   out += kDigits[byte & 0x0f];
 }
 
-// Length of the well-formed UTF-8 sequence starting at text[i] (RFC 3629: no overlong
-// forms, no surrogates, nothing past U+10FFFF), 0 when it is not one; its code point in `cp`.
+// Code points that are well-formed but change how a line displays: C1 controls (a terminal
+// may take U+009B for CSI), line and paragraph separators, bidirectional embeddings,
+// overrides and isolates.
+bool invisible_control(std::uint32_t cp) {
+  return (cp >= 0x80 && cp <= 0x9f) || cp == 0x2028 || cp == 0x2029 ||
+         (cp >= 0x202a && cp <= 0x202e) || (cp >= 0x2066 && cp <= 0x2069);
+}
+
+}  // namespace
+
 std::size_t utf8_sequence(std::string_view text, std::size_t i, std::uint32_t& cp) {
   const auto b0 = static_cast<unsigned char>(text[i]);
   std::size_t length = 0;
@@ -44,16 +52,6 @@ std::size_t utf8_sequence(std::string_view text, std::size_t i, std::uint32_t& c
   if (cp < min || cp > 0x10ffff || (cp >= 0xd800 && cp <= 0xdfff)) return 0;
   return length;
 }
-
-// Code points that are well-formed but change how a line displays: C1 controls (a terminal
-// may take U+009B for CSI), line and paragraph separators, bidirectional embeddings,
-// overrides and isolates.
-bool invisible_control(std::uint32_t cp) {
-  return (cp >= 0x80 && cp <= 0x9f) || cp == 0x2028 || cp == 0x2029 ||
-         (cp >= 0x202a && cp <= 0x202e) || (cp >= 0x2066 && cp <= 0x2069);
-}
-
-}  // namespace
 
 std::string printable(std::string_view text) {
   std::string out;

@@ -103,6 +103,18 @@ void validate_early_warning(const EarlyWarningConfig& config, const std::string&
   }
 }
 
+namespace {
+
+// A duration setting: finite and >= 0, or an error naming it.
+void check_seconds(const char* name, double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0.0) {
+    throw std::invalid_argument(std::string(name) + ": must be finite and >= 0, got " +
+                                fmt::format("{}", seconds));
+  }
+}
+
+}  // namespace
+
 void validate_config(const EngineConfig& config) {
   try {
     validate_config(config.prediction);
@@ -146,18 +158,9 @@ void validate_config(const EngineConfig& config) {
   if (config.remembered_tasks == 0) {
     throw std::invalid_argument("engine.remembered_tasks: must be >= 1");
   }
-  if (!std::isfinite(config.replaced_grace_s) || config.replaced_grace_s < 0.0) {
-    throw std::invalid_argument("engine.replaced_grace_s: must be finite and >= 0, got " +
-                                fmt::format("{}", config.replaced_grace_s));
-  }
-  if (!std::isfinite(config.resumed_goal_grace_s) || config.resumed_goal_grace_s < 0.0) {
-    throw std::invalid_argument("engine.resumed_goal_grace_s: must be finite and >= 0, got " +
-                                fmt::format("{}", config.resumed_goal_grace_s));
-  }
-  if (!std::isfinite(config.summary_min_interval_s) || config.summary_min_interval_s < 0.0) {
-    throw std::invalid_argument("engine.summary_min_interval_s: must be finite and >= 0, got " +
-                                fmt::format("{}", config.summary_min_interval_s));
-  }
+  check_seconds("engine.replaced_grace_s", config.replaced_grace_s);
+  check_seconds("engine.resumed_goal_grace_s", config.resumed_goal_grace_s);
+  check_seconds("engine.summary_min_interval_s", config.summary_min_interval_s);
   if (config.rejection_log_per_s == 0) {
     throw std::invalid_argument("engine.rejection_log_per_s: must be >= 1");
   }

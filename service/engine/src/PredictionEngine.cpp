@@ -1021,9 +1021,9 @@ void PredictionEngine::finish_locked(const TaskFinished& event) {
       task.finish_before_goal = event;
       return;
     }
-    log_->warn("event=goal_missed task={} reason=\"reached while the service was down; "
-               "booked without a prediction\"",
-               id);
+    log_->warn("event=goal_missed task={} reason=\"no goal_reached within {} s of its finish "
+               "(reached while the service was down); booked without a prediction\"",
+               id, config_.resumed_goal_grace_s);
   }
 
   TaskResult result;

@@ -207,27 +207,23 @@ void write_result(JsonWriter& w, const TaskResult& r) {
   w.field("end", to_string(r.end)).end_object();
 }
 
+// The object `write` writes of the value, or null when there is none.
+template <typename T, typename Write>
+void write_or_null(JsonWriter& w, const std::optional<T>& maybe, Write write) {
+  if (maybe) {
+    write(w, *maybe);
+  } else {
+    w.null();
+  }
+}
+
 void write_booking(JsonWriter& w, const Bookkeeping& b) {
   w.begin_object().field("deadline_met", b.deadline_met);
   w.key("main");
-  if (b.main_record) {
-    write_history(w, *b.main_record);
-  } else {
-    w.null();
-  }
+  write_or_null(w, b.main_record, write_history);
   w.key("auxiliary");
-  if (b.auxiliary_record) {
-    write_auxiliary(w, *b.auxiliary_record);
-  } else {
-    w.null();
-  }
-  w.key("correct");
-  if (b.prediction_correct) {
-    w.value(*b.prediction_correct);
-  } else {
-    w.null();
-  }
-  w.end_object();
+  write_or_null(w, b.auxiliary_record, write_auxiliary);
+  w.field("correct", b.prediction_correct).end_object();
 }
 
 const JournalOp kOps[] = {JournalOp::PutEnvironment, JournalOp::SetRouteCapacity,
@@ -275,12 +271,7 @@ std::string encode(const JournalEntry& e) {
     case JournalOp::SetRouteCapacity:
       w.key("route");
       write_route(w, e.route);
-      if (e.capacity) {
-        w.field("capacity", *e.capacity);
-      } else {
-        w.null_field("capacity");
-      }
-      w.field("tolerance", e.rule.tolerance_m);
+      w.field("capacity", e.capacity).field("tolerance", e.rule.tolerance_m);
       break;
     case JournalOp::AddHistory:
       w.key("record");
@@ -296,11 +287,7 @@ std::string encode(const JournalEntry& e) {
       w.key("started");
       write_started(w, e.started);
       w.key("snapshot");
-      if (e.snapshot) {
-        write_snapshot(w, *e.snapshot);
-      } else {
-        w.null();
-      }
+      write_or_null(w, e.snapshot, write_snapshot);
       break;
     case JournalOp::RecordGoal:
       w.key("goal");
@@ -317,17 +304,9 @@ std::string encode(const JournalEntry& e) {
       break;
     case JournalOp::AbandonTask: w.field("task_id", e.task_id); break;
     case JournalOp::AuxiliaryRetention:
-      if (e.retention.cutoff_s) {
-        w.field("cutoff_s", *e.retention.cutoff_s);
-      } else {
-        w.null_field("cutoff_s");
-      }
-      if (e.retention.max_per_trip) {
-        w.field("max_per_trip", *e.retention.max_per_trip);
-      } else {
-        w.null_field("max_per_trip");
-      }
-      w.field("environments", e.retention.environments);
+      w.field("cutoff_s", e.retention.cutoff_s)
+          .field("max_per_trip", e.retention.max_per_trip)
+          .field("environments", e.retention.environments);
       break;
   }
   w.end_object();

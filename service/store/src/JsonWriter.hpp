@@ -6,7 +6,9 @@
 // written as null, as nlohmann::json writes them; a string that is not UTF-8 is refused, as
 // nlohmann::json refuses it.
 
+#include <charconv>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -43,11 +45,15 @@ class JsonWriter {
   template <typename Int, std::enable_if_t<std::is_integral_v<Int> && !std::is_same_v<Int, bool>,
                                            int> = 0>
   JsonWriter& value(Int number) {
-    if constexpr (std::is_signed_v<Int>) {
-      return integer(static_cast<std::int64_t>(number));
-    } else {
-      return unsigned_integer(static_cast<std::uint64_t>(number));
-    }
+    before_value();
+    char buffer[24];  // every 64-bit integer fits
+    out_.append(buffer, std::to_chars(buffer, buffer + sizeof buffer, number).ptr);
+    return *this;
+  }
+  /// The value, or null when there is none.
+  template <typename T>
+  JsonWriter& value(const std::optional<T>& maybe) {
+    return maybe ? value(*maybe) : null();
   }
   /// null.
   JsonWriter& null();
@@ -73,8 +79,6 @@ class JsonWriter {
 
  private:
   void before_value();
-  JsonWriter& integer(std::int64_t number);
-  JsonWriter& unsigned_integer(std::uint64_t number);
 
   std::string out_;
   std::vector<bool> first_;  // per open object or array: no member written yet
