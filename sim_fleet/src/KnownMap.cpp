@@ -128,10 +128,18 @@ KnownMap::KnownMap(std::vector<KnownShape> shapes, const Vec2& bounds_min, const
   std::vector<std::uint8_t> occupied(grid_.size(), 0);
   for (const auto& s : shapes_) {
     const double r = s.rect.bounding_radius();
-    const int x0 = std::max(0, static_cast<int>(std::floor((s.rect.center.x() - r - grid_.origin.x()) / resolution_m)));
-    const int x1 = std::min(grid_.width - 1, static_cast<int>(std::ceil((s.rect.center.x() + r - grid_.origin.x()) / resolution_m)));
-    const int y0 = std::max(0, static_cast<int>(std::floor((s.rect.center.y() - r - grid_.origin.y()) / resolution_m)));
-    const int y1 = std::min(grid_.height - 1, static_cast<int>(std::ceil((s.rect.center.y() + r - grid_.origin.y()) / resolution_m)));
+    // Clipped to the grid before the conversion to int: a rectangle far larger than the map
+    // (a wall to 1e52 m) covers the cells it crosses, and no cell index overflows.
+    const auto cell = [](double index, int last) {
+      if (!(index > 0.0)) return 0;
+      return index >= last ? last : static_cast<int>(index);
+    };
+    const double ox = grid_.origin.x(), oy = grid_.origin.y(), cx = s.rect.center.x(),
+                 cy = s.rect.center.y();
+    const int x0 = cell(std::floor((cx - r - ox) / resolution_m), grid_.width - 1);
+    const int x1 = cell(std::ceil((cx + r - ox) / resolution_m), grid_.width - 1);
+    const int y0 = cell(std::floor((cy - r - oy) / resolution_m), grid_.height - 1);
+    const int y1 = cell(std::ceil((cy + r - oy) / resolution_m), grid_.height - 1);
     // A cell is occupied when its centre is inside, or the rectangle is thinner than a cell
     // and crosses it (thin walls must not fall between cell centres).
     OrientedRect grown = s.rect;

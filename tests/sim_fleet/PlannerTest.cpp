@@ -16,6 +16,19 @@ PlannerConfig robot_planner() {
   return pc;
 }
 
+// A shape far larger than the map (a scenario's wall to 1e52 m, found by fuzzing) covers
+// the cells it crosses: its cell range is clipped to the grid before it becomes an int.
+TEST(KnownMapGrid, AShapeFarLargerThanTheMapCoversItWithoutOverflowingACellIndex) {
+  KnownShape huge;
+  huge.rect.center = Vec2(5.0, 5.0);
+  huge.rect.size_m = Vec2(1e40, 0.2);  // a wall along y = 5 through and far past the map
+  const KnownMap map({huge}, Vec2(0.0, 0.0), Vec2(10.0, 10.0), 0.1);
+  for (double x : {0.05, 3.0, 9.95}) {
+    EXPECT_EQ(map.distance(Vec2(x, 5.0)), 0.0) << "x " << x;
+    EXPECT_GT(map.distance(Vec2(x, 8.0)), 2.5) << "x " << x;
+  }
+}
+
 /// Every point along the path keeps `clearance` from the known map.
 void expect_clear(const KnownMap& map, const Path& path, double clearance) {
   for (std::size_t k = 0; k + 1 < path.size(); ++k) {
